@@ -1,0 +1,85 @@
+//! Errors of config loading. Every message starts with where the problem is: a file with line
+//! and column, an environment variable, or a `--set` argument.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use super::locate::{FieldPath, Position};
+
+/// Where a value came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Origin {
+    /// A RON file, with the position of the value when it is known.
+    File { path: PathBuf, position: Option<Position> },
+    /// An `XNAV_…` environment variable.
+    Env { variable: String },
+    /// A `--set key=value` command-line argument.
+    Cli { argument: String },
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Origin::File { path, position: Some(p) } => write!(f, "{}:{p}", path.display()),
+            Origin::File { path, position: None } => write!(f, "{}", path.display()),
+            Origin::Env { variable } => write!(f, "environment variable {variable}"),
+            Origin::Cli { argument } => write!(f, "--set {argument}"),
+        }
+    }
+}
+
+/// One problem, located.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostic {
+    pub origin: Origin,
+    /// The field the problem is about, when there is one.
+    pub path: Option<FieldPath>,
+    pub message: String,
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: ", self.origin)?;
+        if let Some(path) = self.path.as_ref().filter(|p| !p.is_root()) {
+            write!(f, "{path}: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+/// A config could not be loaded: one or more located problems.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl ConfigError {
+    pub fn single(origin: Origin, path: Option<FieldPath>, message: impl Into<String>) -> Self {
+        Self { diagnostics: vec![Diagnostic { origin, path, message: message.into() }] }
+    }
+
+    pub fn in_file(path: impl Into<PathBuf>, position: Option<Position>, message: impl Into<String>) -> Self {
+        Self::single(Origin::File { path: path.into(), position }, None, message)
+    }
+
+    pub fn merge(errors: impl IntoIterator<Item = ConfigError>) -> Option<Self> {
+        let diagnostics: Vec<_> = errors.into_iter().flat_map(|e| e.diagnostics).collect();
+        (!diagnostics.is_empty()).then_some(Self { diagnostics })
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.diagnostics.iter().enumerate() {
+            if i > 0 {
+                f.write_str("\n")?;
+            }
+            write!(f, "{d}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+pub type ConfigResult<T> = Result<T, ConfigError>;

@@ -1,0 +1,663 @@
+//! Experiments (`experiments/*.ron`), the training pipeline they share
+//! (`experiments/pipelines/*.ron`) and profiles of overrides (`experiments/profiles/*.ron`).
+//!
+//! An experiment names a pipeline (experts → demonstrations → distillation) and says what to
+//! evaluate; one experiment is one table of the paper. [`Settings`] is the experiment with its
+//! pipeline inlined: the value that profiles, `XNAV_…` variables and `--set` override.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::common::Range;
+use super::robot::RobotGroup;
+use super::validate::{Validate, Validator};
+
+// ---------------------------------------------------------------------------------------------
+// The pipeline
+
+/// The training pipeline: simulation settings, the unified space, Stage 1 and Stage 2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pipeline {
+    pub description: String,
+    pub simulation: Simulation,
+    pub unified: UnifiedSpace,
+    pub experts: Experts,
+    pub demonstrations: Demonstrations,
+    pub distillation: Distillation,
+}
+
+/// How articulated robots are simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointModel {
+    /// Reduced coordinates: joints cannot drift.
+    Multibody,
+    /// Constraint-based joints between free bodies.
+    Impulse,
+}
+
+/// Physics and control rates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Simulation {
+    /// Physics step [s] (0.005).
+    pub physics_dt: f64,
+    /// Physics steps per control step (4 ⇒ control at 0.02 s).
+    pub decimation: u32,
+    pub joints: JointModel,
+}
+
+impl Simulation {
+    /// Control step [s]: `physics_dt × decimation`.
+    pub fn control_dt(&self) -> f64 {
+        self.physics_dt * f64::from(self.decimation)
+    }
+}
+
+impl Validate for Simulation {
+    fn validate(&self, v: &mut Validator) {
+        v.positive("physics_dt", self.physics_dt, "s");
+        v.at_least_one("decimation", u64::from(self.decimation));
+    }
+}
+
+/// The unified laser scan of Section IV.B.1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaserScan {
+    /// Number of rays (128).
+    pub rays: usize,
+    /// Field of view [rad] (90°).
+    pub fov: f64,
+    /// [m]
+    pub min_range: f64,
+    /// [m]
+    pub max_range: f64,
+}
+
+/// The unified observation and action space shared by all robots (eq. 10).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnifiedSpace {
+    pub laser: LaserScan,
+    /// Past unified actions and proprioceptions in the history (5 ⇒ 5 × (14 + 30) = 220).
+    pub history_steps: usize,
+}
+
+impl Validate for UnifiedSpace {
+    fn validate(&self, v: &mut Validator) {
+        v.field("laser", |v| {
+            v.at_least_one("rays", self.laser.rays as u64);
+            v.field("fov", |v| {
+                v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || {
+                    format!("must lie in (0, 2π) rad, got {}", self.laser.fov)
+                })
+            });
+            v.non_negative("min_range", self.laser.min_range, "m");
+            v.field("max_range", |v| {
+                v.ensure(self.laser.max_range > self.laser.min_range, || {
+                    format!(
+                        "must exceed min_range ({} m), got {} m",
+                        self.laser.min_range, self.laser.max_range
+                    )
+                })
+            });
+        });
+        v.at_least_one("history_steps", self.history_steps as u64);
+    }
+}
+
+/// One expert: a group and the template its embodiments are sampled from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpertSpec {
+    pub group: RobotGroup,
+    /// A robot template name (`template_small_quadruped`).
+    pub template: String,
+}
+
+/// Stage 1: PPO experts with privileged observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experts {
+    pub groups: Vec<ExpertSpec>,
+    /// The training grid (an environment name).
+    pub grid: String,
+    /// Episode length T [s] (8).
+    pub episode_length: f64,
+    pub ppo: Ppo,
+    pub rewards: Rewards,
+    pub curriculum: Curriculum,
+    pub height_scan: HeightScan,
+}
+
+impl Validate for Experts {
+    fn validate(&self, v: &mut Validator) {
+        v.field("groups", |v| {
+            v.ensure(!self.groups.is_empty(), || "train at least one expert".into());
+            for (i, g) in self.groups.iter().enumerate() {
+                if self.groups[..i].iter().any(|other| other.group == g.group) {
+                    v.index(i, |v| {
+                        v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group)))
+                    });
+                }
+            }
+        });
+        v.positive("episode_length", self.episode_length, "s");
+        v.field("ppo", |v| self.ppo.validate(v));
+        v.field("rewards", |v| {
+            self.rewards.validate(v);
+            v.field("activation_window", |v| {
+                v.ensure(self.rewards.activation_window <= self.episode_length, || {
+                    format!(
+                        "T_r ({} s) must not exceed the episode length T ({} s)",
+                        self.rewards.activation_window, self.episode_length
+                    )
+                })
+            });
+        });
+        v.field("curriculum", |v| self.curriculum.validate(v));
+        v.field("height_scan", |v| self.height_scan.validate(v));
+    }
+}
+
+/// PPO hyperparameters. The paper gives the batch (24 576 = 4096 envs × 6 steps), 4000
+/// iterations, Adam at 1e-3 and the (1024, 512, 256) MLP; the rest are rsl_rl's legged_gym
+/// defaults (`legged_gym/envs/base/legged_robot_config.py`, `LeggedRobotCfgPPO`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ppo {
+    /// Parallel environments, each with its own sampled embodiment.
+    pub num_envs: usize,
+    /// Control steps per environment per iteration; the batch is `num_envs × steps_per_env`.
+    pub steps_per_env: usize,
+    pub iterations: usize,
+    pub learning_rate: f64,
+    pub actor_hidden: Vec<usize>,
+    pub critic_hidden: Vec<usize>,
+    /// Discount γ.
+    pub gamma: f64,
+    /// GAE λ.
+    pub gae_lambda: f64,
+    pub clip_ratio: f64,
+    /// Passes over each batch.
+    pub learning_epochs: usize,
+    pub minibatches: usize,
+    pub value_loss_coef: f64,
+    pub entropy_coef: f64,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: f64,
+    /// Target KL of the adaptive learning rate; `None` keeps the rate fixed.
+    pub desired_kl: Option<f64>,
+    /// Initial standard deviation of the Gaussian policy.
+    pub init_noise_std: f64,
+    /// Running mean/std normalisation of observations, saved with the checkpoint.
+    pub normalize_observations: bool,
+    /// Iterations between checkpoints.
+    pub checkpoint_every: usize,
+}
+
+impl Ppo {
+    /// Samples per iteration.
+    pub fn batch_size(&self) -> usize {
+        self.num_envs * self.steps_per_env
+    }
+}
+
+impl Validate for Ppo {
+    fn validate(&self, v: &mut Validator) {
+        v.at_least_one("num_envs", self.num_envs as u64);
+        v.at_least_one("steps_per_env", self.steps_per_env as u64);
+        v.at_least_one("iterations", self.iterations as u64);
+        v.positive("learning_rate", self.learning_rate, "(step size)");
+        for (name, layers) in [("actor_hidden", &self.actor_hidden), ("critic_hidden", &self.critic_hidden)] {
+            v.field(name, |v| {
+                v.ensure(!layers.is_empty(), || "give at least one hidden layer".into());
+                for (i, &w) in layers.iter().enumerate() {
+                    v.index(i, |v| v.ensure(w > 0, || "layer widths must be positive".into()));
+                }
+            });
+        }
+        v.fraction("gamma", self.gamma);
+        v.fraction("gae_lambda", self.gae_lambda);
+        v.positive("clip_ratio", self.clip_ratio, "(ratio)");
+        v.at_least_one("learning_epochs", self.learning_epochs as u64);
+        v.at_least_one("minibatches", self.minibatches as u64);
+        v.field("minibatches", |v| {
+            v.ensure(self.minibatches <= self.batch_size(), || {
+                format!(
+                    "{} minibatches cannot split a batch of {} samples (num_envs × steps_per_env)",
+                    self.minibatches,
+                    self.batch_size()
+                )
+            })
+        });
+        v.non_negative("value_loss_coef", self.value_loss_coef, "(weight)");
+        v.non_negative("entropy_coef", self.entropy_coef, "(weight)");
+        v.positive("max_grad_norm", self.max_grad_norm, "(norm)");
+        if let Some(kl) = self.desired_kl {
+            v.positive("desired_kl", kl, "(nats)");
+        }
+        v.positive("init_noise_std", self.init_noise_std, "(standard deviation)");
+        v.at_least_one("checkpoint_every", self.checkpoint_every as u64);
+    }
+}
+
+/// Task reward terms (eq. 4–7), shared by all robots. The constants are Table II's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum TaskTerm {
+    /// `c1 / (1 + (d_goal / c2)²)` in the last T_r (eq. 5, soft: dense).
+    PosSoft { c1: f64, c2: f64 },
+    /// Same form with a small c2 (eq. 5, hard: precise).
+    PosHard { c1: f64, c2: f64 },
+    /// `c_fwd · max(ReLU(v_x / v_max) · 1(δ_goal < σ_direct), 1(d_goal < σ_hard))` (eq. 6);
+    /// `v_max` [m/s], `sigma_direct` [rad].
+    Forward { c_fwd: f64, v_max: f64, sigma_direct: f64 },
+    /// `c1 / (1 + (‖v‖ / c2)²)` in the last T_r within σ_hard of the goal (eq. 7); c2 [m/s].
+    Stand { c1: f64, c2: f64 },
+    /// `c_collide · 1(trunk/base touches an obstacle)`.
+    Collide { c_collide: f64 },
+}
+
+/// Regularisation reward terms (eq. 8 for quadrupeds, action rate for wheeled robots). Each
+/// `weight` is the Table II constant, negative for penalties.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum RegularizerTerm {
+    /// `v_z²` of the trunk.
+    LinVelZL2 { weight: f64 },
+    /// `ω_x² + ω_y²` of the trunk.
+    AngVelXyL2 { weight: f64 },
+    /// `‖τ‖²` over the 12 joints.
+    TorquesL2 { weight: f64 },
+    /// `‖a_t − a_{t−1}‖²`.
+    ActionRateL2 { weight: f64 },
+    /// `‖q̈‖²` over the 12 joints.
+    JointAccL2 { weight: f64 },
+    /// `Σ_f (t_air,f − target)` at each touchdown; `target` [s] (0.5).
+    FeetAirTime { weight: f64, target: f64 },
+    /// `‖g_xy‖²` of the projected gravity.
+    FlatOrientationL2 { weight: f64 },
+}
+
+/// The reward function r = r_task + r_reg (eq. 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rewards {
+    /// σ_hard: within this distance the goal counts as reached [m] (0.5).
+    pub goal_radius: f64,
+    /// T_r: the position and stand terms act only in the last T_r of an episode [s] (1.5).
+    pub activation_window: f64,
+    pub task: Vec<TaskTerm>,
+    pub quadruped_regularizers: Vec<RegularizerTerm>,
+    pub wheeled_regularizers: Vec<RegularizerTerm>,
+    /// Multiply every term by the control step. The paper does not say; legged_gym does.
+    pub scale_by_dt: bool,
+}
+
+impl Validate for Rewards {
+    fn validate(&self, v: &mut Validator) {
+        v.positive("goal_radius", self.goal_radius, "m");
+        v.positive("activation_window", self.activation_window, "s");
+        v.field("task", |v| {
+            for (i, term) in self.task.iter().enumerate() {
+                v.index(i, |v| match *term {
+                    TaskTerm::PosSoft { c1, c2 } | TaskTerm::PosHard { c1, c2 } | TaskTerm::Stand { c1, c2 } => {
+                        v.finite("c1", c1);
+                        v.positive("c2", c2, "(scale)");
+                    }
+                    TaskTerm::Forward { c_fwd, v_max, sigma_direct } => {
+                        v.finite("c_fwd", c_fwd);
+                        v.positive("v_max", v_max, "m/s");
+                        v.positive("sigma_direct", sigma_direct, "rad");
+                    }
+                    TaskTerm::Collide { c_collide } => v.finite("c_collide", c_collide),
+                });
+                let name = std::mem::discriminant(term);
+                if self.task[..i].iter().any(|t| std::mem::discriminant(t) == name) {
+                    v.index(i, |v| v.error("this term appears twice; keep one"));
+                }
+            }
+        });
+        for (field, terms) in
+            [("quadruped_regularizers", &self.quadruped_regularizers), ("wheeled_regularizers", &self.wheeled_regularizers)]
+        {
+            v.field(field, |v| {
+                for (i, term) in terms.iter().enumerate() {
+                    if let RegularizerTerm::FeetAirTime { target, .. } = term {
+                        v.index(i, |v| v.non_negative("target", *target, "s"));
+                    }
+                    let name = std::mem::discriminant(term);
+                    if terms[..i].iter().any(|t| std::mem::discriminant(t) == name) {
+                        v.index(i, |v| v.error("this term appears twice; keep one"));
+                    }
+                }
+            });
+        }
+    }
+}
+
+/// The game-inspired curriculum (eq. 9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curriculum {
+    /// Promote when the episode ends within this distance of the goal [m] (0.5).
+    pub sigma_close: f64,
+    /// Demote when the episode ends farther than this from the goal [m] (3.0).
+    pub sigma_far: f64,
+    /// Level every robot starts in.
+    pub start_level: u32,
+}
+
+impl Validate for Curriculum {
+    fn validate(&self, v: &mut Validator) {
+        v.positive("sigma_close", self.sigma_close, "m");
+        v.field("sigma_far", |v| {
+            v.ensure(self.sigma_far > self.sigma_close, || {
+                format!(
+                    "σ_far ({} m) must exceed σ_close ({} m), or no level is stable",
+                    self.sigma_far, self.sigma_close
+                )
+            })
+        });
+    }
+}
+
+/// The privileged height scan: a grid of terrain-and-obstacle heights in the robot frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightScan {
+    /// Forward extent of the grid [m].
+    pub x: Range,
+    /// Lateral extent of the grid [m].
+    pub y: Range,
+    /// Distance between grid points [m].
+    pub spacing: f64,
+}
+
+impl HeightScan {
+    /// Grid points along x and y (both ends included).
+    pub fn points(&self) -> (usize, usize) {
+        let along = |r: &Range| ((r.max - r.min) / self.spacing + 1e-9).floor() as usize + 1;
+        (along(&self.x), along(&self.y))
+    }
+}
+
+impl Validate for HeightScan {
+    fn validate(&self, v: &mut Validator) {
+        v.field("x", |v| self.x.check(v, "m", false));
+        v.field("y", |v| self.y.check(v, "m", false));
+        v.positive("spacing", self.spacing, "m");
+    }
+}
+
+/// Which curriculum level demonstrations are collected in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DemoLevel {
+    /// The most difficult level (Section IV.B.2).
+    Hardest,
+    Level(u32),
+}
+
+/// Stage 2 data: successful expert episodes in the unified space.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Demonstrations {
+    /// Successful episodes kept per expert (4096).
+    pub per_expert: usize,
+    pub level: DemoLevel,
+}
+
+/// Output widths of the three linear encoders; their sum is the transformer width d.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Encoders {
+    /// Laser rays (128) → this width.
+    pub laser: usize,
+    /// History (220) → this width.
+    pub history: usize,
+    /// Proprioception (30) and goal (2) → this width.
+    pub proprioception: usize,
+}
+
+impl Encoders {
+    /// The step-embedding width d: the three encoder outputs concatenated.
+    pub fn model_width(&self) -> usize {
+        self.laser + self.history + self.proprioception
+    }
+}
+
+/// The transformer decoder shared by the transformer-based methods.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decoder {
+    pub layers: usize,
+    pub heads: usize,
+    /// Width of the position-wise feed-forward layer.
+    pub feedforward: usize,
+    pub dropout: f64,
+}
+
+/// Optimisation budget of Stage 2, the same for every method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyTraining {
+    pub epochs: usize,
+    pub batch_size: usize,
+    pub learning_rate: f64,
+    /// Adam's (coupled, L2) weight decay.
+    pub weight_decay: f64,
+    /// Share of episodes held out to measure validation loss.
+    pub validation_fraction: f64,
+}
+
+/// Stage 2: the shared encoders, decoder and training budget of every student method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distillation {
+    pub encoders: Encoders,
+    pub decoder: Decoder,
+    pub training: PolicyTraining,
+}
+
+impl Validate for Distillation {
+    fn validate(&self, v: &mut Validator) {
+        v.field("encoders", |v| {
+            v.at_least_one("laser", self.encoders.laser as u64);
+            v.at_least_one("history", self.encoders.history as u64);
+            v.at_least_one("proprioception", self.encoders.proprioception as u64);
+        });
+        v.field("decoder", |v| {
+            v.at_least_one("layers", self.decoder.layers as u64);
+            v.at_least_one("heads", self.decoder.heads as u64);
+            v.at_least_one("feedforward", self.decoder.feedforward as u64);
+            v.field("dropout", |v| {
+                v.ensure((0.0..1.0).contains(&self.decoder.dropout), || {
+                    format!("must lie in [0, 1), got {}", self.decoder.dropout)
+                })
+            });
+            let width = self.encoders.model_width();
+            v.field("heads", |v| {
+                v.ensure(self.decoder.heads > 0 && width % self.decoder.heads == 0, || {
+                    format!(
+                        "the model width d = laser + history + proprioception = {width} must split \
+                         evenly into {} heads; change the encoder widths or the head count",
+                        self.decoder.heads
+                    )
+                })
+            });
+        });
+        v.field("training", |v| {
+            v.at_least_one("epochs", self.training.epochs as u64);
+            v.at_least_one("batch_size", self.training.batch_size as u64);
+            v.positive("learning_rate", self.training.learning_rate, "(step size)");
+            v.non_negative("weight_decay", self.training.weight_decay, "(coefficient)");
+            v.field("validation_fraction", |v| {
+                v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || {
+                    format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)
+                })
+            });
+        });
+    }
+}
+
+impl Validate for Pipeline {
+    fn validate(&self, v: &mut Validator) {
+        v.field("simulation", |v| self.simulation.validate(v));
+        v.field("unified", |v| self.unified.validate(v));
+        v.field("experts", |v| {
+            self.experts.validate(v);
+            let control_dt = self.simulation.control_dt();
+            v.field("episode_length", |v| {
+                v.ensure(self.experts.episode_length >= control_dt, || {
+                    format!("the episode must last at least one control step ({control_dt} s)")
+                })
+            });
+        });
+        v.field("demonstrations", |v| v.at_least_one("per_expert", self.demonstrations.per_expert as u64));
+        v.field("distillation", |v| self.distillation.validate(v));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Experiments and settings
+
+/// What to evaluate and how (Section VI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evaluation {
+    /// An `EvalSuite` or `HouseSuite` environment.
+    pub suite: String,
+    /// Table rows: method names (`experiments/methods/`).
+    pub methods: Vec<String>,
+    /// Table columns: robot names (`robots/`) or paths of robot files.
+    pub robots: Vec<String>,
+    /// Trials per method and robot, spread evenly over the suite's environments.
+    pub trials_per_robot: u32,
+    /// Steps of one control period before a trial ends (750 × 0.02 s).
+    pub max_steps: u32,
+    /// A trial succeeds when it ends within this distance of the goal [m] (0.5).
+    pub success_radius: f64,
+}
+
+impl Validate for Evaluation {
+    fn validate(&self, v: &mut Validator) {
+        for (field, names) in [("methods", &self.methods), ("robots", &self.robots)] {
+            v.field(field, |v| {
+                v.ensure(!names.is_empty(), || format!("list at least one of the {field} to evaluate"));
+                for (i, name) in names.iter().enumerate() {
+                    if names[..i].contains(name) {
+                        v.index(i, |v| v.error(format!("{name:?} is listed twice")));
+                    }
+                }
+            });
+        }
+        v.at_least_one("trials_per_robot", u64::from(self.trials_per_robot));
+        v.at_least_one("max_steps", u64::from(self.max_steps));
+        v.positive("success_radius", self.success_radius, "m");
+    }
+}
+
+/// An experiment file: one table of the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// The table's caption.
+    pub description: String,
+    /// The training pipeline (`experiments/pipelines/`).
+    pub pipeline: String,
+    /// Root seed; every other seed is derived from it.
+    pub seed: u64,
+    pub eval: Evaluation,
+}
+
+impl Validate for Experiment {
+    fn validate(&self, v: &mut Validator) {
+        v.field("eval", |v| self.eval.validate(v));
+    }
+}
+
+/// An experiment with its pipeline inlined; profiles, `XNAV_…` variables and `--set` address its
+/// fields (`experts.ppo.iterations`, `eval.trials_per_robot`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    pub description: String,
+    pub pipeline: String,
+    pub seed: u64,
+    pub simulation: Simulation,
+    pub unified: UnifiedSpace,
+    pub experts: Experts,
+    pub demonstrations: Demonstrations,
+    pub distillation: Distillation,
+    pub eval: Evaluation,
+}
+
+/// Top-level fields of [`Settings`] that come from the pipeline file.
+pub const PIPELINE_FIELDS: [&str; 5] = ["simulation", "unified", "experts", "demonstrations", "distillation"];
+
+impl Settings {
+    pub fn compose(experiment: Experiment, pipeline: Pipeline) -> Self {
+        Self {
+            description: experiment.description,
+            pipeline: experiment.pipeline,
+            seed: experiment.seed,
+            simulation: pipeline.simulation,
+            unified: pipeline.unified,
+            experts: pipeline.experts,
+            demonstrations: pipeline.demonstrations,
+            distillation: pipeline.distillation,
+            eval: experiment.eval,
+        }
+    }
+
+    /// The pipeline part, with the pipeline file's description.
+    pub fn pipeline_part(&self, description: String) -> Pipeline {
+        Pipeline {
+            description,
+            simulation: self.simulation,
+            unified: self.unified,
+            experts: self.experts.clone(),
+            demonstrations: self.demonstrations,
+            distillation: self.distillation,
+        }
+    }
+}
+
+impl Validate for Settings {
+    fn validate(&self, v: &mut Validator) {
+        self.pipeline_part(String::new()).validate(v);
+        v.field("eval", |v| {
+            self.eval.validate(v);
+            v.field("max_steps", |v| {
+                v.ensure(self.eval.max_steps >= 1, || "a trial needs at least one step".into())
+            });
+        });
+    }
+}
+
+/// A named set of overrides (`--profile smoke`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    pub description: String,
+    /// Dotted [`Settings`] paths and their values; enum values are written as strings.
+    pub set: BTreeMap<String, ron::Value>,
+}
+
+impl Validate for Profile {
+    fn validate(&self, v: &mut Validator) {
+        v.field("set", |v| {
+            let keys: Vec<&String> = self.set.keys().collect();
+            for key in &keys {
+                for other in &keys {
+                    if other.len() > key.len() && other.starts_with(key.as_str()) && other[key.len()..].starts_with('.') {
+                        v.field(other, |v| {
+                            v.error(format!("also sets its parent {key:?}; keep one of the two"))
+                        });
+                    }
+                }
+            }
+        });
+    }
+}

@@ -1,0 +1,338 @@
+//! Method files (`experiments/methods/*.ron`): the student policies of Stage 2 and their
+//! variants. The encoders, transformer size and training budget are shared by all methods and
+//! live in the pipeline's `distillation` section, so methods differ only in what makes them
+//! different.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::validate::{Validate, Validator};
+
+/// The top level of a method file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MethodFile {
+    Bc(Bc),
+    Bct(Bct),
+    DiffusionPolicy(DiffusionPolicy),
+    ConsistencyPolicy(ConsistencyPolicy),
+    NavAct(NavAct),
+    /// Another method with some fields changed.
+    Variant(MethodVariant),
+}
+
+/// A method after variants are resolved: one of the five kinds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Method {
+    Bc(Bc),
+    Bct(Bct),
+    DiffusionPolicy(DiffusionPolicy),
+    ConsistencyPolicy(ConsistencyPolicy),
+    NavAct(NavAct),
+}
+
+impl Method {
+    pub const KINDS: [&'static str; 5] = ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct"];
+
+    pub fn display_name(&self) -> &str {
+        match self {
+            Method::Bc(m) => &m.display_name,
+            Method::Bct(m) => &m.display_name,
+            Method::DiffusionPolicy(m) => &m.display_name,
+            Method::ConsistencyPolicy(m) => &m.display_name,
+            Method::NavAct(m) => &m.display_name,
+        }
+    }
+
+    pub fn variant_name(&self) -> &'static str {
+        match self {
+            Method::Bc(_) => "Bc",
+            Method::Bct(_) => "Bct",
+            Method::DiffusionPolicy(_) => "DiffusionPolicy",
+            Method::ConsistencyPolicy(_) => "ConsistencyPolicy",
+            Method::NavAct(_) => "NavAct",
+        }
+    }
+
+    /// The method this one needs trained first (CP's teacher).
+    pub fn teacher(&self) -> Option<&str> {
+        match self {
+            Method::ConsistencyPolicy(m) => Some(&m.teacher),
+            _ => None,
+        }
+    }
+
+    /// Actions predicted per forward pass.
+    pub fn chunk_length(&self) -> usize {
+        match self {
+            Method::Bc(_) | Method::Bct(_) => 1,
+            Method::DiffusionPolicy(m) => m.chunk_length,
+            Method::ConsistencyPolicy(m) => m.chunk_length,
+            Method::NavAct(m) => m.chunk_length,
+        }
+    }
+}
+
+impl MethodFile {
+    /// The file as a resolved method, `None` for a variant.
+    pub fn into_method(self) -> Result<Method, MethodVariant> {
+        Ok(match self {
+            MethodFile::Bc(m) => Method::Bc(m),
+            MethodFile::Bct(m) => Method::Bct(m),
+            MethodFile::DiffusionPolicy(m) => Method::DiffusionPolicy(m),
+            MethodFile::ConsistencyPolicy(m) => Method::ConsistencyPolicy(m),
+            MethodFile::NavAct(m) => Method::NavAct(m),
+            MethodFile::Variant(v) => return Err(v),
+        })
+    }
+
+    pub fn variant_name(&self) -> &'static str {
+        match self {
+            MethodFile::Variant(_) => "Variant",
+            other => other.clone().into_method().map(|m| m.variant_name()).unwrap_or("Variant"),
+        }
+    }
+}
+
+impl Validate for MethodFile {
+    fn validate(&self, v: &mut Validator) {
+        match self {
+            MethodFile::Variant(variant) => variant.validate(v),
+            other => other.clone().into_method().expect("not a variant").validate(v),
+        }
+    }
+}
+
+impl Validate for Method {
+    fn validate(&self, v: &mut Validator) {
+        match self {
+            Method::Bc(m) => {
+                v.field("hidden", |v| {
+                    v.ensure(!m.hidden.is_empty(), || "give the MLP at least one hidden layer".into());
+                    for (i, &w) in m.hidden.iter().enumerate() {
+                        v.index(i, |v| v.ensure(w > 0, || "layer widths must be positive".into()));
+                    }
+                });
+            }
+            Method::Bct(m) => v.at_least_one("context_steps", m.context_steps as u64),
+            Method::DiffusionPolicy(m) => {
+                v.at_least_one("observation_steps", m.observation_steps as u64);
+                v.at_least_one("chunk_length", m.chunk_length as u64);
+                v.at_least_one("train_noise_levels", m.train_noise_levels as u64);
+                v.at_least_one("inference_steps", m.inference_steps as u64);
+                v.field("edm", |v| m.edm.validate(v));
+                v.field("inference", |v| m.inference.check(v, m.chunk_length));
+            }
+            Method::ConsistencyPolicy(m) => {
+                v.at_least_one("observation_steps", m.observation_steps as u64);
+                v.at_least_one("chunk_length", m.chunk_length as u64);
+                v.at_least_one("inference_steps", m.inference_steps as u64);
+                v.field("teacher", |v| v.ensure(!m.teacher.is_empty(), || "name the DP teacher".into()));
+                v.field("ctm", |v| {
+                    v.at_least_one("discretization_steps", m.ctm.discretization_steps as u64);
+                    v.non_negative("dsm_weight", m.ctm.dsm_weight, "(weight)");
+                    v.non_negative("ctm_weight", m.ctm.ctm_weight, "(weight)");
+                    v.fraction("ema_decay", m.ctm.ema_decay);
+                });
+                v.field("inference", |v| m.inference.check(v, m.chunk_length));
+            }
+            Method::NavAct(m) => {
+                v.at_least_one("observation_steps", m.observation_steps as u64);
+                v.at_least_one("chunk_length", m.chunk_length as u64);
+                v.field("inference", |v| m.inference.check(v, m.chunk_length));
+            }
+        }
+    }
+}
+
+/// Behaviour cloning: the shared encoders and an MLP predicting the next action from the latest
+/// observation only (Section VI.A.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bc {
+    pub display_name: String,
+    /// Hidden layer widths of the action head.
+    pub hidden: Vec<usize>,
+}
+
+/// BC Transformer: the shared encoders and a transformer decoder over the last `context_steps`
+/// observations and actions, predicting the next action.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bct {
+    pub display_name: String,
+    /// Observations and actions in the context (6 in the paper).
+    pub context_steps: usize,
+}
+
+/// The training objective over an action chunk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ChunkLoss {
+    /// Mean squared error, eq. 11.
+    Mse,
+    /// Mean absolute error, as in the original ACT (ablation "X-Nav w L1").
+    L1,
+}
+
+/// How a chunk-predicting policy turns chunks into the action executed at each control step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InferenceStrategy {
+    /// Predict at every step and execute the newest chunk's first action, `A_t[0]`.
+    FirstAction,
+    /// Predict, then execute `executed_steps` actions of the chunk open-loop ("w EC").
+    ExecuteChunk,
+    /// Predict at every step and average the predictions for the current step from the last
+    /// `chunk_length` chunks with weights `exp(−k·age_rank)`, the oldest weighted most (eq. 12).
+    TemporalEnsemble,
+}
+
+/// Inference strategy per robot kind.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChunkInference {
+    pub wheeled: InferenceStrategy,
+    pub quadruped: InferenceStrategy,
+    /// k of eq. 12 (0.0001 in the paper).
+    pub temporal_ensemble_k: f64,
+    /// Actions executed open-loop per prediction by `ExecuteChunk`.
+    pub executed_steps: usize,
+}
+
+impl ChunkInference {
+    fn check(&self, v: &mut Validator, chunk_length: usize) {
+        v.positive("temporal_ensemble_k", self.temporal_ensemble_k, "(rate)");
+        v.field("executed_steps", |v| {
+            v.ensure((1..=chunk_length).contains(&self.executed_steps), || {
+                format!(
+                    "executed_steps ({}) must lie in 1..=chunk_length ({chunk_length}): a chunk \
+                     cannot execute more actions than it predicts; lower executed_steps or raise \
+                     chunk_length",
+                    self.executed_steps
+                )
+            })
+        });
+    }
+}
+
+/// Nav-ACT (Section IV.B.3): L_a learnable queries cross-attend to the last L_o step embeddings
+/// and emit L_a unified actions in one forward pass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NavAct {
+    pub display_name: String,
+    /// L_o: step embeddings in the decoder's memory (4 in the paper).
+    pub observation_steps: usize,
+    /// L_a: actions per chunk (6 in the paper).
+    pub chunk_length: usize,
+    pub loss: ChunkLoss,
+    pub inference: ChunkInference,
+}
+
+/// The ODE solver of the EDM sampler.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EdmSolver {
+    /// First order: one network evaluation per step.
+    Euler,
+    /// Heun's second order (EDM Algorithm 1): two evaluations per step, one on the last.
+    Heun,
+}
+
+/// EDM noise schedule and preconditioning (Karras et al. 2022, Table 1 defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EdmSchedule {
+    pub sigma_min: f64,
+    pub sigma_max: f64,
+    /// Standard deviation of the (normalized) actions.
+    pub sigma_data: f64,
+    /// Exponent of the sampling schedule.
+    pub rho: f64,
+}
+
+impl Validate for EdmSchedule {
+    fn validate(&self, v: &mut Validator) {
+        v.positive("sigma_min", self.sigma_min, "(noise level)");
+        v.field("sigma_max", |v| {
+            v.ensure(self.sigma_max > self.sigma_min, || {
+                format!("must exceed sigma_min ({}), got {}", self.sigma_min, self.sigma_max)
+            })
+        });
+        v.positive("sigma_data", self.sigma_data, "(standard deviation)");
+        v.positive("rho", self.rho, "(exponent)");
+    }
+}
+
+/// Diffusion Policy (Chi et al. 2023) with the EDM formulation and a transformer denoiser.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiffusionPolicy {
+    pub display_name: String,
+    pub observation_steps: usize,
+    pub chunk_length: usize,
+    /// Discrete noise levels used in training (80 in the paper).
+    pub train_noise_levels: usize,
+    /// Sampler steps at inference (10 in the paper).
+    pub inference_steps: usize,
+    pub solver: EdmSolver,
+    pub edm: EdmSchedule,
+    pub inference: ChunkInference,
+}
+
+/// Consistency trajectory model distillation settings (Kim et al. 2023; Prasad et al. 2024).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CtmConfig {
+    /// Discretization of the teacher's trajectory.
+    pub discretization_steps: usize,
+    /// Weight of the denoising score-matching term.
+    pub dsm_weight: f64,
+    /// Weight of the trajectory-consistency term.
+    pub ctm_weight: f64,
+    /// EMA decay of the target network.
+    pub ema_decay: f64,
+}
+
+/// Consistency Policy: a one-step student distilled from a Diffusion Policy teacher by CTM.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConsistencyPolicy {
+    pub display_name: String,
+    /// Method name of the Diffusion Policy teacher.
+    pub teacher: String,
+    pub observation_steps: usize,
+    pub chunk_length: usize,
+    /// Network evaluations per chunk at inference (1 in the paper).
+    pub inference_steps: usize,
+    pub ctm: CtmConfig,
+    pub inference: ChunkInference,
+}
+
+/// Another method with some of its fields changed (the ablation variants of Table V).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodVariant {
+    /// The method this varies (a name in `experiments/methods/`).
+    pub base: String,
+    pub display_name: String,
+    /// Dotted field paths of the base method and their new values; enum values are written as
+    /// strings (`"loss": "L1"`).
+    pub set: BTreeMap<String, ron::Value>,
+}
+
+impl Validate for MethodVariant {
+    fn validate(&self, v: &mut Validator) {
+        v.field("base", |v| v.ensure(!self.base.is_empty(), || "name the base method".into()));
+        v.field("set", |v| {
+            v.ensure(!self.set.is_empty(), || "a variant must change at least one field".into());
+            for key in self.set.keys() {
+                v.field(key, |v| {
+                    if key == "display_name" {
+                        v.error("set the variant's display_name directly, not through `set`");
+                    }
+                })
+            }
+        });
+    }
+}

@@ -1,0 +1,3 @@
+//! xnav: cross-embodiment navigation experiments, from RON files to SR/SPL tables.
+
+pub mod config;
