@@ -1,3 +1,4 @@
 //! xnav: cross-embodiment navigation experiments, from RON files to SR/SPL tables.
 
 pub mod config;
+pub mod fsutil;

@@ -62,8 +62,14 @@ impl ConfigError {
         Self::single(Origin::File { path: path.into(), position }, None, message)
     }
 
+    /// All diagnostics of several errors, each once, in first-seen order.
     pub fn merge(errors: impl IntoIterator<Item = ConfigError>) -> Option<Self> {
-        let diagnostics: Vec<_> = errors.into_iter().flat_map(|e| e.diagnostics).collect();
+        let mut diagnostics: Vec<Diagnostic> = Vec::new();
+        for d in errors.into_iter().flat_map(|e| e.diagnostics) {
+            if !diagnostics.contains(&d) {
+                diagnostics.push(d);
+            }
+        }
         (!diagnostics.is_empty()).then_some(Self { diagnostics })
     }
 }

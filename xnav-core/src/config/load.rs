@@ -15,16 +15,38 @@ use super::method::MethodFile;
 use super::robot::RobotFile;
 use super::validate::{Issue, Validate};
 
-/// RON options used for every config file: newtype variants may be written without their
-/// inner parentheses (`Quadruped(display_name: …)` instead of `Quadruped((display_name: …))`).
+/// RON options used for every config file: newtype variants are written without their inner
+/// parentheses (`Quadruped(display_name: …)`, not `Quadruped((display_name: …))`), and optional
+/// values without `Some` (`desired_kl: 0.01` or `desired_kl: None`).
 pub fn ron_options() -> ron::Options {
-    ron::Options::default().with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES)
+    ron::Options::default()
+        .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES)
+        .with_default_extension(Extensions::IMPLICIT_SOME)
+}
+
+/// A hint for RON mistakes whose parser message does not say what to write instead.
+fn hint(code: &ron::Error, text: &str, position: Position) -> Option<&'static str> {
+    let offset: usize = text
+        .lines()
+        .take(position.line.saturating_sub(1))
+        .map(|l| l.len() + 1)
+        .sum::<usize>()
+        + text.lines().nth(position.line.saturating_sub(1)).map_or(0, |l| {
+            l.char_indices().nth(position.column.saturating_sub(1)).map_or(l.len(), |(i, _)| i)
+        });
+    let before = text.get(..offset.min(text.len()))?.trim_end();
+    let doubled = before.ends_with('(') && before[..before.len() - 1].trim_end().ends_with('(');
+    (matches!(code, ron::Error::ExpectedIdentifier) && doubled).then_some(
+        "inside a variant or `Some`, write the fields directly: `Variant(field: …)`, not \
+         `Variant((field: …))`; optional values need no `Some` at all",
+    )
 }
 
 /// Pretty RON in the same dialect, readable back with [`ron_options`].
 pub fn to_ron_string<T: Serialize>(value: &T) -> String {
     let pretty = ron::ser::PrettyConfig::new()
         .struct_names(false)
+        .extensions(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME)
         .indentor("  ".to_string())
         .new_line("\n".to_string());
     ron_options().to_string_pretty(value, pretty).expect("config values always serialize to RON")
@@ -78,7 +100,11 @@ impl SourceFile {
     pub fn parse<T: DeserializeOwned>(&self) -> ConfigResult<T> {
         ron_options().from_str(&self.text).map_err(|e| {
             let position = Position { line: e.span.start.line, column: e.span.start.col };
-            ConfigError::in_file(self.display_path.clone(), Some(position), e.code.to_string())
+            let mut message = e.code.to_string();
+            if let Some(hint) = hint(&e.code, &self.text, position) {
+                message = format!("{message} ({hint})");
+            }
+            ConfigError::in_file(self.display_path.clone(), Some(position), message)
         })
     }
 

@@ -101,10 +101,11 @@ pub fn from_set_map(
         .map(|(key, value)| {
             let origin = file.origin_at(find_string_literal(&file.text, key));
             check_key(key, &origin)?;
-            let value = ron_to_figment(value).ok_or_else(|| {
+            let figment_value = ron_to_figment(value).ok_or_else(|| {
                 ConfigError::single(origin.clone(), None, format!("the value of {key:?} cannot be used as an override"))
             })?;
-            Ok(Override { key: key.clone(), value, origin, written: format!("{label}: {key}") })
+            let shown = ron::to_string(value).unwrap_or_default();
+            Ok(Override { key: key.clone(), value: figment_value, origin, written: format!("{label}: {key} = {shown}") })
         })
         .collect()
 }
@@ -141,7 +142,13 @@ fn describe(error: figment::Error, o: &Override, prefix: &str) -> ConfigError {
     let diagnostics = error
         .into_iter()
         .map(|e| {
-            let at: Vec<&str> = e.path.iter().map(String::as_str).filter(|s| format!("{s}.") != prefix).collect();
+            let mut at: Vec<&str> = e.path.iter().map(String::as_str).filter(|s| format!("{s}.") != prefix).collect();
+            // figment's path ends with the unknown key itself; name its parent.
+            if let figment::error::Kind::UnknownField(found, _) = &e.kind
+                && at.last() == Some(&found.as_str())
+            {
+                at.pop();
+            }
             let at = at.join(".");
             let message = match &e.kind {
                 figment::error::Kind::UnknownField(found, expected) => format!(

@@ -297,7 +297,7 @@ impl Validate for DepthCamera {
 }
 
 /// A quadruped made of primitives: a box trunk and four three-joint legs (hip abduction, thigh
-/// and calf flexion) ending in spherical feet.
+/// and calf flexion) ending in spherical feet. The trunk frame's origin is the trunk box's centre.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuadrupedBody {
@@ -449,7 +449,7 @@ impl Validate for QuadrupedTemplate {
             for (name, range, unit, template_value) in self.randomization.entries(&self.template) {
                 v.field(name, |v| {
                     range.check(v, unit, true);
-                    v.ensure(range.contains(template_value), || {
+                    v.ensure(range.min > range.max || range.contains(template_value), || {
                         format!(
                             "the template's value {template_value} lies outside [{}, {}]; the template \
                              robot must be one of the robots it randomizes",
@@ -474,7 +474,7 @@ pub enum BaseShape {
     Cylinder,
 }
 
-/// The chassis of a wheeled robot.
+/// The chassis of a wheeled robot. The base frame's origin is the centre of this shape.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheeledBase {
@@ -507,6 +507,8 @@ pub struct Wheels {
     pub wheelbase: f64,
     /// Number of left/right wheel pairs (1 or 2).
     pub pairs: u32,
+    /// Longitudinal position of the axle (or of the midpoint between axles) in the base frame [m].
+    pub x_offset: f64,
 }
 
 /// A passive caster ball.
@@ -686,7 +688,7 @@ impl Validate for WheeledTemplate {
             ] {
                 v.field(name, |v| {
                     range.check(v, unit, true);
-                    v.ensure(range.contains(value), || {
+                    v.ensure(range.min > range.max || range.contains(value), || {
                         format!(
                             "the template's value {value} lies outside [{}, {}]; the template robot \
                              must be one of the robots it randomizes",

@@ -1,0 +1,184 @@
+//! Bad input gets one clear, positioned message and a non-zero exit. Each case runs the real
+//! `xnav-bench` binary, as a user would.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn xnav(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_xnav-bench"));
+    command.args(args).current_dir(root());
+    for (name, _) in std::env::vars().filter(|(k, _)| k.starts_with("XNAV_")) {
+        command.env_remove(name);
+    }
+    command.envs(env.iter().copied());
+    command.output().expect("xnav-bench runs")
+}
+
+/// Runs a failing command and returns its error lines, without the `error: ` prefix.
+fn errors(args: &[&str], env: &[(&str, &str)]) -> Vec<String> {
+    let out = xnav(args, env);
+    assert!(!out.status.success(), "{args:?} should fail, printed:\n{}", String::from_utf8_lossy(&out.stdout));
+    String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter_map(|l| l.strip_prefix("error: ").map(str::to_string))
+        .collect()
+}
+
+fn fixture_error(name: &str) -> String {
+    let path = format!("tests/fixtures/bad/{name}.ron");
+    let lines = errors(&["validate", &path], &[]);
+    assert_eq!(lines.len(), 1, "{name}: expected one message, got {lines:#?}");
+    lines[0].clone()
+}
+
+#[test]
+fn syntax_error() {
+    assert_eq!(fixture_error("syntax_error"), "tests/fixtures/bad/syntax_error.ron:4:3: Expected comma");
+}
+
+#[test]
+fn unknown_field_lists_the_valid_names() {
+    assert_eq!(
+        fixture_error("unknown_field"),
+        "tests/fixtures/bad/unknown_field.ron:6:37: Unexpected field named `widht` in `WheeledBase`, expected one \
+         of `shape`, `length`, `width`, `height`, `mass`, or `ground_clearance` instead"
+    );
+}
+
+#[test]
+fn unknown_variant_lists_the_valid_names() {
+    assert_eq!(
+        fixture_error("unknown_variant"),
+        "tests/fixtures/bad/unknown_variant.ron:8:40: Unexpected variant named `Flatt` in enum `TerrainKind`, \
+         expected either `Flat` or `Rough` instead"
+    );
+}
+
+#[test]
+fn wrong_type() {
+    assert_eq!(fixture_error("wrong_type"), "tests/fixtures/bad/wrong_type.ron:5:16: Expected integer");
+}
+
+#[test]
+fn range_with_min_above_max_says_how_to_fix_it() {
+    assert_eq!(
+        fixture_error("range_min_gt_max"),
+        "tests/fixtures/bad/range_min_gt_max.ron:43:5: randomization.trunk_mass: min (19.5) exceeds max (4.8); \
+         swap them or write the interval as (min: 4.8, max: 19.5)"
+    );
+}
+
+#[test]
+fn negative_mass() {
+    assert_eq!(
+        fixture_error("negative_mass"),
+        "tests/fixtures/bad/negative_mass.ron:7:68: body.base.mass: must be a positive number of kg, got -10"
+    );
+}
+
+#[test]
+fn unknown_robot_reference_suggests_the_closest_name() {
+    let message = fixture_error("unknown_robot");
+    assert!(
+        message.starts_with(
+            "tests/fixtures/bad/unknown_robot.ron:9:21: eval.robots[1]: unknown robot \"go3\": there is no \
+             robots/go3.ron (did you mean \"go2\"?); known robots: a1, anymal_b,"
+        ),
+        "{message}"
+    );
+}
+
+#[test]
+fn chunk_shorter_than_executed_steps() {
+    assert_eq!(
+        fixture_error("chunk_shorter_than_executed_steps"),
+        "tests/fixtures/bad/chunk_shorter_than_executed_steps.ron:7:91: inference.executed_steps: executed_steps \
+         (6) must lie in 1..=chunk_length (4): a chunk cannot execute more actions than it predicts; lower \
+         executed_steps or raise chunk_length"
+    );
+}
+
+#[test]
+fn mistyped_profile_key_is_located_in_the_profile() {
+    assert_eq!(
+        fixture_error("unknown_profile_key"),
+        "tests/fixtures/bad/unknown_profile_key.ron:6:5: eval.trial_per_robot: unknown field `trial_per_robot` in \
+         `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`"
+    );
+}
+
+#[test]
+fn mistyped_set_key_is_an_error_not_a_no_op() {
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", "eval.trial_per_robot=3"], &[]);
+    assert_eq!(
+        lines,
+        ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
+          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`"]
+    );
+}
+
+#[test]
+fn set_value_of_the_wrong_type() {
+    let lines = errors(&["config", "show", "table3", "--set", "eval.max_steps=lots"], &[]);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(lines[0].starts_with("--set eval.max_steps=lots: eval.max_steps: invalid type"), "{}", lines[0]);
+}
+
+#[test]
+fn set_value_that_breaks_a_rule_is_blamed_on_the_argument() {
+    let lines = errors(&["config", "show", "table3", "--set", "experts.curriculum.sigma_far=0.1"], &[]);
+    assert_eq!(
+        lines,
+        ["--set experts.curriculum.sigma_far=0.1: experts.curriculum.sigma_far: σ_far (0.1 m) must exceed σ_close \
+          (0.5 m), or no level is stable"]
+    );
+}
+
+#[test]
+fn mistyped_environment_variable_is_an_error() {
+    let lines = errors(&["config", "show", "table3"], &[("XNAV_EVAL__TRIALS", "3")]);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(lines[0].starts_with("environment variable XNAV_EVAL__TRIALS: eval.trials: unknown field `trials`"));
+}
+
+#[test]
+fn a_bad_file_among_good_ones_fails_the_whole_validation() {
+    let out = xnav(&["validate", "robots/go2.ron", "tests/fixtures/bad/syntax_error.ron"], &[]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ok  robots/go2.ron"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1 of 2 file(s) invalid"));
+}
+
+#[test]
+fn unknown_experiment_and_profile_names() {
+    let lines = errors(&["config", "show", "table9"], &[]);
+    assert!(lines[0].contains("no experiment \"table9\"") && lines[0].contains("table3, table4, table5"), "{lines:?}");
+    let lines = errors(&["config", "show", "table3", "--profile", "smok"], &[]);
+    assert!(lines[0].contains("unknown profile \"smok\"") && lines[0].contains("did you mean \"smoke\"?"), "{lines:?}");
+}
+
+#[test]
+fn missing_file() {
+    let lines = errors(&["validate", "robots/nothing.ron"], &[]);
+    assert_eq!(lines, ["robots/nothing.ron: cannot read: no such file"]);
+}
+
+#[test]
+fn shipped_files_validate_through_the_cli() {
+    let out = xnav(&["validate", "experiments/table3.ron", "experiments/profiles/cpu.ron", "robots/jackal.ron"], &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn list_robots_shows_the_test_robots_and_templates_one_per_line() {
+    let out = xnav(&["list", "robots"], &[]);
+    assert!(out.status.success());
+    let names: Vec<String> = String::from_utf8_lossy(&out.stdout).lines().map(str::to_string).collect();
+    for robot in ["go2", "a1", "anymal_b", "jackal", "dingo", "create3", "template_small_quadruped"] {
+        assert!(names.iter().any(|n| n == robot), "{robot} missing from {names:?}");
+    }
+}
