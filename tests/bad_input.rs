@@ -182,3 +182,33 @@ fn list_robots_shows_the_test_robots_and_templates_one_per_line() {
         assert!(names.iter().any(|n| n == robot), "{robot} missing from {names:?}");
     }
 }
+
+#[test]
+fn run_on_the_smoke_profile_writes_the_resolved_config_and_says_where_it_stopped() {
+    let results = std::env::temp_dir().join(format!("xnav-run-test-{}", std::process::id()));
+    let out = xnav(
+        &["run", "experiments/table3.ron", "--profile", "smoke", "--results", results.to_str().unwrap()],
+        &[],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("train experts: 3 job(s)"), "{stdout}");
+    assert!(stdout.contains("evaluate: 30 job(s)"), "{stdout}");
+    assert!(stdout.contains("nothing was trained or evaluated"), "{stdout}");
+    let written = std::fs::read_to_string(results.join("table3/smoke/resolved.ron")).unwrap();
+    let back: xnav_core::config::ResolvedExperiment = xnav_core::config::ron_options().from_str(&written).unwrap();
+    assert_eq!(back.profile.as_deref(), Some("smoke"));
+    assert_eq!(back.settings.eval.trials_per_robot, 2);
+    std::fs::remove_dir_all(results).unwrap();
+}
+
+#[test]
+fn dry_run_lists_every_job_and_writes_nothing() {
+    let results = std::env::temp_dir().join(format!("xnav-dry-run-test-{}", std::process::id()));
+    let out = xnav(&["run", "table5", "--dry-run", "--results", results.to_str().unwrap()], &[]);
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("    - evaluate xnav_fte on jackal (3000 trials)"), "{stdout}");
+    assert!(stdout.contains("    - policy xnav_l1"), "{stdout}");
+    assert!(!results.exists());
+}

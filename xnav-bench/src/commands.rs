@@ -194,7 +194,8 @@ fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     }
     let resolved = resolve(project, &args.experiment)?;
     let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
-    let out_dir = project.root.join("results").join(&resolved.experiment).join(&profile);
+    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let out_dir = results.join(&resolved.experiment).join(&profile);
     let stages = plan(&resolved);
 
     println!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);

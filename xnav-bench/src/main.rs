@@ -58,6 +58,9 @@ pub struct RunArgs {
     /// Worker threads [default: all cores]
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
+    /// Folder that receives <experiment>/<profile>/ [default: results/ in the project]
+    #[arg(long, value_name = "DIR")]
+    pub results: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
