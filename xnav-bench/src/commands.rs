@@ -10,7 +10,11 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{Cli, Command, ConfigCommand, ExperimentArgs, ListWhat, RunArgs, ValidateArgs};
+use crate::{Cli, Command, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use xnav_core::config::experiment::{Pipeline, Simulation};
+use xnav_core::config::robot::RobotFile;
+use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
+use xnav_core::sim::checks;
 
 /// A command's failure, printed line by line after `error: `.
 #[derive(Debug)]
@@ -48,7 +52,142 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::List(args) => list(&project()?, args.what),
         Command::Config { command: ConfigCommand::Show(args) } => config_show(&project()?, args),
         Command::Run(args) => run(&project()?, args),
+        Command::Robot { command } => robot(&project()?, command),
     }
+}
+
+/// Prints `value` as one JSON object, or each line of `text`.
+fn emit<T: serde::Serialize>(json: bool, value: &T, text: impl FnOnce() -> String) {
+    if json {
+        println!("{}", serde_json::to_string(value).expect("reports serialize"));
+    } else {
+        println!("{}", text());
+    }
+}
+
+/// A robot file by path or name, parsed and checked.
+fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), CliError> {
+    let path = if Path::new(reference).is_file() {
+        PathBuf::from(reference)
+    } else {
+        project.path_of(Catalog::Robots, reference, Path::new(""))
+    };
+    let file = project.read(&path)?;
+    let robot: RobotFile = file.parse_validated()?;
+    let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    Ok((name, robot, dir))
+}
+
+fn simulation_of(project: &Project, pipeline: &str) -> Result<Simulation, CliError> {
+    let path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
+    let parsed: Pipeline = project.read(&path)?.parse_validated()?;
+    Ok(parsed.simulation)
+}
+
+fn robot_model(project: &Project, args: &RobotArgs) -> Result<RobotModel, CliError> {
+    let (name, file, dir) = load_robot(project, &args.robot)?;
+    if let Some(k) = args.sample {
+        return sampled_model(&name, &file, args.seed, k)
+            .ok_or_else(|| CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate")));
+    }
+    let (model, warnings) =
+        model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{}: {e}", args.robot)))?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", args.robot);
+    }
+    Ok(model)
+}
+
+fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError> {
+    match command {
+        RobotCommand::Inspect(args) => {
+            let model = robot_model(project, args)?;
+            let summary = model.summary();
+            emit(args.json, &summary, || {
+                format!(
+                    "{} ({:?}): {:.3} kg, {} links, {} actuated joints, base {:.3} × {:.3} × {:.3} m, base origin {:.3} m above ground when standing",
+                    summary.name,
+                    summary.kind,
+                    summary.total_mass_kg,
+                    summary.links,
+                    summary.actuated_joints,
+                    summary.base_length_m,
+                    summary.base_width_m,
+                    summary.base_height_m,
+                    summary.nominal_base_height_m
+                )
+            });
+        }
+        RobotCommand::Sample { template, count, seed, json } => {
+            let (name, file, _) = load_robot(project, template)?;
+            #[derive(serde::Serialize)]
+            struct Samples<T> {
+                template: String,
+                seed: u64,
+                samples: Vec<T>,
+            }
+            match &file {
+                RobotFile::QuadrupedTemplate(t) => {
+                    let samples: Vec<_> = (0..*count).map(|k| sample::sample_quadruped(&name, t, *seed, k).0).collect();
+                    emit(*json, &Samples { template: name.clone(), seed: *seed, samples: samples.clone() }, || {
+                        samples.iter().map(|s| serde_json::to_string(s).unwrap_or_default()).collect::<Vec<_>>().join("\n")
+                    });
+                }
+                RobotFile::WheeledTemplate(t) => {
+                    let samples: Vec<_> = (0..*count).map(|k| sample::sample_wheeled(&name, t, *seed, k).0).collect();
+                    emit(*json, &Samples { template: name.clone(), seed: *seed, samples: samples.clone() }, || {
+                        samples.iter().map(|s| serde_json::to_string(s).unwrap_or_default()).collect::<Vec<_>>().join("\n")
+                    });
+                }
+                other => {
+                    return Err(CliError::Usage(format!(
+                        "{template} is a {} robot, not a template (QuadrupedTemplate or WheeledTemplate)",
+                        other.variant_name()
+                    )));
+                }
+            }
+        }
+        RobotCommand::Stand { robot, seconds } => {
+            let model = robot_model(project, robot)?;
+            if model.kind != xnav_core::config::robot::RobotKind::Quadruped {
+                return Err(CliError::Usage(format!("{} is wheeled: `robot stand` is for quadrupeds; try `robot drive`", model.name)));
+            }
+            let report = checks::stand(&model, &simulation_of(project, &robot.pipeline)?, *seconds);
+            emit(robot.json, &report, || {
+                format!(
+                    "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, {}",
+                    report.robot,
+                    report.start_height_m,
+                    report.end_height_m,
+                    report.min_height_m,
+                    report.seconds,
+                    report.max_tilt_rad.to_degrees(),
+                    if report.fell { "FELL" } else { "stood" }
+                )
+            });
+        }
+        RobotCommand::Drive { robot, linear, angular, seconds } => {
+            let model = robot_model(project, robot)?;
+            if model.kind != xnav_core::config::robot::RobotKind::Wheeled {
+                return Err(CliError::Usage(format!("{} is a quadruped: `robot drive` is for wheeled robots", model.name)));
+            }
+            let report = checks::drive(&model, &simulation_of(project, &robot.pipeline)?, *linear, *angular, *seconds);
+            emit(robot.json, &report, || {
+                format!(
+                    "{}: commanded {:.3} m/s, {:.3} rad/s; after 1 s measured {:.3} m/s, {:.3} rad/s (mean error {:.1}%, {:.1}%)",
+                    report.robot,
+                    report.command_linear_mps,
+                    report.command_angular_radps,
+                    report.mean_linear_mps,
+                    report.mean_angular_radps,
+                    100.0 * report.linear_error_ratio,
+                    100.0 * report.angular_error_ratio
+                )
+            });
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The project a file belongs to: `--root`, else the nearest project above the file.

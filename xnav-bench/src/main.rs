@@ -33,6 +33,72 @@ pub enum Command {
         #[command(subcommand)]
         command: ConfigCommand,
     },
+    /// Inspect, sample and try out robots
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+}
+
+/// A robot file and the simulation settings to try it with.
+#[derive(Debug, Args)]
+pub struct RobotArgs {
+    /// Robot file (robots/go2.ron) or name (go2)
+    pub robot: String,
+    /// For a template: simulate sample K instead of the template robot
+    #[arg(long, value_name = "K")]
+    pub sample: Option<usize>,
+    /// Seed of the sample
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Pipeline whose simulation settings (physics step, decimation) are used
+    #[arg(long, default_value = "xnav")]
+    pub pipeline: String,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum RobotCommand {
+    /// Name, kind, total mass, actuated joints and dimensions of a robot
+    Inspect(RobotArgs),
+    /// Draw embodiments from a template: the Table I parameters and the eq. 2 gains
+    Sample {
+        /// Template file or name (template_small_quadruped)
+        template: String,
+        /// How many samples
+        #[arg(long, default_value_t = 1)]
+        count: usize,
+        /// Seed; sample k is the same whatever the count
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
+    /// Hold a quadruped's standing pose on flat ground and report whether it fell
+    Stand {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Simulated time [s]
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+    },
+    /// Drive a wheeled robot at a constant command on flat ground and report the tracking error
+    Drive {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Forward velocity command [m/s]
+        #[arg(long, default_value_t = 0.3)]
+        linear: f64,
+        /// Yaw rate command [rad/s]
+        #[arg(long, default_value_t = 0.5)]
+        angular: f64,
+        /// Simulated time [s]
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+    },
 }
 
 /// An experiment and the overrides applied to it.

@@ -2,3 +2,6 @@
 
 pub mod config;
 pub mod fsutil;
+pub mod rng;
+pub mod robot;
+pub mod sim;

@@ -713,6 +713,23 @@ pub struct UrdfRobot {
     /// Path of the URDF file, relative to this RON file.
     pub urdf: String,
     pub model: UrdfModel,
+    /// Boxes standing in for collision meshes that cannot be read (mesh file name → box in the
+    /// link's frame). A mesh that can be read becomes the box fitted to its bounds; one that can
+    /// neither be read nor is listed here becomes a box of the link's inertia, with a warning.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mesh_boxes: Vec<MeshBox>,
+}
+
+/// A box standing in for a collision mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshBox {
+    /// The mesh's file name, as it ends in the URDF (`diff_chassis_collision.stl`).
+    pub mesh: String,
+    /// Full size along x, y, z [m].
+    pub size: Vec3,
+    /// Centre in the mesh's own frame [m].
+    pub center: Vec3,
 }
 
 impl Validate for UrdfRobot {

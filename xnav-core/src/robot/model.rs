@@ -1,0 +1,485 @@
+//! `RobotModel`: a simulator-independent description of one concrete robot — links with mass,
+//! inertia and collision shapes, joints with axes and limits, actuators, the depth camera and the
+//! nominal standing pose. Built from a fixed robot, a template sample or a URDF; turned into
+//! rapier bodies by `crate::sim`.
+
+use glam::{DMat3, DQuat, DVec3};
+use serde::Serialize;
+
+use crate::config::robot::{
+    BaseShape, DepthCamera, DriveModel, JointSpec, QuadrupedBody, RobotKind, VelocityLimits, WheeledBody,
+};
+
+/// A rigid transform (f64).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub translation: DVec3,
+    pub rotation: DQuat,
+}
+
+impl Pose {
+    pub const IDENTITY: Pose = Pose { translation: DVec3::ZERO, rotation: DQuat::IDENTITY };
+
+    pub fn from_translation(t: DVec3) -> Self {
+        Self { translation: t, rotation: DQuat::IDENTITY }
+    }
+
+    pub fn new(t: DVec3, r: DQuat) -> Self {
+        Self { translation: t, rotation: r }
+    }
+
+    /// `self ∘ other`: `other` expressed in `self`'s frame, composed.
+    pub fn mul(&self, other: &Pose) -> Pose {
+        Pose { translation: self.translation + self.rotation * other.translation, rotation: self.rotation * other.rotation }
+    }
+
+    pub fn transform_point(&self, p: DVec3) -> DVec3 {
+        self.translation + self.rotation * p
+    }
+
+    pub fn inverse(&self) -> Pose {
+        let r = self.rotation.inverse();
+        Pose { translation: -(r * self.translation), rotation: r }
+    }
+}
+
+/// A collision shape in its link's frame. Capsules and cylinders run along their local z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShapeKind {
+    Box { half_extents: DVec3 },
+    Sphere { radius: f64 },
+    Capsule { half_length: f64, radius: f64 },
+    Cylinder { half_height: f64, radius: f64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    pub kind: ShapeKind,
+    pub pose: Pose,
+    /// Coulomb friction against the ground and obstacles.
+    pub friction: f64,
+}
+
+/// Mass, centre of mass and inertia about the centre of mass (link frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProps {
+    pub mass: f64,
+    pub com: DVec3,
+    pub inertia: DMat3,
+}
+
+impl MassProps {
+    pub const ZERO: MassProps = MassProps { mass: 0.0, com: DVec3::ZERO, inertia: DMat3::ZERO };
+
+    /// A solid primitive of `mass` placed at `pose`.
+    pub fn of_shape(kind: &ShapeKind, mass: f64, pose: &Pose) -> Self {
+        let diag = match *kind {
+            ShapeKind::Box { half_extents: h } => {
+                let (x, y, z) = (2.0 * h.x, 2.0 * h.y, 2.0 * h.z);
+                DVec3::new(y * y + z * z, x * x + z * z, x * x + y * y) * (mass / 12.0)
+            }
+            ShapeKind::Sphere { radius } => DVec3::splat(0.4 * mass * radius * radius),
+            ShapeKind::Capsule { half_length, radius } | ShapeKind::Cylinder { half_height: half_length, radius } => {
+                let l = 2.0 * half_length;
+                let side = mass * (3.0 * radius * radius + l * l) / 12.0;
+                DVec3::new(side, side, 0.5 * mass * radius * radius)
+            }
+        };
+        let r = DMat3::from_quat(pose.rotation);
+        MassProps { mass, com: pose.translation, inertia: r * DMat3::from_diagonal(diag) * r.transpose() }
+    }
+
+    /// The combined mass properties of two bodies rigidly joined (parallel-axis theorem).
+    pub fn combine(&self, other: &MassProps) -> MassProps {
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return MassProps::ZERO;
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |m: &MassProps| {
+            let d = m.com - com;
+            m.inertia + (DMat3::IDENTITY * d.length_squared() - outer(d, d)) * m.mass
+        };
+        MassProps { mass, com, inertia: shift(self) + shift(other) }
+    }
+
+    /// These mass properties seen from a frame in which their own frame sits at `pose`.
+    pub fn transformed(&self, pose: &Pose) -> MassProps {
+        let r = DMat3::from_quat(pose.rotation);
+        MassProps { mass: self.mass, com: pose.transform_point(self.com), inertia: r * self.inertia * r.transpose() }
+    }
+}
+
+fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+/// One rigid link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub mass: MassProps,
+    pub shapes: Vec<Shape>,
+}
+
+/// A revolute joint between two links. At q = 0 the child's frame sits at `origin` in the
+/// parent's frame; q rotates it about `axis` (child frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub parent: usize,
+    pub child: usize,
+    pub origin: Pose,
+    pub axis: DVec3,
+    /// Position limits [rad]; `None` for a continuous joint.
+    pub limits: Option<(f64, f64)>,
+    /// [N·m]
+    pub torque_limit: f64,
+    /// [rad/s]
+    pub velocity_limit: f64,
+}
+
+/// The canonical leg order of the 12-d quadruped action: FL, FR, RL, RR × hip, thigh, calf.
+pub const LEGS: [&str; 4] = ["FL", "FR", "RL", "RR"];
+pub const LEG_JOINTS: [&str; 3] = ["hip", "thigh", "calf"];
+
+/// How a robot is driven.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Actuation {
+    /// Joint PD position control of the 12 leg joints (in canonical order, `joints[0..12]`).
+    Legs {
+        /// [N·m/rad]
+        kp: f64,
+        /// [N·m·s/rad]
+        kd: f64,
+        /// Target = standing + action_scale × action [rad].
+        action_scale: f64,
+        standing_pose: [f64; 12],
+        /// The foot spheres: link index, centre in that link's frame, radius.
+        feet: [(usize, DVec3, f64); 4],
+    },
+    /// A base driven by a target linear and angular velocity.
+    Drive { limits: VelocityLimits, model: DriveModel, wheel_radius: f64, track: f64 },
+}
+
+/// A concrete robot, ready to be simulated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    pub name: String,
+    pub kind: RobotKind,
+    /// `links[0]` is the base (trunk or chassis).
+    pub links: Vec<Link>,
+    /// For quadrupeds: the 12 leg joints in canonical order. Empty for wheeled robots, whose
+    /// wheels are part of the base (see `crate::sim`).
+    pub joints: Vec<Joint>,
+    pub actuation: Actuation,
+    pub camera: DepthCamera,
+}
+
+/// A summary for `robot inspect`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotSummary {
+    pub name: String,
+    pub kind: RobotKind,
+    pub total_mass_kg: f64,
+    pub links: usize,
+    pub actuated_joints: usize,
+    /// Base (trunk/chassis) length, width, height [m] from its first collision shape.
+    pub base_length_m: f64,
+    pub base_width_m: f64,
+    pub base_height_m: f64,
+    /// Height of the base origin above flat ground in the nominal pose [m].
+    pub nominal_base_height_m: f64,
+}
+
+impl RobotModel {
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass.mass).sum()
+    }
+
+    /// Link poses in the base frame for joint angles `q` (one per joint).
+    pub fn forward_kinematics(&self, q: &[f64]) -> Vec<Pose> {
+        let mut poses = vec![Pose::IDENTITY; self.links.len()];
+        // Joints are listed parent-first in every model this crate builds.
+        for (joint, &angle) in self.joints.iter().zip(q) {
+            let rotation = DQuat::from_axis_angle(joint.axis.normalize(), angle);
+            poses[joint.child] = poses[joint.parent].mul(&joint.origin).mul(&Pose::new(DVec3::ZERO, rotation));
+        }
+        poses
+    }
+
+    /// The nominal joint angles (standing pose for quadrupeds).
+    pub fn nominal_q(&self) -> Vec<f64> {
+        match &self.actuation {
+            Actuation::Legs { standing_pose, .. } => standing_pose.to_vec(),
+            Actuation::Drive { .. } => Vec::new(),
+        }
+    }
+
+    /// Height of the base origin above flat ground when the robot rests in its nominal pose.
+    pub fn nominal_base_height(&self) -> f64 {
+        let poses = self.forward_kinematics(&self.nominal_q());
+        let mut lowest = f64::INFINITY;
+        for (link, pose) in self.links.iter().zip(&poses) {
+            for shape in &link.shapes {
+                let world = pose.mul(&shape.pose);
+                let bottom = match shape.kind {
+                    ShapeKind::Sphere { radius } => world.translation.z - radius,
+                    ShapeKind::Box { half_extents: h } => {
+                        let mut min = f64::INFINITY;
+                        for sx in [-1.0, 1.0] {
+                            for sy in [-1.0, 1.0] {
+                                for sz in [-1.0, 1.0] {
+                                    min = min.min(world.transform_point(h * DVec3::new(sx, sy, sz)).z);
+                                }
+                            }
+                        }
+                        min
+                    }
+                    ShapeKind::Capsule { half_length, radius } => {
+                        let a = world.transform_point(DVec3::Z * half_length).z;
+                        let b = world.transform_point(-DVec3::Z * half_length).z;
+                        a.min(b) - radius
+                    }
+                    ShapeKind::Cylinder { half_height, radius } => {
+                        let axis = world.rotation * DVec3::Z;
+                        let radial = radius * (1.0 - axis.z * axis.z).max(0.0).sqrt();
+                        world.translation.z - half_height * axis.z.abs() - radial
+                    }
+                };
+                lowest = lowest.min(bottom);
+            }
+        }
+        -lowest
+    }
+
+    pub fn summary(&self) -> RobotSummary {
+        let (length, width, height) = match self.links[0].shapes.first().map(|s| s.kind) {
+            Some(ShapeKind::Box { half_extents: h }) => (2.0 * h.x, 2.0 * h.y, 2.0 * h.z),
+            Some(ShapeKind::Cylinder { half_height, radius }) => (2.0 * radius, 2.0 * radius, 2.0 * half_height),
+            Some(ShapeKind::Sphere { radius }) => (2.0 * radius, 2.0 * radius, 2.0 * radius),
+            Some(ShapeKind::Capsule { half_length, radius }) => {
+                (2.0 * radius, 2.0 * radius, 2.0 * (half_length + radius))
+            }
+            None => (0.0, 0.0, 0.0),
+        };
+        RobotSummary {
+            name: self.name.clone(),
+            kind: self.kind,
+            total_mass_kg: self.total_mass(),
+            links: self.links.len(),
+            actuated_joints: match self.actuation {
+                Actuation::Legs { .. } => self.joints.len(),
+                Actuation::Drive { .. } => 2,
+            },
+            base_length_m: length,
+            base_width_m: width,
+            base_height_m: height,
+            nominal_base_height_m: self.nominal_base_height(),
+        }
+    }
+}
+
+fn shape(kind: ShapeKind, pose: Pose, friction: f64) -> Shape {
+    Shape { kind, pose, friction }
+}
+
+/// Builds a quadruped from primitives: a box trunk and four hip–thigh–calf legs.
+pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
+    let trunk_half = DVec3::new(body.trunk.length, body.trunk.width, body.trunk.height) * 0.5;
+    let trunk_shape = ShapeKind::Box { half_extents: trunk_half };
+    let mut links = vec![Link {
+        name: "trunk".into(),
+        mass: MassProps::of_shape(&trunk_shape, body.trunk.mass, &Pose::IDENTITY),
+        shapes: vec![shape(trunk_shape, Pose::IDENTITY, 0.5)],
+    }];
+    let mut joints = Vec::new();
+    let mut standing = [0.0; 12];
+    let mut feet = [(0usize, DVec3::ZERO, 0.0); 4];
+    let limits = |spec: &JointSpec, rear: bool| spec.rear_limits.filter(|_| rear).unwrap_or(spec.limits);
+
+    for (leg_index, leg) in LEGS.iter().enumerate() {
+        let front = leg_index < 2;
+        let left = leg_index % 2 == 0;
+        let (sx, sy) = (if front { 1.0 } else { -1.0 }, if left { 1.0 } else { -1.0 });
+        let pose = if front { &body.standing_pose.front } else { &body.standing_pose.rear };
+
+        let hip_link = links.len();
+        let hip_shape = ShapeKind::Sphere { radius: body.hip.radius };
+        links.push(Link {
+            name: format!("{leg}_hip"),
+            mass: MassProps::of_shape(&hip_shape, body.hip.mass, &Pose::IDENTITY),
+            shapes: vec![shape(hip_shape, Pose::IDENTITY, 0.5)],
+        });
+        let hip_limits = body.joints.hip.limits;
+        let (hip_lo, hip_hi) =
+            if left { (hip_limits.min, hip_limits.max) } else { (-hip_limits.max, -hip_limits.min) };
+        joints.push(Joint {
+            name: format!("{leg}_hip_joint"),
+            parent: 0,
+            child: hip_link,
+            origin: Pose::from_translation(DVec3::new(
+                sx * body.hip_position.x,
+                sy * body.hip_position.y,
+                body.hip_position.z,
+            )),
+            axis: DVec3::X,
+            limits: Some((hip_lo, hip_hi)),
+            torque_limit: body.joints.hip.torque_limit,
+            velocity_limit: body.joints.hip.velocity_limit,
+        });
+
+        let thigh_link = links.len();
+        let thigh_pose = Pose::from_translation(DVec3::new(0.0, 0.0, -0.5 * body.thigh.length));
+        let thigh_shape = ShapeKind::Capsule { half_length: 0.5 * body.thigh.length, radius: body.thigh.radius };
+        links.push(Link {
+            name: format!("{leg}_thigh"),
+            mass: MassProps::of_shape(&thigh_shape, body.thigh.mass, &thigh_pose),
+            shapes: vec![shape(thigh_shape, thigh_pose, 0.5)],
+        });
+        let thigh_limits = limits(&body.joints.thigh, !front);
+        joints.push(Joint {
+            name: format!("{leg}_thigh_joint"),
+            parent: hip_link,
+            child: thigh_link,
+            origin: Pose::from_translation(DVec3::new(
+                sx * body.hip.offset.x,
+                sy * body.hip.offset.y,
+                body.hip.offset.z,
+            )),
+            axis: DVec3::Y,
+            limits: Some((thigh_limits.min, thigh_limits.max)),
+            torque_limit: body.joints.thigh.torque_limit,
+            velocity_limit: body.joints.thigh.velocity_limit,
+        });
+
+        let calf_link = links.len();
+        let calf_pose = Pose::from_translation(DVec3::new(0.0, 0.0, -0.5 * body.calf.length));
+        let calf_shape = ShapeKind::Capsule { half_length: 0.5 * body.calf.length, radius: body.calf.radius };
+        let foot_centre = DVec3::new(0.0, 0.0, -body.calf.length);
+        let foot_shape = ShapeKind::Sphere { radius: body.foot.radius };
+        let calf_mass = MassProps::of_shape(&calf_shape, body.calf.mass, &calf_pose)
+            .combine(&MassProps::of_shape(&foot_shape, body.foot.mass, &Pose::from_translation(foot_centre)));
+        links.push(Link {
+            name: format!("{leg}_calf"),
+            mass: calf_mass,
+            shapes: vec![
+                shape(calf_shape, calf_pose, 0.5),
+                shape(foot_shape, Pose::from_translation(foot_centre), body.foot.friction),
+            ],
+        });
+        let calf_limits = limits(&body.joints.calf, !front);
+        joints.push(Joint {
+            name: format!("{leg}_calf_joint"),
+            parent: thigh_link,
+            child: calf_link,
+            origin: Pose::from_translation(DVec3::new(0.0, 0.0, -body.thigh.length)),
+            axis: DVec3::Y,
+            limits: Some((calf_limits.min, calf_limits.max)),
+            torque_limit: body.joints.calf.torque_limit,
+            velocity_limit: body.joints.calf.velocity_limit,
+        });
+
+        standing[3 * leg_index] = if left { pose.hip } else { -pose.hip };
+        standing[3 * leg_index + 1] = pose.thigh;
+        standing[3 * leg_index + 2] = pose.calf;
+        feet[leg_index] = (calf_link, foot_centre, body.foot.radius);
+    }
+
+    RobotModel {
+        name: name.to_string(),
+        kind: RobotKind::Quadruped,
+        links,
+        joints,
+        actuation: Actuation::Legs {
+            kp: body.pd_gains.kp,
+            kd: body.pd_gains.kd,
+            action_scale: body.action_scale,
+            standing_pose: standing,
+            feet,
+        },
+        camera: body.camera.clone(),
+    }
+}
+
+/// Builds a wheeled robot from primitives: one rigid base carrying the chassis shape, the wheels
+/// and the casters (wheels and casters are the contact points; see `crate::sim` for the drive).
+pub fn wheeled_from_body(name: &str, body: &WheeledBody) -> RobotModel {
+    let b = &body.base;
+    let chassis = match b.shape {
+        BaseShape::Box => ShapeKind::Box { half_extents: DVec3::new(b.length, b.width, b.height) * 0.5 },
+        BaseShape::Cylinder => ShapeKind::Cylinder { half_height: 0.5 * b.height, radius: 0.5 * b.length },
+    };
+    let base_centre_height = b.ground_clearance + 0.5 * b.height;
+    let mut mass = MassProps::of_shape(&chassis, b.mass, &Pose::IDENTITY);
+    let mut shapes = vec![shape(chassis, Pose::IDENTITY, 0.5)];
+
+    let w = &body.wheels;
+    let wheel_z = w.radius - base_centre_height;
+    let axles: Vec<f64> = if w.pairs == 2 {
+        vec![w.x_offset + 0.5 * w.wheelbase, w.x_offset - 0.5 * w.wheelbase]
+    } else {
+        vec![w.x_offset]
+    };
+    // A wheel is a cylinder whose axis is the robot's y axis.
+    let wheel_rotation = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    for &x in &axles {
+        for side in [1.0, -1.0] {
+            let pose = Pose::new(DVec3::new(x, side * 0.5 * w.track, wheel_z), wheel_rotation);
+            let kind = ShapeKind::Cylinder { half_height: 0.5 * w.width, radius: w.radius };
+            mass = mass.combine(&MassProps::of_shape(&kind, w.mass, &pose));
+            shapes.push(shape(kind, pose, 0.0));
+        }
+    }
+    for caster in &body.casters {
+        let pose = Pose::from_translation(DVec3::new(caster.position.x, caster.position.y, caster.position.z));
+        let kind = ShapeKind::Sphere { radius: caster.radius };
+        mass = mass.combine(&MassProps::of_shape(&kind, caster.mass, &pose));
+        shapes.push(shape(kind, pose, 0.0));
+    }
+    RobotModel {
+        name: name.to_string(),
+        kind: RobotKind::Wheeled,
+        links: vec![Link { name: "base".into(), mass, shapes }],
+        joints: Vec::new(),
+        actuation: Actuation::Drive { limits: body.limits, model: body.drive, wheel_radius: w.radius, track: w.track },
+        camera: body.camera.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_inertia_and_parallel_axis() {
+        let kind = ShapeKind::Box { half_extents: DVec3::new(0.5, 0.5, 0.5) };
+        let a = MassProps::of_shape(&kind, 6.0, &Pose::IDENTITY);
+        assert!((a.inertia.x_axis.x - 1.0).abs() < 1e-12, "a 1 m cube of 6 kg has I = 6/12·2 = 1");
+        let b = MassProps::of_shape(&kind, 6.0, &Pose::from_translation(DVec3::new(2.0, 0.0, 0.0)));
+        let both = a.combine(&b);
+        assert_eq!(both.mass, 12.0);
+        assert!((both.com - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12);
+        // About z through the joint COM: 2 × (1 + 6 × 1²) = 14.
+        assert!((both.inertia.z_axis.z - 14.0).abs() < 1e-12);
+        assert!((both.inertia.x_axis.x - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_rotated_cylinder_swaps_its_axes() {
+        let kind = ShapeKind::Cylinder { half_height: 0.5, radius: 0.1 };
+        let upright = MassProps::of_shape(&kind, 1.0, &Pose::IDENTITY);
+        let lying = MassProps::of_shape(&kind, 1.0, &Pose::new(DVec3::ZERO, DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)));
+        assert!((upright.inertia.z_axis.z - lying.inertia.y_axis.y).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pose_composition_and_inverse() {
+        let a = Pose::new(DVec3::new(1.0, 2.0, 3.0), DQuat::from_rotation_z(0.7));
+        let p = DVec3::new(-0.3, 0.4, 2.0);
+        let back = a.inverse().transform_point(a.transform_point(p));
+        assert!((back - p).length() < 1e-12);
+        let id = a.mul(&a.inverse());
+        assert!(id.translation.length() < 1e-12);
+    }
+}
