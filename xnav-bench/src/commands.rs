@@ -235,6 +235,19 @@ fn validate_one(path: &Path, root: Option<&Path>) -> Result<String, ConfigError>
                 resolve_experiment(project, path, &OverrideRequest::default())?;
                 summary.push_str(", references resolved");
             }
+            AnyConfig::Robot(robot @ RobotFile::Urdf(_)) => {
+                // A URDF-backed robot is only valid if its URDF builds.
+                let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+                let dir = path.parent().unwrap_or(Path::new("."));
+                let (_, warnings) = model_of(&name, robot, dir).map_err(|e| {
+                    let field = xnav_core::config::locate::FieldPath::from_dotted("urdf");
+                    ConfigError::single(file.origin_of(&field), Some(field), e.to_string())
+                })?;
+                for w in warnings {
+                    eprintln!("warning: {}: {w}", file.display_path.display());
+                }
+                summary.push_str(", URDF builds");
+            }
             AnyConfig::Method(_) => {
                 let name = path.to_string_lossy().to_string();
                 match xnav_core::config::resolve::resolve_method(project, &name, Path::new("")) {

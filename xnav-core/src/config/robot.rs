@@ -435,6 +435,20 @@ pub struct QuadrupedTemplate {
     /// The template robot: v_temp and m_temp of eq. 2, and every part that is not randomized.
     pub template: QuadrupedBody,
     pub randomization: QuadrupedRandomization,
+    /// How sampled robots stand: their proportions differ from the template's, so its joint
+    /// angles do not carry over.
+    pub sampled_stance: SampledStance,
+}
+
+/// The standing pose of sampled quadrupeds, solved per sample from its leg lengths.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampledStance {
+    /// Hip-to-foot distance as a share of the leg's length (thigh + calf).
+    pub leg_extension: f64,
+    /// Angle of the hip-to-foot line from the vertical, feet outward: front feet ahead of their
+    /// hips, rear feet behind [rad].
+    pub leg_splay: f64,
 }
 
 impl Validate for QuadrupedTemplate {
@@ -445,6 +459,18 @@ impl Validate for QuadrupedTemplate {
             })
         });
         v.field("template", |v| self.template.validate(v));
+        v.field("sampled_stance", |v| {
+            v.field("leg_extension", |v| {
+                v.ensure(self.sampled_stance.leg_extension > 0.0 && self.sampled_stance.leg_extension < 1.0, || {
+                    format!("must lie in (0, 1): a share of the leg's length, got {}", self.sampled_stance.leg_extension)
+                })
+            });
+            v.field("leg_splay", |v| {
+                v.ensure(self.sampled_stance.leg_splay.abs() < 0.8, || {
+                    format!("must lie in (−0.8, 0.8) rad, got {}", self.sampled_stance.leg_splay)
+                })
+            });
+        });
         v.field("randomization", |v| {
             for (name, range, unit, template_value) in self.randomization.entries(&self.template) {
                 v.field(name, |v| {

@@ -184,7 +184,7 @@ pub struct RobotSummary {
     pub total_mass_kg: f64,
     pub links: usize,
     pub actuated_joints: usize,
-    /// Base (trunk/chassis) length, width, height [m] from its first collision shape.
+    /// Size of the base link (trunk or chassis with its wheels) along x, y, z [m].
     pub base_length_m: f64,
     pub base_width_m: f64,
     pub base_height_m: f64,
@@ -253,16 +253,34 @@ impl RobotModel {
         -lowest
     }
 
-    pub fn summary(&self) -> RobotSummary {
-        let (length, width, height) = match self.links[0].shapes.first().map(|s| s.kind) {
-            Some(ShapeKind::Box { half_extents: h }) => (2.0 * h.x, 2.0 * h.y, 2.0 * h.z),
-            Some(ShapeKind::Cylinder { half_height, radius }) => (2.0 * radius, 2.0 * radius, 2.0 * half_height),
-            Some(ShapeKind::Sphere { radius }) => (2.0 * radius, 2.0 * radius, 2.0 * radius),
-            Some(ShapeKind::Capsule { half_length, radius }) => {
-                (2.0 * radius, 2.0 * radius, 2.0 * (half_length + radius))
+    /// Axis-aligned bounds of the base link's shapes in the base frame.
+    pub fn base_bounds(&self) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for shape in &self.links[0].shapes {
+            let half = match shape.kind {
+                ShapeKind::Box { half_extents } => half_extents,
+                ShapeKind::Sphere { radius } => DVec3::splat(radius),
+                ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
+                ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
+            };
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        let p = shape.pose.transform_point(half * DVec3::new(sx, sy, sz));
+                        lo = lo.min(p);
+                        hi = hi.max(p);
+                    }
+                }
             }
-            None => (0.0, 0.0, 0.0),
-        };
+        }
+        (lo, hi)
+    }
+
+    pub fn summary(&self) -> RobotSummary {
+        let (lo, hi) = self.base_bounds();
+        let size = (hi - lo).max(DVec3::ZERO);
+        let (length, width, height) = (size.x, size.y, size.z);
         RobotSummary {
             name: self.name.clone(),
             kind: self.kind,

@@ -6,10 +6,45 @@
 //! - hip positions and the camera's forward offset scale with trunk length and width;
 //! - joint torque limits scale with the mass ratio `m_new / m_temp`, like the gains, so a heavier
 //!   robot is not left with a template's motors;
+//! - the foot sphere is at least as thick as the calf (else the calf's end touches the ground
+//!   with limb friction and the stance slides);
+//! - the standing pose follows the template's `sampled_stance`: the knee angle gives the declared
+//!   leg extension (hip-to-foot distance as a share of the leg's length), and the thigh angle
+//!   tilts each leg outward by the declared splay (front feet ahead of their hips, rear feet
+//!   behind), so the trunk rests level on a support wider than its hips. (The template's own
+//!   angles would put the feet of a long-thighed, short-calfed sample far behind its hips and
+//!   lift its rear feet; a short trunk on long legs with feet under its hips tips over.);
 //! - a wheeled robot's track keeps the template's wheel-to-side clearance, its casters and camera
 //!   move with the base's length and height; it keeps the template's wheels and velocity limits.
 
 use serde::Serialize;
+
+#[cfg(test)]
+mod tests {
+    use super::thigh_angle_for_foot_under_hip;
+
+    #[test]
+    fn the_knee_angle_gives_the_asked_extension() {
+        use super::{knee_angle_for_extension, leg_extension};
+        let e = leg_extension(0.31, 0.255, 0.8, -1.5);
+        for (lt, lc) in [(0.31, 0.255), (0.16, 0.36), (0.46, 0.12)] {
+            let knee = knee_angle_for_extension(lt, lc, e, -1.0);
+            assert!(knee < 0.0);
+            let thigh = thigh_angle_for_foot_under_hip(lt, lc, knee);
+            assert!((leg_extension(lt, lc, thigh, knee) - e).abs() < 1e-9, "{lt} {lc}");
+        }
+    }
+
+    #[test]
+    fn the_foot_lands_under_the_hip() {
+        for (lt, lc, knee) in [(0.2, 0.2, -1.5), (0.43, 0.14, -1.5), (0.3, 0.3, 0.8), (0.25, 0.4, -0.6)] {
+            let t = thigh_angle_for_foot_under_hip(lt, lc, knee);
+            let x = -lt * f64::sin(t) - lc * f64::sin(t + knee);
+            let z = -lt * f64::cos(t) - lc * f64::cos(t + knee);
+            assert!(x.abs() < 1e-12 && z < 0.0, "{lt} {lc} {knee}: foot at ({x}, {z})");
+        }
+    }
+}
 
 use crate::config::robot::{QuadrupedBody, QuadrupedTemplate, WheeledBody, WheeledTemplate};
 use crate::rng::{Rng, derive};
@@ -92,6 +127,26 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     body.hip_position.x = base.hip_position.x * trunk_length / base.trunk.length;
     body.hip_position.y = base.hip_position.y * trunk_width / base.trunk.width;
     body.camera.position.x = base.camera.position.x * trunk_length / base.trunk.length;
+    // The foot is never thinner than the calf, or the calf's rounded end would be the foot.
+    body.foot.radius = base.foot.radius.max(calf_radius);
+    let stance = &t.sampled_stance;
+    for (pose, outward, thigh_limits, calf_limits) in [
+        (&mut body.standing_pose.front, 1.0, body.joints.thigh.limits, body.joints.calf.limits),
+        (
+            &mut body.standing_pose.rear,
+            -1.0,
+            body.joints.thigh.rear_limits.unwrap_or(body.joints.thigh.limits),
+            body.joints.calf.rear_limits.unwrap_or(body.joints.calf.limits),
+        ),
+    ] {
+        let bend = pose.calf.signum();
+        let knee = knee_angle_for_extension(thigh_length, calf_length, stance.leg_extension, bend);
+        pose.calf = knee.clamp(calf_limits.min, calf_limits.max);
+        // Front feet ahead of their hips, rear feet behind: foot direction −outward × splay.
+        let along = -outward * stance.leg_splay;
+        pose.thigh = (along + thigh_angle_for_foot_under_hip(thigh_length, calf_length, pose.calf))
+            .clamp(thigh_limits.min, thigh_limits.max);
+    }
 
     let template_mass = base.total_mass();
     let total_mass = body.total_mass();
@@ -126,6 +181,28 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
         kd: body.pd_gains.kd,
     };
     (sample, body)
+}
+
+/// Hip-to-foot distance as a share of the leg's length, for thigh and knee angles [rad].
+pub fn leg_extension(thigh_length: f64, calf_length: f64, thigh: f64, knee: f64) -> f64 {
+    let x = -thigh_length * thigh.sin() - calf_length * (thigh + knee).sin();
+    let z = -thigh_length * thigh.cos() - calf_length * (thigh + knee).cos();
+    (x * x + z * z).sqrt() / (thigh_length + calf_length)
+}
+
+/// The knee angle (with the sign `bend`) that puts the foot `extension × (l_t + l_c)` from the
+/// thigh joint (law of cosines; clamped to what the two segments can reach).
+pub fn knee_angle_for_extension(thigh_length: f64, calf_length: f64, extension: f64, bend: f64) -> f64 {
+    let reach = extension * (thigh_length + calf_length);
+    let cos = (reach * reach - thigh_length * thigh_length - calf_length * calf_length) / (2.0 * thigh_length * calf_length);
+    bend * cos.clamp(-1.0, 1.0).acos()
+}
+
+/// The thigh angle that puts the foot straight below the thigh joint for a knee angle `knee`
+/// [rad] (thigh and knee rotate about y; at zero the leg points straight down).
+pub fn thigh_angle_for_foot_under_hip(thigh_length: f64, calf_length: f64, knee: f64) -> f64 {
+    // Foot x = −l_t sin θ − l_c sin(θ + knee) = 0.
+    (-calf_length * knee.sin()).atan2(thigh_length + calf_length * knee.cos())
 }
 
 /// Draws sample `index` of a wheeled template.

@@ -48,10 +48,44 @@ pub fn import(name: &str, robot: &UrdfRobot, ron_dir: &Path) -> Result<UrdfImpor
     let path = ron_dir.join(&robot.urdf);
     let text = std::fs::read_to_string(&path)
         .or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
-    let urdf = urdf_rs::read_from_string(&text)
+    let urdf = urdf_rs::read_from_string(&without_visuals(&text))
         .or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
     let urdf_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     build(name, robot, &urdf, &urdf_dir)
+}
+
+/// The URDF text without its `<visual>` elements: xnav needs only collisions and inertias, and
+/// some published URDFs carry visual markup that urdf-rs rejects (e.g. two materials).
+fn without_visuals(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    loop {
+        let comment = rest.find("<!--");
+        let visual = rest.find("<visual").filter(|&v| {
+            // `<visual>` or `<visual ` only, not e.g. `<visualization>`.
+            matches!(rest[v + "<visual".len()..].chars().next(), Some('>' | ' ' | '\n' | '\t' | '\r' | '/'))
+        });
+        let (start, end) = match (comment, visual) {
+            (Some(c), v) if v.is_none_or(|v| c < v) => {
+                let end = rest[c..].find("-->").map_or(rest.len(), |e| c + e + 3);
+                (c, end)
+            }
+            (_, Some(v)) => {
+                let tag_end = rest[v..].find('>').map_or(rest.len(), |e| v + e);
+                let end = if rest[..tag_end].ends_with('/') {
+                    tag_end + 1
+                } else {
+                    rest[v..].find("</visual>").map_or(rest.len(), |e| v + e + "</visual>".len())
+                };
+                (v, end)
+            }
+            _ => break,
+        };
+        out.push_str(&rest[..start]);
+        rest = &rest[end.min(rest.len())..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Builds the model from a parsed URDF (`urdf_dir` resolves relative mesh paths).
@@ -204,23 +238,23 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 let Some((body, pose)) = body_of[index] else {
                     return err(format!("foot link {foot_name:?} is not connected to the base"));
                 };
-                let radius = shapes_of
-                    .get(foot_name.as_str())
-                    .and_then(|s| s.iter().find_map(|(_, shape)| match shape.kind {
-                        ShapeKind::Sphere { radius } => Some(radius),
+                let sphere = shapes_of.get(foot_name.as_str()).and_then(|s| {
+                    s.iter().find_map(|(_, shape)| match shape.kind {
+                        ShapeKind::Sphere { radius } => Some((shape.pose.translation, radius)),
                         _ => None,
-                    }))
-                    .unwrap_or_else(|| {
-                        warnings.push(format!("foot link {foot_name:?} has no collision sphere: a 2 cm foot sphere is added"));
-                        links[body].shapes.push(Shape { kind: ShapeKind::Sphere { radius: 0.02 }, pose, friction: 1.0 });
-                        0.02
-                    });
+                    })
+                });
+                let (centre, radius) = sphere.unwrap_or_else(|| {
+                    warnings.push(format!("foot link {foot_name:?} has no collision sphere: a 2 cm foot sphere is added"));
+                    links[body].shapes.push(Shape { kind: ShapeKind::Sphere { radius: 0.02 }, pose, friction: 1.0 });
+                    (pose.translation, 0.02)
+                });
                 for shape in links[body].shapes.iter_mut() {
-                    if matches!(shape.kind, ShapeKind::Sphere { .. }) && (shape.pose.translation - pose.translation).length() < 1e-6 {
+                    if matches!(shape.kind, ShapeKind::Sphere { .. }) && (shape.pose.translation - centre).length() < 1e-9 {
                         shape.friction = 1.0;
                     }
                 }
-                *foot = (body, pose.translation, radius);
+                *foot = (body, centre, radius);
             }
             let mut standing = [0.0; 12];
             for leg in 0..4 {
@@ -510,7 +544,13 @@ fn stl_points(bytes: &[u8]) -> Result<Vec<DVec3>, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::matches_glob;
+    use super::{matches_glob, without_visuals};
+
+    #[test]
+    fn visuals_and_comments_are_removed_and_the_rest_kept() {
+        let text = "<robot><link name=\"a\"><visual><material/><material/></visual><!-- <visual> --><collision/></link><visual/><visualization/></robot>";
+        assert_eq!(without_visuals(text), "<robot><link name=\"a\"><collision/></link><visualization/></robot>");
+    }
 
     #[test]
     fn globs() {
