@@ -15,7 +15,7 @@ fn project() -> Project {
 }
 
 fn settings() -> Simulation {
-    Simulation { physics_dt: 0.005, decimation: 4, joints: JointModel::Multibody }
+    Simulation { physics_dt: 0.005, decimation: 4, solver_iterations: 4, joints: JointModel::Multibody }
 }
 
 fn robot_file(path: &Path) -> RobotFile {
@@ -304,4 +304,19 @@ fn robot_commands_print_json_with_snake_case_si_fields() {
     assert_eq!(stand["fell"], false);
     let drive = run(&["robot", "drive", "jackal", "--seconds", "2", "--json"]);
     assert!(drive["linear_error_ratio"].as_f64().unwrap() < 0.1);
+}
+
+#[test]
+fn impulse_joints_are_a_working_alternative() {
+    let impulse = Simulation { joints: JointModel::Impulse, ..settings() };
+    let m = model("a1");
+    let report = checks::stand(&m, &impulse, 3.0);
+    assert!(!report.fell, "{report:?}");
+    let mut world = new_world(&impulse);
+    add_ground_plane(&mut world, 10.0);
+    let sim = RobotSim::spawn(world, m.clone(), &impulse, 0.0, 0.0, 0.0, 0.0);
+    let (q, _) = sim.joint_state().unwrap();
+    for (k, (a, b)) in q.iter().zip(m.nominal_q()).enumerate() {
+        assert!((a - b).abs() < 1e-3, "joint {k} starts at {a}, standing pose {b}");
+    }
 }

@@ -10,7 +10,7 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{Cli, Command, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use crate::{BenchCommand, Cli, Command, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -53,7 +53,48 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Config { command: ConfigCommand::Show(args) } => config_show(&project()?, args),
         Command::Run(args) => run(&project()?, args),
         Command::Robot { command } => robot(&project()?, command),
+        Command::Bench { command } => bench(&project()?, command),
     }
+}
+
+fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError> {
+    use xnav_core::sim::bench::{BenchScene, run};
+    let BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } = command;
+    let settings = simulation_of(project, pipeline)?;
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut rows = Vec::new();
+    for reference in robots {
+        let args = RobotArgs { robot: reference.clone(), sample: None, seed: 0, pipeline: pipeline.clone(), json: false };
+        let model = robot_model(project, &args)?;
+        for scene in scenes {
+            let scene = match scene.as_str() {
+                "plane" => BenchScene::Plane,
+                "rough" => BenchScene::Rough,
+                other => return Err(CliError::Usage(format!("unknown scene {other:?}: expected plane or rough"))),
+            };
+            for &n in envs {
+                let row = run(&model, &settings, scene, n, if n == 1 { 1 } else { threads }, *seconds);
+                if !json {
+                    println!(
+                        "{:<24} {:<6} envs {:>3} threads {}: {:>8.0} control steps per CPU-s ({:.0} per wall-s, {:.1} µs CPU per physics step)",
+                        row.robot, format!("{:?}", row.scene).to_lowercase(), row.envs, row.threads,
+                        row.control_steps_per_cpu_s, row.control_steps_per_wall_s, row.physics_step_cpu_us
+                    );
+                }
+                rows.push(row);
+            }
+        }
+    }
+    if *json {
+        #[derive(serde::Serialize)]
+        struct Report<'a> {
+            rows: &'a [xnav_core::sim::bench::SimBenchRow],
+            physics_dt_s: f64,
+            decimation: u32,
+        }
+        println!("{}", serde_json::to_string(&Report { rows: &rows, physics_dt_s: settings.physics_dt, decimation: settings.decimation }).expect("serializes"));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Prints `value` as one JSON object, or each line of `text`.
@@ -156,13 +197,15 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
             let report = checks::stand(&model, &simulation_of(project, &robot.pipeline)?, *seconds);
             emit(robot.json, &report, || {
                 format!(
-                    "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, {}",
+                    "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, joint error {:.3} rad, joint speed {:.3} rad/s, {}",
                     report.robot,
                     report.start_height_m,
                     report.end_height_m,
                     report.min_height_m,
                     report.seconds,
                     report.max_tilt_rad.to_degrees(),
+                    report.mean_joint_error_rad,
+                    report.mean_joint_speed_radps,
                     if report.fell { "FELL" } else { "stood" }
                 )
             });

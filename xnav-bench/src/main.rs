@@ -38,6 +38,40 @@ pub enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
+    /// Measure throughput (a benchmark, not a test)
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Control steps (physics substeps included) per CPU-second, by robot, scene and number of
+    /// environments
+    Sim {
+        /// Robots to measure (files or names)
+        #[arg(long = "robot", default_values = ["robots/bench/a1_like.ron", "jackal"])]
+        robots: Vec<String>,
+        /// Environment counts
+        #[arg(long = "envs", default_values_t = [1usize, 64])]
+        envs: Vec<usize>,
+        /// Scenes: plane, rough
+        #[arg(long = "scene", default_values = ["plane", "rough"])]
+        scenes: Vec<String>,
+        /// Wall-clock seconds per row
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Threads [default: all cores]
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Pipeline whose simulation settings are used
+        #[arg(long, default_value = "xnav")]
+        pipeline: String,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// A robot file and the simulation settings to try it with.

@@ -45,6 +45,9 @@ pub struct Simulation {
     pub physics_dt: f64,
     /// Physics steps per control step (4 ⇒ control at 0.02 s).
     pub decimation: u32,
+    /// rapier's solver iterations per physics step; each is a substep of `physics_dt` (rapier's
+    /// default is 4).
+    pub solver_iterations: u32,
     pub joints: JointModel,
 }
 
@@ -59,6 +62,7 @@ impl Validate for Simulation {
     fn validate(&self, v: &mut Validator) {
         v.positive("physics_dt", self.physics_dt, "s");
         v.at_least_one("decimation", u64::from(self.decimation));
+        v.at_least_one("solver_iterations", u64::from(self.solver_iterations));
     }
 }
 

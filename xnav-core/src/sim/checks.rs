@@ -19,6 +19,11 @@ pub struct StandReport {
     pub min_height_m: f64,
     /// The largest tilt of the trunk from level during the check [rad].
     pub max_tilt_rad: f64,
+    /// Mean |q − q*| over the 12 joints in the last second [rad]: how well the PD motors hold
+    /// their targets under the robot's weight.
+    pub mean_joint_error_rad: f64,
+    /// Mean |q̇| over the 12 joints in the last second [rad/s]: whether the stance has settled.
+    pub mean_joint_speed_radps: f64,
     /// Whether the trunk touched the ground at any step.
     pub trunk_touched_ground: bool,
     /// Fell: the trunk dropped below 60% of its start height or touched the ground.
@@ -38,8 +43,17 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
     let start = sim.base_position().z;
     let steps = (seconds / sim.control_dt()).round() as usize;
     let (mut min_height, mut max_tilt, mut touched) = (start, 0.0f64, false);
-    for _ in 0..steps {
+    let last_second = steps.saturating_sub((1.0 / sim.control_dt()).round() as usize);
+    let (mut error_sum, mut speed_sum, mut samples) = (0.0, 0.0, 0usize);
+    for step in 0..steps {
         sim.step();
+        if step >= last_second
+            && let Some((q, qd)) = sim.joint_state()
+        {
+            error_sum += q.iter().zip(&targets).map(|(a, b)| (a - b).abs()).sum::<f64>() / 12.0;
+            speed_sum += qd.iter().map(|v| v.abs()).sum::<f64>() / 12.0;
+            samples += 1;
+        }
         let h = sim.base_position().z;
         min_height = min_height.min(h);
         max_tilt = max_tilt.max((-sim.projected_gravity().z).clamp(-1.0, 1.0).acos());
@@ -53,6 +67,8 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
         end_height_m: end,
         min_height_m: min_height,
         max_tilt_rad: max_tilt,
+        mean_joint_error_rad: error_sum / samples.max(1) as f64,
+        mean_joint_speed_radps: speed_sum / samples.max(1) as f64,
         trunk_touched_ground: touched,
         fell: touched || min_height < 0.6 * start,
     }

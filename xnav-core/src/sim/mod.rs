@@ -17,7 +17,7 @@
 use glam::{DQuat, DVec3};
 use rapier3d::prelude::*;
 
-use crate::config::experiment::Simulation;
+use crate::config::experiment::{JointModel, Simulation};
 use crate::config::robot::RobotKind;
 use crate::robot::model::{Actuation, Pose as ModelPose, RobotModel, ShapeKind};
 
@@ -107,12 +107,21 @@ pub fn new_world(settings: &Simulation) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters.dt = settings.physics_dt as f32;
+    world.integration_parameters.num_solver_iterations = settings.solver_iterations as usize;
     world
+}
+
+/// The 12 leg joints, as multibody links or as impulse joints between free bodies.
+#[derive(Debug, Clone)]
+enum Chain {
+    Multibody(Vec<MultibodyJointHandle>),
+    /// Joint handles, with the parent and child bodies and the joint frames' rotations in them.
+    Impulse(Vec<(ImpulseJointHandle, RigidBodyHandle, RigidBodyHandle, Rotation, Rotation)>),
 }
 
 #[derive(Debug, Clone)]
 struct LegState {
-    joints: Vec<MultibodyJointHandle>,
+    chain: Chain,
     targets: [f64; 12],
     kp: f64,
     kd: f64,
@@ -156,8 +165,13 @@ impl RobotSim {
     pub fn spawn(mut world: PhysicsWorld, model: RobotModel, settings: &Simulation, x: f64, y: f64, ground_z: f64, yaw: f64) -> Self {
         let height = model.nominal_base_height() + ground_z + 0.005;
         let base_pose = ModelPose::new(DVec3::new(x, y, height), DQuat::from_rotation_z(yaw));
-        let zero_q = vec![0.0; model.joints.len()];
-        let zero_poses = model.forward_kinematics(&zero_q);
+        // Multibody links are placed at q = 0 (insertion resets them there) and then moved to the
+        // standing pose; impulse-joint bodies are placed at the standing pose directly.
+        let placement_q = match settings.joints {
+            JointModel::Multibody => vec![0.0; model.joints.len()],
+            JointModel::Impulse => model.nominal_q(),
+        };
+        let zero_poses = model.forward_kinematics(&placement_q);
         let mut bodies = Vec::with_capacity(model.links.len());
         let mut base_colliders = Vec::new();
         let mut foot_colliders = Vec::new();
@@ -191,7 +205,8 @@ impl RobotSim {
 
         let actuators = match &model.actuation {
             Actuation::Legs { kp, kd, standing_pose, .. } => {
-                let mut joints = Vec::with_capacity(model.joints.len());
+                let mut multibody = Vec::with_capacity(model.joints.len());
+                let mut impulse = Vec::with_capacity(model.joints.len());
                 let mut torque_limits = [0.0; 12];
                 for (k, joint) in model.joints.iter().enumerate() {
                     let axis = joint.axis.normalize();
@@ -208,18 +223,25 @@ impl RobotSim {
                     if let Some((lo, hi)) = joint.limits {
                         builder = builder.limits(JointAxis::AngX, [lo as f32, hi as f32]);
                     }
-                    let handle = world
-                        .insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build())
-                        .expect("a robot's joints form a tree");
-                    joints.push(handle);
+                    match settings.joints {
+                        JointModel::Multibody => multibody.push(
+                            world
+                                .insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build())
+                                .expect("a robot's joints form a tree"),
+                        ),
+                        JointModel::Impulse => {
+                            let (p, c) = (bodies[joint.parent], bodies[joint.child]);
+                            let handle = world.insert_impulse_joint(p, c, builder.build());
+                            impulse.push((handle, p, c, q4(frame1.rotation), q4(frame2.rotation)));
+                        }
+                    }
                     torque_limits[k] = joint.torque_limit;
                 }
                 // Multibody insertion resets joints to q = 0: move them to the standing pose.
-                if let Some(first) = joints.first()
+                if let Some(first) = multibody.first()
                     && let Some((mb, _)) = world.multibody_joints.get_mut(*first)
                 {
-                    for (k, handle) in joints.iter().enumerate() {
-                        let _ = handle;
+                    for k in 0..multibody.len() {
                         let link_id = k + 1;
                         if let Some(link) = mb.link_mut(link_id) {
                             link.joint.apply_displacement(&[standing_pose[k] as f32]);
@@ -229,7 +251,7 @@ impl RobotSim {
                     mb.update_rigid_bodies(&mut world.bodies, true);
                 }
                 Actuators::Legs(LegState {
-                    joints,
+                    chain: if multibody.is_empty() { Chain::Impulse(impulse) } else { Chain::Multibody(multibody) },
                     targets: *standing_pose,
                     kp: *kp,
                     kd: *kd,
@@ -265,8 +287,8 @@ impl RobotSim {
 
     /// Multibody link ids must follow the model's joint order (link k + 1 = child of joint k).
     fn check_link_order(&mut self) {
-        if let Actuators::Legs(legs) = &self.actuators {
-            for (k, handle) in legs.joints.iter().enumerate() {
+        if let Actuators::Legs(LegState { chain: Chain::Multibody(joints), .. }) = &self.actuators {
+            for (k, handle) in joints.iter().enumerate() {
                 let (_, link_id) = self.world.multibody_joints.get(*handle).expect("joint exists");
                 assert_eq!(link_id, k + 1, "multibody links are numbered in joint order");
             }
@@ -286,10 +308,22 @@ impl RobotSim {
     pub fn set_joint_targets(&mut self, targets: &[f64; 12]) {
         if let Actuators::Legs(legs) = &mut self.actuators {
             legs.targets = *targets;
-            if let Some((mb, _)) = self.world.multibody_joints.get_mut(legs.joints[0]) {
-                for k in 0..12 {
-                    if let Some(link) = mb.link_mut(k + 1) {
-                        link.joint.data.set_motor_position(JointAxis::AngX, targets[k] as f32, legs.kp as f32, legs.kd as f32);
+            let (kp, kd) = (legs.kp as f32, legs.kd as f32);
+            match &legs.chain {
+                Chain::Multibody(joints) => {
+                    if let Some((mb, _)) = self.world.multibody_joints.get_mut(joints[0]) {
+                        for k in 0..12 {
+                            if let Some(link) = mb.link_mut(k + 1) {
+                                link.joint.data.set_motor_position(JointAxis::AngX, targets[k] as f32, kp, kd);
+                            }
+                        }
+                    }
+                }
+                Chain::Impulse(joints) => {
+                    for (k, (handle, ..)) in joints.iter().enumerate() {
+                        if let Some(j) = self.world.impulse_joints.get_mut(*handle, false) {
+                            j.data.set_motor_position(JointAxis::AngX, targets[k] as f32, kp, kd);
+                        }
                     }
                 }
             }
@@ -349,13 +383,29 @@ impl RobotSim {
     /// Joint angles [rad] and velocities [rad/s] of the 12 leg joints.
     pub fn joint_state(&self) -> Option<([f64; 12], [f64; 12])> {
         let Actuators::Legs(legs) = &self.actuators else { return None };
-        let (mb, _) = self.world.multibody_joints.get(legs.joints[0])?;
         let mut q = [0.0; 12];
         let mut qd = [0.0; 12];
-        for k in 0..12 {
-            let link = mb.link(k + 1)?;
-            q[k] = f64::from(link.joint().coords()[3]);
-            qd[k] = f64::from(mb.joint_velocity(link)[0]);
+        match &legs.chain {
+            Chain::Multibody(joints) => {
+                let (mb, _) = self.world.multibody_joints.get(joints[0])?;
+                for k in 0..12 {
+                    let link = mb.link(k + 1)?;
+                    q[k] = f64::from(link.joint().coords()[3]);
+                    qd[k] = f64::from(mb.joint_velocity(link)[0]);
+                }
+            }
+            Chain::Impulse(joints) => {
+                for (k, (_, parent, child, frame1, frame2)) in joints.iter().enumerate() {
+                    let (b1, b2) = (&self.world.bodies[*parent], &self.world.bodies[*child]);
+                    let r1 = *b1.rotation() * *frame1;
+                    let r2 = *b2.rotation() * *frame2;
+                    let err = r1.inverse() * r2;
+                    let half = err.x.clamp(-1.0, 1.0).asin() * 2.0;
+                    q[k] = f64::from(if r1.dot(r2) < 0.0 { -half } else { half });
+                    let axis = r1 * Vector::X;
+                    qd[k] = f64::from((b2.angvel() - b1.angvel()).dot(axis));
+                }
+            }
         }
         Some((q, qd))
     }
@@ -437,4 +487,6 @@ fn drive_servo(bodies: &mut RigidBodySet, drive: &mut DriveState, dt: f64) {
     body.add_torque(v3(torque), false);
 }
 
+pub mod bench;
 pub mod checks;
+pub mod scene;

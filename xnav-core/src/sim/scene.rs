@@ -1,0 +1,70 @@
+//! Static scene parts: heightfield terrain and obstacles, in the z-up world.
+
+use rapier3d::prelude::*;
+
+use super::{Role, world_groups};
+
+/// A heightfield covering `[-size_x/2, size_x/2] × [-size_y/2, size_y/2]` around (cx, cy),
+/// sampled `nx × ny` times from `height(x, y)` [m] in world coordinates.
+pub fn add_heightfield(
+    world: &mut PhysicsWorld,
+    center: (f64, f64),
+    size: (f64, f64),
+    samples: (usize, usize),
+    height: impl Fn(f64, f64) -> f64,
+) -> ColliderHandle {
+    let (nx, ny) = samples;
+    let (sx, sy) = size;
+    // parry's heightfield is y-up with rows along its z axis and columns along x; rotated +90°
+    // about x, its z axis becomes the world's −y, so row i lies at y = +sy/2 − i·dy.
+    let mut data = vec![0.0f32; nx * ny];
+    for i in 0..ny {
+        let y = center.1 + 0.5 * sy - sy * i as f64 / (ny - 1) as f64;
+        for j in 0..nx {
+            let x = center.0 - 0.5 * sx + sx * j as f64 / (nx - 1) as f64;
+            data[i + j * ny] = height(x, y) as f32;
+        }
+    }
+    let heights = rapier3d::parry::utils::Array2::new(ny, nx, data);
+    let collider = ColliderBuilder::heightfield_with_flags(
+        heights,
+        Vector::new(sx as f32, 1.0, sy as f32),
+        HeightFieldFlags::FIX_INTERNAL_EDGES,
+    )
+    .position(Pose::from_parts(
+        Vector::new(center.0 as f32, center.1 as f32, 0.0),
+        Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
+    ))
+    .friction(1.0)
+    .collision_groups(world_groups())
+    .user_data(Role::Ground as u128);
+    let body = world.insert_body(RigidBodyBuilder::fixed());
+    world.colliders.insert_with_parent(collider, body, &mut world.bodies)
+}
+
+/// A static obstacle: a box of half extents (hx, hy, hz) or an upright cylinder (radius, half
+/// height), centred at (x, y, z) and turned `yaw` about z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObstacleShape {
+    Box { hx: f64, hy: f64, hz: f64 },
+    Cylinder { radius: f64, half_height: f64 },
+}
+
+pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f64, f64), yaw: f64) -> ColliderHandle {
+    let builder = match shape {
+        ObstacleShape::Box { hx, hy, hz } => ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32),
+        ObstacleShape::Cylinder { radius, half_height } => ColliderBuilder::cylinder(half_height as f32, radius as f32),
+    };
+    let rotation = match shape {
+        ObstacleShape::Box { .. } => Rotation::from_rotation_z(yaw as f32),
+        // rapier's cylinders run along y: stand them up.
+        ObstacleShape::Cylinder { .. } => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
+    };
+    let collider = builder
+        .position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), rotation))
+        .friction(0.8)
+        .collision_groups(world_groups())
+        .user_data(Role::Obstacle as u128);
+    let body = world.insert_body(RigidBodyBuilder::fixed());
+    world.colliders.insert_with_parent(collider, body, &mut world.bodies)
+}
