@@ -212,3 +212,12 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     assert!(stdout.contains("    - policy xnav_l1"), "{stdout}");
     assert!(!results.exists());
 }
+
+#[test]
+fn negative_mass_in_a_template_range() {
+    assert_eq!(
+        fixture_error("negative_mass_range"),
+        "tests/fixtures/bad/negative_mass_range.ron:43:5: randomization.trunk_mass: must lie above zero (a physical kg \
+         quantity), got min -4.8; raise min above 0"
+    );
+}
