@@ -287,7 +287,7 @@ fn robot_commands_print_json_with_snake_case_si_fields() {
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
     let inspect = run(&["robot", "inspect", "go2", "--json"]);
-    assert_eq!(inspect["kind"], "Quadruped");
+    assert_eq!(inspect["kind"], "quadruped");
     assert_eq!(inspect["actuated_joints"], 12);
     assert!((inspect["total_mass_kg"].as_f64().unwrap() - 16.085).abs() < 1e-6);
     let samples = run(&["robot", "sample", "template_small_quadruped", "--count", "3", "--seed", "5", "--json"]);

@@ -147,9 +147,9 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
             let summary = model.summary();
             emit(args.json, &summary, || {
                 format!(
-                    "{} ({:?}): {:.3} kg, {} links, {} actuated joints, base {:.3} × {:.3} × {:.3} m, base origin {:.3} m above ground when standing",
+                    "{} ({}): {:.3} kg, {} links, {} actuated joints, base {:.3} × {:.3} × {:.3} m, base origin {:.3} m above ground when standing",
                     summary.name,
-                    summary.kind,
+                    serde_json::to_value(summary.kind).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
                     summary.total_mass_kg,
                     summary.links,
                     summary.actuated_joints,

@@ -25,6 +25,7 @@ pub enum RobotFile {
 
 /// How a robot moves, which decides its action space and inference strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum RobotKind {
     Quadruped,
     Wheeled,
