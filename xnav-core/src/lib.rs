@@ -5,3 +5,4 @@ pub mod fsutil;
 pub mod rng;
 pub mod robot;
 pub mod sim;
+pub mod world;

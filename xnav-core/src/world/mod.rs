@@ -1,0 +1,5 @@
+//! Worlds without physics: obstacle fields generated from environment files, their terrain, and
+//! shortest paths for SPL. `crate::sim::scene` builds them in rapier.
+
+pub mod field;
+pub mod paths;

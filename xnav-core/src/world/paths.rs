@@ -1,0 +1,238 @@
+//! Geodesic shortest paths for SPL: an occupancy grid of a world, inflated by the robot's
+//! footprint radius, searched with Theta* (any-angle A*: a node's parent may be any visible
+//! ancestor, so paths follow straight lines between obstacle corners instead of grid edges).
+//! An unreachable goal is reported as such, never as a length of 0 or infinity.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::field::Field;
+
+/// Blocked cells on a regular grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Occupancy {
+    /// Cell side [m].
+    pub cell: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// World position of cell (0, 0)'s lower-left corner [m].
+    pub origin: (f64, f64),
+    blocked: Vec<bool>,
+}
+
+impl Occupancy {
+    /// A grid over `[x0, x0 + nx·cell] × [y0, y0 + ny·cell]`; a cell is blocked when `blocked`
+    /// holds at its centre.
+    pub fn from_fn(origin: (f64, f64), nx: usize, ny: usize, cell: f64, blocked: impl Fn(f64, f64) -> bool) -> Self {
+        let mut cells = vec![false; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                let (x, y) = (origin.0 + (i as f64 + 0.5) * cell, origin.1 + (j as f64 + 0.5) * cell);
+                cells[j * nx + i] = blocked(x, y);
+            }
+        }
+        Self { cell, nx, ny, origin, blocked: cells }
+    }
+
+    /// The field's obstacles grown by `radius` (the robot's footprint radius) on a `cell` grid.
+    pub fn of_field(field: &Field, radius: f64, cell: f64) -> Self {
+        let nx = (field.size.x / cell).ceil() as usize;
+        let ny = (field.size.y / cell).ceil() as usize;
+        let origin = (-0.5 * field.size.x, -0.5 * field.size.y);
+        Self::from_fn(origin, nx, ny, cell, |x, y| field.obstacles.iter().any(|o| o.covers(x, y, radius)))
+    }
+
+    pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        let i = ((x - self.origin.0) / self.cell).floor();
+        let j = ((y - self.origin.1) / self.cell).floor();
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then(|| (i as usize, j as usize))
+    }
+
+    pub fn centre(&self, (i, j): (usize, usize)) -> (f64, f64) {
+        (self.origin.0 + (i as f64 + 0.5) * self.cell, self.origin.1 + (j as f64 + 0.5) * self.cell)
+    }
+
+    pub fn is_blocked(&self, (i, j): (usize, usize)) -> bool {
+        self.blocked[j * self.nx + i]
+    }
+
+    /// Whether the straight segment from a to b crosses only free cells (sampled at a quarter
+    /// cell).
+    pub fn line_of_sight(&self, a: (f64, f64), b: (f64, f64)) -> bool {
+        let length = (b.0 - a.0).hypot(b.1 - a.1);
+        let steps = (length / (0.25 * self.cell)).ceil().max(1.0) as usize;
+        (0..=steps).all(|k| {
+            let t = k as f64 / steps as f64;
+            match self.cell_of(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)) {
+                Some(c) => !self.is_blocked(c),
+                None => false,
+            }
+        })
+    }
+}
+
+/// The result of a shortest-path query.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PathResult {
+    /// A path: its planar length [m] and its corner points from start to goal.
+    Found { length: f64, waypoints: Vec<(f64, f64)> },
+    /// No path: why.
+    Unreachable { reason: String },
+}
+
+impl PathResult {
+    pub fn length(&self) -> Option<f64> {
+        match self {
+            PathResult::Found { length, .. } => Some(*length),
+            PathResult::Unreachable { .. } => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    f: f64,
+    cell: usize,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.f.partial_cmp(&self.f).unwrap_or(Ordering::Equal).then(other.cell.cmp(&self.cell))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// The shortest path from `start` to `goal` through free cells (Theta*).
+pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> PathResult {
+    let Some(s) = grid.cell_of(start.0, start.1) else {
+        return PathResult::Unreachable { reason: "the start lies outside the map".into() };
+    };
+    let Some(g) = grid.cell_of(goal.0, goal.1) else {
+        return PathResult::Unreachable { reason: "the goal lies outside the map".into() };
+    };
+    if grid.is_blocked(s) {
+        return PathResult::Unreachable { reason: "the start lies inside an (inflated) obstacle".into() };
+    }
+    if grid.is_blocked(g) {
+        return PathResult::Unreachable { reason: "the goal lies inside an (inflated) obstacle".into() };
+    }
+    let index = |(i, j): (usize, usize)| j * grid.nx + i;
+    let unindex = |k: usize| (k % grid.nx, k / grid.nx);
+    let n = grid.nx * grid.ny;
+    let mut cost = vec![f64::INFINITY; n];
+    let mut parent = vec![usize::MAX; n];
+    let mut closed = vec![false; n];
+    let position = |k: usize| if k == index(s) { start } else if k == index(g) { goal } else { grid.centre(unindex(k)) };
+    let distance = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0).hypot(b.1 - a.1);
+    let (si, gi) = (index(s), index(g));
+    cost[si] = 0.0;
+    parent[si] = si;
+    let mut open = BinaryHeap::new();
+    open.push(Open { f: distance(start, goal), cell: si });
+    while let Some(Open { cell, .. }) = open.pop() {
+        if closed[cell] {
+            continue;
+        }
+        if cell == gi {
+            let mut waypoints = vec![goal];
+            let mut k = gi;
+            while k != si {
+                k = parent[k];
+                waypoints.push(position(k));
+            }
+            waypoints.reverse();
+            return PathResult::Found { length: cost[gi], waypoints };
+        }
+        closed[cell] = true;
+        let (ci, cj) = unindex(cell);
+        for (di, dj) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            let (ni, nj) = (ci as i64 + di, cj as i64 + dj);
+            if ni < 0 || nj < 0 || ni as usize >= grid.nx || nj as usize >= grid.ny {
+                continue;
+            }
+            let next = index((ni as usize, nj as usize));
+            if closed[next] || grid.is_blocked(unindex(next)) {
+                continue;
+            }
+            // Diagonal moves may not cut the corner of a blocked cell.
+            if di != 0 && dj != 0
+                && (grid.is_blocked((ci, nj as usize)) || grid.is_blocked((ni as usize, cj)))
+            {
+                continue;
+            }
+            let p = parent[cell];
+            let (from, via) = if grid.line_of_sight(position(p), position(next)) {
+                (p, cost[p] + distance(position(p), position(next)))
+            } else {
+                (cell, cost[cell] + distance(position(cell), position(next)))
+            };
+            if via < cost[next] {
+                cost[next] = via;
+                parent[next] = from;
+                open.push(Open { f: via + distance(position(next), goal), cell: next });
+            }
+        }
+    }
+    PathResult::Unreachable { reason: "every route between start and goal is blocked".into() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(blocked: impl Fn(f64, f64) -> bool) -> Occupancy {
+        Occupancy::from_fn((-5.0, -5.0), 200, 200, 0.05, blocked)
+    }
+
+    #[test]
+    fn an_empty_map_gives_the_straight_line() {
+        let g = grid(|_, _| false);
+        let length = shortest_path(&g, (-4.0, -3.0), (4.0, 3.0)).length().unwrap();
+        assert!((length - 10.0).abs() < 0.05, "{length}");
+    }
+
+    #[test]
+    fn a_wall_with_a_gap_is_passed_through_the_gap() {
+        // Wall at x ∈ [−0.1, 0.1] from y = −5 to y = 3; the gap is above y = 3.
+        let g = grid(|x, y| x.abs() <= 0.1 && y <= 3.0);
+        let path = shortest_path(&g, (-3.0, -3.0), (3.0, -3.0));
+        // Around the wall's top corners: (−3,−3) → (−0.1, 3) → (0.1, 3) → (3, −3).
+        let expected = 2.0 * (2.9f64).hypot(6.0) + 0.2;
+        let length = path.length().unwrap();
+        assert!((length - expected).abs() < 0.1, "{length} vs {expected}");
+    }
+
+    #[test]
+    fn a_zig_zag_maze_has_its_known_length() {
+        // Two walls: x = −1 open at the top, x = 1 open at the bottom.
+        let g = grid(|x, y| ((x + 1.0).abs() <= 0.05 && y < 4.0) || ((x - 1.0).abs() <= 0.05 && y > -4.0));
+        let length = shortest_path(&g, (-3.0, 0.0), (3.0, 0.0)).length().unwrap();
+        // Around (−1, 4) and (1, −4), the walls 0.1 m thick: 2·hypot(1.95, 4) + hypot(1.9, 8) + 0.2.
+        let expected = 2.0 * (1.95f64).hypot(4.0) + (1.9f64).hypot(8.0) + 0.2;
+        // Theta* on cell centres is within a few cells of the true any-angle optimum.
+        assert!(length >= expected - 0.05 && length - expected < 0.25, "{length} vs {expected}");
+    }
+
+    #[test]
+    fn an_enclosed_goal_is_unreachable_not_zero_or_infinite() {
+        let g = grid(|x, y| {
+            let r = x.hypot(y - 2.0);
+            (0.8..=1.0).contains(&r)
+        });
+        match shortest_path(&g, (-4.0, -4.0), (0.0, 2.0)) {
+            PathResult::Unreachable { reason } => assert!(reason.contains("blocked")),
+            other => panic!("{other:?}"),
+        }
+        match shortest_path(&g, (-4.0, -4.0), (0.9, 2.0)) {
+            PathResult::Unreachable { reason } => assert!(reason.contains("goal lies inside")),
+            other => panic!("{other:?}"),
+        }
+    }
+}
