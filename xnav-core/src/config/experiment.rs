@@ -78,6 +78,9 @@ pub struct LaserScan {
     pub min_range: f64,
     /// [m]
     pub max_range: f64,
+    /// A depth pixel is an obstacle only if its hit point stands this much above the ground
+    /// beneath it, so the floor never becomes one [m].
+    pub obstacle_min_height: f64,
 }
 
 /// The unified observation and action space shared by all robots (eq. 10).
@@ -99,6 +102,7 @@ impl Validate for UnifiedSpace {
                 })
             });
             v.non_negative("min_range", self.laser.min_range, "m");
+            v.positive("obstacle_min_height", self.laser.obstacle_min_height, "m");
             v.field("max_range", |v| {
                 v.ensure(self.laser.max_range > self.laser.min_range, || {
                     format!(

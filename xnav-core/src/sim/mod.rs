@@ -490,3 +490,4 @@ fn drive_servo(bodies: &mut RigidBodySet, drive: &mut DriveState, dt: f64) {
 pub mod bench;
 pub mod checks;
 pub mod scene;
+pub mod sensors;

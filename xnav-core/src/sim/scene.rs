@@ -2,7 +2,7 @@
 
 use rapier3d::prelude::*;
 
-use super::{Role, world_groups};
+use super::{Role, add_ground_plane, world_groups};
 
 /// A heightfield covering `[-size_x/2, size_x/2] × [-size_y/2, size_y/2]` around (cx, cy),
 /// sampled `nx × ny` times from `height(x, y)` [m] in world coordinates.
@@ -67,4 +67,56 @@ pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f6
         .user_data(Role::Obstacle as u128);
     let body = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
+}
+
+/// A square pyramid with base side `size` and `height`, its base centred at (x, y, z).
+pub fn add_pyramid(world: &mut PhysicsWorld, size: f64, height: f64, at: (f64, f64, f64), yaw: f64) -> Option<ColliderHandle> {
+    let h = 0.5 * size as f32;
+    let points = [
+        Vector::new(-h, -h, 0.0),
+        Vector::new(h, -h, 0.0),
+        Vector::new(h, h, 0.0),
+        Vector::new(-h, h, 0.0),
+        Vector::new(0.0, 0.0, height as f32),
+    ];
+    let collider = ColliderBuilder::convex_hull(&points)?
+        .position(Pose::from_parts(
+            Vector::new(at.0 as f32, at.1 as f32, at.2 as f32),
+            Rotation::from_rotation_z(yaw as f32),
+        ))
+        .friction(0.8)
+        .collision_groups(world_groups())
+        .user_data(Role::Obstacle as u128);
+    let body = world.insert_body(RigidBodyBuilder::fixed());
+    Some(world.colliders.insert_with_parent(collider, body, &mut world.bodies))
+}
+
+/// Builds a generated field: its terrain (a heightfield when rough, else a plane) and its
+/// obstacles, each sunk `SINK` m into the ground so rough terrain leaves no gap under it.
+pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
+    use crate::config::environment::ObstacleShape as Kind;
+    const SINK: f64 = 0.1;
+    let t = &field.terrain;
+    if t.max_deviation() > 0.0 {
+        add_heightfield(world, (0.0, 0.0), (field.size.x, field.size.y), (t.nx, t.ny), |x, y| t.height(x, y));
+    } else {
+        add_ground_plane(world, 0.5 * field.size.x.max(field.size.y) as f32 + 20.0);
+    }
+    for o in &field.obstacles {
+        let ground = t.height(o.x, o.y) - SINK;
+        let full = o.height + SINK;
+        match o.shape {
+            Kind::Box => {
+                add_obstacle(world, ObstacleShape::Box { hx: 0.5 * o.size, hy: 0.5 * o.size, hz: 0.5 * full }, (o.x, o.y, ground + 0.5 * full), o.yaw);
+            }
+            Kind::Cylinder => {
+                add_obstacle(world, ObstacleShape::Cylinder { radius: 0.5 * o.size, half_height: 0.5 * full }, (o.x, o.y, ground + 0.5 * full), 0.0);
+            }
+            Kind::Pyramid => {
+                // Grown by the sink so the slope above ground is the pyramid's own.
+                let grown = o.size * full / o.height;
+                add_pyramid(world, grown, full, (o.x, o.y, ground), o.yaw);
+            }
+        }
+    }
 }

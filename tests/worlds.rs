@@ -1,0 +1,251 @@
+//! Worlds and sensors: generated fields, the depth camera and its laser scan, the height scan.
+
+use std::path::Path;
+
+use glam::{DQuat, DVec3};
+use xnav_core::config::environment::{EnvironmentFile, EvalSuite, TrainingGrid};
+use xnav_core::config::experiment::{HeightScan, LaserScan};
+use xnav_core::config::robot::DepthCamera;
+use xnav_core::config::common::{Range, Vec3};
+use xnav_core::config::experiment::{JointModel, Simulation};
+use xnav_core::config::{Catalog, Project};
+use xnav_core::sim::scene::{ObstacleShape, add_field, add_obstacle};
+use xnav_core::sim::sensors::{depth_image, depth_to_laser, height_scan};
+use xnav_core::sim::{add_ground_plane, new_world};
+use xnav_core::world::field::{count_and_size, eval_environment, training_subfield};
+use xnav_core::world::paths::{Occupancy, shortest_path};
+
+fn project() -> Project {
+    Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+}
+
+fn environment(name: &str) -> EnvironmentFile {
+    let path = project().folder(Catalog::Environments).join(format!("{name}.ron"));
+    project().read(&path).and_then(|f| f.parse_validated()).unwrap()
+}
+
+fn grid() -> TrainingGrid {
+    match environment("training_grid") {
+        EnvironmentFile::TrainingGrid(g) => g,
+        _ => panic!("training_grid is a TrainingGrid"),
+    }
+}
+
+fn suite() -> EvalSuite {
+    match environment("eval_suite") {
+        EnvironmentFile::EvalSuite(s) => s,
+        _ => panic!("eval_suite is an EvalSuite"),
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_world_bit_for_bit() {
+    let g = grid();
+    for column in [0, 20, 63] {
+        let a = training_subfield(&g, 3, column, 7, true);
+        let b = training_subfield(&g, 3, column, 7, true);
+        assert_eq!(a, b);
+        assert_ne!(a, training_subfield(&g, 3, column, 8, true), "another episode is another field");
+    }
+    let s = suite();
+    assert_eq!(eval_environment(&s, &g, 5, true), eval_environment(&s, &g, 5, true));
+    assert_ne!(eval_environment(&s, &g, 5, true), eval_environment(&s, &g, 6, true));
+}
+
+#[test]
+fn obstacle_count_and_size_rise_with_their_level_and_roughness_stays_in_bound() {
+    let g = grid();
+    for generator in &g.obstacles {
+        let mut previous = (0usize, 0.0f64);
+        for level in 0..g.levels {
+            let (count, size) = count_and_size(generator, level, g.levels);
+            assert!(count >= previous.0 && size >= previous.1, "{} level {level}", generator.name);
+            previous = (count, size);
+        }
+        let first = count_and_size(generator, 0, g.levels);
+        let last = count_and_size(generator, g.levels - 1, g.levels);
+        assert!(last.0 > first.0 || last.1 > first.1, "{} must get harder", generator.name);
+    }
+    // Placed obstacles (after keeping start and goal clear) rise too, on average over episodes.
+    let mean_count = |level: u32, column: u32| -> f64 {
+        (0..20).map(|e| training_subfield(&g, level, column, e, false).obstacles.len() as f64).sum::<f64>() / 20.0
+    };
+    assert!(mean_count(5, 0) > mean_count(0, 0) + 5.0);
+    for level in 0..g.levels {
+        let bound = g.terrain.roughness.at(level, g.levels);
+        for column in [0, 40] {
+            let field = training_subfield(&g, level, column, 1, true);
+            let deviation = field.terrain.max_deviation();
+            assert!(deviation <= bound + 1e-12, "level {level}: {deviation} > {bound}");
+            if level == 0 {
+                assert_eq!(deviation, 0.0);
+            }
+        }
+        assert_eq!(training_subfield(&g, level, 0, 1, false).terrain.max_deviation(), 0.0, "flat for wheeled robots");
+    }
+    assert!(training_subfield(&g, 5, 0, 1, true).terrain.max_deviation() > 0.06);
+}
+
+#[test]
+fn start_and_goal_lie_on_the_boundary_apart_and_clear_of_obstacles() {
+    let g = grid();
+    let sg = g.start_goal;
+    for e in 0..50 {
+        let f = training_subfield(&g, 5, (e % 64) as u32, e, true);
+        for (x, y) in [f.start, f.goal] {
+            let edge = 0.5 * f.size.x - sg.boundary_margin;
+            assert!((x.abs() - edge).abs() < 1e-9 || (y.abs() - edge).abs() < 1e-9, "({x}, {y}) not on the boundary");
+            assert!(f.obstacles.iter().all(|o| !o.covers(x, y, sg.clearance)));
+        }
+        assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= sg.min_distance);
+    }
+}
+
+#[test]
+fn shortest_paths_on_generated_fields_are_at_least_the_straight_line() {
+    let g = grid();
+    let s = suite();
+    let mut found = 0;
+    for index in 0..20 {
+        let f = eval_environment(&s, &g, index, false);
+        let occupancy = Occupancy::of_field(&f, 0.3, 0.05);
+        if let Some(length) = shortest_path(&occupancy, f.start, f.goal).length() {
+            let straight = (f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1);
+            assert!(length >= straight - 1e-9, "{length} < {straight}");
+            found += 1;
+        }
+    }
+    assert!(found >= 15, "most evaluation pairs are reachable for a 0.3 m robot: {found} of 20");
+}
+
+fn camera(pitch_down: f64) -> DepthCamera {
+    DepthCamera {
+        position: Vec3 { x: 0.0, y: 0.0, z: 0.0 },
+        pitch_down,
+        horizontal_fov: 1.5184,
+        vertical_fov: 1.0123,
+        width: 64,
+        height: 42,
+        near: 0.105,
+        far: 8.0,
+        source: "test".into(),
+    }
+}
+
+fn laser() -> LaserScan {
+    LaserScan { rays: 128, fov: std::f64::consts::FRAC_PI_2, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 }
+}
+
+fn settings() -> Simulation {
+    Simulation { physics_dt: 0.005, decimation: 4, solver_iterations: 4, joints: JointModel::Multibody }
+}
+
+/// The laser scan of a camera 0.3 m above a plane at the origin, looking along +x.
+fn scan(build: impl FnOnce(&mut rapier3d::prelude::PhysicsWorld), pitch_down: f64) -> Vec<f32> {
+    let mut world = new_world(&settings());
+    add_ground_plane(&mut world, 30.0);
+    build(&mut world);
+    world.step();
+    let cam = camera(pitch_down);
+    let position = DVec3::new(0.0, 0.0, 0.3);
+    let rotation = DQuat::from_rotation_y(pitch_down);
+    let image = depth_image(&world, position, rotation, &cam);
+    depth_to_laser(&image, position, 0.0, &cam, &laser(), 0.1, &|_, _| 0.0)
+}
+
+fn ray_angle(k: usize) -> f64 {
+    let l = laser();
+    -0.5 * l.fov + l.fov * k as f64 / (l.rays - 1) as f64
+}
+
+#[test]
+fn a_wall_two_metres_ahead_reads_two_metres_on_every_ray_in_view() {
+    let rays = scan(|w| {
+        add_obstacle(w, ObstacleShape::Box { hx: 0.05, hy: 10.0, hz: 1.5 }, (2.05, 0.0, 1.5), 0.0);
+    }, 0.0);
+    let half_fov = 0.5 * camera(0.0).horizontal_fov;
+    let mut in_view = 0;
+    for (k, r) in rays.iter().enumerate() {
+        let phi = ray_angle(k);
+        if phi.abs() < half_fov - 0.02 {
+            // The forward distance to a flat wall is 2 m on every ray.
+            let forward = f64::from(*r) * phi.cos();
+            assert!((forward - 2.0).abs() < 0.02, "ray {k} at {:.1}°: {r} m, forward {forward:.3}", phi.to_degrees());
+            in_view += 1;
+        } else if phi.abs() > half_fov {
+            assert_eq!(*r, 8.0, "ray {k} lies outside the camera's view");
+        }
+    }
+    assert!(in_view > 110, "{in_view}");
+}
+
+#[test]
+fn a_cylinder_shows_up_at_its_bearing_and_only_there() {
+    // A 0.3 m-radius cylinder 3 m away, 20° to the left.
+    let bearing = 20f64.to_radians();
+    let rays = scan(|w| {
+        add_obstacle(w, ObstacleShape::Cylinder { radius: 0.3, half_height: 1.0 }, (3.0 * bearing.cos(), 3.0 * bearing.sin(), 1.0), 0.0);
+    }, 0.0);
+    let angular_radius = (0.3f64 / 3.0).asin();
+    for (k, r) in rays.iter().enumerate() {
+        let off = (ray_angle(k) - bearing).abs();
+        if off < 0.5 * angular_radius {
+            assert!((f64::from(*r) - 2.7).abs() < 0.08, "ray {k} ({:.1}°) reads {r}", ray_angle(k).to_degrees());
+        } else if off > angular_radius + 0.05 {
+            assert_eq!(*r, 8.0, "ray {k} ({:.1}°) should see nothing", ray_angle(k).to_degrees());
+        }
+    }
+    let nearest = rays.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
+    assert!((ray_angle(nearest) - bearing).abs() < angular_radius, "the nearest ray points at the cylinder");
+}
+
+#[test]
+fn an_empty_view_and_a_flat_floor_give_the_maximum_range() {
+    for pitch in [0.0, 0.5] {
+        let rays = scan(|_| {}, pitch);
+        assert!(rays.iter().all(|&r| r == 8.0), "pitch {pitch}: the floor became an obstacle: {rays:?}");
+    }
+}
+
+#[test]
+fn rough_ground_is_not_an_obstacle() {
+    let g = grid();
+    let field = training_subfield(&g, 5, 0, 3, true);
+    let mut world = new_world(&settings());
+    let empty = xnav_core::world::field::Field { obstacles: vec![], ..field.clone() };
+    add_field(&mut world, &empty);
+    world.step();
+    let cam = camera(0.35);
+    let position = DVec3::new(-4.0, 0.0, 0.35 + empty.terrain.max_deviation());
+    let rotation = DQuat::from_rotation_y(0.35);
+    let image = depth_image(&world, position, rotation, &cam);
+    let rays = depth_to_laser(&image, position, 0.0, &cam, &laser(), 0.1, &|x, y| empty.terrain.height(x, y));
+    assert!(rays.iter().all(|&r| r == 8.0), "rough floor read as obstacles");
+    assert!(image.hits.iter().flatten().count() > 1000, "the camera sees the ground");
+}
+
+#[test]
+fn the_height_scan_reads_the_base_height_and_obstacles() {
+    let mut world = new_world(&settings());
+    add_ground_plane(&mut world, 30.0);
+    add_obstacle(&mut world, ObstacleShape::Box { hx: 0.5, hy: 0.5, hz: 0.25 }, (2.0, 0.0, 0.25), 0.0);
+    world.step();
+    let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.5 };
+    let (nx, ny) = scan.points();
+    assert_eq!((nx, ny), (9, 5));
+    let values = height_scan(&world, DVec3::new(0.0, 0.0, 0.4), 0.0, &scan);
+    assert_eq!(values.len(), nx * ny);
+    let at = |x: f64, y: f64| {
+        let ix = ((x - scan.x.min) / scan.spacing).round() as usize;
+        let iy = ((y - scan.y.min) / scan.spacing).round() as usize;
+        values[ix * ny + iy]
+    };
+    assert!((at(0.0, 0.0) - 0.4).abs() < 1e-4);
+    assert!((at(2.0, 0.0) - (0.4 - 0.5)).abs() < 1e-4, "on top of the box: {}", at(2.0, 0.0));
+    // Turned 90° left, the box is now to the robot's right.
+    let turned = height_scan(&world, DVec3::new(0.0, 0.0, 0.4), std::f64::consts::FRAC_PI_2, &scan);
+    let iy_right = 0; // y = −1 m
+    let ix_one = ((1.0 - scan.x.min) / scan.spacing).round() as usize;
+    assert!((turned[ix_one * ny + iy_right] - 0.4).abs() < 1e-4);
+    let _ = turned;
+}
