@@ -249,3 +249,25 @@ fn the_height_scan_reads_the_base_height_and_obstacles() {
     assert!((turned[ix_one * ny + iy_right] - 0.4).abs() < 1e-4);
     let _ = turned;
 }
+
+#[test]
+fn env_and_sensor_render_write_pictures() {
+    let dir = std::env::temp_dir().join(format!("xnav-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(args).current_dir(&project().root).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let top = dir.join("top.png");
+    let said = run(&["env", "render", "eval_suite", "--seed", "3", "--out", top.to_str().unwrap()]);
+    assert!(said.contains("shortest path") || said.contains("unreachable"), "{said}");
+    let bytes = std::fs::read(&top).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert_eq!(u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]), 600, "10 m at 60 px/m");
+    let view = dir.join("view.png");
+    let said = run(&["sensor", "render", "go2", "training_grid", "--level", "5", "--out", view.to_str().unwrap()]);
+    assert!(said.contains("laser rays hit an obstacle"), "{said}");
+    assert!(std::fs::metadata(&view).unwrap().len() > 1000);
+    std::fs::remove_dir_all(dir).unwrap();
+}

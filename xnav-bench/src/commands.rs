@@ -10,7 +10,7 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{BenchCommand, Cli, Command, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use crate::{BenchCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -54,6 +54,10 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Run(args) => run(&project()?, args),
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
+        Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
+        Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
+            sensor_render(&project()?, robot, field, pipeline, out)
+        }
     }
 }
 
@@ -414,5 +418,120 @@ fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
         "stopped after resolving the configuration: this build of xnav-bench has no simulator, \
          learner or evaluator yet, so nothing was trained or evaluated and no table was written"
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The field an environment file and the field arguments name.
+fn field_of(project: &Project, args: &FieldArgs) -> Result<xnav_core::world::field::Field, CliError> {
+    use xnav_core::config::environment::EnvironmentFile;
+    use xnav_core::world::field::{eval_environment, training_subfield};
+    let path = if Path::new(&args.env).is_file() {
+        PathBuf::from(&args.env)
+    } else {
+        project.path_of(Catalog::Environments, &args.env, Path::new(""))
+    };
+    let env: EnvironmentFile = project.read(&path)?.parse_validated()?;
+    match env {
+        EnvironmentFile::TrainingGrid(grid) => {
+            if args.level >= grid.levels || args.column >= grid.columns {
+                return Err(CliError::Usage(format!(
+                    "the grid has levels 0..{} and columns 0..{}",
+                    grid.levels - 1,
+                    grid.columns - 1
+                )));
+            }
+            Ok(training_subfield(&grid, args.level, args.column, args.seed, args.rough))
+        }
+        EnvironmentFile::EvalSuite(suite) => {
+            let grid_path = project.path_of(Catalog::Environments, &suite.grid, path.parent().unwrap_or(Path::new(".")));
+            let grid = match project.read(&grid_path)?.parse_validated::<EnvironmentFile>()? {
+                EnvironmentFile::TrainingGrid(g) => g,
+                other => return Err(CliError::Usage(format!("{} is a {}, not a TrainingGrid", suite.grid, other.variant_name()))),
+            };
+            if args.seed >= u64::from(suite.environments) {
+                return Err(CliError::Usage(format!("the suite has environments 0..{}", suite.environments - 1)));
+            }
+            Ok(eval_environment(&suite, &grid, args.seed as u32, args.rough))
+        }
+        other => Err(CliError::Usage(format!(
+            "{} is a {}: rendering draws TrainingGrid subfields and EvalSuite environments",
+            args.env,
+            other.variant_name()
+        ))),
+    }
+}
+
+fn env_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) -> Result<ExitCode, CliError> {
+    use xnav_core::world::paths::{Occupancy, PathResult, shortest_path};
+    let field = field_of(project, args)?;
+    let occupancy = Occupancy::of_field(&field, radius, 0.05);
+    let path = shortest_path(&occupancy, field.start, field.goal);
+    let waypoints = match &path {
+        PathResult::Found { waypoints, .. } => Some(waypoints.as_slice()),
+        PathResult::Unreachable { .. } => None,
+    };
+    let canvas = xnav_core::render::render_field(&field, 60.0, waypoints);
+    canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
+    match path {
+        PathResult::Found { length, .. } => println!(
+            "{}: level {}, {} ({} obstacles), shortest path {length:.2} m for a {radius} m footprint",
+            out.display(),
+            field.level,
+            field.generator,
+            field.obstacles.len()
+        ),
+        PathResult::Unreachable { reason } => {
+            println!("{}: level {}, {}: goal unreachable ({reason})", out.display(), field.level, field.generator)
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline: &str, out: &Path) -> Result<ExitCode, CliError> {
+    use glam::{DQuat, DVec3};
+    use xnav_core::render::{Canvas, GOAL, PATH, START, mix};
+    use xnav_core::sim::sensors::{camera_pose, depth_image, depth_to_laser};
+    let field = field_of(project, args)?;
+    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: pipeline.into(), json: false })?;
+    let pipeline_path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
+    let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
+    let mut world = xnav_core::sim::new_world(&parsed.simulation);
+    xnav_core::sim::scene::add_field(&mut world, &field);
+    world.step();
+    let heading = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
+    let base = DVec3::new(field.start.0, field.start.1, field.terrain.height(field.start.0, field.start.1) + model.nominal_base_height());
+    let (position, rotation) = camera_pose(base, DQuat::from_rotation_z(heading), &model.camera);
+    let image = depth_image(&world, position, rotation, &model.camera);
+    let laser = parsed.unified.laser;
+    let rays = depth_to_laser(&image, position, heading, &model.camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y));
+
+    // Left: the depth image, near light and far dark, 4 pixels per pixel. Right: the laser
+    // scan from above, the robot at the bottom centre, 40 pixels per metre.
+    let zoom = 4;
+    let (dw, dh) = (image.width * zoom, image.height * zoom);
+    let scan_px = 40.0;
+    let (sw, sh) = ((2.0 * laser.max_range * scan_px) as usize, (laser.max_range * scan_px) as usize + 20);
+    let mut canvas = Canvas::new(dw + 20 + sw, dh.max(sh), [255, 255, 255]);
+    for v in 0..image.height {
+        for u in 0..image.width {
+            let d = f64::from(image.depth[v * image.width + u]);
+            let shade = mix([250, 250, 250], [20, 20, 60], d / model.camera.far);
+            canvas.fill_rect((u * zoom) as i64, (v * zoom) as i64, ((u + 1) * zoom - 1) as i64, ((v + 1) * zoom - 1) as i64, shade);
+        }
+    }
+    let origin = ((dw + 20) as f64 + 0.5 * sw as f64, sh as f64 - 10.0);
+    for (k, r) in rays.iter().enumerate() {
+        let phi = -0.5 * laser.fov + laser.fov * k as f64 / (laser.rays - 1) as f64;
+        let end = (origin.0 - f64::from(*r) * phi.sin() * scan_px, origin.1 - f64::from(*r) * phi.cos() * scan_px);
+        let hit = f64::from(*r) < laser.max_range;
+        canvas.line(origin, end, 1.0, if hit { PATH } else { [200, 210, 230] });
+        if hit {
+            canvas.disc(end.0, end.1, 2.0, GOAL);
+        }
+    }
+    canvas.disc(origin.0, origin.1, 5.0, START);
+    canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
+    let seen = rays.iter().filter(|r| f64::from(**r) < laser.max_range).count();
+    println!("{}: {} at the start of {} (level {}), {seen} of {} laser rays hit an obstacle", out.display(), model.name, field.generator, field.level, laser.rays);
     Ok(ExitCode::SUCCESS)
 }

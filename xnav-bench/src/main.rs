@@ -38,10 +38,72 @@ pub enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
+    /// Draw environments
+    Env {
+        #[command(subcommand)]
+        command: EnvCommand,
+    },
+    /// Draw what a robot's sensors see
+    Sensor {
+        #[command(subcommand)]
+        command: SensorCommand,
+    },
     /// Measure throughput (a benchmark, not a test)
     Bench {
         #[command(subcommand)]
         command: BenchCommand,
+    },
+}
+
+/// Which field of an environment file.
+#[derive(Debug, Args)]
+pub struct FieldArgs {
+    /// Environment file (environments/eval_suite.ron) or name (eval_suite)
+    pub env: String,
+    /// For a training grid, the episode drawn in the subfield; for an evaluation suite, the
+    /// environment's index
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// For a training grid: the subfield's row (difficulty level)
+    #[arg(long, default_value_t = 0)]
+    pub level: u32,
+    /// For a training grid: the subfield's column
+    #[arg(long, default_value_t = 0)]
+    pub column: u32,
+    /// Draw rough terrain (quadrupeds); wheeled robots see flat ground
+    #[arg(long)]
+    pub rough: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum EnvCommand {
+    /// Top view: heights shaded, obstacles, start (green), goal (red), shortest path (blue)
+    Render {
+        #[command(flatten)]
+        field: FieldArgs,
+        /// Footprint radius the shortest path keeps from obstacles [m]
+        #[arg(long, default_value_t = 0.3)]
+        radius: f64,
+        /// Output PNG
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SensorCommand {
+    /// The depth image and the 128-ray laser scan from the robot's start pose, facing the goal
+    Render {
+        /// Robot file or name
+        robot: String,
+        #[command(flatten)]
+        field: FieldArgs,
+        /// Pipeline whose unified laser settings are used
+        #[arg(long, default_value = "xnav")]
+        pipeline: String,
+        /// Output PNG
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 

@@ -6,3 +6,4 @@ pub mod rng;
 pub mod robot;
 pub mod sim;
 pub mod world;
+pub mod render;

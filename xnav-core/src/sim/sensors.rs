@@ -8,8 +8,9 @@
 //! becomes an obstacle; this is the test a real robot makes with a ground-plane estimate. The
 //! obstacle pixels are binned at evenly spaced azimuths across the camera's horizontal field of
 //! view (one bin per image column), each bin keeping its nearest distance, and the bins are
-//! linearly interpolated onto the unified rays. Unified rays outside the camera's view, and bins
-//! that saw no obstacle, read the maximum range.
+//! linearly interpolated onto the unified rays — between two returns only: next to a bin with no
+//! return the nearer sample's value is taken, so no obstacle is invented at an in-between range.
+//! Unified rays outside the camera's view, and bins that saw no obstacle, read the maximum range.
 
 use glam::{DQuat, DVec3};
 use rapier3d::prelude::*;
@@ -111,14 +112,20 @@ pub fn depth_to_laser(
     samples.sort_by(|a, b| a.0.total_cmp(&b.0));
     let interpolate = |points: &[(f64, f64)], angle: f64| -> f64 {
         let i = points.partition_point(|(a, _)| *a < angle);
-        let clamp = |r: f64| r.min(laser.max_range);
+        // No return stays infinite between the stages; only the final rays are clamped.
+        let clamp = |r: f64| if r.is_finite() { r.min(laser.max_range) } else { r };
         match (i.checked_sub(1).map(|j| points[j]), points.get(i).copied()) {
             (Some((a0, r0)), Some((a1, r1))) if a1 > a0 => {
                 let t = (angle - a0) / (a1 - a0);
-                clamp(r0) * (1.0 - t) + clamp(r1) * t
+                if r0.is_finite() && r1.is_finite() {
+                    clamp(r0) * (1.0 - t) + clamp(r1) * t
+                } else {
+                    // Between a return and no return, invent no obstacle at an in-between range.
+                    clamp(if t < 0.5 { r0 } else { r1 })
+                }
             }
             (Some((_, r)), _) | (None, Some((_, r))) => clamp(r),
-            (None, None) => laser.max_range,
+            (None, None) => f64::INFINITY,
         }
     };
     // 2. Distances at evenly spaced angles across the camera's field of view.
@@ -134,7 +141,7 @@ pub fn depth_to_laser(
     (0..laser.rays)
         .map(|k| {
             let phi = -0.5 * laser.fov + laser.fov * k as f64 / (laser.rays.max(2) - 1) as f64;
-            let r = if phi.abs() > half_fov { laser.max_range } else { interpolate(&even, phi) };
+            let r = if phi.abs() > half_fov { laser.max_range } else { interpolate(&even, phi).min(laser.max_range) };
             r.clamp(laser.min_range, laser.max_range) as f32
         })
         .collect()
