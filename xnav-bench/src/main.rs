@@ -61,7 +61,7 @@ pub struct FieldArgs {
     /// Environment file (environments/eval_suite.ron) or name (eval_suite)
     pub env: String,
     /// For a training grid, the episode drawn in the subfield; for an evaluation suite, the
-    /// environment's index
+    /// environment's index; for a house, the start/goal pair's seed
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// For a training grid: the subfield's row (difficulty level)
@@ -77,6 +77,14 @@ pub struct FieldArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum EnvCommand {
+    /// Write a procedural house's triangle mesh as OBJ
+    House {
+        /// ProceduralHouse file or name (houses/house_a)
+        house: String,
+        /// Output OBJ
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Top view: heights shaded, obstacles, start (green), goal (red), shortest path (blue)
     Render {
         #[command(flatten)]

@@ -120,3 +120,36 @@ pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
         }
     }
 }
+
+/// A static triangle mesh (a house), its surfaces obstacles to the robot's base.
+pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<ColliderHandle, String> {
+    let vertices: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
+    let collider = ColliderBuilder::trimesh_with_flags(vertices, mesh.triangles.clone(), TriMeshFlags::FIX_INTERNAL_EDGES)
+        .map_err(|e| format!("the mesh is not a valid triangle mesh: {e:?}"))?
+        .friction(1.0)
+        .collision_groups(world_groups())
+        .user_data(Role::Obstacle as u128);
+    let body = world.insert_body(RigidBodyBuilder::fixed());
+    Ok(world.colliders.insert_with_parent(collider, body, &mut world.bodies))
+}
+
+/// The occupancy of a built world in a horizontal band: a cell is blocked when its column from
+/// `floor + band.0` to `floor + band.1` intersects a surface (a wall, furniture), so floors and
+/// ceilings outside the band do not count. (A mesh is hollow: the inside of a thick wall stays
+/// free, but it is enclosed by blocked cells and unreachable.)
+pub fn occupancy_of_world(
+    world: &PhysicsWorld,
+    origin: (f64, f64),
+    size: (usize, usize),
+    cell: f64,
+    floor: f64,
+    band: (f64, f64),
+) -> crate::world::paths::Occupancy {
+    let query = world.query_pipeline_with_filter(QueryFilter::default().groups(super::robot_groups()));
+    let column = Cuboid::new(Vector::new(0.5 * cell as f32, 0.5 * cell as f32, 0.5 * (band.1 - band.0) as f32));
+    let mid = floor + 0.5 * (band.0 + band.1);
+    crate::world::paths::Occupancy::from_fn(origin, size.0, size.1, cell, |x, y| {
+        let at = Pose::from_translation(Vector::new(x as f32, y as f32, mid as f32));
+        query.intersect_shape(at, &column).next().is_some()
+    })
+}

@@ -2,4 +2,6 @@
 //! shortest paths for SPL. `crate::sim::scene` builds them in rapier.
 
 pub mod field;
+pub mod house;
+pub mod mesh;
 pub mod paths;

@@ -42,6 +42,35 @@ impl Occupancy {
         Self::from_fn(origin, nx, ny, cell, |x, y| field.obstacles.iter().any(|o| o.covers(x, y, radius)))
     }
 
+    /// These blocked cells grown by `radius` (a disc), for a robot's footprint.
+    pub fn inflated(&self, radius: f64) -> Self {
+        let r = (radius / self.cell).ceil() as i64;
+        let mut out = self.clone();
+        for j in 0..self.ny as i64 {
+            for i in 0..self.nx as i64 {
+                if !self.blocked[j as usize * self.nx + i as usize] {
+                    continue;
+                }
+                for dj in -r..=r {
+                    for di in -r..=r {
+                        let (x, y) = (i + di, j + dj);
+                        if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny
+                            && ((di * di + dj * dj) as f64) * self.cell * self.cell <= radius * radius
+                        {
+                            out.blocked[y as usize * self.nx + x as usize] = true;
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Number of free cells.
+    pub fn free_cells(&self) -> usize {
+        self.blocked.iter().filter(|b| !**b).count()
+    }
+
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let i = ((x - self.origin.0) / self.cell).floor();
         let j = ((y - self.origin.1) / self.cell).floor();

@@ -1,0 +1,110 @@
+//! Triangle meshes from OBJ files (user-supplied houses, e.g. converted Matterport3D scans, and
+//! the procedural houses), turned z-up and scaled to metres.
+
+use std::path::Path;
+
+use crate::config::environment::UpAxis;
+
+/// A triangle mesh in metres, z up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriMesh {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Axis-aligned bounds (min, max).
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in &self.vertices {
+            for i in 0..3 {
+                lo[i] = lo[i].min(v[i]);
+                hi[i] = hi[i].max(v[i]);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Reads an OBJ: `v x y z` vertices and `f` faces (polygons are fanned into triangles; `v/vt/vn`
+/// and negative indices are understood; other statements are ignored).
+pub fn read_obj(path: &Path, up: UpAxis, scale: f64) -> Result<TriMesh, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => format!("{}: no such mesh file", path.display()),
+        _ => format!("{}: {e}", path.display()),
+    })?;
+    parse_obj(&text, up, scale).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> {
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for (number, line) in text.lines().enumerate() {
+        let line_no = number + 1;
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let coords: Vec<f64> = words
+                    .take(3)
+                    .map(|w| w.parse::<f64>().map_err(|_| format!("line {line_no}: {w:?} is not a number")))
+                    .collect::<Result<_, _>>()?;
+                let [x, y, z] = <[f64; 3]>::try_from(coords).map_err(|_| format!("line {line_no}: a vertex needs x, y and z"))?;
+                let (x, y, z) = match up {
+                    UpAxis::Z => (x, y, z),
+                    // y up → z up: (x, y, z) ↦ (x, −z, y).
+                    UpAxis::Y => (x, -z, y),
+                };
+                vertices.push([x * scale, y * scale, z * scale]);
+            }
+            Some("f") => {
+                let indices: Vec<u32> = words
+                    .map(|w| {
+                        let first = w.split('/').next().unwrap_or("");
+                        let i: i64 = first.parse().map_err(|_| format!("line {line_no}: {w:?} is not a vertex index"))?;
+                        let resolved = if i < 0 { vertices.len() as i64 + i } else { i - 1 };
+                        if resolved < 0 || resolved >= vertices.len() as i64 {
+                            return Err(format!("line {line_no}: vertex {i} does not exist ({} so far)", vertices.len()));
+                        }
+                        Ok(resolved as u32)
+                    })
+                    .collect::<Result<_, _>>()?;
+                if indices.len() < 3 {
+                    return Err(format!("line {line_no}: a face needs at least 3 vertices"));
+                }
+                for k in 1..indices.len() - 1 {
+                    triangles.push([indices[0], indices[k], indices[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    if triangles.is_empty() {
+        return Err("the mesh has no faces".into());
+    }
+    Ok(TriMesh { vertices, triangles })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_faces_polygons_slashes_and_negative_indices() {
+        let text = "# a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\nv 0 0 1\nf -1 1 2\n";
+        let m = parse_obj(text, UpAxis::Z, 2.0).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [4, 0, 1]]);
+        assert_eq!(m.vertices[2], [2.0, 2.0, 0.0]);
+        let y_up = parse_obj("v 1 2 3\nv 0 0 0\nv 1 0 0\nf 1 2 3\n", UpAxis::Y, 1.0).unwrap();
+        assert_eq!(y_up.vertices[0], [1.0, -3.0, 2.0]);
+    }
+
+    #[test]
+    fn malformed_and_empty_meshes_are_clear_errors() {
+        assert_eq!(parse_obj("v 0 0 zero\n", UpAxis::Z, 1.0).unwrap_err(), "line 1: \"zero\" is not a number");
+        assert_eq!(parse_obj("v 0 0 0\nf 1 2 3\n", UpAxis::Z, 1.0).unwrap_err(), "line 2: vertex 2 does not exist (1 so far)");
+        assert_eq!(parse_obj("# nothing\nv 0 0 0\n", UpAxis::Z, 1.0).unwrap_err(), "the mesh has no faces");
+        let missing = read_obj(Path::new("/nonexistent/house.obj"), UpAxis::Z, 1.0).unwrap_err();
+        assert_eq!(missing, "/nonexistent/house.obj: no such mesh file");
+    }
+}
