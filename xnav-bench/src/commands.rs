@@ -62,9 +62,53 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
     }
 }
 
+fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
+    use xnav_core::sim::bench::{BenchScene, bench_env, sensor_rates};
+    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: "xnav".into(), json: false })?;
+    let pipeline_path = project.path_of(Catalog::Pipelines, "xnav", Path::new(""));
+    let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
+    let laser = parsed.unified.laser;
+    let mut rows = Vec::new();
+    // The rough twin: the camera where the standing robot carries it.
+    let mut sim = bench_env(&model, &parsed.simulation, BenchScene::Rough);
+    // Settle (and fill the broad phase that ray casts query).
+    for _ in 0..50 {
+        sim.step();
+    }
+    let (position, _) = xnav_core::sim::sensors::camera_pose(sim.base_position(), sim.base_rotation(), &model.camera);
+    rows.extend(sensor_rates(&sim.world, "rough", position, &model.camera, &laser, &xnav_core::sim::bench::harness_terrain_height, seconds));
+    // A house: the camera at the same height above the floor, at a free start point.
+    let (env, dir) = environment_file(project, house)?;
+    let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir).map_err(CliError::Usage)?;
+    let mut world = xnav_core::sim::new_world(&parsed.simulation);
+    xnav_core::sim::scene::add_trimesh(&mut world, &mesh).map_err(CliError::Usage)?;
+    world.step();
+    let (lo, hi) = mesh.bounds();
+    let size = (((hi[0] - lo[0]) / 0.05).ceil() as usize, ((hi[1] - lo[1]) / 0.05).ceil() as usize);
+    let occupancy = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, 0.05, floor, (0.1, 1.0)).inflated(0.3);
+    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, 5.0, 0).first().map(|p| p.0).unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
+    let at = glam::DVec3::new(start.0, start.1, floor + position.z);
+    rows.extend(sensor_rates(&world, house, at, &model.camera, &laser, &|_, _| floor, seconds));
+    if json {
+        #[derive(serde::Serialize)]
+        struct Report<'a> {
+            rows: &'a [xnav_core::sim::bench::SensorBenchRow],
+        }
+        println!("{}", serde_json::to_string(&Report { rows: &rows }).expect("serializes"));
+    } else {
+        for r in &rows {
+            println!("{:<16} {:<14} {:>6} rays/frame: {:>10.0} rays per CPU-s ({:.0} frames per CPU-s)", r.scene, r.sensor, r.rays_per_frame, r.rays_per_cpu_s, r.frames_per_cpu_s);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError> {
     use xnav_core::sim::bench::{BenchScene, run};
-    let BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } = command;
+    let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
+        BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
+        BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } => (robots, envs, scenes, seconds, threads, pipeline, json),
+    };
     let settings = simulation_of(project, pipeline)?;
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut rows = Vec::new();

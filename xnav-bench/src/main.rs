@@ -117,6 +117,22 @@ pub enum SensorCommand {
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Rays per CPU-second of the depth camera, a 128-ray lidar and the unified laser, on the
+    /// rough obstacle field (the MuJoCo harness's twin) and in a house
+    Sensors {
+        /// Camera of this robot (the MuJoCo harness's 64 × 48, 87°, 20° down by default)
+        #[arg(long, default_value = "robots/bench/a1_like.ron")]
+        robot: String,
+        /// House for the indoor row
+        #[arg(long, default_value = "houses/house_a")]
+        house: String,
+        /// Wall-clock seconds per row
+        #[arg(long, default_value_t = 1.0)]
+        seconds: f64,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Control steps (physics substeps included) per CPU-second, by robot, scene and number of
     /// environments
     Sim {

@@ -193,3 +193,77 @@ mod tests {
         assert!(b >= a);
     }
 }
+
+/// One row of `bench sensors`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorBenchRow {
+    pub scene: String,
+    /// `depth_64x48`, `lidar_128` (horizontal, 360°), or `unified_laser` (a depth image and its
+    /// conversion to the 128-ray scan).
+    pub sensor: String,
+    pub rays_per_frame: usize,
+    pub frames: u64,
+    pub cpu_s: f64,
+    pub rays_per_cpu_s: f64,
+    pub frames_per_cpu_s: f64,
+}
+
+/// Times the depth camera, a 128-ray horizontal lidar and the unified laser from a camera at
+/// `position` looking along +x, pitched down as `camera` says, in `world`.
+pub fn sensor_rates(
+    world: &rapier3d::prelude::PhysicsWorld,
+    scene: &str,
+    position: glam::DVec3,
+    camera: &crate::config::robot::DepthCamera,
+    laser: &crate::config::experiment::LaserScan,
+    ground: &dyn Fn(f64, f64) -> f64,
+    seconds: f64,
+) -> Vec<SensorBenchRow> {
+    use super::sensors::{depth_image, depth_to_laser};
+    use glam::{DQuat, DVec3};
+    use rapier3d::prelude::*;
+    let rotation = DQuat::from_rotation_y(camera.pitch_down);
+    let time = |frame: &mut dyn FnMut()| {
+        let (cpu0, start) = (process_cpu_seconds(), Instant::now());
+        let mut frames = 0u64;
+        while start.elapsed().as_secs_f64() < seconds || frames < 3 {
+            frame();
+            frames += 1;
+        }
+        let cpu = match (cpu0, process_cpu_seconds()) {
+            (Some(a), Some(b)) if b > a => b - a,
+            _ => start.elapsed().as_secs_f64(),
+        };
+        (frames, cpu)
+    };
+    let depth_rays = (camera.width * camera.height) as usize;
+    let mut rows = Vec::new();
+    let mut push = |sensor: &str, rays: usize, (frames, cpu): (u64, f64)| {
+        rows.push(SensorBenchRow {
+            scene: scene.into(),
+            sensor: sensor.into(),
+            rays_per_frame: rays,
+            frames,
+            cpu_s: cpu,
+            rays_per_cpu_s: (rays as u64 * frames) as f64 / cpu,
+            frames_per_cpu_s: frames as f64 / cpu,
+        });
+    };
+    push(&format!("depth_{}x{}", camera.width, camera.height), depth_rays, time(&mut || {
+        std::hint::black_box(depth_image(world, position, rotation, camera));
+    }));
+    let query = world.query_pipeline_with_filter(QueryFilter::default().groups(super::robot_groups()));
+    let origin = Vector::new(position.x as f32, position.y as f32, position.z as f32);
+    push("lidar_128", 128, time(&mut || {
+        for k in 0..128 {
+            let a = std::f32::consts::TAU * k as f32 / 128.0;
+            std::hint::black_box(query.cast_ray(&Ray::new(origin, Vector::new(a.cos(), a.sin(), 0.0)), 10.0, true));
+        }
+    }));
+    push("unified_laser", depth_rays, time(&mut || {
+        let image = depth_image(world, position, rotation, camera);
+        std::hint::black_box(depth_to_laser(&image, position, 0.0, camera, laser, laser.obstacle_min_height, ground));
+    }));
+    let _ = DVec3::ZERO;
+    rows
+}
