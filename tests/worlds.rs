@@ -118,6 +118,22 @@ fn shortest_paths_on_generated_fields_are_at_least_the_straight_line() {
     assert!(found >= 15, "most evaluation pairs are reachable for a 0.3 m robot: {found} of 20");
 }
 
+#[test]
+fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
+    let g = grid();
+    let s = suite();
+    for index in 0..30 {
+        for radius in [0.25, 0.45] {
+            let (f, length) = xnav_core::world::field::reachable_eval_environment(&s, &g, index, false, radius)
+                .unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
+            let occupancy = Occupancy::of_field(&f, radius, 0.05);
+            assert_eq!(shortest_path(&occupancy, f.start, f.goal).length(), Some(length));
+            assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= s.start_goal.min_distance);
+            assert_eq!(f.obstacles, eval_environment(&s, &g, index, false).obstacles, "the obstacles stay");
+        }
+    }
+}
+
 fn camera(pitch_down: f64) -> DepthCamera {
     DepthCamera {
         position: Vec3 { x: 0.0, y: 0.0, z: 0.0 },

@@ -256,3 +256,23 @@ fn build(grid: &TrainingGrid, generator: &ObstacleGenerator, level: u32, seed: u
     let terrain = rough_terrain(size, grid.terrain.cell_size, roughness, &mut rng, &[start, goal], sg.clearance);
     Field { size, level, generator: generator.name.clone(), terrain, obstacles, start, goal, seed }
 }
+
+/// Environment `index` of an evaluation suite with a start and goal that a robot of footprint
+/// `radius` can connect: the obstacles stay, and the pair is redrawn (on the boundary, apart by
+/// the suite's minimum) until the shortest path exists. Returns the field and that path's
+/// length, or `None` when 100 draws found no connected pair.
+pub fn reachable_eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index: u32, rough: bool, radius: f64) -> Option<(Field, f64)> {
+    use crate::world::paths::{Occupancy, shortest_path};
+    let mut field = eval_environment(suite, grid, index, rough);
+    let occupancy = Occupancy::of_field(&field, radius, 0.05);
+    let mut rng = Rng::new(derive(field.seed, &["reachable", &radius.to_bits().to_string()]));
+    for attempt in 0..100 {
+        if attempt > 0 {
+            (field.start, field.goal) = sample_start_goal(field.size, &suite.start_goal, &mut rng);
+        }
+        if let Some(length) = shortest_path(&occupancy, field.start, field.goal).length() {
+            return Some((field, length));
+        }
+    }
+    None
+}
