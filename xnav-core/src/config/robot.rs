@@ -227,6 +227,22 @@ pub struct LegPose {
     pub rear: LegJoints<f64>,
 }
 
+impl LegPose {
+    /// The 12 joint angles in canonical order (FL, FR, RL, RR × hip, thigh, calf), the right
+    /// legs' hips mirrored.
+    pub fn canonical(&self) -> [f64; 12] {
+        let mut q = [0.0; 12];
+        for leg in 0..4 {
+            let pose = if leg < 2 { &self.front } else { &self.rear };
+            let left = leg % 2 == 0;
+            q[3 * leg] = if left { pose.hip } else { -pose.hip };
+            q[3 * leg + 1] = pose.thigh;
+            q[3 * leg + 2] = pose.calf;
+        }
+        q
+    }
+}
+
 /// Joint PD gains of the position controller: τ = kp (q* − q) − kd q̇.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -312,7 +312,7 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         shapes: vec![shape(trunk_shape, Pose::IDENTITY, 0.5)],
     }];
     let mut joints = Vec::new();
-    let mut standing = [0.0; 12];
+    let standing = body.standing_pose.canonical();
     let mut feet = [(0usize, DVec3::ZERO, 0.0); 4];
     let limits = |spec: &JointSpec, rear: bool| spec.rear_limits.filter(|_| rear).unwrap_or(spec.limits);
 
@@ -320,8 +320,6 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         let front = leg_index < 2;
         let left = leg_index % 2 == 0;
         let (sx, sy) = (if front { 1.0 } else { -1.0 }, if left { 1.0 } else { -1.0 });
-        let pose = if front { &body.standing_pose.front } else { &body.standing_pose.rear };
-
         let hip_link = links.len();
         let hip_shape = ShapeKind::Sphere { radius: body.hip.radius };
         links.push(Link {
@@ -398,9 +396,6 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
             velocity_limit: body.joints.calf.velocity_limit,
         });
 
-        standing[3 * leg_index] = if left { pose.hip } else { -pose.hip };
-        standing[3 * leg_index + 1] = pose.thigh;
-        standing[3 * leg_index + 2] = pose.calf;
         feet[leg_index] = (calf_link, foot_centre, body.foot.radius);
     }
 

@@ -256,15 +256,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 }
                 *foot = (body, centre, radius);
             }
-            let mut standing = [0.0; 12];
-            for leg in 0..4 {
-                let front = leg < 2;
-                let left = leg % 2 == 0;
-                let p = if front { &q.standing_pose.front } else { &q.standing_pose.rear };
-                standing[3 * leg] = if left { p.hip } else { -p.hip };
-                standing[3 * leg + 1] = p.thigh;
-                standing[3 * leg + 2] = p.calf;
-            }
+            let standing = q.standing_pose.canonical();
             RobotModel {
                 name: name.to_string(),
                 kind: RobotKind::Quadruped,
