@@ -7,3 +7,4 @@ pub mod robot;
 pub mod sim;
 pub mod world;
 pub mod render;
+pub mod task;

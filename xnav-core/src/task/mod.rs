@@ -1,0 +1,6 @@
+//! The navigation MDP of Sections III and IV.A: reward terms, observation layouts and the
+//! curriculum. (Episodes and the vectorized environment build on these.)
+
+pub mod curriculum;
+pub mod layout;
+pub mod rewards;
