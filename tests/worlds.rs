@@ -97,7 +97,8 @@ fn start_and_goal_lie_on_the_boundary_apart_and_clear_of_obstacles() {
             assert!((x.abs() - edge).abs() < 1e-9 || (y.abs() - edge).abs() < 1e-9, "({x}, {y}) not on the boundary");
             assert!(f.obstacles.iter().all(|o| !o.covers(x, y, sg.clearance)));
         }
-        assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= sg.min_distance);
+        let d = (f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1);
+        assert!(d >= sg.min_distance && d <= sg.max_distance, "{d}");
     }
 }
 

@@ -10,7 +10,7 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{BenchCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use crate::{BenchCommand, Group, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -54,6 +54,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Run(args) => run(&project()?, args),
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
+        Command::Task { command } => task(&project()?, command),
         Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
         Command::Env { command: EnvCommand::House { house, out } } => env_house(&project()?, house, out),
         Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
@@ -657,5 +658,123 @@ fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline: &st
     canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
     let seen = rays.iter().filter(|r| f64::from(**r) < laser.max_range).count();
     println!("{}: {} at the start of {} (level {}), {seen} of {} laser rays hit an obstacle", out.display(), model.name, field.generator, field.level, laser.rays);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> {
+    use xnav_core::config::environment::EnvironmentFile;
+    use xnav_core::config::robot::RobotGroup;
+    use xnav_core::task::env::{Ending, NavEnv, VecEnv};
+    let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, json } = command;
+    let resolved = resolve(project, experiment)?;
+    let group = match group {
+        Group::Wheeled => RobotGroup::Wheeled,
+        Group::SmallQuad => RobotGroup::SmallQuad,
+        Group::LargeQuad => RobotGroup::LargeQuad,
+    };
+    let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
+        CliError::Usage(format!("the experiment trains no {} expert", group.snake_name()))
+    })?;
+    let template = &resolved.robots[&spec.template];
+    let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
+        return Err(CliError::Usage("the experts' grid is not a TrainingGrid".into()));
+    };
+    let count = envs.unwrap_or((*episodes).clamp(1, 8));
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut list: Vec<NavEnv> = (0..count)
+        .map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed))
+        .collect();
+    if let Some(l) = level {
+        for e in &mut list {
+            e.set_level(*l);
+        }
+    }
+    let names: Vec<&str> = list[0].term_names();
+    let mut vec = VecEnv::new(list, threads);
+    let mut rng = xnav_core::rng::Rng::new(xnav_core::rng::derive(resolved.settings.seed, &["rollout-policy"]));
+    let mut done = Vec::new();
+    while done.len() < *episodes {
+        let actions: Vec<Vec<f64>> = vec
+            .envs
+            .iter_mut()
+            .map(|e| match policy {
+                ScriptedPolicy::GoalSeeking => e.goal_seeking_action(),
+                ScriptedPolicy::Zero => vec![0.0; xnav_core::task::layout::action_size(e.kind())],
+                ScriptedPolicy::Random => (0..xnav_core::task::layout::action_size(e.kind())).map(|_| rng.uniform(-1.0, 1.0)).collect(),
+            })
+            .collect();
+        let (_, finished) = vec.step(&actions);
+        for report in finished {
+            if done.len() < *episodes {
+                done.push(report);
+            }
+            if let Some(l) = level {
+                vec.envs[done.last().map_or(0, |r| r.env)].set_level(*l);
+            }
+        }
+    }
+    let n = done.len() as f64;
+    #[derive(serde::Serialize)]
+    struct EpisodeOut<'a> {
+        env: usize,
+        level: u32,
+        ending: &'a str,
+        success: bool,
+        final_goal_distance_m: f64,
+        steps: usize,
+        episode_return: f64,
+        progress_speed_mps: f64,
+        collision_steps: usize,
+    }
+    #[derive(serde::Serialize)]
+    struct Report<'a> {
+        group: &'a str,
+        policy: String,
+        episodes: usize,
+        success_rate: f64,
+        fall_rate: f64,
+        mean_return: f64,
+        mean_progress_speed_mps: f64,
+        term_sums: std::collections::BTreeMap<&'a str, f64>,
+        per_episode: Vec<EpisodeOut<'a>>,
+    }
+    let mut term_sums = std::collections::BTreeMap::new();
+    for (k, name) in names.iter().enumerate() {
+        term_sums.insert(*name, done.iter().map(|r| r.term_sums[k]).sum::<f64>() / n);
+    }
+    let report = Report {
+        group: group.snake_name(),
+        policy: format!("{policy:?}").to_lowercase(),
+        episodes: done.len(),
+        success_rate: done.iter().filter(|r| r.success).count() as f64 / n,
+        fall_rate: done.iter().filter(|r| r.ending == Ending::Fell).count() as f64 / n,
+        mean_return: done.iter().map(|r| r.total_return).sum::<f64>() / n,
+        mean_progress_speed_mps: done.iter().map(|r| r.progress_speed).sum::<f64>() / n,
+        term_sums,
+        per_episode: done
+            .iter()
+            .map(|r| EpisodeOut {
+                env: r.env,
+                level: r.level,
+                ending: if r.ending == Ending::Fell { "fell" } else { "timeout" },
+                success: r.success,
+                final_goal_distance_m: r.final_goal_distance,
+                steps: r.steps,
+                episode_return: r.total_return,
+                progress_speed_mps: r.progress_speed,
+                collision_steps: r.collisions,
+            })
+            .collect(),
+    };
+    emit(*json, &report, || {
+        let mut lines = vec![format!(
+            "{} / {}: {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s",
+            report.group, report.policy, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps
+        )];
+        for (name, sum) in &report.term_sums {
+            lines.push(format!("  reward/{name:<20} {sum:>10.3} per episode"));
+        }
+        lines.join("\n")
+    });
     Ok(ExitCode::SUCCESS)
 }

@@ -38,6 +38,11 @@ pub enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
+    /// Inspect the navigation task without learning
+    Task {
+        #[command(subcommand)]
+        command: TaskCommand,
+    },
     /// Draw environments
     Env {
         #[command(subcommand)]
@@ -52,6 +57,54 @@ pub enum Command {
     Bench {
         #[command(subcommand)]
         command: BenchCommand,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum Group {
+    Wheeled,
+    SmallQuad,
+    LargeQuad,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum ScriptedPolicy {
+    /// Uniform actions in [−1, 1]
+    Random,
+    /// All-zero actions (quadrupeds hold their stance, wheeled robots stand still)
+    Zero,
+    /// Privileged: turn toward the goal and drive at it (wheeled); hold the stance (quadrupeds)
+    GoalSeeking,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TaskCommand {
+    /// Run episodes of an expert group's task with a scripted policy and report returns,
+    /// per-term reward sums and success
+    Rollout {
+        #[command(flatten)]
+        experiment: ExperimentArgs,
+        #[arg(long, value_enum)]
+        group: Group,
+        #[arg(long, value_enum, default_value_t = ScriptedPolicy::GoalSeeking)]
+        policy: ScriptedPolicy,
+        /// Episodes to finish
+        #[arg(long, default_value_t = 10)]
+        episodes: usize,
+        /// Hold every episode at this curriculum level (default: the curriculum moves it)
+        #[arg(long)]
+        level: Option<u32>,
+        /// Parallel environments [default: min(episodes, 8)]
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Worker threads [default: all cores]
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
     },
 }
 

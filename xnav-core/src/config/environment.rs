@@ -146,6 +146,8 @@ pub struct StartGoal {
     pub boundary_margin: f64,
     /// Minimum straight-line distance between start and goal [m].
     pub min_distance: f64,
+    /// Maximum straight-line distance between start and goal [m] (training episodes are short).
+    pub max_distance: f64,
     /// No obstacle is placed within this radius of the start or the goal [m].
     pub clearance: f64,
 }
@@ -157,6 +159,11 @@ impl StartGoal {
         let inner_x = field.x - 2.0 * self.boundary_margin;
         let inner_y = field.y - 2.0 * self.boundary_margin;
         let diagonal = (inner_x * inner_x + inner_y * inner_y).sqrt();
+        v.field("max_distance", |v| {
+            v.ensure(self.max_distance >= self.min_distance, || {
+                format!("max_distance ({} m) is below min_distance ({} m)", self.max_distance, self.min_distance)
+            })
+        });
         v.field("min_distance", |v| {
             v.ensure(self.min_distance >= 0.0 && self.min_distance < diagonal, || {
                 format!(
@@ -255,6 +262,11 @@ impl Validate for EvalSuite {
         v.field("start_goal", |v| {
             v.non_negative("boundary_margin", self.start_goal.boundary_margin, "m");
             v.non_negative("min_distance", self.start_goal.min_distance, "m");
+            v.field("max_distance", |v| {
+                v.ensure(self.start_goal.max_distance >= self.start_goal.min_distance, || {
+                    format!("max_distance ({} m) is below min_distance ({} m)", self.start_goal.max_distance, self.start_goal.min_distance)
+                })
+            });
             v.non_negative("clearance", self.start_goal.clearance, "m");
         });
     }

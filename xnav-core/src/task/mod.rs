@@ -2,5 +2,6 @@
 //! curriculum. (Episodes and the vectorized environment build on these.)
 
 pub mod curriculum;
+pub mod env;
 pub mod layout;
 pub mod rewards;

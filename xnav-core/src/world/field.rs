@@ -164,17 +164,20 @@ fn boundary_point(size: Extent2, margin: f64, rng: &mut Rng) -> (f64, f64) {
     (-hx, -hy)
 }
 
-/// A start and a goal on the boundary at least `min_distance` apart.
+/// A start and a goal on the boundary, between `min_distance` and `max_distance` apart.
 pub fn sample_start_goal(size: Extent2, sg: &StartGoal, rng: &mut Rng) -> ((f64, f64), (f64, f64)) {
-    let start = boundary_point(size, sg.boundary_margin, rng);
-    let mut goal = boundary_point(size, sg.boundary_margin, rng);
+    let apart = |a: (f64, f64), b: (f64, f64)| {
+        let d = (b.0 - a.0).hypot(b.1 - a.1);
+        d >= sg.min_distance && d <= sg.max_distance
+    };
+    let mut best = (boundary_point(size, sg.boundary_margin, rng), boundary_point(size, sg.boundary_margin, rng));
     for _ in 0..1000 {
-        if (goal.0 - start.0).hypot(goal.1 - start.1) >= sg.min_distance {
+        if apart(best.0, best.1) {
             break;
         }
-        goal = boundary_point(size, sg.boundary_margin, rng);
+        best = (boundary_point(size, sg.boundary_margin, rng), boundary_point(size, sg.boundary_margin, rng));
     }
-    (start, goal)
+    best
 }
 
 /// Obstacle count and size of a generator at a level.

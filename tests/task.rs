@@ -1,0 +1,120 @@
+//! The navigation task: scripted episodes succeed where they should, observations have their
+//! layout's size, and results do not depend on the thread count.
+
+use std::path::Path;
+
+use xnav_core::config::environment::EnvironmentFile;
+use xnav_core::config::robot::{RobotGroup, RobotKind};
+use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, resolve_experiment};
+use xnav_core::task::env::{Ending, NavEnv, VecEnv};
+use xnav_core::task::layout::{action_size, expert_layout};
+
+fn resolved() -> ResolvedExperiment {
+    let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    let path = project.folder(Catalog::Experiments).join("table3.ron");
+    resolve_experiment(&project, &path, &OverrideRequest::default()).unwrap()
+}
+
+fn envs(r: &ResolvedExperiment, group: RobotGroup, count: usize) -> Vec<NavEnv> {
+    let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap();
+    let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
+    (0..count).map(|i| NavEnv::new(&r.settings, grid, group, &spec.template, &r.robots[&spec.template], i, r.settings.seed)).collect()
+}
+
+#[test]
+fn a_goal_seeking_wheeled_robot_reaches_level_0_goals_most_of_the_time() {
+    let r = resolved();
+    let mut list = envs(&r, RobotGroup::Wheeled, 4);
+    for e in &mut list {
+        e.set_level(0);
+    }
+    let mut vec = VecEnv::new(list, 2);
+    let mut done = Vec::new();
+    while done.len() < 16 {
+        let actions: Vec<Vec<f64>> = vec.envs.iter_mut().map(|e| e.goal_seeking_action()).collect();
+        let (_, finished) = vec.step(&actions);
+        for report in finished {
+            vec.envs[report.env].set_level(0);
+            done.push(report);
+        }
+    }
+    let successes = done.iter().filter(|e| e.success).count();
+    assert!(successes * 10 >= done.len() * 8, "{successes} of {} episodes succeeded", done.len());
+    assert!(done.iter().all(|e| e.ending == Ending::Timeout));
+    // Success is measured right: a successful episode ends within σ_hard of the goal.
+    for e in &done {
+        assert_eq!(e.success, e.final_goal_distance < r.settings.experts.rewards.goal_radius);
+    }
+}
+
+#[test]
+fn standing_still_never_succeeds_and_quadrupeds_holding_their_stance_do_not_fall() {
+    let r = resolved();
+    let mut vec = VecEnv::new(envs(&r, RobotGroup::SmallQuad, 2), 2);
+    let mut done = Vec::new();
+    while done.len() < 2 {
+        let (_, finished) = vec.step(&[vec![0.0; 12], vec![0.0; 12]]);
+        done.extend(finished);
+    }
+    for e in &done {
+        assert_eq!(e.ending, Ending::Timeout, "{e:?}");
+        assert!(!e.success);
+        assert_eq!(e.steps, 400, "8 s of 0.02 s steps");
+    }
+}
+
+#[test]
+fn expert_observations_have_their_layouts_size() {
+    let r = resolved();
+    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
+        let mut e = envs(&r, group, 1).remove(0);
+        let layout = expert_layout(group.kind(), &r.settings.experts.height_scan);
+        let first = e.expert_observation();
+        assert_eq!(first.len(), layout.size(), "{group:?}");
+        let t = layout.slice("time_left").unwrap().start;
+        assert_eq!(first[t], 1.0);
+        e.step(&vec![0.0; action_size(group.kind())]);
+        let next = e.expert_observation();
+        assert!(next[t] < 1.0);
+        if group.kind() == RobotKind::Quadruped {
+            let scan = layout.slice("height_scan").unwrap();
+            assert!(next[scan.start..scan.start + scan.len].iter().any(|h| *h > 0.2), "the base stands above the ground");
+        }
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_trajectories() {
+    let r = resolved();
+    let run = |threads: usize| {
+        let mut vec = VecEnv::new(envs(&r, RobotGroup::SmallQuad, 3), threads);
+        let mut rng = xnav_core::rng::Rng::new(5);
+        let mut rewards = Vec::new();
+        for _ in 0..60 {
+            let actions: Vec<Vec<f64>> = (0..3).map(|_| (0..12).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect();
+            rewards.extend(vec.step(&actions).0);
+        }
+        let state: Vec<(f64, f64, f64)> = vec.envs.iter().map(|e| {
+            let p = e.base_position();
+            (p.x, p.y, p.z)
+        }).collect();
+        (rewards, state)
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn task_rollout_prints_the_promised_json() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_xnav-bench"))
+        .args(["task", "rollout", "table3", "--group", "wheeled", "--policy", "goal_seeking", "--episodes", "2", "--level", "0", "--json"])
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["episodes"], 2);
+    assert!(json["success_rate"].is_f64() && json["mean_return"].is_f64());
+    for term in ["pos_soft", "pos_hard", "forward", "stand", "collide", "action_rate_l2"] {
+        assert!(json["term_sums"][term].is_f64(), "{term} missing");
+    }
+}

@@ -1,0 +1,416 @@
+//! One navigation environment of an expert group (Section IV.A): a sampled embodiment in a
+//! curriculum subfield, stepped at the control rate, with the privileged observation, the reward
+//! terms and episode bookkeeping; and many of them stepped at once on all cores.
+//!
+//! Episodes last T; a timeout is distinguished from a failure (a fall: the trunk touches the
+//! ground or tilts past 60°). Success is ending within σ_hard of the goal. At each reset the
+//! curriculum of eq. 9 moves the environment's level, the column and the embodiment are drawn
+//! anew, and the world is rebuilt.
+
+use glam::{DQuat, DVec3};
+
+use super::curriculum::next_level;
+use super::layout::expert_layout;
+use super::rewards::{StepContext, step_rewards};
+use crate::config::environment::TrainingGrid;
+use crate::config::experiment::{RegularizerTerm, Settings};
+use crate::config::robot::{RobotFile, RobotGroup, RobotKind};
+use crate::rng::{Rng, derive};
+use crate::robot::model::{Actuation, RobotModel};
+use crate::robot::sample::{sample_quadruped, sample_wheeled};
+use crate::sim::sensors::height_scan;
+use crate::sim::{RobotSim, new_world, scene::add_field};
+use crate::world::field::{Field, training_subfield};
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// Ran the full episode length (bootstrapping continues through it).
+    Timeout,
+    /// The robot fell.
+    Fell,
+}
+
+/// A finished episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeReport {
+    pub env: usize,
+    pub level: u32,
+    pub ending: Ending,
+    pub success: bool,
+    pub final_goal_distance: f64,
+    pub steps: usize,
+    pub total_return: f64,
+    /// Per reward term, its sum over the episode, in the order of [`NavEnv::term_names`].
+    pub term_sums: Vec<f64>,
+    /// Mean forward speed toward the goal [m/s]: the start-to-goal distance covered over time.
+    pub progress_speed: f64,
+    pub collisions: usize,
+}
+
+/// One environment.
+pub struct NavEnv {
+    pub index: usize,
+    group: RobotGroup,
+    template_name: String,
+    template: RobotFile,
+    grid: TrainingGrid,
+    settings: Settings,
+    seed: u64,
+    episode: u64,
+    pub level: u32,
+    sim: RobotSim,
+    field: Field,
+    embodiment: Vec<f64>,
+    step: usize,
+    last_action: Vec<f64>,
+    previous_joint_velocity: Vec<f64>,
+    air_time: [f64; 4],
+    was_in_contact: [bool; 4],
+    term_sums: Vec<f64>,
+    collisions: usize,
+    regularizers: Vec<RegularizerTerm>,
+    start_distance: f64,
+    /// The shortest path's corners, for the scripted goal-seeking controller.
+    plan: Vec<(f64, f64)>,
+}
+
+impl NavEnv {
+    pub fn new(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, template_name: &str, template: &RobotFile, index: usize, seed: u64) -> Self {
+        let regularizers = match group.kind() {
+            RobotKind::Quadruped => settings.experts.rewards.quadruped_regularizers.clone(),
+            RobotKind::Wheeled => settings.experts.rewards.wheeled_regularizers.clone(),
+        };
+        let (model, embodiment) = embodiment(template_name, template, seed, index, 0);
+        let field = training_subfield(grid, settings.experts.curriculum.start_level, 0, 0, false);
+        let sim = build(settings, &field, model, false);
+        let mut env = Self {
+            index,
+            group,
+            template_name: template_name.into(),
+            template: template.clone(),
+            grid: grid.clone(),
+            settings: settings.clone(),
+            seed,
+            episode: 0,
+            level: settings.experts.curriculum.start_level.min(grid.levels - 1),
+            sim,
+            field,
+            embodiment,
+            step: 0,
+            last_action: Vec::new(),
+            previous_joint_velocity: Vec::new(),
+            air_time: [0.0; 4],
+            was_in_contact: [true; 4],
+            term_sums: Vec::new(),
+            collisions: 0,
+            regularizers,
+            start_distance: 0.0,
+            plan: Vec::new(),
+        };
+        env.reset();
+        env
+    }
+
+    /// Names of the reward terms, in the order of `term_sums`.
+    pub fn term_names(&self) -> Vec<&'static str> {
+        self.settings.experts.rewards.task.iter().map(|t| t.name()).chain(self.regularizers.iter().map(|r| r.name())).collect()
+    }
+
+    pub fn kind(&self) -> RobotKind {
+        self.group.kind()
+    }
+
+    pub fn field(&self) -> &Field {
+        &self.field
+    }
+
+    /// Forces the level of the next episodes (for inspection; training uses the curriculum).
+    pub fn set_level(&mut self, level: u32) {
+        self.level = level.min(self.grid.levels - 1);
+        self.reset();
+    }
+
+    /// A new episode: a new embodiment and a new subfield at the current level.
+    pub fn reset(&mut self) {
+        self.episode += 1;
+        let mut rng = Rng::new(derive(self.seed, &["episode", &self.index.to_string(), &self.episode.to_string()]));
+        let column = rng.below(u64::from(self.grid.columns)) as u32;
+        let rough = self.group.kind() == RobotKind::Quadruped;
+        let episode_seed = derive(self.seed, &["field", &self.index.to_string(), &self.episode.to_string()]);
+        self.field = training_subfield(&self.grid, self.level, column, episode_seed, rough);
+        let (model, params) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
+        self.embodiment = params;
+        self.sim = build(&self.settings, &self.field, model, true);
+        self.step = 0;
+        let n = super::layout::action_size(self.kind());
+        self.last_action = vec![0.0; n];
+        self.previous_joint_velocity = self.sim.joint_state().map_or(Vec::new(), |(_, qd)| qd.to_vec());
+        self.air_time = [0.0; 4];
+        self.was_in_contact = [true; 4];
+        self.term_sums = vec![0.0; self.term_names().len()];
+        self.collisions = 0;
+        self.start_distance = self.goal_distance();
+        self.plan = Vec::new();
+    }
+
+    /// The shortest path from the start for this robot's footprint, planned on first use.
+    fn plan(&mut self) -> &[(f64, f64)] {
+        if self.plan.is_empty() {
+            let (lo, hi) = self.sim.model.base_bounds();
+            let radius = 0.5 * (hi.y - lo.y).max(hi.x - lo.x).min(1.0) + 0.05;
+            let occupancy = crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1);
+            self.plan = match crate::world::paths::shortest_path(&occupancy, self.field.start, self.field.goal) {
+                crate::world::paths::PathResult::Found { waypoints, .. } => waypoints,
+                crate::world::paths::PathResult::Unreachable { .. } => vec![self.field.start, self.field.goal],
+            };
+        }
+        &self.plan
+    }
+
+    fn heading(&self) -> f64 {
+        let f = self.sim.base_rotation() * DVec3::X;
+        f.y.atan2(f.x)
+    }
+
+    pub fn goal_distance(&self) -> f64 {
+        let p = self.sim.base_position();
+        (self.field.goal.0 - p.x).hypot(self.field.goal.1 - p.y)
+    }
+
+    /// The goal in the robot's heading frame [m].
+    pub fn goal_in_robot_frame(&self) -> (f64, f64) {
+        let p = self.sim.base_position();
+        let (dx, dy) = (self.field.goal.0 - p.x, self.field.goal.1 - p.y);
+        let (s, c) = (-self.heading()).sin_cos();
+        (c * dx - s * dy, s * dx + c * dy)
+    }
+
+    /// The privileged observation, laid out as [`expert_layout`] says.
+    pub fn expert_observation(&self) -> Vec<f32> {
+        let layout = expert_layout(self.kind(), &self.settings.experts.height_scan);
+        let mut obs = Vec::with_capacity(layout.size());
+        obs.extend(self.last_action.iter().map(|a| *a as f32));
+        let v = self.sim.base_linear_velocity();
+        let w = self.sim.base_angular_velocity();
+        match self.kind() {
+            RobotKind::Quadruped => {
+                let g = self.sim.projected_gravity();
+                let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
+                obs.extend([v.x, v.y, v.z, g.x, g.y, g.z].map(|x| x as f32));
+                let standing = self.sim.model.nominal_q();
+                obs.extend(q.iter().zip(&standing).map(|(a, b)| (a - b) as f32));
+                obs.extend(qd.iter().map(|x| *x as f32));
+            }
+            RobotKind::Wheeled => obs.extend([v.x as f32, w.z as f32]),
+        }
+        let (gx, gy) = self.goal_in_robot_frame();
+        obs.extend([gx as f32, gy as f32]);
+        let episode_steps = self.episode_steps();
+        obs.push((1.0 - self.step as f64 / episode_steps as f64) as f32);
+        obs.extend(self.embodiment.iter().map(|x| *x as f32));
+        obs.extend(height_scan(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan));
+        debug_assert_eq!(obs.len(), layout.size());
+        obs
+    }
+
+    fn episode_steps(&self) -> usize {
+        (self.settings.experts.episode_length / self.settings.simulation.control_dt()).round().max(1.0) as usize
+    }
+
+    /// Applies one action (the robot's own space: 12 joint offsets scaled by `action_scale`, or
+    /// a forward and a yaw velocity), steps, and returns the reward and, if the episode ended,
+    /// its report (the environment has then already been reset).
+    pub fn step(&mut self, action: &[f64]) -> (f64, Option<EpisodeReport>) {
+        match &self.sim.model.actuation {
+            Actuation::Legs { action_scale, standing_pose, .. } => {
+                let mut targets = [0.0; 12];
+                for k in 0..12 {
+                    let mut t = standing_pose[k] + action_scale * action.get(k).copied().unwrap_or(0.0);
+                    if let Some((lo, hi)) = self.sim.model.joints[k].limits {
+                        t = t.clamp(lo, hi);
+                    }
+                    targets[k] = t;
+                }
+                self.sim.set_joint_targets(&targets);
+            }
+            Actuation::Drive { .. } => self.sim.set_velocity_command(action.first().copied().unwrap_or(0.0), action.get(1).copied().unwrap_or(0.0)),
+        }
+        self.sim.step();
+        self.step += 1;
+        let dt = self.sim.control_dt();
+
+        let contacts = self.sim.foot_contacts().unwrap_or([false; 4]);
+        let mut touchdown = vec![false; 4];
+        for f in 0..4 {
+            if contacts[f] && !self.was_in_contact[f] {
+                touchdown[f] = true;
+            }
+        }
+        let air_time = self.air_time;
+        for f in 0..4 {
+            self.air_time[f] = if contacts[f] { 0.0 } else { self.air_time[f] + dt };
+        }
+        self.was_in_contact = contacts;
+
+        let p = self.sim.base_position();
+        let goal_direction = (self.field.goal.1 - p.y).atan2(self.field.goal.0 - p.x);
+        let heading_error = wrap(goal_direction - self.heading()).abs();
+        let (joint_velocity, torques) = match self.sim.joint_state() {
+            Some((_, qd)) => (qd.to_vec(), self.sim.joint_torques().map_or(Vec::new(), |t| t.to_vec())),
+            None => (Vec::new(), Vec::new()),
+        };
+        let collided = self.sim.base_touches_obstacle();
+        self.collisions += usize::from(collided);
+        let ctx = StepContext {
+            time: self.step as f64 * dt,
+            episode_length: self.settings.experts.episode_length,
+            dt,
+            goal_distance: self.goal_distance(),
+            heading_error,
+            linear_velocity: self.sim.base_linear_velocity(),
+            angular_velocity: self.sim.base_angular_velocity(),
+            projected_gravity: self.sim.projected_gravity(),
+            collided,
+            action: action.to_vec(),
+            previous_action: self.last_action.clone(),
+            torques,
+            joint_velocity: joint_velocity.clone(),
+            previous_joint_velocity: self.previous_joint_velocity.clone(),
+            touchdown,
+            air_time: air_time.to_vec(),
+        };
+        let terms = step_rewards(&ctx, &self.settings.experts.rewards, &self.regularizers);
+        let reward: f64 = terms.iter().map(|(_, r)| r).sum();
+        for (sum, (_, r)) in self.term_sums.iter_mut().zip(&terms) {
+            *sum += r;
+        }
+        self.last_action = action.to_vec();
+        self.previous_joint_velocity = joint_velocity;
+
+        let fell = self.kind() == RobotKind::Quadruped
+            && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));
+        let timeout = self.step >= self.episode_steps();
+        if !(fell || timeout) {
+            return (reward, None);
+        }
+        let distance = self.goal_distance();
+        let report = EpisodeReport {
+            env: self.index,
+            level: self.level,
+            ending: if fell { Ending::Fell } else { Ending::Timeout },
+            success: !fell && distance < self.settings.experts.rewards.goal_radius,
+            final_goal_distance: distance,
+            steps: self.step,
+            total_return: self.term_sums.iter().sum(),
+            term_sums: self.term_sums.clone(),
+            progress_speed: (self.start_distance - distance) / (self.step as f64 * dt),
+            collisions: self.collisions,
+        };
+        self.level = next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1);
+        self.reset();
+        (reward, Some(report))
+    }
+
+    /// A privileged scripted controller: follow the shortest path's corners, turning toward the
+    /// next and driving at it (wheeled robots); quadrupeds hold their stance (walking needs a
+    /// learned policy).
+    pub fn goal_seeking_action(&mut self) -> Vec<f64> {
+        match self.sim.model.actuation.clone() {
+            Actuation::Drive { limits, .. } => {
+                let p = self.sim.base_position();
+                let plan = self.plan().to_vec();
+                // The first corner beyond 0.4 m that is not behind a nearer unreached corner.
+                let target = plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
+                let (dx, dy) = (target.0 - p.x, target.1 - p.y);
+                let (s, c) = (-self.heading()).sin_cos();
+                let (gx, gy) = (c * dx - s * dy, s * dx + c * dy);
+                let bearing = gy.atan2(gx);
+                let distance = gx.hypot(gy);
+                let turn = (2.0 * bearing).clamp(-limits.angular, limits.angular);
+                let speed = if bearing.abs() < 0.6 { (0.8 * distance).min(limits.linear) } else { 0.0 };
+                vec![speed, turn]
+            }
+            Actuation::Legs { .. } => vec![0.0; 12],
+        }
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        &self.sim.model
+    }
+
+    pub fn base_position(&self) -> DVec3 {
+        self.sim.base_position()
+    }
+
+    pub fn base_rotation(&self) -> DQuat {
+        self.sim.base_rotation()
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// Embodiment `episode` of environment `index`: its model and its embodiment parameters.
+fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode: u64) -> (RobotModel, Vec<f64>) {
+    let sample_index = (derive(seed, &["embodiment-index", &index.to_string(), &episode.to_string()]) >> 16) as usize;
+    match template {
+        RobotFile::QuadrupedTemplate(t) => {
+            let (s, body) = sample_quadruped(name, t, seed, sample_index);
+            let model = crate::robot::model::quadruped_from_body(name, &body);
+            let params = vec![s.trunk_length, s.trunk_width, s.trunk_height, s.trunk_mass, s.thigh_radius, s.thigh_length, s.thigh_mass, s.calf_radius, s.calf_length, s.calf_mass];
+            (model, params)
+        }
+        RobotFile::WheeledTemplate(t) => {
+            let (s, body) = sample_wheeled(name, t, seed, sample_index);
+            let model = crate::robot::model::wheeled_from_body(name, &body);
+            (model, vec![s.base_length, s.base_width, s.base_height, s.base_mass])
+        }
+        _ => panic!("experts train on templates; resolution checks this"),
+    }
+}
+
+/// The world of a field with the robot at the start, facing the goal.
+fn build(settings: &Settings, field: &Field, model: RobotModel, _fresh: bool) -> RobotSim {
+    let mut world = new_world(&settings.simulation);
+    add_field(&mut world, field);
+    let yaw = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
+    let ground = field.terrain.height(field.start.0, field.start.1);
+    let mut sim = RobotSim::spawn(world, model.clone(), &settings.simulation, field.start.0, field.start.1, ground, yaw);
+    if let Ok(targets) = <[f64; 12]>::try_from(model.nominal_q()) {
+        sim.set_joint_targets(&targets);
+    }
+    sim
+}
+
+/// Many environments of one group, stepped on `threads` threads. Each environment is
+/// independent and owns its random streams, so results do not depend on the thread count.
+pub struct VecEnv {
+    pub envs: Vec<NavEnv>,
+    threads: usize,
+}
+
+impl VecEnv {
+    pub fn new(envs: Vec<NavEnv>, threads: usize) -> Self {
+        Self { envs, threads: threads.max(1) }
+    }
+
+    /// Steps every environment with its action; returns rewards and finished episodes, in
+    /// environment order.
+    pub fn step(&mut self, actions: &[Vec<f64>]) -> (Vec<f64>, Vec<EpisodeReport>) {
+        let per_thread = self.envs.len().div_ceil(self.threads).max(1);
+        let results: Vec<(f64, Option<EpisodeReport>)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = self
+                .envs
+                .chunks_mut(per_thread)
+                .zip(actions.chunks(per_thread))
+                .map(|(envs, actions)| scope.spawn(move || envs.iter_mut().zip(actions).map(|(e, a)| e.step(a)).collect::<Vec<_>>()))
+                .collect();
+            handles.into_iter().flat_map(|h| h.join().expect("environment thread")).collect()
+        });
+        let rewards = results.iter().map(|(r, _)| *r).collect();
+        let episodes = results.into_iter().filter_map(|(_, e)| e).collect();
+        (rewards, episodes)
+    }
+}
