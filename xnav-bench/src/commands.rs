@@ -108,6 +108,7 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
     use xnav_core::sim::bench::{BenchScene, run};
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
         BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
+        BenchCommand::Env { experiment, envs, seconds, json } => return bench_env(project, experiment, *envs, *seconds, *json),
         BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } => (robots, envs, scenes, seconds, threads, pipeline, json),
     };
     let settings = simulation_of(project, pipeline)?;
@@ -776,5 +777,83 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
         }
         lines.join("\n")
     });
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_env(project: &Project, experiment: &str, count: usize, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
+    use xnav_core::config::environment::EnvironmentFile;
+    use xnav_core::sim::bench::process_cpu_seconds;
+    use xnav_core::task::env::NavEnv;
+    let resolved = resolve(project, &ExperimentArgs { experiment: experiment.into(), profile: None, set: vec![] })?;
+    let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
+        return Err(CliError::Usage("the experts' grid is not a TrainingGrid".into()));
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    #[derive(serde::Serialize)]
+    struct Row {
+        group: &'static str,
+        envs: usize,
+        physics_steps_per_cpu_s: f64,
+        env_steps_per_cpu_s: f64,
+        task_overhead: f64,
+    }
+    let time = |envs: &mut Vec<NavEnv>, full: bool| -> f64 {
+        let per = envs.len().div_ceil(threads).max(1);
+        let cpu0 = process_cpu_seconds();
+        let start = std::time::Instant::now();
+        let steps: u64 = std::thread::scope(|scope| {
+            let handles: Vec<_> = envs
+                .chunks_mut(per)
+                .map(|chunk| {
+                    scope.spawn(move || {
+                        let mut steps = 0u64;
+                        while start.elapsed().as_secs_f64() < seconds {
+                            for e in chunk.iter_mut() {
+                                if full {
+                                    let a = vec![0.0; xnav_core::task::layout::action_size(e.kind())];
+                                    std::hint::black_box(e.step(&a));
+                                    std::hint::black_box(e.expert_observation());
+                                } else {
+                                    e.step_physics_only();
+                                }
+                                steps += 1;
+                            }
+                        }
+                        steps
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("bench thread")).sum()
+        });
+        let cpu = match (cpu0, process_cpu_seconds()) {
+            (Some(a), Some(b)) if b > a => b - a,
+            _ => start.elapsed().as_secs_f64() * threads as f64,
+        };
+        steps as f64 / cpu
+    };
+    let mut rows = Vec::new();
+    for spec in &resolved.settings.experts.groups {
+        let template = &resolved.robots[&spec.template];
+        let mut envs: Vec<NavEnv> = (0..count)
+            .map(|i| NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed))
+            .collect();
+        let physics = time(&mut envs, false);
+        let full = time(&mut envs, true);
+        let row = Row { group: spec.group.snake_name(), envs: count, physics_steps_per_cpu_s: physics, env_steps_per_cpu_s: full, task_overhead: physics / full - 1.0 };
+        if !json {
+            println!(
+                "{:<11} {} envs: {:>8.0} env steps per CPU-s with observations and rewards, {:>8.0} physics alone ({:+.0}% for the task layer)",
+                row.group, row.envs, row.env_steps_per_cpu_s, row.physics_steps_per_cpu_s, 100.0 * row.task_overhead
+            );
+        }
+        rows.push(row);
+    }
+    if json {
+        #[derive(serde::Serialize)]
+        struct Report {
+            rows: Vec<Row>,
+        }
+        println!("{}", serde_json::to_string(&Report { rows }).expect("serializes"));
+    }
     Ok(ExitCode::SUCCESS)
 }

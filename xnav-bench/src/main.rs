@@ -170,6 +170,22 @@ pub enum SensorCommand {
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Environment steps per CPU-second (observation and rewards included) for each expert
+    /// group, next to the same environments' physics alone
+    Env {
+        /// Experiment whose pipeline and profile are used
+        #[arg(default_value = "table3")]
+        experiment: String,
+        /// Environments per group
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Wall-clock seconds per row
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Rays per CPU-second of the depth camera, a 128-ray lidar and the unified laser, on the
     /// rough obstacle field (the MuJoCo harness's twin) and in a house
     Sensors {

@@ -335,6 +335,12 @@ impl NavEnv {
         }
     }
 
+    /// One control step of physics alone, holding the current targets: the benchmark's
+    /// baseline for what the task layer adds.
+    pub fn step_physics_only(&mut self) {
+        self.sim.step();
+    }
+
     pub fn model(&self) -> &RobotModel {
         &self.sim.model
     }
