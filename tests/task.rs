@@ -118,3 +118,31 @@ fn task_rollout_prints_the_promised_json() {
         assert!(json["term_sums"][term].is_f64(), "{term} missing");
     }
 }
+
+#[test]
+fn unified_observations_are_380_long_padded_for_wheeled_robots_and_see_obstacles() {
+    let r = resolved();
+    let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
+    assert_eq!(layout.size(), 380);
+    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
+        let mut e = envs(&r, group, 1).remove(0);
+        e.set_level(5);
+        let action = vec![0.1; action_size(group.kind())];
+        e.step(&action);
+        let obs = e.unified_observation();
+        assert_eq!(obs.len(), layout.size(), "{group:?}");
+        let prio = layout.slice("proprioception").unwrap();
+        if group.kind() == RobotKind::Wheeled {
+            assert!(obs[prio.start + 3..prio.start + prio.len].iter().all(|x| *x == 0.0), "padded with zeros");
+            let a = e.unified_action(&action);
+            let mask = xnav_core::task::layout::action_mask(RobotKind::Wheeled);
+            assert!(a.iter().zip(&mask).all(|(x, m)| *m || *x == 0.0));
+        }
+        // The newest history entry holds this step's unified action.
+        let hist = layout.slice("history").unwrap();
+        let newest = &obs[hist.start + hist.len - 44..hist.start + hist.len];
+        assert_eq!(&newest[..14], e.unified_action(&action).as_slice());
+        let laser = layout.slice("laser").unwrap();
+        assert!(obs[laser.start..].iter().all(|r| (0.2..=8.0).contains(r)));
+    }
+}

@@ -10,7 +10,7 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{BenchCommand, Group, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use crate::{BenchCommand, Group, ObservationKind, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -666,7 +666,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::config::robot::RobotGroup;
     use xnav_core::task::env::{Ending, NavEnv, VecEnv};
-    let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, json } = command;
+    let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, experiment)?;
     let group = match group {
         Group::Wheeled => RobotGroup::Wheeled,
@@ -694,7 +694,14 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     let mut vec = VecEnv::new(list, threads);
     let mut rng = xnav_core::rng::Rng::new(xnav_core::rng::derive(resolved.settings.seed, &["rollout-policy"]));
     let mut done = Vec::new();
+    let mut observation_size = 0;
     while done.len() < *episodes {
+        for e in &vec.envs {
+            observation_size = match observation {
+                ObservationKind::Expert => e.expert_observation().len(),
+                ObservationKind::Unified => e.unified_observation().len(),
+            };
+        }
         let actions: Vec<Vec<f64>> = vec
             .envs
             .iter_mut()
@@ -731,6 +738,8 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     struct Report<'a> {
         group: &'a str,
         policy: String,
+        observation: String,
+        observation_size: usize,
         episodes: usize,
         success_rate: f64,
         fall_rate: f64,
@@ -746,6 +755,8 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     let report = Report {
         group: group.snake_name(),
         policy: format!("{policy:?}").to_lowercase(),
+        observation: format!("{observation:?}").to_lowercase(),
+        observation_size,
         episodes: done.len(),
         success_rate: done.iter().filter(|r| r.success).count() as f64 / n,
         fall_rate: done.iter().filter(|r| r.ending == Ending::Fell).count() as f64 / n,
@@ -769,8 +780,8 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     };
     emit(*json, &report, || {
         let mut lines = vec![format!(
-            "{} / {}: {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s",
-            report.group, report.policy, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps
+            "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s",
+            report.group, report.policy, report.observation, report.observation_size, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps
         )];
         for (name, sum) in &report.term_sums {
             lines.push(format!("  reward/{name:<20} {sum:>10.3} per episode"));

@@ -102,10 +102,21 @@ pub enum TaskCommand {
         /// Worker threads [default: all cores]
         #[arg(long)]
         threads: Option<usize>,
+        /// Which observation to compute at every step: the expert's privileged one, or the
+        /// student's unified one (with the depth camera's laser)
+        #[arg(long, value_enum, default_value_t = ObservationKind::Expert)]
+        observation: ObservationKind,
         /// Print one JSON object
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum ObservationKind {
+    Expert,
+    Unified,
 }
 
 /// Which field of an environment file.

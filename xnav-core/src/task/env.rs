@@ -73,6 +73,8 @@ pub struct NavEnv {
     start_distance: f64,
     /// The shortest path's corners, for the scripted goal-seeking controller.
     plan: Vec<(f64, f64)>,
+    /// The last `history_steps` unified (action, proprioception) pairs, newest last.
+    history: std::collections::VecDeque<Vec<f32>>,
 }
 
 impl NavEnv {
@@ -107,6 +109,7 @@ impl NavEnv {
             regularizers,
             start_distance: 0.0,
             plan: Vec::new(),
+            history: std::collections::VecDeque::new(),
         };
         env.reset();
         env
@@ -152,6 +155,64 @@ impl NavEnv {
         self.collisions = 0;
         self.start_distance = self.goal_distance();
         self.plan = Vec::new();
+        let step = super::layout::unified_action_layout().size() + super::layout::unified_proprioception_size();
+        self.history = std::iter::repeat_n(vec![0.0; step], self.settings.unified.history_steps).collect();
+    }
+
+    /// The unified proprioception (30-d): a quadruped's own; a wheeled robot's forward velocity
+    /// and yaw rate in the trunk-velocity slots 0 and 2, zeros elsewhere.
+    pub fn unified_proprioception(&self) -> Vec<f32> {
+        let mut p = vec![0.0f32; super::layout::unified_proprioception_size()];
+        let v = self.sim.base_linear_velocity();
+        match self.kind() {
+            RobotKind::Quadruped => {
+                let g = self.sim.projected_gravity();
+                let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
+                let standing = self.sim.model.nominal_q();
+                let values = [v.x, v.y, v.z, g.x, g.y, g.z].into_iter().chain(q.iter().zip(&standing).map(|(a, b)| a - b)).chain(qd);
+                for (slot, x) in p.iter_mut().zip(values) {
+                    *slot = x as f32;
+                }
+            }
+            RobotKind::Wheeled => {
+                p[0] = v.x as f32;
+                p[2] = self.sim.base_angular_velocity().z as f32;
+            }
+        }
+        p
+    }
+
+    /// The robot's action in the unified 14-d space (its mask says which dimensions it uses).
+    pub fn unified_action(&self, action: &[f64]) -> Vec<f32> {
+        let mut a = vec![0.0f32; super::layout::unified_action_layout().size()];
+        let offset = match self.kind() {
+            RobotKind::Wheeled => 0,
+            RobotKind::Quadruped => super::layout::action_size(RobotKind::Wheeled),
+        };
+        for (k, x) in action.iter().enumerate() {
+            a[offset + k] = *x as f32;
+        }
+        a
+    }
+
+    /// The student's unified observation (eq. 10): goal, unified proprioception, the history of
+    /// the last unified actions and proprioceptions, and the 128-ray laser derived from this
+    /// robot's depth camera. Laid out as [`super::layout::unified_layout`] says.
+    pub fn unified_observation(&self) -> Vec<f32> {
+        use crate::sim::sensors::{camera_pose, depth_image, depth_to_laser};
+        let (gx, gy) = self.goal_in_robot_frame();
+        let mut obs = vec![gx as f32, gy as f32];
+        obs.extend(self.unified_proprioception());
+        for entry in &self.history {
+            obs.extend(entry);
+        }
+        let camera = &self.sim.model.camera;
+        let (position, rotation) = camera_pose(self.sim.base_position(), self.sim.base_rotation(), camera);
+        let image = depth_image(&self.sim.world, position, rotation, camera);
+        let laser = self.settings.unified.laser;
+        let field = &self.field;
+        obs.extend(depth_to_laser(&image, position, self.heading(), camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y)));
+        obs
     }
 
     /// The shortest path from the start for this robot's footprint, planned on first use.
@@ -284,6 +345,12 @@ impl NavEnv {
         let reward: f64 = terms.iter().map(|(_, r)| r).sum();
         for (sum, (_, r)) in self.term_sums.iter_mut().zip(&terms) {
             *sum += r;
+        }
+        let mut entry = self.unified_action(action);
+        entry.extend(self.unified_proprioception());
+        self.history.push_back(entry);
+        while self.history.len() > self.settings.unified.history_steps {
+            self.history.pop_front();
         }
         self.last_action = action.to_vec();
         self.previous_joint_velocity = joint_velocity;
