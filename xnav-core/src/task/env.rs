@@ -457,31 +457,27 @@ fn build(settings: &Settings, field: &Field, model: RobotModel, _fresh: bool) ->
     sim
 }
 
-/// Many environments of one group, stepped on `threads` threads. Each environment is
-/// independent and owns its random streams, so results do not depend on the thread count.
+/// Many environments of one group, stepped on a rayon pool of `threads` threads. Each
+/// environment is independent and owns its random streams, and results are gathered in
+/// environment order, so they do not depend on the thread count.
 pub struct VecEnv {
     pub envs: Vec<NavEnv>,
-    threads: usize,
+    pool: rayon::ThreadPool,
 }
 
 impl VecEnv {
     pub fn new(envs: Vec<NavEnv>, threads: usize) -> Self {
-        Self { envs, threads: threads.max(1) }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().expect("a thread pool");
+        Self { envs, pool }
     }
 
     /// Steps every environment with its action; returns rewards and finished episodes, in
     /// environment order.
     pub fn step(&mut self, actions: &[Vec<f64>]) -> (Vec<f64>, Vec<EpisodeReport>) {
-        let per_thread = self.envs.len().div_ceil(self.threads).max(1);
-        let results: Vec<(f64, Option<EpisodeReport>)> = std::thread::scope(|scope| {
-            let handles: Vec<_> = self
-                .envs
-                .chunks_mut(per_thread)
-                .zip(actions.chunks(per_thread))
-                .map(|(envs, actions)| scope.spawn(move || envs.iter_mut().zip(actions).map(|(e, a)| e.step(a)).collect::<Vec<_>>()))
-                .collect();
-            handles.into_iter().flat_map(|h| h.join().expect("environment thread")).collect()
-        });
+        use rayon::prelude::*;
+        let envs = &mut self.envs;
+        let results: Vec<(f64, Option<EpisodeReport>)> =
+            self.pool.install(|| envs.par_iter_mut().zip(actions.par_iter()).map(|(e, a)| e.step(a)).collect());
         let rewards = results.iter().map(|(r, _)| *r).collect();
         let episodes = results.into_iter().filter_map(|(_, e)| e).collect();
         (rewards, episodes)
