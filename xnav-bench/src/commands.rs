@@ -818,12 +818,14 @@ fn bench_env(project: &Project, experiment: &str, count: usize, seconds: f64, js
                 .map(|chunk| {
                     scope.spawn(move || {
                         let mut steps = 0u64;
+                        let mut observation = Vec::new();
                         while start.elapsed().as_secs_f64() < seconds {
                             for e in chunk.iter_mut() {
                                 if full {
-                                    let a = vec![0.0; xnav_core::task::layout::action_size(e.kind())];
-                                    std::hint::black_box(e.step(&a));
-                                    std::hint::black_box(e.expert_observation());
+                                    let a = [0.0; 12];
+                                    std::hint::black_box(e.step(&a[..xnav_core::task::layout::action_size(e.kind())]));
+                                    e.expert_observation_into(&mut observation);
+                                    std::hint::black_box(&observation);
                                 } else {
                                     e.step_physics_only();
                                 }

@@ -150,11 +150,18 @@ pub fn depth_to_laser(
 /// The privileged height scan: for each grid point around the robot (heading frame), the base
 /// height minus the height of the terrain-or-obstacle surface below it [m], x-major.
 pub fn height_scan(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan) -> Vec<f32> {
+    let mut out = Vec::new();
+    height_scan_into(world, base_position, heading, scan, &mut out);
+    out
+}
+
+/// [`height_scan`] appended to `out`, for loops that reuse their buffers.
+pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan, out: &mut Vec<f32>) {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
     let (nx, ny) = scan.points();
     let (sin, cos) = heading.sin_cos();
     let top = base_position.z + 5.0;
-    let mut out = Vec::with_capacity(nx * ny);
+    out.reserve(nx * ny);
     for ix in 0..nx {
         for iy in 0..ny {
             let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
@@ -164,5 +171,4 @@ pub fn height_scan(world: &PhysicsWorld, base_position: DVec3, heading: f64, sca
             out.push((base_position.z - surface) as f32);
         }
     }
-    out
 }

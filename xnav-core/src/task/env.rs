@@ -11,14 +11,14 @@ use glam::{DQuat, DVec3};
 
 use super::curriculum::next_level;
 use super::layout::expert_layout;
-use super::rewards::{StepContext, step_rewards};
+use super::rewards::{StepContext, step_rewards_into};
 use crate::config::environment::TrainingGrid;
 use crate::config::experiment::{RegularizerTerm, Settings};
 use crate::config::robot::{RobotFile, RobotGroup, RobotKind};
 use crate::rng::{Rng, derive};
 use crate::robot::model::{Actuation, RobotModel};
 use crate::robot::sample::{sample_quadruped, sample_wheeled};
-use crate::sim::sensors::height_scan;
+use crate::sim::sensors::height_scan_into;
 use crate::sim::{RobotSim, new_world, scene::add_field};
 use crate::world::field::{Field, training_subfield};
 
@@ -75,6 +75,8 @@ pub struct NavEnv {
     plan: Vec<(f64, f64)>,
     /// The last `history_steps` unified (action, proprioception) pairs, newest last.
     history: std::collections::VecDeque<Vec<f32>>,
+    /// This step's reward per term (reused every step).
+    step_terms: Vec<f64>,
 }
 
 impl NavEnv {
@@ -110,6 +112,7 @@ impl NavEnv {
             start_distance: 0.0,
             plan: Vec::new(),
             history: std::collections::VecDeque::new(),
+            step_terms: Vec::new(),
         };
         env.reset();
         env
@@ -152,6 +155,7 @@ impl NavEnv {
         self.air_time = [0.0; 4];
         self.was_in_contact = [true; 4];
         self.term_sums = vec![0.0; self.term_names().len()];
+        self.step_terms = vec![0.0; self.term_sums.len()];
         self.collisions = 0;
         self.start_distance = self.goal_distance();
         self.plan = Vec::new();
@@ -159,17 +163,35 @@ impl NavEnv {
         self.history = std::iter::repeat_n(vec![0.0; step], self.settings.unified.history_steps).collect();
     }
 
-    /// The unified proprioception (30-d): a quadruped's own; a wheeled robot's forward velocity
-    /// and yaw rate in the trunk-velocity slots 0 and 2, zeros elsewhere.
-    pub fn unified_proprioception(&self) -> Vec<f32> {
-        let mut p = vec![0.0f32; super::layout::unified_proprioception_size()];
+    /// Pushes this step's unified action and proprioception into the history, reusing the oldest
+    /// entry's buffer.
+    fn record_history(&mut self, action: &[f64]) {
+        let Some(mut entry) = self.history.pop_front() else { return };
+        entry.iter_mut().for_each(|x| *x = 0.0);
+        let offset = match self.kind() {
+            RobotKind::Wheeled => 0,
+            RobotKind::Quadruped => super::layout::action_size(RobotKind::Wheeled),
+        };
+        for (k, x) in action.iter().enumerate() {
+            entry[offset + k] = *x as f32;
+        }
+        let actions = super::layout::unified_action_layout().size();
+        self.write_unified_proprioception(&mut entry[actions..]);
+        self.history.push_back(entry);
+    }
+
+    /// Writes the unified proprioception into `p` (30 slots).
+    fn write_unified_proprioception(&self, p: &mut [f32]) {
+        p.iter_mut().for_each(|x| *x = 0.0);
         let v = self.sim.base_linear_velocity();
         match self.kind() {
             RobotKind::Quadruped => {
                 let g = self.sim.projected_gravity();
                 let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
-                let standing = self.sim.model.nominal_q();
-                let values = [v.x, v.y, v.z, g.x, g.y, g.z].into_iter().chain(q.iter().zip(&standing).map(|(a, b)| a - b)).chain(qd);
+                let values = [v.x, v.y, v.z, g.x, g.y, g.z]
+                    .into_iter()
+                    .chain(q.iter().zip(self.standing()).map(|(a, b)| a - b))
+                    .chain(qd);
                 for (slot, x) in p.iter_mut().zip(values) {
                     *slot = x as f32;
                 }
@@ -179,6 +201,20 @@ impl NavEnv {
                 p[2] = self.sim.base_angular_velocity().z as f32;
             }
         }
+    }
+
+    fn standing(&self) -> [f64; 12] {
+        match &self.sim.model.actuation {
+            Actuation::Legs { standing_pose, .. } => *standing_pose,
+            Actuation::Drive { .. } => [0.0; 12],
+        }
+    }
+
+    /// The unified proprioception (30-d): a quadruped's own; a wheeled robot's forward velocity
+    /// and yaw rate in the trunk-velocity slots 0 and 2, zeros elsewhere.
+    pub fn unified_proprioception(&self) -> Vec<f32> {
+        let mut p = vec![0.0f32; super::layout::unified_proprioception_size()];
+        self.write_unified_proprioception(&mut p);
         p
     }
 
@@ -249,8 +285,14 @@ impl NavEnv {
 
     /// The privileged observation, laid out as [`expert_layout`] says.
     pub fn expert_observation(&self) -> Vec<f32> {
-        let layout = expert_layout(self.kind(), &self.settings.experts.height_scan);
-        let mut obs = Vec::with_capacity(layout.size());
+        let mut obs = Vec::new();
+        self.expert_observation_into(&mut obs);
+        obs
+    }
+
+    /// [`Self::expert_observation`] written into `obs` (cleared first), reusing its allocation.
+    pub fn expert_observation_into(&self, obs: &mut Vec<f32>) {
+        obs.clear();
         obs.extend(self.last_action.iter().map(|a| *a as f32));
         let v = self.sim.base_linear_velocity();
         let w = self.sim.base_angular_velocity();
@@ -259,7 +301,7 @@ impl NavEnv {
                 let g = self.sim.projected_gravity();
                 let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
                 obs.extend([v.x, v.y, v.z, g.x, g.y, g.z].map(|x| x as f32));
-                let standing = self.sim.model.nominal_q();
+                let standing = self.standing();
                 obs.extend(q.iter().zip(&standing).map(|(a, b)| (a - b) as f32));
                 obs.extend(qd.iter().map(|x| *x as f32));
             }
@@ -270,9 +312,8 @@ impl NavEnv {
         let episode_steps = self.episode_steps();
         obs.push((1.0 - self.step as f64 / episode_steps as f64) as f32);
         obs.extend(self.embodiment.iter().map(|x| *x as f32));
-        obs.extend(height_scan(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan));
-        debug_assert_eq!(obs.len(), layout.size());
-        obs
+        height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
+        debug_assert_eq!(obs.len(), expert_layout(self.kind(), &self.settings.experts.height_scan).size());
     }
 
     fn episode_steps(&self) -> usize {
@@ -302,7 +343,7 @@ impl NavEnv {
         let dt = self.sim.control_dt();
 
         let contacts = self.sim.foot_contacts().unwrap_or([false; 4]);
-        let mut touchdown = vec![false; 4];
+        let mut touchdown = [false; 4];
         for f in 0..4 {
             if contacts[f] && !self.was_in_contact[f] {
                 touchdown[f] = true;
@@ -317,10 +358,13 @@ impl NavEnv {
         let p = self.sim.base_position();
         let goal_direction = (self.field.goal.1 - p.y).atan2(self.field.goal.0 - p.x);
         let heading_error = wrap(goal_direction - self.heading()).abs();
+        let legs = self.kind() == RobotKind::Quadruped;
         let (joint_velocity, torques) = match self.sim.joint_state() {
-            Some((_, qd)) => (qd.to_vec(), self.sim.joint_torques().map_or(Vec::new(), |t| t.to_vec())),
-            None => (Vec::new(), Vec::new()),
+            Some((_, qd)) => (qd, self.sim.joint_torques().unwrap_or([0.0; 12])),
+            None => ([0.0; 12], [0.0; 12]),
         };
+        let joints = if legs { 12 } else { 0 };
+        let feet = if legs { 4 } else { 0 };
         let collided = self.sim.base_touches_obstacle();
         self.collisions += usize::from(collided);
         let ctx = StepContext {
@@ -333,27 +377,25 @@ impl NavEnv {
             angular_velocity: self.sim.base_angular_velocity(),
             projected_gravity: self.sim.projected_gravity(),
             collided,
-            action: action.to_vec(),
-            previous_action: self.last_action.clone(),
-            torques,
-            joint_velocity: joint_velocity.clone(),
-            previous_joint_velocity: self.previous_joint_velocity.clone(),
-            touchdown,
-            air_time: air_time.to_vec(),
+            action,
+            previous_action: &self.last_action,
+            torques: &torques[..joints],
+            joint_velocity: &joint_velocity[..joints],
+            previous_joint_velocity: &self.previous_joint_velocity[..joints.min(self.previous_joint_velocity.len())],
+            touchdown: &touchdown[..feet],
+            air_time: &air_time[..feet],
         };
-        let terms = step_rewards(&ctx, &self.settings.experts.rewards, &self.regularizers);
-        let reward: f64 = terms.iter().map(|(_, r)| r).sum();
-        for (sum, (_, r)) in self.term_sums.iter_mut().zip(&terms) {
+        let reward = step_rewards_into(&ctx, &self.settings.experts.rewards, &self.regularizers, &mut self.step_terms);
+        for (sum, r) in self.term_sums.iter_mut().zip(&self.step_terms) {
             *sum += r;
         }
-        let mut entry = self.unified_action(action);
-        entry.extend(self.unified_proprioception());
-        self.history.push_back(entry);
-        while self.history.len() > self.settings.unified.history_steps {
-            self.history.pop_front();
+        self.record_history(action);
+        for (last, a) in self.last_action.iter_mut().zip(action) {
+            *last = *a;
         }
-        self.last_action = action.to_vec();
-        self.previous_joint_velocity = joint_velocity;
+        for (previous, v) in self.previous_joint_velocity.iter_mut().zip(joint_velocity) {
+            *previous = v;
+        }
 
         let fell = self.kind() == RobotKind::Quadruped
             && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));

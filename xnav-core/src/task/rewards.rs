@@ -8,7 +8,7 @@ use crate::config::experiment::{RegularizerTerm, Rewards, TaskTerm};
 
 /// What one control step looked like, for computing its rewards.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StepContext {
+pub struct StepContext<'a> {
     /// Time since the episode began [s].
     pub time: f64,
     /// Episode length T [s].
@@ -28,15 +28,15 @@ pub struct StepContext {
     /// The trunk or base touched an obstacle this step.
     pub collided: bool,
     /// This step's and the previous step's actions (the robot's own action space).
-    pub action: Vec<f64>,
-    pub previous_action: Vec<f64>,
+    pub action: &'a [f64],
+    pub previous_action: &'a [f64],
     /// Joint torques [N·m], joint velocities now and one step ago [rad/s] (quadrupeds).
-    pub torques: Vec<f64>,
-    pub joint_velocity: Vec<f64>,
-    pub previous_joint_velocity: Vec<f64>,
+    pub torques: &'a [f64],
+    pub joint_velocity: &'a [f64],
+    pub previous_joint_velocity: &'a [f64],
     /// Per foot: whether it touched down this step, and how long it had been in the air [s].
-    pub touchdown: Vec<bool>,
-    pub air_time: Vec<f64>,
+    pub touchdown: &'a [bool],
+    pub air_time: &'a [f64],
 }
 
 /// `1(t > T − T_r)`: the window at the end of an episode where the position terms act.
@@ -92,18 +92,18 @@ pub fn torques_l2(ctx: &StepContext) -> f64 {
 
 /// `‖a_t − a_{t−1}‖²`.
 pub fn action_rate_l2(ctx: &StepContext) -> f64 {
-    ctx.action.iter().zip(&ctx.previous_action).map(|(a, b)| (a - b).powi(2)).sum()
+    ctx.action.iter().zip(ctx.previous_action).map(|(a, b)| (a - b).powi(2)).sum()
 }
 
 /// `‖q̈‖²`, q̈ by finite difference over one control step.
 pub fn joint_acc_l2(ctx: &StepContext) -> f64 {
-    ctx.joint_velocity.iter().zip(&ctx.previous_joint_velocity).map(|(a, b)| ((a - b) / ctx.dt).powi(2)).sum()
+    ctx.joint_velocity.iter().zip(ctx.previous_joint_velocity).map(|(a, b)| ((a - b) / ctx.dt).powi(2)).sum()
 }
 
 /// `Σ_f (t_air,f − target)` over the feet that touched down this step (legged_gym's form: the
 /// air time is rewarded when a step ends, so long steps pay and short shuffles cost).
 pub fn feet_air_time(ctx: &StepContext, target: f64) -> f64 {
-    ctx.touchdown.iter().zip(&ctx.air_time).filter(|(down, _)| **down).map(|(_, t)| t - target).sum()
+    ctx.touchdown.iter().zip(ctx.air_time).filter(|(down, _)| **down).map(|(_, t)| t - target).sum()
 }
 
 /// `‖g_xy‖²` of the projected gravity.
@@ -164,20 +164,30 @@ impl RegularizerTerm {
 /// Every term's reward for a step, in the order of the config (task terms, then the kind's
 /// regularizers), each multiplied by dt when the config says so.
 pub fn step_rewards(ctx: &StepContext, rewards: &Rewards, regularizers: &[RegularizerTerm]) -> Vec<(&'static str, f64)> {
+    let mut values = vec![0.0; rewards.task.len() + regularizers.len()];
+    step_rewards_into(ctx, rewards, regularizers, &mut values);
+    let names = rewards.task.iter().map(|t| t.name()).chain(regularizers.iter().map(|r| r.name()));
+    names.zip(values).collect()
+}
+
+/// [`step_rewards`] written into `out` (one slot per term), for the allocation-free step loop;
+/// returns the total.
+pub fn step_rewards_into(ctx: &StepContext, rewards: &Rewards, regularizers: &[RegularizerTerm], out: &mut [f64]) -> f64 {
     let scale = if rewards.scale_by_dt { ctx.dt } else { 1.0 };
-    rewards
-        .task
-        .iter()
-        .map(|t| (t.name(), scale * t.reward(ctx, rewards)))
-        .chain(regularizers.iter().map(|r| (r.name(), scale * r.reward(ctx))))
-        .collect()
+    let values = rewards.task.iter().map(|t| t.reward(ctx, rewards)).chain(regularizers.iter().map(|r| r.reward(ctx)));
+    let mut total = 0.0;
+    for (slot, v) in out.iter_mut().zip(values) {
+        *slot = scale * v;
+        total += *slot;
+    }
+    total
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn ctx() -> StepContext {
+    fn ctx() -> StepContext<'static> {
         StepContext {
             time: 7.0,
             episode_length: 8.0,
@@ -188,13 +198,13 @@ mod tests {
             angular_velocity: DVec3::new(0.3, -0.4, 2.0),
             projected_gravity: DVec3::new(0.1, -0.2, -0.97),
             collided: false,
-            action: vec![1.0, 2.0],
-            previous_action: vec![0.5, 2.5],
-            torques: vec![1.0, -2.0, 3.0],
-            joint_velocity: vec![1.0, 2.0],
-            previous_joint_velocity: vec![0.98, 2.0],
-            touchdown: vec![true, false, true, false],
-            air_time: vec![0.7, 0.9, 0.2, 0.0],
+            action: &[1.0, 2.0],
+            previous_action: &[0.5, 2.5],
+            torques: &[1.0, -2.0, 3.0],
+            joint_velocity: &[1.0, 2.0],
+            previous_joint_velocity: &[0.98, 2.0],
+            touchdown: &[true, false, true, false],
+            air_time: &[0.7, 0.9, 0.2, 0.0],
         }
     }
 
