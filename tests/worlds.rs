@@ -264,7 +264,6 @@ fn the_height_scan_reads_the_base_height_and_obstacles() {
     let iy_right = 0; // y = −1 m
     let ix_one = ((1.0 - scan.x.min) / scan.spacing).round() as usize;
     assert!((turned[ix_one * ny + iy_right] - 0.4).abs() < 1e-4);
-    let _ = turned;
 }
 
 #[test]

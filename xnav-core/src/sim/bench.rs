@@ -220,7 +220,7 @@ pub fn sensor_rates(
     seconds: f64,
 ) -> Vec<SensorBenchRow> {
     use super::sensors::{depth_image, depth_to_laser};
-    use glam::{DQuat, DVec3};
+    use glam::DQuat;
     use rapier3d::prelude::*;
     let rotation = DQuat::from_rotation_y(camera.pitch_down);
     let time = |frame: &mut dyn FnMut()| {
@@ -264,6 +264,5 @@ pub fn sensor_rates(
         let image = depth_image(world, position, rotation, camera);
         std::hint::black_box(depth_to_laser(&image, position, 0.0, camera, laser, laser.obstacle_min_height, ground));
     }));
-    let _ = DVec3::ZERO;
     rows
 }

@@ -87,7 +87,7 @@ impl NavEnv {
         };
         let (model, embodiment) = embodiment(template_name, template, seed, index, 0);
         let field = training_subfield(grid, settings.experts.curriculum.start_level, 0, 0, false);
-        let sim = build(settings, &field, model, false);
+        let sim = build(settings, &field, model);
         let mut env = Self {
             index,
             group,
@@ -147,7 +147,7 @@ impl NavEnv {
         self.field = training_subfield(&self.grid, self.level, column, episode_seed, rough);
         let (model, params) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
         self.embodiment = params;
-        self.sim = build(&self.settings, &self.field, model, true);
+        self.sim = build(&self.settings, &self.field, model);
         self.step = 0;
         let n = super::layout::action_size(self.kind());
         self.last_action = vec![0.0; n];
@@ -487,7 +487,7 @@ fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode
 }
 
 /// The world of a field with the robot at the start, facing the goal.
-fn build(settings: &Settings, field: &Field, model: RobotModel, _fresh: bool) -> RobotSim {
+fn build(settings: &Settings, field: &Field, model: RobotModel) -> RobotSim {
     let mut world = new_world(&settings.simulation);
     add_field(&mut world, field);
     let yaw = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
