@@ -189,6 +189,9 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
             shapes: Vec::new(),
         })
         .collect();
+    let wheeled = matches!(robot.model, UrdfModel::Wheeled(_));
+    let wheel_links: Vec<&str> =
+        urdf.joints.iter().filter(|j| is_wheel(&robot.model, &j.name)).map(|j| j.child.link.as_str()).collect();
     // The shapes of each URDF link, with their body, for finding feet and wheels afterwards.
     let mut shapes_of: HashMap<&str, Vec<(usize, Shape)>> = HashMap::new();
     for (i, link) in urdf.links.iter().enumerate() {
@@ -207,13 +210,13 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         }
         for collision in &link.collision {
             let shape_pose = pose.mul(&pose_of(&collision.origin));
-            match shape_of(&collision.geometry, &link.name, &robot.mesh_boxes, urdf_dir, inertial, &mut warnings) {
-                Some((kind, offset)) => {
-                    let shape = Shape { kind, pose: shape_pose.mul(&offset), friction: 0.5 };
-                    links[body].shapes.push(shape);
-                    shapes_of.entry(link.name.as_str()).or_default().push((body, shape));
-                }
-                None => {}
+            if let Some((kind, offset)) = shape_of(&collision.geometry, &link.name, &robot.mesh_boxes, urdf_dir, inertial, &mut warnings) {
+                // A wheeled robot rests on frictionless wheels and casters (spheres); its drive
+                // moves the base (see crate::sim).
+                let carries = wheeled && (wheel_links.contains(&link.name.as_str()) || matches!(kind, ShapeKind::Sphere { .. }));
+                let shape = Shape { kind, pose: shape_pose.mul(&offset), friction: if carries { 0.0 } else { 0.5 } };
+                links[body].shapes.push(shape);
+                shapes_of.entry(link.name.as_str()).or_default().push((body, shape));
             }
         }
     }
@@ -274,26 +277,6 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         }
         UrdfModel::Wheeled(w) => {
             let (radius, track) = wheel_geometry(w, urdf, &link_index, &body_of, &shapes_of)?;
-            // Wheels and casters (spheres) carry the robot without friction; the drive moves the
-            // base (see crate::sim).
-            let wheel_links: Vec<&str> = urdf
-                .joints
-                .iter()
-                .filter(|j| is_wheel(&robot.model, &j.name))
-                .map(|j| j.child.link.as_str())
-                .collect();
-            let mut frictionless: Vec<Shape> = Vec::new();
-            for l in &wheel_links {
-                if let Some(s) = shapes_of.get(l) {
-                    frictionless.extend(s.iter().map(|(_, shape)| *shape));
-                }
-            }
-            for shape in links[0].shapes.iter_mut() {
-                let lowest = matches!(shape.kind, ShapeKind::Sphere { .. });
-                if lowest || frictionless.iter().any(|f| f.pose == shape.pose && f.kind == shape.kind) {
-                    shape.friction = 0.0;
-                }
-            }
             RobotModel {
                 name: name.to_string(),
                 kind: RobotKind::Wheeled,
