@@ -55,6 +55,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
         Command::Task { command } => task(&project()?, command),
+        Command::Train { command } => crate::train::train(&project()?, command),
         Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
         Command::Env { command: EnvCommand::House { house, out } } => env_house(&project()?, house, out),
         Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
@@ -401,7 +402,7 @@ fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, CliErr
     )))
 }
 
-fn resolve(project: &Project, args: &ExperimentArgs) -> Result<ResolvedExperiment, CliError> {
+pub(crate) fn resolve(project: &Project, args: &ExperimentArgs) -> Result<ResolvedExperiment, CliError> {
     let path = experiment_path(project, &args.experiment)?;
     let request = OverrideRequest::from_process(args.profile.clone(), args.set.clone());
     Ok(resolve_experiment(project, &path, &request)?)

@@ -2,6 +2,8 @@
 //! else is in `xnav-core`.
 
 mod commands;
+mod progress;
+mod train;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,6 +39,11 @@ pub enum Command {
     Robot {
         #[command(subcommand)]
         command: RobotCommand,
+    },
+    /// Train an expert (Stage 1) or a student policy (Stage 2)
+    Train {
+        #[command(subcommand)]
+        command: TrainCommand,
     },
     /// Inspect the navigation task without learning
     Task {
@@ -312,6 +319,40 @@ pub struct ExperimentArgs {
     /// Override one setting, after the profile and XNAV_… variables: key.path=value (repeatable)
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TrainCommand {
+    /// Train one group's PPO expert with privileged observations into
+    /// results/experts/<profile>/<group>/ (resumable with --resume)
+    Expert(TrainExpertArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct TrainExpertArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// The expert group to train
+    #[arg(long, value_enum)]
+    pub group: Group,
+    /// Continue the run from its latest checkpoint
+    #[arg(long)]
+    pub resume: bool,
+    /// Results folder [default: results/ in the project]
+    #[arg(long, value_name = "DIR")]
+    pub results: Option<PathBuf>,
+    /// Environment-stepping threads [default: all cores]
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// burn backend: flex (CPU), or cuda / wgpu when built with those features
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// Stop (checkpointed, resumable) after this many iterations in this call
+    #[arg(long, value_name = "N")]
+    pub stop_after: Option<usize>,
+    /// Print the summary as one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -6,5 +6,6 @@ pub mod rng;
 pub mod robot;
 pub mod sim;
 pub mod world;
+pub mod plot;
 pub mod render;
 pub mod task;

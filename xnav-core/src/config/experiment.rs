@@ -123,6 +123,8 @@ pub struct ExpertSpec {
     pub group: RobotGroup,
     /// A robot template name (`template_small_quadruped`).
     pub template: String,
+    /// The grid levels on which the trained expert is scored (its `summary.json`).
+    pub eval_levels: Vec<u32>,
 }
 
 /// Stage 1: PPO experts with privileged observations.
@@ -138,6 +140,8 @@ pub struct Experts {
     pub rewards: Rewards,
     pub curriculum: Curriculum,
     pub height_scan: HeightScan,
+    /// Episodes per level of an expert's final evaluation.
+    pub eval_episodes_per_level: usize,
 }
 
 impl Validate for Experts {
@@ -150,6 +154,7 @@ impl Validate for Experts {
                         v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group)))
                     });
                 }
+                v.index(i, |v| v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into())));
             }
         });
         v.positive("episode_length", self.episode_length, "s");
@@ -167,6 +172,7 @@ impl Validate for Experts {
         });
         v.field("curriculum", |v| self.curriculum.validate(v));
         v.field("height_scan", |v| self.height_scan.validate(v));
+        v.at_least_one("eval_episodes_per_level", self.eval_episodes_per_level as u64);
     }
 }
 

@@ -77,6 +77,8 @@ pub struct NavEnv {
     history: std::collections::VecDeque<Vec<f32>>,
     /// This step's reward per term (reused every step).
     step_terms: Vec<f64>,
+    /// A level the curriculum may not move (evaluation at stated levels).
+    fixed_level: Option<u32>,
 }
 
 impl NavEnv {
@@ -113,6 +115,7 @@ impl NavEnv {
             plan: Vec::new(),
             history: std::collections::VecDeque::new(),
             step_terms: Vec::new(),
+            fixed_level: None,
         };
         env.reset();
         env
@@ -134,6 +137,28 @@ impl NavEnv {
     /// Forces the level of the next episodes (for inspection; training uses the curriculum).
     pub fn set_level(&mut self, level: u32) {
         self.level = level.min(self.grid.levels - 1);
+        self.reset();
+    }
+
+    /// Holds the level at `level` (the curriculum no longer moves it), or releases it.
+    pub fn fix_level(&mut self, level: Option<u32>) {
+        self.fixed_level = level.map(|l| l.min(self.grid.levels - 1));
+        if let Some(l) = self.fixed_level {
+            self.level = l;
+            self.reset();
+        }
+    }
+
+    /// How many episodes this environment has begun; with the level, all a restart needs.
+    pub fn episode_count(&self) -> u64 {
+        self.episode
+    }
+
+    /// Puts the environment where [`Self::episode_count`] and `level` say, then starts the next
+    /// episode, exactly as an uninterrupted environment would after [`Self::reset`].
+    pub fn restore(&mut self, level: u32, episode_count: u64) {
+        self.level = level.min(self.grid.levels - 1);
+        self.episode = episode_count;
         self.reset();
     }
 
@@ -416,7 +441,10 @@ impl NavEnv {
             progress_speed: (self.start_distance - distance) / (self.step as f64 * dt),
             collisions: self.collisions,
         };
-        self.level = next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1);
+        self.level = match self.fixed_level {
+            Some(level) => level,
+            None => next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1),
+        };
         self.reset();
         (reward, Some(report))
     }
@@ -505,12 +533,35 @@ fn build(settings: &Settings, field: &Field, model: RobotModel) -> RobotSim {
 pub struct VecEnv {
     pub envs: Vec<NavEnv>,
     pool: rayon::ThreadPool,
+    observation_buffers: Vec<Vec<f32>>,
 }
 
 impl VecEnv {
     pub fn new(envs: Vec<NavEnv>, threads: usize) -> Self {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().expect("a thread pool");
-        Self { envs, pool }
+        let observation_buffers = vec![Vec::new(); envs.len()];
+        Self { envs, pool, observation_buffers }
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Every environment's privileged observation, row after row, into `out` (computed on the
+    /// pool: the height scan's ray casts are a large part of a wheeled robot's step).
+    pub fn expert_observations_into(&mut self, out: &mut Vec<f32>) {
+        use rayon::prelude::*;
+        let envs = &self.envs;
+        let buffers = &mut self.observation_buffers;
+        self.pool.install(|| buffers.par_iter_mut().zip(envs.par_iter()).for_each(|(b, e)| e.expert_observation_into(b)));
+        out.clear();
+        for b in &self.observation_buffers {
+            out.extend_from_slice(b);
+        }
     }
 
     /// Steps every environment with its action; returns rewards and finished episodes, in

@@ -1,0 +1,177 @@
+//! Checkpoints and the final policy artifact.
+//!
+//! A checkpoint is a folder `iteration_NNNNNN/` holding the networks (burnpack), the optimiser's
+//! moments (burnpack) and `state.json`; `latest.json` names the newest complete one and is only
+//! replaced (write, then rename) after the folder is complete, so an interruption at any moment
+//! leaves the previous checkpoint usable.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::optim::ModuleOptimizer;
+use burn::optim::OptimizerRecord;
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use xnav_core::config::robot::RobotGroup;
+use xnav_core::fsutil::write_atomic;
+
+use super::model::ActorCritic;
+use super::normalizer::Normalizer;
+
+/// What fixes the shape of the networks and the meaning of their inputs and outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyMeta {
+    pub group: RobotGroup,
+    pub observation_size: usize,
+    pub action_size: usize,
+    pub actor_hidden: Vec<usize>,
+    pub critic_hidden: Vec<usize>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    pub level: u32,
+    pub episode_count: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    pub meta: PolicyMeta,
+    pub iteration: usize,
+    pub learning_rate: f64,
+    pub env_steps: u64,
+    pub normalizer: Normalizer,
+    pub envs: Vec<EnvState>,
+}
+
+pub struct Checkpoint {
+    pub dir: PathBuf,
+    pub state: TrainerState,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Latest {
+    folder: String,
+    iteration: usize,
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", path.display())
+}
+
+impl Checkpoint {
+    pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, String> {
+        let folder = format!("iteration_{iteration:06}");
+        let dir = root.join(&folder);
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        }
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        let model_path = dir.join("model.bpk");
+        model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
+        let optim_path = dir.join("optimizer.bpk");
+        optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
+        let state_path = dir.join("state.json");
+        write_atomic(&state_path, serde_json::to_string(&state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))?;
+        let latest = root.join("latest.json");
+        write_atomic(&latest, serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes").as_bytes()).map_err(|e| io(&latest, e))?;
+        // Older checkpoints are no longer needed once the pointer names this one.
+        if let Ok(entries) = std::fs::read_dir(root) {
+            for entry in entries.flatten() {
+                let name = entry.file_name().to_string_lossy().to_string();
+                if name.starts_with("iteration_") && name != folder {
+                    let _ = std::fs::remove_dir_all(entry.path());
+                }
+            }
+        }
+        Ok(dir)
+    }
+
+    /// The newest complete checkpoint under `root`, if any.
+    pub fn latest(root: &Path) -> Result<Option<Self>, String> {
+        let latest = root.join("latest.json");
+        if !latest.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&latest).map_err(|e| io(&latest, e))?;
+        let pointer: Latest = serde_json::from_str(&text).map_err(|e| io(&latest, e))?;
+        let dir = root.join(&pointer.folder);
+        let state_path = dir.join("state.json");
+        let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
+        let state: TrainerState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
+        Ok(Some(Self { dir, state }))
+    }
+
+    pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, String> {
+        let path = self.dir.join("model.bpk");
+        fresh.try_load_file(&path).map_err(|e| io(&path, e))
+    }
+
+    pub fn load_optimizer(&self, fresh: ModuleOptimizer) -> Result<ModuleOptimizer, String> {
+        let path = self.dir.join("optimizer.bpk");
+        let record = OptimizerRecord::load(&path).map_err(|e| io(&path, e))?;
+        Ok(fresh.load_record(record))
+    }
+}
+
+/// The trained expert as demonstration collection and evaluation load it: the actor's mean
+/// action (no exploration noise) on normalised privileged observations.
+pub struct ExpertPolicy {
+    pub meta: PolicyMeta,
+    pub normalizer: Normalizer,
+    model: ActorCritic,
+    device: Device,
+}
+
+#[derive(Serialize, Deserialize)]
+struct PolicyFile {
+    format: String,
+    meta: PolicyMeta,
+    normalizer: Normalizer,
+}
+
+const POLICY_FORMAT: &str = "xnav-expert-policy-1";
+
+impl ExpertPolicy {
+    pub fn new(meta: PolicyMeta, normalizer: Normalizer, model: &ActorCritic, device: &Device) -> Self {
+        Self { meta, normalizer, model: model.valid(), device: device.clone() }
+    }
+
+    /// Writes `policy.json` and `model.bpk` into `dir` (each written, then renamed).
+    pub fn save(&self, dir: &Path) -> Result<(), String> {
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        let tmp = dir.join("model.bpk.tmp");
+        self.model.clone().save_file(&tmp).map_err(|e| io(&tmp, e))?;
+        let model_path = dir.join("model.bpk");
+        std::fs::rename(&tmp, &model_path).map_err(|e| io(&model_path, e))?;
+        let file = PolicyFile { format: POLICY_FORMAT.into(), meta: self.meta.clone(), normalizer: self.normalizer.clone() };
+        let path = dir.join("policy.json");
+        write_atomic(&path, serde_json::to_string_pretty(&file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
+    }
+
+    pub fn load(dir: &Path, device: &Device) -> Result<Self, String> {
+        let path = dir.join("policy.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
+        let file: PolicyFile = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
+        if file.format != POLICY_FORMAT {
+            return Err(format!("{}: format {:?} is not an expert policy ({POLICY_FORMAT})", path.display(), file.format));
+        }
+        let m = &file.meta;
+        let fresh = ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device);
+        let model_path = dir.join("model.bpk");
+        let model = fresh.try_load_file(&model_path).map_err(|e| io(&model_path, e))?;
+        Ok(Self { meta: file.meta, normalizer: file.normalizer, model, device: device.clone() })
+    }
+
+    /// Mean actions for a batch of raw observations (rows of `observation_size`).
+    pub fn act(&self, observations: &[f32]) -> Vec<Vec<f64>> {
+        let d = self.meta.observation_size;
+        let n = observations.len() / d;
+        let mut x = observations.to_vec();
+        self.normalizer.apply(&mut x);
+        let out = self.model.forward(Tensor::from_data(TensorData::new(x, [n, d]), &self.device));
+        let mean = super::train::to_f64(out.mean.into_data());
+        mean.chunks(self.meta.action_size).map(<[f64]>::to_vec).collect()
+    }
+}

@@ -1,0 +1,10 @@
+//! Stage 1: PPO experts with privileged observations (Section IV.A.5, V.A).
+
+pub mod checkpoint;
+pub mod evaluate;
+pub mod gae;
+pub mod grad;
+pub mod model;
+pub mod normalizer;
+pub mod run;
+pub mod train;

@@ -1,0 +1,93 @@
+//! The Gaussian actor and the critic: two MLPs with ELU activations (rsl_rl's, and the paper's
+//! 1024-512-256 in the paper profile) and a state-independent log standard deviation.
+
+use burn::module::Param;
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::elu;
+
+#[derive(Module, Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+}
+
+impl Mlp {
+    pub fn new(input: usize, hidden: &[usize], output: usize, device: &Device) -> Self {
+        let sizes: Vec<usize> = std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(output)).collect();
+        let layers = sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect();
+        Self { layers }
+    }
+
+    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len() - 1;
+        for (i, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(x);
+            if i < last {
+                x = elu(x, 1.0);
+            }
+        }
+        x
+    }
+}
+
+#[derive(Module, Debug)]
+pub struct ActorCritic {
+    pub actor: Mlp,
+    pub critic: Mlp,
+    pub log_std: Param<Tensor<1>>,
+}
+
+/// What the networks say about a batch of observations.
+pub struct Outputs {
+    pub mean: Tensor<2>,
+    pub log_std: Tensor<1>,
+    pub value: Tensor<1>,
+}
+
+impl ActorCritic {
+    pub fn new(observations: usize, actions: usize, actor_hidden: &[usize], critic_hidden: &[usize], init_noise_std: f64, device: &Device) -> Self {
+        Self {
+            actor: Mlp::new(observations, actor_hidden, actions, device),
+            critic: Mlp::new(observations, critic_hidden, 1, device),
+            log_std: Param::from_tensor(Tensor::full([actions], init_noise_std.ln(), device)),
+        }
+    }
+
+    pub fn actions(&self) -> usize {
+        self.log_std.val().dims()[0]
+    }
+
+    pub fn forward(&self, observations: Tensor<2>) -> Outputs {
+        let n = observations.dims()[0];
+        let mean = self.actor.forward(observations.clone());
+        let value = self.critic.forward(observations).reshape([n]);
+        Outputs { mean, log_std: self.log_std.val(), value }
+    }
+}
+
+/// Log-density of `actions` under N(mean, exp(log_std)²), summed over action dimensions.
+pub fn log_prob(actions: Tensor<2>, mean: Tensor<2>, log_std: Tensor<1>) -> Tensor<1> {
+    let [n, d] = actions.dims();
+    let log_std = log_std.reshape([1, d]);
+    let z = (actions - mean) / log_std.clone().exp();
+    let per_dim = z.powi_scalar(2).mul_scalar(-0.5) - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+    per_dim.sum_dim(1).reshape([n])
+}
+
+/// Entropy of the diagonal Gaussian (the same for every observation).
+pub fn entropy(log_std: Tensor<1>) -> Tensor<1> {
+    (log_std + 0.5 + 0.5 * (2.0 * std::f64::consts::PI).ln()).sum()
+}
+
+/// The same log-density in plain f64, for the rollout (no tensors needed per step).
+pub fn log_prob_f64(actions: &[f64], mean: &[f64], log_std: &[f64]) -> f64 {
+    actions
+        .iter()
+        .zip(mean)
+        .zip(log_std)
+        .map(|((a, m), s)| {
+            let z = (a - m) / s.exp();
+            -0.5 * z * z - s - 0.5 * (2.0 * std::f64::consts::PI).ln()
+        })
+        .sum()
+}

@@ -1,0 +1,198 @@
+//! Training one expert end to end into its results folder:
+//!
+//! ```text
+//! results/experts/<profile>/<group>/
+//!   resolved.ron      the configuration it was trained with
+//!   metrics.csv       one row per iteration
+//!   curves.png        the learning curves
+//!   checkpoints/      resumable state (latest.json names the newest)
+//!   policy/           the final policy (policy.json + model.bpk)
+//!   summary.json      the final evaluation at the stated levels
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use xnav_core::fsutil::write_atomic;
+use xnav_core::plot::{Panel, save_panels};
+
+use super::checkpoint::{Checkpoint, ExpertPolicy};
+use super::evaluate::{ExpertScore, evaluate};
+use super::train::{ExpertSetup, IterationMetrics, Trainer};
+
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    /// Continue from the latest checkpoint (an error when there is none).
+    pub resume: bool,
+    /// The resolved configuration, written beside the results.
+    pub resolved_ron: String,
+    /// The command that produced the results, recorded in the summary.
+    pub command: String,
+    /// Levels and episodes per level of the final evaluation.
+    pub eval_levels: Vec<u32>,
+    pub eval_episodes_per_level: usize,
+    /// Stop after this many iterations in this call (the run stays resumable); `None` runs to
+    /// the configured count.
+    pub stop_after: Option<usize>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub group: String,
+    pub command: String,
+    pub iterations: usize,
+    pub env_steps: u64,
+    pub train_minutes: f64,
+    pub success_rate: f64,
+    pub levels: Vec<u32>,
+    pub mean_forward_speed_mps: f64,
+    pub fall_rate: f64,
+    pub evaluation: ExpertScore,
+    pub final_training_success_rate: f64,
+    pub final_mean_level: f64,
+    pub threads: usize,
+    pub backend: String,
+}
+
+/// Outcome of [`train_expert`].
+pub enum Outcome {
+    Finished(Box<Summary>),
+    /// `stop_after` was reached first; `iteration` iterations are done and checkpointed.
+    Paused { iteration: usize },
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", path.display())
+}
+
+/// Trains (or resumes) the expert of `setup`; `progress` sees every iteration's metrics and the
+/// total iteration count.
+pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn FnMut(&IterationMetrics, usize)) -> Result<Outcome, String> {
+    let out = &options.out_dir;
+    let checkpoints = out.join("checkpoints");
+    let existing = Checkpoint::latest(&checkpoints)?;
+    let metrics_path = out.join("metrics.csv");
+    let (mut trainer, mut rows, mut elapsed_before) = match (options.resume, existing) {
+        (true, Some(checkpoint)) => {
+            let trainer = Trainer::resume(setup, &checkpoint).map_err(|e| format!("{}: {e}", checkpoint.dir.display()))?;
+            let rows = read_metrics(&metrics_path, trainer.iteration)?;
+            let elapsed = rows.last().and_then(|r| r.get("elapsed_s")).unwrap_or(0.0);
+            (trainer, rows, elapsed)
+        }
+        (true, None) => return Err(format!("--resume: no checkpoint under {}", checkpoints.display())),
+        (false, Some(c)) => {
+            return Err(format!(
+                "{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over",
+                out.display(),
+                c.state.iteration
+            ));
+        }
+        (false, None) => (Trainer::new(setup), Vec::new(), 0.0),
+    };
+    std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    let resolved = out.join("resolved.ron");
+    write_atomic(&resolved, options.resolved_ron.as_bytes()).map_err(|e| io(&resolved, e))?;
+
+    let ppo = trainer.setup.ppo().clone();
+    let total = ppo.iterations;
+    let started = std::time::Instant::now();
+    let mut done_this_call = 0;
+    while trainer.iteration < total {
+        let mut metrics = trainer.iterate();
+        metrics.values.push(("elapsed_s".into(), elapsed_before + started.elapsed().as_secs_f64()));
+        progress(&metrics, total);
+        rows.push(metrics);
+        done_this_call += 1;
+        let last = trainer.iteration == total;
+        if trainer.iteration % ppo.checkpoint_every.max(1) == 0 || last || Some(done_this_call) == options.stop_after {
+            write_metrics(&metrics_path, &rows)?;
+            save_curves(&out.join("curves.png"), &rows).map_err(|e| io(&out.join("curves.png"), e))?;
+            trainer.checkpoint(&checkpoints)?;
+        }
+        if !last && Some(done_this_call) == options.stop_after {
+            return Ok(Outcome::Paused { iteration: trainer.iteration });
+        }
+    }
+    elapsed_before += started.elapsed().as_secs_f64();
+
+    let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup.device);
+    policy.save(&out.join("policy"))?;
+    let score = evaluate(&trainer.setup, &policy, &options.eval_levels, options.eval_episodes_per_level);
+    let last = rows.last();
+    let summary = Summary {
+        group: trainer.setup.group.snake_name().into(),
+        command: options.command.clone(),
+        iterations: trainer.iteration,
+        env_steps: trainer.env_steps,
+        train_minutes: elapsed_before / 60.0,
+        success_rate: score.success_rate,
+        levels: score.levels.clone(),
+        mean_forward_speed_mps: score.mean_forward_speed_mps,
+        fall_rate: score.fall_rate,
+        final_training_success_rate: last.and_then(|r| r.get("success_rate")).unwrap_or(f64::NAN),
+        final_mean_level: last.and_then(|r| r.get("mean_level")).unwrap_or(f64::NAN),
+        evaluation: score,
+        threads: trainer.setup.threads,
+        backend: format!("{:?}", trainer.setup.device),
+    };
+    let path = out.join("summary.json");
+    write_atomic(&path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| io(&path, e))?;
+    Ok(Outcome::Finished(Box::new(summary)))
+}
+
+/// `metrics.csv`: a header of metric names, one row per iteration (NaN where an iteration had no
+/// finished episode).
+pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), String> {
+    let Some(first) = rows.first() else { return Ok(()) };
+    let mut text = first.values.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(",");
+    text.push('\n');
+    for row in rows {
+        text.push_str(&row.values.iter().map(|(_, v)| format!("{v}")).collect::<Vec<_>>().join(","));
+        text.push('\n');
+    }
+    write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
+}
+
+/// The rows of `metrics.csv` for the first `iterations` iterations.
+pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetrics>, String> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(Vec::new()) };
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else { return Ok(Vec::new()) };
+    let names: Vec<&str> = header.split(',').collect();
+    let mut rows = Vec::new();
+    for (n, line) in lines.enumerate().take(iterations) {
+        let values: Result<Vec<f64>, _> = line.split(',').map(str::parse::<f64>).collect();
+        let values = values.map_err(|e| format!("{}:{}: {e}", path.display(), n + 2))?;
+        rows.push(IterationMetrics { values: names.iter().map(|s| s.to_string()).zip(values).collect() });
+    }
+    Ok(rows)
+}
+
+/// The learning curves: return, success, level, speed and falls, the losses, and throughput.
+pub fn save_curves(path: &Path, rows: &[IterationMetrics]) -> std::io::Result<()> {
+    let series = |name: &str| -> Vec<(f64, f64)> { rows.iter().map(|r| (r.get("iteration").unwrap_or(0.0), r.get(name).unwrap_or(f64::NAN))).collect() };
+    let mut panels: Vec<Panel> = [
+        "mean_return",
+        "success_rate",
+        "mean_level",
+        "mean_forward_speed_mps",
+        "fall_rate",
+        "value_loss",
+        "surrogate_loss",
+        "entropy",
+        "kl",
+        "learning_rate",
+        "noise_std",
+        "samples_per_s",
+    ]
+    .iter()
+    .map(|name| Panel { title: name.to_string(), series: vec![series(name)] })
+    .collect();
+    if let Some(first) = rows.first() {
+        for (name, _) in first.values.iter().filter(|(n, _)| n.starts_with("term_")) {
+            panels.push(Panel { title: name.clone(), series: vec![series(name)] });
+        }
+    }
+    save_panels(&panels, 4, path)
+}

@@ -1,0 +1,465 @@
+//! The PPO loop (Schulman et al. 2017, in the form of rsl_rl that the paper's Isaac Lab stack
+//! uses): rollouts on a [`VecEnv`], GAE, clipped surrogate and clipped value loss, entropy
+//! bonus, minibatch epochs, a global gradient-norm clip and the KL-adaptive learning rate.
+//!
+//! Every random draw of iteration `i` comes from a stream derived from (seed, group, i), and at
+//! each checkpoint every environment starts a new episode, so a run resumed from a checkpoint
+//! continues exactly as the uninterrupted run would have.
+
+use std::path::{Path, PathBuf};
+
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::ModuleOptimizer;
+use burn::prelude::*;
+
+use xnav_core::config::environment::TrainingGrid;
+use xnav_core::config::experiment::{Ppo, Settings};
+use xnav_core::config::robot::{RobotFile, RobotGroup};
+use xnav_core::rng::{Rng, derive};
+use xnav_core::task::env::{Ending, EpisodeReport, NavEnv, VecEnv};
+use xnav_core::task::layout::{action_size, expert_layout};
+
+use super::checkpoint::{Checkpoint, EnvState, PolicyMeta};
+use super::gae::{gae, mean_std};
+use super::grad::clip_global_norm;
+use super::model::{ActorCritic, entropy, log_prob, log_prob_f64};
+use super::normalizer::Normalizer;
+
+/// What one expert is trained on.
+#[derive(Clone)]
+pub struct ExpertSetup {
+    pub settings: Settings,
+    pub group: RobotGroup,
+    pub template_name: String,
+    pub template: RobotFile,
+    pub grid: TrainingGrid,
+    /// Environment-stepping threads.
+    pub threads: usize,
+    pub device: Device,
+}
+
+impl ExpertSetup {
+    pub fn ppo(&self) -> &Ppo {
+        &self.settings.experts.ppo
+    }
+
+    pub fn make_envs(&self, count: usize, seed: u64) -> Vec<NavEnv> {
+        (0..count).map(|i| NavEnv::new(&self.settings, &self.grid, self.group, &self.template_name, &self.template, i, seed)).collect()
+    }
+
+    pub fn observation_size(&self) -> usize {
+        expert_layout(self.group.kind(), &self.settings.experts.height_scan).size()
+    }
+
+    pub fn action_size(&self) -> usize {
+        action_size(self.group.kind())
+    }
+
+    fn seed(&self) -> u64 {
+        derive(self.settings.seed, &["expert", self.group.snake_name()])
+    }
+}
+
+/// One iteration's numbers, one row of `metrics.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationMetrics {
+    pub values: Vec<(String, f64)>,
+}
+
+impl IterationMetrics {
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
+pub struct Trainer {
+    pub setup: ExpertSetup,
+    venv: VecEnv,
+    model: ActorCritic,
+    optim: ModuleOptimizer,
+    pub normalizer: Normalizer,
+    pub learning_rate: f64,
+    /// Iterations done.
+    pub iteration: usize,
+    pub env_steps: u64,
+    term_names: Vec<&'static str>,
+    train_device: Device,
+    raw: Vec<f32>,
+}
+
+/// A rollout, step-major.
+struct Rollout {
+    observations: Vec<f32>,
+    actions: Vec<f32>,
+    log_probs: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    means: Vec<f32>,
+    rewards: Vec<Vec<f64>>,
+    dones: Vec<Vec<bool>>,
+    last_values: Vec<f64>,
+    log_std: Vec<f64>,
+    episodes: Vec<EpisodeReport>,
+}
+
+impl Trainer {
+    pub fn new(setup: ExpertSetup) -> Self {
+        let ppo = setup.ppo().clone();
+        setup.device.seed(setup.seed());
+        let train_device = setup.device.clone().autodiff();
+        let model = ActorCritic::new(setup.observation_size(), setup.action_size(), &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &train_device);
+        let envs = setup.make_envs(ppo.num_envs, setup.seed());
+        let term_names = envs[0].term_names();
+        let venv = VecEnv::new(envs, setup.threads);
+        Self {
+            normalizer: Normalizer::new(setup.observation_size(), ppo.normalize_observations),
+            optim: adam(),
+            learning_rate: ppo.learning_rate,
+            iteration: 0,
+            env_steps: 0,
+            term_names,
+            venv,
+            model,
+            train_device,
+            setup,
+            raw: Vec::new(),
+        }
+    }
+
+    /// A trainer at the state a checkpoint holds.
+    pub fn resume(setup: ExpertSetup, checkpoint: &Checkpoint) -> Result<Self, String> {
+        let mut trainer = Self::new(setup);
+        let meta = trainer.meta();
+        if checkpoint.state.meta != meta {
+            return Err(format!(
+                "the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})",
+                checkpoint.state.meta, meta
+            ));
+        }
+        if checkpoint.state.envs.len() != trainer.venv.len() {
+            return Err(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.venv.len()));
+        }
+        trainer.model = checkpoint.load_model(trainer.model)?;
+        trainer.optim = checkpoint.load_optimizer(adam())?;
+        trainer.normalizer = checkpoint.state.normalizer.clone();
+        trainer.learning_rate = checkpoint.state.learning_rate;
+        trainer.iteration = checkpoint.state.iteration;
+        trainer.env_steps = checkpoint.state.env_steps;
+        for (env, state) in trainer.venv.envs.iter_mut().zip(&checkpoint.state.envs) {
+            env.restore(state.level, state.episode_count);
+        }
+        Ok(trainer)
+    }
+
+    pub fn meta(&self) -> PolicyMeta {
+        let ppo = self.setup.ppo();
+        PolicyMeta {
+            group: self.setup.group,
+            observation_size: self.setup.observation_size(),
+            action_size: self.setup.action_size(),
+            actor_hidden: ppo.actor_hidden.clone(),
+            critic_hidden: ppo.critic_hidden.clone(),
+        }
+    }
+
+    pub fn model(&self) -> &ActorCritic {
+        &self.model
+    }
+
+    pub fn term_names(&self) -> &[&'static str] {
+        &self.term_names
+    }
+
+    /// Writes a checkpoint of the current state and restarts every environment's episode (see
+    /// the module's note on resuming).
+    pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, String> {
+        let envs = self.venv.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count() }).collect();
+        let path = Checkpoint::write(dir, self.iteration, &self.model, &self.optim, super::checkpoint::TrainerState {
+            meta: self.meta(),
+            iteration: self.iteration,
+            learning_rate: self.learning_rate,
+            env_steps: self.env_steps,
+            normalizer: self.normalizer.clone(),
+            envs,
+        })?;
+        for env in &mut self.venv.envs {
+            env.reset();
+        }
+        Ok(path)
+    }
+
+    /// Current curriculum level of every environment.
+    pub fn levels(&self) -> Vec<u32> {
+        self.venv.envs.iter().map(|e| e.level).collect()
+    }
+
+    /// One PPO iteration: a rollout, then the update. Returns the iteration's metrics.
+    pub fn iterate(&mut self) -> IterationMetrics {
+        let seed = derive(self.setup.seed(), &["iteration", &self.iteration.to_string()]);
+        let mut rng = Rng::new(seed);
+        let started = std::time::Instant::now();
+        let rollout = self.rollout(&mut rng);
+        let rollout_s = started.elapsed().as_secs_f64();
+        let started = std::time::Instant::now();
+        let losses = self.update(&rollout, &mut rng);
+        let update_s = started.elapsed().as_secs_f64();
+        self.iteration += 1;
+        let samples = (rollout.rewards.len() * self.venv.len()) as f64;
+        self.env_steps += samples as u64;
+        self.metrics(&rollout, losses, samples, rollout_s, update_s)
+    }
+
+    fn rollout(&mut self, rng: &mut Rng) -> Rollout {
+        let ppo = self.setup.ppo().clone();
+        let n = self.venv.len();
+        let obs_size = self.setup.observation_size();
+        let act_size = self.setup.action_size();
+        let policy = self.model.valid();
+        let device = self.setup.device.clone();
+        let log_std: Vec<f64> = to_f64(policy.log_std.val().into_data());
+        let std: Vec<f64> = log_std.iter().map(|s| s.exp()).collect();
+        let mut r = Rollout {
+            observations: Vec::with_capacity(ppo.steps_per_env * n * obs_size),
+            actions: Vec::with_capacity(ppo.steps_per_env * n * act_size),
+            log_probs: Vec::new(),
+            values: Vec::new(),
+            means: Vec::new(),
+            rewards: Vec::new(),
+            dones: Vec::new(),
+            last_values: Vec::new(),
+            log_std: log_std.clone(),
+            episodes: Vec::new(),
+        };
+        let mut actions_f64 = vec![vec![0.0; act_size]; n];
+        for _ in 0..ppo.steps_per_env {
+            let x = self.normalized_observations();
+            let out = policy.forward(Tensor::from_data(TensorData::new(x.clone(), [n, obs_size]), &device));
+            let mean: Vec<f32> = out.mean.into_data().try_to_vec::<f32>().expect("f32 means");
+            let value = to_f64(out.value.into_data());
+            for e in 0..n {
+                for k in 0..act_size {
+                    let m = f64::from(mean[e * act_size + k]);
+                    actions_f64[e][k] = m + std[k] * rng.normal();
+                }
+                let m: Vec<f64> = mean[e * act_size..(e + 1) * act_size].iter().map(|v| f64::from(*v)).collect();
+                r.log_probs.push(log_prob_f64(&actions_f64[e], &m, &log_std));
+                r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
+            }
+            let (mut rewards, episodes) = self.venv.step(&actions_f64);
+            let mut dones = vec![false; n];
+            for ep in &episodes {
+                dones[ep.env] = true;
+                if ep.ending == Ending::Timeout {
+                    rewards[ep.env] += ppo.gamma * value[ep.env];
+                }
+            }
+            r.observations.extend_from_slice(&x);
+            r.means.extend_from_slice(&mean);
+            r.values.push(value);
+            r.rewards.push(rewards);
+            r.dones.push(dones);
+            r.episodes.extend(episodes);
+        }
+        let x = self.normalized_observations();
+        let out = policy.forward(Tensor::from_data(TensorData::new(x, [n, obs_size]), &device));
+        r.last_values = to_f64(out.value.into_data());
+        r
+    }
+
+    /// This step's observations, folded into the running statistics, then normalised.
+    fn normalized_observations(&mut self) -> Vec<f32> {
+        self.venv.expert_observations_into(&mut self.raw);
+        self.normalizer.update(&self.raw);
+        let mut x = self.raw.clone();
+        self.normalizer.apply(&mut x);
+        x
+    }
+
+    fn update(&mut self, r: &Rollout, rng: &mut Rng) -> Losses {
+        let ppo = self.setup.ppo().clone();
+        let (advantages, returns) = gae(&r.rewards, &r.values, &r.dones, &r.last_values, ppo.gamma, ppo.gae_lambda);
+        let advantages: Vec<f64> = advantages.into_iter().flatten().collect();
+        let returns: Vec<f64> = returns.into_iter().flatten().collect();
+        let old_values: Vec<f64> = r.values.iter().flatten().copied().collect();
+        let (a_mean, a_std) = mean_std(advantages.iter().copied());
+        let advantages: Vec<f64> = advantages.iter().map(|a| (a - a_mean) / (a_std + 1e-8)).collect();
+
+        let batch = advantages.len();
+        let obs_size = self.setup.observation_size();
+        let act_size = self.setup.action_size();
+        let minibatch = (batch / ppo.minibatches.max(1)).max(1);
+        let dev = self.train_device.clone();
+        let old_std: Vec<f64> = r.log_std.iter().map(|s| s.exp()).collect();
+        let mut losses = Losses::default();
+        let mut updates = 0.0;
+        for _ in 0..ppo.learning_epochs {
+            let order = permutation(batch, rng);
+            for chunk in order.chunks(minibatch) {
+                if chunk.len() < minibatch {
+                    continue;
+                }
+                let m = chunk.len();
+                let gather = |src: &[f32], width: usize| -> Vec<f32> {
+                    let mut out = Vec::with_capacity(m * width);
+                    for &i in chunk {
+                        out.extend_from_slice(&src[i * width..(i + 1) * width]);
+                    }
+                    out
+                };
+                let pick = |src: &[f64]| -> Vec<f32> { chunk.iter().map(|&i| src[i] as f32).collect() };
+                let obs = Tensor::<2>::from_data(TensorData::new(gather(&r.observations, obs_size), [m, obs_size]), &dev);
+                let actions = Tensor::<2>::from_data(TensorData::new(gather(&r.actions, act_size), [m, act_size]), &dev);
+                let old_means = gather(&r.means, act_size);
+                let old_log_prob = Tensor::<1>::from_data(TensorData::new(pick(&r.log_probs), [m]), &dev);
+                let adv = Tensor::<1>::from_data(TensorData::new(pick(&advantages), [m]), &dev);
+                let ret = Tensor::<1>::from_data(TensorData::new(pick(&returns), [m]), &dev);
+                let old_value = Tensor::<1>::from_data(TensorData::new(pick(&old_values), [m]), &dev);
+
+                let out = self.model.forward(obs);
+                let new_log_std = to_f64(out.log_std.clone().into_data());
+                let kl = {
+                    let means = out.mean.clone().into_data().try_to_vec::<f32>().expect("f32 means");
+                    kl_divergence(&old_means, &old_std, &means, &new_log_std, act_size)
+                };
+                if let Some(desired) = ppo.desired_kl {
+                    if kl > 2.0 * desired {
+                        self.learning_rate = (self.learning_rate / 1.5).max(1e-5);
+                    } else if kl < desired / 2.0 && kl > 0.0 {
+                        self.learning_rate = (self.learning_rate * 1.5).min(1e-2);
+                    }
+                }
+                let new_log_prob = log_prob(actions, out.mean, out.log_std.clone());
+                let ratio = (new_log_prob - old_log_prob).exp();
+                let clip = ppo.clip_ratio;
+                let surrogate = -(adv.clone() * ratio.clone());
+                let clipped = -(adv * ratio.clamp(1.0 - clip, 1.0 + clip));
+                let surrogate_loss = surrogate.max_pair(clipped).mean();
+                let value_clipped = old_value.clone() + (out.value.clone() - old_value).clamp(-clip, clip);
+                let value_loss = (out.value - ret.clone()).powi_scalar(2).max_pair((value_clipped - ret).powi_scalar(2)).mean();
+                let entropy = entropy(out.log_std);
+                let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
+                let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
+                let norm = clip_global_norm(&self.model, &mut grads, ppo.max_grad_norm);
+                self.model = self.optim.step(self.learning_rate, self.model.clone(), grads);
+
+                losses.surrogate += f64::from(surrogate_loss.into_scalar::<f32>());
+                losses.value += f64::from(value_loss.into_scalar::<f32>());
+                losses.entropy += f64::from(entropy.into_scalar::<f32>());
+                losses.kl += kl;
+                losses.grad_norm += norm;
+                updates += 1.0;
+            }
+        }
+        if updates > 0.0 {
+            losses.surrogate /= updates;
+            losses.value /= updates;
+            losses.entropy /= updates;
+            losses.kl /= updates;
+            losses.grad_norm /= updates;
+        }
+        losses
+    }
+
+    fn metrics(&self, r: &Rollout, losses: Losses, samples: f64, rollout_s: f64, update_s: f64) -> IterationMetrics {
+        let episodes = &r.episodes;
+        let count = episodes.len() as f64;
+        let mean_of = |f: &dyn Fn(&EpisodeReport) -> f64| if episodes.is_empty() { f64::NAN } else { episodes.iter().map(f).sum::<f64>() / count };
+        let mut values = vec![
+            ("iteration".to_string(), self.iteration as f64),
+            ("env_steps".into(), self.env_steps as f64),
+            ("episodes".into(), count),
+            ("mean_return".into(), mean_of(&|e| e.total_return)),
+            ("success_rate".into(), mean_of(&|e| f64::from(u8::from(e.success)))),
+            ("fall_rate".into(), mean_of(&|e| f64::from(u8::from(e.ending == Ending::Fell)))),
+            ("mean_forward_speed_mps".into(), mean_of(&|e| e.progress_speed)),
+            ("mean_episode_steps".into(), mean_of(&|e| e.steps as f64)),
+        ];
+        for (k, name) in self.term_names.iter().enumerate() {
+            values.push((format!("term_{name}"), mean_of(&|e| e.term_sums[k])));
+        }
+        let levels = self.levels();
+        let level_count = self.setup.grid.levels as usize;
+        values.push(("mean_level".into(), levels.iter().map(|l| f64::from(*l)).sum::<f64>() / levels.len() as f64));
+        for level in 0..level_count {
+            values.push((format!("level_{level}_fraction"), levels.iter().filter(|l| **l as usize == level).count() as f64 / levels.len() as f64));
+        }
+        values.extend([
+            ("surrogate_loss".into(), losses.surrogate),
+            ("value_loss".into(), losses.value),
+            ("entropy".into(), losses.entropy),
+            ("kl".into(), losses.kl),
+            ("grad_norm".into(), losses.grad_norm),
+            ("learning_rate".into(), self.learning_rate),
+            ("noise_std".into(), r.log_std.iter().map(|s| s.exp()).sum::<f64>() / r.log_std.len() as f64),
+            ("rollout_samples_per_s".into(), samples / rollout_s.max(1e-9)),
+            ("update_samples_per_s".into(), samples / update_s.max(1e-9)),
+            ("samples_per_s".into(), samples / (rollout_s + update_s).max(1e-9)),
+            ("rollout_s".into(), rollout_s),
+            ("update_s".into(), update_s),
+        ]);
+        IterationMetrics { values }
+    }
+}
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Losses {
+    surrogate: f64,
+    value: f64,
+    entropy: f64,
+    kl: f64,
+    grad_norm: f64,
+}
+
+fn adam() -> ModuleOptimizer {
+    // PyTorch's epsilon (burn's default is 1e-5), as rsl_rl runs it.
+    AdamConfig::new().with_epsilon(1e-8).init()
+}
+
+pub(crate) fn to_f64(data: TensorData) -> Vec<f64> {
+    data.try_to_vec::<f32>().expect("f32 tensor").into_iter().map(f64::from).collect()
+}
+
+/// A uniformly random permutation of 0..n (Fisher–Yates).
+fn permutation(n: usize, rng: &mut Rng) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.below(i as u64 + 1) as usize;
+        order.swap(i, j);
+    }
+    order
+}
+
+/// Mean KL(old ‖ new) between diagonal Gaussians, rows of `width` means.
+pub fn kl_divergence(old_means: &[f32], old_std: &[f64], new_means: &[f32], new_log_std: &[f64], width: usize) -> f64 {
+    let rows = old_means.len() / width;
+    let mut total = 0.0;
+    for r in 0..rows {
+        for k in 0..width {
+            let (mo, mn) = (f64::from(old_means[r * width + k]), f64::from(new_means[r * width + k]));
+            let (so, sn) = (old_std[k], new_log_std[k].exp());
+            total += (sn / so + 1e-5).ln() + (so * so + (mo - mn).powi(2)) / (2.0 * sn * sn) - 0.5;
+        }
+    }
+    total / rows.max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kl_of_identical_gaussians_is_zero_and_grows_with_the_mean_gap() {
+        let same = kl_divergence(&[0.5, -1.0], &[0.3, 2.0], &[0.5, -1.0], &[0.3f64.ln(), 2.0f64.ln()], 2);
+        assert!(same.abs() < 1e-4, "{same}");
+        // KL of N(0,1) to N(1,1) is 1/2.
+        let shifted = kl_divergence(&[0.0], &[1.0], &[1.0], &[0.0], 1);
+        assert!((shifted - 0.5).abs() < 1e-4, "{shifted}");
+    }
+
+    #[test]
+    fn permutation_is_a_permutation() {
+        let mut rng = Rng::new(3);
+        let mut p = permutation(100, &mut rng);
+        p.sort_unstable();
+        assert_eq!(p, (0..100).collect::<Vec<_>>());
+    }
+}
