@@ -68,7 +68,7 @@ fn expert_observations_have_their_layouts_size() {
     let r = resolved();
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
         let mut e = envs(&r, group, 1).remove(0);
-        let layout = expert_layout(group.kind(), &r.settings.experts.height_scan);
+        let layout = expert_layout(group.kind(), &r.settings.experts.height_scan, e.gait_prior().is_some());
         let first = e.expert_observation();
         assert_eq!(first.len(), layout.size(), "{group:?}");
         let t = layout.slice("time_left").unwrap().start;

@@ -125,6 +125,59 @@ pub struct ExpertSpec {
     pub template: String,
     /// The grid levels on which the trained expert is scored (its `summary.json`).
     pub eval_levels: Vec<u32>,
+    /// A periodic joint-target pattern the expert's actions are added to (quadrupeds only;
+    /// absent: the actions alone set the targets).
+    #[serde(default)]
+    pub action_prior: Option<ActionPrior>,
+}
+
+/// An open-loop gait under the quadruped expert's actions (in the spirit of policies modulating
+/// trajectory generators, Iscen et al. 2018): joint targets = standing pose + action_scale ·
+/// action + prior(t). Not in the paper, whose experts learn from scratch on a GPU; declared here
+/// because a CPU budget of minutes cannot discover a gait from nothing. The expert sees the
+/// gait's phase (sin, cos) as two more observations; the student still maps observations to the
+/// final joint targets, prior included.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ActionPrior {
+    /// Diagonal pairs (FL+RR, FR+RL) half a period apart. In swing the thigh moves the foot
+    /// forward and the knee flexes to lift it; in stance the thigh pushes back.
+    Trot {
+        /// Gait frequency [Hz].
+        frequency: f64,
+        /// Thigh swing amplitude [rad]: Δθ_thigh = A cos φ.
+        thigh_amplitude: f64,
+        /// Knee flexion in swing [rad]: Δθ_calf = −A max(0, sin φ).
+        calf_amplitude: f64,
+    },
+}
+
+impl ActionPrior {
+    /// The prior's joint offsets at time `t` [s], canonical order (FL, FR, RL, RR × hip, thigh,
+    /// calf).
+    pub fn offsets(&self, t: f64) -> [f64; 12] {
+        let mut q = [0.0; 12];
+        match *self {
+            ActionPrior::Trot { frequency, thigh_amplitude, calf_amplitude } => {
+                for (leg, offset) in [0.0, std::f64::consts::PI, std::f64::consts::PI, 0.0].into_iter().enumerate() {
+                    let phase = std::f64::consts::TAU * frequency * t + offset;
+                    q[3 * leg + 1] = thigh_amplitude * phase.cos();
+                    q[3 * leg + 2] = -calf_amplitude * phase.sin().max(0.0);
+                }
+            }
+        }
+        q
+    }
+
+    /// The phase the expert observes, as (sin, cos) of the first leg's phase.
+    pub fn phase_features(&self, t: f64) -> [f64; 2] {
+        match *self {
+            ActionPrior::Trot { frequency, .. } => {
+                let phase = std::f64::consts::TAU * frequency * t;
+                [phase.sin(), phase.cos()]
+            }
+        }
+    }
 }
 
 /// Stage 1: PPO experts with privileged observations.
@@ -154,7 +207,15 @@ impl Validate for Experts {
                         v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group)))
                     });
                 }
-                v.index(i, |v| v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into())));
+                v.index(i, |v| {
+                    v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into()));
+                    if let Some(ActionPrior::Trot { frequency, .. }) = g.action_prior {
+                        v.field("action_prior", |v| {
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Quadruped, || "only quadrupeds take a gait prior".into());
+                            v.positive("frequency", frequency, "Hz");
+                        });
+                    }
+                });
             }
         });
         v.positive("episode_length", self.episode_length, "s");
@@ -206,6 +267,10 @@ pub struct Ppo {
     pub desired_kl: Option<f64>,
     /// Initial standard deviation of the Gaussian policy.
     pub init_noise_std: f64,
+    /// Quadruped actions are clipped to ±this before they set joint targets (legged_gym's
+    /// `clip_actions`); wheeled actions are commands normalised by the robot's limits, clipped to
+    /// ±1. Without a bound, a mean beyond where the robot saturates drifts unchecked.
+    pub action_clip: f64,
     /// Running mean/std normalisation of observations, saved with the checkpoint.
     pub normalize_observations: bool,
     /// Iterations between checkpoints.
@@ -254,6 +319,7 @@ impl Validate for Ppo {
             v.positive("desired_kl", kl, "(nats)");
         }
         v.positive("init_noise_std", self.init_noise_std, "(standard deviation)");
+        v.positive("action_clip", self.action_clip, "(action units)");
         v.at_least_one("checkpoint_every", self.checkpoint_every as u64);
     }
 }

@@ -13,7 +13,7 @@ use super::curriculum::next_level;
 use super::layout::expert_layout;
 use super::rewards::{StepContext, step_rewards_into};
 use crate::config::environment::TrainingGrid;
-use crate::config::experiment::{RegularizerTerm, Settings};
+use crate::config::experiment::{ActionPrior, RegularizerTerm, Settings};
 use crate::config::robot::{RobotFile, RobotGroup, RobotKind};
 use crate::rng::{Rng, derive};
 use crate::robot::model::{Actuation, RobotModel};
@@ -79,6 +79,8 @@ pub struct NavEnv {
     step_terms: Vec<f64>,
     /// A level the curriculum may not move (evaluation at stated levels).
     fixed_level: Option<u32>,
+    /// The expert's gait prior, if its group declares one and the actions are an expert's.
+    prior: Option<ActionPrior>,
 }
 
 impl NavEnv {
@@ -116,6 +118,7 @@ impl NavEnv {
             history: std::collections::VecDeque::new(),
             step_terms: Vec::new(),
             fixed_level: None,
+            prior: settings.experts.groups.iter().find(|g| g.group == group).and_then(|g| g.action_prior),
         };
         env.reset();
         env
@@ -147,6 +150,16 @@ impl NavEnv {
             self.level = l;
             self.reset();
         }
+    }
+
+    /// Whether actions are offsets on top of the group's gait prior (an expert's, the default)
+    /// or the final joint targets alone (a student's: `false`).
+    pub fn use_gait_prior(&mut self, on: bool) {
+        self.prior = if on { self.settings.experts.groups.iter().find(|g| g.group == self.group).and_then(|g| g.action_prior) } else { None };
+    }
+
+    pub fn gait_prior(&self) -> Option<ActionPrior> {
+        self.prior
     }
 
     /// How many episodes this environment has begun; with the level, all a restart needs.
@@ -244,16 +257,46 @@ impl NavEnv {
     }
 
     /// The robot's action in the unified 14-d space (its mask says which dimensions it uses).
+    ///
+    /// It is the action that sets the final targets without a prior: with a gait prior, the
+    /// prior's current offsets (in action units) are added, so a student learns the whole
+    /// joint target.
     pub fn unified_action(&self, action: &[f64]) -> Vec<f32> {
         let mut a = vec![0.0f32; super::layout::unified_action_layout().size()];
         let offset = match self.kind() {
             RobotKind::Wheeled => 0,
             RobotKind::Quadruped => super::layout::action_size(RobotKind::Wheeled),
         };
-        for (k, x) in action.iter().enumerate() {
+        for (k, x) in self.effective_action(action).iter().enumerate() {
             a[offset + k] = *x as f32;
         }
         a
+    }
+
+    /// The command an expert's raw network output stands for: quadruped joint offsets clipped to
+    /// ±`action_clip`; for wheeled robots, forward and yaw commands normalised by this robot's
+    /// limits (clipped to ±1, then scaled), so every embodiment's full range is the same ±1.
+    pub fn expert_command(&self, raw: &[f64]) -> Vec<f64> {
+        match &self.sim.model.actuation {
+            Actuation::Drive { limits, .. } => {
+                vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular]
+            }
+            Actuation::Legs { .. } => {
+                let clip = self.settings.experts.ppo.action_clip;
+                raw.iter().map(|a| a.clamp(-clip, clip)).collect()
+            }
+        }
+    }
+
+    /// `action` with the gait prior's current offsets folded in (in action units).
+    pub fn effective_action(&self, action: &[f64]) -> Vec<f64> {
+        match (&self.prior, &self.sim.model.actuation) {
+            (Some(prior), Actuation::Legs { action_scale, .. }) => {
+                let offsets = prior.offsets(self.time());
+                action.iter().zip(offsets).map(|(a, o)| a + o / action_scale).collect()
+            }
+            _ => action.to_vec(),
+        }
     }
 
     /// The student's unified observation (eq. 10): goal, unified proprioception, the history of
@@ -338,7 +381,15 @@ impl NavEnv {
         obs.push((1.0 - self.step as f64 / episode_steps as f64) as f32);
         obs.extend(self.embodiment.iter().map(|x| *x as f32));
         height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
-        debug_assert_eq!(obs.len(), expert_layout(self.kind(), &self.settings.experts.height_scan).size());
+        if let Some(prior) = &self.prior {
+            obs.extend(prior.phase_features(self.time()).map(|x| x as f32));
+        }
+        debug_assert_eq!(obs.len(), expert_layout(self.kind(), &self.settings.experts.height_scan, self.prior.is_some()).size());
+    }
+
+    /// Time since the episode began [s].
+    fn time(&self) -> f64 {
+        self.step as f64 * self.settings.simulation.control_dt()
     }
 
     fn episode_steps(&self) -> usize {
@@ -349,11 +400,12 @@ impl NavEnv {
     /// a forward and a yaw velocity), steps, and returns the reward and, if the episode ended,
     /// its report (the environment has then already been reset).
     pub fn step(&mut self, action: &[f64]) -> (f64, Option<EpisodeReport>) {
+        let effective = self.effective_action(action);
         match &self.sim.model.actuation {
             Actuation::Legs { action_scale, standing_pose, .. } => {
                 let mut targets = [0.0; 12];
                 for k in 0..12 {
-                    let mut t = standing_pose[k] + action_scale * action.get(k).copied().unwrap_or(0.0);
+                    let mut t = standing_pose[k] + action_scale * effective.get(k).copied().unwrap_or(0.0);
                     if let Some((lo, hi)) = self.sim.model.joints[k].limits {
                         t = t.clamp(lo, hi);
                     }
@@ -414,7 +466,7 @@ impl NavEnv {
         for (sum, r) in self.term_sums.iter_mut().zip(&self.step_terms) {
             *sum += r;
         }
-        self.record_history(action);
+        self.record_history(&effective);
         for (last, a) in self.last_action.iter_mut().zip(action) {
             *last = *a;
         }

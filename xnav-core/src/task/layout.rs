@@ -77,20 +77,26 @@ pub fn proprioception_size(kind: RobotKind) -> usize {
 }
 
 /// The expert's privileged observation.
-pub fn expert_layout(kind: RobotKind, scan: &HeightScan) -> Layout {
+///
+/// With a gait prior the expert also sees the gait's phase (`gait_phase`, 2 values).
+pub fn expert_layout(kind: RobotKind, scan: &HeightScan, gait_prior: bool) -> Layout {
     let (nx, ny) = scan.points();
     let embodiment = match kind {
         RobotKind::Quadruped => total(&QUADRUPED_EMBODIMENT),
         RobotKind::Wheeled => total(&WHEELED_EMBODIMENT),
     };
-    Layout::from_terms(&[
+    let mut terms = vec![
         ("last_action", action_size(kind)),
         ("proprioception", proprioception_size(kind)),
         ("goal", 2),
         ("time_left", 1),
         ("embodiment", embodiment),
         ("height_scan", nx * ny),
-    ])
+    ];
+    if gait_prior {
+        terms.push(("gait_phase", 2));
+    }
+    Layout::from_terms(&terms)
 }
 
 /// The unified action: wheeled velocities first, then the 12 joint targets.
@@ -151,12 +157,12 @@ mod tests {
     #[test]
     fn expert_layouts_per_kind() {
         let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2 };
-        let quad = expert_layout(RobotKind::Quadruped, &scan);
+        let quad = expert_layout(RobotKind::Quadruped, &scan, false);
         assert_eq!(quad.slice("proprioception").unwrap().len, 30);
         assert_eq!(quad.slice("embodiment").unwrap().len, 10);
         assert_eq!(quad.slice("height_scan").unwrap().len, 21 * 21);
         assert_eq!(quad.size(), 12 + 30 + 2 + 1 + 10 + 441);
-        let wheeled = expert_layout(RobotKind::Wheeled, &scan);
+        let wheeled = expert_layout(RobotKind::Wheeled, &scan, false);
         assert_eq!(wheeled.size(), 2 + 2 + 2 + 1 + 4 + 441);
     }
 

@@ -4,7 +4,15 @@
 use burn::module::Param;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::elu;
+
+/// ELU that stays finite in backward. burn 0.22's `activation::elu` evaluates `exp(x)` for every
+/// element and masks afterwards, so a pre-activation above ~88 gives `0 · ∞ = NaN` gradients
+/// (seen here: a critic fitting returns of ~300 hit it within 20 iterations). Clamping first
+/// keeps the exponential's argument ≤ 0.
+pub fn elu(x: Tensor<2>, alpha: f64) -> Tensor<2> {
+    let negative = x.clone().clamp_max(0.0);
+    x.clamp_min(0.0) + negative.exp().sub_scalar(1.0).mul_scalar(alpha)
+}
 
 #[derive(Module, Debug)]
 pub struct Mlp {
@@ -90,4 +98,23 @@ pub fn log_prob_f64(actions: &[f64], mean: &[f64], log_std: &[f64]) -> f64 {
             -0.5 * z * z - s - 0.5 * (2.0 * std::f64::consts::PI).ln()
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elu_matches_its_definition_and_has_finite_gradients_for_large_inputs() {
+        let device = Device::flex().autodiff();
+        let x = Tensor::<2>::from_data(TensorData::new(vec![-2.0f32, 0.0, 3.0, 200.0], [1, 4]), &device).require_grad();
+        let y = elu(x.clone(), 1.0);
+        let values = y.clone().into_data().try_to_vec::<f32>().unwrap();
+        assert!((values[0] - ((-2.0f32).exp() - 1.0)).abs() < 1e-6);
+        assert_eq!(&values[1..], &[0.0, 3.0, 200.0]);
+        let grads = y.sum().backward();
+        let g = x.grad(&grads).unwrap().into_data().try_to_vec::<f32>().unwrap();
+        assert!(g.iter().all(|v| v.is_finite()), "{g:?}");
+        assert!((g[0] - (-2.0f32).exp()).abs() < 1e-6 && g[3] == 1.0);
+    }
 }

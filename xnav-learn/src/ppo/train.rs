@@ -13,7 +13,7 @@ use burn::optim::ModuleOptimizer;
 use burn::prelude::*;
 
 use xnav_core::config::environment::TrainingGrid;
-use xnav_core::config::experiment::{Ppo, Settings};
+use xnav_core::config::experiment::{ActionPrior, Ppo, Settings};
 use xnav_core::config::robot::{RobotFile, RobotGroup};
 use xnav_core::rng::{Rng, derive};
 use xnav_core::task::env::{Ending, EpisodeReport, NavEnv, VecEnv};
@@ -48,7 +48,12 @@ impl ExpertSetup {
     }
 
     pub fn observation_size(&self) -> usize {
-        expert_layout(self.group.kind(), &self.settings.experts.height_scan).size()
+        expert_layout(self.group.kind(), &self.settings.experts.height_scan, self.action_prior().is_some()).size()
+    }
+
+    /// The group's declared gait prior.
+    pub fn action_prior(&self) -> Option<ActionPrior> {
+        self.settings.experts.groups.iter().find(|g| g.group == self.group).and_then(|g| g.action_prior)
     }
 
     pub fn action_size(&self) -> usize {
@@ -85,6 +90,9 @@ pub struct Trainer {
     term_names: Vec<&'static str>,
     train_device: Device,
     raw: Vec<f32>,
+    /// The most recent finished episodes (as many as there are environments): episode metrics
+    /// are over this window, since with episodes of hundreds of steps most iterations end none.
+    recent: std::collections::VecDeque<EpisodeReport>,
 }
 
 /// A rollout, step-major.
@@ -122,6 +130,7 @@ impl Trainer {
             train_device,
             setup,
             raw: Vec::new(),
+            recent: std::collections::VecDeque::new(),
         }
     }
 
@@ -203,6 +212,12 @@ impl Trainer {
         let losses = self.update(&rollout, &mut rng);
         let update_s = started.elapsed().as_secs_f64();
         self.iteration += 1;
+        for episode in &rollout.episodes {
+            if self.recent.len() == self.venv.len().max(1) {
+                self.recent.pop_front();
+            }
+            self.recent.push_back(episode.clone());
+        }
         let samples = (rollout.rewards.len() * self.venv.len()) as f64;
         self.env_steps += samples as u64;
         self.metrics(&rollout, losses, samples, rollout_s, update_s)
@@ -244,7 +259,8 @@ impl Trainer {
                 r.log_probs.push(log_prob_f64(&actions_f64[e], &m, &log_std));
                 r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
             }
-            let (mut rewards, episodes) = self.venv.step(&actions_f64);
+            let commands: Vec<Vec<f64>> = self.venv.envs.iter().zip(&actions_f64).map(|(env, a)| env.expert_command(a)).collect();
+            let (mut rewards, episodes) = self.venv.step(&commands);
             let mut dones = vec![false; n];
             for ep in &episodes {
                 dones[ep.env] = true;
@@ -268,6 +284,12 @@ impl Trainer {
     /// This step's observations, folded into the running statistics, then normalised.
     fn normalized_observations(&mut self) -> Vec<f32> {
         self.venv.expert_observations_into(&mut self.raw);
+        if let Some(i) = self.raw.iter().position(|x| !x.is_finite()) {
+            let size = self.setup.observation_size();
+            let layout = expert_layout(self.setup.group.kind(), &self.setup.settings.experts.height_scan, self.setup.action_prior().is_some());
+            let slice = layout.slices.iter().find(|s| (s.start..s.start + s.len).contains(&(i % size))).map_or("?", |s| s.name);
+            panic!("environment {} produced a non-finite observation ({} in slice {slice:?}, index {})", i / size, self.raw[i], i % size);
+        }
         self.normalizer.update(&self.raw);
         let mut x = self.raw.clone();
         self.normalizer.apply(&mut x);
@@ -339,6 +361,11 @@ impl Trainer {
                 let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
                 let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
                 let norm = clip_global_norm(&self.model, &mut grads, ppo.max_grad_norm);
+                if !norm.is_finite() {
+                    // A non-finite gradient would poison every parameter through Adam's moments.
+                    losses.skipped += 1;
+                    continue;
+                }
                 self.model = self.optim.step(self.learning_rate, self.model.clone(), grads);
 
                 losses.surrogate += f64::from(surrogate_loss.into_scalar::<f32>());
@@ -360,13 +387,13 @@ impl Trainer {
     }
 
     fn metrics(&self, r: &Rollout, losses: Losses, samples: f64, rollout_s: f64, update_s: f64) -> IterationMetrics {
-        let episodes = &r.episodes;
+        let episodes = &self.recent;
         let count = episodes.len() as f64;
         let mean_of = |f: &dyn Fn(&EpisodeReport) -> f64| if episodes.is_empty() { f64::NAN } else { episodes.iter().map(f).sum::<f64>() / count };
         let mut values = vec![
             ("iteration".to_string(), self.iteration as f64),
             ("env_steps".into(), self.env_steps as f64),
-            ("episodes".into(), count),
+            ("episodes_ended".into(), r.episodes.len() as f64),
             ("mean_return".into(), mean_of(&|e| e.total_return)),
             ("success_rate".into(), mean_of(&|e| f64::from(u8::from(e.success)))),
             ("fall_rate".into(), mean_of(&|e| f64::from(u8::from(e.ending == Ending::Fell)))),
@@ -388,6 +415,7 @@ impl Trainer {
             ("entropy".into(), losses.entropy),
             ("kl".into(), losses.kl),
             ("grad_norm".into(), losses.grad_norm),
+            ("skipped_minibatches".into(), losses.skipped as f64),
             ("learning_rate".into(), self.learning_rate),
             ("noise_std".into(), r.log_std.iter().map(|s| s.exp()).sum::<f64>() / r.log_std.len() as f64),
             ("rollout_samples_per_s".into(), samples / rollout_s.max(1e-9)),
@@ -407,6 +435,8 @@ struct Losses {
     entropy: f64,
     kl: f64,
     grad_norm: f64,
+    /// Minibatches whose gradient was not finite, left out of the update.
+    skipped: usize,
 }
 
 fn adam() -> ModuleOptimizer {
