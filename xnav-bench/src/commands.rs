@@ -110,6 +110,9 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
         BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
         BenchCommand::Env { experiment, envs, seconds, json } => return bench_env(project, experiment, *envs, *seconds, *json),
+        BenchCommand::Learn { experiment, group, envs, iterations, epochs, threads, json } => {
+            return crate::train::bench_learn(project, experiment, *group, *envs, *iterations, *epochs, *threads, *json);
+        }
         BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } => (robots, envs, scenes, seconds, threads, pipeline, json),
     };
     let settings = simulation_of(project, pipeline)?;

@@ -190,6 +190,30 @@ pub enum SensorCommand {
 pub enum BenchCommand {
     /// Environment steps per CPU-second (observation and rewards included) for each expert
     /// group, next to the same environments' physics alone
+    /// PPO throughput: rollout samples/s on the simulator and update samples/s for the
+    /// configured (by default the paper's) networks, separately
+    Learn {
+        #[command(flatten)]
+        experiment: ExperimentArgs,
+        /// Expert group whose observations and actions are used
+        #[arg(long, value_enum, default_value = "small_quad")]
+        group: Group,
+        /// Environments in the rollout measurement
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Rollout iterations measured (after one warm-up)
+        #[arg(long, default_value_t = 2)]
+        iterations: usize,
+        /// Passes over the batch in the update measurement [default: the configured epochs]
+        #[arg(long)]
+        epochs: Option<usize>,
+        /// Environment-stepping threads [default: all cores]
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     Env {
         /// Experiment whose pipeline and profile are used
         #[arg(default_value = "table3")]

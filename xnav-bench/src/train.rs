@@ -26,9 +26,8 @@ pub fn group_of(group: Group) -> RobotGroup {
     }
 }
 
-fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliError> {
-    let resolved = resolve(project, &args.experiment)?;
-    let group = group_of(args.group);
+/// The expert setup of one group of a resolved experiment.
+fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
     let settings = &resolved.settings;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
         CliError::Usage(format!(
@@ -43,17 +42,104 @@ fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliErro
     if let Some(bad) = spec.eval_levels.iter().find(|l| **l >= grid.levels) {
         return Err(CliError::Usage(format!("experts.groups: eval level {bad} does not exist (the grid has levels 0..{})", grid.levels - 1)));
     }
-    let device = xnav_learn::device::device(&args.backend).map_err(CliError::Usage)?;
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let setup = ExpertSetup {
+    Ok(ExpertSetup {
         settings: settings.clone(),
         group,
         template_name: spec.template.clone(),
         template: resolved.robots[&spec.template].clone(),
         grid: grid.clone(),
         threads,
-        device,
-    };
+        device: xnav_learn::device::device(backend).map_err(CliError::Usage)?,
+    })
+}
+
+fn all_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn bench_learn(
+    project: &Project,
+    experiment: &crate::ExperimentArgs,
+    group: Group,
+    envs: usize,
+    iterations: usize,
+    epochs: Option<usize>,
+    threads: Option<usize>,
+    json: bool,
+) -> Result<ExitCode, CliError> {
+    use xnav_learn::ppo::train::{Learner, Rollout, Trainer};
+    let resolved = resolve(project, experiment)?;
+    let threads = threads.unwrap_or_else(all_cores);
+    let mut setup = expert_setup(&resolved, group_of(group), threads, "flex")?;
+    let ppo = setup.ppo();
+    // Rollout: the simulator, observations and batched policy inference, at `envs` environments.
+    setup.settings.experts.ppo = ppo.clone();
+    setup.settings.experts.ppo.num_envs = envs;
+    let mut trainer = Trainer::new(setup.clone());
+    trainer.iterate();
+    let (mut rollout_s, mut samples) = (0.0, 0.0);
+    for _ in 0..iterations {
+        let m = trainer.iterate();
+        rollout_s += m.get("rollout_s").unwrap_or(0.0);
+        samples += (ppo.steps_per_env * envs) as f64;
+    }
+    // Update: the configured batch (the paper's 24 576 by default) of synthetic data.
+    let mut update_ppo = ppo.clone();
+    update_ppo.learning_epochs = epochs.unwrap_or(ppo.learning_epochs);
+    let (obs, act) = (setup.observation_size(), setup.action_size());
+    let batch = Rollout::synthetic(ppo.steps_per_env, ppo.num_envs, obs, act, 7);
+    let mut learner = Learner::new(obs, act, &update_ppo, &setup.device);
+    let mut rng = xnav_core::rng::Rng::new(1);
+    let mut warm = update_ppo.clone();
+    warm.learning_epochs = 1;
+    learner.update(&batch, &warm, &mut rng);
+    let started = std::time::Instant::now();
+    learner.update(&batch, &update_ppo, &mut rng);
+    let update_s = started.elapsed().as_secs_f64();
+    let batch_size = ppo.batch_size();
+    let report = serde_json::json!({
+        "group": setup.group.snake_name(),
+        "threads": threads,
+        "observation_size": obs,
+        "action_size": act,
+        "actor_hidden": ppo.actor_hidden,
+        "critic_hidden": ppo.critic_hidden,
+        "rollout_envs": envs,
+        "rollout_samples_per_s": samples / rollout_s.max(1e-9),
+        "update_batch": batch_size,
+        "update_minibatches": ppo.minibatches,
+        "update_epochs": update_ppo.learning_epochs,
+        "update_s": update_s,
+        "update_samples_per_s": batch_size as f64 / update_s,
+    });
+    if json {
+        println!("{report}");
+    } else {
+        println!(
+            "{}: rollout {:.0} samples/s ({envs} envs, {threads} threads); update {:.0} samples/s (batch {batch_size}, {} minibatches, {} epochs, {:.2} s, networks {:?} / {:?})",
+            setup.group.snake_name(),
+            samples / rollout_s.max(1e-9),
+            batch_size as f64 / update_s,
+            ppo.minibatches,
+            update_ppo.learning_epochs,
+            update_s,
+            ppo.actor_hidden,
+            ppo.critic_hidden
+        );
+        println!("compare: python3 bench/ppo_update.py --observations {obs} --actions {act} --hidden {} --batch {batch_size} --minibatches {} --epochs {} --threads {threads}",
+            ppo.actor_hidden.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(" "), ppo.minibatches, update_ppo.learning_epochs);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliError> {
+    let resolved = resolve(project, &args.experiment)?;
+    let group = group_of(args.group);
+    let settings = &resolved.settings;
+    let threads = args.threads.unwrap_or_else(all_cores);
+    let setup = expert_setup(&resolved, group, threads, &args.backend)?;
+    let spec = settings.experts.groups.iter().find(|g| g.group == group).expect("checked by expert_setup");
     let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
     let out_dir = results.join("experts").join(&profile).join(group.snake_name());
@@ -67,7 +153,7 @@ fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliErro
         eval_episodes_per_level: settings.experts.eval_episodes_per_level,
         stop_after: args.stop_after,
     };
-    let ppo = &settings.experts.ppo;
+    let ppo = setup.ppo();
     eprintln!(
         "training the {} expert: {} envs × {} steps, {} iterations, {} threads, into {}",
         group.snake_name(),

@@ -275,9 +275,37 @@ pub struct Ppo {
     pub normalize_observations: bool,
     /// Iterations between checkpoints.
     pub checkpoint_every: usize,
+    /// Per-group changes to the values above: the wheeled robots' physics costs a twentieth of
+    /// a quadruped's, so a CPU profile gives them more environments for the same minutes.
+    #[serde(default)]
+    pub groups: std::collections::BTreeMap<RobotGroup, PpoGroup>,
+}
+
+/// What one group changes of [`Ppo`] (absent fields keep the shared value).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoGroup {
+    #[serde(default)]
+    pub num_envs: Option<usize>,
+    #[serde(default)]
+    pub steps_per_env: Option<usize>,
+    #[serde(default)]
+    pub iterations: Option<usize>,
 }
 
 impl Ppo {
+    /// The values `group` trains with.
+    pub fn for_group(&self, group: RobotGroup) -> Ppo {
+        let mut ppo = self.clone();
+        if let Some(g) = self.groups.get(&group) {
+            ppo.num_envs = g.num_envs.unwrap_or(ppo.num_envs);
+            ppo.steps_per_env = g.steps_per_env.unwrap_or(ppo.steps_per_env);
+            ppo.iterations = g.iterations.unwrap_or(ppo.iterations);
+        }
+        ppo.groups.clear();
+        ppo
+    }
+
     /// Samples per iteration.
     pub fn batch_size(&self) -> usize {
         self.num_envs * self.steps_per_env

@@ -162,6 +162,18 @@ impl NavEnv {
         self.prior
     }
 
+    /// Starts the current episode's clock `steps` control steps in, so that environments that
+    /// began together do not all end together (legged_gym's `init_at_random_ep_len`): a batch
+    /// then mixes every phase of the episode, including its final reward window.
+    pub fn start_late(&mut self, steps: usize) {
+        self.step = steps.min(self.episode_steps().saturating_sub(1));
+    }
+
+    /// Control steps in one episode.
+    pub fn steps_per_episode(&self) -> usize {
+        self.episode_steps()
+    }
+
     /// How many episodes this environment has begun; with the level, all a restart needs.
     pub fn episode_count(&self) -> u64 {
         self.episode

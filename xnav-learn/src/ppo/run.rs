@@ -43,7 +43,11 @@ pub struct Summary {
     pub command: String,
     pub iterations: usize,
     pub env_steps: u64,
+    /// Wall-clock minutes of training (evaluation excluded).
     pub train_minutes: f64,
+    /// CPU minutes of the training process: on a dedicated machine of `threads` cores the
+    /// training takes about this divided by the cores it kept busy.
+    pub train_cpu_minutes: f64,
     pub success_rate: f64,
     pub levels: Vec<u32>,
     pub mean_forward_speed_mps: f64,
@@ -73,12 +77,15 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     let checkpoints = out.join("checkpoints");
     let existing = Checkpoint::latest(&checkpoints)?;
     let metrics_path = out.join("metrics.csv");
-    let (mut trainer, mut rows, mut elapsed_before) = match (options.resume, existing) {
+    let (mut trainer, mut rows, (mut elapsed_before, mut cpu_before)) = match (options.resume, existing) {
         (true, Some(checkpoint)) => {
             let trainer = Trainer::resume(setup, &checkpoint).map_err(|e| format!("{}: {e}", checkpoint.dir.display()))?;
             let rows = read_metrics(&metrics_path, trainer.iteration)?;
+            // Rows written after the checkpoint belong to iterations that will run again.
+            write_metrics(&metrics_path, &rows)?;
             let elapsed = rows.last().and_then(|r| r.get("elapsed_s")).unwrap_or(0.0);
-            (trainer, rows, elapsed)
+            let cpu = rows.last().and_then(|r| r.get("cpu_s")).unwrap_or(0.0);
+            (trainer, rows, (elapsed, cpu))
         }
         (true, None) => return Err(format!("--resume: no checkpoint under {}", checkpoints.display())),
         (false, Some(c)) => {
@@ -88,25 +95,28 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
                 c.state.iteration
             ));
         }
-        (false, None) => (Trainer::new(setup), Vec::new(), 0.0),
+        (false, None) => (Trainer::new(setup), Vec::new(), (0.0, 0.0)),
     };
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let resolved = out.join("resolved.ron");
     write_atomic(&resolved, options.resolved_ron.as_bytes()).map_err(|e| io(&resolved, e))?;
 
-    let ppo = trainer.setup.ppo().clone();
+    let ppo = trainer.setup.ppo();
     let total = ppo.iterations;
     let started = std::time::Instant::now();
+    let cpu = || xnav_core::sim::bench::process_cpu_seconds().unwrap_or(f64::NAN);
+    let cpu_started = cpu();
     let mut done_this_call = 0;
     while trainer.iteration < total {
         let mut metrics = trainer.iterate();
         metrics.values.push(("elapsed_s".into(), elapsed_before + started.elapsed().as_secs_f64()));
+        metrics.values.push(("cpu_s".into(), cpu_before + cpu() - cpu_started));
         progress(&metrics, total);
+        append_metrics(&metrics_path, &metrics, rows.is_empty())?;
         rows.push(metrics);
         done_this_call += 1;
         let last = trainer.iteration == total;
         if trainer.iteration % ppo.checkpoint_every.max(1) == 0 || last || Some(done_this_call) == options.stop_after {
-            write_metrics(&metrics_path, &rows)?;
             save_curves(&out.join("curves.png"), &rows).map_err(|e| io(&out.join("curves.png"), e))?;
             trainer.checkpoint(&checkpoints)?;
         }
@@ -115,6 +125,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         }
     }
     elapsed_before += started.elapsed().as_secs_f64();
+    cpu_before += cpu() - cpu_started;
 
     let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup.device);
     policy.save(&out.join("policy"))?;
@@ -126,6 +137,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         iterations: trainer.iteration,
         env_steps: trainer.env_steps,
         train_minutes: elapsed_before / 60.0,
+        train_cpu_minutes: cpu_before / 60.0,
         success_rate: score.success_rate,
         levels: score.levels.clone(),
         mean_forward_speed_mps: score.mean_forward_speed_mps,
@@ -152,6 +164,24 @@ pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), Strin
         text.push('\n');
     }
     write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
+}
+
+/// Appends one row (and the header first, for the first row) to `metrics.csv`, so a long run
+/// can be watched while it trains.
+fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), String> {
+    use std::io::Write;
+    let mut text = String::new();
+    if first {
+        text.push_str(&row.values.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(","));
+        text.push('\n');
+    }
+    text.push_str(&row.values.iter().map(|(_, v)| format!("{v}")).collect::<Vec<_>>().join(","));
+    text.push('\n');
+    let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| io(path, e))?;
+    if first {
+        file.set_len(0).map_err(|e| io(path, e))?;
+    }
+    file.write_all(text.as_bytes()).map_err(|e| io(path, e))
 }
 
 /// The rows of `metrics.csv` for the first `iterations` iterations.

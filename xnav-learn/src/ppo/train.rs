@@ -39,8 +39,9 @@ pub struct ExpertSetup {
 }
 
 impl ExpertSetup {
-    pub fn ppo(&self) -> &Ppo {
-        &self.settings.experts.ppo
+    /// The PPO values of this group (the shared ones with the group's changes).
+    pub fn ppo(&self) -> Ppo {
+        self.settings.experts.ppo.for_group(self.group)
     }
 
     pub fn make_envs(&self, count: usize, seed: u64) -> Vec<NavEnv> {
@@ -80,54 +81,183 @@ impl IterationMetrics {
 pub struct Trainer {
     pub setup: ExpertSetup,
     venv: VecEnv,
-    model: ActorCritic,
-    optim: ModuleOptimizer,
+    pub learner: Learner,
     pub normalizer: Normalizer,
-    pub learning_rate: f64,
     /// Iterations done.
     pub iteration: usize,
     pub env_steps: u64,
     term_names: Vec<&'static str>,
-    train_device: Device,
     raw: Vec<f32>,
     /// The most recent finished episodes (as many as there are environments): episode metrics
     /// are over this window, since with episodes of hundreds of steps most iterations end none.
     recent: std::collections::VecDeque<EpisodeReport>,
 }
 
-/// A rollout, step-major.
-struct Rollout {
-    observations: Vec<f32>,
-    actions: Vec<f32>,
-    log_probs: Vec<f64>,
-    values: Vec<Vec<f64>>,
-    means: Vec<f32>,
-    rewards: Vec<Vec<f64>>,
-    dones: Vec<Vec<bool>>,
-    last_values: Vec<f64>,
-    log_std: Vec<f64>,
-    episodes: Vec<EpisodeReport>,
+/// The networks and their optimiser: what PPO's update changes.
+pub struct Learner {
+    pub model: ActorCritic,
+    optim: ModuleOptimizer,
+    pub learning_rate: f64,
+    /// The autodiff device.
+    device: Device,
+}
+
+impl Learner {
+    pub fn new(observations: usize, actions: usize, ppo: &Ppo, device: &Device) -> Self {
+        let device = device.clone().autodiff();
+        let model = ActorCritic::new(observations, actions, &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &device);
+        Self { model, optim: adam(), learning_rate: ppo.learning_rate, device }
+    }
+
+    /// PPO's update on one rollout: `learning_epochs` passes of `minibatches` minibatches.
+    pub fn update(&mut self, r: &Rollout, ppo: &Ppo, rng: &mut Rng) -> Losses {
+        let (advantages, returns) = gae(&r.rewards, &r.values, &r.dones, &r.last_values, ppo.gamma, ppo.gae_lambda);
+        let advantages: Vec<f64> = advantages.into_iter().flatten().collect();
+        let returns: Vec<f64> = returns.into_iter().flatten().collect();
+        let old_values: Vec<f64> = r.values.iter().flatten().copied().collect();
+        let (a_mean, a_std) = mean_std(advantages.iter().copied());
+        let advantages: Vec<f64> = advantages.iter().map(|a| (a - a_mean) / (a_std + 1e-8)).collect();
+
+        let batch = advantages.len();
+        let obs_size = r.observations.len() / advantages.len().max(1);
+        let act_size = r.log_std.len();
+        let minibatch = (batch / ppo.minibatches.max(1)).max(1);
+        let dev = self.device.clone();
+        let old_std: Vec<f64> = r.log_std.iter().map(|s| s.exp()).collect();
+        let mut losses = Losses::default();
+        let mut updates = 0.0;
+        for _ in 0..ppo.learning_epochs {
+            let order = permutation(batch, rng);
+            for chunk in order.chunks(minibatch) {
+                if chunk.len() < minibatch {
+                    continue;
+                }
+                let m = chunk.len();
+                let gather = |src: &[f32], width: usize| -> Vec<f32> {
+                    let mut out = Vec::with_capacity(m * width);
+                    for &i in chunk {
+                        out.extend_from_slice(&src[i * width..(i + 1) * width]);
+                    }
+                    out
+                };
+                let pick = |src: &[f64]| -> Vec<f32> { chunk.iter().map(|&i| src[i] as f32).collect() };
+                let obs = Tensor::<2>::from_data(TensorData::new(gather(&r.observations, obs_size), [m, obs_size]), &dev);
+                let actions = Tensor::<2>::from_data(TensorData::new(gather(&r.actions, act_size), [m, act_size]), &dev);
+                let old_means = gather(&r.means, act_size);
+                let old_log_prob = Tensor::<1>::from_data(TensorData::new(pick(&r.log_probs), [m]), &dev);
+                let adv = Tensor::<1>::from_data(TensorData::new(pick(&advantages), [m]), &dev);
+                let ret = Tensor::<1>::from_data(TensorData::new(pick(&returns), [m]), &dev);
+                let old_value = Tensor::<1>::from_data(TensorData::new(pick(&old_values), [m]), &dev);
+
+                let out = self.model.forward(obs);
+                let new_log_std = to_f64(out.log_std.clone().into_data());
+                let kl = {
+                    let means = out.mean.clone().into_data().try_to_vec::<f32>().expect("f32 means");
+                    kl_divergence(&old_means, &old_std, &means, &new_log_std, act_size)
+                };
+                if std::env::var("PPO_DEBUG_KL").is_ok() {
+                    eprintln!("kl {kl:.5} lr {:.6}", self.learning_rate);
+                }
+                if let Some(desired) = ppo.desired_kl {
+                    if kl > 2.0 * desired {
+                        self.learning_rate = (self.learning_rate / 1.5).max(1e-5);
+                    } else if kl < desired / 2.0 && kl > 0.0 {
+                        self.learning_rate = (self.learning_rate * 1.5).min(1e-2);
+                    }
+                }
+                let new_log_prob = log_prob(actions, out.mean, out.log_std.clone());
+                let ratio = (new_log_prob - old_log_prob).exp();
+                let clip = ppo.clip_ratio;
+                let surrogate = -(adv.clone() * ratio.clone());
+                let clipped = -(adv * ratio.clamp(1.0 - clip, 1.0 + clip));
+                let surrogate_loss = surrogate.max_pair(clipped).mean();
+                let value_clipped = old_value.clone() + (out.value.clone() - old_value).clamp(-clip, clip);
+                let value_loss = (out.value - ret.clone()).powi_scalar(2).max_pair((value_clipped - ret).powi_scalar(2)).mean();
+                let entropy = entropy(out.log_std);
+                let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
+                let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
+                let norm = clip_global_norm(&self.model, &mut grads, ppo.max_grad_norm);
+                if !norm.is_finite() {
+                    // A non-finite gradient would poison every parameter through Adam's moments.
+                    losses.skipped += 1;
+                    continue;
+                }
+                self.model = self.optim.step(self.learning_rate, self.model.clone(), grads);
+
+                losses.surrogate += f64::from(surrogate_loss.into_scalar::<f32>());
+                losses.value += f64::from(value_loss.into_scalar::<f32>());
+                losses.entropy += f64::from(entropy.into_scalar::<f32>());
+                losses.kl += kl;
+                losses.grad_norm += norm;
+                updates += 1.0;
+            }
+        }
+        if updates > 0.0 {
+            losses.surrogate /= updates;
+            losses.value /= updates;
+            losses.entropy /= updates;
+            losses.kl /= updates;
+            losses.grad_norm /= updates;
+        }
+        losses
+    }
+
+}
+
+/// A rollout, step-major: `observations` and `actions` are rows of `[step][env]`.
+pub struct Rollout {
+    pub observations: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub log_probs: Vec<f64>,
+    pub values: Vec<Vec<f64>>,
+    pub means: Vec<f32>,
+    pub rewards: Vec<Vec<f64>>,
+    pub dones: Vec<Vec<bool>>,
+    pub last_values: Vec<f64>,
+    pub log_std: Vec<f64>,
+    pub episodes: Vec<EpisodeReport>,
+}
+
+impl Rollout {
+    /// Random data of a rollout's shape, for benchmarking the update alone.
+    pub fn synthetic(steps: usize, envs: usize, observations: usize, actions: usize, seed: u64) -> Self {
+        let mut rng = Rng::new(seed);
+        let mut gauss = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.normal() as f32).collect() };
+        let observations_v = gauss(steps * envs * observations);
+        let actions_v = gauss(steps * envs * actions);
+        let means = gauss(steps * envs * actions);
+        let mut rng = Rng::new(seed ^ 1);
+        Self {
+            observations: observations_v,
+            actions: actions_v,
+            log_probs: (0..steps * envs).map(|_| -(actions as f64) * 1.4 + 0.1 * rng.normal()).collect(),
+            values: (0..steps).map(|_| (0..envs).map(|_| rng.normal()).collect()).collect(),
+            means,
+            rewards: (0..steps).map(|_| (0..envs).map(|_| 0.1 * rng.normal()).collect()).collect(),
+            dones: (0..steps).map(|_| (0..envs).map(|_| rng.unit() < 0.01).collect()).collect(),
+            last_values: (0..envs).map(|_| rng.normal()).collect(),
+            log_std: vec![0.0; actions],
+            episodes: Vec::new(),
+        }
+    }
 }
 
 impl Trainer {
     pub fn new(setup: ExpertSetup) -> Self {
-        let ppo = setup.ppo().clone();
+        let ppo = setup.ppo();
         setup.device.seed(setup.seed());
-        let train_device = setup.device.clone().autodiff();
-        let model = ActorCritic::new(setup.observation_size(), setup.action_size(), &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &train_device);
+        let learner = Learner::new(setup.observation_size(), setup.action_size(), &ppo, &setup.device);
         let envs = setup.make_envs(ppo.num_envs, setup.seed());
         let term_names = envs[0].term_names();
-        let venv = VecEnv::new(envs, setup.threads);
+        let mut venv = VecEnv::new(envs, setup.threads);
+        desynchronize(&mut venv, setup.seed(), 0);
         Self {
             normalizer: Normalizer::new(setup.observation_size(), ppo.normalize_observations),
-            optim: adam(),
-            learning_rate: ppo.learning_rate,
+            learner,
             iteration: 0,
             env_steps: 0,
             term_names,
             venv,
-            model,
-            train_device,
             setup,
             raw: Vec::new(),
             recent: std::collections::VecDeque::new(),
@@ -147,15 +277,17 @@ impl Trainer {
         if checkpoint.state.envs.len() != trainer.venv.len() {
             return Err(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.venv.len()));
         }
-        trainer.model = checkpoint.load_model(trainer.model)?;
-        trainer.optim = checkpoint.load_optimizer(adam())?;
+        let model = trainer.learner.model.clone();
+        trainer.learner.model = checkpoint.load_model(model)?;
+        trainer.learner.optim = checkpoint.load_optimizer(adam())?;
         trainer.normalizer = checkpoint.state.normalizer.clone();
-        trainer.learning_rate = checkpoint.state.learning_rate;
+        trainer.learner.learning_rate = checkpoint.state.learning_rate;
         trainer.iteration = checkpoint.state.iteration;
         trainer.env_steps = checkpoint.state.env_steps;
         for (env, state) in trainer.venv.envs.iter_mut().zip(&checkpoint.state.envs) {
             env.restore(state.level, state.episode_count);
         }
+        desynchronize(&mut trainer.venv, trainer.setup.seed(), trainer.iteration);
         Ok(trainer)
     }
 
@@ -171,7 +303,7 @@ impl Trainer {
     }
 
     pub fn model(&self) -> &ActorCritic {
-        &self.model
+        &self.learner.model
     }
 
     pub fn term_names(&self) -> &[&'static str] {
@@ -182,10 +314,10 @@ impl Trainer {
     /// the module's note on resuming).
     pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, String> {
         let envs = self.venv.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count() }).collect();
-        let path = Checkpoint::write(dir, self.iteration, &self.model, &self.optim, super::checkpoint::TrainerState {
+        let path = Checkpoint::write(dir, self.iteration, &self.learner.model, &self.learner.optim, super::checkpoint::TrainerState {
             meta: self.meta(),
             iteration: self.iteration,
-            learning_rate: self.learning_rate,
+            learning_rate: self.learner.learning_rate,
             env_steps: self.env_steps,
             normalizer: self.normalizer.clone(),
             envs,
@@ -193,6 +325,7 @@ impl Trainer {
         for env in &mut self.venv.envs {
             env.reset();
         }
+        desynchronize(&mut self.venv, self.setup.seed(), self.iteration);
         Ok(path)
     }
 
@@ -209,7 +342,8 @@ impl Trainer {
         let rollout = self.rollout(&mut rng);
         let rollout_s = started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
-        let losses = self.update(&rollout, &mut rng);
+        let ppo = self.setup.ppo();
+        let losses = self.learner.update(&rollout, &ppo, &mut rng);
         let update_s = started.elapsed().as_secs_f64();
         self.iteration += 1;
         for episode in &rollout.episodes {
@@ -224,11 +358,11 @@ impl Trainer {
     }
 
     fn rollout(&mut self, rng: &mut Rng) -> Rollout {
-        let ppo = self.setup.ppo().clone();
+        let ppo = self.setup.ppo();
         let n = self.venv.len();
         let obs_size = self.setup.observation_size();
         let act_size = self.setup.action_size();
-        let policy = self.model.valid();
+        let policy = self.learner.model.valid();
         let device = self.setup.device.clone();
         let log_std: Vec<f64> = to_f64(policy.log_std.val().into_data());
         let std: Vec<f64> = log_std.iter().map(|s| s.exp()).collect();
@@ -296,96 +430,6 @@ impl Trainer {
         x
     }
 
-    fn update(&mut self, r: &Rollout, rng: &mut Rng) -> Losses {
-        let ppo = self.setup.ppo().clone();
-        let (advantages, returns) = gae(&r.rewards, &r.values, &r.dones, &r.last_values, ppo.gamma, ppo.gae_lambda);
-        let advantages: Vec<f64> = advantages.into_iter().flatten().collect();
-        let returns: Vec<f64> = returns.into_iter().flatten().collect();
-        let old_values: Vec<f64> = r.values.iter().flatten().copied().collect();
-        let (a_mean, a_std) = mean_std(advantages.iter().copied());
-        let advantages: Vec<f64> = advantages.iter().map(|a| (a - a_mean) / (a_std + 1e-8)).collect();
-
-        let batch = advantages.len();
-        let obs_size = self.setup.observation_size();
-        let act_size = self.setup.action_size();
-        let minibatch = (batch / ppo.minibatches.max(1)).max(1);
-        let dev = self.train_device.clone();
-        let old_std: Vec<f64> = r.log_std.iter().map(|s| s.exp()).collect();
-        let mut losses = Losses::default();
-        let mut updates = 0.0;
-        for _ in 0..ppo.learning_epochs {
-            let order = permutation(batch, rng);
-            for chunk in order.chunks(minibatch) {
-                if chunk.len() < minibatch {
-                    continue;
-                }
-                let m = chunk.len();
-                let gather = |src: &[f32], width: usize| -> Vec<f32> {
-                    let mut out = Vec::with_capacity(m * width);
-                    for &i in chunk {
-                        out.extend_from_slice(&src[i * width..(i + 1) * width]);
-                    }
-                    out
-                };
-                let pick = |src: &[f64]| -> Vec<f32> { chunk.iter().map(|&i| src[i] as f32).collect() };
-                let obs = Tensor::<2>::from_data(TensorData::new(gather(&r.observations, obs_size), [m, obs_size]), &dev);
-                let actions = Tensor::<2>::from_data(TensorData::new(gather(&r.actions, act_size), [m, act_size]), &dev);
-                let old_means = gather(&r.means, act_size);
-                let old_log_prob = Tensor::<1>::from_data(TensorData::new(pick(&r.log_probs), [m]), &dev);
-                let adv = Tensor::<1>::from_data(TensorData::new(pick(&advantages), [m]), &dev);
-                let ret = Tensor::<1>::from_data(TensorData::new(pick(&returns), [m]), &dev);
-                let old_value = Tensor::<1>::from_data(TensorData::new(pick(&old_values), [m]), &dev);
-
-                let out = self.model.forward(obs);
-                let new_log_std = to_f64(out.log_std.clone().into_data());
-                let kl = {
-                    let means = out.mean.clone().into_data().try_to_vec::<f32>().expect("f32 means");
-                    kl_divergence(&old_means, &old_std, &means, &new_log_std, act_size)
-                };
-                if let Some(desired) = ppo.desired_kl {
-                    if kl > 2.0 * desired {
-                        self.learning_rate = (self.learning_rate / 1.5).max(1e-5);
-                    } else if kl < desired / 2.0 && kl > 0.0 {
-                        self.learning_rate = (self.learning_rate * 1.5).min(1e-2);
-                    }
-                }
-                let new_log_prob = log_prob(actions, out.mean, out.log_std.clone());
-                let ratio = (new_log_prob - old_log_prob).exp();
-                let clip = ppo.clip_ratio;
-                let surrogate = -(adv.clone() * ratio.clone());
-                let clipped = -(adv * ratio.clamp(1.0 - clip, 1.0 + clip));
-                let surrogate_loss = surrogate.max_pair(clipped).mean();
-                let value_clipped = old_value.clone() + (out.value.clone() - old_value).clamp(-clip, clip);
-                let value_loss = (out.value - ret.clone()).powi_scalar(2).max_pair((value_clipped - ret).powi_scalar(2)).mean();
-                let entropy = entropy(out.log_std);
-                let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
-                let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
-                let norm = clip_global_norm(&self.model, &mut grads, ppo.max_grad_norm);
-                if !norm.is_finite() {
-                    // A non-finite gradient would poison every parameter through Adam's moments.
-                    losses.skipped += 1;
-                    continue;
-                }
-                self.model = self.optim.step(self.learning_rate, self.model.clone(), grads);
-
-                losses.surrogate += f64::from(surrogate_loss.into_scalar::<f32>());
-                losses.value += f64::from(value_loss.into_scalar::<f32>());
-                losses.entropy += f64::from(entropy.into_scalar::<f32>());
-                losses.kl += kl;
-                losses.grad_norm += norm;
-                updates += 1.0;
-            }
-        }
-        if updates > 0.0 {
-            losses.surrogate /= updates;
-            losses.value /= updates;
-            losses.entropy /= updates;
-            losses.kl /= updates;
-            losses.grad_norm /= updates;
-        }
-        losses
-    }
-
     fn metrics(&self, r: &Rollout, losses: Losses, samples: f64, rollout_s: f64, update_s: f64) -> IterationMetrics {
         let episodes = &self.recent;
         let count = episodes.len() as f64;
@@ -416,7 +460,7 @@ impl Trainer {
             ("kl".into(), losses.kl),
             ("grad_norm".into(), losses.grad_norm),
             ("skipped_minibatches".into(), losses.skipped as f64),
-            ("learning_rate".into(), self.learning_rate),
+            ("learning_rate".into(), self.learner.learning_rate),
             ("noise_std".into(), r.log_std.iter().map(|s| s.exp()).sum::<f64>() / r.log_std.len() as f64),
             ("rollout_samples_per_s".into(), samples / rollout_s.max(1e-9)),
             ("update_samples_per_s".into(), samples / update_s.max(1e-9)),
@@ -429,7 +473,7 @@ impl Trainer {
 }
 
 #[derive(Debug, Default, Clone, Copy)]
-struct Losses {
+pub struct Losses {
     surrogate: f64,
     value: f64,
     entropy: f64,
@@ -437,6 +481,16 @@ struct Losses {
     grad_norm: f64,
     /// Minibatches whose gradient was not finite, left out of the update.
     skipped: usize,
+}
+
+/// Moves every environment's clock to a random point of its episode (drawn from the seed and
+/// the iteration, so a resumed run draws the same).
+fn desynchronize(venv: &mut VecEnv, seed: u64, iteration: usize) {
+    let mut rng = Rng::new(derive(seed, &["desynchronize", &iteration.to_string()]));
+    for env in &mut venv.envs {
+        let steps = env.steps_per_episode() as u64;
+        env.start_late(rng.below(steps) as usize);
+    }
 }
 
 fn adam() -> ModuleOptimizer {
@@ -491,5 +545,87 @@ mod tests {
         let mut p = permutation(100, &mut rng);
         p.sort_unstable();
         assert_eq!(p, (0..100).collect::<Vec<_>>());
+    }
+}
+
+#[cfg(test)]
+mod learning_tests {
+    use super::*;
+
+    fn bandit_ppo() -> Ppo {
+        Ppo {
+            num_envs: 256,
+            steps_per_env: 1,
+            iterations: 0,
+            learning_rate: 3e-3,
+            actor_hidden: vec![32],
+            critic_hidden: vec![32],
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip_ratio: 0.2,
+            learning_epochs: 4,
+            minibatches: 4,
+            value_loss_coef: 1.0,
+            entropy_coef: 0.0,
+            max_grad_norm: 1.0,
+            desired_kl: Some(0.01),
+            init_noise_std: 0.5,
+            normalize_observations: false,
+            checkpoint_every: 1,
+            action_clip: 10.0,
+            groups: Default::default(),
+        }
+    }
+
+    /// A contextual bandit: observation x ∈ [−1, 1]², reward −‖a − (x₀ + x₁, x₀ − x₁)‖².
+    /// PPO's update must move the mean action onto the optimum; a sign error, a wrong
+    /// log-density or misaligned rows would leave it where it started.
+    #[test]
+    fn ppo_learns_a_contextual_bandit() {
+        let ppo = bandit_ppo();
+        let device = Device::flex();
+        let mut learner = Learner::new(2, 2, &ppo, &device);
+        let mut rng = Rng::new(11);
+        let optimum = |x: &[f32]| [f64::from(x[0] + x[1]), f64::from(x[0] - x[1])];
+        let error = |learner: &Learner, rng: &mut Rng| -> f64 {
+            let x: Vec<f32> = (0..2 * 256).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
+            let out = learner.model.valid().forward(Tensor::from_data(TensorData::new(x.clone(), [256, 2]), &device));
+            let mean = to_f64(out.mean.into_data());
+            (0..256).map(|e| { let o = optimum(&x[2 * e..2 * e + 2]); (mean[2 * e] - o[0]).powi(2) + (mean[2 * e + 1] - o[1]).powi(2) }).sum::<f64>() / 256.0
+        };
+        let before = error(&learner, &mut rng);
+        for _ in 0..60 {
+            let n = ppo.num_envs;
+            let x: Vec<f32> = (0..2 * n).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
+            let policy = learner.model.valid();
+            let out = policy.forward(Tensor::from_data(TensorData::new(x.clone(), [n, 2]), &device));
+            let mean: Vec<f32> = out.mean.into_data().try_to_vec::<f32>().unwrap();
+            let values = to_f64(out.value.into_data());
+            let log_std = to_f64(policy.log_std.val().into_data());
+            let (mut actions, mut log_probs, mut rewards) = (Vec::new(), Vec::new(), Vec::new());
+            for e in 0..n {
+                let m = [f64::from(mean[2 * e]), f64::from(mean[2 * e + 1])];
+                let a = [m[0] + log_std[0].exp() * rng.normal(), m[1] + log_std[1].exp() * rng.normal()];
+                let o = optimum(&x[2 * e..2 * e + 2]);
+                rewards.push(-((a[0] - o[0]).powi(2) + (a[1] - o[1]).powi(2)));
+                log_probs.push(log_prob_f64(&a, &m, &log_std));
+                actions.extend(a.iter().map(|v| *v as f32));
+            }
+            let rollout = Rollout {
+                observations: x,
+                actions,
+                log_probs,
+                values: vec![values],
+                means: mean,
+                rewards: vec![rewards],
+                dones: vec![vec![true; n]],
+                last_values: vec![0.0; n],
+                log_std,
+                episodes: Vec::new(),
+            };
+            learner.update(&rollout, &ppo, &mut rng);
+        }
+        let after = error(&learner, &mut rng);
+        assert!(after < 0.1 * before && after < 0.1, "squared error of the mean action {before:.3} → {after:.3}");
     }
 }
