@@ -265,6 +265,8 @@ pub struct Ppo {
     pub max_grad_norm: f64,
     /// Target KL of the adaptive learning rate; `None` keeps the rate fixed.
     pub desired_kl: Option<f64>,
+    /// The most the adaptive rate may rise to (rsl_rl: 1e-2).
+    pub max_learning_rate: f64,
     /// Initial standard deviation of the Gaussian policy.
     pub init_noise_std: f64,
     /// Quadruped actions are clipped to ±this before they set joint targets (legged_gym's
@@ -348,6 +350,7 @@ impl Validate for Ppo {
         }
         v.positive("init_noise_std", self.init_noise_std, "(standard deviation)");
         v.positive("action_clip", self.action_clip, "(action units)");
+        v.positive("max_learning_rate", self.max_learning_rate, "");
         v.at_least_one("checkpoint_every", self.checkpoint_every as u64);
     }
 }

@@ -162,7 +162,7 @@ impl Learner {
                     if kl > 2.0 * desired {
                         self.learning_rate = (self.learning_rate / 1.5).max(1e-5);
                     } else if kl < desired / 2.0 && kl > 0.0 {
-                        self.learning_rate = (self.learning_rate * 1.5).min(1e-2);
+                        self.learning_rate = (self.learning_rate * 1.5).min(ppo.max_learning_rate);
                     }
                 }
                 let new_log_prob = log_prob(actions, out.mean, out.log_std.clone());
@@ -176,7 +176,13 @@ impl Learner {
                 let entropy = entropy(out.log_std);
                 let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
                 let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
-                let norm = clip_global_norm(&self.model, &mut grads, ppo.max_grad_norm);
+                // The actor and the critic are clipped each on its own: under one joint norm a
+                // spike of the value loss shrinks the actor's gradient for a step, and Adam's
+                // per-parameter scaling then takes oversized actor steps once it recovers
+                // (measured here: KL above 10 within one update at a rate of 1e-5).
+                let actor_norm = clip_global_norm(&self.model.actor, &mut grads, ppo.max_grad_norm);
+                let critic_norm = clip_global_norm(&self.model.critic, &mut grads, ppo.max_grad_norm);
+                let norm = actor_norm.hypot(critic_norm);
                 if !norm.is_finite() {
                     // A non-finite gradient would poison every parameter through Adam's moments.
                     losses.skipped += 1;
@@ -569,6 +575,7 @@ mod learning_tests {
             entropy_coef: 0.0,
             max_grad_norm: 1.0,
             desired_kl: Some(0.01),
+            max_learning_rate: 3e-3,
             init_noise_std: 0.5,
             normalize_observations: false,
             checkpoint_every: 1,
