@@ -466,8 +466,11 @@ fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
         .map_err(|error| CliError::Io { path: resolved_path.clone(), error })?;
     println!("resolved config written to {}", project.display(&resolved_path).display());
     println!(
-        "stopped after resolving the configuration: this build of xnav-bench has no simulator, \
-         learner or evaluator yet, so nothing was trained or evaluated and no table was written"
+        "stopped after resolving the configuration: the runner that chains the stages is not built \
+         yet, so nothing was trained or evaluated and no table was written. Stage 1 runs on its own: \
+         `xnav-bench train expert {} --group wheeled|small_quad|large_quad{}`",
+        resolved.experiment,
+        resolved.profile.as_ref().map(|p| format!(" --profile {p}")).unwrap_or_default()
     );
     Ok(ExitCode::SUCCESS)
 }
