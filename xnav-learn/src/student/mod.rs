@@ -1,0 +1,3 @@
+//! Stage 2: students in the unified observation/action space (Section IV.B).
+
+pub mod chunks;
