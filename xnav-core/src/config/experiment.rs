@@ -293,6 +293,11 @@ pub struct PpoGroup {
     pub steps_per_env: Option<usize>,
     #[serde(default)]
     pub iterations: Option<usize>,
+    #[serde(default)]
+    pub init_noise_std: Option<f64>,
+    /// Train at this fixed rate, without the KL-adaptive schedule.
+    #[serde(default)]
+    pub fixed_learning_rate: Option<f64>,
 }
 
 impl Ppo {
@@ -303,6 +308,11 @@ impl Ppo {
             ppo.num_envs = g.num_envs.unwrap_or(ppo.num_envs);
             ppo.steps_per_env = g.steps_per_env.unwrap_or(ppo.steps_per_env);
             ppo.iterations = g.iterations.unwrap_or(ppo.iterations);
+            ppo.init_noise_std = g.init_noise_std.unwrap_or(ppo.init_noise_std);
+            if let Some(rate) = g.fixed_learning_rate {
+                ppo.learning_rate = rate;
+                ppo.desired_kl = None;
+            }
         }
         ppo.groups.clear();
         ppo
