@@ -54,7 +54,7 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, ox: i64, oy: i64, w: i64, h: i
         x1 += 0.5;
     }
     if y1 - y0 < 1e-12 {
-        let pad = (y0.abs() * 0.1).max(1e-3);
+        let pad = if y0 == 0.0 { 1e-3 } else { y0.abs() * 0.1 };
         y0 -= pad;
         y1 += pad;
     }

@@ -1,0 +1,160 @@
+//! Nav-ACT (Section IV.B.3): three linear encoders (laser 128, history 220, and proprioception 30
+//! with the goal 2 — the paper names three encoders and four inputs, so the goal joins the
+//! proprioception encoder, the one that holds the robot's own state) whose outputs are
+//! concatenated into one step embedding of width d; the last L_o step embeddings, each with a
+//! learned position embedding, are the memory of a transformer decoder whose L_a learned queries
+//! cross-attend to it and emit L_a unified actions in one pass (no autoregression).
+
+use burn::module::Param;
+use burn::nn::transformer::{TransformerDecoder, TransformerDecoderConfig, TransformerDecoderInput};
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+
+use xnav_core::config::experiment::Distillation;
+use xnav_core::task::layout::{Layout, unified_action_layout};
+
+/// Sizes that fix the network's shape.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NavActShape {
+    pub laser: usize,
+    pub history: usize,
+    pub proprioception: usize,
+    pub goal: usize,
+    pub laser_width: usize,
+    pub history_width: usize,
+    pub proprioception_width: usize,
+    pub observation_steps: usize,
+    pub chunk_length: usize,
+    pub layers: usize,
+    pub heads: usize,
+    pub feedforward: usize,
+    pub dropout: f64,
+    pub actions: usize,
+}
+
+impl NavActShape {
+    pub fn new(observation: &Layout, distillation: &Distillation, observation_steps: usize, chunk_length: usize) -> Self {
+        let size = |name: &str| observation.slice(name).map_or(0, |s| s.len);
+        Self {
+            laser: size("laser"),
+            history: size("history"),
+            proprioception: size("proprioception"),
+            goal: size("goal"),
+            laser_width: distillation.encoders.laser,
+            history_width: distillation.encoders.history,
+            proprioception_width: distillation.encoders.proprioception,
+            observation_steps,
+            chunk_length,
+            layers: distillation.decoder.layers,
+            heads: distillation.decoder.heads,
+            feedforward: distillation.decoder.feedforward,
+            dropout: distillation.decoder.dropout,
+            actions: unified_action_layout().size(),
+        }
+    }
+
+    /// d: the step-embedding width.
+    pub fn model_width(&self) -> usize {
+        self.laser_width + self.history_width + self.proprioception_width
+    }
+}
+
+#[derive(Module, Debug)]
+pub struct NavAct {
+    laser: Linear,
+    history: Linear,
+    proprioception: Linear,
+    memory_positions: Param<Tensor<2>>,
+    queries: Param<Tensor<2>>,
+    decoder: TransformerDecoder,
+    head: Linear,
+}
+
+impl NavAct {
+    pub fn new(shape: &NavActShape, device: &Device) -> Self {
+        let d = shape.model_width();
+        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, 0.02), device));
+        Self {
+            laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
+            history: LinearConfig::new(shape.history, shape.history_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            memory_positions: init(shape.observation_steps),
+            queries: init(shape.chunk_length),
+            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers)
+                .with_dropout(shape.dropout)
+                .with_norm_first(true)
+                .init(device),
+            head: LinearConfig::new(d, shape.actions).init(device),
+        }
+    }
+
+    /// `laser` [B, L_o, 128], `history` [B, L_o, 220], `proprioception_goal` [B, L_o, 32] →
+    /// chunks [B, L_a, 14].
+    pub fn forward(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
+        let [batch, steps, _] = laser.dims();
+        let embedding = Tensor::cat(vec![self.laser.forward(laser), self.history.forward(history), self.proprioception.forward(proprioception_goal)], 2);
+        let d = embedding.dims()[2];
+        let memory = embedding + self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>();
+        let [queries, _] = self.queries.val().dims();
+        let target = self.queries.val().unsqueeze::<3>().expand([batch, queries, d]);
+        let decoded = self.decoder.forward(TransformerDecoderInput::new(target, memory));
+        self.head.forward(decoded)
+    }
+}
+
+/// Mean squared error over the chunk (eq. 11), counting only valid action dimensions and
+/// unpadded chunk steps: `mask` [B, L_a, 14] is 1 where a target exists, 0 elsewhere.
+pub fn masked_mse(prediction: Tensor<3>, target: Tensor<3>, mask: Tensor<3>) -> Tensor<1> {
+    let error = (prediction - target).powi_scalar(2) * mask.clone();
+    error.sum() / mask.sum().clamp_min(1.0)
+}
+
+/// The L1 variant of Table V.
+pub fn masked_l1(prediction: Tensor<3>, target: Tensor<3>, mask: Tensor<3>) -> Tensor<1> {
+    let error = (prediction - target).abs() * mask.clone();
+    error.sum() / mask.sum().clamp_min(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use xnav_core::config::experiment::{Decoder, Encoders, PolicyTraining};
+    use xnav_core::task::layout::Layout;
+
+    fn paper_shape() -> NavActShape {
+        let layout = Layout::from_terms(&[("goal", 2), ("proprioception", 30), ("history", 220), ("laser", 128)]);
+        let distillation = Distillation {
+            encoders: Encoders { laser: 128, history: 64, proprioception: 64 },
+            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1 },
+            training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
+        };
+        NavActShape::new(&layout, &distillation, 4, 6)
+    }
+
+    #[test]
+    fn the_paper_sized_network_has_the_papers_shapes_and_about_five_million_parameters() {
+        let device = Device::flex();
+        let shape = paper_shape();
+        let net = NavAct::new(&shape, &device);
+        let b = 3;
+        let out = net.forward(Tensor::zeros([b, 4, 128], &device), Tensor::zeros([b, 4, 220], &device), Tensor::zeros([b, 4, 32], &device));
+        assert_eq!(out.dims(), [b, 6, 14]);
+        let params = net.num_params();
+        // The paper says ~5 M; 4 norm-first layers of d = 256 with d_ff = 1024 hold 4.2 M, the
+        // encoders, queries and head the rest.
+        assert!((4_000_000..6_000_000).contains(&params), "{params} parameters");
+    }
+
+    #[test]
+    fn the_masked_loss_ignores_invalid_dimensions() {
+        let device = Device::flex();
+        let prediction = Tensor::<3>::from_data(TensorData::new(vec![1.0f32, 5.0, 2.0, -7.0], [1, 2, 2]), &device);
+        let target = Tensor::<3>::from_data(TensorData::new(vec![0.0f32, 0.0, 0.0, 0.0], [1, 2, 2]), &device);
+        let mask = Tensor::<3>::from_data(TensorData::new(vec![1.0f32, 0.0, 1.0, 0.0], [1, 2, 2]), &device);
+        // Only 1² and 2² count: (1 + 4) / 2.
+        let loss = masked_mse(prediction.clone(), target.clone(), mask.clone()).into_scalar::<f32>();
+        assert!((loss - 2.5).abs() < 1e-6, "{loss}");
+        let l1 = masked_l1(prediction, target, mask).into_scalar::<f32>();
+        assert!((l1 - 1.5).abs() < 1e-6, "{l1}");
+    }
+}
