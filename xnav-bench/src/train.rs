@@ -89,7 +89,7 @@ pub fn bench_learn(
     update_ppo.learning_epochs = epochs.unwrap_or(ppo.learning_epochs);
     let (obs, act) = (setup.observation_size(), setup.action_size());
     let batch = Rollout::synthetic(ppo.steps_per_env, ppo.num_envs, obs, act, 7);
-    let mut learner = Learner::new(obs, act, &update_ppo, &setup.device);
+    let mut learner = Learner::new_seeded(obs, act, &update_ppo, &setup.device, 0);
     let mut rng = xnav_core::rng::Rng::new(1);
     let mut warm = update_ppo.clone();
     warm.learning_epochs = 1;

@@ -24,3 +24,25 @@ pub fn device(name: &str) -> Result<Device, String> {
         )),
     }
 }
+
+/// Creates a module with the device's random stream seeded to `seed`, every parameter drawn.
+///
+/// burn draws initial weights from one random stream per device, shared by the whole process,
+/// and draws them lazily, at a parameter's first use. Two models used at the same time on two
+/// threads would interleave their draws, and the weights would depend on timing (a test that
+/// trains two runs side by side saw exactly this). The lock makes seeding and drawing every
+/// parameter one step; every creation of parameters in xnav goes through it.
+pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl FnOnce() -> M) -> M {
+    struct Draw;
+    impl burn::module::ModuleVisitor for Draw {
+        fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<burn::tensor::Tensor<D>>) {
+            let _ = param.val();
+        }
+    }
+    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    device.seed(seed);
+    let module = init();
+    module.visit(&mut Draw);
+    module
+}

@@ -158,7 +158,9 @@ impl ExpertPolicy {
             return Err(format!("{}: format {:?} is not an expert policy ({POLICY_FORMAT})", path.display(), file.format));
         }
         let m = &file.meta;
-        let fresh = ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device);
+        // The fresh weights are overwritten; creating them under the lock keeps their draws out
+        // of another thread's seeded initialisation.
+        let fresh = crate::device::seeded(device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device));
         let model_path = dir.join("model.bpk");
         let model = fresh.try_load_file(&model_path).map_err(|e| io(&model_path, e))?;
         Ok(Self { meta: file.meta, normalizer: file.normalizer, model, device: device.clone() })

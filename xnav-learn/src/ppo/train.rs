@@ -103,9 +103,10 @@ pub struct Learner {
 }
 
 impl Learner {
-    pub fn new(observations: usize, actions: usize, ppo: &Ppo, device: &Device) -> Self {
+    /// Networks initialised from `seed` (see [`crate::device::seeded`]).
+    pub fn new_seeded(observations: usize, actions: usize, ppo: &Ppo, device: &Device, seed: u64) -> Self {
         let device = device.clone().autodiff();
-        let model = ActorCritic::new(observations, actions, &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &device);
+        let model = crate::device::seeded(&device, seed, || ActorCritic::new(observations, actions, &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &device));
         Self { model, optim: adam(), learning_rate: ppo.learning_rate, device }
     }
 
@@ -251,8 +252,7 @@ impl Rollout {
 impl Trainer {
     pub fn new(setup: ExpertSetup) -> Self {
         let ppo = setup.ppo();
-        setup.device.seed(setup.seed());
-        let learner = Learner::new(setup.observation_size(), setup.action_size(), &ppo, &setup.device);
+        let learner = Learner::new_seeded(setup.observation_size(), setup.action_size(), &ppo, &setup.device, setup.seed());
         let envs = setup.make_envs(ppo.num_envs, setup.seed());
         let term_names = envs[0].term_names();
         let mut venv = VecEnv::new(envs, setup.threads);
@@ -591,7 +591,7 @@ mod learning_tests {
     fn ppo_learns_a_contextual_bandit() {
         let ppo = bandit_ppo();
         let device = Device::flex();
-        let mut learner = Learner::new(2, 2, &ppo, &device);
+        let mut learner = Learner::new_seeded(2, 2, &ppo, &device, 11);
         let mut rng = Rng::new(11);
         let optimum = |x: &[f32]| [f64::from(x[0] + x[1]), f64::from(x[0] - x[1])];
         let error = |learner: &Learner, rng: &mut Rng| -> f64 {

@@ -135,7 +135,7 @@ mod tests {
     fn the_paper_sized_network_has_the_papers_shapes_and_about_five_million_parameters() {
         let device = Device::flex();
         let shape = paper_shape();
-        let net = NavAct::new(&shape, &device);
+        let net = crate::device::seeded(&device, 1, || NavAct::new(&shape, &device));
         let b = 3;
         let out = net.forward(Tensor::zeros([b, 4, 128], &device), Tensor::zeros([b, 4, 220], &device), Tensor::zeros([b, 4, 32], &device));
         assert_eq!(out.dims(), [b, 6, 14]);
