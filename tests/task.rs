@@ -50,7 +50,12 @@ fn a_goal_seeking_wheeled_robot_reaches_level_0_goals_most_of_the_time() {
 #[test]
 fn standing_still_never_succeeds_and_quadrupeds_holding_their_stance_do_not_fall() {
     let r = resolved();
-    let mut vec = VecEnv::new(envs(&r, RobotGroup::SmallQuad, 2), 2);
+    // Without the gait prior a zero action holds the standing pose (with it, zero walks).
+    let mut list = envs(&r, RobotGroup::SmallQuad, 2);
+    for e in &mut list {
+        e.use_gait_prior(false);
+    }
+    let mut vec = VecEnv::new(list, 2);
     let mut done = Vec::new();
     while done.len() < 2 {
         let (_, finished) = vec.step(&[vec![0.0; 12], vec![0.0; 12]]);
@@ -128,20 +133,22 @@ fn unified_observations_are_380_long_padded_for_wheeled_robots_and_see_obstacles
         let mut e = envs(&r, group, 1).remove(0);
         e.set_level(5);
         let action = vec![0.1; action_size(group.kind())];
+        // The unified action of a step is read before it is taken (a gait prior depends on time).
+        let unified = e.unified_action(&action);
         e.step(&action);
         let obs = e.unified_observation();
         assert_eq!(obs.len(), layout.size(), "{group:?}");
         let prio = layout.slice("proprioception").unwrap();
         if group.kind() == RobotKind::Wheeled {
             assert!(obs[prio.start + 3..prio.start + prio.len].iter().all(|x| *x == 0.0), "padded with zeros");
-            let a = e.unified_action(&action);
+            let a = &unified;
             let mask = xnav_core::task::layout::action_mask(RobotKind::Wheeled);
             assert!(a.iter().zip(&mask).all(|(x, m)| *m || *x == 0.0));
         }
         // The newest history entry holds this step's unified action.
         let hist = layout.slice("history").unwrap();
         let newest = &obs[hist.start + hist.len - 44..hist.start + hist.len];
-        assert_eq!(&newest[..14], e.unified_action(&action).as_slice());
+        assert_eq!(&newest[..14], unified.as_slice());
         let laser = layout.slice("laser").unwrap();
         assert!(obs[laser.start..].iter().all(|r| (0.2..=8.0).contains(r)));
     }
