@@ -46,3 +46,12 @@ pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl Fn
     module.visit(&mut Draw);
     module
 }
+
+/// Loads a module's burnpack file fully into memory. burn's `load_file` reads tensors from the
+/// file lazily, on first use: a policy loaded that way fails, or reads other weights, if its file
+/// is removed or replaced afterwards (seen in a test here).
+pub fn load_module<M: burn::module::Module>(fresh: M, path: &std::path::Path) -> Result<M, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| format!("{}: {e}", path.display()))?;
+    fresh.try_load_record(record).map_err(|e| format!("{}: {e}", path.display()))
+}

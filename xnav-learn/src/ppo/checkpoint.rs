@@ -105,12 +105,14 @@ impl Checkpoint {
 
     pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, String> {
         let path = self.dir.join("model.bpk");
-        fresh.try_load_file(&path).map_err(|e| io(&path, e))
+        crate::device::load_module(fresh, &path)
     }
 
     pub fn load_optimizer(&self, fresh: ModuleOptimizer) -> Result<ModuleOptimizer, String> {
         let path = self.dir.join("optimizer.bpk");
-        let record = OptimizerRecord::load(&path).map_err(|e| io(&path, e))?;
+        // Read into memory, not lazily from the file: the next checkpoint deletes this folder.
+        let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
+        let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&path, e))?;
         Ok(fresh.load_record(record))
     }
 }
@@ -162,7 +164,7 @@ impl ExpertPolicy {
         // of another thread's seeded initialisation.
         let fresh = crate::device::seeded(device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device));
         let model_path = dir.join("model.bpk");
-        let model = fresh.try_load_file(&model_path).map_err(|e| io(&model_path, e))?;
+        let model = crate::device::load_module(fresh, &model_path)?;
         Ok(Self { meta: file.meta, normalizer: file.normalizer, model, device: device.clone() })
     }
 

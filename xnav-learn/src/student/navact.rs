@@ -146,6 +146,24 @@ mod tests {
     }
 
     #[test]
+    fn a_saved_network_loads_back_to_identical_outputs() {
+        let device = Device::flex();
+        let mut shape = paper_shape();
+        (shape.laser_width, shape.history_width, shape.proprioception_width, shape.layers, shape.feedforward) = (16, 8, 8, 1, 32);
+        let net = crate::device::seeded(&device, 4, || NavAct::new(&shape, &device));
+        let path = std::env::temp_dir().join(format!("xnav-navact-{}.bpk", std::process::id()));
+        net.clone().save_file(&path).unwrap();
+        let loaded = crate::device::load_module(crate::device::seeded(&device, 99, || NavAct::new(&shape, &device)), &path).unwrap();
+        // Loaded into memory: the file may go.
+        let _ = std::fs::remove_file(&path);
+        let input = |w: usize| Tensor::<3>::random([2, 4, w], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
+        let (l, h, p) = (input(128), input(220), input(32));
+        let a = net.forward(l.clone(), h.clone(), p.clone()).into_data().try_to_vec::<f32>().unwrap();
+        let b = loaded.forward(l, h, p).into_data().try_to_vec::<f32>().unwrap();
+        assert_eq!(a, b);
+    }
+
+    #[test]
     fn the_masked_loss_ignores_invalid_dimensions() {
         let device = Device::flex();
         let prediction = Tensor::<3>::from_data(TensorData::new(vec![1.0f32, 5.0, 2.0, -7.0], [1, 2, 2]), &device);
