@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::robot::RobotGroup;
 use xnav_core::config::{Catalog, OverrideRequest, Project, resolve_experiment};
-use xnav_learn::ppo::checkpoint::ExpertPolicy;
+use xnav_learn::ppo::checkpoint::{Checkpoint, ExpertPolicy};
+use xnav_learn::ppo::model::ActorCritic;
 use xnav_learn::ppo::run::{Outcome, RunOptions, read_metrics, train_expert};
 use xnav_learn::ppo::train::ExpertSetup;
 
@@ -69,10 +70,14 @@ fn trains_and_round_trips(group: RobotGroup) {
         }
     }
     assert!(out.join("curves.png").is_file() && out.join("summary.json").is_file());
-    // The saved policy acts exactly as the one written.
+    // The policy artifact acts exactly as the final checkpoint's networks, each read back from
+    // its own file.
     let device = xnav_learn::device::device("flex").unwrap();
     let a = ExpertPolicy::load(&out.join("policy"), &device).unwrap();
-    let b = ExpertPolicy::load(&out.join("policy"), &device).unwrap();
+    let checkpoint = Checkpoint::latest(&out.join("checkpoints")).unwrap().unwrap();
+    let m = &checkpoint.state.meta;
+    let fresh = xnav_learn::device::seeded(&device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, &device));
+    let b = ExpertPolicy::new(m.clone(), checkpoint.state.normalizer.clone(), &checkpoint.load_model(fresh).unwrap(), &device);
     let x = probe(a.meta.observation_size);
     assert_eq!(a.act(&x), b.act(&x));
     assert_eq!(a.meta.observation_size, s.observation_size());

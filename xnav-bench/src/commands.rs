@@ -10,7 +10,7 @@ use xnav_core::config::{
 };
 use xnav_core::fsutil::write_atomic;
 
-use crate::{BenchCommand, Group, ObservationKind, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
+use crate::{BenchCommand, ObservationKind, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, RunArgs, ValidateArgs};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -671,15 +671,10 @@ fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline: &st
 
 fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
-    use xnav_core::config::robot::RobotGroup;
     use xnav_core::task::env::{Ending, NavEnv, VecEnv};
     let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, experiment)?;
-    let group = match group {
-        Group::Wheeled => RobotGroup::Wheeled,
-        Group::SmallQuad => RobotGroup::SmallQuad,
-        Group::LargeQuad => RobotGroup::LargeQuad,
-    };
+    let group = crate::train::group_of(*group);
     let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
         CliError::Usage(format!("the experiment trains no {} expert", group.snake_name()))
     })?;

@@ -197,6 +197,13 @@ pub struct Experts {
     pub eval_episodes_per_level: usize,
 }
 
+impl Experts {
+    /// The gait prior `group`'s expert declares, if any.
+    pub fn action_prior(&self, group: RobotGroup) -> Option<ActionPrior> {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.action_prior)
+    }
+}
+
 impl Validate for Experts {
     fn validate(&self, v: &mut Validator) {
         v.field("groups", |v| {

@@ -118,7 +118,7 @@ impl NavEnv {
             history: std::collections::VecDeque::new(),
             step_terms: Vec::new(),
             fixed_level: None,
-            prior: settings.experts.groups.iter().find(|g| g.group == group).and_then(|g| g.action_prior),
+            prior: settings.experts.action_prior(group),
         };
         env.reset();
         env
@@ -155,7 +155,7 @@ impl NavEnv {
     /// Whether actions are offsets on top of the group's gait prior (an expert's, the default)
     /// or the final joint targets alone (a student's: `false`).
     pub fn use_gait_prior(&mut self, on: bool) {
-        self.prior = if on { self.settings.experts.groups.iter().find(|g| g.group == self.group).and_then(|g| g.action_prior) } else { None };
+        self.prior = if on { self.settings.experts.action_prior(self.group) } else { None };
     }
 
     pub fn gait_prior(&self) -> Option<ActionPrior> {
@@ -613,6 +613,11 @@ impl VecEnv {
 
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// Each environment's [`NavEnv::expert_command`] for its raw expert action.
+    pub fn expert_commands(&self, raw: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        self.envs.iter().zip(raw).map(|(env, a)| env.expert_command(a)).collect()
     }
 
     /// Every environment's privileged observation, row after row, into `out` (computed on the

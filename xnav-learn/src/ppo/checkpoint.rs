@@ -56,7 +56,7 @@ struct Latest {
     iteration: usize,
 }
 
-fn io(path: &Path, e: impl std::fmt::Display) -> String {
+pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
@@ -177,5 +177,27 @@ impl ExpertPolicy {
         let out = self.model.forward(Tensor::from_data(TensorData::new(x, [n, d]), &self.device));
         let mean = super::train::to_f64(out.mean.into_data());
         mean.chunks(self.meta.action_size).map(<[f64]>::to_vec).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_saved_policy_acts_as_the_one_in_memory() {
+        let device = Device::flex();
+        let meta = PolicyMeta { group: RobotGroup::Wheeled, observation_size: 5, action_size: 2, actor_hidden: vec![8], critic_hidden: vec![8] };
+        let model = crate::device::seeded(&device, 7, || ActorCritic::new(5, 2, &[8], &[8], 1.0, &device));
+        let mut normalizer = Normalizer::new(5, true);
+        normalizer.update(&(0..50).map(|i| (i % 7) as f32 * 0.3 - 1.0).collect::<Vec<_>>());
+        let policy = ExpertPolicy::new(meta, normalizer, &model, &device);
+        let dir = std::env::temp_dir().join(format!("xnav-policy-{}", std::process::id()));
+        policy.save(&dir).unwrap();
+        let loaded = ExpertPolicy::load(&dir, &device).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let x: Vec<f32> = (0..15).map(|i| (i as f32 * 0.37).sin() * 2.0).collect();
+        assert_eq!(policy.act(&x), loaded.act(&x));
+        assert_eq!(policy.normalizer, loaded.normalizer);
     }
 }

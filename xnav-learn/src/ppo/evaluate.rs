@@ -55,7 +55,7 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
         while finished.iter().any(Option::is_none) {
             venv.expert_observations_into(&mut obs);
             let actions = policy.act(&obs);
-            let commands: Vec<Vec<f64>> = venv.envs.iter().zip(&actions).map(|(env, a)| env.expert_command(a)).collect();
+            let commands = venv.expert_commands(&actions);
             let (_, episodes) = venv.step(&commands);
             for ep in episodes {
                 let slot = &mut finished[ep.env];

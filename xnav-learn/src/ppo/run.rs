@@ -17,7 +17,7 @@ use serde::Serialize;
 use xnav_core::fsutil::write_atomic;
 use xnav_core::plot::{Panel, save_panels};
 
-use super::checkpoint::{Checkpoint, ExpertPolicy};
+use super::checkpoint::{Checkpoint, ExpertPolicy, io};
 use super::evaluate::{ExpertScore, evaluate};
 use super::train::{ExpertSetup, IterationMetrics, Trainer};
 
@@ -66,9 +66,6 @@ pub enum Outcome {
     Paused { iteration: usize },
 }
 
-fn io(path: &Path, e: impl std::fmt::Display) -> String {
-    format!("{}: {e}", path.display())
-}
 
 /// Trains (or resumes) the expert of `setup`; `progress` sees every iteration's metrics and the
 /// total iteration count.
@@ -157,26 +154,27 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
 /// finished episode).
 pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), String> {
     let Some(first) = rows.first() else { return Ok(()) };
-    let mut text = first.values.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(",");
-    text.push('\n');
+    let mut text = header_line(first);
     for row in rows {
-        text.push_str(&row.values.iter().map(|(_, v)| format!("{v}")).collect::<Vec<_>>().join(","));
-        text.push('\n');
+        text.push_str(&values_line(row));
     }
     write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
+}
+
+fn header_line(row: &IterationMetrics) -> String {
+    row.values.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(",") + "\n"
+}
+
+fn values_line(row: &IterationMetrics) -> String {
+    row.values.iter().map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",") + "\n"
 }
 
 /// Appends one row (and the header first, for the first row) to `metrics.csv`, so a long run
 /// can be watched while it trains.
 fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), String> {
     use std::io::Write;
-    let mut text = String::new();
-    if first {
-        text.push_str(&row.values.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(","));
-        text.push('\n');
-    }
-    text.push_str(&row.values.iter().map(|(_, v)| format!("{v}")).collect::<Vec<_>>().join(","));
-    text.push('\n');
+    let mut text = if first { header_line(row) } else { String::new() };
+    text.push_str(&values_line(row));
     let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| io(path, e))?;
     if first {
         file.set_len(0).map_err(|e| io(path, e))?;

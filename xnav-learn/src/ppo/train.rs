@@ -54,7 +54,7 @@ impl ExpertSetup {
 
     /// The group's declared gait prior.
     pub fn action_prior(&self) -> Option<ActionPrior> {
-        self.settings.experts.groups.iter().find(|g| g.group == self.group).and_then(|g| g.action_prior)
+        self.settings.experts.action_prior(self.group)
     }
 
     pub fn action_size(&self) -> usize {
@@ -127,6 +127,7 @@ impl Learner {
         let old_std: Vec<f64> = r.log_std.iter().map(|s| s.exp()).collect();
         let mut losses = Losses::default();
         let mut updates = 0.0;
+        let debug_kl = std::env::var_os("PPO_DEBUG_KL").is_some();
         for _ in 0..ppo.learning_epochs {
             let order = permutation(batch, rng);
             for chunk in order.chunks(minibatch) {
@@ -156,7 +157,7 @@ impl Learner {
                     let means = out.mean.clone().into_data().try_to_vec::<f32>().expect("f32 means");
                     kl_divergence(&old_means, &old_std, &means, &new_log_std, act_size)
                 };
-                if std::env::var("PPO_DEBUG_KL").is_ok() {
+                if debug_kl {
                     eprintln!("kl {kl:.5} lr {:.6}", self.learning_rate);
                 }
                 if let Some(desired) = ppo.desired_kl {
@@ -385,6 +386,7 @@ impl Trainer {
             episodes: Vec::new(),
         };
         let mut actions_f64 = vec![vec![0.0; act_size]; n];
+        let mut env_mean = vec![0.0; act_size];
         for _ in 0..ppo.steps_per_env {
             let x = self.normalized_observations();
             let out = policy.forward(Tensor::from_data(TensorData::new(x.clone(), [n, obs_size]), &device));
@@ -392,14 +394,13 @@ impl Trainer {
             let value = to_f64(out.value.into_data());
             for e in 0..n {
                 for k in 0..act_size {
-                    let m = f64::from(mean[e * act_size + k]);
-                    actions_f64[e][k] = m + std[k] * rng.normal();
+                    env_mean[k] = f64::from(mean[e * act_size + k]);
+                    actions_f64[e][k] = env_mean[k] + std[k] * rng.normal();
                 }
-                let m: Vec<f64> = mean[e * act_size..(e + 1) * act_size].iter().map(|v| f64::from(*v)).collect();
-                r.log_probs.push(log_prob_f64(&actions_f64[e], &m, &log_std));
+                r.log_probs.push(log_prob_f64(&actions_f64[e], &env_mean, &log_std));
                 r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
             }
-            let commands: Vec<Vec<f64>> = self.venv.envs.iter().zip(&actions_f64).map(|(env, a)| env.expert_command(a)).collect();
+            let commands = self.venv.expert_commands(&actions_f64);
             let (mut rewards, episodes) = self.venv.step(&commands);
             let mut dones = vec![false; n];
             for ep in &episodes {
