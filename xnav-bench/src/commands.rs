@@ -56,6 +56,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Bench { command } => bench(&project()?, command),
         Command::Task { command } => task(&project()?, command),
         Command::Train { command } => crate::train::train(&project()?, command),
+        Command::Collect(args) => crate::student::collect_demos(&project()?, args),
+        Command::Dataset { command } => crate::student::dataset(command),
         Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
         Command::Env { command: EnvCommand::House { house, out } } => env_house(&project()?, house, out),
         Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
@@ -109,6 +111,7 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
     use xnav_core::sim::bench::{BenchScene, run};
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
         BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
+        BenchCommand::Policy(args) => return crate::student::bench_policy(project, args),
         BenchCommand::Env { experiment, envs, seconds, json } => return bench_env(project, experiment, *envs, *seconds, *json),
         BenchCommand::Learn { experiment, group, envs, iterations, epochs, threads, json } => {
             return crate::train::bench_learn(project, experiment, *group, *envs, *iterations, *epochs, *threads, *json);

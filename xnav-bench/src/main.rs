@@ -3,6 +3,7 @@
 
 mod commands;
 mod progress;
+mod student;
 mod train;
 
 use std::path::PathBuf;
@@ -39,6 +40,14 @@ pub enum Command {
     Robot {
         #[command(subcommand)]
         command: RobotCommand,
+    },
+    /// Collect the experts' demonstrations in the unified space into
+    /// results/demos/<profile>/demonstrations.parquet
+    Collect(CollectArgs),
+    /// Inspect a demonstration dataset
+    Dataset {
+        #[command(subcommand)]
+        command: DatasetCommand,
     },
     /// Train an expert (Stage 1) or a student policy (Stage 2)
     Train {
@@ -186,8 +195,57 @@ pub enum SensorCommand {
     },
 }
 
+#[derive(Debug, Args)]
+pub struct CollectArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Results folder holding experts/ and receiving demos/ [default: results/ in the project]
+    #[arg(long, value_name = "DIR")]
+    pub results: Option<PathBuf>,
+    /// Environment-stepping threads [default: all cores]
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print a summary as one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Counts per expert and statistics of every observation slice and the masked actions
+    Info {
+        /// The dataset (demonstrations.parquet; its .json metadata beside it)
+        file: PathBuf,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct BenchPolicyArgs {
+    /// Experiment whose distillation sizes are used (without a profile: the paper's)
+    #[arg(default_value = "table3")]
+    pub experiment: String,
+    /// Named profile of overrides (smoke, cpu, paper) or a path to one
+    #[arg(long, value_name = "PROFILE")]
+    pub profile: Option<String>,
+    /// Batch of the throughput measurement
+    #[arg(long, default_value_t = 64)]
+    pub batch: usize,
+    /// Wall-clock seconds per measurement
+    #[arg(long, default_value_t = 2.0)]
+    pub seconds: f64,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
+    /// Student inference latency at batch 1 on one core, batched actions/s, network evaluations
+    /// per action and training samples/s
+    Policy(BenchPolicyArgs),
     /// Environment steps per CPU-second (observation and rewards included) for each expert
     /// group, next to the same environments' physics alone
     /// PPO throughput: rollout samples/s on the simulator and update samples/s for the
@@ -350,6 +408,44 @@ pub enum TrainCommand {
     /// Train one group's PPO expert with privileged observations into
     /// results/experts/<profile>/<group>/ (resumable with --resume)
     Expert(TrainExpertArgs),
+    /// Train a student policy on the collected demonstrations into
+    /// results/policies/<profile>/<method>/, then score it against the experts on held-out
+    /// embodiments (resumable with --resume)
+    Policy(TrainPolicyArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct TrainPolicyArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// The method to train (a name in experiments/methods/: xnav, xnav_l1, …)
+    #[arg(long)]
+    pub method: String,
+    /// Continue the run from its latest checkpoint
+    #[arg(long)]
+    pub resume: bool,
+    /// Results folder [default: results/ in the project]
+    #[arg(long, value_name = "DIR")]
+    pub results: Option<PathBuf>,
+    /// Dataset [default: results/demos/<profile>/demonstrations.parquet]
+    #[arg(long, value_name = "FILE")]
+    pub dataset: Option<PathBuf>,
+    /// Environment-stepping threads of the evaluation [default: all cores]
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// burn backend: flex (CPU), or cuda / wgpu when built with those features
+    #[arg(long, default_value = "flex")]
+    pub backend: String,
+    /// Stop (checkpointed, resumable) after this many epochs in this call
+    #[arg(long, value_name = "N")]
+    pub stop_after: Option<usize>,
+    /// Held-out episodes per training group in the final evaluation [default:
+    /// experts.eval_episodes_per_level]
+    #[arg(long, value_name = "N")]
+    pub eval_episodes: Option<usize>,
+    /// Print the summary as one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

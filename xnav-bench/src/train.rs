@@ -15,6 +15,7 @@ use crate::{Group, TrainCommand, TrainExpertArgs};
 pub fn train(project: &Project, command: &TrainCommand) -> Result<ExitCode, CliError> {
     match command {
         TrainCommand::Expert(args) => expert(project, args),
+        TrainCommand::Policy(args) => crate::student::train_policy(project, args),
     }
 }
 
@@ -27,7 +28,7 @@ pub fn group_of(group: Group) -> RobotGroup {
 }
 
 /// The expert setup of one group of a resolved experiment.
-fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
+pub fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
     let settings = &resolved.settings;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
         CliError::Usage(format!(
@@ -53,7 +54,7 @@ fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGr
     })
 }
 
-fn all_cores() -> usize {
+pub fn all_cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 

@@ -20,6 +20,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     })
 }
 
+/// A stable 64-bit FNV-1a digest of the files' contents, in order, as 16 hex digits: names the
+/// exact expert checkpoint a dataset came from (not a cryptographic hash).
+pub fn content_hash(paths: &[&Path]) -> std::io::Result<String> {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for path in paths {
+        for byte in std::fs::read(path)? {
+            h ^= u64::from(byte);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    Ok(format!("{h:016x}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -33,6 +46,18 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "second");
         let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap()).unwrap().flatten().collect();
         assert_eq!(leftovers.len(), 1);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn content_hash_is_fnv1a_and_sees_every_byte() {
+        let dir = std::env::temp_dir().join(format!("xnav-hash-{}", std::process::id()));
+        let a = dir.join("a");
+        write_atomic(&a, b"a").unwrap();
+        // FNV-1a of "a" (the published test vector).
+        assert_eq!(content_hash(&[&a]).unwrap(), "af63dc4c8601ec8c");
+        write_atomic(&a, b"b").unwrap();
+        assert_ne!(content_hash(&[&a]).unwrap(), "af63dc4c8601ec8c");
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

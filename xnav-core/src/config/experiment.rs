@@ -534,6 +534,12 @@ pub struct Demonstrations {
     /// Successful episodes kept per expert (4096).
     pub per_expert: usize,
     pub level: DemoLevel,
+    /// Episodes an expert may run before collection stops short of `per_expert` (not in the
+    /// paper; a weak expert then yields fewer demonstrations and says so instead of running on).
+    pub max_episodes_per_expert: usize,
+    /// Keep only successful episodes (the paper). `false` keeps every episode, marked by its
+    /// `success` column: for the smoke profile, whose two-iteration experts never succeed.
+    pub successful_only: bool,
 }
 
 /// Output widths of the three linear encoders; their sum is the transformer width d.
@@ -642,7 +648,15 @@ impl Validate for Pipeline {
                 })
             });
         });
-        v.field("demonstrations", |v| v.at_least_one("per_expert", self.demonstrations.per_expert as u64));
+        v.field("demonstrations", |v| {
+            v.at_least_one("per_expert", self.demonstrations.per_expert as u64);
+            v.field("max_episodes_per_expert", |v| {
+                let d = &self.demonstrations;
+                v.ensure(d.max_episodes_per_expert >= d.per_expert, || {
+                    format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert)
+                })
+            });
+        });
         v.field("distillation", |v| self.distillation.validate(v));
     }
 }

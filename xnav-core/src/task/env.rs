@@ -62,6 +62,7 @@ pub struct NavEnv {
     sim: RobotSim,
     field: Field,
     embodiment: Vec<f64>,
+    embodiment_id: u64,
     step: usize,
     last_action: Vec<f64>,
     previous_joint_velocity: Vec<f64>,
@@ -89,7 +90,7 @@ impl NavEnv {
             RobotKind::Quadruped => settings.experts.rewards.quadruped_regularizers.clone(),
             RobotKind::Wheeled => settings.experts.rewards.wheeled_regularizers.clone(),
         };
-        let (model, embodiment) = embodiment(template_name, template, seed, index, 0);
+        let (model, embodiment, embodiment_id) = embodiment(template_name, template, seed, index, 0);
         let field = training_subfield(grid, settings.experts.curriculum.start_level, 0, 0, false);
         let sim = build(settings, &field, model);
         let mut env = Self {
@@ -105,6 +106,7 @@ impl NavEnv {
             sim,
             field,
             embodiment,
+            embodiment_id,
             step: 0,
             last_action: Vec::new(),
             previous_joint_velocity: Vec::new(),
@@ -174,6 +176,12 @@ impl NavEnv {
         self.episode_steps()
     }
 
+    /// Which sample of the group's template this episode's robot is (the index
+    /// `robot sample` takes): the embodiment id of a demonstration.
+    pub fn embodiment_id(&self) -> u64 {
+        self.embodiment_id
+    }
+
     /// How many episodes this environment has begun; with the level, all a restart needs.
     pub fn episode_count(&self) -> u64 {
         self.episode
@@ -195,8 +203,9 @@ impl NavEnv {
         let rough = self.group.kind() == RobotKind::Quadruped;
         let episode_seed = derive(self.seed, &["field", &self.index.to_string(), &self.episode.to_string()]);
         self.field = training_subfield(&self.grid, self.level, column, episode_seed, rough);
-        let (model, params) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
+        let (model, params, id) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
         self.embodiment = params;
+        self.embodiment_id = id;
         self.sim = build(&self.settings, &self.field, model);
         self.step = 0;
         let n = super::layout::action_size(self.kind());
@@ -559,20 +568,21 @@ fn wrap(a: f64) -> f64 {
     (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
-/// Embodiment `episode` of environment `index`: its model and its embodiment parameters.
-fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode: u64) -> (RobotModel, Vec<f64>) {
+/// Embodiment `episode` of environment `index`: its model, its embodiment parameters and the
+/// template sample index that names it.
+fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode: u64) -> (RobotModel, Vec<f64>, u64) {
     let sample_index = (derive(seed, &["embodiment-index", &index.to_string(), &episode.to_string()]) >> 16) as usize;
     match template {
         RobotFile::QuadrupedTemplate(t) => {
             let (s, body) = sample_quadruped(name, t, seed, sample_index);
             let model = crate::robot::model::quadruped_from_body(name, &body);
             let params = vec![s.trunk_length, s.trunk_width, s.trunk_height, s.trunk_mass, s.thigh_radius, s.thigh_length, s.thigh_mass, s.calf_radius, s.calf_length, s.calf_mass];
-            (model, params)
+            (model, params, sample_index as u64)
         }
         RobotFile::WheeledTemplate(t) => {
             let (s, body) = sample_wheeled(name, t, seed, sample_index);
             let model = crate::robot::model::wheeled_from_body(name, &body);
-            (model, vec![s.base_length, s.base_width, s.base_height, s.base_mass])
+            (model, vec![s.base_length, s.base_width, s.base_height, s.base_mass], sample_index as u64)
         }
         _ => panic!("experts train on templates; resolution checks this"),
     }
@@ -631,6 +641,14 @@ impl VecEnv {
         for b in &self.observation_buffers {
             out.extend_from_slice(b);
         }
+    }
+
+    /// Every environment's unified observation (the student's, with its depth-camera laser),
+    /// computed on the pool.
+    pub fn unified_observations(&self) -> Vec<Vec<f32>> {
+        use rayon::prelude::*;
+        let envs = &self.envs;
+        self.pool.install(|| envs.par_iter().map(NavEnv::unified_observation).collect())
     }
 
     /// Steps every environment with its action; returns rewards and finished episodes, in

@@ -114,6 +114,17 @@ pub fn action_mask(kind: RobotKind) -> Vec<bool> {
     layout.slices.iter().flat_map(|s| std::iter::repeat_n(s.name == used, s.len)).collect()
 }
 
+/// A robot's own action from a unified one: the slice its kind uses.
+pub fn robot_action(kind: RobotKind, unified: &[f32]) -> Vec<f64> {
+    let layout = unified_action_layout();
+    let used = match kind {
+        RobotKind::Wheeled => "wheeled",
+        RobotKind::Quadruped => "quadruped",
+    };
+    let s = layout.slice(used).expect("both kinds have a slice");
+    unified[s.start..s.start + s.len].iter().map(|&x| f64::from(x)).collect()
+}
+
 /// The unified proprioception: the quadruped's 30, wheeled robots' 2 in the trunk-velocity
 /// slots (forward velocity, yaw rate in the first and third) and zeros elsewhere.
 pub fn unified_proprioception_size() -> usize {

@@ -2,6 +2,7 @@
 //! curriculum. (Episodes and the vectorized environment build on these.)
 
 pub mod curriculum;
+pub mod demos;
 pub mod env;
 pub mod layout;
 pub mod rewards;

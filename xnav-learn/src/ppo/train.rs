@@ -509,13 +509,10 @@ pub(crate) fn to_f64(data: TensorData) -> Vec<f64> {
     data.try_to_vec::<f32>().expect("f32 tensor").into_iter().map(f64::from).collect()
 }
 
-/// A uniformly random permutation of 0..n (Fisher–Yates).
+/// A uniformly random permutation of 0..n.
 fn permutation(n: usize, rng: &mut Rng) -> Vec<usize> {
     let mut order: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let j = rng.below(i as u64 + 1) as usize;
-        order.swap(i, j);
-    }
+    rng.shuffle(&mut order);
     order
 }
 

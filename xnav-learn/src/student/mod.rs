@@ -1,5 +1,10 @@
 //! Stage 2: students in the unified observation/action space (Section IV.B).
 
 pub mod chunks;
+pub mod collect;
+pub mod data;
+pub mod evaluate;
 pub mod fit;
 pub mod navact;
+pub mod policy;
+pub mod train;

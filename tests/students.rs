@@ -1,0 +1,234 @@
+//! Stage 2 on the smoke profile: collection replays the screened episodes exactly and records
+//! the unified space, the dataset round-trips through Parquet, Nav-ACT trains with finite losses
+//! and resumes exactly, and the student is scored against its expert on the same environments.
+
+use std::path::{Path, PathBuf};
+
+use xnav_core::config::environment::EnvironmentFile;
+use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
+use xnav_core::config::robot::{RobotGroup, RobotKind};
+use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, resolve_experiment};
+use xnav_core::task::demos::DemoSet;
+use xnav_core::task::layout::{action_mask, unified_layout};
+use xnav_data::demos::{DatasetMeta, FORMAT};
+use xnav_learn::ppo::checkpoint::{ExpertPolicy, PolicyMeta};
+use xnav_learn::ppo::model::ActorCritic;
+use xnav_learn::ppo::normalizer::Normalizer;
+use xnav_learn::ppo::train::ExpertSetup;
+use xnav_learn::student::collect::collect;
+use xnav_learn::student::navact::NavActShape;
+use xnav_learn::student::policy::{NavActPolicy, Policy};
+use xnav_learn::student::train::{StudentOutcome, StudentRun, read_student_metrics, train_student};
+
+fn resolved(set: &[&str]) -> ResolvedExperiment {
+    let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    let path = project.folder(Catalog::Experiments).join("table3.ron");
+    let request = OverrideRequest { profile: Some("smoke".into()), set: set.iter().map(|s| s.to_string()).collect(), ..Default::default() };
+    resolve_experiment(&project, &path, &request).unwrap()
+}
+
+fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
+    let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
+    let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
+    ExpertSetup {
+        settings: r.settings.clone(),
+        group,
+        template: r.robots[&spec.template].clone(),
+        template_name: spec.template,
+        grid,
+        threads: 2,
+        device: xnav_learn::device::device("flex").unwrap(),
+    }
+}
+
+/// An untrained expert: collection and evaluation do not care how good it is.
+fn expert(s: &ExpertSetup) -> ExpertPolicy {
+    let (obs, act) = (s.observation_size(), s.action_size());
+    let meta = PolicyMeta { group: s.group, observation_size: obs, action_size: act, actor_hidden: vec![16], critic_hidden: vec![16] };
+    let model = xnav_learn::device::seeded(&s.device, 11, || ActorCritic::new(obs, act, &[16], &[16], 1.0, &s.device));
+    ExpertPolicy::new(meta, Normalizer::new(obs, false), &model, &s.device)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("xnav-students-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn demos(r: &ResolvedExperiment) -> DemoSet {
+    let mut episodes = Vec::new();
+    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
+        let s = setup(r, group);
+        let c = collect(&s, &expert(&s), &r.settings.demonstrations, episodes.len() as u64, &mut |_| {}).unwrap();
+        episodes.extend(c.episodes);
+    }
+    DemoSet { observation: unified_layout(&r.settings.unified), episodes }
+}
+
+#[test]
+fn collection_records_the_unified_space_of_replayed_episodes() {
+    let r = resolved(&[]);
+    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
+        let s = setup(&r, group);
+        let d = r.settings.demonstrations;
+        // Every replay is checked against its screening run inside `collect`: an Err here means
+        // the simulation did not repeat itself.
+        let c = collect(&s, &expert(&s), &d, 100, &mut |_| {}).unwrap();
+        assert_eq!(c.episodes.len(), d.per_expert, "the smoke profile keeps failures too");
+        assert!(c.episodes_run >= d.per_expert);
+        let layout = unified_layout(&r.settings.unified);
+        let mask = action_mask(group.kind());
+        for (k, e) in c.episodes.iter().enumerate() {
+            assert_eq!(e.episode_id, 100 + k as u64);
+            assert_eq!(e.expert_id, group.snake_name());
+            assert!(e.steps() > 0);
+            assert_eq!(e.observations.len(), e.steps() * layout.size());
+            assert!(e.observations.iter().all(|x| x.is_finite()));
+            // Dimensions the robot does not use are exactly zero; the laser is a range in metres.
+            for row in e.actions.chunks(14) {
+                assert!(row.iter().zip(&mask).all(|(a, used)| *used || *a == 0.0));
+            }
+            let laser = layout.slice("laser").unwrap();
+            let row = &e.observations[laser.start..laser.start + laser.len];
+            assert!(row.iter().all(|&x| (0.0..=8.0 + 1e-3).contains(&x)), "{row:?}");
+        }
+    }
+}
+
+#[test]
+fn an_expert_that_never_succeeds_yields_no_demonstrations_and_stops_at_the_cap() {
+    let r = resolved(&["demonstrations.successful_only=true", "demonstrations.max_episodes_per_expert=3"]);
+    let s = setup(&r, RobotGroup::Wheeled);
+    let c = collect(&s, &expert(&s), &r.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    assert_eq!(c.episodes_run, 3);
+    assert_eq!(c.episodes.len(), c.successes.min(2));
+    assert!(c.episodes.iter().all(|e| e.success));
+}
+
+#[test]
+fn a_collected_dataset_round_trips_through_parquet() {
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let path = scratch("dataset").join("demonstrations.parquet");
+    let meta = DatasetMeta {
+        format: FORMAT.into(),
+        observation_slices: DatasetMeta::slices_of(&set.observation),
+        action_size: 14,
+        episodes: set.episodes.len(),
+        steps: set.steps(),
+        experts: Vec::new(),
+        command: "test".into(),
+        resolved_config: String::new(),
+    };
+    xnav_data::demos::write(&path, &set, &meta).unwrap();
+    let (back, _) = xnav_data::demos::read(&path, &set.observation).unwrap();
+    assert_eq!(back.episodes.len(), set.episodes.len());
+    for (a, b) in set.episodes.iter().zip(&back.episodes) {
+        assert_eq!(a.observations, b.observations);
+        assert_eq!(a.actions, b.actions);
+        assert_eq!((a.group, a.embodiment_id, a.level), (b.group, b.embodiment_id, b.level));
+    }
+    let info = xnav_data::demos::info(&path).unwrap();
+    assert_eq!(info.rows, set.steps());
+    assert_eq!(info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["goal", "proprioception", "history", "laser", "action (masked)"]);
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
+
+fn student_run(r: &ResolvedExperiment, out: &Path, epochs: usize, resume: bool, stop_after: Option<usize>) -> StudentRun {
+    let layout = unified_layout(&r.settings.unified);
+    let mut training = r.settings.distillation.training;
+    training.epochs = epochs;
+    StudentRun {
+        method: "xnav".into(),
+        shape: NavActShape::new(&layout, &r.settings.distillation, 4, 6),
+        inference: ChunkInference { wheeled: InferenceStrategy::TemporalEnsemble, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 6 },
+        loss: ChunkLoss::Mse,
+        training,
+        seed: 5,
+        out_dir: out.to_path_buf(),
+        resume,
+        resolved_ron: "test".into(),
+        stop_after,
+        device: xnav_learn::device::device("flex").unwrap(),
+    }
+}
+
+/// Actions of a policy on a fixed sequence of observations of both kinds.
+fn probe_actions(policy: &mut NavActPolicy, set: &DemoSet) -> Vec<Vec<f32>> {
+    let d = set.observation_size();
+    let kinds: Vec<RobotKind> = set.episodes.iter().map(|e| e.kind()).collect();
+    policy.start(&kinds);
+    let mut out = Vec::new();
+    for t in 0..8 {
+        let obs: Vec<Vec<f32>> = set.episodes.iter().map(|e| e.observations[(t % e.steps()) * d..(t % e.steps() + 1) * d].to_vec()).collect();
+        out.extend(policy.act(&obs));
+    }
+    out
+}
+
+#[test]
+fn navact_trains_and_a_resumed_run_matches_an_uninterrupted_one() {
+    let r = resolved(&["distillation.training.validation_fraction=0.25"]);
+    let set = demos(&r);
+    let layout = set.observation.clone();
+    let (whole, split) = (scratch("whole"), scratch("split"));
+    let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    assert_eq!(metrics.len(), 3);
+    assert!(metrics.iter().all(|m| m.train_loss.is_finite() && m.validation_loss.is_finite()), "{metrics:?}");
+    assert!(whole.join("curves.png").is_file());
+    let StudentOutcome::Paused { epoch } = train_student(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
+    assert_eq!(epoch, 1);
+    let StudentOutcome::Finished { policy_dir: b, .. } = train_student(&set, &student_run(&r, &split, 3, true, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let device = xnav_learn::device::device("flex").unwrap();
+    let mut pa = NavActPolicy::load("xnav", &a, &layout, None, &device).unwrap();
+    let mut pb = NavActPolicy::load("xnav", &b, &layout, None, &device).unwrap();
+    assert_eq!(probe_actions(&mut pa, &set), probe_actions(&mut pb, &set));
+    let losses = |m: &[xnav_learn::student::train::EpochMetrics]| m.iter().map(|m| (m.epoch, m.train_loss, m.validation_loss)).collect::<Vec<_>>();
+    assert_eq!(losses(&metrics), losses(&read_student_metrics(&split.join("metrics.csv"))));
+    for dir in [whole, split] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn a_student_is_scored_on_the_environments_its_expert_is_scored_on() {
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let out = scratch("score");
+    let StudentOutcome::Finished { policy_dir, .. } = train_student(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let s = setup(&r, RobotGroup::Wheeled);
+    let device = xnav_learn::device::device("flex").unwrap();
+    let mut policy = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
+    let (score, evals) = xnav_learn::student::evaluate::evaluate_student(&s, &mut policy, 1, 3, 9, |_, _| {});
+    assert_eq!((score.episodes, score.level), (3, 1));
+    // The temporal ensemble evaluates the network at every step.
+    assert_eq!(evals, 1.0);
+    let teacher = xnav_learn::student::evaluate::evaluate_expert(&s, &expert(&s), 1, 3, 9);
+    assert_eq!(teacher.episodes, 3);
+    let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn a_checkpoint_of_another_model_or_shape_is_rejected() {
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let out = scratch("reject");
+    let StudentOutcome::Finished { policy_dir, .. } = train_student(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let device = xnav_learn::device::device("flex").unwrap();
+    let mut other = student_run(&r, &out, 1, false, None).shape;
+    other.laser_width *= 2;
+    let e = NavActPolicy::load("xnav", &policy_dir, &set.observation, Some(&other), &device).err().unwrap();
+    assert!(e.contains("laser_width: 16 in the checkpoint, 32 here"), "{e}");
+    // An expert's policy folder is not a student.
+    let s = setup(&r, RobotGroup::Wheeled);
+    let expert_dir = out.join("expert");
+    expert(&s).save(&expert_dir).unwrap();
+    let e = NavActPolicy::load("xnav", &expert_dir, &set.observation, None, &device).err().unwrap();
+    assert!(e.contains("policy.json") && e.contains("not a student policy"), "{e}");
+    // Resuming with another network shape names the difference instead of loading garbage.
+    let mut run = student_run(&r, &out, 2, true, None);
+    run.shape = other;
+    let e = train_student(&set, &run, &mut |_| {}).err().unwrap();
+    assert!(e.contains("laser_width"), "{e}");
+    let _ = std::fs::remove_dir_all(out);
+}

@@ -1,0 +1,376 @@
+//! Stage 2 commands: `collect`, `dataset info`, `train policy`, `bench policy`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use burn::module::Module;
+
+use xnav_core::config::method::Method;
+use xnav_core::config::resolve::resolve_method;
+use xnav_core::config::{Project, ResolvedExperiment, to_ron_string};
+use xnav_core::fsutil::{content_hash, write_atomic};
+use xnav_core::rng::derive;
+use xnav_core::task::demos::DemoSet;
+use xnav_core::task::layout::unified_layout;
+use xnav_data::demos::{DatasetMeta, ExpertContribution, FORMAT};
+use xnav_learn::ppo::checkpoint::ExpertPolicy;
+use xnav_learn::student::collect::{collect, collection_level};
+use xnav_learn::student::navact::{NavAct, NavActShape};
+use xnav_learn::student::policy::NavActPolicy;
+use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
+
+use crate::commands::{CliError, resolve};
+use crate::progress::Progress;
+use crate::train::{all_cores, expert_setup};
+use crate::{BenchPolicyArgs, CollectArgs, DatasetCommand, TrainPolicyArgs};
+
+fn profile_name(resolved: &ResolvedExperiment) -> String {
+    resolved.profile.clone().unwrap_or_else(|| "paper".into())
+}
+
+fn command_line() -> String {
+    format!("xnav-bench {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "))
+}
+
+fn expert_policy_dir(results: &Path, profile: &str, group: &str) -> PathBuf {
+    results.join("experts").join(profile).join(group).join("policy")
+}
+
+/// Where `collect` writes and `train policy` reads the demonstrations.
+pub fn dataset_path(results: &Path, profile: &str) -> PathBuf {
+    results.join("demos").join(profile).join("demonstrations.parquet")
+}
+
+fn json_error(e: impl std::fmt::Display) -> CliError {
+    CliError::Usage(e.to_string())
+}
+
+pub fn collect_demos(project: &Project, args: &CollectArgs) -> Result<ExitCode, CliError> {
+    let resolved = resolve(project, &args.experiment)?;
+    let settings = &resolved.settings;
+    let profile = profile_name(&resolved);
+    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let threads = args.threads.unwrap_or_else(all_cores);
+    let demos = settings.demonstrations;
+    let mut episodes = Vec::new();
+    let mut contributions = Vec::new();
+    let started = Instant::now();
+    for spec in &settings.experts.groups {
+        let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let name = spec.group.snake_name();
+        let dir = expert_policy_dir(&results, &profile, name);
+        let expert = ExpertPolicy::load(&dir, &setup.device).map_err(|e| {
+            CliError::Usage(format!("{e}\nno trained {name} expert for profile {profile}: run `xnav-bench train expert {} --profile {profile} --group {name}` first", resolved.experiment))
+        })?;
+        let hash = content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")]).map_err(|e| CliError::Io { path: dir.clone(), error: e })?;
+        let level = collection_level(demos.level, setup.grid.levels);
+        let mut bar = Progress::new(format!("collect {name} (level {level})"), demos.max_episodes_per_expert);
+        let collected = collect(&setup, &expert, &demos, episodes.len() as u64, &mut |p| {
+            bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.kept as f64 / p.episodes_run.max(1) as f64));
+        })
+        .map_err(CliError::Usage)?;
+        let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();
+        eprintln!(
+            "{name}: {} episodes run at level {level}, {} successful ({:.1}%), {} kept ({steps} steps)",
+            collected.episodes_run,
+            collected.successes,
+            100.0 * collected.successes as f64 / collected.episodes_run.max(1) as f64,
+            collected.episodes.len()
+        );
+        contributions.push(ExpertContribution {
+            expert_id: name.into(),
+            checkpoint_hash: hash,
+            level,
+            episodes_run: collected.episodes_run,
+            successes: collected.successes,
+            kept: collected.episodes.len(),
+            steps,
+        });
+        episodes.extend(collected.episodes);
+    }
+    let set = DemoSet { observation: unified_layout(&settings.unified), episodes };
+    let path = dataset_path(&results, &profile);
+    let meta = DatasetMeta {
+        format: FORMAT.into(),
+        observation_slices: DatasetMeta::slices_of(&set.observation),
+        action_size: xnav_core::task::layout::unified_action_layout().size(),
+        episodes: set.episodes.len(),
+        steps: set.steps(),
+        experts: contributions,
+        command: command_line(),
+        resolved_config: to_ron_string(&resolved),
+    };
+    xnav_data::demos::write(&path, &set, &meta).map_err(json_error)?;
+    let minutes = started.elapsed().as_secs_f64() / 60.0;
+    if args.json {
+        println!("{}", serde_json::json!({ "dataset": path, "episodes": meta.episodes, "steps": meta.steps, "experts": meta.experts, "wall_minutes": minutes }));
+    } else {
+        println!("{} episodes, {} steps in {:.1} min → {}", meta.episodes, meta.steps, minutes, project.display(&path).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn dataset(command: &DatasetCommand) -> Result<ExitCode, CliError> {
+    match command {
+        DatasetCommand::Info { file, json } => {
+            let info = xnav_data::demos::info(file).map_err(json_error)?;
+            if *json {
+                println!("{}", serde_json::to_string(&info).expect("serializes"));
+                return Ok(ExitCode::SUCCESS);
+            }
+            println!("{}: {} rows, {} episodes ({} successful)", info.file, info.rows, info.episodes, info.successful_episodes);
+            for e in &info.experts {
+                println!(
+                    "  expert {:<10} level {} kept {:>5} of {:>6} run ({} successful), {} steps, checkpoint {}",
+                    e.expert_id, e.level, e.kept, e.episodes_run, e.successes, e.steps, e.checkpoint_hash
+                );
+            }
+            println!("  {:<16} {:>4} {:>10} {:>10} {:>10} {:>10}", "slice", "len", "mean", "std", "min", "max");
+            for s in &info.slices {
+                println!("  {:<16} {:>4} {:>10.4} {:>10.4} {:>10.4} {:>10.4}", s.name, s.len, s.mean, s.std, s.min, s.max);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// The named method, from the experiment's evaluated ones or the method catalog.
+fn method_named(project: &Project, resolved: &ResolvedExperiment, name: &str) -> Result<Method, CliError> {
+    if let Some(m) = resolved.methods.get(name) {
+        return Ok(m.clone());
+    }
+    resolve_method(project, name, &project.root.join("experiments")).map_err(|e| match e {
+        xnav_core::config::resolve::MethodProblem::Unknown(message) => CliError::Usage(format!("--method: {message}")),
+        xnav_core::config::resolve::MethodProblem::Broken(error) => CliError::Config(error),
+    })
+}
+
+fn navact_of(method: &Method, name: &str) -> Result<xnav_core::config::method::NavAct, CliError> {
+    match method {
+        Method::NavAct(m) => Ok(m.clone()),
+        other => Err(CliError::Usage(format!(
+            "method {name:?} is a {} network; training it is not built yet (issue #8 adds BC, BCT, DP and CP); methods that train now: the NavAct ones (xnav and its variants)",
+            other.variant_name()
+        ))),
+    }
+}
+
+pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCode, CliError> {
+    let resolved = resolve(project, &args.experiment)?;
+    let settings = &resolved.settings;
+    let profile = profile_name(&resolved);
+    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let method = method_named(project, &resolved, &args.method)?;
+    let navact = navact_of(&method, &args.method)?;
+    let layout = unified_layout(&settings.unified);
+    let data_path = args.dataset.clone().unwrap_or_else(|| dataset_path(&results, &profile));
+    let (set, _) = xnav_data::demos::read(&data_path, &layout).map_err(|e| {
+        CliError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment))
+    })?;
+    let shape = NavActShape::new(&layout, &settings.distillation, navact.observation_steps, navact.chunk_length);
+    let device = xnav_learn::device::device(&args.backend).map_err(CliError::Usage)?;
+    let out_dir = results.join("policies").join(&profile).join(&args.method);
+    let run = StudentRun {
+        method: args.method.clone(),
+        shape: shape.clone(),
+        inference: navact.inference,
+        loss: navact.loss,
+        training: settings.distillation.training,
+        seed: derive(settings.seed, &["student", &args.method]),
+        out_dir: out_dir.clone(),
+        resume: args.resume,
+        resolved_ron: to_ron_string(&resolved),
+        stop_after: args.stop_after,
+        device: device.clone(),
+    };
+    let parameters = xnav_learn::device::seeded(&device, 0, || NavAct::new(&shape, &device)).num_params();
+    eprintln!(
+        "training {} ({}): {parameters} parameters (d = {}), {} episodes / {} steps, {} epochs of batch {}, into {}",
+        args.method,
+        method.display_name(),
+        shape.model_width(),
+        set.episodes.len(),
+        set.steps(),
+        run.training.epochs,
+        run.training.batch_size,
+        project.display(&out_dir).display()
+    );
+    let started = Instant::now();
+    let mut bar: Option<Progress> = None;
+    let outcome = train_student(&set, &run, &mut |p| {
+        let bar = bar.get_or_insert_with(|| Progress::new(format!("{} epochs", args.method), p.epochs * p.batches));
+        bar.update(p.epoch * p.batches + p.batch, &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss));
+    })
+    .map_err(CliError::Usage)?;
+    let train_minutes = started.elapsed().as_secs_f64() / 60.0;
+    let (policy_dir, metrics) = match outcome {
+        StudentOutcome::Paused { epoch } => {
+            eprintln!("paused after epoch {epoch}; continue with --resume");
+            if args.json {
+                println!("{}", serde_json::json!({ "paused_at_epoch": epoch }));
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
+        StudentOutcome::Finished { policy_dir, metrics, .. } => (policy_dir, metrics),
+    };
+    // The student against its teachers on held-out embodiments of the training groups.
+    let threads = args.threads.unwrap_or_else(all_cores);
+    let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
+    let mut groups = Vec::new();
+    for spec in &settings.experts.groups {
+        let name = spec.group.snake_name();
+        let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let level = collection_level(settings.demonstrations.level, setup.grid.levels);
+        let seed = derive(settings.seed, &["student-evaluation", name]);
+        let mut policy = NavActPolicy::load(&args.method, &policy_dir, &layout, Some(&shape), &setup.device).map_err(CliError::Usage)?;
+        let mut bar = Progress::new(format!("evaluate {} on {name}", args.method), episodes);
+        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(&setup, &mut policy, level, episodes, seed, |_, finished| bar.update(finished, ""));
+        let expert_dir = expert_policy_dir(&results, &profile, name);
+        let expert = ExpertPolicy::load(&expert_dir, &setup.device).map_err(CliError::Usage)?;
+        let teacher = xnav_learn::student::evaluate::evaluate_expert(&setup, &expert, level, episodes, seed);
+        let ratio = if teacher.success_rate > 0.0 { student.success_rate / teacher.success_rate } else { f64::NAN };
+        eprintln!(
+            "{name} (level {level}, {episodes} held-out embodiments): student success {:.1}%, expert {:.1}%, ratio {}",
+            100.0 * student.success_rate,
+            100.0 * teacher.success_rate,
+            if ratio.is_finite() { format!("{ratio:.2}") } else { "undefined (the expert never succeeds)".into() }
+        );
+        groups.push(serde_json::json!({
+            "group": name,
+            "level": level,
+            "episodes": episodes,
+            "student": student,
+            "expert": teacher,
+            "success_ratio": if ratio.is_finite() { serde_json::json!(ratio) } else { serde_json::Value::Null },
+            "network_evaluations_per_action": evals_per_action,
+        }));
+    }
+    let last = metrics.last();
+    let summary = serde_json::json!({
+        "method": args.method,
+        "display_name": method.display_name(),
+        "parameters": parameters,
+        "model_width": shape.model_width(),
+        "epochs": metrics.len(),
+        "final_train_loss": last.map(|m| m.train_loss),
+        "final_validation_loss": last.map(|m| m.validation_loss).filter(|v| v.is_finite()),
+        "train_minutes_this_call": train_minutes,
+        "dataset": data_path,
+        "dataset_episodes": set.episodes.len(),
+        "dataset_steps": set.steps(),
+        "groups": groups,
+        "command": command_line(),
+    });
+    let summary_path = out_dir.join("summary.json");
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| CliError::Io { path: summary_path.clone(), error: e })?;
+    if args.json {
+        println!("{summary}");
+    } else {
+        println!("results in {}", project.display(&out_dir).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Latency of one action at batch 1 on one core, batched throughput, and training samples/s.
+pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
+    use burn::prelude::{Device, Tensor, TensorData};
+    let experiment = crate::ExperimentArgs { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
+    let resolved = resolve(project, &experiment)?;
+    let settings = &resolved.settings;
+    let layout = unified_layout(&settings.unified);
+    let method = method_named(project, &resolved, "xnav")?;
+    let navact = navact_of(&method, "xnav")?;
+    let shape = NavActShape::new(&layout, &settings.distillation, navact.observation_steps, navact.chunk_length);
+    let device = Device::flex();
+    let model = xnav_learn::device::seeded(&device, 1, || NavAct::new(&shape, &device));
+    let (lo, la) = (shape.observation_steps, shape.chunk_length);
+    let input = |n: usize, w: usize, device: &Device| Tensor::<3>::from_data(TensorData::new((0..n * lo * w).map(|i| ((i % 97) as f32 * 0.01).sin()).collect::<Vec<f32>>(), [n, lo, w]), device);
+    let forward = |model: &NavAct, n: usize, device: &Device| {
+        let out = model.forward(input(n, shape.laser, device), input(n, shape.history, device), input(n, shape.proprioception + shape.goal, device));
+        out.into_data().try_to_vec::<f32>().expect("f32").len()
+    };
+    let time = |seconds: f64, f: &mut dyn FnMut()| {
+        f();
+        let started = Instant::now();
+        let mut n = 0usize;
+        while started.elapsed().as_secs_f64() < seconds {
+            f();
+            n += 1;
+        }
+        started.elapsed().as_secs_f64() / n as f64
+    };
+    let one_core = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| CliError::Usage(e.to_string()))?;
+    let latency = one_core.install(|| time(args.seconds, &mut || {
+        forward(&model, 1, &device);
+    }));
+    let batch = args.batch;
+    let batched = time(args.seconds, &mut || {
+        forward(&model, batch, &device);
+    });
+    // Training: one optimisation step on a batch of the configured size.
+    let ad = device.autodiff();
+    let mut train_model = Some(xnav_learn::device::seeded(&ad, 1, || NavAct::new(&shape, &ad)));
+    let mut optim = xnav_learn::student::fit::optimizer(settings.distillation.training.weight_decay);
+    let b = settings.distillation.training.batch_size;
+    let data = |w: usize| (0..b * w).map(|i| ((i % 89) as f32 * 0.02).cos()).collect::<Vec<f32>>();
+    let chunk = xnav_learn::student::fit::ChunkBatch {
+        batch: b,
+        observation_steps: lo,
+        chunk_length: la,
+        laser: data(lo * shape.laser),
+        history: data(lo * shape.history),
+        proprioception_goal: data(lo * (shape.proprioception + shape.goal)),
+        target: data(la * shape.actions),
+        mask: vec![1.0; b * la * shape.actions],
+    };
+    let train_step = time(args.seconds, &mut || {
+        let m = train_model.take().expect("model");
+        let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, navact.loss, 1e-4, &ad);
+        train_model = Some(m);
+    });
+    // Network evaluations per action of each inference strategy, counted by the executor.
+    let mut rows = Vec::new();
+    for (kind, strategy) in [("wheeled", navact.inference.wheeled), ("quadruped", navact.inference.quadruped)] {
+        let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(strategy, la, navact.inference.temporal_ensemble_k, navact.inference.executed_steps);
+        let steps = 60;
+        for _ in 0..steps {
+            if executor.needs_prediction() {
+                executor.push(vec![vec![0.0; shape.actions]; la]);
+            }
+            executor.act();
+        }
+        let per_action = executor.predictions() as f64 / steps as f64;
+        rows.push(serde_json::json!({
+            "method": format!("xnav ({kind}: {strategy:?})"),
+            "latency_ms_batch1": 1e3 * latency * per_action,
+            "network_latency_ms_batch1": 1e3 * latency,
+            "actions_per_s_batched": batch as f64 / batched / per_action,
+            "batch": batch,
+            "network_evals_per_action": per_action,
+            "train_samples_per_s": b as f64 / train_step,
+            "parameters": model.num_params(),
+        }));
+    }
+    let report = serde_json::json!({ "rows": rows, "threads_batched": all_cores(), "training_batch": b, "model_width": shape.model_width() });
+    if args.json {
+        println!("{report}");
+    } else {
+        println!("Nav-ACT, {} parameters (d = {}, {} layers)", model.num_params(), shape.model_width(), shape.layers);
+        for r in &rows {
+            println!(
+                "{:<40} latency {:.3} ms/action at batch 1 (1 core), {:.0} actions/s at batch {batch}, {} network evals/action, training {:.0} samples/s",
+                r["method"].as_str().unwrap_or(""),
+                r["latency_ms_batch1"].as_f64().unwrap_or(f64::NAN),
+                r["actions_per_s_batched"].as_f64().unwrap_or(f64::NAN),
+                r["network_evals_per_action"],
+                r["train_samples_per_s"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        println!(
+            "compare: python3 bench/policy_latency.py --laser-width {} --history-width {} --proprioception-width {} --layers {} --heads {} --feedforward {} --batch {batch} --train-batch {b}",
+            shape.laser_width, shape.history_width, shape.proprioception_width, shape.layers, shape.heads, shape.feedforward
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,3 @@
+//! Data on disk through polars: demonstration datasets (Parquet + JSON metadata).
+
+pub mod demos;

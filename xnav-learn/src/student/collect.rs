@@ -1,0 +1,141 @@
+//! Demonstration collection (Section IV.B.2): a trained expert drives freshly sampled
+//! embodiments of its group on one level's subfields; its successful episodes are kept in the
+//! unified space.
+//!
+//! Collection runs in two passes. The screening pass steps the expert exactly as its
+//! evaluation does (privileged observations, mean actions) and remembers each episode's
+//! commands. Only the episodes to keep are then replayed from their start, computing the unified
+//! observation — the depth image and its laser scan, the costly part of a step — along the way.
+//! Simulation is deterministic, so a replay ends where its screening ended; that is checked, and
+//! a replay that diverges is an error, not a silently different demonstration.
+
+use rayon::prelude::*;
+
+use xnav_core::config::experiment::{DemoLevel, Demonstrations};
+use xnav_core::rng::derive;
+use xnav_core::task::demos::DemoEpisode;
+use xnav_core::task::env::{EpisodeReport, NavEnv, VecEnv};
+
+use crate::ppo::checkpoint::ExpertPolicy;
+use crate::ppo::train::ExpertSetup;
+
+/// The level `demonstrations.level` names on this grid.
+pub fn collection_level(level: DemoLevel, levels: u32) -> u32 {
+    match level {
+        DemoLevel::Hardest => levels - 1,
+        DemoLevel::Level(l) => l.min(levels - 1),
+    }
+}
+
+/// What one expert's collection did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    pub episodes: Vec<DemoEpisode>,
+    pub level: u32,
+    pub episodes_run: usize,
+    pub successes: usize,
+}
+
+/// Where collection stands, for a progress bar.
+#[derive(Debug, Clone, Copy)]
+pub struct CollectProgress {
+    pub episodes_run: usize,
+    pub kept: usize,
+    pub target: usize,
+    pub max_episodes: usize,
+}
+
+struct Candidate {
+    env: usize,
+    episode_number: u64,
+    commands: Vec<Vec<f64>>,
+    report: EpisodeReport,
+}
+
+/// Environments stepped side by side during screening.
+const SCREENING_ENVS: usize = 64;
+
+/// Collects up to `demos.per_expert` episodes of this expert. Episode ids start at
+/// `first_episode_id` and run on in the order the episodes finished (then by environment), so
+/// the result does not depend on the thread count.
+pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstrations, first_episode_id: u64, progress: &mut dyn FnMut(CollectProgress)) -> Result<Collected, String> {
+    let level = collection_level(demos.level, setup.grid.levels);
+    let seed = derive(setup.settings.seed, &["demonstrations", setup.group.snake_name()]);
+    let count = SCREENING_ENVS.min(demos.max_episodes_per_expert);
+    let mut envs = setup.make_envs(count, seed);
+    for e in &mut envs {
+        e.fix_level(Some(level));
+    }
+    let mut venv = VecEnv::new(envs, setup.threads);
+    let mut commands: Vec<Vec<Vec<f64>>> = vec![Vec::new(); count];
+    let mut candidates: Vec<Candidate> = Vec::new();
+    let (mut episodes_run, mut successes) = (0usize, 0usize);
+    let mut obs = Vec::new();
+    let done = |run: usize, kept: usize| kept >= demos.per_expert || run >= demos.max_episodes_per_expert;
+    while !done(episodes_run, candidates.len()) {
+        venv.expert_observations_into(&mut obs);
+        let step_commands = venv.expert_commands(&policy.act(&obs));
+        for (history, c) in commands.iter_mut().zip(&step_commands) {
+            history.push(c.clone());
+        }
+        let (_, reports) = venv.step(&step_commands);
+        for report in reports {
+            if done(episodes_run, candidates.len()) {
+                break;
+            }
+            episodes_run += 1;
+            successes += usize::from(report.success);
+            let episode_commands = std::mem::take(&mut commands[report.env]);
+            if report.success || !demos.successful_only {
+                // The environment has already begun its next episode.
+                let episode_number = venv.envs[report.env].episode_count() - 1;
+                candidates.push(Candidate { env: report.env, episode_number, commands: episode_commands, report });
+            }
+            progress(CollectProgress { episodes_run, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(setup.threads.max(1)).build().map_err(|e| e.to_string())?;
+    let episodes: Vec<DemoEpisode> = pool.install(|| {
+        candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>()
+    })?;
+    Ok(Collected { episodes, level, episodes_run, successes })
+}
+
+/// Runs a screened episode again from its start and records it in the unified space.
+fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id: u64) -> Result<DemoEpisode, String> {
+    let mut env = NavEnv::new(&setup.settings, &setup.grid, setup.group, &setup.template_name, &setup.template, c.env, seed);
+    env.fix_level(Some(level));
+    env.restore(level, c.episode_number - 1);
+    let embodiment_id = env.embodiment_id();
+    let mut observations = Vec::new();
+    let mut actions = Vec::new();
+    let mut ending = None;
+    for command in &c.commands {
+        observations.extend(env.unified_observation());
+        actions.extend(env.unified_action(command));
+        ending = env.step(command).1;
+    }
+    match ending {
+        Some(r) if r.final_goal_distance == c.report.final_goal_distance && r.steps == c.report.steps => Ok(DemoEpisode {
+            episode_id,
+            expert_id: setup.group.snake_name().into(),
+            group: setup.group,
+            embodiment_id,
+            level,
+            success: r.success,
+            final_goal_distance: r.final_goal_distance,
+            observations,
+            actions,
+        }),
+        other => Err(format!(
+            "replaying {} episode {} of environment {} diverged from its screening run (ended {:?} at {:.6} m, screening {} steps at {:.6} m): the simulation is not deterministic here",
+            setup.group.snake_name(),
+            c.episode_number,
+            c.env,
+            other.as_ref().map(|r| r.steps),
+            other.as_ref().map_or(f64::NAN, |r| r.final_goal_distance),
+            c.report.steps,
+            c.report.final_goal_distance
+        )),
+    }
+}

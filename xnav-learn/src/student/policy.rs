@@ -1,0 +1,270 @@
+//! The interface every student method is driven through, and Nav-ACT behind it.
+//!
+//! A policy drives a batch of robots ("slots") at once: evaluation steps many environments side
+//! by side, and one batched network evaluation per step serves every slot that needs one.
+
+use std::collections::VecDeque;
+use std::path::Path;
+
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use xnav_core::config::method::{ChunkInference, InferenceStrategy};
+use xnav_core::config::robot::RobotKind;
+use xnav_core::fsutil::write_atomic;
+use xnav_core::task::layout::{Layout, action_mask};
+
+use super::chunks::ChunkExecutor;
+use super::data::{InputSlices, Normalization, push_inputs};
+use super::navact::{NavAct, NavActShape};
+use crate::ppo::checkpoint::io;
+
+/// A student policy in the unified space.
+pub trait Policy {
+    /// The method's name (`xnav`, `bc`, …).
+    fn method(&self) -> &str;
+    /// Starts a new episode in every slot, one robot per slot.
+    fn start(&mut self, kinds: &[RobotKind]);
+    /// Starts a new episode in one slot.
+    fn reset(&mut self, slot: usize);
+    /// This step's unified observation of every slot → its unified 14-d action (dimensions the
+    /// robot does not use are 0).
+    fn act(&mut self, observations: &[Vec<f32>]) -> Vec<Vec<f32>>;
+    /// Network evaluations so far, summed over slots.
+    fn network_evaluations(&self) -> usize;
+}
+
+/// What the policy file of a student says about its network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudentFile {
+    pub format: String,
+    /// The method kind of the network (`NavAct`).
+    pub model: String,
+    pub shape: NavActShape,
+    pub normalization: Normalization,
+    pub inference: ChunkInference,
+}
+
+pub const STUDENT_FORMAT: &str = "xnav-student-1";
+
+/// Nav-ACT with its per-slot observation windows and chunk executors.
+pub struct NavActPolicy {
+    pub method: String,
+    pub file: StudentFile,
+    model: NavAct,
+    device: Device,
+    slices: InputSlices,
+    windows: Vec<VecDeque<Vec<f32>>>,
+    executors: Vec<ChunkExecutor>,
+    kinds: Vec<RobotKind>,
+}
+
+fn strategy(inference: &ChunkInference, kind: RobotKind) -> InferenceStrategy {
+    match kind {
+        RobotKind::Wheeled => inference.wheeled,
+        RobotKind::Quadruped => inference.quadruped,
+    }
+}
+
+impl NavActPolicy {
+    pub fn new(method: &str, file: StudentFile, model: NavAct, observation: &Layout, device: &Device) -> Self {
+        Self { method: method.into(), file, model, device: device.clone(), slices: InputSlices::of(observation), windows: Vec::new(), executors: Vec::new(), kinds: Vec::new() }
+    }
+
+    /// The network (for saving and for benchmarks).
+    pub fn model(&self) -> &NavAct {
+        &self.model
+    }
+
+    /// Writes `policy.json` and `model.bpk` into `dir`.
+    pub fn save(&self, dir: &Path) -> Result<(), String> {
+        save_student(dir, &self.file, &self.model)
+    }
+
+    /// Loads a student saved by [`Self::save`] for an experiment whose network shape is
+    /// `expected` (`None`: whatever the file says). A file of another format, another model or
+    /// another shape is rejected, naming what differs.
+    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, String> {
+        let path = dir.join("policy.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
+        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
+        let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
+        if format != STUDENT_FORMAT {
+            return Err(format!("{}: format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?", path.display()));
+        }
+        let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
+        if file.model != "NavAct" {
+            return Err(format!("{}: the checkpoint holds a {} network, not NavAct", path.display(), file.model));
+        }
+        if let Some(want) = expected
+            && &file.shape != want
+        {
+            return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", path.display(), shape_difference(&file.shape, want)));
+        }
+        let fresh = crate::device::seeded(device, 0, || NavAct::new(&file.shape, device));
+        let model = crate::device::load_module(fresh, &dir.join("model.bpk"))?;
+        Ok(Self::new(method, file, model, observation, device))
+    }
+}
+
+/// The fields two shapes disagree on, as `field: checkpoint vs experiment`.
+pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
+    let (a, b) = (serde_json::to_value(have).expect("serializes"), serde_json::to_value(want).expect("serializes"));
+    let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else { return String::new() };
+    a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k])).collect::<Vec<_>>().join("; ")
+}
+
+pub fn save_student(dir: &Path, file: &StudentFile, model: &NavAct) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let tmp = dir.join("model.bpk.tmp");
+    model.clone().save_file(&tmp).map_err(|e| io(&tmp, e))?;
+    let model_path = dir.join("model.bpk");
+    std::fs::rename(&tmp, &model_path).map_err(|e| io(&model_path, e))?;
+    let path = dir.join("policy.json");
+    write_atomic(&path, serde_json::to_string_pretty(file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
+}
+
+impl Policy for NavActPolicy {
+    fn method(&self) -> &str {
+        &self.method
+    }
+
+    fn start(&mut self, kinds: &[RobotKind]) {
+        let (la, k, executed) = (self.file.shape.chunk_length, self.file.inference.temporal_ensemble_k, self.file.inference.executed_steps);
+        self.kinds = kinds.to_vec();
+        self.windows = vec![VecDeque::new(); kinds.len()];
+        self.executors = kinds.iter().map(|&kind| ChunkExecutor::new(strategy(&self.file.inference, kind), la, k, executed)).collect();
+    }
+
+    fn reset(&mut self, slot: usize) {
+        self.windows[slot].clear();
+        self.executors[slot].reset();
+    }
+
+    fn act(&mut self, observations: &[Vec<f32>]) -> Vec<Vec<f32>> {
+        let lo = self.file.shape.observation_steps;
+        for (window, obs) in self.windows.iter_mut().zip(observations) {
+            let mut x = obs.clone();
+            self.file.normalization.observation.apply(&mut x);
+            // An episode's first window is its first observation repeated, as in training.
+            while window.len() < lo {
+                window.push_back(x.clone());
+            }
+            window.push_back(x);
+            window.pop_front();
+        }
+        let needing: Vec<usize> = (0..observations.len()).filter(|&s| self.executors[s].needs_prediction()).collect();
+        if !needing.is_empty() {
+            let (mut laser, mut history, mut prop) = (Vec::new(), Vec::new(), Vec::new());
+            for &s in &needing {
+                for obs in &self.windows[s] {
+                    push_inputs(&self.slices, obs, &mut laser, &mut history, &mut prop);
+                }
+            }
+            let n = needing.len();
+            let t = |v: Vec<f32>| {
+                let w = v.len() / (n * lo);
+                Tensor::<3>::from_data(TensorData::new(v, [n, lo, w]), &self.device)
+            };
+            let out = self.model.forward(t(laser), t(history), t(prop));
+            let mut values: Vec<f32> = out.into_data().try_to_vec::<f32>().expect("f32 tensor");
+            self.file.normalization.action.invert(&mut values);
+            let (la, a) = (self.file.shape.chunk_length, self.file.shape.actions);
+            for (k, &s) in needing.iter().enumerate() {
+                let chunk = (0..la).map(|j| values[(k * la + j) * a..(k * la + j + 1) * a].to_vec()).collect();
+                self.executors[s].push(chunk);
+            }
+        }
+        (0..observations.len())
+            .map(|s| {
+                let mut action = self.executors[s].act();
+                for (x, used) in action.iter_mut().zip(action_mask(self.kinds[s])) {
+                    if !used {
+                        *x = 0.0;
+                    }
+                }
+                action
+            })
+            .collect()
+    }
+
+    fn network_evaluations(&self) -> usize {
+        self.executors.iter().map(ChunkExecutor::predictions).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::student::data::Standardizer;
+
+    fn shape() -> NavActShape {
+        NavActShape {
+            laser: 4,
+            history: 3,
+            proprioception: 2,
+            goal: 2,
+            laser_width: 8,
+            history_width: 4,
+            proprioception_width: 4,
+            observation_steps: 2,
+            chunk_length: 3,
+            layers: 1,
+            heads: 2,
+            feedforward: 16,
+            dropout: 0.0,
+            actions: 14,
+        }
+    }
+
+    fn layout() -> Layout {
+        Layout::from_terms(&[("goal", 2), ("proprioception", 2), ("history", 3), ("laser", 4)])
+    }
+
+    fn policy(inference: ChunkInference) -> NavActPolicy {
+        let device = Device::flex();
+        let shape = shape();
+        let model = crate::device::seeded(&device, 4, || NavAct::new(&shape, &device));
+        let mut observation = Standardizer::identity(11);
+        observation.mean[10] = 2.0;
+        let mut action = Standardizer::identity(14);
+        action.std[0] = 3.0;
+        let file = StudentFile { format: STUDENT_FORMAT.into(), model: "NavAct".into(), shape, normalization: Normalization { observation, action }, inference };
+        NavActPolicy::new("xnav", file, model, &layout(), &device)
+    }
+
+    fn inference(wheeled: InferenceStrategy) -> ChunkInference {
+        ChunkInference { wheeled, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 0.5, executed_steps: 3 }
+    }
+
+    fn run(p: &mut NavActPolicy, steps: usize) -> Vec<Vec<f32>> {
+        p.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
+        (0..steps).flat_map(|t| p.act(&[(0..11).map(|i| (i + t) as f32 * 0.1).collect(), (0..11).map(|i| (i * t) as f32 * -0.05).collect()])).collect()
+    }
+
+    #[test]
+    fn a_saved_student_acts_as_the_one_in_memory() {
+        let mut a = policy(inference(InferenceStrategy::TemporalEnsemble));
+        let dir = std::env::temp_dir().join(format!("xnav-student-{}", std::process::id()));
+        a.save(&dir).unwrap();
+        let mut b = NavActPolicy::load("xnav", &dir, &layout(), Some(&shape()), &Device::flex()).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let (x, y) = (run(&mut a, 7), run(&mut b, 7));
+        assert_eq!(x, y);
+        // Unused dimensions are zero: the wheeled slot's joints, the quadruped slot's velocities.
+        assert!(x[0][2..].iter().all(|v| *v == 0.0) && x[0][..2].iter().any(|v| *v != 0.0));
+        assert!(x[1][..2].iter().all(|v| *v == 0.0));
+    }
+
+    #[test]
+    fn network_evaluations_per_action_follow_the_strategy() {
+        // 12 steps, 2 slots: the quadruped slot predicts every step (12); the wheeled slot
+        // predicts every step with the ensemble (12) and every third step executing chunks (4).
+        let mut te = policy(inference(InferenceStrategy::TemporalEnsemble));
+        run(&mut te, 12);
+        assert_eq!(te.network_evaluations(), 24);
+        let mut ec = policy(inference(InferenceStrategy::ExecuteChunk));
+        run(&mut ec, 12);
+        assert_eq!(ec.network_evaluations(), 16);
+    }
+}

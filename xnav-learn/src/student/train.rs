@@ -1,0 +1,282 @@
+//! The epoch trainer of a student: seeded shuffles, validation loss, `metrics.csv` appended
+//! every epoch, `curves.png`, a checkpoint every epoch (model, optimiser, state; the pointer
+//! `latest.json` replaced last), exact resume, and the final policy.
+//!
+//! A run's folder: `metrics.csv`, `curves.png`, `checkpoints/`, `policy/` (when finished) and
+//! `resolved.ron`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use burn::optim::{ModuleOptimizer, OptimizerRecord};
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use xnav_core::config::experiment::PolicyTraining;
+use xnav_core::config::method::{ChunkInference, ChunkLoss};
+use xnav_core::fsutil::write_atomic;
+use xnav_core::plot::{Panel, save_panels};
+use xnav_core::rng::derive;
+use xnav_core::task::demos::DemoSet;
+
+use super::data::{ChunkSamples, Normalization, split_episodes};
+use super::fit::{optimizer, step};
+use super::navact::{NavAct, NavActShape, masked_l1, masked_mse};
+use super::policy::{STUDENT_FORMAT, StudentFile, save_student};
+use crate::ppo::checkpoint::io;
+
+/// Everything a student run needs besides the data.
+#[derive(Debug, Clone)]
+pub struct StudentRun {
+    pub method: String,
+    pub shape: NavActShape,
+    pub inference: ChunkInference,
+    pub loss: ChunkLoss,
+    pub training: PolicyTraining,
+    pub seed: u64,
+    pub out_dir: PathBuf,
+    pub resume: bool,
+    pub resolved_ron: String,
+    /// Stop, checkpointed, after this many epochs in this call.
+    pub stop_after: Option<usize>,
+    pub device: Device,
+}
+
+/// One epoch's numbers, one row of `metrics.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochMetrics {
+    pub epoch: usize,
+    pub train_loss: f64,
+    /// NaN without validation episodes.
+    pub validation_loss: f64,
+    pub learning_rate: f64,
+    pub samples: usize,
+    pub samples_per_s: f64,
+    pub wall_s: f64,
+}
+
+const METRICS_HEADER: &str = "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s";
+
+impl EpochMetrics {
+    fn csv(&self) -> String {
+        format!("{},{},{},{},{},{:.1},{:.3}", self.epoch, self.train_loss, self.validation_loss, self.learning_rate, self.samples, self.samples_per_s, self.wall_s)
+    }
+
+    fn parse(line: &str) -> Option<Self> {
+        let f: Vec<&str> = line.split(',').collect();
+        Some(Self {
+            epoch: f.first()?.parse().ok()?,
+            train_loss: f.get(1)?.parse().ok()?,
+            validation_loss: f.get(2)?.parse().ok()?,
+            learning_rate: f.get(3)?.parse().ok()?,
+            samples: f.get(4)?.parse().ok()?,
+            samples_per_s: f.get(5)?.parse().ok()?,
+            wall_s: f.get(6)?.parse().ok()?,
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct StudentState {
+    epoch: usize,
+    shape: NavActShape,
+    normalization: Normalization,
+    train_episodes: Vec<usize>,
+    validation_episodes: Vec<usize>,
+}
+
+/// How a call ended.
+#[derive(Debug)]
+pub enum StudentOutcome {
+    Finished { policy_dir: PathBuf, metrics: Vec<EpochMetrics>, parameters: usize },
+    Paused { epoch: usize },
+}
+
+/// Progress within an epoch.
+#[derive(Debug, Clone, Copy)]
+pub struct StudentProgress {
+    pub epoch: usize,
+    pub epochs: usize,
+    pub batch: usize,
+    pub batches: usize,
+    pub last_loss: f64,
+}
+
+fn checkpoints(run: &StudentRun) -> PathBuf {
+    run.out_dir.join("checkpoints")
+}
+
+fn write_checkpoint(root: &Path, model: &NavAct, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), String> {
+    let folder = format!("epoch_{:06}", state.epoch);
+    let dir = root.join(&folder);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+    let model_path = dir.join("model.bpk");
+    model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
+    let optim_path = dir.join("optimizer.bpk");
+    optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
+    let state_path = dir.join("state.json");
+    write_atomic(&state_path, serde_json::to_string(state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))?;
+    let latest = root.join("latest.json");
+    write_atomic(&latest, serde_json::json!({ "folder": folder }).to_string().as_bytes()).map_err(|e| io(&latest, e))?;
+    for entry in std::fs::read_dir(root).map_err(|e| io(root, e))?.flatten() {
+        let name = entry.file_name().to_string_lossy().to_string();
+        if name.starts_with("epoch_") && name != folder {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+    Ok(())
+}
+
+fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, String> {
+    let latest = root.join("latest.json");
+    if !latest.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&latest).map_err(|e| io(&latest, e))?;
+    let pointer: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&latest, e))?;
+    let folder = pointer["folder"].as_str().ok_or_else(|| io(&latest, "no \"folder\""))?;
+    let dir = root.join(folder);
+    let state_path = dir.join("state.json");
+    let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
+    let state: StudentState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
+    Ok(Some((dir, state)))
+}
+
+/// The rows of a run's `metrics.csv` (none if it does not exist yet).
+pub fn read_student_metrics(path: &Path) -> Vec<EpochMetrics> {
+    std::fs::read_to_string(path).map(|t| t.lines().skip(1).filter_map(EpochMetrics::parse).collect()).unwrap_or_default()
+}
+
+fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), String> {
+    let mut text = String::from(METRICS_HEADER);
+    text.push('\n');
+    for m in metrics {
+        text.push_str(&m.csv());
+        text.push('\n');
+    }
+    write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
+}
+
+fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<(), String> {
+    let series = |f: &dyn Fn(&EpochMetrics) -> f64| metrics.iter().map(|m| (m.epoch as f64, f(m))).filter(|(_, y)| y.is_finite()).collect::<Vec<_>>();
+    let panels = vec![
+        Panel { title: format!("{method} training loss"), series: vec![series(&|m| m.train_loss)] },
+        Panel { title: format!("{method} validation loss"), series: vec![series(&|m| m.validation_loss)] },
+        Panel { title: "samples per second".into(), series: vec![series(&|m| m.samples_per_s)] },
+    ];
+    save_panels(&panels, 3, path).map_err(|e| io(path, e))
+}
+
+/// The masked loss of a model without gradients over `samples`, in batches.
+pub fn evaluate_loss(model: &NavAct, samples: &ChunkSamples, loss: ChunkLoss, batch_size: usize, device: &Device) -> f64 {
+    let (mut total, mut weight) = (0.0, 0.0);
+    let all: Vec<usize> = (0..samples.len()).collect();
+    for which in all.chunks(batch_size) {
+        let b = samples.batch(which);
+        let t = |data: &[f32], steps: usize| {
+            let w = data.len() / (b.batch * steps);
+            Tensor::<3>::from_data(TensorData::new(data.to_vec(), [b.batch, steps, w]), device)
+        };
+        let prediction = model.forward(t(&b.laser, b.observation_steps), t(&b.history, b.observation_steps), t(&b.proprioception_goal, b.observation_steps));
+        let (target, mask) = (t(&b.target, b.chunk_length), t(&b.mask, b.chunk_length));
+        let valid: f64 = b.mask.iter().map(|&m| f64::from(m)).sum();
+        let value = match loss {
+            ChunkLoss::Mse => masked_mse(prediction, target, mask),
+            ChunkLoss::L1 => masked_l1(prediction, target, mask),
+        };
+        total += f64::from(value.into_scalar::<f32>()) * valid;
+        weight += valid;
+    }
+    if weight > 0.0 { total / weight } else { f64::NAN }
+}
+
+/// Parameters of a module.
+pub fn parameter_count(model: &NavAct) -> usize {
+    model.num_params()
+}
+
+/// Trains (or continues training) a student on `set`.
+pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, String> {
+    if set.episodes.is_empty() {
+        return Err("the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into());
+    }
+    std::fs::create_dir_all(&run.out_dir).map_err(|e| io(&run.out_dir, e))?;
+    let resolved = run.out_dir.join("resolved.ron");
+    write_atomic(&resolved, run.resolved_ron.as_bytes()).map_err(|e| io(&resolved, e))?;
+    let root = checkpoints(run);
+    let device = run.device.clone().autodiff();
+    let metrics_path = run.out_dir.join("metrics.csv");
+    let fresh_optimizer = || optimizer(run.training.weight_decay);
+    let (mut model, mut optim, state, mut metrics) = match latest_checkpoint(&root)? {
+        Some((dir, state)) if run.resume => {
+            if state.shape != run.shape {
+                return Err(format!(
+                    "{}: the checkpoint's network differs from this experiment's: {}",
+                    dir.display(),
+                    super::policy::shape_difference(&state.shape, &run.shape)
+                ));
+            }
+            let fresh = crate::device::seeded(&device, 0, || NavAct::new(&run.shape, &device));
+            let model = crate::device::load_module(fresh, &dir.join("model.bpk"))?;
+            let optim_path = dir.join("optimizer.bpk");
+            let bytes = std::fs::read(&optim_path).map_err(|e| io(&optim_path, e))?;
+            let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&optim_path, e))?;
+            let optim = fresh_optimizer().load_record(record);
+            let metrics: Vec<EpochMetrics> = read_student_metrics(&metrics_path).into_iter().filter(|m| m.epoch <= state.epoch).collect();
+            (model, optim, state, metrics)
+        }
+        None if run.resume => return Err(format!("{}: no checkpoint to resume from (train without --resume first)", root.display())),
+        _ => {
+            let (train, val) = split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
+            let normalization = Normalization::fit(set, &train);
+            let model = crate::device::seeded(&device, derive(run.seed, &["init"]), || NavAct::new(&run.shape, &device));
+            let state = StudentState { epoch: 0, shape: run.shape.clone(), normalization, train_episodes: train, validation_episodes: val };
+            if root.exists() {
+                std::fs::remove_dir_all(&root).map_err(|e| io(&root, e))?;
+            }
+            (model, fresh_optimizer(), state, Vec::new())
+        }
+    };
+    let train = ChunkSamples::new(set, &state.train_episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
+    let val = ChunkSamples::new(set, &state.validation_episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
+    let epochs = run.training.epochs;
+    let batch_size = run.training.batch_size;
+    let batches = train.len().div_ceil(batch_size);
+    let mut epoch = state.epoch;
+    let mut done_here = 0;
+    while epoch < epochs {
+        if run.stop_after.is_some_and(|n| done_here >= n) {
+            return Ok(StudentOutcome::Paused { epoch });
+        }
+        let started = Instant::now();
+        // Dropout draws from the device's stream: seeding it per epoch makes a resumed run draw
+        // what an uninterrupted one would.
+        device.seed(derive(run.seed, &["dropout", &epoch.to_string()]));
+        let order = train.epoch_order(run.seed, epoch);
+        let (mut sum, mut count) = (0.0, 0.0);
+        for (k, which) in order.chunks(batch_size).enumerate() {
+            let batch = train.batch(which);
+            let (m, loss) = step(model, &mut optim, &batch, run.loss, run.training.learning_rate, &device);
+            model = m;
+            sum += loss * which.len() as f64;
+            count += which.len() as f64;
+            progress(StudentProgress { epoch, epochs, batch: k + 1, batches, last_loss: loss });
+        }
+        let validation_loss = if val.is_empty() { f64::NAN } else { evaluate_loss(&model.valid(), &val, run.loss, batch_size, &run.device) };
+        epoch += 1;
+        done_here += 1;
+        let wall_s = started.elapsed().as_secs_f64();
+        metrics.push(EpochMetrics { epoch, train_loss: sum / count.max(1.0), validation_loss, learning_rate: run.training.learning_rate, samples: train.len(), samples_per_s: train.len() as f64 / wall_s, wall_s });
+        write_metrics(&metrics_path, &metrics)?;
+        draw_curves(&run.out_dir.join("curves.png"), &run.method, &metrics)?;
+        write_checkpoint(&root, &model, &optim, &StudentState { epoch, ..state.clone() })?;
+    }
+    let policy_dir = run.out_dir.join("policy");
+    let file = StudentFile { format: STUDENT_FORMAT.into(), model: "NavAct".into(), shape: run.shape.clone(), normalization: state.normalization.clone(), inference: run.inference };
+    let inference_model = model.valid();
+    save_student(&policy_dir, &file, &inference_model)?;
+    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: parameter_count(&inference_model) })
+}
