@@ -221,3 +221,21 @@ fn negative_mass_in_a_template_range() {
          quantity), got min -4.8; raise min above 0"
     );
 }
+
+#[test]
+fn stage_two_commands_name_what_is_missing() {
+    let scratch = std::env::temp_dir().join(format!("xnav-bad-stage2-{}", std::process::id()));
+    let results = scratch.to_string_lossy().to_string();
+    // No dataset yet: the message names the file and the command that makes it.
+    let lines = errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnav", "--results", &results], &[]);
+    assert!(lines.iter().any(|l| l.contains("demos/smoke/demonstrations.json")), "{lines:#?}");
+    assert!(lines.iter().any(|l| l.contains("xnav-bench collect table3 --profile smoke")), "{lines:#?}");
+    // No experts yet.
+    let lines = errors(&["collect", "table3", "--profile", "smoke", "--results", &results], &[]);
+    assert!(lines.iter().any(|l| l.contains("run `xnav-bench train expert table3 --profile smoke --group")), "{lines:#?}");
+    // An unknown method lists the known ones; a method without a trainer says so.
+    let lines = errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnva", "--results", &results], &[]);
+    assert!(lines[0].contains("unknown method \"xnva\"") && lines[0].contains("xnav, xnav_ec"), "{lines:#?}");
+    let lines = errors(&["dataset", "info", "no/such/demonstrations.parquet"], &[]);
+    assert_eq!(lines[0], "no/such/demonstrations.json: No such file or directory (os error 2) (every dataset has its metadata file beside it)");
+}

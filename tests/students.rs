@@ -16,8 +16,8 @@ use xnav_learn::ppo::model::ActorCritic;
 use xnav_learn::ppo::normalizer::Normalizer;
 use xnav_learn::ppo::train::ExpertSetup;
 use xnav_learn::student::collect::collect;
-use xnav_learn::student::navact::NavActShape;
-use xnav_learn::student::policy::{NavActPolicy, Policy};
+use xnav_learn::student::navact::{NavAct, NavActShape};
+use xnav_learn::student::policy::{NavActPolicy, NetworkSpec, Policy};
 use xnav_learn::student::train::{StudentOutcome, StudentRun, read_student_metrics, train_student};
 
 fn resolved(set: &[&str]) -> ResolvedExperiment {
@@ -140,6 +140,7 @@ fn student_run(r: &ResolvedExperiment, out: &Path, epochs: usize, resume: bool, 
     training.epochs = epochs;
     StudentRun {
         method: "xnav".into(),
+        network: NetworkSpec::NavAct,
         shape: NavActShape::new(&layout, &r.settings.distillation, 4, 6),
         inference: ChunkInference { wheeled: InferenceStrategy::TemporalEnsemble, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 6 },
         loss: ChunkLoss::Mse,
@@ -172,13 +173,13 @@ fn navact_trains_and_a_resumed_run_matches_an_uninterrupted_one() {
     let set = demos(&r);
     let layout = set.observation.clone();
     let (whole, split) = (scratch("whole"), scratch("split"));
-    let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student::<NavAct>(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
     assert_eq!(metrics.len(), 3);
     assert!(metrics.iter().all(|m| m.train_loss.is_finite() && m.validation_loss.is_finite()), "{metrics:?}");
     assert!(whole.join("curves.png").is_file());
-    let StudentOutcome::Paused { epoch } = train_student(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
+    let StudentOutcome::Paused { epoch } = train_student::<NavAct>(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
     assert_eq!(epoch, 1);
-    let StudentOutcome::Finished { policy_dir: b, .. } = train_student(&set, &student_run(&r, &split, 3, true, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Finished { policy_dir: b, .. } = train_student::<NavAct>(&set, &student_run(&r, &split, 3, true, None), &mut |_| {}).unwrap() else { panic!("paused") };
     let device = xnav_learn::device::device("flex").unwrap();
     let mut pa = NavActPolicy::load("xnav", &a, &layout, None, &device).unwrap();
     let mut pb = NavActPolicy::load("xnav", &b, &layout, None, &device).unwrap();
@@ -195,7 +196,7 @@ fn a_student_is_scored_on_the_environments_its_expert_is_scored_on() {
     let r = resolved(&[]);
     let set = demos(&r);
     let out = scratch("score");
-    let StudentOutcome::Finished { policy_dir, .. } = train_student(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let StudentOutcome::Finished { policy_dir, .. } = train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
     let s = setup(&r, RobotGroup::Wheeled);
     let device = xnav_learn::device::device("flex").unwrap();
     let mut policy = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
@@ -213,7 +214,7 @@ fn a_checkpoint_of_another_model_or_shape_is_rejected() {
     let r = resolved(&[]);
     let set = demos(&r);
     let out = scratch("reject");
-    let StudentOutcome::Finished { policy_dir, .. } = train_student(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let StudentOutcome::Finished { policy_dir, .. } = train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
     let device = xnav_learn::device::device("flex").unwrap();
     let mut other = student_run(&r, &out, 1, false, None).shape;
     other.laser_width *= 2;
@@ -228,7 +229,7 @@ fn a_checkpoint_of_another_model_or_shape_is_rejected() {
     // Resuming with another network shape names the difference instead of loading garbage.
     let mut run = student_run(&r, &out, 2, true, None);
     run.shape = other;
-    let e = train_student(&set, &run, &mut |_| {}).err().unwrap();
+    let e = train_student::<NavAct>(&set, &run, &mut |_| {}).err().unwrap();
     assert!(e.contains("laser_width"), "{e}");
     let _ = std::fs::remove_dir_all(out);
 }

@@ -414,47 +414,9 @@ pub enum TrainCommand {
     Policy(TrainPolicyArgs),
 }
 
+/// What every training command shares.
 #[derive(Debug, Args)]
-pub struct TrainPolicyArgs {
-    #[command(flatten)]
-    pub experiment: ExperimentArgs,
-    /// The method to train (a name in experiments/methods/: xnav, xnav_l1, …)
-    #[arg(long)]
-    pub method: String,
-    /// Continue the run from its latest checkpoint
-    #[arg(long)]
-    pub resume: bool,
-    /// Results folder [default: results/ in the project]
-    #[arg(long, value_name = "DIR")]
-    pub results: Option<PathBuf>,
-    /// Dataset [default: results/demos/<profile>/demonstrations.parquet]
-    #[arg(long, value_name = "FILE")]
-    pub dataset: Option<PathBuf>,
-    /// Environment-stepping threads of the evaluation [default: all cores]
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-    /// burn backend: flex (CPU), or cuda / wgpu when built with those features
-    #[arg(long, default_value = "flex")]
-    pub backend: String,
-    /// Stop (checkpointed, resumable) after this many epochs in this call
-    #[arg(long, value_name = "N")]
-    pub stop_after: Option<usize>,
-    /// Held-out episodes per training group in the final evaluation [default:
-    /// experts.eval_episodes_per_level]
-    #[arg(long, value_name = "N")]
-    pub eval_episodes: Option<usize>,
-    /// Print the summary as one JSON object
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(Debug, Args)]
-pub struct TrainExpertArgs {
-    #[command(flatten)]
-    pub experiment: ExperimentArgs,
-    /// The expert group to train
-    #[arg(long, value_enum)]
-    pub group: Group,
+pub struct TrainingRunArgs {
     /// Continue the run from its latest checkpoint
     #[arg(long)]
     pub resume: bool,
@@ -467,12 +429,41 @@ pub struct TrainExpertArgs {
     /// burn backend: flex (CPU), or cuda / wgpu when built with those features
     #[arg(long, default_value = "flex")]
     pub backend: String,
-    /// Stop (checkpointed, resumable) after this many iterations in this call
+    /// Stop (checkpointed, resumable) after this many iterations or epochs in this call
     #[arg(long, value_name = "N")]
     pub stop_after: Option<usize>,
     /// Print the summary as one JSON object
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct TrainPolicyArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// The method to train (a name in experiments/methods/: xnav, xnav_l1, …)
+    #[arg(long)]
+    pub method: String,
+    /// Dataset [default: results/demos/<profile>/demonstrations.parquet]
+    #[arg(long, value_name = "FILE")]
+    pub dataset: Option<PathBuf>,
+    /// Held-out episodes per training group in the final evaluation [default:
+    /// experts.eval_episodes_per_level]
+    #[arg(long, value_name = "N")]
+    pub eval_episodes: Option<usize>,
+    #[command(flatten)]
+    pub run: TrainingRunArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct TrainExpertArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// The expert group to train
+    #[arg(long, value_enum)]
+    pub group: Group,
+    #[command(flatten)]
+    pub run: TrainingRunArgs,
 }
 
 #[derive(Debug, Args)]

@@ -17,7 +17,10 @@ use xnav_data::demos::{DatasetMeta, ExpertContribution, FORMAT};
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::collect::{collect, collection_level};
 use xnav_learn::student::navact::{NavAct, NavActShape};
-use xnav_learn::student::policy::NavActPolicy;
+use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
+use xnav_learn::student::diffusion::{DiffusionSettings, DpNet};
+use xnav_learn::student::nets::BcNet;
+use xnav_learn::student::policy::{NetworkSpec, fresh, load_policy};
 use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
 
 use crate::commands::{CliError, resolve};
@@ -146,11 +149,31 @@ fn method_named(project: &Project, resolved: &ResolvedExperiment, name: &str) ->
     })
 }
 
-fn navact_of(method: &Method, name: &str) -> Result<xnav_core::config::method::NavAct, CliError> {
+/// How a method's student is built and driven: its network, window, chunk, loss and inference.
+struct StudentPlan {
+    network: NetworkSpec,
+    observation_steps: usize,
+    chunk_length: usize,
+    loss: ChunkLoss,
+    inference: ChunkInference,
+}
+
+fn plan_of(method: &Method, name: &str) -> Result<StudentPlan, CliError> {
+    // A one-action chunk is executed as it comes, whatever the robot.
+    let single = ChunkInference { wheeled: InferenceStrategy::FirstAction, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 1 };
     match method {
-        Method::NavAct(m) => Ok(m.clone()),
+        Method::NavAct(m) => Ok(StudentPlan { network: NetworkSpec::NavAct, observation_steps: m.observation_steps, chunk_length: m.chunk_length, loss: m.loss, inference: m.inference }),
+        Method::Bct(m) => Ok(StudentPlan { network: NetworkSpec::NavAct, observation_steps: m.context_steps, chunk_length: 1, loss: ChunkLoss::Mse, inference: single }),
+        Method::Bc(m) => Ok(StudentPlan { network: NetworkSpec::Bc { hidden: m.hidden.clone() }, observation_steps: 1, chunk_length: 1, loss: ChunkLoss::Mse, inference: single }),
+        Method::DiffusionPolicy(m) => Ok(StudentPlan {
+            network: NetworkSpec::Diffusion(DiffusionSettings { edm: m.edm, train_noise_levels: m.train_noise_levels, inference_steps: m.inference_steps, solver: m.solver }),
+            observation_steps: m.observation_steps,
+            chunk_length: m.chunk_length,
+            loss: ChunkLoss::Mse,
+            inference: m.inference,
+        }),
         other => Err(CliError::Usage(format!(
-            "method {name:?} is a {} network; training it is not built yet (issue #8 adds BC, BCT, DP and CP); methods that train now: the NavAct ones (xnav and its variants)",
+            "method {name:?} is a {} network; training it is not built yet (issue #8); methods that train now: Nav-ACT (xnav and its variants), BC, BCT and DP",
             other.variant_name()
         ))),
     }
@@ -160,31 +183,37 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     let resolved = resolve(project, &args.experiment)?;
     let settings = &resolved.settings;
     let profile = profile_name(&resolved);
-    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let results = args.run.results.clone().unwrap_or_else(|| project.root.join("results"));
     let method = method_named(project, &resolved, &args.method)?;
-    let navact = navact_of(&method, &args.method)?;
+    let plan = plan_of(&method, &args.method)?;
     let layout = unified_layout(&settings.unified);
     let data_path = args.dataset.clone().unwrap_or_else(|| dataset_path(&results, &profile));
     let (set, _) = xnav_data::demos::read(&data_path, &layout).map_err(|e| {
         CliError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment))
     })?;
-    let shape = NavActShape::new(&layout, &settings.distillation, navact.observation_steps, navact.chunk_length);
-    let device = xnav_learn::device::device(&args.backend).map_err(CliError::Usage)?;
+    let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
+    let device = xnav_learn::device::device(&args.run.backend).map_err(CliError::Usage)?;
     let out_dir = results.join("policies").join(&profile).join(&args.method);
     let run = StudentRun {
         method: args.method.clone(),
+        network: plan.network.clone(),
         shape: shape.clone(),
-        inference: navact.inference,
-        loss: navact.loss,
+        inference: plan.inference,
+        loss: plan.loss,
         training: settings.distillation.training,
         seed: derive(settings.seed, &["student", &args.method]),
         out_dir: out_dir.clone(),
-        resume: args.resume,
+        resume: args.run.resume,
         resolved_ron: to_ron_string(&resolved),
-        stop_after: args.stop_after,
+        stop_after: args.run.stop_after,
         device: device.clone(),
     };
-    let parameters = xnav_learn::device::seeded(&device, 0, || NavAct::new(&shape, &device)).num_params();
+    let parameters = match &plan.network {
+        NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Diffusion(_) => fresh::<DpNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+    }
+    .map_err(CliError::Usage)?;
     eprintln!(
         "training {} ({}): {parameters} parameters (d = {}), {} episodes / {} steps, {} epochs of batch {}, into {}",
         args.method,
@@ -198,16 +227,21 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     );
     let started = Instant::now();
     let mut bar: Option<Progress> = None;
-    let outcome = train_student(&set, &run, &mut |p| {
+    let mut on_batch = |p: xnav_learn::student::train::StudentProgress| {
         let bar = bar.get_or_insert_with(|| Progress::new(format!("{} epochs", args.method), p.epochs * p.batches));
         bar.update(p.epoch * p.batches + p.batch, &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss));
-    })
+    };
+    let outcome = match &plan.network {
+        NetworkSpec::NavAct => train_student::<NavAct>(&set, &run, &mut on_batch),
+        NetworkSpec::Bc { .. } => train_student::<BcNet>(&set, &run, &mut on_batch),
+        NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &run, &mut on_batch),
+    }
     .map_err(CliError::Usage)?;
     let train_minutes = started.elapsed().as_secs_f64() / 60.0;
     let (policy_dir, metrics) = match outcome {
         StudentOutcome::Paused { epoch } => {
             eprintln!("paused after epoch {epoch}; continue with --resume");
-            if args.json {
+            if args.run.json {
                 println!("{}", serde_json::json!({ "paused_at_epoch": epoch }));
             }
             return Ok(ExitCode::SUCCESS);
@@ -215,7 +249,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
         StudentOutcome::Finished { policy_dir, metrics, .. } => (policy_dir, metrics),
     };
     // The student against its teachers on held-out embodiments of the training groups.
-    let threads = args.threads.unwrap_or_else(all_cores);
+    let threads = args.run.threads.unwrap_or_else(all_cores);
     let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
     let mut groups = Vec::new();
     for spec in &settings.experts.groups {
@@ -223,9 +257,9 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
         let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
         let level = collection_level(settings.demonstrations.level, setup.grid.levels);
         let seed = derive(settings.seed, &["student-evaluation", name]);
-        let mut policy = NavActPolicy::load(&args.method, &policy_dir, &layout, Some(&shape), &setup.device).map_err(CliError::Usage)?;
+        let mut policy = load_policy(&args.method, &policy_dir, &layout, Some(&shape), &setup.device).map_err(CliError::Usage)?;
         let mut bar = Progress::new(format!("evaluate {} on {name}", args.method), episodes);
-        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(&setup, &mut policy, level, episodes, seed, |_, finished| bar.update(finished, ""));
+        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(&setup, policy.as_mut(), level, episodes, seed, |_, finished| bar.update(finished, ""));
         let expert_dir = expert_policy_dir(&results, &profile, name);
         let expert = ExpertPolicy::load(&expert_dir, &setup.device).map_err(CliError::Usage)?;
         let teacher = xnav_learn::student::evaluate::evaluate_expert(&setup, &expert, level, episodes, seed);
@@ -264,7 +298,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     });
     let summary_path = out_dir.join("summary.json");
     write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| CliError::Io { path: summary_path.clone(), error: e })?;
-    if args.json {
+    if args.run.json {
         println!("{summary}");
     } else {
         println!("results in {}", project.display(&out_dir).display());
@@ -280,7 +314,7 @@ pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCod
     let settings = &resolved.settings;
     let layout = unified_layout(&settings.unified);
     let method = method_named(project, &resolved, "xnav")?;
-    let navact = navact_of(&method, "xnav")?;
+    let Method::NavAct(navact) = method else { return Err(CliError::Usage("the method xnav is not a NavAct method".into())) };
     let shape = NavActShape::new(&layout, &settings.distillation, navact.observation_steps, navact.chunk_length);
     let device = Device::flex();
     let model = xnav_learn::device::seeded(&device, 1, || NavAct::new(&shape, &device));
@@ -312,6 +346,7 @@ pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCod
     let ad = device.autodiff();
     let mut train_model = Some(xnav_learn::device::seeded(&ad, 1, || NavAct::new(&shape, &ad)));
     let mut optim = xnav_learn::student::fit::optimizer(settings.distillation.training.weight_decay);
+    let mut rng = xnav_core::rng::Rng::new(0);
     let b = settings.distillation.training.batch_size;
     let data = |w: usize| (0..b * w).map(|i| ((i % 89) as f32 * 0.02).cos()).collect::<Vec<f32>>();
     let chunk = xnav_learn::student::fit::ChunkBatch {
@@ -326,7 +361,7 @@ pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCod
     };
     let train_step = time(args.seconds, &mut || {
         let m = train_model.take().expect("model");
-        let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, navact.loss, 1e-4, &ad);
+        let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, navact.loss, 1e-4, &mut rng, &ad);
         train_model = Some(m);
     });
     // Network evaluations per action of each inference strategy, counted by the executor.

@@ -138,21 +138,21 @@ fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliErro
     let resolved = resolve(project, &args.experiment)?;
     let group = group_of(args.group);
     let settings = &resolved.settings;
-    let threads = args.threads.unwrap_or_else(all_cores);
-    let setup = expert_setup(&resolved, group, threads, &args.backend)?;
+    let threads = args.run.threads.unwrap_or_else(all_cores);
+    let setup = expert_setup(&resolved, group, threads, &args.run.backend)?;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).expect("checked by expert_setup");
     let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
-    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let results = args.run.results.clone().unwrap_or_else(|| project.root.join("results"));
     let out_dir = results.join("experts").join(&profile).join(group.snake_name());
     let command = format!("xnav-bench {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "));
     let options = RunOptions {
         out_dir: out_dir.clone(),
-        resume: args.resume,
+        resume: args.run.resume,
         resolved_ron: to_ron_string(&resolved),
         command,
         eval_levels: spec.eval_levels.clone(),
         eval_episodes_per_level: settings.experts.eval_episodes_per_level,
-        stop_after: args.stop_after,
+        stop_after: args.run.stop_after,
     };
     let ppo = setup.ppo();
     eprintln!(
@@ -184,12 +184,12 @@ fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliErro
     match train_expert(setup, &options, &mut on_iteration).map_err(CliError::Usage)? {
         Outcome::Paused { iteration } => {
             eprintln!("paused at iteration {iteration}; continue with --resume");
-            if args.json {
+            if args.run.json {
                 println!("{}", serde_json::json!({ "paused_at_iteration": iteration }));
             }
         }
         Outcome::Finished(summary) => {
-            if args.json {
+            if args.run.json {
                 println!("{}", serde_json::to_string(&summary).expect("serializes"));
             } else {
                 println!(

@@ -60,32 +60,39 @@ pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
+/// Writes a checkpoint folder `root/folder` with `contents`, then points `root/latest.json` at
+/// it (`pointer`, replaced atomically), then removes the older folders named `prefix…`. An
+/// interruption at any moment leaves the previous checkpoint complete and pointed at.
+pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, pointer: &str, contents: impl FnOnce(&Path) -> Result<(), String>) -> Result<PathBuf, String> {
+    let dir = root.join(folder);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+    contents(&dir)?;
+    let latest = root.join("latest.json");
+    write_atomic(&latest, pointer.as_bytes()).map_err(|e| io(&latest, e))?;
+    for entry in std::fs::read_dir(root).map_err(|e| io(root, e))?.flatten() {
+        let name = entry.file_name().to_string_lossy().to_string();
+        if name.starts_with(prefix) && name != folder {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+    Ok(dir)
+}
+
 impl Checkpoint {
     pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, String> {
         let folder = format!("iteration_{iteration:06}");
-        let dir = root.join(&folder);
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        }
-        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let model_path = dir.join("model.bpk");
-        model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
-        let optim_path = dir.join("optimizer.bpk");
-        optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
-        let state_path = dir.join("state.json");
-        write_atomic(&state_path, serde_json::to_string(&state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))?;
-        let latest = root.join("latest.json");
-        write_atomic(&latest, serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes").as_bytes()).map_err(|e| io(&latest, e))?;
-        // Older checkpoints are no longer needed once the pointer names this one.
-        if let Ok(entries) = std::fs::read_dir(root) {
-            for entry in entries.flatten() {
-                let name = entry.file_name().to_string_lossy().to_string();
-                if name.starts_with("iteration_") && name != folder {
-                    let _ = std::fs::remove_dir_all(entry.path());
-                }
-            }
-        }
-        Ok(dir)
+        let pointer = serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes");
+        write_checkpoint_folder(root, &folder, "iteration_", &pointer, |dir| {
+            let model_path = dir.join("model.bpk");
+            model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
+            let optim_path = dir.join("optimizer.bpk");
+            optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
+            let state_path = dir.join("state.json");
+            write_atomic(&state_path, serde_json::to_string(&state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))
+        })
     }
 
     /// The newest complete checkpoint under `root`, if any.

@@ -6,7 +6,9 @@ use burn::prelude::*;
 
 use xnav_core::config::method::ChunkLoss;
 
-use super::navact::{NavAct, masked_l1, masked_mse};
+use xnav_core::rng::Rng;
+
+use super::nets::StudentModel;
 
 /// A batch, row-major: `laser` [B, L_o, laser], `history` [B, L_o, history],
 /// `proprioception_goal` [B, L_o, proprioception + goal], `target` and `mask` [B, L_a, actions].
@@ -21,28 +23,14 @@ pub struct ChunkBatch {
     pub mask: Vec<f32>,
 }
 
-impl ChunkBatch {
-    fn tensor(&self, data: &[f32], steps: usize, device: &Device) -> Tensor<3> {
-        let width = data.len() / (self.batch * steps);
-        Tensor::from_data(TensorData::new(data.to_vec(), [self.batch, steps, width]), device)
-    }
-}
-
 /// Adam with the paper's coupled weight decay (Section V.B: weight decay 1e-3).
 pub fn optimizer(weight_decay: f64) -> ModuleOptimizer {
     AdamConfig::new().with_epsilon(1e-8).with_weight_decay(Some(WeightDecayConfig::new(weight_decay as f32))).init()
 }
 
 /// One step; returns the model and the batch's loss before the step.
-pub fn step(model: NavAct, optim: &mut ModuleOptimizer, batch: &ChunkBatch, loss: ChunkLoss, learning_rate: f64, device: &Device) -> (NavAct, f64) {
-    let (lo, la) = (batch.observation_steps, batch.chunk_length);
-    let prediction = model.forward(batch.tensor(&batch.laser, lo, device), batch.tensor(&batch.history, lo, device), batch.tensor(&batch.proprioception_goal, lo, device));
-    let target = batch.tensor(&batch.target, la, device);
-    let mask = batch.tensor(&batch.mask, la, device);
-    let value = match loss {
-        ChunkLoss::Mse => masked_mse(prediction, target, mask),
-        ChunkLoss::L1 => masked_l1(prediction, target, mask),
-    };
+pub fn step<M: StudentModel>(model: M, optim: &mut ModuleOptimizer, batch: &ChunkBatch, loss: ChunkLoss, learning_rate: f64, rng: &mut Rng, device: &Device) -> (M, f64) {
+    let value = model.batch_loss(batch, loss, rng, device);
     let scalar = f64::from(value.clone().into_scalar::<f32>());
     let grads = GradientsParams::from_grads(value.backward(), &model);
     (optim.step(learning_rate, model, grads), scalar)
@@ -51,8 +39,7 @@ pub fn step(model: NavAct, optim: &mut ModuleOptimizer, batch: &ChunkBatch, loss
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::student::navact::NavActShape;
-    use xnav_core::rng::Rng;
+    use crate::student::navact::{NavAct, NavActShape};
 
     fn tiny() -> NavActShape {
         NavActShape {
@@ -96,8 +83,9 @@ mod tests {
         let mut optim = optimizer(0.0);
         let data = batch(&shape, 8, 5);
         let (mut first, mut last) = (f64::NAN, f64::NAN);
+        let mut rng = Rng::new(1);
         for i in 0..400 {
-            let (m, loss) = step(model, &mut optim, &data, ChunkLoss::Mse, 3e-3, &device);
+            let (m, loss) = step(model, &mut optim, &data, ChunkLoss::Mse, 3e-3, &mut rng, &device);
             model = m;
             if i == 0 {
                 first = loss;

@@ -3,8 +3,11 @@
 pub mod chunks;
 pub mod collect;
 pub mod data;
+pub mod diffusion;
+pub mod edm;
 pub mod evaluate;
 pub mod fit;
 pub mod navact;
+pub mod nets;
 pub mod policy;
 pub mod train;

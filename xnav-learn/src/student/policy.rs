@@ -17,6 +17,9 @@ use xnav_core::task::layout::{Layout, action_mask};
 use super::chunks::ChunkExecutor;
 use super::data::{InputSlices, Normalization, push_inputs};
 use super::navact::{NavAct, NavActShape};
+use super::diffusion::{DiffusionSettings, DpNet};
+use super::nets::{BcNet, StudentModel};
+use xnav_core::rng::Rng;
 use crate::ppo::checkpoint::io;
 
 /// A student policy in the unified space.
@@ -34,12 +37,32 @@ pub trait Policy {
     fn network_evaluations(&self) -> usize;
 }
 
+/// Which network a student is, with what its kind needs beyond the shared shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum NetworkSpec {
+    /// Nav-ACT, and BCT (the same network with one query).
+    NavAct,
+    /// BC: the MLP head's hidden widths.
+    Bc { hidden: Vec<usize> },
+    /// Diffusion Policy: its EDM schedule and sampler.
+    Diffusion(DiffusionSettings),
+}
+
+impl NetworkSpec {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            NetworkSpec::NavAct => "NavAct",
+            NetworkSpec::Bc { .. } => "Bc",
+            NetworkSpec::Diffusion(_) => "DiffusionPolicy",
+        }
+    }
+}
+
 /// What the policy file of a student says about its network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudentFile {
     pub format: String,
-    /// The method kind of the network (`NavAct`).
-    pub model: String,
+    pub model: NetworkSpec,
     pub shape: NavActShape,
     pub normalization: Normalization,
     pub inference: ChunkInference,
@@ -47,16 +70,19 @@ pub struct StudentFile {
 
 pub const STUDENT_FORMAT: &str = "xnav-student-1";
 
-/// Nav-ACT with its per-slot observation windows and chunk executors.
-pub struct NavActPolicy {
+/// A student network with its per-slot observation windows and chunk executors.
+pub struct StudentPolicy<M: StudentModel> {
     pub method: String,
     pub file: StudentFile,
-    model: NavAct,
+    model: M,
     device: Device,
     slices: InputSlices,
     windows: Vec<VecDeque<Vec<f32>>>,
     executors: Vec<ChunkExecutor>,
     kinds: Vec<RobotKind>,
+    /// What a sampling network draws (none for Nav-ACT and BC); reseeded at `start`.
+    rng: Rng,
+    evaluations: usize,
 }
 
 fn strategy(inference: &ChunkInference, kind: RobotKind) -> InferenceStrategy {
@@ -66,13 +92,15 @@ fn strategy(inference: &ChunkInference, kind: RobotKind) -> InferenceStrategy {
     }
 }
 
-impl NavActPolicy {
-    pub fn new(method: &str, file: StudentFile, model: NavAct, observation: &Layout, device: &Device) -> Self {
-        Self { method: method.into(), file, model, device: device.clone(), slices: InputSlices::of(observation), windows: Vec::new(), executors: Vec::new(), kinds: Vec::new() }
+pub type NavActPolicy = StudentPolicy<NavAct>;
+
+impl<M: StudentModel> StudentPolicy<M> {
+    pub fn new(method: &str, file: StudentFile, model: M, observation: &Layout, device: &Device) -> Self {
+        Self { method: method.into(), file, model, device: device.clone(), slices: InputSlices::of(observation), windows: Vec::new(), executors: Vec::new(), kinds: Vec::new(), rng: Rng::new(0), evaluations: 0 }
     }
 
     /// The network (for saving and for benchmarks).
-    pub fn model(&self) -> &NavAct {
+    pub fn model(&self) -> &M {
         &self.model
     }
 
@@ -82,29 +110,94 @@ impl NavActPolicy {
     }
 
     /// Loads a student saved by [`Self::save`] for an experiment whose network shape is
-    /// `expected` (`None`: whatever the file says). A file of another format, another model or
-    /// another shape is rejected, naming what differs.
-    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, String> {
+    /// `expected` (`None`: whatever the file says). A file of another format, another network
+    /// or another shape is rejected, naming what differs.
+    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, String>
+    where
+        M: Buildable,
+    {
+        let file = read_student_file(dir, expected)?;
         let path = dir.join("policy.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
-        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
-        let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
-        if format != STUDENT_FORMAT {
-            return Err(format!("{}: format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?", path.display()));
-        }
-        let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
-        if file.model != "NavAct" {
-            return Err(format!("{}: the checkpoint holds a {} network, not NavAct", path.display(), file.model));
-        }
-        if let Some(want) = expected
-            && &file.shape != want
-        {
-            return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", path.display(), shape_difference(&file.shape, want)));
-        }
-        let fresh = crate::device::seeded(device, 0, || NavAct::new(&file.shape, device));
-        let model = crate::device::load_module(fresh, &dir.join("model.bpk"))?;
+        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| format!("{}: {e}", path.display()))?;
+        let model = crate::device::load_module(model, &dir.join("model.bpk"))?;
         Ok(Self::new(method, file, model, observation, device))
     }
+}
+
+/// A network that can be built from its policy file's description.
+pub trait Buildable: StudentModel {
+    const KIND: &'static str;
+    fn describes(spec: &NetworkSpec) -> bool;
+    /// A fresh network; `spec` describes this kind.
+    fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self;
+}
+
+/// A fresh network of kind `M` with parameters drawn from `seed`, or why `spec` is not one.
+pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device, seed: u64) -> Result<M, String> {
+    if !M::describes(spec) {
+        return Err(format!("the network is {}, not {}", spec.kind(), M::KIND));
+    }
+    Ok(crate::device::seeded(device, seed, || M::build(spec, shape, device)))
+}
+
+impl Buildable for NavAct {
+    const KIND: &'static str = "NavAct";
+    fn describes(spec: &NetworkSpec) -> bool {
+        matches!(spec, NetworkSpec::NavAct)
+    }
+    fn build(_: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        NavAct::new(shape, device)
+    }
+}
+
+impl Buildable for BcNet {
+    const KIND: &'static str = "Bc";
+    fn describes(spec: &NetworkSpec) -> bool {
+        matches!(spec, NetworkSpec::Bc { .. })
+    }
+    fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Bc { hidden } = spec else { unreachable!("checked by describes") };
+        BcNet::new(shape, hidden, device)
+    }
+}
+
+impl Buildable for DpNet {
+    const KIND: &'static str = "DiffusionPolicy";
+    fn describes(spec: &NetworkSpec) -> bool {
+        matches!(spec, NetworkSpec::Diffusion(_))
+    }
+    fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Diffusion(settings) = spec else { unreachable!("checked by describes") };
+        DpNet::new(shape, settings, device)
+    }
+}
+
+/// Reads and checks `policy.json`.
+pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<StudentFile, String> {
+    let path = dir.join("policy.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
+    let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
+    if format != STUDENT_FORMAT {
+        return Err(format!("{}: format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?", path.display()));
+    }
+    let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
+    if let Some(want) = expected
+        && &file.shape != want
+    {
+        return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", path.display(), shape_difference(&file.shape, want)));
+    }
+    Ok(file)
+}
+
+/// Any saved student, behind the [`Policy`] interface.
+pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, String> {
+    let file = read_student_file(dir, expected)?;
+    Ok(match file.model {
+        NetworkSpec::NavAct => Box::new(StudentPolicy::<NavAct>::load(method, dir, observation, expected, device)?),
+        NetworkSpec::Bc { .. } => Box::new(StudentPolicy::<BcNet>::load(method, dir, observation, expected, device)?),
+        NetworkSpec::Diffusion(_) => Box::new(StudentPolicy::<DpNet>::load(method, dir, observation, expected, device)?),
+    })
 }
 
 /// The fields two shapes disagree on, as `field: checkpoint vs experiment`.
@@ -114,7 +207,7 @@ pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
     a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k])).collect::<Vec<_>>().join("; ")
 }
 
-pub fn save_student(dir: &Path, file: &StudentFile, model: &NavAct) -> Result<(), String> {
+pub fn save_student<M: StudentModel>(dir: &Path, file: &StudentFile, model: &M) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let tmp = dir.join("model.bpk.tmp");
     model.clone().save_file(&tmp).map_err(|e| io(&tmp, e))?;
@@ -124,7 +217,7 @@ pub fn save_student(dir: &Path, file: &StudentFile, model: &NavAct) -> Result<()
     write_atomic(&path, serde_json::to_string_pretty(file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
 }
 
-impl Policy for NavActPolicy {
+impl<M: StudentModel> Policy for StudentPolicy<M> {
     fn method(&self) -> &str {
         &self.method
     }
@@ -134,6 +227,8 @@ impl Policy for NavActPolicy {
         self.kinds = kinds.to_vec();
         self.windows = vec![VecDeque::new(); kinds.len()];
         self.executors = kinds.iter().map(|&kind| ChunkExecutor::new(strategy(&self.file.inference, kind), la, k, executed)).collect();
+        self.rng = Rng::new(0);
+        self.evaluations = 0;
     }
 
     fn reset(&mut self, slot: usize) {
@@ -166,7 +261,8 @@ impl Policy for NavActPolicy {
                 let w = v.len() / (n * lo);
                 Tensor::<3>::from_data(TensorData::new(v, [n, lo, w]), &self.device)
             };
-            let out = self.model.forward(t(laser), t(history), t(prop));
+            let (out, evaluations) = self.model.predict(t(laser), t(history), t(prop), &mut self.rng);
+            self.evaluations += evaluations * n;
             let mut values: Vec<f32> = out.into_data().try_to_vec::<f32>().expect("f32 tensor");
             self.file.normalization.action.invert(&mut values);
             let (la, a) = (self.file.shape.chunk_length, self.file.shape.actions);
@@ -189,7 +285,7 @@ impl Policy for NavActPolicy {
     }
 
     fn network_evaluations(&self) -> usize {
-        self.executors.iter().map(ChunkExecutor::predictions).sum()
+        self.evaluations
     }
 }
 
@@ -229,7 +325,7 @@ mod tests {
         observation.mean[10] = 2.0;
         let mut action = Standardizer::identity(14);
         action.std[0] = 3.0;
-        let file = StudentFile { format: STUDENT_FORMAT.into(), model: "NavAct".into(), shape, normalization: Normalization { observation, action }, inference };
+        let file = StudentFile { format: STUDENT_FORMAT.into(), model: NetworkSpec::NavAct, shape, normalization: Normalization { observation, action }, inference };
         NavActPolicy::new("xnav", file, model, &layout(), &device)
     }
 

@@ -21,14 +21,17 @@ use xnav_core::task::demos::DemoSet;
 
 use super::data::{ChunkSamples, Normalization, split_episodes};
 use super::fit::{optimizer, step};
-use super::navact::{NavAct, NavActShape, masked_l1, masked_mse};
-use super::policy::{STUDENT_FORMAT, StudentFile, save_student};
-use crate::ppo::checkpoint::io;
+use super::navact::NavActShape;
+use super::nets::StudentModel;
+use xnav_core::rng::Rng;
+use super::policy::{Buildable, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, save_student};
+use crate::ppo::checkpoint::{io, write_checkpoint_folder};
 
 /// Everything a student run needs besides the data.
 #[derive(Debug, Clone)]
 pub struct StudentRun {
     pub method: String,
+    pub network: NetworkSpec,
     pub shape: NavActShape,
     pub inference: ChunkInference,
     pub loss: ChunkLoss,
@@ -106,28 +109,18 @@ fn checkpoints(run: &StudentRun) -> PathBuf {
     run.out_dir.join("checkpoints")
 }
 
-fn write_checkpoint(root: &Path, model: &NavAct, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), String> {
+fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), String> {
     let folder = format!("epoch_{:06}", state.epoch);
-    let dir = root.join(&folder);
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
-    }
-    std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-    let model_path = dir.join("model.bpk");
-    model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
-    let optim_path = dir.join("optimizer.bpk");
-    optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
-    let state_path = dir.join("state.json");
-    write_atomic(&state_path, serde_json::to_string(state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))?;
-    let latest = root.join("latest.json");
-    write_atomic(&latest, serde_json::json!({ "folder": folder }).to_string().as_bytes()).map_err(|e| io(&latest, e))?;
-    for entry in std::fs::read_dir(root).map_err(|e| io(root, e))?.flatten() {
-        let name = entry.file_name().to_string_lossy().to_string();
-        if name.starts_with("epoch_") && name != folder {
-            let _ = std::fs::remove_dir_all(entry.path());
-        }
-    }
-    Ok(())
+    let pointer = serde_json::json!({ "folder": folder }).to_string();
+    write_checkpoint_folder(root, &folder, "epoch_", &pointer, |dir| {
+        let model_path = dir.join("model.bpk");
+        model.clone().save_file(&model_path).map_err(|e| io(&model_path, e))?;
+        let optim_path = dir.join("optimizer.bpk");
+        optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
+        let state_path = dir.join("state.json");
+        write_atomic(&state_path, serde_json::to_string(state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))
+    })
+    .map(|_| ())
 }
 
 fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, String> {
@@ -170,36 +163,23 @@ fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<()
     save_panels(&panels, 3, path).map_err(|e| io(path, e))
 }
 
-/// The masked loss of a model without gradients over `samples`, in batches.
-pub fn evaluate_loss(model: &NavAct, samples: &ChunkSamples, loss: ChunkLoss, batch_size: usize, device: &Device) -> f64 {
+/// The masked loss of a model without gradients over `samples`, in batches; what the method
+/// samples is drawn from a fixed seed, so the number is comparable from epoch to epoch.
+pub fn evaluate_loss<M: StudentModel>(model: &M, samples: &ChunkSamples, loss: ChunkLoss, batch_size: usize, device: &Device) -> f64 {
     let (mut total, mut weight) = (0.0, 0.0);
+    let mut rng = Rng::new(0);
     let all: Vec<usize> = (0..samples.len()).collect();
     for which in all.chunks(batch_size) {
         let b = samples.batch(which);
-        let t = |data: &[f32], steps: usize| {
-            let w = data.len() / (b.batch * steps);
-            Tensor::<3>::from_data(TensorData::new(data.to_vec(), [b.batch, steps, w]), device)
-        };
-        let prediction = model.forward(t(&b.laser, b.observation_steps), t(&b.history, b.observation_steps), t(&b.proprioception_goal, b.observation_steps));
-        let (target, mask) = (t(&b.target, b.chunk_length), t(&b.mask, b.chunk_length));
         let valid: f64 = b.mask.iter().map(|&m| f64::from(m)).sum();
-        let value = match loss {
-            ChunkLoss::Mse => masked_mse(prediction, target, mask),
-            ChunkLoss::L1 => masked_l1(prediction, target, mask),
-        };
-        total += f64::from(value.into_scalar::<f32>()) * valid;
+        total += f64::from(model.batch_loss(&b, loss, &mut rng, device).into_scalar::<f32>()) * valid;
         weight += valid;
     }
     if weight > 0.0 { total / weight } else { f64::NAN }
 }
 
-/// Parameters of a module.
-pub fn parameter_count(model: &NavAct) -> usize {
-    model.num_params()
-}
-
 /// Trains (or continues training) a student on `set`.
-pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, String> {
+pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, String> {
     if set.episodes.is_empty() {
         return Err("the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into());
     }
@@ -219,8 +199,7 @@ pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(S
                     super::policy::shape_difference(&state.shape, &run.shape)
                 ));
             }
-            let fresh = crate::device::seeded(&device, 0, || NavAct::new(&run.shape, &device));
-            let model = crate::device::load_module(fresh, &dir.join("model.bpk"))?;
+            let model = crate::device::load_module(fresh::<M>(&run.network, &run.shape, &device, 0)?, &dir.join("model.bpk"))?;
             let optim_path = dir.join("optimizer.bpk");
             let bytes = std::fs::read(&optim_path).map_err(|e| io(&optim_path, e))?;
             let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&optim_path, e))?;
@@ -232,7 +211,7 @@ pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(S
         _ => {
             let (train, val) = split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
             let normalization = Normalization::fit(set, &train);
-            let model = crate::device::seeded(&device, derive(run.seed, &["init"]), || NavAct::new(&run.shape, &device));
+            let model = fresh::<M>(&run.network, &run.shape, &device, derive(run.seed, &["init"]))?;
             let state = StudentState { epoch: 0, shape: run.shape.clone(), normalization, train_episodes: train, validation_episodes: val };
             if root.exists() {
                 std::fs::remove_dir_all(&root).map_err(|e| io(&root, e))?;
@@ -256,10 +235,11 @@ pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(S
         // what an uninterrupted one would.
         device.seed(derive(run.seed, &["dropout", &epoch.to_string()]));
         let order = train.epoch_order(run.seed, epoch);
+        let mut rng = Rng::new(derive(run.seed, &["sampling", &epoch.to_string()]));
         let (mut sum, mut count) = (0.0, 0.0);
         for (k, which) in order.chunks(batch_size).enumerate() {
             let batch = train.batch(which);
-            let (m, loss) = step(model, &mut optim, &batch, run.loss, run.training.learning_rate, &device);
+            let (m, loss) = step(model, &mut optim, &batch, run.loss, run.training.learning_rate, &mut rng, &device);
             model = m;
             sum += loss * which.len() as f64;
             count += which.len() as f64;
@@ -275,8 +255,8 @@ pub fn train_student(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(S
         write_checkpoint(&root, &model, &optim, &StudentState { epoch, ..state.clone() })?;
     }
     let policy_dir = run.out_dir.join("policy");
-    let file = StudentFile { format: STUDENT_FORMAT.into(), model: "NavAct".into(), shape: run.shape.clone(), normalization: state.normalization.clone(), inference: run.inference };
+    let file = StudentFile { format: STUDENT_FORMAT.into(), model: run.network.clone(), shape: run.shape.clone(), normalization: state.normalization.clone(), inference: run.inference };
     let inference_model = model.valid();
     save_student(&policy_dir, &file, &inference_model)?;
-    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: parameter_count(&inference_model) })
+    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: inference_model.num_params() })
 }

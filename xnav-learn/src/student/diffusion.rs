@@ -1,0 +1,214 @@
+//! Diffusion Policy (Chi et al. 2023) in the EDM formulation (`student::edm`): a transformer
+//! denoiser whose L_a action tokens (the noisy chunk, embedded with the noise level) cross-attend
+//! to the observation memory built by the same three encoders as Nav-ACT. Training draws one of
+//! `train_noise_levels` EDM levels per sample and weights the loss by λ(σ); inference integrates
+//! the probability-flow ODE from σ_max in `inference_steps` steps of the configured solver.
+
+use burn::module::Param;
+use burn::nn::transformer::{TransformerDecoder, TransformerDecoderConfig, TransformerDecoderInput};
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use xnav_core::config::method::{ChunkLoss, EdmSchedule, EdmSolver};
+use xnav_core::rng::Rng;
+
+use super::edm::{evaluations, karras_sigmas, loss_weight, preconditioning, sample};
+use super::fit::ChunkBatch;
+use super::navact::NavActShape;
+use super::nets::{StudentModel, batch_tensors};
+
+/// What a Diffusion Policy network needs beyond the shared shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiffusionSettings {
+    pub edm: EdmSchedule,
+    pub train_noise_levels: usize,
+    pub inference_steps: usize,
+    pub solver: EdmSolver,
+}
+
+#[derive(Module, Debug)]
+pub struct DpNet {
+    laser: Linear,
+    history: Linear,
+    proprioception: Linear,
+    memory_positions: Param<Tensor<2>>,
+    action_in: Linear,
+    action_positions: Param<Tensor<2>>,
+    noise_in: Linear,
+    decoder: TransformerDecoder,
+    head: Linear,
+    #[module(skip)]
+    settings: DiffusionSettings,
+}
+
+fn column(values: &[f64], device: &Device) -> Tensor<3> {
+    Tensor::from_data(TensorData::new(values.iter().map(|&v| v as f32).collect::<Vec<f32>>(), [values.len(), 1, 1]), device)
+}
+
+fn normals(rng: &mut Rng, n: usize) -> Vec<f32> {
+    (0..n).map(|_| rng.normal() as f32).collect()
+}
+
+impl DpNet {
+    pub fn new(shape: &NavActShape, settings: &DiffusionSettings, device: &Device) -> Self {
+        let d = shape.model_width();
+        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, 0.02), device));
+        Self {
+            laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
+            history: LinearConfig::new(shape.history, shape.history_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            memory_positions: init(shape.observation_steps),
+            action_in: LinearConfig::new(shape.actions, d).init(device),
+            action_positions: init(shape.chunk_length),
+            noise_in: LinearConfig::new(1, d).init(device),
+            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers).with_dropout(shape.dropout).with_norm_first(true).init(device),
+            head: LinearConfig::new(d, shape.actions).init(device),
+            settings: settings.clone(),
+        }
+    }
+
+    pub fn settings(&self) -> &DiffusionSettings {
+        &self.settings
+    }
+
+    /// The observation memory [B, L_o, d].
+    fn memory(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
+        let steps = laser.dims()[1];
+        let embedding = Tensor::cat(vec![self.laser.forward(laser), self.history.forward(history), self.proprioception.forward(proprioception_goal)], 2);
+        let d = embedding.dims()[2];
+        embedding + self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>()
+    }
+
+    /// D(x; σ) for noisy chunks `x` [B, L_a, 14] at per-row noise levels `sigmas`.
+    pub fn denoise(&self, memory: Tensor<3>, x: Tensor<3>, sigmas: &[f64]) -> Tensor<3> {
+        let device = x.device();
+        let sd = self.settings.edm.sigma_data;
+        let p: Vec<_> = sigmas.iter().map(|&s| preconditioning(s, sd)).collect();
+        let coefficient = |f: &dyn Fn(&super::edm::Preconditioning) -> f64| column(&p.iter().map(f).collect::<Vec<_>>(), &device);
+        let (c_skip, c_out, c_in, c_noise) = (coefficient(&|p| p.c_skip), coefficient(&|p| p.c_out), coefficient(&|p| p.c_in), coefficient(&|p| p.c_noise));
+        let steps = x.dims()[1];
+        let d = self.action_positions.val().dims()[1];
+        let tokens = self.action_in.forward(x.clone() * c_in) + self.action_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>() + self.noise_in.forward(c_noise);
+        let f = self.head.forward(self.decoder.forward(TransformerDecoderInput::new(tokens, memory)));
+        x * c_skip + f * c_out
+    }
+}
+
+impl StudentModel for DpNet {
+    /// λ(σ)-weighted, masked denoising error; the method's loss is always the squared error.
+    fn batch_loss(&self, batch: &ChunkBatch, _loss: ChunkLoss, rng: &mut Rng, device: &Device) -> Tensor<1> {
+        let [laser, history, prop, target, mask] = batch_tensors(batch, device);
+        let levels = karras_sigmas(self.settings.train_noise_levels, &self.settings.edm);
+        let sigmas: Vec<f64> = (0..batch.batch).map(|_| levels[rng.below(self.settings.train_noise_levels as u64) as usize]).collect();
+        let dims = target.dims();
+        let noise = Tensor::<3>::from_data(TensorData::new(normals(rng, dims.iter().product()), dims), device);
+        let noisy = target.clone() + noise * column(&sigmas, device);
+        let denoised = self.denoise(self.memory(laser, history, prop), noisy, &sigmas);
+        let weights = column(&sigmas.iter().map(|&s| loss_weight(s, self.settings.edm.sigma_data)).collect::<Vec<_>>(), device);
+        ((denoised - target).powi_scalar(2) * mask.clone() * weights).sum() / mask.sum().clamp_min(1.0)
+    }
+
+    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize) {
+        let device = laser.device();
+        let batch = laser.dims()[0];
+        let memory = self.memory(laser, history, proprioception_goal);
+        let steps = self.action_positions.val().dims()[0];
+        let actions = self.head.weight.val().dims()[1];
+        let dims = [batch, steps, actions];
+        let s = &self.settings;
+        let start: Vec<f64> = (0..batch * steps * actions).map(|_| rng.normal() * s.edm.sigma_max).collect();
+        let sigmas = karras_sigmas(s.inference_steps, &s.edm);
+        let mut denoise = |x: &[f64], sigma: f64| -> Vec<f64> {
+            let t = Tensor::<3>::from_data(TensorData::new(x.iter().map(|&v| v as f32).collect::<Vec<f32>>(), dims), &device);
+            let out = self.denoise(memory.clone(), t, &vec![sigma; batch]);
+            out.into_data().try_to_vec::<f32>().expect("f32").into_iter().map(f64::from).collect()
+        };
+        let (x, used) = sample(start, &sigmas, s.solver, &mut denoise);
+        debug_assert_eq!(used, evaluations(s.solver, s.inference_steps));
+        (Tensor::from_data(TensorData::new(x.into_iter().map(|v| v as f32).collect::<Vec<f32>>(), dims), &device), used)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::student::fit::{optimizer, step};
+
+    fn shape(chunk_length: usize, actions: usize) -> NavActShape {
+        NavActShape {
+            laser: 4,
+            history: 3,
+            proprioception: 2,
+            goal: 1,
+            laser_width: 16,
+            history_width: 8,
+            proprioception_width: 8,
+            observation_steps: 2,
+            chunk_length,
+            layers: 2,
+            heads: 2,
+            feedforward: 64,
+            dropout: 0.0,
+            actions,
+        }
+    }
+
+    fn settings(solver: EdmSolver) -> DiffusionSettings {
+        DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 10, solver }
+    }
+
+    /// A batch whose observations are all the same and whose one action dimension is −1 for 30%
+    /// of the rows and +1 for the rest: the best deterministic regressor would predict 0.4, a
+    /// generative policy must produce both modes.
+    fn bimodal(n: usize, rng: &mut Rng) -> ChunkBatch {
+        let s = shape(1, 1);
+        let target: Vec<f32> = (0..n).map(|_| if rng.unit() < 0.3 { -1.0 } else { 1.0 }).collect();
+        ChunkBatch {
+            batch: n,
+            observation_steps: 2,
+            chunk_length: 1,
+            laser: vec![0.5; n * 2 * s.laser],
+            history: vec![0.0; n * 2 * s.history],
+            proprioception_goal: vec![0.1; n * 2 * (s.proprioception + s.goal)],
+            target,
+            mask: vec![1.0; n],
+        }
+    }
+
+    #[test]
+    fn a_trained_diffusion_policy_samples_both_modes_in_their_proportions() {
+        let device = Device::flex().autodiff();
+        let mut model = crate::device::seeded(&device, 8, || DpNet::new(&shape(1, 1), &settings(EdmSolver::Heun), &device));
+        let mut optim = optimizer(0.0);
+        let mut rng = Rng::new(4);
+        for _ in 0..1200 {
+            let b = bimodal(128, &mut rng);
+            model = step(model, &mut optim, &b, ChunkLoss::Mse, 2e-3, &mut rng, &device).0;
+        }
+        let model = model.valid();
+        let flex = Device::flex();
+        let n = 1000;
+        let input = |w: usize, v: f32| Tensor::<3>::from_data(TensorData::new(vec![v; n * 2 * w], [n, 2, w]), &flex);
+        let (out, evals) = model.predict(input(4, 0.5), input(3, 0.0), input(3, 0.1), &mut Rng::new(9));
+        assert_eq!(evals, 19, "Heun: 2 × 10 − 1 network evaluations per chunk");
+        let x = out.into_data().try_to_vec::<f32>().unwrap();
+        let right = x.iter().filter(|&&v| v > 0.0).count() as f64 / n as f64;
+        let near = x.iter().filter(|&&v| (v.abs() - 1.0).abs() < 0.25).count() as f64 / n as f64;
+        assert!((right - 0.7).abs() < 0.07, "{right:.3} of the samples in the +1 mode, expected 0.7");
+        assert!(near > 0.8, "{near:.3} of the samples within 0.25 of a mode");
+    }
+
+    #[test]
+    fn the_denoiser_is_exact_at_zero_noise_by_construction() {
+        // c_skip → 1 and c_out → 0 as σ → 0: D(x; σ_min) ≈ x whatever the network says.
+        let device = Device::flex();
+        let model = crate::device::seeded(&device, 1, || DpNet::new(&shape(3, 14), &settings(EdmSolver::Euler), &device));
+        let zeros = |w: usize| Tensor::<3>::zeros([2, 2, w], &device);
+        let memory = model.memory(zeros(4), zeros(3), zeros(3));
+        let x = Tensor::<3>::random([2, 3, 14], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
+        let d = model.denoise(memory, x.clone(), &[1e-4, 1e-4]);
+        let diff: f32 = (d - x).abs().max().into_scalar::<f32>();
+        assert!(diff < 1e-3, "{diff}");
+    }
+}

@@ -1,0 +1,208 @@
+//! What every student network offers the trainer and the policy, and the baselines' networks
+//! (Section VI.A.1: every baseline uses the same three encoders as Nav-ACT).
+//!
+//! - Nav-ACT: [`super::navact::NavAct`].
+//! - BCT: the same network with L_o = `context_steps` observations and a chunk of one action
+//!   (one learned query), so it "predicts the next action" from the last observations; their
+//!   actions are in each observation's history slice.
+//! - BC: [`BcNet`], the encoders on the latest observation and an MLP head.
+
+use burn::nn::{Linear, LinearConfig, Relu};
+use burn::prelude::*;
+
+use xnav_core::config::method::ChunkLoss;
+use xnav_core::rng::Rng;
+
+use super::fit::ChunkBatch;
+use super::navact::{NavAct, NavActShape, masked_l1, masked_mse};
+
+/// A student network as the epoch trainer optimises it and a policy evaluates it. Inputs and
+/// outputs are standardised (`student::data`).
+pub trait StudentModel: Module + Clone + std::fmt::Debug + Send + 'static {
+    /// The masked training loss of one batch; `rng` draws whatever the method samples.
+    fn batch_loss(&self, batch: &ChunkBatch, loss: ChunkLoss, rng: &mut Rng, device: &Device) -> Tensor<1>;
+    /// Chunks [B, L_a, 14] for observation windows [B, L_o, ·], and the network evaluations
+    /// each row took.
+    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize);
+}
+
+/// The batch's tensors: laser, history, proprioception + goal, target, mask.
+pub fn batch_tensors(batch: &ChunkBatch, device: &Device) -> [Tensor<3>; 5] {
+    let t = |data: &[f32], steps: usize| {
+        let width = data.len() / (batch.batch * steps);
+        Tensor::<3>::from_data(TensorData::new(data.to_vec(), [batch.batch, steps, width]), device)
+    };
+    let (lo, la) = (batch.observation_steps, batch.chunk_length);
+    [t(&batch.laser, lo), t(&batch.history, lo), t(&batch.proprioception_goal, lo), t(&batch.target, la), t(&batch.mask, la)]
+}
+
+pub fn chunk_loss(loss: ChunkLoss, prediction: Tensor<3>, target: Tensor<3>, mask: Tensor<3>) -> Tensor<1> {
+    match loss {
+        ChunkLoss::Mse => masked_mse(prediction, target, mask),
+        ChunkLoss::L1 => masked_l1(prediction, target, mask),
+    }
+}
+
+impl StudentModel for NavAct {
+    fn batch_loss(&self, batch: &ChunkBatch, loss: ChunkLoss, _rng: &mut Rng, device: &Device) -> Tensor<1> {
+        let [laser, history, prop, target, mask] = batch_tensors(batch, device);
+        chunk_loss(loss, self.forward(laser, history, prop), target, mask)
+    }
+
+    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, _rng: &mut Rng) -> (Tensor<3>, usize) {
+        (self.forward(laser, history, proprioception_goal), 1)
+    }
+}
+
+/// BC: the three encoders on the newest observation of the window, concatenated, then an MLP
+/// (ReLU) to one unified action.
+#[derive(Module, Debug)]
+pub struct BcNet {
+    laser: Linear,
+    history: Linear,
+    proprioception: Linear,
+    hidden: Vec<Linear>,
+    head: Linear,
+    activation: Relu,
+}
+
+impl BcNet {
+    pub fn new(shape: &NavActShape, hidden: &[usize], device: &Device) -> Self {
+        let mut width = shape.model_width();
+        let layers = hidden
+            .iter()
+            .map(|&h| {
+                let l = LinearConfig::new(width, h).init(device);
+                width = h;
+                l
+            })
+            .collect();
+        Self {
+            laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
+            history: LinearConfig::new(shape.history, shape.history_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            hidden: layers,
+            head: LinearConfig::new(width, shape.actions).init(device),
+            activation: Relu::new(),
+        }
+    }
+
+    /// Windows [B, L_o, ·] → [B, 1, 14], from the newest step only.
+    pub fn forward(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
+        let last = |x: Tensor<3>| {
+            let [b, steps, w] = x.dims();
+            x.slice([0..b, steps - 1..steps, 0..w])
+        };
+        let mut x = Tensor::cat(vec![self.laser.forward(last(laser)), self.history.forward(last(history)), self.proprioception.forward(last(proprioception_goal))], 2);
+        for layer in &self.hidden {
+            x = self.activation.forward(layer.forward(x));
+        }
+        self.head.forward(x)
+    }
+}
+
+impl StudentModel for BcNet {
+    fn batch_loss(&self, batch: &ChunkBatch, loss: ChunkLoss, _rng: &mut Rng, device: &Device) -> Tensor<1> {
+        let [laser, history, prop, target, mask] = batch_tensors(batch, device);
+        chunk_loss(loss, self.forward(laser, history, prop), target, mask)
+    }
+
+    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, _rng: &mut Rng) -> (Tensor<3>, usize) {
+        (self.forward(laser, history, proprioception_goal), 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::student::fit::{optimizer, step};
+
+    fn shape(observation_steps: usize, chunk_length: usize) -> NavActShape {
+        NavActShape {
+            laser: 128,
+            history: 220,
+            proprioception: 30,
+            goal: 2,
+            laser_width: 16,
+            history_width: 8,
+            proprioception_width: 8,
+            observation_steps,
+            chunk_length,
+            layers: 1,
+            heads: 2,
+            feedforward: 32,
+            dropout: 0.0,
+            actions: 14,
+        }
+    }
+
+    fn batch(shape: &NavActShape, n: usize, seed: u64) -> ChunkBatch {
+        let mut rng = Rng::new(seed);
+        let mut gauss = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
+        let (lo, la) = (shape.observation_steps, shape.chunk_length);
+        let laser = gauss(n * lo * shape.laser);
+        let history = gauss(n * lo * shape.history);
+        let proprioception_goal = gauss(n * lo * (shape.proprioception + shape.goal));
+        let target = gauss(n * la * shape.actions);
+        // A quadruped's mask: the last twelve dimensions.
+        let mask = (0..n * la * shape.actions).map(|i| if i % shape.actions >= 2 { 1.0 } else { 0.0 }).collect();
+        ChunkBatch { batch: n, observation_steps: lo, chunk_length: la, laser, history, proprioception_goal, target, mask }
+    }
+
+    /// Final loss after `steps` Adam steps on one fixed batch, and the first one.
+    fn fit<M: StudentModel>(mut model: M, data: &ChunkBatch, steps: usize) -> (f64, f64) {
+        let device = Device::flex().autodiff();
+        let mut optim = optimizer(0.0);
+        let mut rng = Rng::new(2);
+        let (mut first, mut last) = (f64::NAN, f64::NAN);
+        for i in 0..steps {
+            let (m, loss) = step(model, &mut optim, data, ChunkLoss::Mse, 3e-3, &mut rng, &device);
+            model = m;
+            if i == 0 {
+                first = loss;
+            }
+            last = loss;
+        }
+        (first, last)
+    }
+
+    #[test]
+    fn bc_overfits_a_tiny_dataset_from_the_newest_observation() {
+        let device = Device::flex().autodiff();
+        let s = shape(1, 1);
+        let net = crate::device::seeded(&device, 5, || BcNet::new(&s, &[64, 64], &device));
+        let (first, last) = fit(net, &batch(&s, 8, 1), 300);
+        assert!(first > 0.5 && last < 0.05, "BC loss {first:.3} → {last:.4}");
+    }
+
+    #[test]
+    fn bct_overfits_a_tiny_dataset_from_six_observations() {
+        let device = Device::flex().autodiff();
+        let s = shape(6, 1);
+        let net = crate::device::seeded(&device, 6, || NavAct::new(&s, &device));
+        let (first, last) = fit(net, &batch(&s, 8, 2), 400);
+        assert!(first > 0.5 && last < 0.05, "BCT loss {first:.3} → {last:.4}");
+    }
+
+    #[test]
+    fn bc_sees_only_the_newest_observation() {
+        let device = Device::flex();
+        let s = shape(3, 1);
+        let net = crate::device::seeded(&device, 5, || BcNet::new(&s, &[16], &device));
+        let mut b = batch(&s, 2, 4);
+        let out = |b: &ChunkBatch| {
+            let [l, h, p, _, _] = batch_tensors(b, &device);
+            net.forward(l, h, p).into_data().try_to_vec::<f32>().unwrap()
+        };
+        let before = out(&b);
+        // Change the two older observations of every row: the prediction must not move.
+        for row in 0..2 {
+            for v in &mut b.laser[row * 3 * 128..row * 3 * 128 + 2 * 128] {
+                *v += 1.0;
+            }
+        }
+        assert_eq!(before, out(&b));
+        b.laser[2 * 128] += 1.0;
+        assert_ne!(before, out(&b));
+    }
+}
