@@ -230,6 +230,9 @@ pub struct BenchPolicyArgs {
     /// Named profile of overrides (smoke, cpu, paper) or a path to one
     #[arg(long, value_name = "PROFILE")]
     pub profile: Option<String>,
+    /// Methods to measure (names in experiments/methods/)
+    #[arg(long = "method", default_values = ["xnav", "bc", "bct", "dp"])]
+    pub methods: Vec<String>,
     /// Batch of the throughput measurement
     #[arg(long, default_value_t = 64)]
     pub batch: usize,

@@ -306,105 +306,137 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     Ok(ExitCode::SUCCESS)
 }
 
-/// Latency of one action at batch 1 on one core, batched throughput, and training samples/s.
-pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
+/// Timings of one network: seconds per forward pass at batch 1 on one core and at `batch` on
+/// every core, seconds per training step at the training batch, and evaluations per chunk.
+struct NetworkTimings {
+    latency_s: f64,
+    batched_s: f64,
+    train_step_s: f64,
+    evaluations_per_chunk: usize,
+    parameters: usize,
+}
+
+fn time_it(seconds: f64, f: &mut dyn FnMut()) -> f64 {
+    f();
+    let started = Instant::now();
+    let mut n = 0usize;
+    while started.elapsed().as_secs_f64() < seconds {
+        f();
+        n += 1;
+    }
+    started.elapsed().as_secs_f64() / n.max(1) as f64
+}
+
+fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(plan: &StudentPlan, shape: &NavActShape, training_batch: usize, weight_decay: f64, batch: usize, seconds: f64) -> Result<NetworkTimings, CliError> {
     use burn::prelude::{Device, Tensor, TensorData};
-    let experiment = crate::ExperimentArgs { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
-    let resolved = resolve(project, &experiment)?;
-    let settings = &resolved.settings;
-    let layout = unified_layout(&settings.unified);
-    let method = method_named(project, &resolved, "xnav")?;
-    let Method::NavAct(navact) = method else { return Err(CliError::Usage("the method xnav is not a NavAct method".into())) };
-    let shape = NavActShape::new(&layout, &settings.distillation, navact.observation_steps, navact.chunk_length);
     let device = Device::flex();
-    let model = xnav_learn::device::seeded(&device, 1, || NavAct::new(&shape, &device));
+    let model = fresh::<M>(&plan.network, shape, &device, 1).map_err(CliError::Usage)?;
     let (lo, la) = (shape.observation_steps, shape.chunk_length);
-    let input = |n: usize, w: usize, device: &Device| Tensor::<3>::from_data(TensorData::new((0..n * lo * w).map(|i| ((i % 97) as f32 * 0.01).sin()).collect::<Vec<f32>>(), [n, lo, w]), device);
-    let forward = |model: &NavAct, n: usize, device: &Device| {
-        let out = model.forward(input(n, shape.laser, device), input(n, shape.history, device), input(n, shape.proprioception + shape.goal, device));
+    let data = |n: usize, w: usize| (0..n * w).map(|i| ((i % 97) as f32 * 0.01).sin()).collect::<Vec<f32>>();
+    let input = |n: usize, w: usize| Tensor::<3>::from_data(TensorData::new(data(n * lo, w), [n, lo, w]), &device);
+    let mut rng = xnav_core::rng::Rng::new(0);
+    let mut evaluations_per_chunk = 0;
+    let mut forward = |n: usize| {
+        let (out, evaluations) = model.predict(input(n, shape.laser), input(n, shape.history), input(n, shape.proprioception + shape.goal), &mut rng);
+        evaluations_per_chunk = evaluations;
         out.into_data().try_to_vec::<f32>().expect("f32").len()
     };
-    let time = |seconds: f64, f: &mut dyn FnMut()| {
-        f();
-        let started = Instant::now();
-        let mut n = 0usize;
-        while started.elapsed().as_secs_f64() < seconds {
-            f();
-            n += 1;
-        }
-        started.elapsed().as_secs_f64() / n as f64
-    };
     let one_core = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| CliError::Usage(e.to_string()))?;
-    let latency = one_core.install(|| time(args.seconds, &mut || {
-        forward(&model, 1, &device);
+    let latency_s = one_core.install(|| time_it(seconds, &mut || {
+        forward(1);
     }));
-    let batch = args.batch;
-    let batched = time(args.seconds, &mut || {
-        forward(&model, batch, &device);
+    let batched_s = time_it(seconds, &mut || {
+        forward(batch);
     });
-    // Training: one optimisation step on a batch of the configured size.
-    let ad = device.autodiff();
-    let mut train_model = Some(xnav_learn::device::seeded(&ad, 1, || NavAct::new(&shape, &ad)));
-    let mut optim = xnav_learn::student::fit::optimizer(settings.distillation.training.weight_decay);
+    let ad = device.clone().autodiff();
+    let mut train_model = Some(fresh::<M>(&plan.network, shape, &ad, 1).map_err(CliError::Usage)?);
+    let mut optim = xnav_learn::student::fit::optimizer(weight_decay);
     let mut rng = xnav_core::rng::Rng::new(0);
-    let b = settings.distillation.training.batch_size;
-    let data = |w: usize| (0..b * w).map(|i| ((i % 89) as f32 * 0.02).cos()).collect::<Vec<f32>>();
+    let b = training_batch;
     let chunk = xnav_learn::student::fit::ChunkBatch {
         batch: b,
         observation_steps: lo,
         chunk_length: la,
-        laser: data(lo * shape.laser),
-        history: data(lo * shape.history),
-        proprioception_goal: data(lo * (shape.proprioception + shape.goal)),
-        target: data(la * shape.actions),
+        laser: data(b * lo, shape.laser),
+        history: data(b * lo, shape.history),
+        proprioception_goal: data(b * lo, shape.proprioception + shape.goal),
+        target: data(b * la, shape.actions),
         mask: vec![1.0; b * la * shape.actions],
     };
-    let train_step = time(args.seconds, &mut || {
+    let train_step_s = time_it(seconds, &mut || {
         let m = train_model.take().expect("model");
-        let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, navact.loss, 1e-4, &mut rng, &ad);
+        let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, plan.loss, 1e-4, &mut rng, &ad);
         train_model = Some(m);
     });
-    // Network evaluations per action of each inference strategy, counted by the executor.
+    Ok(NetworkTimings { latency_s, batched_s, train_step_s, evaluations_per_chunk, parameters: model.num_params() })
+}
+
+/// Per method and robot kind: latency of one action at batch 1 on one core, batched actions/s,
+/// network evaluations per action and training samples/s.
+pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
+    let experiment = crate::ExperimentArgs { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
+    let resolved = resolve(project, &experiment)?;
+    let settings = &resolved.settings;
+    let layout = unified_layout(&settings.unified);
+    let training = settings.distillation.training;
     let mut rows = Vec::new();
-    for (kind, strategy) in [("wheeled", navact.inference.wheeled), ("quadruped", navact.inference.quadruped)] {
-        let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(strategy, la, navact.inference.temporal_ensemble_k, navact.inference.executed_steps);
-        let steps = 60;
-        for _ in 0..steps {
-            if executor.needs_prediction() {
-                executor.push(vec![vec![0.0; shape.actions]; la]);
+    for name in &args.methods {
+        let method = method_named(project, &resolved, name)?;
+        let plan = plan_of(&method, name)?;
+        let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
+        let timings = match &plan.network {
+            NetworkSpec::NavAct => time_network::<NavAct>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
+            NetworkSpec::Bc { .. } => time_network::<BcNet>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
+            NetworkSpec::Diffusion(_) => time_network::<DpNet>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
+        };
+        for (kind, strategy) in [("wheeled", plan.inference.wheeled), ("quadruped", plan.inference.quadruped)] {
+            // Chunks predicted per action, counted by the executor itself over 60 steps.
+            let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(strategy, plan.chunk_length, plan.inference.temporal_ensemble_k, plan.inference.executed_steps);
+            let steps = 60;
+            for _ in 0..steps {
+                if executor.needs_prediction() {
+                    executor.push(vec![vec![0.0; shape.actions]; plan.chunk_length]);
+                }
+                executor.act();
             }
-            executor.act();
+            let chunks_per_action = executor.predictions() as f64 / steps as f64;
+            let evals_per_action = chunks_per_action * timings.evaluations_per_chunk as f64;
+            rows.push(serde_json::json!({
+                "method": name,
+                "robot_kind": kind,
+                "inference": format!("{strategy:?}"),
+                "latency_ms_batch1": 1e3 * timings.latency_s * chunks_per_action,
+                "actions_per_s_batched": args.batch as f64 / timings.batched_s / chunks_per_action,
+                "batch": args.batch,
+                "network_evals_per_action": evals_per_action,
+                "train_samples_per_s": training.batch_size as f64 / timings.train_step_s,
+                "parameters": timings.parameters,
+            }));
         }
-        let per_action = executor.predictions() as f64 / steps as f64;
-        rows.push(serde_json::json!({
-            "method": format!("xnav ({kind}: {strategy:?})"),
-            "latency_ms_batch1": 1e3 * latency * per_action,
-            "network_latency_ms_batch1": 1e3 * latency,
-            "actions_per_s_batched": batch as f64 / batched / per_action,
-            "batch": batch,
-            "network_evals_per_action": per_action,
-            "train_samples_per_s": b as f64 / train_step,
-            "parameters": model.num_params(),
-        }));
     }
-    let report = serde_json::json!({ "rows": rows, "threads_batched": all_cores(), "training_batch": b, "model_width": shape.model_width() });
+    let report = serde_json::json!({ "rows": rows, "threads_batched": all_cores(), "training_batch": training.batch_size, "model_width": settings.distillation.encoders.model_width() });
     if args.json {
         println!("{report}");
     } else {
-        println!("Nav-ACT, {} parameters (d = {}, {} layers)", model.num_params(), shape.model_width(), shape.layers);
         for r in &rows {
             println!(
-                "{:<40} latency {:.3} ms/action at batch 1 (1 core), {:.0} actions/s at batch {batch}, {} network evals/action, training {:.0} samples/s",
+                "{:<10} {:<9} {:<16} {:>9} params  {:>8.3} ms/action at batch 1 (1 core)  {:>8.0} actions/s at batch {}  {:>5.2} network evals/action  {:>6.0} training samples/s",
                 r["method"].as_str().unwrap_or(""),
+                r["robot_kind"].as_str().unwrap_or(""),
+                r["inference"].as_str().unwrap_or(""),
+                r["parameters"],
                 r["latency_ms_batch1"].as_f64().unwrap_or(f64::NAN),
                 r["actions_per_s_batched"].as_f64().unwrap_or(f64::NAN),
-                r["network_evals_per_action"],
+                args.batch,
+                r["network_evals_per_action"].as_f64().unwrap_or(f64::NAN),
                 r["train_samples_per_s"].as_f64().unwrap_or(f64::NAN)
             );
         }
+        let e = settings.distillation.encoders;
+        let d = settings.distillation.decoder;
         println!(
-            "compare: python3 bench/policy_latency.py --laser-width {} --history-width {} --proprioception-width {} --layers {} --heads {} --feedforward {} --batch {batch} --train-batch {b}",
-            shape.laser_width, shape.history_width, shape.proprioception_width, shape.layers, shape.heads, shape.feedforward
+            "compare Nav-ACT: python3 bench/policy_latency.py --laser-width {} --history-width {} --proprioception-width {} --layers {} --heads {} --feedforward {} --batch {} --train-batch {}",
+            e.laser, e.history, e.proprioception, d.layers, d.heads, d.feedforward, args.batch, training.batch_size
         );
     }
     Ok(ExitCode::SUCCESS)

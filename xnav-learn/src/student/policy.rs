@@ -352,6 +352,43 @@ mod tests {
         assert!(x[1][..2].iter().all(|v| *v == 0.0));
     }
 
+    /// Every network kind saved and opened again through `load_policy` acts as in memory (the
+    /// diffusion policy too: its sampler's noise restarts from the same seed at `start`).
+    #[test]
+    fn every_kind_of_student_round_trips_through_its_policy_file() {
+        use crate::student::diffusion::DiffusionSettings;
+        use xnav_core::config::method::{EdmSchedule, EdmSolver};
+        let device = Device::flex();
+        let base = policy(inference(InferenceStrategy::TemporalEnsemble)).file;
+        let diffusion = DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 3, solver: EdmSolver::Heun };
+        for (k, spec) in [NetworkSpec::NavAct, NetworkSpec::Bc { hidden: vec![8] }, NetworkSpec::Diffusion(diffusion)].into_iter().enumerate() {
+            let file = StudentFile { model: spec.clone(), ..base.clone() };
+            let dir = std::env::temp_dir().join(format!("xnav-student-kind-{k}-{}", std::process::id()));
+            let mut a: Box<dyn Policy> = match &spec {
+                NetworkSpec::NavAct => Box::new(StudentPolicy::new("a", file.clone(), fresh::<NavAct>(&spec, &file.shape, &device, 3).unwrap(), &layout(), &device)),
+                NetworkSpec::Bc { .. } => Box::new(StudentPolicy::new("a", file.clone(), fresh::<BcNet>(&spec, &file.shape, &device, 3).unwrap(), &layout(), &device)),
+                NetworkSpec::Diffusion(_) => Box::new(StudentPolicy::new("a", file.clone(), fresh::<DpNet>(&spec, &file.shape, &device, 3).unwrap(), &layout(), &device)),
+            };
+            match &spec {
+                NetworkSpec::NavAct => save_student(&dir, &file, &fresh::<NavAct>(&spec, &file.shape, &device, 3).unwrap()),
+                NetworkSpec::Bc { .. } => save_student(&dir, &file, &fresh::<BcNet>(&spec, &file.shape, &device, 3).unwrap()),
+                NetworkSpec::Diffusion(_) => save_student(&dir, &file, &fresh::<DpNet>(&spec, &file.shape, &device, 3).unwrap()),
+            }
+            .unwrap();
+            let mut b = load_policy("b", &dir, &layout(), Some(&file.shape), &device).unwrap();
+            let _ = std::fs::remove_dir_all(&dir);
+            let obs = |t: usize| vec![(0..11).map(|i| (i + t) as f32 * 0.1).collect::<Vec<f32>>(), (0..11).map(|i| (i * t) as f32 * -0.05).collect()];
+            a.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
+            b.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
+            for t in 0..4 {
+                assert_eq!(a.act(&obs(t)), b.act(&obs(t)), "{}", spec.kind());
+            }
+            // Heun with 3 steps: 5 evaluations per chunk, a chunk per step and slot.
+            let per_chunk = if matches!(spec, NetworkSpec::Diffusion(_)) { 5 } else { 1 };
+            assert_eq!(b.network_evaluations(), 4 * 2 * per_chunk, "{}", spec.kind());
+        }
+    }
+
     #[test]
     fn network_evaluations_per_action_follow_the_strategy() {
         // 12 steps, 2 slots: the quadruped slot predicts every step (12); the wheeled slot
