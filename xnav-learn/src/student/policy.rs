@@ -362,7 +362,11 @@ mod tests {
         let base = policy(inference(InferenceStrategy::TemporalEnsemble)).file;
         let diffusion = DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 3, solver: EdmSolver::Heun };
         for (k, spec) in [NetworkSpec::NavAct, NetworkSpec::Bc { hidden: vec![8] }, NetworkSpec::Diffusion(diffusion)].into_iter().enumerate() {
-            let file = StudentFile { model: spec.clone(), ..base.clone() };
+            let mut file = StudentFile { model: spec.clone(), ..base.clone() };
+            if let NetworkSpec::Bc { .. } = spec {
+                // BC predicts one action from one observation.
+                (file.shape.observation_steps, file.shape.chunk_length) = (1, 1);
+            }
             let dir = std::env::temp_dir().join(format!("xnav-student-kind-{k}-{}", std::process::id()));
             let mut a: Box<dyn Policy> = match &spec {
                 NetworkSpec::NavAct => Box::new(StudentPolicy::new("a", file.clone(), fresh::<NavAct>(&spec, &file.shape, &device, 3).unwrap(), &layout(), &device)),
