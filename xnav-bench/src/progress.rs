@@ -38,7 +38,7 @@ impl Progress {
             if done >= self.total {
                 let _ = writeln!(err);
             }
-        } else if done >= self.total || done * 20 / self.total > self.last_logged * 20 / self.total || done == 1 {
+        } else if done > self.last_logged && (done >= self.total || done * 20 / self.total > self.last_logged * 20 / self.total || done == 1) {
             let _ = writeln!(err, "{line}");
             self.last_logged = done;
         }
