@@ -136,7 +136,9 @@ mod tests {
         }
     }
 
-    fn batch(shape: &NavActShape, n: usize, seed: u64) -> ChunkBatch {
+    /// Unit-Gaussian inputs and targets; the mask is a quadruped's (the last twelve
+    /// dimensions) or a wheeled robot's (the first two).
+    fn batch_for(shape: &NavActShape, n: usize, seed: u64, wheeled: bool) -> ChunkBatch {
         let mut rng = Rng::new(seed);
         let mut gauss = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
         let (lo, la) = (shape.observation_steps, shape.chunk_length);
@@ -144,16 +146,23 @@ mod tests {
         let history = gauss(n * lo * shape.history);
         let proprioception_goal = gauss(n * lo * (shape.proprioception + shape.goal));
         let target = gauss(n * la * shape.actions);
-        // A quadruped's mask: the last twelve dimensions.
-        let mask = (0..n * la * shape.actions).map(|i| if i % shape.actions >= 2 { 1.0 } else { 0.0 }).collect();
+        let mask = (0..n * la * shape.actions).map(|i| if (i % shape.actions < 2) == wheeled { 1.0 } else { 0.0 }).collect();
         ChunkBatch { batch: n, observation_steps: lo, chunk_length: la, laser, history, proprioception_goal, target, mask }
     }
 
+    fn batch(shape: &NavActShape, n: usize, seed: u64) -> ChunkBatch {
+        batch_for(shape, n, seed, false)
+    }
+
     /// Final loss after `steps` Adam steps on one fixed batch, and the first one.
-    fn fit<M: StudentModel>(mut model: M, data: &ChunkBatch, steps: usize) -> (f64, f64) {
+    fn fit<M: StudentModel>(model: M, data: &ChunkBatch, steps: usize) -> (f64, f64) {
+        fit_seeded(model, data, steps, 2)
+    }
+
+    fn fit_seeded<M: StudentModel>(mut model: M, data: &ChunkBatch, steps: usize, seed: u64) -> (f64, f64) {
         let device = Device::flex().autodiff();
         let mut optim = optimizer(0.0);
-        let mut rng = Rng::new(2);
+        let mut rng = Rng::new(seed);
         let (mut first, mut last) = (f64::NAN, f64::NAN);
         for i in 0..steps {
             let (m, loss) = step(model, &mut optim, data, ChunkLoss::Mse, 3e-3, &mut rng, &device);
@@ -164,6 +173,18 @@ mod tests {
             last = loss;
         }
         (first, last)
+    }
+
+    /// A student that cannot fit eight fixed samples has broken learning: the loss must fall
+    /// below a small threshold.
+    #[test]
+    fn navact_overfits_a_tiny_dataset() {
+        let device = Device::flex().autodiff();
+        let s = shape(4, 6);
+        let model = crate::device::seeded(&device, 3, || NavAct::new(&s, &device));
+        let (first, last) = fit_seeded(model, &batch_for(&s, 8, 5, true), 400, 1);
+        assert!(first > 0.5, "targets are unit Gaussians: the first loss is about 1, got {first}");
+        assert!(last < 0.05, "loss {first:.3} → {last:.4} after 400 steps");
     }
 
     #[test]

@@ -116,9 +116,15 @@ impl<M: StudentModel> StudentPolicy<M> {
     where
         M: Buildable,
     {
-        let file = read_student_file(dir, expected)?;
-        let path = dir.join("policy.json");
-        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::open(method, dir, read_student_file(dir, expected)?, observation, device)
+    }
+
+    /// The network of a checked policy file, read from `dir/model.bpk`.
+    fn open(method: &str, dir: &Path, file: StudentFile, observation: &Layout, device: &Device) -> Result<Self, String>
+    where
+        M: Buildable,
+    {
+        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| format!("{}: {e}", dir.join("policy.json").display()))?;
         let model = crate::device::load_module(model, &dir.join("model.bpk"))?;
         Ok(Self::new(method, file, model, observation, device))
     }
@@ -194,9 +200,9 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
 pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, String> {
     let file = read_student_file(dir, expected)?;
     Ok(match file.model {
-        NetworkSpec::NavAct => Box::new(StudentPolicy::<NavAct>::load(method, dir, observation, expected, device)?),
-        NetworkSpec::Bc { .. } => Box::new(StudentPolicy::<BcNet>::load(method, dir, observation, expected, device)?),
-        NetworkSpec::Diffusion(_) => Box::new(StudentPolicy::<DpNet>::load(method, dir, observation, expected, device)?),
+        NetworkSpec::NavAct => Box::new(StudentPolicy::<NavAct>::open(method, dir, file, observation, device)?),
+        NetworkSpec::Bc { .. } => Box::new(StudentPolicy::<BcNet>::open(method, dir, file, observation, device)?),
+        NetworkSpec::Diffusion(_) => Box::new(StudentPolicy::<DpNet>::open(method, dir, file, observation, device)?),
     })
 }
 
