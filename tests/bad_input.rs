@@ -225,3 +225,12 @@ fn stage_two_commands_name_what_is_missing() {
     let lines = errors(&["dataset", "info", "no/such/demonstrations.parquet"], &[]);
     assert_eq!(lines[0], "no/such/demonstrations.json: No such file or directory (os error 2) (every dataset has its metadata file beside it)");
 }
+
+#[test]
+fn a_method_given_no_epochs_is_named() {
+    let lines = errors(&["config", "show", "table3", "--set", r#"distillation.epochs_by_method={"cp": 0}"#], &[]);
+    assert_eq!(
+        lines,
+        [r#"--set distillation.epochs_by_method={"cp": 0}: distillation.epochs_by_method.cp: must be at least 1, got 0"#]
+    );
+}

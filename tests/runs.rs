@@ -150,6 +150,21 @@ fn a_changed_method_changes_its_rows_and_reruns_only_its_jobs() {
     }
 }
 
+/// A profile that gives one method its own number of epochs plans to rerun that method's jobs
+/// alone: every other method keeps the key of the shared training budget.
+#[test]
+fn epochs_for_one_method_replan_only_that_method() {
+    let (base_results, _) = baseline();
+    let results = base_results.to_str().unwrap();
+    let args = ["run", "table3", "--profile", "smoke", "--results", results, "--dry-run", "--set", r#"distillation.epochs_by_method={"bct": 3}"#];
+    let out = xnav(&root(), &args).output().unwrap();
+    let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("40 jobs: 8 to run, 0 to resume, 32 finished earlier"), "{log}");
+    let rerun: Vec<&str> = log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
+}
+
 /// Kills a run once some jobs have finished; running again skips them and ends with the table an
 /// uninterrupted run gives.
 #[test]

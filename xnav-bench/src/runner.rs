@@ -186,7 +186,7 @@ fn plan(project: &Project, resolved: &ResolvedExperiment, results: &Path, profil
             "method_name": m,
             "seed": s.seed,
             "demonstrations": jobs[demos].key,
-            "distillation": to_value(&s.distillation),
+            "distillation": to_value(&s.distillation.for_method(m)),
             "unified": to_value(&s.unified),
             "method": to_value(method),
             "teacher": teacher_key,

@@ -227,7 +227,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
         shape: shape.clone(),
         inference: plan.inference,
         loss: plan.loss,
-        training: settings.distillation.training,
+        training: settings.distillation.for_method(&args.method).training,
         seed: derive(settings.seed, &["student", &args.method]),
         out_dir: out_dir.clone(),
         resume: args.run.resume,

@@ -586,12 +586,32 @@ pub struct PolicyTraining {
 }
 
 /// Stage 2: the shared encoders, decoder and training budget of every student method.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Distillation {
     pub encoders: Encoders,
     pub decoder: Decoder,
     pub training: PolicyTraining,
+    /// Methods (by name) that train for another number of epochs than `training.epochs`. A
+    /// profile uses it where one method's step costs several times the others' (CP solves its
+    /// teacher's ODE in every step) and the shared budget would not fit the machine. The
+    /// experiments of one pipeline share a profile, so a name that is not among an experiment's
+    /// methods is not an error there: it is not used.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub epochs_by_method: BTreeMap<String, usize>,
+}
+
+impl Distillation {
+    /// What the method named `method` trains with: `epochs_by_method` folded into `training`.
+    /// A method without an entry gets exactly the shared section, so adding an entry for one
+    /// method changes no other method's run.
+    pub fn for_method(&self, method: &str) -> Distillation {
+        let mut own = Distillation { epochs_by_method: BTreeMap::new(), ..self.clone() };
+        if let Some(&epochs) = self.epochs_by_method.get(method) {
+            own.training.epochs = epochs;
+        }
+        own
+    }
 }
 
 impl Validate for Distillation {
@@ -620,6 +640,11 @@ impl Validate for Distillation {
                     )
                 })
             });
+        });
+        v.field("epochs_by_method", |v| {
+            for (method, &epochs) in &self.epochs_by_method {
+                v.at_least_one(method, epochs as u64);
+            }
         });
         v.field("training", |v| {
             v.at_least_one("epochs", self.training.epochs as u64);
@@ -761,7 +786,7 @@ impl Settings {
             unified: self.unified,
             experts: self.experts.clone(),
             demonstrations: self.demonstrations,
-            distillation: self.distillation,
+            distillation: self.distillation.clone(),
         }
     }
 }

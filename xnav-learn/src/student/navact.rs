@@ -127,6 +127,7 @@ mod tests {
             encoders: Encoders { laser: 128, history: 64, proprioception: 64 },
             decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1 },
             training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
+            epochs_by_method: Default::default(),
         };
         NavActShape::new(&layout, &distillation, 4, 6)
     }
