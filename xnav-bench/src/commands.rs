@@ -766,6 +766,7 @@ fn bench_env(project: &Project, experiment: &str, count: usize, seconds: f64, js
                 .chunks_mut(per)
                 .map(|chunk| {
                     scope.spawn(move || {
+                        xnav_core::numerics::flush_subnormals();
                         let mut steps = 0u64;
                         let mut observation = Vec::new();
                         while start.elapsed().as_secs_f64() < seconds {

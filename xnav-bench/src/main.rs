@@ -532,6 +532,7 @@ pub enum ConfigCommand {
 }
 
 fn main() -> ExitCode {
+    xnav_core::numerics::flush_subnormals_everywhere();
     let cli = Cli::parse();
     match commands::dispatch(cli) {
         Ok(code) => code,

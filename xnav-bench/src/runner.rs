@@ -70,17 +70,10 @@ enum Decision {
     Run,
 }
 
-fn fnv(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for byte in text.bytes() {
-        h ^= u64::from(byte);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
 fn key_of(parts: Value) -> String {
-    fnv(&parts.to_string())
+    let mut hash = xnav_core::fsutil::Fnv1a::new();
+    hash.update(parts.to_string().as_bytes());
+    hash.hex()
 }
 
 fn to_value<T: Serialize>(t: &T) -> Value {
@@ -590,6 +583,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
+                xnav_core::numerics::flush_subnormals();
                 loop {
                     let next = {
                         let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);

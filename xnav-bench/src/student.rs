@@ -371,7 +371,7 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(plan: &Student
         evaluations_per_chunk = evaluations;
         out.into_data().try_to_vec::<f32>().expect("f32").len()
     };
-    let one_core = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| CliError::Usage(e.to_string()))?;
+    let one_core = xnav_core::numerics::thread_pool(1).map_err(|e| CliError::Usage(e.to_string()))?;
     let latency_s = one_core.install(|| time_it(seconds, &mut || {
         forward(1);
     }));

@@ -23,14 +23,40 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// A stable 64-bit FNV-1a digest of the files' contents, in order, as 16 hex digits: names the
 /// exact expert checkpoint a dataset came from (not a cryptographic hash).
 pub fn content_hash(paths: &[&Path]) -> std::io::Result<String> {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut hash = Fnv1a::new();
     for path in paths {
-        for byte in std::fs::read(path)? {
-            h ^= u64::from(byte);
-            h = h.wrapping_mul(0x0100_0000_01b3);
+        hash.update(&std::fs::read(path)?);
+    }
+    Ok(hash.hex())
+}
+
+/// 64-bit FNV-1a, fed in pieces: stable across platforms and releases, which std's hashers
+/// do not promise, so it can name files and runner jobs in committed results.
+#[derive(Debug, Clone, Copy)]
+pub struct Fnv1a(u64);
+
+impl Fnv1a {
+    pub fn new() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
         }
     }
-    Ok(format!("{h:016x}"))
+
+    /// The digest as 16 hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 #[cfg(test)]

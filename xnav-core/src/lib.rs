@@ -3,6 +3,7 @@
 pub mod config;
 pub mod fsutil;
 pub mod metrics;
+pub mod numerics;
 pub mod rng;
 pub mod robot;
 pub mod sim;

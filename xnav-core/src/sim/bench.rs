@@ -134,6 +134,7 @@ pub fn run(model: &RobotModel, settings: &Simulation, scene: BenchScene, envs: u
             .chunks_mut(per_thread)
             .map(|chunk| {
                 scope.spawn(move || {
+                    crate::numerics::flush_subnormals();
                     let start = Instant::now();
                     let mut steps = 0u64;
                     while start.elapsed().as_secs_f64() < seconds {

@@ -675,7 +675,7 @@ pub struct VecEnv {
 
 impl VecEnv {
     pub fn new(envs: Vec<NavEnv>, threads: usize) -> Self {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().expect("a thread pool");
+        let pool = crate::numerics::thread_pool(threads).expect("a thread pool");
         let observation_buffers = vec![Vec::new(); envs.len()];
         Self { envs, pool, observation_buffers }
     }

@@ -265,16 +265,28 @@ fn build(grid: &TrainingGrid, generator: &ObstacleGenerator, level: u32, seed: u
 /// the suite's minimum) until the shortest path exists. Returns the field and that path's
 /// length, or `None` when 100 draws found no connected pair.
 pub fn reachable_eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index: u32, rough: bool, radius: f64) -> Option<(Field, f64)> {
-    use crate::world::paths::{Occupancy, shortest_path};
     let mut field = eval_environment(suite, grid, index, rough);
-    let occupancy = Occupancy::of_field(&field, radius, 0.05);
+    let occupancy = crate::world::paths::Occupancy::of_field(&field, radius, 0.05);
     let mut rng = Rng::new(derive(field.seed, &["reachable", &radius.to_bits().to_string()]));
+    let length = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, true)?;
+    Some((field, length))
+}
+
+/// Up to 100 start/goal pairs on `field`'s boundary until `occupancy` connects one; sets it on
+/// the field and returns its shortest path length. `keep_given` tries the field's own pair first.
+pub fn connect_start_goal(
+    field: &mut Field,
+    occupancy: &crate::world::paths::Occupancy,
+    start_goal: &StartGoal,
+    rng: &mut Rng,
+    keep_given: bool,
+) -> Option<f64> {
     for attempt in 0..100 {
-        if attempt > 0 {
-            (field.start, field.goal) = sample_start_goal(field.size, &suite.start_goal, &mut rng);
+        if attempt > 0 || !keep_given {
+            (field.start, field.goal) = sample_start_goal(field.size, start_goal, rng);
         }
-        if let Some(length) = shortest_path(&occupancy, field.start, field.goal).length() {
-            return Some((field, length));
+        if let Some(length) = crate::world::paths::shortest_path(occupancy, field.start, field.goal).length() {
+            return Some(length);
         }
     }
     None

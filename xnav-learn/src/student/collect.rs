@@ -94,7 +94,7 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
             progress(CollectProgress { episodes_run, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(setup.threads.max(1)).build().map_err(|e| e.to_string())?;
+    let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| e.to_string())?;
     let episodes: Vec<DemoEpisode> = pool.install(|| {
         candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>()
     })?;

@@ -25,9 +25,9 @@ use xnav_core::rng::{Rng, derive};
 use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::env::{Ending, NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
-use xnav_core::world::field::{Field, eval_environment, sample_start_goal};
+use xnav_core::world::field::{Field, connect_start_goal, eval_environment};
 use xnav_core::world::mesh::TriMesh;
-use xnav_core::world::paths::{Occupancy, shortest_path};
+use xnav_core::world::paths::Occupancy;
 
 use super::policy::Policy;
 
@@ -156,11 +156,8 @@ fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field
     let radius = footprint_radius(plan.model);
     let occupancy = Occupancy::of_field(&field, radius, 0.05);
     let mut rng = Rng::new(derive(plan.settings.seed, &["trial-world", plan.experiment, plan.robot, &index.to_string()]));
-    for _ in 0..100 {
-        (field.start, field.goal) = sample_start_goal(field.size, &suite.start_goal, &mut rng);
-        if let Some(length) = shortest_path(&occupancy, field.start, field.goal).length() {
-            return Ok((field, environment, length));
-        }
+    if let Some(length) = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, false) {
+        return Ok((field, environment, length));
     }
     Err(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws"))
 }
