@@ -102,13 +102,11 @@ fn large_quadruped_expert_trains_and_round_trips() {
     trains_and_round_trips(RobotGroup::LargeQuad);
 }
 
-#[test]
-fn a_resumed_run_continues_the_count_and_matches_an_uninterrupted_one() {
-    let group = RobotGroup::Wheeled;
-    let whole = scratch("whole");
+fn resumes_exactly(group: RobotGroup) {
+    let whole = scratch(&format!("whole-{}", group.snake_name()));
     train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
 
-    let split = scratch("split");
+    let split = scratch(&format!("split-{}", group.snake_name()));
     let Outcome::Paused { iteration } = train_expert(setup(group, 3), &options(&split, false, Some(1)), &mut |_, _| {}).unwrap() else {
         panic!("should pause")
     };
@@ -119,7 +117,12 @@ fn a_resumed_run_continues_the_count_and_matches_an_uninterrupted_one() {
     };
     assert_eq!(summary.iterations, 3);
     assert_eq!(seen, vec![2.0, 3.0], "resume continues the iteration count");
-    assert_eq!(read_metrics(&split.join("metrics.csv"), usize::MAX).unwrap().len(), 3);
+    let (a_rows, b_rows) = (read_metrics(&whole.join("metrics.csv"), usize::MAX).unwrap(), read_metrics(&split.join("metrics.csv"), usize::MAX).unwrap());
+    assert_eq!(b_rows.len(), 3);
+    // The resumed iterations saw the same episodes: the same returns and losses.
+    for name in ["mean_return", "value_loss", "surrogate_loss"] {
+        assert_eq!(a_rows[2].get(name).map(f64::to_bits), b_rows[2].get(name).map(f64::to_bits), "{name} after resuming");
+    }
 
     let device = xnav_learn::device::device("flex").unwrap();
     let a = ExpertPolicy::load(&whole.join("policy"), &device).unwrap();
@@ -128,6 +131,71 @@ fn a_resumed_run_continues_the_count_and_matches_an_uninterrupted_one() {
     assert_eq!(a.act(&x), b.act(&x), "resuming changed the result");
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&split);
+}
+
+#[test]
+fn a_resumed_run_continues_the_count_and_matches_an_uninterrupted_one() {
+    resumes_exactly(RobotGroup::Wheeled);
+}
+
+/// The articulated quadruped's episodes are replayed through rapier's multibody solver: the
+/// replay must land on the same state bit for bit.
+#[test]
+fn a_resumed_quadruped_run_matches_an_uninterrupted_one() {
+    resumes_exactly(RobotGroup::SmallQuad);
+}
+
+/// A checkpoint saves the episodes in progress instead of restarting them, so a run that writes
+/// one after every iteration learns exactly what a run that writes none before the end learns.
+#[test]
+fn checkpoints_do_not_disturb_training() {
+    let group = RobotGroup::Wheeled;
+    let every = scratch("checkpoint-every");
+    let mut often = setup(group, 3);
+    often.settings.experts.ppo.checkpoint_every = 1;
+    train_expert(often, &options(&every, false, None), &mut |_, _| {}).unwrap();
+    let once = scratch("checkpoint-once");
+    let mut rarely = setup(group, 3);
+    rarely.settings.experts.ppo.checkpoint_every = 100;
+    train_expert(rarely, &options(&once, false, None), &mut |_, _| {}).unwrap();
+    let (a, b) = (read_metrics(&every.join("metrics.csv"), usize::MAX).unwrap(), read_metrics(&once.join("metrics.csv"), usize::MAX).unwrap());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.get("mean_return").map(f64::to_bits), y.get("mean_return").map(f64::to_bits));
+        assert_eq!(x.get("value_loss").map(f64::to_bits), y.get("value_loss").map(f64::to_bits));
+    }
+    let device = xnav_learn::device::device("flex").unwrap();
+    let pa = ExpertPolicy::load(&every.join("policy"), &device).unwrap();
+    let pb = ExpertPolicy::load(&once.join("policy"), &device).unwrap();
+    let x = probe(pa.meta.observation_size);
+    assert_eq!(pa.act(&x), pb.act(&x), "checkpointing changed the result");
+    let _ = std::fs::remove_dir_all(&every);
+    let _ = std::fs::remove_dir_all(&once);
+}
+
+/// The warm start clones the scripted controller: afterwards the actor's mean reproduces the
+/// controller's actions on the states it collected (a loss far below the actions' variance),
+/// the imitation weight decays as declared, and the run records what the warm start did.
+#[test]
+fn a_warm_start_clones_the_privileged_controller() {
+    use xnav_core::config::experiment::WarmStart;
+    let group = RobotGroup::Wheeled;
+    let mut s = setup(group, 1);
+    let ws = WarmStart { steps_per_env: 100, epochs: 60, learning_rate: 3e-3, batch_size: 64, imitation_coef: 2.0, imitation_iterations: 4 };
+    assert_eq!(ws.imitation_coef_at(0), 2.0);
+    assert_eq!(ws.imitation_coef_at(2), 1.0);
+    assert_eq!(ws.imitation_coef_at(9), 0.0);
+    s.settings.experts.ppo.warm_start = Some(ws);
+    let mut trainer = xnav_learn::ppo::train::Trainer::new(s.clone());
+    let report = trainer.warm_start(&ws, 0.99);
+    assert_eq!(report.samples, 100 * s.ppo().num_envs);
+    assert!(report.actor_mse < 0.02, "actor MSE {} after cloning", report.actor_mse);
+    let out = scratch("warm-start");
+    let Outcome::Finished(summary) = train_expert(s, &options(&out, false, None), &mut |_, _| {}).unwrap() else { panic!("paused") };
+    assert!(summary.warm_start.is_some() && out.join("warm_start.json").is_file());
+    assert_eq!(summary.env_steps as usize, 100 * 4 + 16 * 4, "the warm start's samples are counted");
+    let rows = read_metrics(&out.join("metrics.csv"), usize::MAX).unwrap();
+    assert_eq!(rows[0].get("imitation_coef"), Some(2.0));
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

@@ -681,6 +681,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
         steps: usize,
         episode_return: f64,
         progress_speed_mps: f64,
+        speed_to_goal_mps: f64,
         collision_steps: usize,
     }
     #[derive(serde::Serialize)]
@@ -694,6 +695,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
         fall_rate: f64,
         mean_return: f64,
         mean_progress_speed_mps: f64,
+        mean_speed_to_goal_mps: f64,
         term_sums: std::collections::BTreeMap<&'a str, f64>,
         per_episode: Vec<EpisodeOut<'a>>,
     }
@@ -711,6 +713,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
         fall_rate: done.iter().filter(|r| r.ending == Ending::Fell).count() as f64 / n,
         mean_return: done.iter().map(|r| r.total_return).sum::<f64>() / n,
         mean_progress_speed_mps: done.iter().map(|r| r.progress_speed).sum::<f64>() / n,
+        mean_speed_to_goal_mps: done.iter().map(|r| r.speed_to_goal).sum::<f64>() / n,
         term_sums,
         per_episode: done
             .iter()
@@ -723,14 +726,15 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
                 steps: r.steps,
                 episode_return: r.total_return,
                 progress_speed_mps: r.progress_speed,
+                speed_to_goal_mps: r.speed_to_goal,
                 collision_steps: r.collisions,
             })
             .collect(),
     };
     emit(*json, &report, || {
         let mut lines = vec![format!(
-            "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s",
-            report.group, report.policy, report.observation, report.observation_size, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps
+            "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s ({:.2} m/s until the goal)",
+            report.group, report.policy, report.observation, report.observation_size, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps, report.mean_speed_to_goal_mps
         )];
         for (name, sum) in &report.term_sums {
             lines.push(format!("  reward/{name:<20} {sum:>10.3} per episode"));

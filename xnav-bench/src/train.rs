@@ -202,6 +202,18 @@ pub(crate) fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCo
                     summary.train_minutes,
                     summary.env_steps
                 );
+                for (expert, reference) in summary.evaluation.per_level.iter().zip(&summary.reference.per_level) {
+                    println!(
+                        "  level {}: expert {:.1}% (falls {:.1}%, {:.2} m/s to the goal), privileged controller {:.1}% (falls {:.1}%, {:.2} m/s)",
+                        expert.level,
+                        100.0 * expert.success_rate,
+                        100.0 * expert.fall_rate,
+                        expert.mean_speed_to_goal_mps,
+                        100.0 * reference.success_rate,
+                        100.0 * reference.fall_rate,
+                        reference.mean_speed_to_goal_mps
+                    );
+                }
                 println!("results in {}", project.display(&out_dir).display());
             }
         }

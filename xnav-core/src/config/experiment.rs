@@ -154,17 +154,31 @@ pub enum ActionPrior {
 
 impl ActionPrior {
     /// The prior's joint offsets at time `t` [s], canonical order (FL, FR, RL, RR × hip, thigh,
-    /// calf).
-    pub fn offsets(&self, t: f64) -> [f64; 12] {
+    /// calf). `knees` is each leg's knee direction, the sign of its standing calf angle (−1 for
+    /// Unitree-like legs, +1 for the rear legs of ANYmal's "X" configuration): flexing a knee
+    /// moves its angle further that way, so that every foot lifts in swing.
+    pub fn offsets(&self, t: f64, knees: [f64; 4]) -> [f64; 12] {
         let mut q = [0.0; 12];
         match *self {
             ActionPrior::Trot { frequency, thigh_amplitude, calf_amplitude } => {
                 for (leg, offset) in [0.0, std::f64::consts::PI, std::f64::consts::PI, 0.0].into_iter().enumerate() {
                     let phase = std::f64::consts::TAU * frequency * t + offset;
                     q[3 * leg + 1] = thigh_amplitude * phase.cos();
-                    q[3 * leg + 2] = -calf_amplitude * phase.sin().max(0.0);
+                    q[3 * leg + 2] = knees[leg] * calf_amplitude * phase.sin().max(0.0);
                 }
             }
+        }
+        q
+    }
+
+    /// The prior steered: each leg's thigh swing scaled by `stride` and shifted by `turn` between
+    /// the sides (left legs FL, RL take `stride − turn`, right legs `stride + turn`, so a
+    /// positive turn, counter-clockwise, shortens the inner side's steps). `stride = 1, turn = 0`
+    /// is [`Self::offsets`]; `stride = 0, turn = 0` steps in place.
+    pub fn steered_offsets(&self, t: f64, knees: [f64; 4], stride: f64, turn: f64) -> [f64; 12] {
+        let mut q = self.offsets(t, knees);
+        for (leg, side) in [1.0, -1.0, 1.0, -1.0].into_iter().enumerate() {
+            q[3 * leg + 1] *= stride - side * turn;
         }
         q
     }
@@ -284,6 +298,22 @@ pub struct Ppo {
     pub normalize_observations: bool,
     /// Iterations between checkpoints.
     pub checkpoint_every: usize,
+    /// Bootstrap a timeout with the value of the state it ended in (rsl_rl's infinite-horizon
+    /// view, the paper's stack). `false` treats the episode's end as terminal: with the time
+    /// left observed by actor and critic that is the exact finite-horizon target, and Rudin et
+    /// al. (2022) report that dropping timeout bootstrapping stabilises this reward.
+    #[serde(default = "yes")]
+    pub timeout_bootstrap: bool,
+    /// Clip the value loss around the rollout's values by `clip_ratio` (rsl_rl's
+    /// `use_clipped_value_loss`). The clip is in return units: with returns of tens it lets the
+    /// critic move by at most `clip_ratio` per update.
+    #[serde(default = "yes")]
+    pub clip_value_loss: bool,
+    /// Not in the paper: behaviour-clone the actor (and fit the critic to the returns) on the
+    /// privileged scripted controller's actions before the first PPO iteration (Pfeiffer et al.
+    /// 2018). Absent: PPO starts from random networks.
+    #[serde(default)]
+    pub warm_start: Option<WarmStart>,
     /// Per-group changes to the values above: the wheeled robots' physics costs a twentieth of
     /// a quadruped's, so a CPU profile gives them more environments for the same minutes.
     #[serde(default)]
@@ -305,6 +335,42 @@ pub struct PpoGroup {
     /// Train at this fixed rate, without the KL-adaptive schedule.
     #[serde(default)]
     pub fixed_learning_rate: Option<f64>,
+    #[serde(default)]
+    pub warm_start: Option<WarmStart>,
+}
+
+/// A warm start from the privileged scripted controller (`goal_seeking`): it drives every
+/// training environment for `steps_per_env` control steps, then the actor's mean is regressed
+/// onto its actions and the critic onto its discounted returns for `epochs` passes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WarmStart {
+    pub steps_per_env: usize,
+    pub epochs: usize,
+    pub learning_rate: f64,
+    pub batch_size: usize,
+    /// During PPO, the actor's mean is also pulled toward the controller's action at the states
+    /// the learner itself visits (DAgger's labels, Ross et al. 2011), with this weight on the
+    /// mean squared distance, decaying linearly to 0 over `imitation_iterations`. 0: PPO alone
+    /// after the warm start.
+    #[serde(default)]
+    pub imitation_coef: f64,
+    #[serde(default)]
+    pub imitation_iterations: usize,
+}
+
+impl WarmStart {
+    /// The imitation weight in PPO iteration `iteration` (0-based).
+    pub fn imitation_coef_at(&self, iteration: usize) -> f64 {
+        if self.imitation_iterations == 0 {
+            return 0.0;
+        }
+        self.imitation_coef * (1.0 - iteration as f64 / self.imitation_iterations as f64).max(0.0)
+    }
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Ppo {
@@ -316,6 +382,9 @@ impl Ppo {
             ppo.steps_per_env = g.steps_per_env.unwrap_or(ppo.steps_per_env);
             ppo.iterations = g.iterations.unwrap_or(ppo.iterations);
             ppo.init_noise_std = g.init_noise_std.unwrap_or(ppo.init_noise_std);
+            if g.warm_start.is_some() {
+                ppo.warm_start = g.warm_start;
+            }
             if let Some(rate) = g.fixed_learning_rate {
                 ppo.learning_rate = rate;
                 ppo.desired_kl = None;
@@ -369,6 +438,15 @@ impl Validate for Ppo {
         v.positive("action_clip", self.action_clip, "(action units)");
         v.positive("max_learning_rate", self.max_learning_rate, "");
         v.at_least_one("checkpoint_every", self.checkpoint_every as u64);
+        if let Some(w) = &self.warm_start {
+            v.field("warm_start", |v| {
+                v.at_least_one("steps_per_env", w.steps_per_env as u64);
+                v.at_least_one("epochs", w.epochs as u64);
+                v.at_least_one("batch_size", w.batch_size as u64);
+                v.positive("learning_rate", w.learning_rate, "(step size)");
+                v.non_negative("imitation_coef", w.imitation_coef, "(weight)");
+            });
+        }
     }
 }
 
@@ -386,6 +464,22 @@ pub enum TaskTerm {
     Stand { c1: f64, c2: f64 },
     /// `c_collide · 1(trunk/base touches an obstacle)`.
     Collide { c_collide: f64 },
+    /// Not in the paper: progress shaping, `weight · (γ Φ(s′) − Φ(s)) / dt` with Φ = −(geodesic
+    /// distance to the goal on the field's grid inflated by the robot's footprint). With
+    /// `discount` absent γ is the PPO discount and the term is potential-based (Ng, Harada and
+    /// Russell 1999: the optimal policy is unchanged). `discount: Some(1.0)` is the plain
+    /// decrease in distance (Habitat's PointNav reward), which also rewards ending closer. The
+    /// division by dt makes `weight` a reward per m/s of progress, so that with `scale_by_dt`
+    /// an episode's sum is `weight` × metres gained.
+    Progress {
+        weight: f64,
+        #[serde(default)]
+        discount: Option<f64>,
+    },
+    /// Not in the paper: `weight` while the planar speed is below `min_speed` [m/s] and the goal
+    /// is farther than σ_hard (Rudin et al. 2022's stall penalty: without it a discounted policy
+    /// waits and then sprints). `weight` is negative.
+    Stall { weight: f64, min_speed: f64 },
 }
 
 /// Regularisation reward terms (eq. 8 for quadrupeds, action rate for wheeled robots). Each
@@ -440,6 +534,16 @@ impl Validate for Rewards {
                         v.positive("sigma_direct", sigma_direct, "rad");
                     }
                     TaskTerm::Collide { c_collide } => v.finite("c_collide", c_collide),
+                    TaskTerm::Progress { weight, discount } => {
+                        v.finite("weight", weight);
+                        if let Some(d) = discount {
+                            v.fraction("discount", d);
+                        }
+                    }
+                    TaskTerm::Stall { weight, min_speed } => {
+                        v.finite("weight", weight);
+                        v.non_negative("min_speed", min_speed, "m/s");
+                    }
                 });
                 let name = std::mem::discriminant(term);
                 if self.task[..i].iter().any(|t| std::mem::discriminant(t) == name) {

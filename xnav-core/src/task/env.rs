@@ -45,6 +45,10 @@ pub struct EpisodeReport {
     pub term_sums: Vec<f64>,
     /// Mean forward speed toward the goal [m/s]: the start-to-goal distance covered over time.
     pub progress_speed: f64,
+    /// The same speed until the goal was first reached [m/s]: the distance covered by then over
+    /// the time it took (equal to `progress_speed` when the goal was never reached). A robot
+    /// that arrives early and then stands still keeps the speed it travelled at.
+    pub speed_to_goal: f64,
     pub collisions: usize,
     /// Planar distance the base travelled [m] (SPL's ρ).
     pub path_length: f64,
@@ -103,6 +107,24 @@ pub struct NavEnv {
     fixed_level: Option<u32>,
     /// The expert's gait prior, if its group declares one and the actions are an expert's.
     prior: Option<ActionPrior>,
+    /// Geodesic distance to the goal over the episode's field, when a reward term needs it.
+    potential: Option<crate::world::paths::DistanceField>,
+    /// The geodesic distance at the previous step [m].
+    geodesic: f64,
+    /// The step this episode's clock started at (see [`Self::start_late`]) and every command
+    /// applied since: with the level and the episode count, all that replays the episode
+    /// exactly (a checkpoint saves them, so resuming does not restart any episode).
+    episode_start_step: usize,
+    episode_commands: Vec<Vec<f64>>,
+    /// The first step this episode was within the success radius, and the distance then.
+    arrival: Option<(usize, f64)>,
+}
+
+/// Where an environment stands inside its episode, enough to rebuild it exactly.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpisodeProgress {
+    pub start_step: usize,
+    pub commands: Vec<Vec<f64>>,
 }
 
 impl NavEnv {
@@ -153,6 +175,11 @@ impl NavEnv {
             trial,
             path_length: 0.0,
             last_planar: (0.0, 0.0),
+            potential: None,
+            geodesic: 0.0,
+            episode_start_step: 0,
+            episode_commands: Vec::new(),
+            arrival: None,
         };
         env.reset();
         env
@@ -208,6 +235,23 @@ impl NavEnv {
     /// then mixes every phase of the episode, including its final reward window.
     pub fn start_late(&mut self, steps: usize) {
         self.step = steps.min(self.episode_steps().saturating_sub(1));
+        self.episode_start_step = self.step;
+    }
+
+    /// This episode so far: its starting step and the commands applied since.
+    pub fn episode_progress(&self) -> EpisodeProgress {
+        EpisodeProgress { start_step: self.episode_start_step, commands: self.episode_commands.clone() }
+    }
+
+    /// [`Self::restore`], then replays `progress` (the same commands on the same rebuilt world
+    /// give the same state), so the environment stands exactly where it stood mid-episode.
+    pub fn restore_mid_episode(&mut self, level: u32, episode_count: u64, progress: &EpisodeProgress) {
+        self.restore(level, episode_count);
+        self.start_late(progress.start_step);
+        for command in &progress.commands {
+            let (_, ended) = self.step(command);
+            debug_assert!(ended.is_none(), "a replayed episode ended early");
+        }
     }
 
     /// Control steps in one episode.
@@ -266,6 +310,17 @@ impl NavEnv {
         self.collisions = 0;
         self.start_distance = self.goal_distance();
         self.plan = Vec::new();
+        self.episode_start_step = 0;
+        self.episode_commands.clear();
+        self.arrival = None;
+        let shaped = self.settings.experts.rewards.task.iter().any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
+        self.potential = (shaped && self.trial.is_none()).then(|| {
+            let (lo, hi) = self.sim.model.base_bounds();
+            let radius = 0.5 * (hi.y - lo.y).min(hi.x - lo.x).min(1.0) + 0.05;
+            let occupancy = crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1);
+            crate::world::paths::DistanceField::to_goal(&occupancy, self.field.goal)
+        });
+        self.geodesic = self.geodesic_distance();
         let step = super::layout::unified_action_layout().size() + super::layout::unified_proprioception_size();
         self.history = std::iter::repeat_n(vec![0.0; step], self.settings.unified.history_steps).collect();
     }
@@ -308,6 +363,12 @@ impl NavEnv {
                 p[2] = self.sim.base_angular_velocity().z as f32;
             }
         }
+    }
+
+    /// Each leg's knee direction: the sign of its standing calf angle.
+    fn knee_directions(&self) -> [f64; 4] {
+        let standing = self.standing();
+        std::array::from_fn(|leg| if standing[3 * leg + 2] > 0.0 { 1.0 } else { -1.0 })
     }
 
     fn standing(&self) -> [f64; 12] {
@@ -361,7 +422,7 @@ impl NavEnv {
     pub fn effective_action(&self, action: &[f64]) -> Vec<f64> {
         match (&self.prior, &self.sim.model.actuation) {
             (Some(prior), Actuation::Legs { action_scale, .. }) => {
-                let offsets = prior.offsets(self.time());
+                let offsets = prior.offsets(self.time(), self.knee_directions());
                 action.iter().zip(offsets).map(|(a, o)| a + o / action_scale).collect()
             }
             _ => action.to_vec(),
@@ -405,6 +466,12 @@ impl NavEnv {
     fn heading(&self) -> f64 {
         let f = self.sim.base_rotation() * DVec3::X;
         f.y.atan2(f.x)
+    }
+
+    /// The geodesic distance to the goal [m] when a reward term asks for it, else 0.
+    fn geodesic_distance(&self) -> f64 {
+        let p = self.sim.base_position();
+        self.potential.as_ref().map_or(0.0, |d| d.at(p.x, p.y))
     }
 
     pub fn goal_distance(&self) -> f64 {
@@ -515,11 +582,15 @@ impl NavEnv {
         let feet = if legs { 4 } else { 0 };
         let collided = self.sim.base_touches_obstacle();
         self.collisions += usize::from(collided);
+        let geodesic = self.geodesic_distance();
         let ctx = StepContext {
             time: self.step as f64 * dt,
             episode_length: self.settings.experts.episode_length,
             dt,
             goal_distance: self.goal_distance(),
+            geodesic_distance: geodesic,
+            previous_geodesic_distance: self.geodesic,
+            gamma: self.settings.experts.ppo.gamma,
             heading_error,
             linear_velocity: self.sim.base_linear_velocity(),
             angular_velocity: self.sim.base_angular_velocity(),
@@ -544,6 +615,10 @@ impl NavEnv {
         for (previous, v) in self.previous_joint_velocity.iter_mut().zip(joint_velocity) {
             *previous = v;
         }
+        self.geodesic = geodesic;
+        if self.trial.is_none() {
+            self.episode_commands.push(action.to_vec());
+        }
 
         let fell = self.kind() == RobotKind::Quadruped
             && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));
@@ -552,10 +627,15 @@ impl NavEnv {
             None => (self.episode_steps(), self.settings.experts.rewards.goal_radius),
         };
         let timeout = self.step >= max_steps;
+        let distance = self.goal_distance();
+        if self.arrival.is_none() && distance < success_radius {
+            self.arrival = Some((self.step - self.episode_start_step, distance));
+        }
         if !(fell || timeout) {
             return (reward, None);
         }
-        let distance = self.goal_distance();
+        let travelled = self.step - self.episode_start_step;
+        let (arrival_steps, arrival_distance) = self.arrival.unwrap_or((travelled, distance));
         let report = EpisodeReport {
             env: self.index,
             level: self.level,
@@ -566,6 +646,7 @@ impl NavEnv {
             total_return: self.term_sums.iter().sum(),
             term_sums: self.term_sums.clone(),
             progress_speed: (self.start_distance - distance) / (self.step as f64 * dt),
+            speed_to_goal: (self.start_distance - arrival_distance) / (arrival_steps.max(1) as f64 * dt),
             collisions: self.collisions,
             path_length: self.path_length,
         };
@@ -578,25 +659,52 @@ impl NavEnv {
     }
 
     /// A privileged scripted controller: follow the shortest path's corners, turning toward the
-    /// next and driving at it (wheeled robots); quadrupeds hold their stance (walking needs a
-    /// learned policy).
+    /// next and driving at it (wheeled robots). A quadruped with a gait prior steers the prior
+    /// the same way ([`ActionPrior::steered_offsets`]: shorter strides on the inner side, none at
+    /// the goal), its action being the steered gait's offset from the plain one; without a prior
+    /// it holds its stance (walking needs a learned policy).
     pub fn goal_seeking_action(&mut self) -> Vec<f64> {
+        let (bearing, distance) = self.bearing_to_next_corner();
         match self.sim.model.actuation.clone() {
             Actuation::Drive { limits, .. } => {
-                let p = self.sim.base_position();
-                let plan = self.plan().to_vec();
-                // The first corner beyond 0.4 m that is not behind a nearer unreached corner.
-                let target = plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
-                let (dx, dy) = (target.0 - p.x, target.1 - p.y);
-                let (s, c) = (-self.heading()).sin_cos();
-                let (gx, gy) = (c * dx - s * dy, s * dx + c * dy);
-                let bearing = gy.atan2(gx);
-                let distance = gx.hypot(gy);
                 let turn = (2.0 * bearing).clamp(-limits.angular, limits.angular);
                 let speed = if bearing.abs() < 0.6 { (0.8 * distance).min(limits.linear) } else { 0.0 };
                 vec![speed, turn]
             }
-            Actuation::Legs { .. } => vec![0.0; 12],
+            Actuation::Legs { action_scale, .. } => {
+                let Some(prior) = self.prior else { return vec![0.0; 12] };
+                let t = self.time();
+                let at_goal = self.goal_distance() < 0.5 * self.settings.experts.rewards.goal_radius;
+                let turn = (1.5 * bearing).clamp(-1.0, 1.0);
+                let stride = if at_goal { 0.0 } else { (1.0 - bearing.abs() / 1.2).clamp(0.0, 1.0) };
+                let knees = self.knee_directions();
+                let plain = prior.offsets(t, knees);
+                let steered = prior.steered_offsets(t, knees, stride, if at_goal { 0.0 } else { turn });
+                steered.iter().zip(plain).map(|(s, p)| (s - p) / action_scale).collect()
+            }
+        }
+    }
+
+    /// The bearing [rad] and distance [m] from the robot to the first corner of its shortest
+    /// path that lies beyond 0.4 m (the goal when none does).
+    fn bearing_to_next_corner(&mut self) -> (f64, f64) {
+        let p = self.sim.base_position();
+        let plan = self.plan().to_vec();
+        let target = plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
+        let (dx, dy) = (target.0 - p.x, target.1 - p.y);
+        let (s, c) = (-self.heading()).sin_cos();
+        let (gx, gy) = (c * dx - s * dy, s * dx + c * dy);
+        (gy.atan2(gx), gx.hypot(gy))
+    }
+
+    /// [`Self::goal_seeking_action`] in the expert network's own units (the inverse of
+    /// [`Self::expert_command`]): a wheeled robot's commands divided by its limits, a
+    /// quadruped's joint offsets as they are.
+    pub fn goal_seeking_raw_action(&mut self) -> Vec<f64> {
+        let command = self.goal_seeking_action();
+        match &self.sim.model.actuation {
+            Actuation::Drive { limits, .. } => vec![command[0] / limits.linear, command[1] / limits.angular],
+            Actuation::Legs { .. } => command,
         }
     }
 
@@ -686,6 +794,14 @@ impl VecEnv {
 
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// Puts each environment at (level, episode count, episode in progress), replaying the
+    /// episodes on the pool.
+    pub fn restore_mid_episode(&mut self, states: Vec<(u32, u64, EpisodeProgress)>) {
+        use rayon::prelude::*;
+        let envs = &mut self.envs;
+        self.pool.install(|| envs.par_iter_mut().zip(states.par_iter()).for_each(|(e, (level, count, progress))| e.restore_mid_episode(*level, *count, progress)));
     }
 
     /// Each environment's [`NavEnv::expert_command`] for its raw expert action.

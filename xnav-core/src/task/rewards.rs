@@ -17,6 +17,12 @@ pub struct StepContext<'a> {
     pub dt: f64,
     /// Planar distance from the robot to the goal [m].
     pub goal_distance: f64,
+    /// Geodesic distance to the goal now and one step ago [m] (the progress potential; 0 where
+    /// no term needs it).
+    pub geodesic_distance: f64,
+    pub previous_geodesic_distance: f64,
+    /// The discount γ of the learner (for potential-based shaping).
+    pub gamma: f64,
     /// |angle| between the robot's heading and the direction to the goal [rad].
     pub heading_error: f64,
     /// Base linear velocity in the base frame [m/s].
@@ -75,6 +81,19 @@ pub fn collide(ctx: &StepContext, c_collide: f64) -> f64 {
     if ctx.collided { c_collide } else { 0.0 }
 }
 
+/// Shaping with Φ = −geodesic distance: `weight · (γ Φ(s′) − Φ(s)) / dt`, γ the learner's
+/// discount unless `discount` is given.
+pub fn progress(ctx: &StepContext, weight: f64, discount: Option<f64>) -> f64 {
+    let gamma = discount.unwrap_or(ctx.gamma);
+    weight * (ctx.previous_geodesic_distance - gamma * ctx.geodesic_distance) / ctx.dt
+}
+
+/// `weight · 1(‖v_xy‖ < min_speed) · 1(d_goal > σ_hard)`.
+pub fn stall(ctx: &StepContext, weight: f64, min_speed: f64, goal_radius: f64) -> f64 {
+    let speed = ctx.linear_velocity.x.hypot(ctx.linear_velocity.y);
+    if speed < min_speed && ctx.goal_distance > goal_radius { weight } else { 0.0 }
+}
+
 /// `v_z²`.
 pub fn lin_vel_z_l2(ctx: &StepContext) -> f64 {
     ctx.linear_velocity.z.powi(2)
@@ -119,6 +138,8 @@ impl TaskTerm {
             TaskTerm::Forward { .. } => "forward",
             TaskTerm::Stand { .. } => "stand",
             TaskTerm::Collide { .. } => "collide",
+            TaskTerm::Progress { .. } => "progress",
+            TaskTerm::Stall { .. } => "stall",
         }
     }
 
@@ -130,6 +151,8 @@ impl TaskTerm {
             TaskTerm::Forward { c_fwd, v_max, sigma_direct } => forward(ctx, c_fwd, v_max, sigma_direct, radius),
             TaskTerm::Stand { c1, c2 } => stand(ctx, c1, c2, window, radius),
             TaskTerm::Collide { c_collide } => collide(ctx, c_collide),
+            TaskTerm::Progress { weight, discount } => progress(ctx, weight, discount),
+            TaskTerm::Stall { weight, min_speed } => stall(ctx, weight, min_speed, radius),
         }
     }
 }
@@ -193,6 +216,9 @@ mod tests {
             episode_length: 8.0,
             dt: 0.02,
             goal_distance: 1.0,
+            geodesic_distance: 1.2,
+            previous_geodesic_distance: 1.25,
+            gamma: 0.99,
             heading_error: 0.3,
             linear_velocity: DVec3::new(0.15, 0.0, 0.1),
             angular_velocity: DVec3::new(0.3, -0.4, 2.0),
@@ -249,6 +275,34 @@ mod tests {
         close(stand(&c, 10.0, 0.2, 1.5, 0.5), 10.0 / (1.0 + (speed / 0.2).powi(2)));
         c.time = 2.0;
         close(stand(&c, 10.0, 0.2, 1.5, 0.5), 0.0);
+    }
+
+    #[test]
+    fn progress_is_potential_based_and_telescopes() {
+        let mut c = ctx();
+        close(progress(&c, 2.0, None), 2.0 * (1.25 - 0.99 * 1.2) / 0.02);
+        close(progress(&c, 2.0, Some(1.0)), 2.0 * 0.05 / 0.02);
+        // Over a trajectory the discounted sum is γ^T Φ(s_T) − Φ(s_0), whatever the path.
+        let path = [3.0, 2.5, 2.8, 1.0, 0.2];
+        let mut sum = 0.0;
+        for (t, w) in path.windows(2).enumerate() {
+            c.previous_geodesic_distance = w[0];
+            c.geodesic_distance = w[1];
+            sum += 0.99f64.powi(t as i32) * progress(&c, 1.0, None) * c.dt;
+        }
+        close(sum, -0.99f64.powi(4) * 0.2 + 3.0);
+    }
+
+    #[test]
+    fn stall_penalises_standing_still_away_from_the_goal() {
+        let mut c = ctx();
+        c.linear_velocity = DVec3::new(0.05, 0.05, 0.0);
+        close(stall(&c, -1.0, 0.1, 0.5), -1.0);
+        c.goal_distance = 0.3; // at the goal: standing is the task
+        close(stall(&c, -1.0, 0.1, 0.5), 0.0);
+        c.goal_distance = 2.0;
+        c.linear_velocity = DVec3::new(0.2, 0.0, 0.0);
+        close(stall(&c, -1.0, 0.1, 0.5), 0.0);
     }
 
     #[test]

@@ -212,6 +212,79 @@ pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> P
     PathResult::Unreachable { reason: "every route between start and goal is blocked".into() }
 }
 
+/// Geodesic distance to one goal from every cell of an occupancy grid (Dijkstra over a
+/// 16-neighbour stencil, whose longest detour over a straight line is about 3%): the potential
+/// of the progress-shaping reward. Blocked cells are crossed at `BLOCKED_COST` times their
+/// length, so a robot brushing an inflated margin still sees a finite, steep potential pointing
+/// out of it rather than a jump to infinity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceField {
+    grid_cell: f64,
+    nx: usize,
+    ny: usize,
+    origin: (f64, f64),
+    distance: Vec<f64>,
+}
+
+/// How much more a step through a blocked cell costs than one through a free cell.
+pub const BLOCKED_COST: f64 = 10.0;
+
+impl DistanceField {
+    pub fn to_goal(grid: &Occupancy, goal: (f64, f64)) -> Self {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let n = nx * ny;
+        let mut distance = vec![f64::INFINITY; n];
+        let clamp_cell = |x: f64, y: f64| {
+            let i = (((x - grid.origin.0) / grid.cell).floor().max(0.0) as usize).min(nx - 1);
+            let j = (((y - grid.origin.1) / grid.cell).floor().max(0.0) as usize).min(ny - 1);
+            (i, j)
+        };
+        let weight = |k: usize| if grid.blocked[k] { BLOCKED_COST } else { 1.0 };
+        let (gi, gj) = clamp_cell(goal.0, goal.1);
+        let start = gj * nx + gi;
+        let (cx, cy) = grid.centre((gi, gj));
+        distance[start] = (cx - goal.0).hypot(cy - goal.1) * weight(start);
+        let mut open = BinaryHeap::new();
+        open.push(Open { f: distance[start], cell: start });
+        const STENCIL: [(i64, i64); 16] = [
+            (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
+            (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1),
+        ];
+        while let Some(Open { f, cell }) = open.pop() {
+            if f > distance[cell] {
+                continue;
+            }
+            let (ci, cj) = ((cell % nx) as i64, (cell / nx) as i64);
+            for (di, dj) in STENCIL {
+                let (ni, nj) = (ci + di, cj + dj);
+                if ni < 0 || nj < 0 || ni as usize >= nx || nj as usize >= ny {
+                    continue;
+                }
+                let next = nj as usize * nx + ni as usize;
+                let length = ((di * di + dj * dj) as f64).sqrt() * grid.cell;
+                let via = f + length * 0.5 * (weight(cell) + weight(next));
+                if via < distance[next] {
+                    distance[next] = via;
+                    open.push(Open { f: via, cell: next });
+                }
+            }
+        }
+        Self { grid_cell: grid.cell, nx, ny, origin: grid.origin, distance }
+    }
+
+    /// The distance at a point, interpolated bilinearly between cell centres (points off the
+    /// grid take the nearest edge's value).
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        let u = ((x - self.origin.0) / self.grid_cell - 0.5).clamp(0.0, (self.nx - 1) as f64);
+        let v = ((y - self.origin.1) / self.grid_cell - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        let (i0, j0) = (u.floor() as usize, v.floor() as usize);
+        let (i1, j1) = ((i0 + 1).min(self.nx - 1), (j0 + 1).min(self.ny - 1));
+        let (fu, fv) = (u - i0 as f64, v - j0 as f64);
+        let d = |i: usize, j: usize| self.distance[j * self.nx + i];
+        (1.0 - fv) * ((1.0 - fu) * d(i0, j0) + fu * d(i1, j0)) + fv * ((1.0 - fu) * d(i0, j1) + fu * d(i1, j1))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -263,5 +336,24 @@ mod tests {
             PathResult::Unreachable { reason } => assert!(reason.contains("goal lies inside")),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn distance_field_is_euclidean_in_the_open_and_detours_around_a_wall() {
+        let open = grid(|_, _| false);
+        let field = DistanceField::to_goal(&open, (2.0, 1.0));
+        for (x, y) in [(-3.0, -2.0), (0.0, 4.0), (2.0, -4.0)] {
+            let euclid = (x - 2.0f64).hypot(y - 1.0);
+            let d = field.at(x, y);
+            assert!(d >= euclid - 0.05 && d <= 1.04 * euclid + 0.05, "{d} vs {euclid}");
+        }
+        // A wall x ∈ [−0.1, 0.1], y < 3: from (−2, 0) to (2, 0) the way round passes (0, 3).
+        let walled = grid(|x, y| x.abs() < 0.1 && y < 3.0);
+        let field = DistanceField::to_goal(&walled, (2.0, 0.0));
+        let around = 2.0 * 2.0f64.hypot(3.0);
+        let d = field.at(-2.0, 0.0);
+        assert!(d > 0.97 * around && d < 1.05 * around, "{d} vs {around}");
+        // Inside the wall the potential is finite and falls toward its free side.
+        assert!(field.at(0.0, 0.0).is_finite());
     }
 }

@@ -29,10 +29,14 @@ pub struct PolicyMeta {
     pub critic_hidden: Vec<usize>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EnvState {
     pub level: u32,
     pub episode_count: u64,
+    /// The episode in progress, replayed on resume. Absent in checkpoints written before
+    /// episodes were replayed (they restarted every episode): such an environment starts anew.
+    #[serde(default)]
+    pub episode: Option<xnav_core::task::env::EpisodeProgress>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -16,6 +16,8 @@ pub struct ExpertScore {
     pub success_rate: f64,
     pub fall_rate: f64,
     pub mean_forward_speed_mps: f64,
+    /// Speed toward the goal until it was first reached ([`EpisodeReport::speed_to_goal`]).
+    pub mean_speed_to_goal_mps: f64,
     pub mean_final_goal_distance_m: f64,
     pub per_level: Vec<LevelScore>,
 }
@@ -27,11 +29,13 @@ pub struct LevelScore {
     pub success_rate: f64,
     pub fall_rate: f64,
     pub mean_forward_speed_mps: f64,
+    pub mean_speed_to_goal_mps: f64,
 }
 
-fn summarize(episodes: &[EpisodeReport]) -> (f64, f64, f64, f64) {
+fn summarize(episodes: &[EpisodeReport]) -> (f64, f64, f64, f64, f64) {
     let n = episodes.len().max(1) as f64;
     (
+        episodes.iter().map(|e| e.speed_to_goal).sum::<f64>() / n,
         episodes.iter().filter(|e| e.success).count() as f64 / n,
         episodes.iter().filter(|e| e.ending == Ending::Fell).count() as f64 / n,
         episodes.iter().map(|e| e.progress_speed).sum::<f64>() / n,
@@ -39,8 +43,24 @@ fn summarize(episodes: &[EpisodeReport]) -> (f64, f64, f64, f64) {
     )
 }
 
-/// Runs `episodes_per_level` episodes at each of `levels`.
+/// Runs `episodes_per_level` episodes at each of `levels` with the expert's mean action.
 pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], episodes_per_level: usize) -> ExpertScore {
+    score_episodes(setup, levels, episodes_per_level, &mut |venv, obs| {
+        venv.expert_observations_into(obs);
+        let actions = policy.act(obs);
+        venv.expert_commands(&actions)
+    })
+}
+
+/// The privileged scripted controller ([`xnav_core::task::env::NavEnv::goal_seeking_action`])
+/// on exactly the episodes [`evaluate`] runs: the reference an expert is read against.
+pub fn evaluate_reference(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize) -> ExpertScore {
+    score_episodes(setup, levels, episodes_per_level, &mut |venv, _| venv.envs.iter_mut().map(|e| e.goal_seeking_action()).collect())
+}
+
+/// One episode per environment, `episodes_per_level` environments per level, the level fixed;
+/// `act` gives every environment's command for the current step.
+fn score_episodes(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize, act: &mut dyn FnMut(&mut VecEnv, &mut Vec<f32>) -> Vec<Vec<f64>>) -> ExpertScore {
     let seed = derive(setup.settings.seed, &["expert-evaluation", setup.group.snake_name()]);
     let mut all = Vec::new();
     let mut per_level = Vec::new();
@@ -53,9 +73,7 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
         let mut finished: Vec<Option<EpisodeReport>> = vec![None; episodes_per_level];
         let mut obs = Vec::new();
         while finished.iter().any(Option::is_none) {
-            venv.expert_observations_into(&mut obs);
-            let actions = policy.act(&obs);
-            let commands = venv.expert_commands(&actions);
+            let commands = act(&mut venv, &mut obs);
             let (_, episodes) = venv.step(&commands);
             for ep in episodes {
                 let slot = &mut finished[ep.env];
@@ -65,17 +83,18 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
             }
         }
         let episodes: Vec<EpisodeReport> = finished.into_iter().flatten().collect();
-        let (success_rate, fall_rate, speed, _) = summarize(&episodes);
-        per_level.push(LevelScore { level, episodes: episodes.len(), success_rate, fall_rate, mean_forward_speed_mps: speed });
+        let (to_goal, success_rate, fall_rate, speed, _) = summarize(&episodes);
+        per_level.push(LevelScore { level, episodes: episodes.len(), success_rate, fall_rate, mean_forward_speed_mps: speed, mean_speed_to_goal_mps: to_goal });
         all.extend(episodes);
     }
-    let (success_rate, fall_rate, speed, distance) = summarize(&all);
+    let (to_goal, success_rate, fall_rate, speed, distance) = summarize(&all);
     ExpertScore {
         levels: levels.to_vec(),
         episodes: all.len(),
         success_rate,
         fall_rate,
         mean_forward_speed_mps: speed,
+        mean_speed_to_goal_mps: to_goal,
         mean_final_goal_distance_m: distance,
         per_level,
     }

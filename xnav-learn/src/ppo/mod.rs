@@ -8,3 +8,4 @@ pub mod model;
 pub mod normalizer;
 pub mod run;
 pub mod train;
+pub mod warm_start;

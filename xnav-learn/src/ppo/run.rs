@@ -18,7 +18,7 @@ use xnav_core::fsutil::write_atomic;
 use xnav_core::plot::{Panel, save_panels};
 
 use super::checkpoint::{Checkpoint, ExpertPolicy, io};
-use super::evaluate::{ExpertScore, evaluate};
+use super::evaluate::{ExpertScore, evaluate, evaluate_reference};
 use super::train::{ExpertSetup, IterationMetrics, Trainer};
 
 pub struct RunOptions {
@@ -51,8 +51,14 @@ pub struct Summary {
     pub success_rate: f64,
     pub levels: Vec<u32>,
     pub mean_forward_speed_mps: f64,
+    pub mean_speed_to_goal_mps: f64,
     pub fall_rate: f64,
     pub evaluation: ExpertScore,
+    /// The privileged scripted controller on the same episodes (`task rollout --policy
+    /// goal_seeking`): what the task allows, to read the expert against.
+    pub reference: ExpertScore,
+    /// What the warm start from the scripted controller did, if the run had one.
+    pub warm_start: Option<serde_json::Value>,
     pub final_training_success_rate: f64,
     pub final_mean_level: f64,
     pub threads: usize,
@@ -104,6 +110,11 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     let cpu = || xnav_core::sim::bench::process_cpu_seconds().unwrap_or(f64::NAN);
     let cpu_started = cpu();
     let mut done_this_call = 0;
+    let warm_start_path = out.join("warm_start.json");
+    if let (0, Some(ws)) = (trainer.iteration, ppo.warm_start) {
+        let report = trainer.warm_start(&ws, ppo.gamma);
+        write_atomic(&warm_start_path, serde_json::to_string_pretty(&report).expect("serializes").as_bytes()).map_err(|e| io(&warm_start_path, e))?;
+    }
     while trainer.iteration < total {
         let mut metrics = trainer.iterate();
         metrics.values.push(("elapsed_s".into(), elapsed_before + started.elapsed().as_secs_f64()));
@@ -127,6 +138,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup.device);
     policy.save(&out.join("policy"))?;
     let score = evaluate(&trainer.setup, &policy, &options.eval_levels, options.eval_episodes_per_level);
+    let reference = evaluate_reference(&trainer.setup, &options.eval_levels, options.eval_episodes_per_level);
     let last = rows.last();
     let summary = Summary {
         group: trainer.setup.group.snake_name().into(),
@@ -138,10 +150,13 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         success_rate: score.success_rate,
         levels: score.levels.clone(),
         mean_forward_speed_mps: score.mean_forward_speed_mps,
+        mean_speed_to_goal_mps: score.mean_speed_to_goal_mps,
         fall_rate: score.fall_rate,
         final_training_success_rate: last.and_then(|r| r.get("success_rate")).unwrap_or(f64::NAN),
         final_mean_level: last.and_then(|r| r.get("mean_level")).unwrap_or(f64::NAN),
         evaluation: score,
+        reference,
+        warm_start: std::fs::read_to_string(&warm_start_path).ok().and_then(|t| serde_json::from_str(&t).ok()),
         threads: trainer.setup.threads,
         backend: format!("{:?}", trainer.setup.device),
     };
@@ -205,6 +220,7 @@ pub fn save_curves(path: &Path, rows: &[IterationMetrics]) -> std::io::Result<()
         "success_rate",
         "mean_level",
         "mean_forward_speed_mps",
+        "mean_speed_to_goal_mps",
         "fall_rate",
         "value_loss",
         "surrogate_loss",

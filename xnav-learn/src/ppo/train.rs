@@ -2,9 +2,10 @@
 //! uses): rollouts on a [`VecEnv`], GAE, clipped surrogate and clipped value loss, entropy
 //! bonus, minibatch epochs, a global gradient-norm clip and the KL-adaptive learning rate.
 //!
-//! Every random draw of iteration `i` comes from a stream derived from (seed, group, i), and at
-//! each checkpoint every environment starts a new episode, so a run resumed from a checkpoint
-//! continues exactly as the uninterrupted run would have.
+//! Every random draw of iteration `i` comes from a stream derived from (seed, group, i), and a
+//! checkpoint saves each environment's episode in progress (its start and the commands applied
+//! since, replayed on resume), so a run resumed from a checkpoint continues exactly as the
+//! uninterrupted run would have, and taking a checkpoint disturbs nothing.
 
 use std::path::{Path, PathBuf};
 
@@ -80,14 +81,14 @@ impl IterationMetrics {
 
 pub struct Trainer {
     pub setup: ExpertSetup,
-    venv: VecEnv,
+    pub(super) venv: VecEnv,
     pub learner: Learner,
     pub normalizer: Normalizer,
     /// Iterations done.
     pub iteration: usize,
     pub env_steps: u64,
     term_names: Vec<&'static str>,
-    raw: Vec<f32>,
+    pub(super) raw: Vec<f32>,
     /// The most recent finished episodes (as many as there are environments): episode metrics
     /// are over this window, since with episodes of hundreds of steps most iterations end none.
     recent: std::collections::VecDeque<EpisodeReport>,
@@ -99,7 +100,7 @@ pub struct Learner {
     optim: ModuleOptimizer,
     pub learning_rate: f64,
     /// The autodiff device.
-    device: Device,
+    pub(super) device: Device,
 }
 
 impl Learner {
@@ -167,16 +168,26 @@ impl Learner {
                         self.learning_rate = (self.learning_rate * 1.5).min(ppo.max_learning_rate);
                     }
                 }
-                let new_log_prob = log_prob(actions, out.mean, out.log_std.clone());
+                let new_log_prob = log_prob(actions, out.mean.clone(), out.log_std.clone());
                 let ratio = (new_log_prob - old_log_prob).exp();
                 let clip = ppo.clip_ratio;
                 let surrogate = -(adv.clone() * ratio.clone());
                 let clipped = -(adv * ratio.clamp(1.0 - clip, 1.0 + clip));
                 let surrogate_loss = surrogate.max_pair(clipped).mean();
-                let value_clipped = old_value.clone() + (out.value.clone() - old_value).clamp(-clip, clip);
-                let value_loss = (out.value - ret.clone()).powi_scalar(2).max_pair((value_clipped - ret).powi_scalar(2)).mean();
+                let value_loss = if ppo.clip_value_loss {
+                    let value_clipped = old_value.clone() + (out.value.clone() - old_value).clamp(-clip, clip);
+                    (out.value - ret.clone()).powi_scalar(2).max_pair((value_clipped - ret).powi_scalar(2)).mean()
+                } else {
+                    (out.value - ret).powi_scalar(2).mean()
+                };
                 let entropy = entropy(out.log_std);
-                let loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
+                let mut loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
+                if r.imitation_coef > 0.0 && !r.teacher_actions.is_empty() {
+                    let teacher = Tensor::<2>::from_data(TensorData::new(gather(&r.teacher_actions, act_size), [m, act_size]), &dev);
+                    let imitation = (out.mean.clone() - teacher).powi_scalar(2).mean();
+                    losses.imitation += f64::from(imitation.clone().into_scalar::<f32>());
+                    loss = loss + imitation.mul_scalar(r.imitation_coef);
+                }
                 let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
                 // The actor and the critic are clipped each on its own: under one joint norm a
                 // spike of the value loss shrinks the actor's gradient for a step, and Adam's
@@ -206,6 +217,7 @@ impl Learner {
             losses.entropy /= updates;
             losses.kl /= updates;
             losses.grad_norm /= updates;
+            losses.imitation /= updates;
         }
         losses
     }
@@ -224,6 +236,11 @@ pub struct Rollout {
     pub last_values: Vec<f64>,
     pub log_std: Vec<f64>,
     pub episodes: Vec<EpisodeReport>,
+    /// The scripted controller's action at every rollout state (rows like `actions`), when the
+    /// update imitates it; empty otherwise.
+    pub teacher_actions: Vec<f32>,
+    /// The weight of the imitation term in this update (0: none).
+    pub imitation_coef: f64,
 }
 
 impl Rollout {
@@ -246,6 +263,8 @@ impl Rollout {
             last_values: (0..envs).map(|_| rng.normal()).collect(),
             log_std: vec![0.0; actions],
             episodes: Vec::new(),
+            teacher_actions: Vec::new(),
+            imitation_coef: 0.0,
         }
     }
 }
@@ -291,10 +310,15 @@ impl Trainer {
         trainer.learner.learning_rate = checkpoint.state.learning_rate;
         trainer.iteration = checkpoint.state.iteration;
         trainer.env_steps = checkpoint.state.env_steps;
-        for (env, state) in trainer.venv.envs.iter_mut().zip(&checkpoint.state.envs) {
-            env.restore(state.level, state.episode_count);
+        let states = &checkpoint.state.envs;
+        if states.iter().all(|s| s.episode.is_some()) {
+            trainer.venv.restore_mid_episode(states.iter().map(|s| (s.level, s.episode_count, s.episode.clone().unwrap_or_default())).collect());
+        } else {
+            for (env, state) in trainer.venv.envs.iter_mut().zip(states) {
+                env.restore(state.level, state.episode_count);
+            }
+            desynchronize(&mut trainer.venv, trainer.setup.seed(), trainer.iteration);
         }
-        desynchronize(&mut trainer.venv, trainer.setup.seed(), trainer.iteration);
         Ok(trainer)
     }
 
@@ -317,10 +341,10 @@ impl Trainer {
         &self.term_names
     }
 
-    /// Writes a checkpoint of the current state and restarts every environment's episode (see
-    /// the module's note on resuming).
+    /// Writes a checkpoint of the current state, the episodes in progress included (see the
+    /// module's note on resuming); training goes on undisturbed.
     pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, String> {
-        let envs = self.venv.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count() }).collect();
+        let envs = self.venv.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) }).collect();
         let path = Checkpoint::write(dir, self.iteration, &self.learner.model, &self.learner.optim, super::checkpoint::TrainerState {
             meta: self.meta(),
             iteration: self.iteration,
@@ -329,10 +353,6 @@ impl Trainer {
             normalizer: self.normalizer.clone(),
             envs,
         })?;
-        for env in &mut self.venv.envs {
-            env.reset();
-        }
-        desynchronize(&mut self.venv, self.setup.seed(), self.iteration);
         Ok(path)
     }
 
@@ -384,6 +404,8 @@ impl Trainer {
             last_values: Vec::new(),
             log_std: log_std.clone(),
             episodes: Vec::new(),
+            teacher_actions: Vec::new(),
+            imitation_coef: ppo.warm_start.map_or(0.0, |w| w.imitation_coef_at(self.iteration)),
         };
         let mut actions_f64 = vec![vec![0.0; act_size]; n];
         let mut env_mean = vec![0.0; act_size];
@@ -400,12 +422,17 @@ impl Trainer {
                 r.log_probs.push(log_prob_f64(&actions_f64[e], &env_mean, &log_std));
                 r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
             }
+            if r.imitation_coef > 0.0 {
+                for e in &mut self.venv.envs {
+                    r.teacher_actions.extend(e.goal_seeking_raw_action().iter().map(|a| *a as f32));
+                }
+            }
             let commands = self.venv.expert_commands(&actions_f64);
             let (mut rewards, episodes) = self.venv.step(&commands);
             let mut dones = vec![false; n];
             for ep in &episodes {
                 dones[ep.env] = true;
-                if ep.ending == Ending::Timeout {
+                if ep.ending == Ending::Timeout && ppo.timeout_bootstrap {
                     rewards[ep.env] += ppo.gamma * value[ep.env];
                 }
             }
@@ -423,7 +450,7 @@ impl Trainer {
     }
 
     /// This step's observations, folded into the running statistics, then normalised.
-    fn normalized_observations(&mut self) -> Vec<f32> {
+    pub(super) fn normalized_observations(&mut self) -> Vec<f32> {
         self.venv.expert_observations_into(&mut self.raw);
         if let Some(i) = self.raw.iter().position(|x| !x.is_finite()) {
             let size = self.setup.observation_size();
@@ -449,6 +476,7 @@ impl Trainer {
             ("success_rate".into(), mean_of(&|e| f64::from(u8::from(e.success)))),
             ("fall_rate".into(), mean_of(&|e| f64::from(u8::from(e.ending == Ending::Fell)))),
             ("mean_forward_speed_mps".into(), mean_of(&|e| e.progress_speed)),
+            ("mean_speed_to_goal_mps".into(), mean_of(&|e| e.speed_to_goal)),
             ("mean_episode_steps".into(), mean_of(&|e| e.steps as f64)),
         ];
         for (k, name) in self.term_names.iter().enumerate() {
@@ -467,6 +495,8 @@ impl Trainer {
             ("kl".into(), losses.kl),
             ("grad_norm".into(), losses.grad_norm),
             ("skipped_minibatches".into(), losses.skipped as f64),
+            ("imitation_loss".into(), losses.imitation),
+            ("imitation_coef".into(), r.imitation_coef),
             ("learning_rate".into(), self.learner.learning_rate),
             ("noise_std".into(), r.log_std.iter().map(|s| s.exp()).sum::<f64>() / r.log_std.len() as f64),
             ("rollout_samples_per_s".into(), samples / rollout_s.max(1e-9)),
@@ -488,6 +518,8 @@ pub struct Losses {
     grad_norm: f64,
     /// Minibatches whose gradient was not finite, left out of the update.
     skipped: usize,
+    /// Mean squared distance of the actor's mean from the scripted controller's action.
+    imitation: f64,
 }
 
 /// Moves every environment's clock to a random point of its episode (drawn from the seed and
@@ -500,7 +532,7 @@ fn desynchronize(venv: &mut VecEnv, seed: u64, iteration: usize) {
     }
 }
 
-fn adam() -> ModuleOptimizer {
+pub(super) fn adam() -> ModuleOptimizer {
     // PyTorch's epsilon (burn's default is 1e-5), as rsl_rl runs it.
     AdamConfig::new().with_epsilon(1e-8).init()
 }
@@ -577,6 +609,9 @@ mod learning_tests {
             init_noise_std: 0.5,
             normalize_observations: false,
             checkpoint_every: 1,
+            timeout_bootstrap: true,
+            clip_value_loss: true,
+            warm_start: None,
             action_clip: 10.0,
             groups: Default::default(),
         }
@@ -627,6 +662,8 @@ mod learning_tests {
                 last_values: vec![0.0; n],
                 log_std,
                 episodes: Vec::new(),
+                teacher_actions: Vec::new(),
+                imitation_coef: 0.0,
             };
             learner.update(&rollout, &ppo, &mut rng);
         }
