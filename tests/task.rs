@@ -153,3 +153,60 @@ fn unified_observations_are_380_long_padded_for_wheeled_robots_and_see_obstacles
         assert!(obs[laser.start..].iter().all(|r| (0.2..=8.0).contains(r)));
     }
 }
+
+/// The steerable trot: a positive (counter-clockwise) turn shortens the left legs' strides and
+/// lengthens the right legs'; no stride leaves only the knee lift; and knees bend their own way,
+/// so the rear legs of an "X" configuration lift their feet instead of pushing them down.
+#[test]
+fn the_trot_prior_steers_and_bends_each_knee_its_own_way() {
+    use xnav_core::config::experiment::ActionPrior;
+    let prior = ActionPrior::Trot { frequency: 2.0, thigh_amplitude: 0.3, calf_amplitude: 0.8 };
+    let unitree = [-1.0; 4];
+    let t = 0.01;
+    let plain = prior.offsets(t, unitree);
+    assert_eq!(prior.steered_offsets(t, unitree, 1.0, 0.0), plain);
+    let left_turn = prior.steered_offsets(t, unitree, 1.0, 0.5);
+    for (leg, left) in [(0, true), (1, false), (2, true), (3, false)] {
+        let (steered, base) = (left_turn[3 * leg + 1].abs(), plain[3 * leg + 1].abs());
+        if left { assert!(steered < base, "leg {leg}") } else { assert!(steered > base, "leg {leg}") }
+        assert_eq!(left_turn[3 * leg + 2], plain[3 * leg + 2], "the knee lift does not steer");
+    }
+    let in_place = prior.steered_offsets(t, unitree, 0.0, 0.0);
+    assert!((0..4).all(|leg| in_place[3 * leg + 1] == 0.0));
+    // A quarter period in, FL and RR are in swing: their knees flex, Unitree's toward negative
+    // angles, the X configuration's rear knees (positive standing calf) toward positive ones.
+    let swing = 0.125;
+    let x_knees = [-1.0, -1.0, 1.0, 1.0];
+    assert!(prior.offsets(swing, unitree)[3 * 3 + 2] < 0.0);
+    assert!(prior.offsets(swing, x_knees)[3 * 3 + 2] > 0.0);
+    assert!(prior.offsets(swing, x_knees)[2] < 0.0);
+}
+
+/// The privileged controller steers a quadruped's gait: on level 0 it walks toward its goals
+/// (the progress speed is clearly positive) where the plain gait does not get closer as fast.
+#[test]
+fn a_goal_seeking_quadruped_walks_toward_its_goal() {
+    let r = resolved();
+    let progress = |steer: bool| {
+        let mut list = envs(&r, RobotGroup::SmallQuad, 6);
+        for e in &mut list {
+            e.set_level(0);
+        }
+        let mut vec = VecEnv::new(list, 2);
+        let mut done = Vec::new();
+        let mut ended = [false; 6];
+        while ended.iter().any(|e| !e) {
+            let actions: Vec<Vec<f64>> = vec.envs.iter_mut().map(|e| if steer { e.goal_seeking_action() } else { vec![0.0; 12] }).collect();
+            let (_, finished) = vec.step(&actions);
+            for report in finished {
+                if !ended[report.env] {
+                    ended[report.env] = true;
+                    done.push(report);
+                }
+            }
+        }
+        done.iter().map(|e| e.progress_speed).sum::<f64>() / done.len() as f64
+    };
+    let (steered, plain) = (progress(true), progress(false));
+    assert!(steered > 0.05 && steered > plain, "steered {steered:.3} m/s, plain gait {plain:.3} m/s");
+}

@@ -23,7 +23,7 @@ use crate::sim::{RobotSim, new_world, scene::add_field};
 use crate::world::field::{Field, training_subfield};
 
 /// How an episode ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Ending {
     /// Ran the full episode length (bootstrapping continues through it).
     Timeout,
@@ -32,7 +32,7 @@ pub enum Ending {
 }
 
 /// A finished episode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeReport {
     pub env: usize,
     pub level: u32,
@@ -246,7 +246,8 @@ impl NavEnv {
     /// [`Self::restore`], then replays `progress` (the same commands on the same rebuilt world
     /// give the same state), so the environment stands exactly where it stood mid-episode.
     pub fn restore_mid_episode(&mut self, level: u32, episode_count: u64, progress: &EpisodeProgress) {
-        self.restore(level, episode_count);
+        // `restore` begins the episode after the count; this one is the count's own.
+        self.restore(level, episode_count.saturating_sub(1));
         self.start_late(progress.start_step);
         for command in &progress.commands {
             let (_, ended) = self.step(command);
@@ -802,6 +803,14 @@ impl VecEnv {
         use rayon::prelude::*;
         let envs = &mut self.envs;
         self.pool.install(|| envs.par_iter_mut().zip(states.par_iter()).for_each(|(e, (level, count, progress))| e.restore_mid_episode(*level, *count, progress)));
+    }
+
+    /// Every environment's [`NavEnv::goal_seeking_raw_action`], computed on the pool (a new
+    /// episode plans its shortest path on first use).
+    pub fn goal_seeking_raw_actions(&mut self) -> Vec<Vec<f64>> {
+        use rayon::prelude::*;
+        let envs = &mut self.envs;
+        self.pool.install(|| envs.par_iter_mut().map(NavEnv::goal_seeking_raw_action).collect())
     }
 
     /// Each environment's [`NavEnv::expert_command`] for its raw expert action.

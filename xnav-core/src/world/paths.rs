@@ -216,7 +216,10 @@ pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> P
 /// 16-neighbour stencil, whose longest detour over a straight line is about 3%): the potential
 /// of the progress-shaping reward. Blocked cells are crossed at `BLOCKED_COST` times their
 /// length, so a robot brushing an inflated margin still sees a finite, steep potential pointing
-/// out of it rather than a jump to infinity.
+/// out of it rather than a jump to infinity. The price: a blocked band thinner than about a
+/// tenth of the detour around it is cheaper to cross than to go round. The thinnest obstacle of
+/// the training grid (0.3 m) grows to at least 0.8 m with a footprint's inflation, which costs
+/// 8 m to cross, more than any detour in a 10 × 10 m field.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistanceField {
     grid_cell: f64,
@@ -347,10 +350,11 @@ mod tests {
             let d = field.at(x, y);
             assert!(d >= euclid - 0.05 && d <= 1.04 * euclid + 0.05, "{d} vs {euclid}");
         }
-        // A wall x ∈ [−0.1, 0.1], y < 3: from (−2, 0) to (2, 0) the way round passes (0, 3).
-        let walled = grid(|x, y| x.abs() < 0.1 && y < 3.0);
+        // A wall x ∈ [−0.4, 0.4] (the thinnest inflated obstacle of the grid), y < 3: from
+        // (−2, 0) to (2, 0) the way round passes the wall's corners near (±0.4, 3).
+        let walled = grid(|x, y| x.abs() < 0.4 && y < 3.0);
         let field = DistanceField::to_goal(&walled, (2.0, 0.0));
-        let around = 2.0 * 2.0f64.hypot(3.0);
+        let around = 2.0 * 1.6f64.hypot(3.0) + 0.8;
         let d = field.at(-2.0, 0.0);
         assert!(d > 0.97 * around && d < 1.05 * around, "{d} vs {around}");
         // Inside the wall the potential is finite and falls toward its free side.

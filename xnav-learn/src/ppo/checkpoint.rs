@@ -47,6 +47,10 @@ pub struct TrainerState {
     pub env_steps: u64,
     pub normalizer: Normalizer,
     pub envs: Vec<EnvState>,
+    /// The window of finished episodes the episode metrics are computed over, so a resumed
+    /// run's `metrics.csv` continues exactly.
+    #[serde(default)]
+    pub recent_episodes: Vec<xnav_core::task::env::EpisodeReport>,
 }
 
 pub struct Checkpoint {

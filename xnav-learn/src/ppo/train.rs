@@ -310,6 +310,7 @@ impl Trainer {
         trainer.learner.learning_rate = checkpoint.state.learning_rate;
         trainer.iteration = checkpoint.state.iteration;
         trainer.env_steps = checkpoint.state.env_steps;
+        trainer.recent = checkpoint.state.recent_episodes.iter().cloned().collect();
         let states = &checkpoint.state.envs;
         if states.iter().all(|s| s.episode.is_some()) {
             trainer.venv.restore_mid_episode(states.iter().map(|s| (s.level, s.episode_count, s.episode.clone().unwrap_or_default())).collect());
@@ -352,6 +353,7 @@ impl Trainer {
             env_steps: self.env_steps,
             normalizer: self.normalizer.clone(),
             envs,
+            recent_episodes: self.recent.iter().cloned().collect(),
         })?;
         Ok(path)
     }
@@ -423,8 +425,8 @@ impl Trainer {
                 r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
             }
             if r.imitation_coef > 0.0 {
-                for e in &mut self.venv.envs {
-                    r.teacher_actions.extend(e.goal_seeking_raw_action().iter().map(|a| *a as f32));
+                for a in self.venv.goal_seeking_raw_actions() {
+                    r.teacher_actions.extend(a.iter().map(|x| *x as f32));
                 }
             }
             let commands = self.venv.expert_commands(&actions_f64);

@@ -41,7 +41,7 @@ impl Trainer {
         for t in 0..ws.steps_per_env {
             self.normalized_observations();
             raw_obs.extend_from_slice(&self.raw);
-            let raw: Vec<Vec<f64>> = self.venv.envs.iter_mut().map(|e| e.goal_seeking_raw_action()).collect();
+            let raw = self.venv.goal_seeking_raw_actions();
             for a in &raw {
                 actions.extend(a.iter().map(|x| *x as f32));
             }
