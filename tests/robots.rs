@@ -261,11 +261,6 @@ const PUBLISHED_MASSES: [(&str, f64); 6] =
 
 #[test]
 fn real_urdfs_load_through_robot_files_with_their_published_masses() {
-    let shared = project().root.join("../shared/robots-urdf");
-    if !shared.is_dir() {
-        eprintln!("SKIPPED: {} is absent, so the real URDFs cannot be loaded", shared.display());
-        return;
-    }
     for (name, published) in PUBLISHED_MASSES {
         let path = project().folder(Catalog::Robots).join("urdf").join(format!("{name}.ron"));
         let file = robot_file(&path);
