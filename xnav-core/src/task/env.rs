@@ -316,6 +316,8 @@ impl NavEnv {
         self.arrival = None;
         let shaped = self.settings.experts.rewards.task.iter().any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
         self.potential = (shaped && self.trial.is_none()).then(|| {
+            // Half the width, not half the length as the controller's plan takes: a robot fits
+            // through a gap wider than its width, and the potential should lead it there.
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).min(hi.x - lo.x).min(1.0) + 0.05;
             let occupancy = crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1);
@@ -482,8 +484,13 @@ impl NavEnv {
 
     /// The goal in the robot's heading frame [m].
     pub fn goal_in_robot_frame(&self) -> (f64, f64) {
+        self.in_robot_frame(self.field.goal)
+    }
+
+    /// A point of the field in the robot's heading frame [m].
+    fn in_robot_frame(&self, (x, y): (f64, f64)) -> (f64, f64) {
         let p = self.sim.base_position();
-        let (dx, dy) = (self.field.goal.0 - p.x, self.field.goal.1 - p.y);
+        let (dx, dy) = (x - p.x, y - p.y);
         let (s, c) = (-self.heading()).sin_cos();
         (c * dx - s * dy, s * dx + c * dy)
     }
@@ -692,9 +699,7 @@ impl NavEnv {
         let p = self.sim.base_position();
         let plan = self.plan().to_vec();
         let target = plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
-        let (dx, dy) = (target.0 - p.x, target.1 - p.y);
-        let (s, c) = (-self.heading()).sin_cos();
-        let (gx, gy) = (c * dx - s * dy, s * dx + c * dy);
+        let (gx, gy) = self.in_robot_frame(target);
         (gy.atan2(gx), gx.hypot(gy))
     }
 
