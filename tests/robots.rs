@@ -315,3 +315,32 @@ fn impulse_joints_are_a_working_alternative() {
         assert!((a - b).abs() < 1e-3, "joint {k} starts at {a}, standing pose {b}");
     }
 }
+
+/// The foot-space gait's inverse kinematics: on the real robots and on template samples, every
+/// foot reaches targets up to 8 cm from where it stands (forward, back, up), to a tenth of a
+/// millimetre, and keeps its knee bending the way it stood.
+#[test]
+fn place_foot_reaches_targets_around_the_standing_foot_keeping_the_knee_direction() {
+    use xnav_core::robot::model::Actuation;
+    let mut models = vec![model("go2"), model("a1"), model("anymal_b")];
+    for name in ["template_small_quadruped", "template_large_quadruped"] {
+        let (file, _) = shipped(name);
+        models.extend((0..20).map(|k| sampled_model(name, &file, 3, k).unwrap()));
+    }
+    for m in &models {
+        let Actuation::Legs { standing_pose, .. } = &m.actuation else { panic!("{} is a quadruped", m.name) };
+        for leg in 0..4 {
+            let home = m.foot_position(leg, standing_pose);
+            for (dx, dz) in [(0.08, 0.0), (-0.08, 0.0), (0.0, 0.06), (0.05, 0.05), (-0.04, 0.02)] {
+                let mut q = *standing_pose;
+                let target = home + glam::DVec3::new(dx, 0.0, dz);
+                m.place_foot(leg, &mut q, target);
+                let reached = m.foot_position(leg, &q);
+                let miss = (reached.x - target.x).hypot(reached.z - target.z);
+                assert!(miss < 1e-4, "{} leg {leg}: ({dx}, {dz}) missed by {miss:.5} m", m.name);
+                assert_eq!(q[3 * leg], standing_pose[3 * leg], "the hip stays");
+                assert_eq!(q[3 * leg + 2].signum(), standing_pose[3 * leg + 2].signum(), "{} leg {leg}: the knee flipped", m.name);
+            }
+        }
+    }
+}

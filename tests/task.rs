@@ -182,6 +182,40 @@ fn the_trot_prior_steers_and_bends_each_knee_its_own_way() {
     assert!(prior.offsets(swing, x_knees)[2] < 0.0);
 }
 
+/// The foot-space trot: diagonal pairs half a period apart; a swinging foot lifts and moves
+/// forward, a foot in stance stays down and slides back; a positive turn shortens the left
+/// feet's strides; no stride leaves only the lift; the lead moves the lift against the sweep.
+#[test]
+fn the_foot_space_trot_lifts_swinging_feet_and_steers_by_stride() {
+    use xnav_core::config::experiment::ActionPrior;
+    let prior = ActionPrior::FootTrot { frequency: 2.0, stride: 0.1, clearance: 0.05, lead: 0.0 };
+    assert!(prior.foot_displacements(0.0, 1.0, 0.0).is_some());
+    let quarter = 0.125; // FL and RR mid-swing, FR and RL mid-stance
+    let feet = prior.foot_displacements(quarter, 1.0, 0.0).unwrap();
+    for leg in [0, 3] {
+        assert!((feet[leg].1 - 0.05).abs() < 1e-9, "leg {leg} lifts by the clearance");
+    }
+    for leg in [1, 2] {
+        assert_eq!(feet[leg].1, 0.0, "leg {leg} is down in stance");
+    }
+    // Sweep: a swinging foot moves forward, a standing one back.
+    let later = prior.foot_displacements(quarter + 0.01, 1.0, 0.0).unwrap();
+    assert!(later[0].0 > feet[0].0 && later[1].0 < feet[1].0);
+    let turning = prior.foot_displacements(0.03, 1.0, 0.5).unwrap();
+    let plain = prior.foot_displacements(0.03, 1.0, 0.0).unwrap();
+    for (leg, left) in [(0, true), (1, false), (2, true), (3, false)] {
+        let (steered, base) = (turning[leg].0.abs(), plain[leg].0.abs());
+        if left { assert!(steered < base, "leg {leg}") } else { assert!(steered > base, "leg {leg}") }
+        assert_eq!(turning[leg].1, plain[leg].1, "the lift does not steer");
+    }
+    assert!(prior.foot_displacements(0.03, 0.0, 0.0).unwrap().iter().all(|(dx, _)| *dx == 0.0));
+    let lagged = ActionPrior::FootTrot { frequency: 2.0, stride: 0.1, clearance: 0.05, lead: -0.05 };
+    // At the start of swing the lagged lift has not begun.
+    assert_eq!(lagged.foot_displacements(0.01, 1.0, 0.0).unwrap()[0].1, 0.0);
+    assert!(prior.foot_displacements(0.01, 1.0, 0.0).unwrap()[0].1 > 0.0);
+    assert!(ActionPrior::Trot { frequency: 2.0, thigh_amplitude: 0.3, calf_amplitude: 0.8 }.foot_displacements(0.0, 1.0, 0.0).is_none());
+}
+
 /// The privileged controller steers a quadruped's gait: on level 0 it walks toward its goals
 /// (the progress speed is clearly positive) where the plain gait does not get closer as fast.
 #[test]

@@ -94,7 +94,7 @@ pub enum ScriptedPolicy {
     Random,
     /// All-zero actions (quadrupeds hold their stance, wheeled robots stand still)
     Zero,
-    /// Privileged: turn toward the goal and drive at it (wheeled); hold the stance (quadrupeds)
+    /// Privileged: follow the shortest path, driving at its next corner (wheeled) or steering the gait prior toward it (quadrupeds)
     GoalSeeking,
 }
 

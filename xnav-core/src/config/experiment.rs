@@ -150,6 +150,23 @@ pub enum ActionPrior {
         /// Knee flexion in swing [rad]: Δθ_calf = −A max(0, sin φ).
         calf_amplitude: f64,
     },
+    /// The same diagonal trot laid out in foot space and put through each leg's inverse
+    /// kinematics, so that every embodiment's feet trace the same path whatever its link
+    /// lengths (a joint-space trot walks some template samples backward): in swing a foot moves
+    /// forward by `stride` and lifts by up to `clearance`, in stance it slides back along the
+    /// ground. The body moves at about 2 · stride · frequency.
+    FootTrot {
+        /// Gait frequency [Hz].
+        frequency: f64,
+        /// Fore–aft travel of a foot per half period [m]: Δx = −stride/2 · cos φ.
+        stride: f64,
+        /// Foot lift in swing [m]: Δz = clearance · max(0, sin φ).
+        clearance: f64,
+        /// How far ahead of the fore–aft path the lift is commanded [s] (negative: behind): the
+        /// joints' PD loop lags lift and sweep by different amounts.
+        #[serde(default)]
+        lead: f64,
+    },
 }
 
 impl ActionPrior {
@@ -160,6 +177,7 @@ impl ActionPrior {
     pub fn offsets(&self, t: f64, knees: [f64; 4]) -> [f64; 12] {
         let mut q = [0.0; 12];
         match *self {
+            ActionPrior::FootTrot { .. } => {}
             ActionPrior::Trot { frequency, thigh_amplitude, calf_amplitude } => {
                 for (leg, offset) in [0.0, std::f64::consts::PI, std::f64::consts::PI, 0.0].into_iter().enumerate() {
                     let phase = std::f64::consts::TAU * frequency * t + offset;
@@ -183,10 +201,37 @@ impl ActionPrior {
         q
     }
 
+    /// A foot-space prior's displacement of each foot from where it stands, as (forward, up)
+    /// [m] in the base frame, steered as [`Self::steered_offsets`] steers a joint-space one
+    /// (left feet's stride scaled by `stride − turn`, right feet's by `stride + turn`); `None`
+    /// for a joint-space prior.
+    pub fn foot_displacements(&self, t: f64, stride: f64, turn: f64) -> Option<[(f64, f64); 4]> {
+        match *self {
+            ActionPrior::Trot { .. } => None,
+            ActionPrior::FootTrot { frequency, stride: length, clearance, lead } => {
+                let mut feet = [(0.0, 0.0); 4];
+                let offsets = [0.0, std::f64::consts::PI, std::f64::consts::PI, 0.0];
+                for (leg, (offset, side)) in offsets.into_iter().zip([1.0, -1.0, 1.0, -1.0]).enumerate() {
+                    let phase = std::f64::consts::TAU * frequency * t + offset;
+                    let lift = phase + std::f64::consts::TAU * frequency * lead;
+                    feet[leg] = (-0.5 * length * (stride - side * turn) * phase.cos(), clearance * lift.sin().max(0.0));
+                }
+                Some(feet)
+            }
+        }
+    }
+
+    /// The gait frequency [Hz].
+    pub fn frequency(&self) -> f64 {
+        match *self {
+            ActionPrior::Trot { frequency, .. } | ActionPrior::FootTrot { frequency, .. } => frequency,
+        }
+    }
+
     /// The phase the expert observes, as (sin, cos) of the first leg's phase.
     pub fn phase_features(&self, t: f64) -> [f64; 2] {
         match *self {
-            ActionPrior::Trot { frequency, .. } => {
+            ActionPrior::Trot { frequency, .. } | ActionPrior::FootTrot { frequency, .. } => {
                 let phase = std::f64::consts::TAU * frequency * t;
                 [phase.sin(), phase.cos()]
             }
@@ -230,10 +275,14 @@ impl Validate for Experts {
                 }
                 v.index(i, |v| {
                     v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into()));
-                    if let Some(ActionPrior::Trot { frequency, .. }) = g.action_prior {
+                    if let Some(prior) = g.action_prior {
                         v.field("action_prior", |v| {
                             v.ensure(g.group.kind() == crate::config::robot::RobotKind::Quadruped, || "only quadrupeds take a gait prior".into());
-                            v.positive("frequency", frequency, "Hz");
+                            v.positive("frequency", prior.frequency(), "Hz");
+                            if let ActionPrior::FootTrot { stride, clearance, .. } = prior {
+                                v.non_negative("stride", stride, "m");
+                                v.non_negative("clearance", clearance, "m");
+                            }
                         });
                     }
                 });

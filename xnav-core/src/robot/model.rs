@@ -208,6 +208,54 @@ impl RobotModel {
         poses
     }
 
+    /// Where `leg`'s foot centre sits in the base frame at joint angles `q` (canonical order).
+    /// Only that leg's chain is composed: a leg's hip joint hangs from the base in every
+    /// quadruped this crate builds or imports.
+    pub fn foot_position(&self, leg: usize, q: &[f64; 12]) -> DVec3 {
+        let Actuation::Legs { feet, .. } = &self.actuation else { return DVec3::ZERO };
+        let (foot_link, centre, _) = feet[leg];
+        let mut pose = Pose::IDENTITY;
+        for k in 3 * leg..3 * leg + 3 {
+            let joint = &self.joints[k];
+            let rotation = DQuat::from_axis_angle(joint.axis.normalize(), q[k]);
+            pose = pose.mul(&joint.origin).mul(&Pose::new(DVec3::ZERO, rotation));
+        }
+        if self.joints[3 * leg + 2].child != foot_link {
+            return self.forward_kinematics(q)[foot_link].transform_point(centre);
+        }
+        pose.transform_point(centre)
+    }
+
+    /// Sets `leg`'s thigh and calf angles in `q` so that its foot centre comes to `target` in
+    /// the base frame's x–z plane (the hip angle stays), by Gauss–Newton from the angles `q`
+    /// holds: started at the standing pose it keeps the standing knee direction.
+    pub fn place_foot(&self, leg: usize, q: &mut [f64; 12], target: DVec3) {
+        const STEP: f64 = 1e-5;
+        for _ in 0..4 {
+            let p = self.foot_position(leg, q);
+            let residual = [target.x - p.x, target.z - p.z];
+            if residual[0].hypot(residual[1]) < 1e-5 {
+                break;
+            }
+            let mut jacobian = [[0.0; 2]; 2];
+            for (column, k) in [3 * leg + 1, 3 * leg + 2].into_iter().enumerate() {
+                let mut shifted = *q;
+                shifted[k] += STEP;
+                let d = (self.foot_position(leg, &shifted) - p) / STEP;
+                jacobian[0][column] = d.x;
+                jacobian[1][column] = d.z;
+            }
+            let det = jacobian[0][0] * jacobian[1][1] - jacobian[0][1] * jacobian[1][0];
+            if det.abs() < 1e-9 {
+                break; // a straight leg: stay where it is rather than jump
+            }
+            let d_thigh = (jacobian[1][1] * residual[0] - jacobian[0][1] * residual[1]) / det;
+            let d_calf = (jacobian[0][0] * residual[1] - jacobian[1][0] * residual[0]) / det;
+            q[3 * leg + 1] += d_thigh.clamp(-0.5, 0.5);
+            q[3 * leg + 2] += d_calf.clamp(-0.5, 0.5);
+        }
+    }
+
     /// The nominal joint angles (standing pose for quadrupeds).
     pub fn nominal_q(&self) -> Vec<f64> {
         match &self.actuation {

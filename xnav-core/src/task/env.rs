@@ -118,6 +118,33 @@ pub struct NavEnv {
     episode_commands: Vec<Vec<f64>>,
     /// The first step this episode was within the success radius, and the distance then.
     arrival: Option<(usize, f64)>,
+    /// The scripted controller's quadruped gains.
+    gains: GoalSeekingGains,
+}
+
+/// Gains of the privileged controller's quadruped layer ([`NavEnv::goal_seeking_action`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalSeekingGains {
+    /// Side-to-side stride difference per rad of bearing.
+    pub turn: f64,
+    /// The bearing [rad] at which the stride has shrunk to zero (turning on the spot).
+    pub stride_cutoff: f64,
+    /// Leg extension [rad of knee] per unit of tilt (the projected gravity's x or y): legs on
+    /// the lower side extend, on the higher side flex.
+    pub attitude: f64,
+    /// Leg extension [rad of knee] per rad/s of roll or pitch rate.
+    pub attitude_rate: f64,
+    /// Forward shift of the feet [m] per m/s of forward speed above the stride's (a foot-space
+    /// prior only).
+    pub speed: f64,
+    /// Leftward shift of the feet [m] per m/s of leftward speed (a foot-space prior only).
+    pub side_speed: f64,
+}
+
+impl Default for GoalSeekingGains {
+    fn default() -> Self {
+        Self { turn: 1.5, stride_cutoff: 1.2, attitude: 0.0, attitude_rate: 0.0, speed: 0.1, side_speed: 0.0 }
+    }
 }
 
 /// Where an environment stands inside its episode, enough to rebuild it exactly.
@@ -180,6 +207,7 @@ impl NavEnv {
             episode_start_step: 0,
             episode_commands: Vec::new(),
             arrival: None,
+            gains: GoalSeekingGains::default(),
         };
         env.reset();
         env
@@ -368,6 +396,33 @@ impl NavEnv {
         }
     }
 
+    /// The gait prior's joint offsets [rad] at time `t`, steered (`stride = 1, turn = 0`: the
+    /// plain gait). A foot-space prior goes through this robot's leg kinematics.
+    fn prior_offsets(&self, prior: &ActionPrior, t: f64, stride: f64, turn: f64) -> [f64; 12] {
+        self.shifted_prior_offsets(prior, t, stride, turn, 0.0, 0.0)
+    }
+
+    /// [`Self::prior_offsets`] with every foot's path moved forward by `shift` [m] and to the
+    /// left by `side_shift` [m] (a foot-space prior only).
+    fn shifted_prior_offsets(&self, prior: &ActionPrior, t: f64, stride: f64, turn: f64, shift: f64, side_shift: f64) -> [f64; 12] {
+        let Some(feet) = prior.foot_displacements(t, stride, turn) else {
+            return prior.steered_offsets(t, self.knee_directions(), stride, turn);
+        };
+        let standing = self.standing();
+        let mut q = standing;
+        for (leg, (forward, up)) in feet.into_iter().enumerate() {
+            let foot = self.sim.model.foot_position(leg, &standing);
+            let target = foot + DVec3::new(forward + shift, 0.0, up);
+            self.sim.model.place_foot(leg, &mut q, target);
+            // The hip joint turns about the trunk's x axis: a foot `depth` below it moves
+            // sideways by depth · tan(Δhip).
+            let hip = self.sim.model.joints[3 * leg].origin.translation;
+            let depth = (hip.z - foot.z).max(0.05);
+            q[3 * leg] += (side_shift / depth).atan();
+        }
+        std::array::from_fn(|k| q[k] - standing[k])
+    }
+
     /// Each leg's knee direction: the sign of its standing calf angle.
     fn knee_directions(&self) -> [f64; 4] {
         let standing = self.standing();
@@ -425,7 +480,7 @@ impl NavEnv {
     pub fn effective_action(&self, action: &[f64]) -> Vec<f64> {
         match (&self.prior, &self.sim.model.actuation) {
             (Some(prior), Actuation::Legs { action_scale, .. }) => {
-                let offsets = prior.offsets(self.time(), self.knee_directions());
+                let offsets = self.prior_offsets(prior, self.time(), 1.0, 0.0);
                 action.iter().zip(offsets).map(|(a, o)| a + o / action_scale).collect()
             }
             _ => action.to_vec(),
@@ -681,13 +736,29 @@ impl NavEnv {
             }
             Actuation::Legs { action_scale, .. } => {
                 let Some(prior) = self.prior else { return vec![0.0; 12] };
+                let gains = self.gains;
                 let t = self.time();
                 let at_goal = self.goal_distance() < 0.5 * self.settings.experts.rewards.goal_radius;
-                let turn = (1.5 * bearing).clamp(-1.0, 1.0);
-                let stride = if at_goal { 0.0 } else { (1.0 - bearing.abs() / 1.2).clamp(0.0, 1.0) };
+                let turn = (gains.turn * bearing).clamp(-1.0, 1.0);
+                let stride = if at_goal { 0.0 } else { (1.0 - bearing.abs() / gains.stride_cutoff).clamp(0.0, 1.0) };
                 let knees = self.knee_directions();
-                let plain = prior.offsets(t, knees);
-                let steered = prior.steered_offsets(t, knees, stride, if at_goal { 0.0 } else { turn });
+                let plain = self.prior_offsets(&prior, t, 1.0, 0.0);
+                // Raibert-style speed feedback: feet placed behind the hips when the body is slower
+                // than the stride asks (the body then tips forward over them), ahead when faster.
+                let wanted = if let ActionPrior::FootTrot { frequency, stride: length, .. } = prior { 2.0 * length * frequency * stride } else { 0.0 };
+                let velocity = self.sim.base_linear_velocity();
+                let shift = gains.speed * (velocity.x - wanted);
+                let side_shift = gains.side_speed * velocity.y;
+                let mut steered = self.shifted_prior_offsets(&prior, t, stride, if at_goal { 0.0 } else { turn }, shift, side_shift);
+                let g = self.sim.projected_gravity();
+                let w = self.sim.base_angular_velocity();
+                // Roll φ ≈ −g.y and pitch θ ≈ g.x (nose down positive): the lower side's legs
+                // extend. Extending a knee by δ and the thigh by −δ/2 keeps the foot under the hip.
+                for (leg, (front, left)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].into_iter().enumerate() {
+                    let extension = gains.attitude * (g.y * left + g.x * front) + gains.attitude_rate * (w.y * front - w.x * left);
+                    steered[3 * leg + 2] -= knees[leg] * extension;
+                    steered[3 * leg + 1] += 0.5 * knees[leg] * extension;
+                }
                 steered.iter().zip(plain).map(|(s, p)| (s - p) / action_scale).collect()
             }
         }
@@ -722,6 +793,31 @@ impl NavEnv {
 
     pub fn model(&self) -> &RobotModel {
         &self.sim.model
+    }
+
+    /// Replaces the scripted controller's quadruped gains (for sweeps; the default is the
+    /// controller the pipeline uses).
+    pub fn set_goal_seeking_gains(&mut self, gains: GoalSeekingGains) {
+        self.gains = gains;
+    }
+
+    pub fn projected_gravity(&self) -> DVec3 {
+        self.sim.projected_gravity()
+    }
+
+    /// The base's linear velocity in its own frame [m/s].
+    pub fn base_linear_velocity(&self) -> DVec3 {
+        self.sim.base_linear_velocity()
+    }
+
+    /// Joint angles and velocities of a quadruped's 12 leg joints.
+    pub fn joint_state(&self) -> Option<([f64; 12], [f64; 12])> {
+        self.sim.joint_state()
+    }
+
+    /// This episode's embodiment parameters, as the expert observes them.
+    pub fn embodiment_parameters(&self) -> &[f64] {
+        &self.embodiment
     }
 
     pub fn base_position(&self) -> DVec3 {
