@@ -173,7 +173,9 @@ impl ActionPrior {
     /// The prior's joint offsets at time `t` [s], canonical order (FL, FR, RL, RR × hip, thigh,
     /// calf). `knees` is each leg's knee direction, the sign of its standing calf angle (−1 for
     /// Unitree-like legs, +1 for the rear legs of ANYmal's "X" configuration): flexing a knee
-    /// moves its angle further that way, so that every foot lifts in swing.
+    /// moves its angle further that way, so that every foot lifts in swing. A joint-space
+    /// prior only: a foot-space prior's joint offsets depend on the leg's kinematics, so it
+    /// gives zeros here and its feet through [`Self::foot_displacements`].
     pub fn offsets(&self, t: f64, knees: [f64; 4]) -> [f64; 12] {
         let mut q = [0.0; 12];
         match *self {
