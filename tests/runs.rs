@@ -165,6 +165,21 @@ fn epochs_for_one_method_replan_only_that_method() {
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
 }
 
+/// A PPO override for one group replans that group's expert (and what depends on it), not the
+/// other experts.
+#[test]
+fn a_ppo_override_for_one_group_replans_only_that_expert() {
+    let (base_results, _) = baseline();
+    let results = base_results.to_str().unwrap();
+    let args = ["run", "table3", "--profile", "smoke", "--results", results, "--dry-run", "--set", r#"experts.ppo.groups={"SmallQuad": {"iterations": 3}}"#];
+    let out = xnav(&root(), &args).output().unwrap();
+    let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    let rerun: Vec<&str> = log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    assert!(rerun.contains(&"expert/small_quad"), "{log}");
+    assert!(!rerun.iter().any(|job| *job == "expert/wheeled" || *job == "expert/large_quad"), "{rerun:?}");
+}
+
 /// Kills a run once some jobs have finished; running again skips them and ends with the table an
 /// uninterrupted run gives.
 #[test]

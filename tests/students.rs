@@ -44,7 +44,7 @@ fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
 /// An untrained expert: collection and evaluation do not care how good it is.
 fn expert(s: &ExpertSetup) -> ExpertPolicy {
     let (obs, act) = (s.observation_size(), s.action_size());
-    let meta = PolicyMeta { group: s.group, observation_size: obs, action_size: act, actor_hidden: vec![16], critic_hidden: vec![16] };
+    let meta = PolicyMeta { group: s.group, observation_size: obs, action_size: act, actor_hidden: vec![16], critic_hidden: vec![16], residual_to_controller: false };
     let model = xnav_learn::device::seeded(&s.device, 11, || ActorCritic::new(obs, act, &[16], &[16], 1.0, &s.device));
     ExpertPolicy::new(meta, Normalizer::new(obs, false), &model, &s.device)
 }

@@ -244,3 +244,38 @@ fn a_goal_seeking_quadruped_walks_toward_its_goal() {
     let (steered, plain) = (progress(true), progress(false));
     assert!(steered > 0.05 && steered > plain, "steered {steered:.3} m/s, plain gait {plain:.3} m/s");
 }
+
+/// A residual expert (`experts.ppo.residual_to_controller`) whose network outputs 0 drives
+/// exactly as the scripted controller, and its output moves the command by itself.
+#[test]
+fn a_zero_residual_on_the_controller_is_the_controller() {
+    let plain = resolved();
+    let mut residual = resolved();
+    residual.settings.experts.ppo.residual_to_controller = true;
+    for group in [RobotGroup::SmallQuad, RobotGroup::Wheeled] {
+        let mut controller = VecEnv::new(envs(&plain, group, 2), 2);
+        let mut expert = VecEnv::new(envs(&residual, group, 2), 2);
+        assert!(expert.residual_to_controller() && !controller.residual_to_controller());
+        let size = action_size(group.kind());
+        for step in 0..60 {
+            let raw = controller.goal_seeking_raw_actions();
+            let commands = controller.expert_commands(&raw);
+            assert_eq!(expert.expert_commands(&vec![vec![0.0; size]; 2]), commands, "{group:?}, step {step}");
+            if step % 20 == 0 {
+                // A small residual shifts the command by itself (away from the clips).
+                let nudge: Vec<Vec<f64>> = (0..2).map(|_| vec![0.01; size]).collect();
+                let shifted: Vec<Vec<f64>> = raw.iter().map(|a| a.iter().map(|x| x + 0.01).collect()).collect();
+                let expected = controller.expert_commands(&shifted);
+                let got = expert.expert_commands(&nudge);
+                for (g, e) in got.iter().flatten().zip(expected.iter().flatten()) {
+                    assert!((g - e).abs() < 1e-12, "{group:?}: {g} against {e}");
+                }
+            }
+            controller.step(&commands);
+            expert.step(&commands);
+        }
+        for (a, b) in controller.envs.iter().zip(&expert.envs) {
+            assert_eq!(a.goal_distance(), b.goal_distance(), "{group:?}: the same trajectory");
+        }
+    }
+}

@@ -129,8 +129,10 @@ fn plan(project: &Project, resolved: &ResolvedExperiment, results: &Path, profil
     let mut jobs: Vec<Job> = Vec::new();
     let mut experts = Vec::new();
     for spec in &s.experts.groups {
+        // Only what this group trains with: another group's PPO overrides do not touch it.
         let mut experts_value = to_value(&s.experts);
         experts_value["groups"] = json!([to_value(spec)]);
+        experts_value["ppo"] = to_value(&s.experts.ppo.for_group(spec.group));
         let key = key_of(json!({
             "stage": "expert",
             "seed": s.seed,

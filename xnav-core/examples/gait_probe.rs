@@ -36,7 +36,14 @@ fn main() {
         }
     }
     let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).unwrap();
-    let template = &resolved.robots[&spec.template];
+    let mut template = resolved.robots[&spec.template].clone();
+    // PROBE_GAINS=kp_scale,kd_scale multiplies the template's PD gains (v_temp of eq. 2).
+    if let (Ok(text), xnav_core::config::robot::RobotFile::QuadrupedTemplate(t)) = (std::env::var("PROBE_GAINS"), &mut template) {
+        let v: Vec<f64> = text.split(',').map(|x| x.parse().unwrap()).collect();
+        t.template.pd_gains.kp *= v[0];
+        t.template.pd_gains.kd *= v[1];
+    }
+    let template = &template;
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else { panic!() };
     let list: Vec<NavEnv> = (0..8)
         .map(|i| {

@@ -365,6 +365,15 @@ pub struct Ppo {
     /// 2018). Absent: PPO starts from random networks.
     #[serde(default)]
     pub warm_start: Option<WarmStart>,
+    /// Not in the paper: the actor learns a residual on the privileged scripted controller
+    /// (residual policy learning, Silver et al. 2018; Johannink et al. 2019). The expert's action
+    /// is the controller's (`goal_seeking`) plus the network's output, so PPO starts from the
+    /// controller's behaviour on every level instead of from a clone of it, and the warm start
+    /// and the imitation term pull the output toward 0 (the controller's own action). The
+    /// expert still outputs the final joint targets (or wheel commands) that demonstrations
+    /// record.
+    #[serde(default)]
+    pub residual_to_controller: bool,
     /// Per-group changes to the values above: the wheeled robots' physics costs a twentieth of
     /// a quadruped's, so a CPU profile gives them more environments for the same minutes.
     #[serde(default)]
@@ -388,6 +397,8 @@ pub struct PpoGroup {
     pub fixed_learning_rate: Option<f64>,
     #[serde(default)]
     pub warm_start: Option<WarmStart>,
+    #[serde(default)]
+    pub residual_to_controller: Option<bool>,
 }
 
 /// A warm start from the privileged scripted controller (`goal_seeking`): it drives every
@@ -436,6 +447,7 @@ impl Ppo {
             if g.warm_start.is_some() {
                 ppo.warm_start = g.warm_start;
             }
+            ppo.residual_to_controller = g.residual_to_controller.unwrap_or(ppo.residual_to_controller);
             if let Some(rate) = g.fixed_learning_rate {
                 ppo.learning_rate = rate;
                 ppo.desired_kl = None;
@@ -630,6 +642,21 @@ pub struct Curriculum {
     pub sigma_far: f64,
     /// Level every robot starts in.
     pub start_level: u32,
+    /// Where a robot goes after it succeeds on the top level. Eq. 9 keeps it there (`Stay`);
+    /// legged_gym's terrain curriculum (Rudin et al. 2022) sends it to a random level, so that
+    /// the easy levels stay in the training mix once the robots have climbed past them.
+    #[serde(default)]
+    pub after_top_level: AfterTopLevel,
+}
+
+/// What the curriculum does with a robot that succeeded on the top level.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AfterTopLevel {
+    /// Stay on the top level (eq. 9).
+    #[default]
+    Stay,
+    /// A level drawn uniformly from all levels (legged_gym's `update_terrain_curriculum`).
+    RandomLevel,
 }
 
 impl Validate for Curriculum {

@@ -120,6 +120,9 @@ pub struct NavEnv {
     arrival: Option<(usize, f64)>,
     /// The scripted controller's quadruped gains.
     gains: GoalSeekingGains,
+    /// The expert's raw action is a residual on the scripted controller's
+    /// (`experts.ppo.residual_to_controller`; never for a trial's student).
+    residual_to_controller: bool,
 }
 
 /// Gains of the privileged controller's quadruped layer ([`NavEnv::goal_seeking_action`]).
@@ -208,7 +211,9 @@ impl NavEnv {
             episode_commands: Vec::new(),
             arrival: None,
             gains: GoalSeekingGains::default(),
+            residual_to_controller: false,
         };
+        env.residual_to_controller = env.trial.is_none() && settings.experts.ppo.for_group(group).residual_to_controller;
         env.reset();
         env
     }
@@ -464,7 +469,15 @@ impl NavEnv {
     /// The command an expert's raw network output stands for: quadruped joint offsets clipped to
     /// ±`action_clip`; for wheeled robots, forward and yaw commands normalised by this robot's
     /// limits (clipped to ±1, then scaled), so every embodiment's full range is the same ±1.
-    pub fn expert_command(&self, raw: &[f64]) -> Vec<f64> {
+    /// A residual expert's output is first added to the scripted controller's raw action.
+    pub fn expert_command(&mut self, raw: &[f64]) -> Vec<f64> {
+        let residual_sum;
+        let raw = if self.residual_to_controller {
+            residual_sum = self.goal_seeking_raw_action().iter().zip(raw).map(|(base, r)| base + r).collect::<Vec<f64>>();
+            &residual_sum[..]
+        } else {
+            raw
+        };
         match &self.sim.model.actuation {
             Actuation::Drive { limits, .. } => {
                 vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular]
@@ -715,7 +728,10 @@ impl NavEnv {
         };
         self.level = match self.fixed_level {
             Some(level) => level,
-            None => next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1),
+            None => {
+                let draw = Rng::new(derive(self.seed, &["curriculum", &self.index.to_string(), &self.episode.to_string()])).below(u64::from(self.grid.levels));
+                next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1, draw as u32)
+            }
         };
         self.reset();
         (reward, Some(report))
@@ -914,9 +930,17 @@ impl VecEnv {
         self.pool.install(|| envs.par_iter_mut().map(NavEnv::goal_seeking_raw_action).collect())
     }
 
-    /// Each environment's [`NavEnv::expert_command`] for its raw expert action.
-    pub fn expert_commands(&self, raw: &[Vec<f64>]) -> Vec<Vec<f64>> {
-        self.envs.iter().zip(raw).map(|(env, a)| env.expert_command(a)).collect()
+    /// Each environment's [`NavEnv::expert_command`] for its raw expert action (on the pool: a
+    /// residual expert runs the scripted controller first).
+    pub fn expert_commands(&mut self, raw: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        use rayon::prelude::*;
+        let envs = &mut self.envs;
+        self.pool.install(|| envs.par_iter_mut().zip(raw.par_iter()).map(|(env, a)| env.expert_command(a)).collect())
+    }
+
+    /// Whether the experts' raw actions are residuals on the scripted controller's.
+    pub fn residual_to_controller(&self) -> bool {
+        self.envs.first().is_some_and(|e| e.residual_to_controller)
     }
 
     /// Every environment's privileged observation, row after row, into `out` (computed on the

@@ -27,6 +27,10 @@ pub struct PolicyMeta {
     pub action_size: usize,
     pub actor_hidden: Vec<usize>,
     pub critic_hidden: Vec<usize>,
+    /// The actions are residuals on the scripted controller's (`experts.ppo.residual_to_controller`):
+    /// the environments that run this policy add the controller's action, as they did in training.
+    #[serde(default)]
+    pub residual_to_controller: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,7 +206,7 @@ mod tests {
     #[test]
     fn a_saved_policy_acts_as_the_one_in_memory() {
         let device = Device::flex();
-        let meta = PolicyMeta { group: RobotGroup::Wheeled, observation_size: 5, action_size: 2, actor_hidden: vec![8], critic_hidden: vec![8] };
+        let meta = PolicyMeta { group: RobotGroup::Wheeled, observation_size: 5, action_size: 2, actor_hidden: vec![8], critic_hidden: vec![8], residual_to_controller: false };
         let model = crate::device::seeded(&device, 7, || ActorCritic::new(5, 2, &[8], &[8], 1.0, &device));
         let mut normalizer = Normalizer::new(5, true);
         normalizer.update(&(0..50).map(|i| (i % 7) as f32 * 0.3 - 1.0).collect::<Vec<_>>());

@@ -331,6 +331,7 @@ impl Trainer {
             action_size: self.setup.action_size(),
             actor_hidden: ppo.actor_hidden.clone(),
             critic_hidden: ppo.critic_hidden.clone(),
+            residual_to_controller: ppo.residual_to_controller,
         }
     }
 
@@ -425,8 +426,13 @@ impl Trainer {
                 r.actions.extend(actions_f64[e].iter().map(|a| *a as f32));
             }
             if r.imitation_coef > 0.0 {
-                for a in self.venv.goal_seeking_raw_actions() {
-                    r.teacher_actions.extend(a.iter().map(|x| *x as f32));
+                if ppo.residual_to_controller {
+                    // The controller's own action is a residual of 0.
+                    r.teacher_actions.resize(r.teacher_actions.len() + n * act_size, 0.0);
+                } else {
+                    for a in self.venv.goal_seeking_raw_actions() {
+                        r.teacher_actions.extend(a.iter().map(|x| *x as f32));
+                    }
                 }
             }
             let commands = self.venv.expert_commands(&actions_f64);
@@ -614,6 +620,7 @@ mod learning_tests {
             timeout_bootstrap: true,
             clip_value_loss: true,
             warm_start: None,
+            residual_to_controller: false,
             action_clip: 10.0,
             groups: Default::default(),
         }

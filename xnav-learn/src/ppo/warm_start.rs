@@ -41,7 +41,9 @@ impl Trainer {
         for t in 0..ws.steps_per_env {
             self.normalized_observations();
             raw_obs.extend_from_slice(&self.raw);
-            let raw = self.venv.goal_seeking_raw_actions();
+            // A residual expert's label for the controller's action is 0: the controller
+            // then drives through the residual's own path.
+            let raw = if self.venv.residual_to_controller() { vec![vec![0.0; act_size]; n] } else { self.venv.goal_seeking_raw_actions() };
             for a in &raw {
                 actions.extend(a.iter().map(|x| *x as f32));
             }
