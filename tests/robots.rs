@@ -208,6 +208,42 @@ fn a_wheeled_robot_is_stopped_by_nothing_on_flat_ground_and_turns_the_right_way(
     assert!(heading.y > 0.5, "a positive yaw rate turns left: heading {heading:?}");
 }
 
+/// A house's floor is ground, its walls obstacles: a wheeled robot driving across an empty room
+/// touches nothing until it meets the wall ahead.
+#[test]
+fn a_robot_crossing_an_empty_room_touches_nothing_until_the_wall() {
+    use xnav_core::world::mesh::TriMesh;
+    // A 10 × 10 m floor and a wall 3 m ahead: (x 3.0–3.2, y ±2, z 0–1).
+    let mut vertices = vec![[-5.0, -5.0, 0.0], [5.0, -5.0, 0.0], [5.0, 5.0, 0.0], [-5.0, 5.0, 0.0]];
+    let mut triangles = vec![[0, 1, 2], [0, 2, 3]];
+    for x in [3.0, 3.2] {
+        for y in [-2.0, 2.0] {
+            for z in [0.0, 1.0] {
+                vertices.push([x, y, z]);
+            }
+        }
+    }
+    // Corners 4 + (x, y, z) bits: the six faces of the wall, two triangles each.
+    for [a, b, c, d] in [[4, 5, 7, 6], [8, 10, 11, 9], [4, 8, 9, 5], [6, 7, 11, 10], [4, 6, 10, 8], [5, 9, 11, 7]] {
+        triangles.push([a, b, c]);
+        triangles.push([a, c, d]);
+    }
+    let mesh = TriMesh { vertices, triangles };
+    let mut world = new_world(&settings());
+    xnav_core::sim::scene::add_trimesh(&mut world, &mesh).unwrap();
+    let mut sim = RobotSim::spawn(world, model("dingo"), &settings(), 0.0, 0.0, 0.0, 0.0);
+    sim.set_velocity_command(0.5, 0.0);
+    let mut first_touch = None;
+    for step in 0..400 {
+        sim.step();
+        if sim.base_touches_obstacle() {
+            first_touch.get_or_insert((step, sim.base_position().x));
+        }
+    }
+    let (step, x) = first_touch.expect("the wall 3 m ahead stops the robot");
+    assert!(x > 2.4, "touched an obstacle at x = {x:.2} m (step {step}): the floor counted as one");
+}
+
 fn fixture(name: &str) -> (String, RobotFile, PathBuf) {
     let path = project().root.join("tests/fixtures/urdf").join(format!("{name}.ron"));
     (name.to_string(), robot_file(&path), path.parent().unwrap().to_path_buf())

@@ -180,6 +180,34 @@ fn a_ppo_override_for_one_group_replans_only_that_expert() {
     assert!(!rerun.iter().any(|job| *job == "expert/wheeled" || *job == "expert/large_quad"), "{rerun:?}");
 }
 
+/// An experiment kept outside the project names a URDF robot by path, with the URDF beside it:
+/// the run evaluates it (its URDF resolves relative to the robot file, not to the project).
+#[test]
+fn an_experiment_outside_the_project_runs_its_own_urdf_robot() {
+    let (base_results, _) = baseline();
+    let outside = scratch("outside-experiment");
+    std::fs::create_dir_all(&outside).unwrap();
+    let go2 = std::fs::read_to_string(root().join("robots/urdf/go2.ron")).unwrap();
+    assert!(go2.contains("descriptions/unitree_go2/go2_description.urdf"));
+    std::fs::write(outside.join("my_robot.ron"), go2.replace("descriptions/unitree_go2/go2_description.urdf", "my_robot.urdf")).unwrap();
+    std::fs::copy(root().join("robots/urdf/descriptions/unitree_go2/go2_description.urdf"), outside.join("my_robot.urdf")).unwrap();
+    let table3 = std::fs::read_to_string(root().join("experiments/table3.ron")).unwrap();
+    let robots = r#"robots: ["go2", "a1", "anymal_b", "jackal", "dingo", "create3"]"#;
+    assert!(table3.contains(robots));
+    let experiment = outside.join("mine.ron");
+    std::fs::write(&experiment, table3.replace(robots, r#"robots: ["my_robot.ron"]"#).replace(r#"methods: ["bc", "bct", "dp", "cp", "xnav"]"#, r#"methods: ["bc"]"#)).unwrap();
+    // The experts, demonstrations and BC policy of the baseline are reused: only the
+    // evaluation and the report run.
+    let results = scratch("outside-results");
+    copy_dir(base_results, &results);
+    run(&root(), experiment.to_str().unwrap(), &results, &["--jobs", "1", "--threads", "1"]);
+    let table = std::fs::read_to_string(results.join("mine/smoke/tables/mine.csv")).unwrap();
+    assert!(table.contains("my_robot"), "{table}");
+    for dir in [outside, results] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// Kills a run once some jobs have finished; running again skips them and ends with the table an
 /// uninterrupted run gives.
 #[test]

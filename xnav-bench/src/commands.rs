@@ -393,7 +393,7 @@ fn list(project: &Project, what: ListWhat) -> Result<ExitCode, CliError> {
 }
 
 /// The experiment's file: a path when one exists, else a name in experiments/.
-fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, CliError> {
+pub(crate) fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, CliError> {
     let as_path = PathBuf::from(reference);
     if as_path.is_file() {
         return Ok(as_path);

@@ -123,7 +123,7 @@ struct Plan {
     run_dir: PathBuf,
 }
 
-fn plan(project: &Project, resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<Plan, CliError> {
+fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<Plan, CliError> {
     let s = &resolved.settings;
     let run_dir = results.join(&resolved.experiment).join(profile);
     let mut jobs: Vec<Job> = Vec::new();
@@ -194,7 +194,6 @@ fn plan(project: &Project, resolved: &ResolvedExperiment, results: &Path, profil
     let mut evals = Vec::new();
     for m in &s.eval.methods {
         for r in &s.eval.robots {
-            let _ = robot_dir(project, r);
             let key = key_of(json!({
                 "stage": "evaluate",
                 "experiment": resolved.experiment,
@@ -234,8 +233,10 @@ fn file_stem(name: &str) -> String {
     if stem.is_empty() { "robot".into() } else { stem }
 }
 
-fn robot_dir(project: &Project, robot: &str) -> PathBuf {
-    let path = project.path_of(Catalog::Robots, robot, &project.root.join("experiments"));
+/// The folder of a robot's RON file (its URDF path is relative to it): a robot named by path is
+/// found from the experiment's folder, as resolution found it, wherever the experiment lives.
+fn robot_dir(project: &Project, experiment_dir: &Path, robot: &str) -> PathBuf {
+    let path = project.path_of(Catalog::Robots, robot, experiment_dir);
     path.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("robots"))
 }
 
@@ -267,12 +268,12 @@ fn artifact_config(job: &Job) -> Option<ResolvedExperiment> {
 
 /// Marks an artifact made outside the runner as this job's finished output when the config it
 /// was made under gives the job the same key.
-fn adopt(project: &Project, results: &Path, profile: &str, job: &Job) -> bool {
+fn adopt(results: &Path, profile: &str, job: &Job) -> bool {
     if read_status(&job.status_path).is_some() {
         return false;
     }
     let Some(theirs) = artifact_config(job) else { return false };
-    let Ok(their_plan) = plan(project, &theirs, results, profile) else { return false };
+    let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
     let same = their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key);
     same && write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds: 0.0 }).is_ok()
 }
@@ -280,7 +281,7 @@ fn adopt(project: &Project, results: &Path, profile: &str, job: &Job) -> bool {
 /// An expert trained before its own config could be read back is adopted through the
 /// demonstrations collected from it: they record the hash of the expert's policy files, and
 /// the config they were collected under gives the expert the same key.
-fn adopt_expert_through_demonstrations(project: &Project, results: &Path, profile: &str, job: &Job, demos: &Job) -> bool {
+fn adopt_expert_through_demonstrations(results: &Path, profile: &str, job: &Job, demos: &Job) -> bool {
     let JobKind::Expert(group) = job.kind else { return false };
     if read_status(&job.status_path).is_some() {
         return false;
@@ -289,7 +290,7 @@ fn adopt_expert_through_demonstrations(project: &Project, results: &Path, profil
     let Ok(text) = std::fs::read_to_string(dir.join("demonstrations.json")) else { return false };
     let Ok(meta) = serde_json::from_str::<xnav_data::demos::DatasetMeta>(&text) else { return false };
     let Ok(theirs) = xnav_core::config::ron_options().from_str::<ResolvedExperiment>(&meta.resolved_config) else { return false };
-    let Ok(their_plan) = plan(project, &theirs, results, profile) else { return false };
+    let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
     if !their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key) {
         return false;
     }
@@ -314,6 +315,8 @@ struct Context<'a> {
     project: &'a Project,
     resolved: &'a ResolvedExperiment,
     experiment: &'a ExperimentArgs,
+    /// The experiment file's folder: robots named by path are relative to it.
+    experiment_dir: PathBuf,
     results: PathBuf,
     profile: String,
     run_dir: PathBuf,
@@ -354,7 +357,7 @@ fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), CliError> {
     let settings = &resolved.settings;
     let (suite, grid, _) = suite_of(resolved)?;
     let robot_file = &resolved.robots[robot];
-    let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(ctx.project, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+    let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(ctx.project, &ctx.experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
     let houses: Vec<HouseWorld> = match &suite {
         Suite::Fields(_) => Vec::new(),
         Suite::Houses(h) => {
@@ -550,10 +553,10 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let resolved = resolve(project, &args.experiment)?;
     let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
-    let Plan { jobs, run_dir } = plan(project, &resolved, &results, &profile)?;
-    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().filter(|j| adopt(project, &results, &profile, j)).map(|j| j.id.as_str()).collect() };
+    let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
+    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().filter(|j| adopt(&results, &profile, j)).map(|j| j.id.as_str()).collect() };
     if !args.dry_run && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations) {
-        adopted.extend(jobs.iter().filter(|j| adopt_expert_through_demonstrations(project, &results, &profile, j, demos)).map(|j| j.id.as_str()));
+        adopted.extend(jobs.iter().filter(|j| adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|j| j.id.as_str()));
     }
     if !adopted.is_empty() {
         eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
@@ -577,7 +580,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
 
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
-    let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
+    let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
+    let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
+    let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, experiment_dir, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
     // 0 waiting, 1 running, 2 done.
     let state = Mutex::new((vec![0u8; jobs.len()], vec![0.0f64; jobs.len()], None::<CliError>));
     let wake = std::sync::Condvar::new();

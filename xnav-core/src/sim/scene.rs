@@ -121,16 +121,39 @@ pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
     }
 }
 
-/// A static triangle mesh (a house), its surfaces obstacles to the robot's base.
-pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<ColliderHandle, String> {
+/// A static triangle mesh (a house). Its floor (upward-facing triangles at the mesh's lowest
+/// height) is ground, as the terrain is; every other surface (walls, furniture) is an obstacle
+/// to the robot's base. Counted as one obstacle, the floor made a wheeled robot "touch an
+/// obstacle" in every step of every house trial.
+pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<(), String> {
     let vertices: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
-    let collider = ColliderBuilder::trimesh_with_flags(vertices, mesh.triangles.clone(), TriMeshFlags::FIX_INTERNAL_EDGES)
-        .map_err(|e| format!("the mesh is not a valid triangle mesh: {e:?}"))?
-        .friction(1.0)
-        .collision_groups(world_groups())
-        .user_data(Role::Obstacle as u128);
+    let (lo, _) = mesh.bounds();
+    let (floor, rest): (Vec<[u32; 3]>, Vec<[u32; 3]>) = mesh.triangles.iter().partition(|t| is_floor(mesh, t, lo[2]));
     let body = world.insert_body(RigidBodyBuilder::fixed());
-    Ok(world.colliders.insert_with_parent(collider, body, &mut world.bodies))
+    for (triangles, role) in [(floor, Role::Ground), (rest, Role::Obstacle)] {
+        if triangles.is_empty() {
+            continue;
+        }
+        let collider = ColliderBuilder::trimesh_with_flags(vertices.clone(), triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
+            .map_err(|e| format!("the mesh is not a valid triangle mesh: {e:?}"))?
+            .friction(1.0)
+            .collision_groups(world_groups())
+            .user_data(role as u128);
+        world.colliders.insert_with_parent(collider, body, &mut world.bodies);
+    }
+    Ok(())
+}
+
+/// Within this height of the mesh's lowest point a level triangle is floor [m].
+const FLOOR_TOLERANCE: f64 = 0.01;
+
+fn is_floor(mesh: &crate::world::mesh::TriMesh, triangle: &[u32; 3], lowest: f64) -> bool {
+    let [a, b, c] = triangle.map(|i| mesh.vertices[i as usize]);
+    let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
+    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let length = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let level = length > 0.0 && n[2].abs() > 0.99 * length;
+    level && [a, b, c].iter().all(|p| p[2] < lowest + FLOOR_TOLERANCE)
 }
 
 /// The occupancy of a built world in a horizontal band: a cell is blocked when its column from
