@@ -234,3 +234,25 @@ fn a_method_given_no_epochs_is_named() {
         [r#"--set distillation.epochs_by_method={"cp": 0}: distillation.epochs_by_method.cp: must be at least 1, got 0"#]
     );
 }
+
+/// The suite of before 2026-12-15 (start and goal on the boundary, at least 6 m apart) asks
+/// Create3 for more than its 0.306 m/s covers in 750 × 0.02 s: rejected, at the robot's name,
+/// with the numbers. The shipped suite passes, and the explicit setting lets the old one run.
+#[test]
+fn the_feasibility_check_rejects_the_old_suite_for_create3_and_accepts_the_new_one() {
+    let lines = errors(&["validate", "tests/fixtures/feasibility/boundary_suite_experiment.ron"], &[]);
+    assert_eq!(lines.len(), 1, "{lines:#?}");
+    let line = &lines[0];
+    assert!(line.starts_with("tests/fixtures/feasibility/boundary_suite_experiment.ron:9:24: eval.robots[1]: create3 cannot finish 20 of 20 trials (100.0%)"), "{line}");
+    assert!(line.contains("exceeds its speed limit 0.306 m/s × the trial's 15.0 s (eval.max_steps 750 × 0.02 s) = 4.59 m"), "{line}");
+    assert!(!line.contains("jackal"), "Jackal (2 m/s) can finish them: {line}");
+
+    for fixture in ["new_suite_experiment", "allowed_boundary_suite_experiment"] {
+        let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{fixture}: {stderr}");
+        let create3 = stderr.lines().find(|l| l.starts_with("feasible  create3")).unwrap_or_else(|| panic!("{fixture}: no report for create3:\n{stderr}"));
+        let expected = if fixture.starts_with("new") { "0.0% beyond reach" } else { "100.0% beyond reach" };
+        assert!(create3.contains(expected), "{fixture}: {create3}");
+    }
+}

@@ -380,3 +380,35 @@ fn place_foot_reaches_targets_around_the_standing_foot_keeping_the_knee_directio
         }
     }
 }
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap().flatten() {
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
+/// The six URDF robots need nothing outside the repository: `robots/` copied alone into a fresh
+/// folder, with no `shared/` beside it or above it, loads every one at its published mass.
+#[test]
+fn a_fresh_clone_without_shared_loads_all_six_urdf_robots() {
+    let scratch = std::env::temp_dir().join(format!("xnav-fresh-clone-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    let clone = scratch.join("xnav");
+    copy_tree(&project().root.join("robots"), &clone.join("robots"));
+    assert!(clone.ancestors().all(|dir| !dir.join("shared").join("robots-urdf").exists()), "a shared/robots-urdf is reachable from {}", clone.display());
+    for (name, published) in PUBLISHED_MASSES {
+        let path = clone.join("robots/urdf").join(format!("{name}.ron"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(!text.contains("../"), "{name}: its URDF path leaves the robot folder");
+        let file = robot_file(&path);
+        let (m, _) = model_of(name, &file, path.parent().unwrap()).unwrap_or_else(|e| panic!("{name} in a fresh clone: {e}"));
+        assert!((m.total_mass() - published).abs() / published < 0.02, "{name}: {} kg", m.total_mass());
+    }
+    let _ = std::fs::remove_dir_all(scratch);
+}

@@ -318,10 +318,10 @@ fn every_house_of_the_suite_has_twenty_pairs_five_metres_apart_along_the_path() 
         let raw = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, cell, floor, (0.1, 1.0));
         assert!(raw.free_cells() < size.0 * size.1, "{house}: walls are seen");
         let occupancy = raw.inflated(0.3);
-        let pairs = xnav_core::world::house::sample_pairs(&occupancy, suite.pairs_per_house as usize, suite.min_geodesic_distance, 7);
+        let pairs = xnav_core::world::house::sample_pairs(&occupancy, suite.pairs_per_house as usize, suite.geodesic(), 7);
         assert_eq!(pairs.len(), suite.pairs_per_house as usize, "{house}");
         for (a, b, length) in pairs {
-            assert!(length >= suite.min_geodesic_distance && length >= (a.0 - b.0).hypot(a.1 - b.1));
+            assert!(suite.geodesic().contains(length) && length >= (a.0 - b.0).hypot(a.1 - b.1));
         }
     }
 }

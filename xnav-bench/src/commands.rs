@@ -91,7 +91,7 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
     let (lo, hi) = mesh.bounds();
     let size = (((hi[0] - lo[0]) / 0.05).ceil() as usize, ((hi[1] - lo[1]) / 0.05).ceil() as usize);
     let occupancy = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, 0.05, floor, (0.1, 1.0)).inflated(0.3);
-    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, 5.0, 0).first().map(|p| p.0).unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
+    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, 0).first().map(|p| p.0).unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
     let at = glam::DVec3::new(start.0, start.1, floor + position.z);
     rows.extend(sensor_rates(&world, house, at, &model.camera, &laser, &|_, _| floor, seconds));
     if json {
@@ -327,15 +327,26 @@ fn validate(args: &ValidateArgs, root: Option<&Path>) -> Result<ExitCode, CliErr
 fn validate_one(path: &Path, root: Option<&Path>) -> Result<String, ConfigError> {
     let project = project_of(path, root);
     let display = xnav_core::config::load::display_path(path, project.as_ref().map(|p| p.root.as_path()));
-    let file = xnav_core::config::SourceFile::read(path, display)?;
+    let file = xnav_core::config::SourceFile::read(path, display.clone())?;
     let kind = FileKind::detect(&file, path)?;
     let parsed = AnyConfig::parse(&file, kind)?;
     let mut summary = parsed.summary();
     if let Some(project) = &project {
         match &parsed {
             AnyConfig::Experiment(_) => {
-                resolve_experiment(project, path, &OverrideRequest::default())?;
+                let resolved = resolve_experiment(project, path, &OverrideRequest::default())?;
                 summary.push_str(", references resolved");
+                let report = crate::runner::check_feasibility(project, path, &resolved).map_err(|e| match e {
+                    CliError::Config(e) => e,
+                    other => ConfigError::in_file(display.clone(), None, other.to_string()),
+                })?;
+                crate::runner::print_feasibility(&report);
+                let short = report.iter().filter(|f| f.beyond_reach > 0).count();
+                summary.push_str(&if short == 0 {
+                    format!(", trials feasible for {} robot(s)", report.len())
+                } else {
+                    format!(", trials beyond the reach of {short} of {} robot(s), allowed by eval.allow_infeasible_trials", report.len())
+                });
             }
             AnyConfig::Robot(robot @ RobotFile::Urdf(_)) => {
                 // A URDF-backed robot is only valid if its URDF builds.
@@ -500,7 +511,7 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
     let size = (((hi[0] - lo[0]) / cell).ceil() as usize, ((hi[1] - lo[1]) / cell).ceil() as usize);
     let raw = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, cell, floor, (0.1, 1.0));
     let occupancy = raw.inflated(radius);
-    let pairs = xnav_core::world::house::sample_pairs(&occupancy, 1, 5.0, args.seed);
+    let pairs = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, args.seed);
     let ppm = 25.0;
     let (w, h) = ((size.0 as f64 * cell * ppm) as usize, (size.1 as f64 * cell * ppm) as usize);
     let mut canvas = Canvas::new(w, h, [245, 245, 250]);

@@ -19,6 +19,7 @@ use serde_json::{Value, json};
 
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, HouseSuite, TrainingGrid};
 use xnav_core::config::robot::RobotGroup;
+use xnav_core::robot::model::RobotModel;
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::fsutil::write_atomic;
 use xnav_core::metrics::TrialRecord;
@@ -26,7 +27,9 @@ use xnav_core::task::layout::unified_layout;
 use xnav_data::tables::{TableLayout, table_rows, write_tables};
 use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy;
-use xnav_learn::student::trials::{HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, footprint_radius, house_floor, house_world, run_trials};
+use xnav_core::config::method::Method;
+use xnav_learn::ppo::checkpoint::ExpertPolicy;
+use xnav_learn::student::trials::{Driver, group_of_model, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, shared_pair_lengths, trial_lengths, house_floor, house_world, run_trials};
 
 use crate::commands::{CliError, resolve};
 use crate::progress::Progress;
@@ -89,14 +92,14 @@ fn group_arg(group: RobotGroup) -> Group {
 }
 
 /// Where an experiment's trials run.
-enum Suite {
+pub(crate) enum Suite {
     Fields(EvalSuite),
     Houses(HouseSuite),
 }
 
 /// The experiment's suite, the grid its trial environments are made with (the suite's for an
 /// obstacle-field suite, the experts' otherwise), and what of them a trial reads (for keys).
-fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, Value), CliError> {
+pub(crate) fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, Value), CliError> {
     let name = &resolved.settings.eval.suite;
     let grid_named = |g: &str| match resolved.environments.get(g) {
         Some(EnvironmentFile::TrainingGrid(grid)) => Ok(grid.clone()),
@@ -158,7 +161,7 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
     // Policies: the evaluated methods and their teachers, teachers first.
     let mut policy_jobs: std::collections::BTreeMap<String, usize> = Default::default();
     let mut order: Vec<String> = Vec::new();
-    for m in &s.eval.methods {
+    for m in s.eval.methods.iter().filter(|m| !resolved.methods[*m].is_reference()) {
         if let Some(teacher) = resolved.methods[m].teacher()
             && !order.iter().any(|o| o == teacher)
         {
@@ -193,12 +196,20 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
     let (_, _, suite_key) = suite_of(resolved)?;
     let mut evals = Vec::new();
     for m in &s.eval.methods {
+        let method = &resolved.methods[m];
+        // A reference row acts through the experts' gait priors and controller; the Expert row
+        // also through their policies (any group's: a robot's group is known once it is built).
+        let (policy_key, deps) = match method {
+            Method::Planner(_) => (json!({ "planner": to_value(method), "experts": to_value(&s.experts) }), Vec::new()),
+            Method::Expert(_) => (json!({ "expert": to_value(method), "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>() }), experts.clone()),
+            _ => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
+        };
         for r in &s.eval.robots {
             let key = key_of(json!({
                 "stage": "evaluate",
                 "experiment": resolved.experiment,
                 "seed": s.seed,
-                "policy": jobs[policy_jobs[m]].key,
+                "policy": policy_key,
                 "trials": s.eval.trials_per_robot,
                 "max_steps": s.eval.max_steps,
                 "success_radius": s.eval.success_radius,
@@ -213,14 +224,36 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
                 id: format!("evaluate/{m}/{r}"),
                 kind: JobKind::Evaluate { method: m.clone(), robot: r.clone() },
                 key,
-                deps: vec![policy_jobs[m]],
+                deps: deps.clone(),
                 status_path: run_dir.join("trials").join(file_stem(m)).join(format!("{}.json", file_stem(r))),
             });
         }
     }
     let report_key = key_of(json!({ "stage": "report", "evaluations": evals.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(), "description": s.description }));
     jobs.push(Job { id: "report".into(), kind: JobKind::Report, key: report_key, deps: evals, status_path: run_dir.join("tables").join("job.json") });
-    Ok(Plan { jobs, run_dir })
+    Ok(Plan { jobs: needed_by_report(jobs), run_dir })
+}
+
+/// The jobs the report (the last job) depends on, directly or not, in their order: a table of
+/// reference rows alone needs the experts but no demonstrations.
+fn needed_by_report(jobs: Vec<Job>) -> Vec<Job> {
+    let mut needed = vec![false; jobs.len()];
+    let mut stack = vec![jobs.len() - 1];
+    while let Some(j) = stack.pop() {
+        if !std::mem::replace(&mut needed[j], true) {
+            stack.extend(&jobs[j].deps);
+        }
+    }
+    let mut new_index = vec![usize::MAX; jobs.len()];
+    let mut kept = Vec::new();
+    for (old, mut job) in jobs.into_iter().enumerate() {
+        if needed[old] {
+            new_index[old] = kept.len();
+            job.deps = job.deps.iter().map(|&d| new_index[d]).collect();
+            kept.push(job);
+        }
+    }
+    kept
 }
 
 /// A file name for a robot or method: a name as it is (`go2`), a path to a RON file with its
@@ -357,52 +390,69 @@ fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), CliError> {
     let settings = &resolved.settings;
     let (suite, grid, _) = suite_of(resolved)?;
     let robot_file = &resolved.robots[robot];
-    let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(ctx.project, &ctx.experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
-    let houses: Vec<HouseWorld> = match &suite {
-        Suite::Fields(_) => Vec::new(),
-        Suite::Houses(h) => {
-            let radius = footprint_radius(&model);
-            let mut houses = Vec::new();
-            for name in &h.houses {
-                let env = &resolved.environments[name];
-                let path = ctx.project.path_of(Catalog::Environments, name, &ctx.project.folder(Catalog::Environments));
-                let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-                let floor = {
-                    // A house's geometry is the same for every method and robot of a run.
-                    static FLOORS: Mutex<BTreeMap<String, HouseFloor>> = Mutex::new(BTreeMap::new());
-                    let mut floors = FLOORS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                    let cache_key = format!("{}:{name}", dir.display());
-                    if !floors.contains_key(&cache_key) {
-                        let (mesh, floor) = xnav_core::world::house::house_mesh(env, &dir).map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
-                        floors.insert(cache_key.clone(), house_floor(name, &mesh, floor, &settings.simulation).map_err(CliError::Usage)?);
-                    }
-                    floors[&cache_key].clone()
-                };
-                let seed = xnav_core::rng::derive(h.seed, &["house-pairs", name, &radius.to_bits().to_string()]);
-                houses.push(house_world(&floor, radius, h.pairs_per_house as usize, h.min_geodesic_distance, seed).map_err(CliError::Usage)?);
-            }
-            houses
-        }
-    };
+    let (model, houses) = trial_robot(ctx.project, &ctx.experiment_dir, resolved, &suite, robot)?;
     let worlds = match &suite {
         Suite::Fields(s) => TrialWorlds::Fields(s),
         Suite::Houses(_) => TrialWorlds::Houses(&houses),
     };
-    let layout = unified_layout(&settings.unified);
-    let policy_dir = ctx.results.join("policies").join(&ctx.profile).join(method).join("policy");
-    let device = xnav_learn::device::device("flex").map_err(CliError::Usage)?;
-    let file = xnav_learn::student::policy::read_student_file(&policy_dir, None).map_err(CliError::Usage)?;
-    let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
-    let mut policy = load_policy(method, &policy_dir, &layout, Some(&expected), &device).map_err(CliError::Usage)?;
     let plan = TrialPlan { experiment: &resolved.experiment, method, robot, robot_file, model: &model, settings, grid: &grid, worlds, threads: ctx.threads };
     let trials = settings.eval.trials_per_robot as usize;
     let indices: Vec<u32> = (0..settings.eval.trials_per_robot).collect();
     let mut bar = Progress::new(format!("evaluate {method} on {robot}"), trials);
-    let (records, paths) = run_trials(&plan, policy.as_mut(), &indices, PICTURED_TRIALS, |done| bar.update(done, "")).map_err(CliError::Usage)?;
+    let device = xnav_learn::device::device("flex").map_err(CliError::Usage)?;
+    let (records, paths) = match &resolved.methods[method] {
+        Method::Planner(_) => run_trials(&plan, &mut Driver::Planner, &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
+        Method::Expert(_) => {
+            let group = group_of_model(&model);
+            let dir = crate::student::expert_policy_dir(&ctx.results, &ctx.profile, group.snake_name());
+            let expert = ExpertPolicy::load(&dir, &device).map_err(|e| CliError::Usage(format!("the Expert row on {robot} needs the {} expert: {e}", group.snake_name())))?;
+            run_trials(&plan, &mut Driver::Expert(&expert), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+        }
+        _ => {
+            let layout = unified_layout(&settings.unified);
+            let policy_dir = ctx.results.join("policies").join(&ctx.profile).join(method).join("policy");
+            let file = xnav_learn::student::policy::read_student_file(&policy_dir, None).map_err(CliError::Usage)?;
+            let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
+            let mut policy = load_policy(method, &policy_dir, &layout, Some(&expected), &device).map_err(CliError::Usage)?;
+            run_trials(&plan, &mut Driver::Student(policy.as_mut()), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+        }
+    }
+    .map_err(CliError::Usage)?;
     let dir = ctx.run_dir.join("trials").join(file_stem(method));
     std::fs::create_dir_all(&dir).map_err(|error| CliError::Io { path: dir.clone(), error })?;
     xnav_data::trials::write(&dir.join(format!("{}.parquet", file_stem(robot))), &records).map_err(|e| CliError::Usage(e.to_string()))?;
     draw_trajectories(&ctx.run_dir.join("trajectories").join(format!("{}_{}.png", file_stem(method), file_stem(robot))), &paths)
+}
+
+/// Robot `robot`'s model and, in a house suite, the houses with their start/goal pairs and the
+/// robot's geodesic lengths.
+pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, suite: &Suite, robot: &str) -> Result<(RobotModel, Vec<HouseWorld>), CliError> {
+    let settings = &resolved.settings;
+    let robot_file = &resolved.robots[robot];
+    let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+    let Suite::Houses(h) = suite else { return Ok((model, Vec::new())) };
+    let robot_radius = footprint_radius(&model);
+    let draw_radius = h.pairs.map_or(robot_radius, |p| p.footprint_radius);
+    let mut houses = Vec::new();
+    for name in &h.houses {
+        let env = &resolved.environments[name];
+        let path = project.path_of(Catalog::Environments, name, &project.folder(Catalog::Environments));
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let floor = {
+            // A house's geometry is the same for every method and robot of a run.
+            static FLOORS: Mutex<BTreeMap<String, HouseFloor>> = Mutex::new(BTreeMap::new());
+            let mut floors = FLOORS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let cache_key = format!("{}:{name}", dir.display());
+            if !floors.contains_key(&cache_key) {
+                let (mesh, floor) = xnav_core::world::house::house_mesh(env, &dir).map_err(|e| CliError::Usage(format!("{name}: {e}")))?;
+                floors.insert(cache_key.clone(), house_floor(name, &mesh, floor, &settings.simulation).map_err(CliError::Usage)?);
+            }
+            floors[&cache_key].clone()
+        };
+        let seed = xnav_core::rng::derive(h.seed, &["house-pairs", name, &draw_radius.to_bits().to_string()]);
+        houses.push(house_world(&floor, draw_radius, robot_radius, h.pairs_per_house as usize, h.geodesic(), seed).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?);
+    }
+    Ok((model, houses))
 }
 
 /// A 2 × 2 (or smaller) mosaic of top views, each with its trial's path (blue), start (green),
@@ -468,6 +518,9 @@ struct RunLayout {
     table: String,
     title: String,
     methods: Vec<(String, String)>,
+    /// Reference rows (Planner, Expert), below the methods and out of rankings.
+    #[serde(default)]
+    references: Vec<(String, String)>,
     robots: Vec<(String, String)>,
 }
 
@@ -475,7 +528,8 @@ fn run_layout(resolved: &ResolvedExperiment) -> RunLayout {
     RunLayout {
         table: resolved.experiment.clone(),
         title: resolved.settings.description.clone(),
-        methods: resolved.settings.eval.methods.iter().map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
+        methods: resolved.settings.eval.methods.iter().filter(|m| !resolved.methods[*m].is_reference()).map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
+        references: resolved.settings.eval.methods.iter().filter(|m| resolved.methods[*m].is_reference()).map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
         robots: resolved.settings.eval.robots.iter().map(|r| (r.clone(), resolved.robots[r].display_name().to_string())).collect(),
     }
 }
@@ -492,7 +546,7 @@ fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
     let text = std::fs::read_to_string(&layout_path).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
     let layout: RunLayout = serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", layout_path.display())))?;
     let mut records: Vec<TrialRecord> = Vec::new();
-    for (method, _) in &layout.methods {
+    for (method, _) in layout.methods.iter().chain(&layout.references) {
         for (robot, _) in &layout.robots {
             let path = run_dir.join("trials").join(file_stem(method)).join(format!("{}.parquet", file_stem(robot)));
             if !path.is_file() {
@@ -505,7 +559,7 @@ fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
             records.extend(xnav_data::trials::read(&path).map_err(|e| CliError::Usage(e.to_string()))?);
         }
     }
-    let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), robots: layout.robots.clone() };
+    let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), references: layout.references.clone(), robots: layout.robots.clone() };
     let rows = table_rows(&table, &records);
     write_tables(&run_dir.join("tables"), &table, &rows).map_err(|e| CliError::Usage(e.to_string()))?;
     let diagnostics = xnav_data::tables::diagnostics_markdown(&table, &records);
@@ -561,6 +615,8 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     if !adopted.is_empty() {
         eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
     }
+    let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
+    print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
     let decisions: Vec<Decision> = jobs.iter().map(decide).collect();
     eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
     let count = |d: Decision| decisions.iter().filter(|&&x| x == d).count();
@@ -580,7 +636,6 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
 
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
-    let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
     let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
     let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, experiment_dir, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
     // 0 waiting, 1 running, 2 done.
@@ -665,4 +720,88 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     println!("{markdown}");
     eprintln!("tables, trials, trajectories and manifest in {} ({:.1} s)", project.display(&run_dir).display(), started.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Every evaluated robot's [`Feasibility`] on the trials `resolved` runs. Unless
+/// `eval.allow_infeasible_trials`, a robot with a trial no robot of its speed could finish is an
+/// error, positioned at the robot's name in the experiment file and naming the numbers.
+pub(crate) fn check_feasibility(project: &Project, experiment_file: &Path, resolved: &ResolvedExperiment) -> Result<Vec<Feasibility>, CliError> {
+    use xnav_core::config::locate::{FieldPath, Segment};
+    let settings = &resolved.settings;
+    let (suite, grid, _) = suite_of(resolved)?;
+    let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
+    let mut report = Vec::new();
+    let mut diagnostics = Vec::new();
+    let mut shared: Option<Vec<(f64, bool)>> = None;
+    let source = xnav_core::config::SourceFile::read(experiment_file, xnav_core::config::load::display_path(experiment_file, Some(&project.root)))?;
+    for (index, (robot, robot_file)) in resolved.evaluated_robots().enumerate() {
+        let (model, houses) = trial_robot(project, &experiment_dir, resolved, &suite, robot)?;
+        let worlds = match &suite {
+            Suite::Fields(s) => TrialWorlds::Fields(s),
+            Suite::Houses(_) => TrialWorlds::Houses(&houses),
+        };
+        let lengths = match &suite {
+            // The suite's pairs and their lengths for its footprint, an upper bound of each
+            // narrower robot's own (computed once: they are every robot's).
+            Suite::Fields(s) if s.pairs.is_some() => {
+                if shared.is_none() {
+                    shared = Some(shared_pair_lengths(settings.seed, &resolved.experiment, s, &grid, settings.eval.trials_per_robot).map_err(CliError::Usage)?);
+                }
+                shared.clone().expect("just computed")
+            }
+            _ => {
+                let plan = TrialPlan { experiment: &resolved.experiment, method: "feasibility", robot, robot_file, model: &model, settings, grid: &grid, worlds, threads: 1 };
+                trial_lengths(&plan).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?
+            }
+        };
+        let f = feasibility(robot, &model, settings, &lengths);
+        if f.beyond_reach > 0 && !settings.eval.allow_infeasible_trials {
+            let path = FieldPath(vec![Segment::Field("eval".into()), Segment::Field("robots".into()), Segment::Index(index)]);
+            diagnostics.push(xnav_core::config::Diagnostic {
+                origin: source.origin_of(&path),
+                path: Some(path),
+                message: format!(
+                    "{robot} cannot finish {} of {} trials ({:.1}%) of suite {:?}: their geodesic length (up to {:.2} m, mean {:.2} m) exceeds \
+                     its speed limit {:.3} m/s × the trial's {:.1} s (eval.max_steps {} × {} s) = {:.2} m; the speed limit is {}. \
+                     Shorten the suite's pairs.geodesic, lengthen eval.max_steps, or set eval.allow_infeasible_trials: true",
+                    f.beyond_reach,
+                    f.trials,
+                    100.0 * f.beyond_reach_share,
+                    settings.eval.suite,
+                    f.geodesic_max_m,
+                    f.geodesic_mean_m,
+                    f.speed_limit_m_s,
+                    f.trial_s,
+                    settings.eval.max_steps,
+                    settings.simulation.control_dt(),
+                    f.reach_m,
+                    f.speed_limit_source,
+                ),
+            });
+        }
+        report.push(f);
+    }
+    if !diagnostics.is_empty() {
+        return Err(CliError::Config(xnav_core::config::ConfigError { diagnostics }));
+    }
+    Ok(report)
+}
+
+/// One line per robot for the terminal.
+pub(crate) fn print_feasibility(report: &[Feasibility]) {
+    for f in report {
+        eprintln!(
+            "feasible  {:<12} {} trials, geodesic {:.2}–{:.2} m (mean {:.2}), reach {:.2} m at {:.3} m/s: {:.1}% beyond reach, {:.1}% beyond 80% of it; straight line blocked in {:.1}%",
+            f.robot,
+            f.trials,
+            f.geodesic_min_m,
+            f.geodesic_max_m,
+            f.geodesic_mean_m,
+            f.reach_m,
+            f.speed_limit_m_s,
+            100.0 * f.beyond_reach_share,
+            100.0 * f.beyond_80_percent_share,
+            100.0 * f.straight_line_blocked_share
+        );
+    }
 }

@@ -38,7 +38,7 @@ fn command_line() -> String {
     format!("xnav-bench {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "))
 }
 
-fn expert_policy_dir(results: &Path, profile: &str, group: &str) -> PathBuf {
+pub(crate) fn expert_policy_dir(results: &Path, profile: &str, group: &str) -> PathBuf {
     results.join("experts").join(profile).join(group).join("policy")
 }
 
@@ -187,6 +187,9 @@ pub(crate) fn plan_of(project: &Project, resolved: &ResolvedExperiment, method: 
             }
             let network = NetworkSpec::Consistency(ConsistencySettings { teacher: diffusion_settings(&teacher), ctm: m.ctm, inference_steps: m.inference_steps });
             StudentPlan { teacher: Some(m.teacher.clone()), ..plan(network, m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference) }
+        }
+        Method::Planner(_) | Method::Expert(_) => {
+            return Err(CliError::Usage(format!("method {name:?} is a reference row ({}): it has no student to train", method.variant_name())));
         }
     })
 }

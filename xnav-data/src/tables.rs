@@ -31,6 +31,8 @@ pub struct TableRow {
     pub sr_ci_high: f64,
     pub spl_ci_low: f64,
     pub spl_ci_high: f64,
+    /// A reference row (Planner, Expert): shown below the methods, never ranked with them.
+    pub reference: bool,
 }
 
 /// A table's rows and columns, with the names people read.
@@ -40,15 +42,24 @@ pub struct TableLayout {
     pub title: String,
     /// (method name, display name), in row order.
     pub methods: Vec<(String, String)>,
+    /// Reference rows (Planner, Expert), below a rule after the methods, in row order.
+    pub references: Vec<(String, String)>,
     /// (robot name, display name), in column order.
     pub robots: Vec<(String, String)>,
+}
+
+impl TableLayout {
+    /// Every row, methods first: (method name, display name, is a reference).
+    fn all_rows(&self) -> impl Iterator<Item = (&String, &String, bool)> {
+        self.methods.iter().map(|(m, d)| (m, d, false)).chain(self.references.iter().map(|(m, d)| (m, d, true)))
+    }
 }
 
 /// Every (method, robot) cell of `layout` that has records (a cell without is left out: the
 /// Markdown and LaTeX show it as a dash).
 pub fn table_rows(layout: &TableLayout, records: &[TrialRecord]) -> Vec<TableRow> {
     let mut rows = Vec::new();
-    for (method, _) in &layout.methods {
+    for (method, _, reference) in layout.all_rows() {
         for (robot, _) in &layout.robots {
             let cell: Vec<TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect();
             if cell.is_empty() {
@@ -69,13 +80,14 @@ pub fn table_rows(layout: &TableLayout, records: &[TrialRecord]) -> Vec<TableRow
                 sr_ci_high: 100.0 * hi,
                 spl_ci_low: spl_lo,
                 spl_ci_high: spl_hi,
+                reference,
             });
         }
     }
     rows
 }
 
-/// The long-form CSV: `table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high`.
+/// The long-form CSV: `table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high,reference`.
 pub fn csv(rows: &[TableRow]) -> Result<String, PolarsError> {
     let text = |f: fn(&TableRow) -> &str| rows.iter().map(f).collect::<Vec<&str>>();
     let number = |f: fn(&TableRow) -> f64, digits: i32| rows.iter().map(|r| (f(r) * 10f64.powi(digits)).round() / 10f64.powi(digits)).collect::<Vec<f64>>();
@@ -92,6 +104,7 @@ pub fn csv(rows: &[TableRow]) -> Result<String, PolarsError> {
             Column::new("sr_ci_high".into(), number(|r| r.sr_ci_high, 2)),
             Column::new("spl_ci_low".into(), number(|r| r.spl_ci_low, 4)),
             Column::new("spl_ci_high".into(), number(|r| r.spl_ci_high, 4)),
+            Column::new("reference".into(), rows.iter().map(|r| r.reference).collect::<Vec<bool>>()),
         ],
     )?;
     let mut out = Cursor::new(Vec::new());
@@ -122,7 +135,10 @@ pub fn markdown(layout: &TableLayout, rows: &[TableRow]) -> String {
     out.push_str("\n|---|");
     out.push_str(&"---:|---:|".repeat(layout.robots.len()));
     out.push('\n');
-    for (method, display) in &layout.methods {
+    for (method, display, reference) in layout.all_rows() {
+        if reference && layout.references.first().is_some_and(|(m, _)| m == method) {
+            out.push_str(&format!("| *reference rows, not ranked* |{}\n", " | |".repeat(layout.robots.len())));
+        }
         out.push_str(&format!("| {display} |"));
         for (robot, _) in &layout.robots {
             match cell(rows, method, robot) {
@@ -147,7 +163,10 @@ pub fn latex(layout: &TableLayout, rows: &[TableRow]) -> String {
     out.push_str(" \\\\\n");
     out.push_str(&" & SR (\\%) & SPL".repeat(layout.robots.len()));
     out.push_str(" \\\\\n\\midrule\n");
-    for (method, display) in &layout.methods {
+    for (method, display, reference) in layout.all_rows() {
+        if reference && layout.references.first().is_some_and(|(m, _)| m == method) {
+            out.push_str("\\midrule\n");
+        }
         out.push_str(&escape(display));
         for (robot, _) in &layout.robots {
             match cell(rows, method, robot) {
@@ -167,7 +186,7 @@ pub fn diagnostics_markdown(layout: &TableLayout, records: &[TrialRecord]) -> St
     let mut out = format!("## {}: what the trials did
 
 | Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|\n", layout.title);
-    for (method, method_name) in &layout.methods {
+    for (method, method_name, _) in layout.all_rows() {
         for (robot, robot_name) in &layout.robots {
             let cell: Vec<&TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).collect();
             if cell.is_empty() {
@@ -229,6 +248,7 @@ mod tests {
             table: "table3".into(),
             title: "Table III".into(),
             methods: vec![("bc".into(), "BC".into()), ("xnav".into(), "X-Nav".into())],
+            references: vec![],
             robots: vec![("go2".into(), "Go2".into()), ("jackal".into(), "Jackal".into())],
         }
     }
@@ -254,10 +274,24 @@ mod tests {
         let rows = table_rows(&layout(), &[trial("xnav", "go2", true, 5.0)]);
         let text = csv(&rows).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next(), Some("table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high"));
+        assert_eq!(lines.next(), Some("table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high,reference"));
         assert_eq!(lines.count(), 1);
         let md = markdown(&layout(), &rows);
         assert!(md.contains("| X-Nav | 100.0 [") && md.contains("Go2 SR (%)"), "{md}");
         assert!(latex(&layout(), &rows).contains("X-Nav & 100.0 & 1.000"));
+    }
+
+    #[test]
+    fn reference_rows_sit_below_a_rule_after_the_methods() {
+        let layout = TableLayout { references: vec![("planner".into(), "Planner".into()), ("expert".into(), "Expert".into())], ..layout() };
+        let rows = table_rows(&layout, &[trial("planner", "go2", true, 5.0), trial("xnav", "go2", false, 5.0), trial("expert", "go2", true, 5.0)]);
+        assert_eq!(rows.iter().map(|r| (r.method.as_str(), r.reference)).collect::<Vec<_>>(), [("xnav", false), ("planner", true), ("expert", true)]);
+        let md = markdown(&layout, &rows);
+        let (xnav, rule, planner) = (md.find("| X-Nav |").unwrap(), md.find("*reference rows, not ranked*").unwrap(), md.find("| Planner |").unwrap());
+        assert!(xnav < rule && rule < planner && planner < md.find("| Expert |").unwrap(), "{md}");
+        let tex = latex(&layout, &rows);
+        assert_eq!(tex.matches("\\midrule").count(), 2, "{tex}");
+        assert!(tex.find("X-Nav &").unwrap() < tex.rfind("\\midrule").unwrap() && tex.rfind("\\midrule").unwrap() < tex.find("Planner &").unwrap());
+        assert!(csv(&rows).unwrap().lines().nth(2).unwrap().ends_with(",true"));
     }
 }

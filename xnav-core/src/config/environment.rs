@@ -253,6 +253,51 @@ pub struct EvalSuite {
     pub levels: CountRange,
     pub terrain: TerrainByKind,
     pub start_goal: StartGoal,
+    /// Start/goal pairs shared by every evaluated robot, drawn by their geodesic length. Without
+    /// it each robot gets its own pairs, only `start_goal`'s straight-line distances apply.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pairs: Option<TrialPairs>,
+}
+
+/// How the start/goal pairs of a suite are drawn: the same pairs for every robot, each one
+/// connectable by a footprint of `footprint_radius` along a path of a length in `geodesic`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialPairs {
+    /// Shortest-path (geodesic) length of a pair [m] (docs/evaluation.md derives 2–3.7 m).
+    pub geodesic: Range,
+    /// The footprint radius the paths are planned for when pairs are drawn [m]: a robot up to
+    /// this wide can take every pair. Each robot's own ℓ is planned for its own footprint.
+    pub footprint_radius: f64,
+    /// Where in an obstacle field start and goal lie (houses draw them anywhere in free space).
+    #[serde(default)]
+    pub placement: PairPlacement,
+    /// The share of an obstacle field's trials whose straight start-goal line must be blocked
+    /// for the suite's footprint (so that the robot has to go around something); the others are
+    /// drawn without regard to it. 0 leaves every pair to chance.
+    #[serde(default)]
+    pub blocked_share: f64,
+}
+
+/// Where a trial's start and goal are drawn in an obstacle field.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PairPlacement {
+    /// On the boundary, `start_goal.boundary_margin` inside it (Section VI.A).
+    #[default]
+    Boundary,
+    /// Anywhere at least `boundary_margin` inside the boundary, with no obstacle within
+    /// `start_goal.clearance` of start or goal.
+    Interior,
+}
+
+impl Validate for TrialPairs {
+    fn validate(&self, v: &mut Validator) {
+        v.field("geodesic", |v| self.geodesic.check(v, "m", true));
+        v.positive("footprint_radius", self.footprint_radius, "m");
+        v.field("blocked_share", |v| {
+            v.ensure((0.0..=1.0).contains(&self.blocked_share), || format!("a share lies in [0, 1], got {}", self.blocked_share))
+        });
+    }
 }
 
 impl Validate for EvalSuite {
@@ -269,6 +314,19 @@ impl Validate for EvalSuite {
             });
             v.non_negative("clearance", self.start_goal.clearance, "m");
         });
+        if let Some(pairs) = &self.pairs {
+            v.field("pairs", |v| {
+                pairs.validate(v);
+                v.field("geodesic", |v| {
+                    v.ensure(pairs.geodesic.max >= self.start_goal.min_distance, || {
+                        format!(
+                            "no pair can be shorter along its path ({} m) than in a straight line (start_goal.min_distance {} m)",
+                            pairs.geodesic.max, self.start_goal.min_distance
+                        )
+                    })
+                });
+            });
+        }
     }
 }
 
@@ -360,14 +418,38 @@ pub struct HouseSuite {
     pub houses: Vec<String>,
     /// Start/goal pairs sampled in each house.
     pub pairs_per_house: u32,
-    /// Minimum geodesic start-goal distance [m].
-    pub min_geodesic_distance: f64,
+    /// Minimum geodesic start-goal distance [m], pairs drawn for each robot's own footprint.
+    /// Give this or `pairs`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_geodesic_distance: Option<f64>,
+    /// Pairs shared by every robot, by geodesic length (as an `EvalSuite`'s `pairs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pairs: Option<TrialPairs>,
+}
+
+impl HouseSuite {
+    /// The geodesic lengths a pair may have [m].
+    pub fn geodesic(&self) -> Range {
+        match (&self.pairs, self.min_geodesic_distance) {
+            (Some(p), _) => p.geodesic,
+            (None, min) => Range { min: min.unwrap_or(0.0), max: f64::INFINITY },
+        }
+    }
 }
 
 impl Validate for HouseSuite {
     fn validate(&self, v: &mut Validator) {
         v.field("houses", |v| v.ensure(!self.houses.is_empty(), || "list at least one house".into()));
         v.at_least_one("pairs_per_house", u64::from(self.pairs_per_house));
-        v.non_negative("min_geodesic_distance", self.min_geodesic_distance, "m");
+        match (self.min_geodesic_distance, &self.pairs) {
+            (Some(min), None) => v.non_negative("min_geodesic_distance", min, "m"),
+            (None, Some(pairs)) => v.field("pairs", |v| pairs.validate(v)),
+            (Some(_), Some(_)) => v.field("min_geodesic_distance", |v| {
+                v.error("give either min_geodesic_distance (pairs for each robot) or pairs (shared by every robot), not both")
+            }),
+            (None, None) => v.field("pairs", |v| {
+                v.error("give pairs: (geodesic: (min: .., max: ..), footprint_radius: ..) or min_geodesic_distance")
+            }),
+        }
     }
 }

@@ -887,6 +887,10 @@ pub struct Evaluation {
     pub max_steps: u32,
     /// A trial succeeds when it ends within this distance of the goal [m] (0.5).
     pub success_radius: f64,
+    /// Run trials whose geodesic length exceeds a robot's speed limit × the trial's duration
+    /// (no robot of that speed could finish them). Off: `validate` and `run` reject them.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub allow_infeasible_trials: bool,
 }
 
 impl Validate for Evaluation {

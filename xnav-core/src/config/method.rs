@@ -18,6 +18,10 @@ pub enum MethodFile {
     DiffusionPolicy(DiffusionPolicy),
     ConsistencyPolicy(ConsistencyPolicy),
     NavAct(NavAct),
+    /// A reference row: the privileged shortest-path controller.
+    Planner(Reference),
+    /// A reference row: the robot group's Stage-1 expert on privileged observations.
+    Expert(Reference),
     /// Another method with some fields changed.
     Variant(MethodVariant),
 }
@@ -31,10 +35,25 @@ pub enum Method {
     DiffusionPolicy(DiffusionPolicy),
     ConsistencyPolicy(ConsistencyPolicy),
     NavAct(NavAct),
+    Planner(Reference),
+    Expert(Reference),
+}
+
+/// A reference row of a table (`Planner`, `Expert`): nothing is trained for it, it is shown
+/// below a rule and kept out of rankings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    pub display_name: String,
 }
 
 impl Method {
-    pub const KINDS: [&'static str; 5] = ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct"];
+    pub const KINDS: [&'static str; 7] = ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Planner", "Expert"];
+
+    /// A reference row (Planner, Expert), not a student: nothing to train, out of rankings.
+    pub fn is_reference(&self) -> bool {
+        matches!(self, Method::Planner(_) | Method::Expert(_))
+    }
 
     pub fn display_name(&self) -> &str {
         match self {
@@ -43,6 +62,7 @@ impl Method {
             Method::DiffusionPolicy(m) => &m.display_name,
             Method::ConsistencyPolicy(m) => &m.display_name,
             Method::NavAct(m) => &m.display_name,
+            Method::Planner(m) | Method::Expert(m) => &m.display_name,
         }
     }
 
@@ -53,6 +73,8 @@ impl Method {
             Method::DiffusionPolicy(_) => "DiffusionPolicy",
             Method::ConsistencyPolicy(_) => "ConsistencyPolicy",
             Method::NavAct(_) => "NavAct",
+            Method::Planner(_) => "Planner",
+            Method::Expert(_) => "Expert",
         }
     }
 
@@ -67,7 +89,7 @@ impl Method {
     /// Actions predicted per forward pass.
     pub fn chunk_length(&self) -> usize {
         match self {
-            Method::Bc(_) | Method::Bct(_) => 1,
+            Method::Bc(_) | Method::Bct(_) | Method::Planner(_) | Method::Expert(_) => 1,
             Method::DiffusionPolicy(m) => m.chunk_length,
             Method::ConsistencyPolicy(m) => m.chunk_length,
             Method::NavAct(m) => m.chunk_length,
@@ -84,6 +106,8 @@ impl MethodFile {
             MethodFile::DiffusionPolicy(m) => Method::DiffusionPolicy(m),
             MethodFile::ConsistencyPolicy(m) => Method::ConsistencyPolicy(m),
             MethodFile::NavAct(m) => Method::NavAct(m),
+            MethodFile::Planner(m) => Method::Planner(m),
+            MethodFile::Expert(m) => Method::Expert(m),
             MethodFile::Variant(v) => return Err(v),
         })
     }
@@ -142,6 +166,9 @@ impl Validate for Method {
                 v.at_least_one("observation_steps", m.observation_steps as u64);
                 v.at_least_one("chunk_length", m.chunk_length as u64);
                 v.field("inference", |v| m.inference.check(v, m.chunk_length));
+            }
+            Method::Planner(m) | Method::Expert(m) => {
+                v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into()))
             }
         }
     }

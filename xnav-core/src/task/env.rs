@@ -67,6 +67,11 @@ pub struct TrialSetup {
     /// A house's walls and furniture in the field's coordinates (Table IV); `None` in an
     /// obstacle field.
     pub mesh: Option<std::sync::Arc<crate::world::mesh::TriMesh>>,
+    /// The house's walls and furniture as an occupancy grid, for the privileged controller's
+    /// shortest path (a field's obstacles are in `field`).
+    pub walls: Option<std::sync::Arc<crate::world::paths::Occupancy>>,
+    /// The robot's embodiment parameters for an expert's observation (empty for a student).
+    pub embodiment: Vec<f64>,
 }
 
 /// One environment.
@@ -225,6 +230,19 @@ impl NavEnv {
         Self::with_trial(settings, grid, group, &name, robot_file, index, 0, Some(Box::new(trial)))
     }
 
+    /// Makes a trial's actions an expert's (or its controller's): the group's gait prior, the
+    /// residual on the controller if the expert was trained so, and `robot_file`'s embodiment
+    /// parameters in the privileged observation.
+    pub fn drive_as_expert(&mut self, robot_file: &RobotFile, residual_to_controller: bool) {
+        self.prior = self.settings.experts.action_prior(self.group);
+        self.residual_to_controller = residual_to_controller;
+        let params = fixed_embodiment(robot_file, &self.sim.model);
+        if let Some(trial) = self.trial.as_mut() {
+            trial.embodiment = params;
+        }
+        self.reset();
+    }
+
     /// Names of the reward terms, in the order of `term_sums`.
     pub fn term_names(&self) -> Vec<&'static str> {
         self.settings.experts.rewards.task.iter().map(|t| t.name()).chain(self.regularizers.iter().map(|r| r.name())).collect()
@@ -317,7 +335,7 @@ impl NavEnv {
         self.episode += 1;
         if let Some(trial) = &self.trial {
             self.field = trial.field.clone();
-            self.embodiment = Vec::new();
+            self.embodiment = trial.embodiment.clone();
             self.embodiment_id = 0;
             self.sim = build_with(&self.settings, &self.field, trial.model.clone(), trial.mesh.as_deref());
         } else {
@@ -353,7 +371,10 @@ impl NavEnv {
             // through a gap wider than its width, and the potential should lead it there.
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).min(hi.x - lo.x).min(1.0) + 0.05;
-            let occupancy = crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1);
+            let occupancy = match self.trial.as_ref().and_then(|t| t.walls.as_ref()) {
+                Some(walls) => walls.inflated(radius),
+                None => crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1),
+            };
             crate::world::paths::DistanceField::to_goal(&occupancy, self.field.goal)
         });
         self.geodesic = self.geodesic_distance();
@@ -525,7 +546,10 @@ impl NavEnv {
         if self.plan.is_empty() {
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).max(hi.x - lo.x).min(1.0) + 0.05;
-            let occupancy = crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1);
+            let occupancy = match self.trial.as_ref().and_then(|t| t.walls.as_ref()) {
+                Some(walls) => walls.inflated(radius),
+                None => crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1),
+            };
             self.plan = match crate::world::paths::shortest_path(&occupancy, self.field.start, self.field.goal) {
                 crate::world::paths::PathResult::Found { waypoints, .. } => waypoints,
                 crate::world::paths::PathResult::Unreachable { .. } => vec![self.field.start, self.field.goal],
@@ -604,8 +628,12 @@ impl NavEnv {
         self.step as f64 * self.settings.simulation.control_dt()
     }
 
+    /// T of the time-left observation: the episode's, or a trial's whole length.
     fn episode_steps(&self) -> usize {
-        (self.settings.experts.episode_length / self.settings.simulation.control_dt()).round().max(1.0) as usize
+        match &self.trial {
+            Some(t) => t.max_steps.max(1),
+            None => (self.settings.experts.episode_length / self.settings.simulation.control_dt()).round().max(1.0) as usize,
+        }
     }
 
     /// Applies one action (the robot's own space: 12 joint offsets scaled by `action_scale`, or
@@ -866,6 +894,46 @@ fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode
             (model, vec![s.base_length, s.base_width, s.base_height, s.base_mass], sample_index as u64)
         }
         _ => panic!("experts train on templates; resolution checks this"),
+    }
+}
+
+/// The embodiment parameters an expert sees for a fixed robot, in a template sample's order
+/// (trunk length, width, height, mass, then thigh and calf radius, length, mass; or a wheeled
+/// base's length, width, height, mass): a primitives file's own numbers; for a URDF robot the base
+/// link's extent and mass, each leg segment's mass, joint-to-joint length and collision radius
+/// (0.02 m where its link has no capsule, cylinder or sphere).
+pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
+    match file {
+        RobotFile::Quadruped(q) => {
+            let b = &q.body;
+            vec![b.trunk.length, b.trunk.width, b.trunk.height, b.trunk.mass, b.thigh.radius, b.thigh.length, b.thigh.mass, b.calf.radius, b.calf.length, b.calf.mass]
+        }
+        RobotFile::Wheeled(w) => {
+            let b = &w.body.base;
+            vec![b.length, b.width, b.height, b.mass]
+        }
+        _ => {
+            let (lo, hi) = model.base_bounds();
+            let size = hi - lo;
+            let base = vec![size.x, size.y, size.z, model.links[0].mass.mass];
+            let Actuation::Legs { feet, .. } = &model.actuation else { return base };
+            let radius = |link: usize| {
+                model.links[link]
+                    .shapes
+                    .iter()
+                    .find_map(|s| match s.kind {
+                        crate::robot::model::ShapeKind::Capsule { radius, .. } | crate::robot::model::ShapeKind::Cylinder { radius, .. } | crate::robot::model::ShapeKind::Sphere { radius } => Some(radius),
+                        crate::robot::model::ShapeKind::Box { .. } => None,
+                    })
+                    .unwrap_or(0.02)
+            };
+            let (thigh, calf) = (model.joints[1].child, model.joints[2].child);
+            let thigh_length = model.joints[2].origin.translation.length();
+            let calf_length = feet[0].1.length();
+            let mut params = base;
+            params.extend([radius(thigh), thigh_length, model.links[thigh].mass.mass, radius(calf), calf_length, model.links[calf].mass.mass]);
+            params
+        }
     }
 }
 

@@ -272,6 +272,60 @@ pub fn reachable_eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index:
     Some((field, length))
 }
 
+/// A start and a goal anywhere at least `sg.boundary_margin` inside the field, `sg.min_distance`
+/// to `sg.max_distance` apart in a straight line, with no obstacle within `sg.clearance` of
+/// either; `None` when 100 draws found none.
+pub fn sample_interior_start_goal(field: &Field, sg: &StartGoal, rng: &mut Rng) -> Option<((f64, f64), (f64, f64))> {
+    let (hx, hy) = (0.5 * field.size.x - sg.boundary_margin, 0.5 * field.size.y - sg.boundary_margin);
+    let clear = |p: (f64, f64)| field.obstacles.iter().all(|o| !o.covers(p.0, p.1, sg.clearance));
+    for _ in 0..100 {
+        let start = (rng.uniform(-hx, hx), rng.uniform(-hy, hy));
+        let distance = rng.uniform(sg.min_distance, sg.max_distance);
+        let heading = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        let goal = (start.0 + distance * heading.cos(), start.1 + distance * heading.sin());
+        if goal.0.abs() <= hx && goal.1.abs() <= hy && clear(start) && clear(goal) {
+            return Some((start, goal));
+        }
+    }
+    None
+}
+
+/// Start/goal pairs (on the boundary by `start_goal`'s straight-line rule, or inside the field),
+/// up to `attempts` of them, until `occupancy` connects one along a path of a length in
+/// `geodesic` (with `blocked`, one whose straight line `occupancy` blocks); sets it on the field
+/// and returns that length.
+pub fn draw_pair_by_geodesic(
+    field: &mut Field,
+    occupancy: &crate::world::paths::Occupancy,
+    start_goal: &StartGoal,
+    geodesic: crate::config::common::Range,
+    placement: crate::config::environment::PairPlacement,
+    blocked: bool,
+    rng: &mut Rng,
+    attempts: usize,
+) -> Option<f64> {
+    use crate::config::environment::PairPlacement;
+    for _ in 0..attempts {
+        (field.start, field.goal) = match placement {
+            PairPlacement::Boundary => sample_start_goal(field.size, start_goal, rng),
+            PairPlacement::Interior => match sample_interior_start_goal(field, start_goal, rng) {
+                Some(pair) => pair,
+                None => continue,
+            },
+        };
+        let straight = (field.goal.0 - field.start.0).hypot(field.goal.1 - field.start.1);
+        if straight > geodesic.max || (blocked && occupancy.line_of_sight(field.start, field.goal)) {
+            continue;
+        }
+        if let Some(length) = crate::world::paths::shortest_path(occupancy, field.start, field.goal).length()
+            && geodesic.contains(length)
+        {
+            return Some(length);
+        }
+    }
+    None
+}
+
 /// Up to 100 start/goal pairs on `field`'s boundary until `occupancy` connects one; sets it on
 /// the field and returns its shortest path length. `keep_given` tries the field's own pair first.
 pub fn connect_start_goal(

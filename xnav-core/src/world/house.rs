@@ -144,13 +144,14 @@ impl House {
 }
 
 /// Start/goal pairs in free space of `occupancy` (already inflated by the robot's radius) whose
-/// geodesic distance is at least `min_distance`, drawn from `seed`; each with its path length.
+/// geodesic distance lies in `geodesic`, drawn from `seed`; each with its path length.
 pub fn sample_pairs(
     occupancy: &crate::world::paths::Occupancy,
     count: usize,
-    min_distance: f64,
+    geodesic: crate::config::common::Range,
     seed: u64,
 ) -> Vec<((f64, f64), (f64, f64), f64)> {
+    let min_distance = geodesic.min;
     use crate::world::paths::shortest_path;
     let mut rng = Rng::new(seed);
     let mut pairs = Vec::with_capacity(count);
@@ -161,17 +162,20 @@ pub fn sample_pairs(
     if free.is_empty() {
         return pairs;
     }
-    for _ in 0..count * 50 {
+    // A bounded range needs more draws: most random pairs in a house are too far apart.
+    let attempts = if geodesic.max.is_finite() { count * 400 } else { count * 50 };
+    for _ in 0..attempts {
         if pairs.len() == count {
             break;
         }
         let a = occupancy.centre(free[rng.below(free.len() as u64) as usize]);
         let b = occupancy.centre(free[rng.below(free.len() as u64) as usize]);
-        if (a.0 - b.0).hypot(a.1 - b.1) < 0.5 * min_distance {
+        let straight = (a.0 - b.0).hypot(a.1 - b.1);
+        if straight < 0.5 * min_distance || straight > geodesic.max {
             continue;
         }
         if let Some(length) = shortest_path(occupancy, a, b).length()
-            && length >= min_distance
+            && geodesic.contains(length)
         {
             pairs.push((a, b, length));
         }

@@ -25,11 +25,13 @@ use xnav_core::rng::{Rng, derive};
 use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::env::{Ending, NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
-use xnav_core::world::field::{Field, connect_start_goal, eval_environment};
+use xnav_core::config::common::Range;
+use xnav_core::world::field::{Field, connect_start_goal, draw_pair_by_geodesic, eval_environment};
 use xnav_core::world::mesh::TriMesh;
 use xnav_core::world::paths::Occupancy;
 
 use super::policy::Policy;
+use crate::ppo::checkpoint::ExpertPolicy;
 
 /// Trials evaluated side by side.
 pub const TRIAL_BATCH: usize = 32;
@@ -84,13 +86,32 @@ pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_cor
     Ok(HouseFloor { name: name.into(), mesh: std::sync::Arc::new(centred), field, occupancy })
 }
 
-/// `floor` with `pairs` start/goal pairs at least `min_distance` apart along a path a robot of
-/// footprint `radius` can take, drawn from `seed`.
-pub fn house_world(floor: &HouseFloor, radius: f64, pairs: usize, min_distance: f64, seed: u64) -> Result<HouseWorld, String> {
-    let occupancy = floor.occupancy.inflated(radius);
-    let drawn = xnav_core::world::house::sample_pairs(&occupancy, pairs, min_distance, seed);
+/// `floor` with `pairs` start/goal pairs whose shortest path for a footprint of `draw_radius`
+/// has a length in `geodesic`, drawn from `seed`; each pair's length is then that of the path a
+/// robot of footprint `robot_radius` takes.
+pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pairs: usize, geodesic: Range, seed: u64) -> Result<HouseWorld, String> {
+    let occupancy = floor.occupancy.inflated(draw_radius);
+    let mut drawn = xnav_core::world::house::sample_pairs(&occupancy, pairs, geodesic, seed);
     if drawn.len() < pairs {
-        return Err(format!("house {}: only {} of {pairs} start/goal pairs {min_distance} m apart for a {radius:.2} m footprint", floor.name, drawn.len()));
+        return Err(format!(
+            "house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint",
+            floor.name,
+            drawn.len(),
+            geodesic.min,
+            geodesic.max
+        ));
+    }
+    if robot_radius != draw_radius {
+        let own = floor.occupancy.inflated(robot_radius);
+        for (k, (a, b, length)) in drawn.iter_mut().enumerate() {
+            *length = xnav_core::world::paths::shortest_path(&own, *a, *b).length().ok_or_else(|| {
+                format!(
+                    "house {}: pair {k} drawn for a {draw_radius:.2} m footprint has no path for this robot's {robot_radius:.2} m \
+                     footprint; raise the suite's pairs.footprint_radius to at least {robot_radius:.2}",
+                    floor.name
+                )
+            })?;
+        }
     }
     Ok(HouseWorld { name: floor.name.clone(), mesh: floor.mesh.clone(), walls: std::sync::Arc::new(floor.occupancy.clone()), field: Field { seed, ..floor.field.clone() }, pairs: drawn })
 }
@@ -154,18 +175,86 @@ fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field
     let rough = group_of_model(plan.model).kind() == RobotKind::Quadruped;
     let mut field = eval_environment(suite, plan.grid, environment, rough);
     let radius = footprint_radius(plan.model);
-    let occupancy = Occupancy::of_field(&field, radius, 0.05);
-    let mut rng = Rng::new(derive(plan.settings.seed, &["trial-world", plan.experiment, plan.robot, &index.to_string()]));
-    if let Some(length) = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, false) {
+    let Some(pairs) = &suite.pairs else {
+        let occupancy = Occupancy::of_field(&field, radius, 0.05);
+        let mut rng = Rng::new(derive(plan.settings.seed, &["trial-world", plan.experiment, plan.robot, &index.to_string()]));
+        if let Some(length) = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, false) {
+            return Ok((field, environment, length));
+        }
+        return Err(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws"));
+    };
+    let shared = Occupancy::of_field(&field, pairs.footprint_radius, 0.05);
+    let length = draw_shared_pair(plan.settings.seed, plan.experiment, suite, &mut field, &shared, index)?;
+    if radius == pairs.footprint_radius {
         return Ok((field, environment, length));
     }
-    Err(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws"))
+    let own = Occupancy::of_field(&field, radius, 0.05);
+    match xnav_core::world::paths::shortest_path(&own, field.start, field.goal).length() {
+        Some(length) => Ok((field, environment, length)),
+        None => Err(format!(
+            "trial {index}: robot {}'s footprint ({radius:.2} m) cannot connect the pair drawn for the suite's {:.2} m \
+             footprint; raise pairs.footprint_radius to at least {radius:.2}",
+            plan.robot, pairs.footprint_radius
+        )),
+    }
+}
+
+/// Start/goal draws per trial before a suite with `pairs` gives up.
+const PAIR_DRAWS: usize = 1000;
+
+/// Sets trial `index`'s start and goal on `field` (environment `index mod N` of a suite with
+/// `pairs`, `shared` its occupancy for the suite's footprint) and returns the pair's length for
+/// that footprint. The pair depends on the trial alone, not the robot: every robot faces the
+/// same pairs. Obstacles do not depend on the terrain, so quadrupeds and wheeled robots share
+/// them too.
+pub fn draw_shared_pair(seed: u64, experiment: &str, suite: &EvalSuite, field: &mut Field, shared: &Occupancy, index: u32) -> Result<f64, String> {
+    let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
+    let mut rng = Rng::new(derive(seed, &["trial-pair", experiment, &index.to_string()]));
+    let blocked = rng.uniform(0.0, 1.0) < pairs.blocked_share;
+    draw_pair_by_geodesic(field, shared, &suite.start_goal, pairs.geodesic, pairs.placement, blocked, &mut rng, PAIR_DRAWS).ok_or_else(|| {
+        format!(
+            "trial {index}: no start and goal in environment {} {}–{} m apart along a path for a {:.2} m footprint in {PAIR_DRAWS} \
+             draws; widen the suite's pairs.geodesic",
+            index % suite.environments,
+            pairs.geodesic.min,
+            pairs.geodesic.max,
+            pairs.footprint_radius
+        )
+    })
+}
+
+/// Geodesic lengths (for the suite's footprint) and whether the straight line is blocked, of
+/// trials `0..trials` of a suite with shared pairs: the same for every robot.
+pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid: &TrainingGrid, trials: u32) -> Result<Vec<(f64, bool)>, String> {
+    let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
+    let mut occupancies: std::collections::BTreeMap<u32, Occupancy> = Default::default();
+    let mut out = Vec::with_capacity(trials as usize);
+    for index in 0..trials {
+        let environment = index % suite.environments;
+        let mut field = eval_environment(suite, grid, environment, false);
+        let shared = occupancies.entry(environment).or_insert_with(|| Occupancy::of_field(&field, pairs.footprint_radius, 0.05));
+        let length = draw_shared_pair(seed, experiment, suite, &mut field, shared, index)?;
+        out.push((length, !shared.line_of_sight(field.start, field.goal)));
+    }
+    Ok(out)
 }
 
 /// Runs trials `indices` of `plan` with `policy`; `on_trial(done)` after each batch. Returns the
 /// records in trial order and, for the first `keep_paths` trials, the planar path of the base
 /// and the trial's field.
-pub fn run_trials(plan: &TrialPlan, policy: &mut dyn Policy, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), String> {
+/// Who acts in a trial.
+pub enum Driver<'a> {
+    /// A student on the unified observation, setting whole joint targets.
+    Student(&'a mut dyn Policy),
+    /// The privileged shortest-path controller (`NavEnv::goal_seeking_action`) steering the
+    /// group's gait prior: the Planner reference row.
+    Planner,
+    /// The group's Stage-1 expert on privileged observations with the group's gait prior (and
+    /// the controller under it, if it was trained as a residual): the Expert reference row.
+    Expert(&'a ExpertPolicy),
+}
+
+pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), String> {
     let group = group_of_model(plan.model);
     let kind = group.kind();
     let eval = &plan.settings.eval;
@@ -177,20 +266,51 @@ pub fn run_trials(plan: &TrialPlan, policy: &mut dyn Policy, indices: &[u32], ke
         let mut envs = Vec::with_capacity(batch.len());
         for (slot, &index) in batch.iter().enumerate() {
             let (field, environment, geodesic, mesh) = trial_world(plan, index)?;
-            let setup = TrialSetup { robot: plan.robot.into(), model: plan.model.clone(), field: field.clone(), max_steps: eval.max_steps as usize, success_radius: eval.success_radius, mesh };
-            envs.push(NavEnv::for_trial(plan.settings, plan.grid, group, plan.robot_file, setup, slot));
+            let walls = match plan.worlds {
+                TrialWorlds::Houses(houses) => Some(houses[environment as usize].walls.clone()),
+                TrialWorlds::Fields(_) => None,
+            };
+            let setup = TrialSetup { robot: plan.robot.into(), model: plan.model.clone(), field: field.clone(), max_steps: eval.max_steps as usize, success_radius: eval.success_radius, mesh, walls, embodiment: Vec::new() };
+            let mut env = NavEnv::for_trial(plan.settings, plan.grid, group, plan.robot_file, setup, slot);
+            match driver {
+                Driver::Student(_) => {}
+                Driver::Planner => env.drive_as_expert(plan.robot_file, false),
+                Driver::Expert(expert) => {
+                    if expert.meta.group != group {
+                        return Err(format!("the {} expert cannot drive {} (a {} robot)", expert.meta.group.snake_name(), plan.robot, group.snake_name()));
+                    }
+                    env.drive_as_expert(plan.robot_file, expert.meta.residual_to_controller);
+                }
+            }
+            envs.push(env);
             fields.push((field, environment, geodesic));
         }
         let mut venv = VecEnv::new(envs, plan.threads);
         let seed = derive(plan.settings.seed, &["trial-policy", plan.experiment, plan.method, plan.robot, &batch[0].to_string()]);
-        policy.start(&vec![kind; batch.len()]);
-        policy.reseed(seed);
+        if let Driver::Student(policy) = driver {
+            policy.start(&vec![kind; batch.len()]);
+            policy.reseed(seed);
+        }
+        let mut expert_obs = Vec::new();
         let tracked = batch.iter().filter(|&&i| (i as usize) < keep_paths).count();
         let mut traces: Vec<Vec<(f64, f64)>> = fields.iter().take(tracked).map(|(f, _, _)| vec![f.start]).collect();
         let mut finished = vec![None; batch.len()];
         while finished.iter().any(Option::is_none) {
-            let obs = venv.unified_observations();
-            let actions: Vec<Vec<f64>> = policy.act(&obs).iter().map(|a| robot_action(kind, a)).collect();
+            let actions: Vec<Vec<f64>> = match driver {
+                Driver::Student(policy) => {
+                    let obs = venv.unified_observations();
+                    policy.act(&obs).iter().map(|a| robot_action(kind, a)).collect()
+                }
+                Driver::Planner => {
+                    let raw = venv.goal_seeking_raw_actions();
+                    venv.expert_commands(&raw)
+                }
+                Driver::Expert(expert) => {
+                    venv.expert_observations_into(&mut expert_obs);
+                    let raw = expert.act(&expert_obs);
+                    venv.expert_commands(&raw)
+                }
+            };
             let (_, reports) = venv.step(&actions);
             for (slot, trace) in traces.iter_mut().enumerate() {
                 if finished[slot].is_none() {
@@ -238,4 +358,89 @@ pub fn run_trials(plan: &TrialPlan, policy: &mut dyn Policy, indices: &[u32], ke
         on_trial(records.len());
     }
     Ok((records, paths))
+}
+
+/// Whether a robot can finish a suite's trials in time (Section VI.A's 750 × 0.02 s): how many
+/// trials ask for more than the robot's speed limit × the trial's duration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Feasibility {
+    pub robot: String,
+    /// [m/s]
+    pub speed_limit_m_s: f64,
+    /// Where the speed limit comes from: a wheeled robot's drive limit, or for a quadruped
+    /// (whose files declare none) the forward reward's v_max the experts are trained to.
+    pub speed_limit_source: String,
+    pub trial_s: f64,
+    /// Speed limit × trial duration [m].
+    pub reach_m: f64,
+    pub trials: usize,
+    pub geodesic_min_m: f64,
+    pub geodesic_mean_m: f64,
+    pub geodesic_max_m: f64,
+    /// Trials whose geodesic length exceeds `reach_m`: no robot of that speed could finish them.
+    pub beyond_reach: usize,
+    pub beyond_reach_share: f64,
+    /// Trials whose geodesic length exceeds 80% of `reach_m` (the suite's design margin).
+    pub beyond_80_percent_share: f64,
+    /// Trials whose straight start-goal line is blocked for this robot's footprint.
+    pub straight_line_blocked_share: f64,
+}
+
+/// The robot's speed limit [m/s] and where it comes from.
+pub fn speed_limit(model: &RobotModel, settings: &Settings) -> (f64, String) {
+    use xnav_core::config::experiment::TaskTerm;
+    match &model.actuation {
+        Actuation::Drive { limits, .. } => (limits.linear, "the robot's drive limit (limits.linear)".into()),
+        Actuation::Legs { .. } => match settings.experts.rewards.task.iter().find_map(|t| if let TaskTerm::Forward { v_max, .. } = t { Some(*v_max) } else { None }) {
+            Some(v) => (v, "the forward reward's v_max (experts.rewards.task: Forward; a quadruped file declares no speed limit)".into()),
+            None => (f64::INFINITY, "none (a quadruped file declares no speed limit and there is no Forward reward term)".into()),
+        },
+    }
+}
+
+/// Geodesic lengths for this robot's footprint and whether the straight line is blocked, of
+/// every trial of `plan`: the same pairs and lengths its trials get.
+pub fn trial_lengths(plan: &TrialPlan) -> Result<Vec<(f64, bool)>, String> {
+    let radius = footprint_radius(plan.model);
+    let house_walls: Vec<Occupancy> = match plan.worlds {
+        TrialWorlds::Houses(houses) => houses.iter().map(|h| h.walls.inflated(radius)).collect(),
+        TrialWorlds::Fields(_) => Vec::new(),
+    };
+    (0..plan.settings.eval.trials_per_robot)
+        .map(|index| {
+            let (field, environment, length, _) = trial_world(plan, index)?;
+            let clear = match plan.worlds {
+                TrialWorlds::Houses(_) => house_walls[environment as usize].line_of_sight(field.start, field.goal),
+                TrialWorlds::Fields(_) => Occupancy::of_field(&field, radius, 0.05).line_of_sight(field.start, field.goal),
+            };
+            Ok((length, !clear))
+        })
+        .collect()
+}
+
+/// [`Feasibility`] of a robot on trials of geodesic lengths `lengths` (with whether each
+/// straight line is blocked).
+pub fn feasibility(robot: &str, model: &RobotModel, settings: &Settings, lengths: &[(f64, bool)]) -> Feasibility {
+    let (speed, source) = speed_limit(model, settings);
+    let trial_s = settings.eval.max_steps as f64 * settings.simulation.control_dt();
+    let reach = speed * trial_s;
+    let beyond = lengths.iter().filter(|(l, _)| *l > reach).count();
+    let beyond_80 = lengths.iter().filter(|(l, _)| *l > 0.8 * reach).count();
+    let blocked = lengths.iter().filter(|(_, b)| *b).count();
+    let n = lengths.len().max(1) as f64;
+    Feasibility {
+        robot: robot.into(),
+        speed_limit_m_s: speed,
+        speed_limit_source: source,
+        trial_s,
+        reach_m: reach,
+        trials: lengths.len(),
+        geodesic_min_m: lengths.iter().map(|(l, _)| *l).fold(f64::INFINITY, f64::min),
+        geodesic_mean_m: lengths.iter().map(|(l, _)| *l).sum::<f64>() / n,
+        geodesic_max_m: lengths.iter().map(|(l, _)| *l).fold(0.0, f64::max),
+        beyond_reach: beyond,
+        beyond_reach_share: beyond as f64 / n,
+        beyond_80_percent_share: beyond_80 as f64 / n,
+        straight_line_blocked_share: blocked as f64 / n,
+    }
 }
