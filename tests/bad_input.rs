@@ -107,7 +107,8 @@ fn mistyped_profile_key_is_located_in_the_profile() {
     assert_eq!(
         fixture_error("unknown_profile_key"),
         "tests/fixtures/bad/unknown_profile_key.ron:6:5: eval.trial_per_robot: unknown field `trial_per_robot` in \
-         `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`"
+         `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
+         `allow_infeasible_trials`"
     );
 }
 
@@ -117,7 +118,7 @@ fn mistyped_set_key_is_an_error_not_a_no_op() {
     assert_eq!(
         lines,
         ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
-          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`"]
+          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, `allow_infeasible_trials`"]
     );
 }
 
@@ -195,7 +196,11 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     assert!(line("evaluate/xnav_fte/jackal").starts_with("run ") && line("evaluate/xnav_fte/jackal").ends_with("after [policy/xnav_fte]"));
     assert!(line("policy/xnav_l1").ends_with("after [demonstrations]"));
     assert!(line("report").contains("evaluate/xnav_wo_te/go2"));
-    assert_eq!(stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(), 10, "5 methods × Go2 and Jackal");
+    assert_eq!(stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(), 14, "5 methods and 2 reference rows × Go2 and Jackal");
+    // The reference rows train nothing: the Expert row waits for the experts, the Planner for nothing.
+    assert!(line("evaluate/expert/go2").ends_with("after [expert/small_quad, expert/large_quad, expert/wheeled]"), "{}", line("evaluate/expert/go2"));
+    assert!(line("evaluate/planner/jackal").ends_with("after []"));
+    assert!(!stdout.lines().any(|l| l.split_whitespace().nth(1).is_some_and(|id| id == "policy/planner" || id == "policy/expert")));
     assert!(!results.exists(), "a dry run writes nothing");
 }
 
