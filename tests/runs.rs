@@ -78,7 +78,8 @@ fn baseline() -> &'static (PathBuf, String) {
         let back: xnav_core::config::ResolvedExperiment = xnav_core::config::ron_options().from_str(&written).unwrap();
         assert_eq!((back.profile.as_deref(), back.settings.eval.trials_per_robot), (Some("smoke"), 4));
         let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
-        assert_eq!(manifest["jobs"].as_array().map(Vec::len), Some(40));
+        // 3 experts, demonstrations, 5 policies, (5 methods + 2 reference rows) × 6 robots, report.
+        assert_eq!(manifest["jobs"].as_array().map(Vec::len), Some(52));
         assert!(results.join("table3/smoke/trajectories/xnav_jackal.png").is_file());
         let d = digest(&results, "table3");
         (results, d)
@@ -138,11 +139,12 @@ fn a_changed_method_changes_its_rows_and_reruns_only_its_jobs() {
     copy_dir(base_results, &results);
     let out = run(&project, "table3", &results, &["--jobs", "1", "--threads", "1"]);
     let log = String::from_utf8_lossy(&out.stderr);
-    // 3 experts, the demonstrations and 4 other policies and their 24 evaluations are reused.
-    assert!(log.contains("40 jobs: 8 to run, 0 to resume, 32 finished earlier"), "{log}");
+    // 3 experts, the demonstrations, 4 other policies, their 24 evaluations and the 12 of the
+    // reference rows are reused.
+    assert!(log.contains("52 jobs: 8 to run, 0 to resume, 44 finished earlier"), "{log}");
     let changed = digest(&results, "table3");
     assert_ne!(rows_of(&changed, "bc"), rows_of(base, "bc"), "BC's trials must change with its network");
-    for method in ["bct", "dp", "cp", "xnav"] {
+    for method in ["bct", "dp", "cp", "xnav", "planner", "expert"] {
         assert_eq!(rows_of(&changed, method), rows_of(base, method), "{method} did not change");
     }
     for dir in [project, results] {
@@ -160,7 +162,7 @@ fn epochs_for_one_method_replan_only_that_method() {
     let out = xnav(&root(), &args).output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
-    assert!(log.contains("40 jobs: 8 to run, 0 to resume, 32 finished earlier"), "{log}");
+    assert!(log.contains("52 jobs: 8 to run, 0 to resume, 44 finished earlier"), "{log}");
     let rerun: Vec<&str> = log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
 }
