@@ -108,7 +108,7 @@ fn mistyped_profile_key_is_located_in_the_profile() {
         fixture_error("unknown_profile_key"),
         "tests/fixtures/bad/unknown_profile_key.ron:6:5: eval.trial_per_robot: unknown field `trial_per_robot` in \
          `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
-         `allow_infeasible_trials`"
+         `allow_infeasible_trials`, `quadruped_gains`"
     );
 }
 
@@ -118,7 +118,8 @@ fn mistyped_set_key_is_an_error_not_a_no_op() {
     assert_eq!(
         lines,
         ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
-          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, `allow_infeasible_trials`"]
+          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, `allow_infeasible_trials`, \
+          `quadruped_gains`"]
     );
 }
 
@@ -260,4 +261,26 @@ fn the_feasibility_check_rejects_the_old_suite_for_create3_and_accepts_the_new_o
         let expected = if fixture.starts_with("new") { "0.0% beyond reach" } else { "100.0% beyond reach" };
         assert!(create3.contains(expected), "{fixture}: {create3}");
     }
+}
+
+/// A trial's quadruped gets the gains its expert's embodiments were trained under (eq. 2 with
+/// v = 1 from its group's template) and `validate` says so; `quadruped_gains: RobotFile` keeps
+/// the file's vendor gains.
+#[test]
+fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
+    let gains = |fixture: &str| -> Vec<String> {
+        let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{fixture}: {stderr}");
+        stderr.lines().filter(|l| l.starts_with("gains ")).map(str::to_string).collect()
+    };
+    let eq2 = gains("quadruped_gains_experiment");
+    assert_eq!(eq2.len(), 2, "{eq2:#?}");
+    assert!(eq2[0].contains("go2") && eq2[0].contains("kp 77.8 N·m/rad, kd 1.95 N·m·s/rad: eq. 2 from template_small_quadruped at 16.09 kg"), "{}", eq2[0]);
+    assert!(eq2[0].contains("the file's kp 20, kd 0.5"), "{}", eq2[0]);
+    assert!(eq2[1].contains("anymal_b") && eq2[1].contains("kp 161.3") && eq2[1].contains("eq. 2 from template_large_quadruped"), "{}", eq2[1]);
+    let file = gains("file_gains_experiment");
+    assert_eq!(file.len(), 2, "{file:#?}");
+    assert!(file[0].contains("go2") && file[0].contains("kp 20 N·m/rad, kd 0.5 N·m·s/rad: the robot file's"), "{}", file[0]);
+    assert!(file[1].contains("anymal_b") && file[1].contains("kp 80 N·m/rad, kd 2 N·m·s/rad"), "{}", file[1]);
 }

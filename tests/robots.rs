@@ -32,6 +32,27 @@ fn model(name: &str) -> RobotModel {
     model_of(name, &file, path.parent().unwrap()).unwrap().0
 }
 
+/// Eq. 2 with v = 1 gives a template its own gains, scales them with the mass, and a sample's
+/// gains are it times the sample's Table I factors: the rule a trial's quadruped gets
+/// (`eval.quadruped_gains: Eq2`).
+#[test]
+fn eq_2_without_a_factor_gives_the_gains_of_a_mass() {
+    use xnav_core::robot::sample::eq2_gains;
+    let RobotFile::QuadrupedTemplate(t) = shipped("template_small_quadruped").0 else { panic!("a quadruped template") };
+    let m_temp = t.template.total_mass();
+    assert_eq!(eq2_gains(&t, m_temp), (t.template.pd_gains.kp, t.template.pd_gains.kd));
+    let (kp, kd) = eq2_gains(&t, 0.5 * m_temp);
+    assert!((kp - 0.5 * t.template.pd_gains.kp).abs() < 1e-12 && (kd - 0.5 * t.template.pd_gains.kd).abs() < 1e-12);
+    for k in 0..50 {
+        let (s, body) = sample_quadruped("template_small_quadruped", &t, 7, k);
+        let (kp, kd) = eq2_gains(&t, s.total_mass);
+        assert_eq!((body.pd_gains.kp, body.pd_gains.kd), (kp * s.kp_factor, kd * s.kd_factor), "sample {k}");
+    }
+    // Go2 (16.085 kg) on the small template (20.67 kg, kp 100, kd 2.5).
+    let (kp, kd) = eq2_gains(&t, model("go2").total_mass());
+    assert!((kp - 77.82).abs() < 0.01 && (kd - 1.945).abs() < 0.001, "{kp} {kd}");
+}
+
 #[test]
 fn a_thousand_samples_per_template_lie_in_table_i_follow_eq_2_and_repeat_per_seed() {
     for name in ["template_small_quadruped", "template_large_quadruped"] {

@@ -341,6 +341,10 @@ fn validate_one(path: &Path, root: Option<&Path>) -> Result<String, ConfigError>
                     other => ConfigError::in_file(display.clone(), None, other.to_string()),
                 })?;
                 crate::runner::print_feasibility(&report);
+                crate::runner::print_trial_gains(project, path, &resolved).map_err(|e| match e {
+                    CliError::Config(e) => e,
+                    other => ConfigError::in_file(display.clone(), None, other.to_string()),
+                })?;
                 let short = report.iter().filter(|f| f.beyond_reach > 0).count();
                 summary.push_str(&if short == 0 {
                     format!(", trials feasible for {} robot(s)", report.len())

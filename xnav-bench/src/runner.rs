@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, HouseSuite, TrainingGrid};
-use xnav_core::config::robot::RobotGroup;
-use xnav_core::robot::model::RobotModel;
+use xnav_core::config::experiment::TrialGains;
+use xnav_core::config::robot::{RobotFile, RobotGroup, RobotKind};
+use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::fsutil::write_atomic;
 use xnav_core::metrics::TrialRecord;
@@ -205,7 +206,7 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
             _ => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
         };
         for r in &s.eval.robots {
-            let key = key_of(json!({
+            let mut parts = json!({
                 "stage": "evaluate",
                 "experiment": resolved.experiment,
                 "seed": s.seed,
@@ -218,7 +219,14 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
                 "unified": to_value(&s.unified),
                 "robot": r,
                 "robot_file": to_value(&resolved.robots[r]),
-            }));
+            });
+            // A quadruped's trial gains may come from the templates (eq. 2); a wheeled robot's
+            // key stays as it was before the rule existed.
+            if resolved.robots[r].kind() == RobotKind::Quadruped {
+                let templates: Vec<Value> = s.experts.groups.iter().map(|g| to_value(&resolved.robots[&g.template])).collect();
+                parts["quadruped_gains"] = json!({ "rule": to_value(&s.eval.quadruped_gains), "templates": templates });
+            }
+            let key = key_of(parts);
             evals.push(jobs.len());
             jobs.push(Job {
                 id: format!("evaluate/{m}/{r}"),
@@ -429,7 +437,12 @@ fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), CliError> {
 pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, suite: &Suite, robot: &str) -> Result<(RobotModel, Vec<HouseWorld>), CliError> {
     let settings = &resolved.settings;
     let robot_file = &resolved.robots[robot];
-    let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+    let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+    if let Some(gains) = trial_gains(resolved, &model) {
+        if let Actuation::Legs { kp, kd, .. } = &mut model.actuation {
+            (*kp, *kd) = (gains.kp, gains.kd);
+        }
+    }
     let Suite::Houses(h) = suite else { return Ok((model, Vec::new())) };
     let robot_radius = footprint_radius(&model);
     let draw_radius = h.pairs.map_or(robot_radius, |p| p.footprint_radius);
@@ -453,6 +466,35 @@ pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &R
         houses.push(house_world(&floor, draw_radius, robot_radius, h.pairs_per_house as usize, h.geodesic(), seed).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?);
     }
     Ok((model, houses))
+}
+
+/// A quadruped's joint PD gains in a trial when `eval.quadruped_gains` is `Eq2`: eq. 2 (v = 1)
+/// from the template of its group's expert. `None` for wheeled robots, for `RobotFile`, and where
+/// the experiment trains no expert of the robot's group (the file's gains stand).
+pub(crate) fn trial_gains(resolved: &ResolvedExperiment, model: &RobotModel) -> Option<TrialPdGains> {
+    let settings = &resolved.settings;
+    let Actuation::Legs { kp, kd, .. } = model.actuation else { return None };
+    if settings.eval.quadruped_gains != TrialGains::Eq2 {
+        return None;
+    }
+    let group = group_of_model(model);
+    settings.experts.groups.iter().find_map(|spec| match resolved.robots.get(&spec.template)? {
+        RobotFile::QuadrupedTemplate(t) if t.group == group => {
+            let (new_kp, new_kd) = xnav_core::robot::sample::eq2_gains(t, model.total_mass());
+            Some(TrialPdGains { kp: new_kp, kd: new_kd, file_kp: kp, file_kd: kd, template: spec.template.clone() })
+        }
+        _ => None,
+    })
+}
+
+/// What [`trial_gains`] chose, and the file's own gains it replaces.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct TrialPdGains {
+    pub kp: f64,
+    pub kd: f64,
+    pub file_kp: f64,
+    pub file_kd: f64,
+    pub template: String,
 }
 
 /// A 2 × 2 (or smaller) mosaic of top views, each with its trial's path (blue), start (green),
@@ -617,6 +659,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     }
     let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
     print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
+    print_trial_gains(project, &experiment_file, &resolved)?;
     let decisions: Vec<Decision> = jobs.iter().map(decide).collect();
     eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
     let count = |d: Decision| decisions.iter().filter(|&&x| x == d).count();
@@ -785,6 +828,34 @@ pub(crate) fn check_feasibility(project: &Project, experiment_file: &Path, resol
         return Err(CliError::Config(xnav_core::config::ConfigError { diagnostics }));
     }
     Ok(report)
+}
+
+/// One line per quadruped whose trial gains `eval.quadruped_gains` sets, for the terminal.
+pub(crate) fn print_trial_gains(project: &Project, experiment_file: &Path, resolved: &ResolvedExperiment) -> Result<(), CliError> {
+    let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
+    for (robot, robot_file) in resolved.evaluated_robots() {
+        if robot_file.kind() != RobotKind::Quadruped {
+            continue;
+        }
+        let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, &experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+        match trial_gains(resolved, &model) {
+            Some(g) => eprintln!(
+                "gains     {robot:<12} kp {:.1} N·m/rad, kd {:.2} N·m·s/rad: eq. 2 from {} at {:.2} kg (the file's kp {}, kd {} apply with eval.quadruped_gains: RobotFile)",
+                g.kp,
+                g.kd,
+                g.template,
+                model.total_mass(),
+                g.file_kp,
+                g.file_kd
+            ),
+            None => {
+                if let Actuation::Legs { kp, kd, .. } = model.actuation {
+                    eprintln!("gains     {robot:<12} kp {kp} N·m/rad, kd {kd} N·m·s/rad: the robot file's");
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One line per robot for the terminal.

@@ -891,6 +891,21 @@ pub struct Evaluation {
     /// (no robot of that speed could finish them). Off: `validate` and `run` reject them.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub allow_infeasible_trials: bool,
+    /// Where an evaluated quadruped's joint PD gains come from.
+    #[serde(default)]
+    pub quadruped_gains: TrialGains,
+}
+
+/// The joint PD gains of a quadruped in a trial.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrialGains {
+    /// Eq. 2 with v = 1 from the template of the robot's expert group: kp_temp × m_robot / m_temp
+    /// (and kd alike), the rule every training embodiment's gains follow. The experts and the
+    /// demonstrations never saw other gains.
+    #[default]
+    Eq2,
+    /// The robot file's own `pd_gains` (a vendor's values, tuned for its motors and simulator).
+    RobotFile,
 }
 
 impl Validate for Evaluation {

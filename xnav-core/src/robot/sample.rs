@@ -151,8 +151,9 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     let template_mass = base.total_mass();
     let total_mass = body.total_mass();
     let ratio = total_mass / template_mass;
-    body.pd_gains.kp = base.pd_gains.kp * ratio * kp_factor;
-    body.pd_gains.kd = base.pd_gains.kd * ratio * kd_factor;
+    let (kp, kd) = eq2_gains(t, total_mass);
+    body.pd_gains.kp = kp * kp_factor;
+    body.pd_gains.kd = kd * kd_factor;
     for (spec, template_spec) in [
         (&mut body.joints.hip, &base.joints.hip),
         (&mut body.joints.thigh, &base.joints.thigh),
@@ -181,6 +182,14 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
         kd: body.pd_gains.kd,
     };
     (sample, body)
+}
+
+/// Eq. 2 with v = 1: the PD gains (kp, kd) a quadruped of total mass `mass` [kg] gets from
+/// `template`, `v_temp × m_new / m_temp`. A sample's gains are these times its Table I factors.
+pub fn eq2_gains(template: &QuadrupedTemplate, mass: f64) -> (f64, f64) {
+    let body = &template.template;
+    let ratio = mass / body.total_mass();
+    (body.pd_gains.kp * ratio, body.pd_gains.kd * ratio)
 }
 
 /// Hip-to-foot distance as a share of the leg's length, for thigh and knee angles [rad].

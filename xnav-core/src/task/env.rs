@@ -371,11 +371,7 @@ impl NavEnv {
             // through a gap wider than its width, and the potential should lead it there.
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).min(hi.x - lo.x).min(1.0) + 0.05;
-            let occupancy = match self.trial.as_ref().and_then(|t| t.walls.as_ref()) {
-                Some(walls) => walls.inflated(radius),
-                None => crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1),
-            };
-            crate::world::paths::DistanceField::to_goal(&occupancy, self.field.goal)
+            crate::world::paths::DistanceField::to_goal(&self.planning_occupancy(radius), self.field.goal)
         });
         self.geodesic = self.geodesic_distance();
         let step = super::layout::unified_action_layout().size() + super::layout::unified_proprioception_size();
@@ -541,16 +537,21 @@ impl NavEnv {
         obs
     }
 
+    /// What blocks a footprint of `radius` in this episode: a trial house's walls, else the
+    /// field's obstacles.
+    fn planning_occupancy(&self, radius: f64) -> crate::world::paths::Occupancy {
+        match self.trial.as_ref().and_then(|t| t.walls.as_ref()) {
+            Some(walls) => walls.inflated(radius),
+            None => crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1),
+        }
+    }
+
     /// The shortest path from the start for this robot's footprint, planned on first use.
     fn plan(&mut self) -> &[(f64, f64)] {
         if self.plan.is_empty() {
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).max(hi.x - lo.x).min(1.0) + 0.05;
-            let occupancy = match self.trial.as_ref().and_then(|t| t.walls.as_ref()) {
-                Some(walls) => walls.inflated(radius),
-                None => crate::world::paths::Occupancy::of_field(&self.field, radius, 0.1),
-            };
-            self.plan = match crate::world::paths::shortest_path(&occupancy, self.field.start, self.field.goal) {
+            self.plan = match crate::world::paths::shortest_path(&self.planning_occupancy(radius), self.field.start, self.field.goal) {
                 crate::world::paths::PathResult::Found { waypoints, .. } => waypoints,
                 crate::world::paths::PathResult::Unreachable { .. } => vec![self.field.start, self.field.goal],
             };

@@ -239,9 +239,6 @@ pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid:
     Ok(out)
 }
 
-/// Runs trials `indices` of `plan` with `policy`; `on_trial(done)` after each batch. Returns the
-/// records in trial order and, for the first `keep_paths` trials, the planar path of the base
-/// and the trial's field.
 /// Who acts in a trial.
 pub enum Driver<'a> {
     /// A student on the unified observation, setting whole joint targets.
@@ -254,6 +251,9 @@ pub enum Driver<'a> {
     Expert(&'a ExpertPolicy),
 }
 
+/// Runs trials `indices` of `plan` with `driver`; `on_trial(done)` after each batch. Returns the
+/// records in trial order and, for the first `keep_paths` trials, the planar path of the base
+/// and the trial's field.
 pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), String> {
     let group = group_of_model(plan.model);
     let kind = group.kind();
@@ -382,7 +382,8 @@ pub struct Feasibility {
     pub beyond_reach_share: f64,
     /// Trials whose geodesic length exceeds 80% of `reach_m` (the suite's design margin).
     pub beyond_80_percent_share: f64,
-    /// Trials whose straight start-goal line is blocked for this robot's footprint.
+    /// Trials whose straight start-goal line is blocked for the footprint their lengths were
+    /// planned for: the robot's own ([`trial_lengths`]) or the suite's shared one.
     pub straight_line_blocked_share: f64,
 }
 
