@@ -194,7 +194,16 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     // Every job with its decision, key and what it waits for; Table V's variants share Nav-ACT's
     // experts and demonstrations.
     let line = |id: &str| stdout.lines().find(|l| l.split_whitespace().nth(1) == Some(id)).unwrap_or_else(|| panic!("no job {id} in:\n{stdout}")).to_string();
-    assert!(line("evaluate/xnav_fte/jackal").starts_with("run ") && line("evaluate/xnav_fte/jackal").ends_with("after [policy/xnav_fte]"));
+    // The three inference variants act with X-Nav's weights: one training for four rows.
+    // X-Nav w L1 changes the loss and is trained on its own.
+    for variant in ["xnav_ec", "xnav_wo_te", "xnav_fte"] {
+        for robot in ["go2", "jackal"] {
+            let eval = line(&format!("evaluate/{variant}/{robot}"));
+            assert!(eval.starts_with("run ") && eval.ends_with("after [policy/xnav]"), "{eval}");
+        }
+        assert!(!stdout.lines().any(|l| l.split_whitespace().nth(1) == Some(&format!("policy/{variant}"))), "no training job for {variant}:\n{stdout}");
+    }
+    assert_ne!(line("evaluate/xnav_ec/go2").split_whitespace().nth(3), line("evaluate/xnav/go2").split_whitespace().nth(3), "a variant's key is its own");
     assert!(line("policy/xnav_l1").ends_with("after [demonstrations]"));
     assert!(line("report").contains("evaluate/xnav_wo_te/go2"));
     assert_eq!(stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(), 14, "5 methods and 2 reference rows × Go2 and Jackal");

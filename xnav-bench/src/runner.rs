@@ -27,7 +27,7 @@ use xnav_core::metrics::TrialRecord;
 use xnav_core::task::layout::unified_layout;
 use xnav_data::tables::{TableLayout, table_rows, write_tables};
 use xnav_learn::student::navact::NavActShape;
-use xnav_learn::student::policy::load_policy;
+use xnav_learn::student::policy::load_policy_with_inference;
 use xnav_core::config::method::Method;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::trials::{Driver, group_of_model, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, shared_pair_lengths, trial_lengths, house_floor, house_world, run_trials};
@@ -163,6 +163,7 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
     let mut policy_jobs: std::collections::BTreeMap<String, usize> = Default::default();
     let mut order: Vec<String> = Vec::new();
     for m in s.eval.methods.iter().filter(|m| !resolved.methods[*m].is_reference()) {
+        let m = resolved.shared_policies.get(m).unwrap_or(m);
         if let Some(teacher) = resolved.methods[m].teacher()
             && !order.iter().any(|o| o == teacher)
         {
@@ -203,7 +204,11 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
         let (policy_key, deps) = match method {
             Method::Planner(_) => (json!({ "planner": to_value(method), "experts": to_value(&s.experts) }), Vec::new()),
             Method::Expert(_) => (json!({ "expert": to_value(method), "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>() }), experts.clone()),
-            _ => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
+            _ => match resolved.shared_policies.get(m) {
+                // Another method's weights with this method's inference.
+                Some(base) => (json!({ "policy": jobs[policy_jobs[base]].key, "method": to_value(method) }), vec![policy_jobs[base]]),
+                None => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
+            },
         };
         for r in &s.eval.robots {
             let mut parts = json!({
@@ -418,10 +423,12 @@ fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), CliError> {
         }
         _ => {
             let layout = unified_layout(&settings.unified);
-            let policy_dir = ctx.results.join("policies").join(&ctx.profile).join(method).join("policy");
+            let trained = resolved.shared_policies.get(method).map_or(method, String::as_str);
+            let policy_dir = ctx.results.join("policies").join(&ctx.profile).join(trained).join("policy");
             let file = xnav_learn::student::policy::read_student_file(&policy_dir, None).map_err(CliError::Usage)?;
             let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
-            let mut policy = load_policy(method, &policy_dir, &layout, Some(&expected), &device).map_err(CliError::Usage)?;
+            let inference = resolved.shared_policies.contains_key(method).then(|| resolved.methods[method].inference().copied()).flatten();
+            let mut policy = load_policy_with_inference(method, &policy_dir, &layout, Some(&expected), inference, &device).map_err(CliError::Usage)?;
             run_trials(&plan, &mut Driver::Student(policy.as_mut()), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
         }
     }

@@ -78,6 +78,17 @@ impl Method {
         }
     }
 
+    /// How a chunking policy turns predicted chunks into actions; `None` for single-action
+    /// methods and reference rows.
+    pub fn inference(&self) -> Option<&ChunkInference> {
+        match self {
+            Method::DiffusionPolicy(m) => Some(&m.inference),
+            Method::ConsistencyPolicy(m) => Some(&m.inference),
+            Method::NavAct(m) => Some(&m.inference),
+            _ => None,
+        }
+    }
+
     /// The method this one needs trained first (CP's teacher).
     pub fn teacher(&self) -> Option<&str> {
         match self {
@@ -346,6 +357,14 @@ pub struct MethodVariant {
     /// Dotted field paths of the base method and their new values; enum values are written as
     /// strings (`"loss": "L1"`).
     pub set: BTreeMap<String, ron::Value>,
+}
+
+impl MethodVariant {
+    /// Whether the variant changes only how chunks are executed (`inference.…`): it acts with
+    /// its base's trained weights, and a run trains the base once for both.
+    pub fn changes_inference_only(&self) -> bool {
+        self.set.keys().all(|k| k == "inference" || k.starts_with("inference."))
+    }
 }
 
 impl Validate for MethodVariant {

@@ -203,8 +203,13 @@ pub struct ResolvedExperiment {
     pub robots: BTreeMap<String, RobotFile>,
     /// The training grid, the evaluation suite and what it refers to.
     pub environments: BTreeMap<String, EnvironmentFile>,
-    /// Evaluated methods and the methods they need (CP's teacher), variants resolved.
+    /// Evaluated methods and the methods they need (CP's teacher, an inference variant's base),
+    /// variants resolved.
     pub methods: BTreeMap<String, Method>,
+    /// Methods that act with another method's trained policy (a variant that changes only
+    /// `inference`): method → the method whose training they share.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub shared_policies: BTreeMap<String, String>,
 }
 
 impl ResolvedExperiment {
@@ -218,6 +223,25 @@ impl ResolvedExperiment {
 pub fn resolve_method(project: &Project, name: &str, referrer_dir: &Path) -> Result<Method, MethodProblem> {
     let mut chain: Vec<String> = Vec::new();
     resolve_method_inner(project, name, referrer_dir, &mut chain)
+}
+
+/// The method whose trained policy `name` acts with, if `name` is a variant that changes only
+/// `inference` (followed down a chain of such variants); `None` for a method trained as itself.
+pub fn shared_policy_of(project: &Project, name: &str, referrer_dir: &Path) -> Option<String> {
+    let mut current = (name.to_string(), referrer_dir.to_path_buf());
+    let mut shared = None;
+    for _ in 0..8 {
+        let path = project.path_of(Catalog::Methods, &current.0, &current.1);
+        let parsed: MethodFile = project.read(&path).ok()?.parse_validated().ok()?;
+        match parsed {
+            MethodFile::Variant(v) if v.changes_inference_only() => {
+                shared = Some(v.base.clone());
+                current = (v.base, path.parent().unwrap_or(Path::new(".")).to_path_buf());
+            }
+            _ => break,
+        }
+    }
+    shared
 }
 
 /// Why a method name could not be resolved.
@@ -526,6 +550,23 @@ pub fn resolve_experiment(
         });
     });
 
+    // An inference variant acts with its base's weights: the base is trained (once) for it.
+    let mut shared_policies = BTreeMap::new();
+    for m in &settings.eval.methods {
+        if let Some(base) = shared_policy_of(project, m, &experiment_dir) {
+            if !methods.contains_key(&base) {
+                match resolve_method(project, &base, &experiment_dir) {
+                    Ok(method) => {
+                        methods.insert(base.clone(), method);
+                    }
+                    Err(MethodProblem::Broken(e)) => broken.push(e),
+                    Err(MethodProblem::Unknown(_)) => continue,
+                }
+            }
+            shared_policies.insert(m.clone(), base);
+        }
+    }
+
     // Teachers are trained too; check what a student needs of its teacher.
     let students: Vec<(String, Method)> =
         methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
@@ -575,6 +616,7 @@ pub fn resolve_experiment(
         robots,
         environments,
         methods,
+        shared_policies,
     })
 }
 

@@ -238,7 +238,16 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
 
 /// Any saved student, behind the [`Policy`] interface.
 pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, String> {
-    let file = read_student_file(dir, expected)?;
+    load_policy_with_inference(method, dir, observation, expected, None, device)
+}
+
+/// [`load_policy`], acting by `inference` instead of the file's own where given: an inference
+/// variant runs its base's weights.
+pub fn load_policy_with_inference(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, inference: Option<ChunkInference>, device: &Device) -> Result<Box<dyn Policy>, String> {
+    let mut file = read_student_file(dir, expected)?;
+    if let Some(inference) = inference {
+        file.inference = inference;
+    }
     Ok(match file.model {
         NetworkSpec::NavAct => Box::new(StudentPolicy::<NavAct>::open(method, dir, file, observation, device)?),
         NetworkSpec::Bc { .. } => Box::new(StudentPolicy::<BcNet>::open(method, dir, file, observation, device)?),
