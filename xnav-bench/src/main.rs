@@ -498,6 +498,10 @@ pub struct ReportArgs {
     /// Report the cells evaluated so far of a run that has not finished (the others are dashes)
     #[arg(long)]
     pub partial: bool,
+    /// Published numbers to compare with, cell by cell (`table,method,robot,sr,spl` CSV, e.g.
+    /// experiments/published/table3.csv): writes tables/<table>_vs_paper.md
+    #[arg(long, value_name = "CSV")]
+    pub paper: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -620,7 +620,35 @@ fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
 pub fn report(args: &ReportArgs) -> Result<ExitCode, CliError> {
     let markdown = report_cells(&args.run_dir, args.partial)?;
     println!("{markdown}");
+    if let Some(paper) = &args.paper {
+        println!("{}", compare_with_paper(&args.run_dir, paper)?);
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes tables/<table>_vs_paper.md: the run's cells (as the report just wrote them) against
+/// published ones.
+fn compare_with_paper(run_dir: &Path, paper: &Path) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(paper).map_err(|error| CliError::Io { path: paper.to_path_buf(), error })?;
+    let cells = xnav_data::paper::read_paper_csv(&text).map_err(|e| CliError::Usage(format!("{}: {e}", paper.display())))?;
+    let layout_path = run_dir.join("layout.json");
+    let layout_text = std::fs::read_to_string(&layout_path).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
+    let layout: RunLayout = serde_json::from_str(&layout_text).map_err(|e| CliError::Usage(format!("{}: {e}", layout_path.display())))?;
+    let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), references: layout.references.clone(), robots: layout.robots.clone() };
+    let mut records: Vec<TrialRecord> = Vec::new();
+    for (method, _) in &table.methods {
+        for (robot, _) in &table.robots {
+            let path = run_dir.join("trials").join(file_stem(method)).join(format!("{}.parquet", file_stem(robot)));
+            if path.is_file() {
+                records.extend(xnav_data::trials::read(&path).map_err(|e| CliError::Usage(e.to_string()))?);
+            }
+        }
+    }
+    let rows = table_rows(&table, &records);
+    let markdown = xnav_data::paper::comparison_markdown(&table, &rows, &cells, "xnav");
+    let path = run_dir.join("tables").join(format!("{}_vs_paper.md", table.table));
+    write_atomic(&path, markdown.as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
+    Ok(markdown)
 }
 
 fn git_commit(root: &Path) -> String {

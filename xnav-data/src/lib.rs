@@ -2,5 +2,6 @@
 //! (Parquet) and the SR/SPL tables (CSV, Markdown, LaTeX).
 
 pub mod demos;
+pub mod paper;
 pub mod tables;
 pub mod trials;
