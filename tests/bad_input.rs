@@ -293,3 +293,21 @@ fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
     assert!(file[0].contains("go2") && file[0].contains("kp 20 N·m/rad, kd 0.5 N·m·s/rad: the robot file's"), "{}", file[0]);
     assert!(file[1].contains("anymal_b") && file[1].contains("kp 80 N·m/rad, kd 2 N·m·s/rad"), "{}", file[1]);
 }
+
+/// A `--set` or `XNAV_…` value that the profile's per-group or per-method setting outranks is not
+/// silent: a warning names what wins and the `--set` that would change it.
+#[test]
+fn an_outranked_set_is_named_with_what_wins_and_how_to_change_it() {
+    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "experts.ppo.iterations=150"], &[]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let warning = stderr.lines().find(|l| l.starts_with("warning: --set experts.ppo.iterations=150 is outranked")).unwrap_or_else(|| panic!("no warning:\n{stderr}"));
+    assert!(warning.contains("experts.ppo.groups.Wheeled.iterations = 200"), "{warning}");
+    assert!(warning.contains("--set experts.ppo.groups.Wheeled.iterations=150"), "{warning}");
+    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu"], &[("XNAV_DISTILLATION__TRAINING__EPOCHS", "3")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("warning: XNAV_DISTILLATION__TRAINING__EPOCHS=3 is outranked where a more specific setting applies: distillation.epochs_by_method.cp = 4"), "{stderr}");
+    // A value nothing outranks says nothing.
+    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "eval.trials_per_robot=7"], &[]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"));
+}

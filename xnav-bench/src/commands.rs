@@ -427,7 +427,11 @@ pub(crate) fn experiment_path(project: &Project, reference: &str) -> Result<Path
 pub(crate) fn resolve(project: &Project, args: &ExperimentArgs) -> Result<ResolvedExperiment, CliError> {
     let path = experiment_path(project, &args.experiment)?;
     let request = OverrideRequest::from_process(args.profile.clone(), args.set.clone());
-    Ok(resolve_experiment(project, &path, &request)?)
+    let resolved = resolve_experiment(project, &path, &request)?;
+    for warning in xnav_core::config::resolve::outranked_overrides(&resolved, &request) {
+        eprintln!("{warning}");
+    }
+    Ok(resolved)
 }
 
 fn config_show(project: &Project, args: &ExperimentArgs) -> Result<ExitCode, CliError> {

@@ -316,6 +316,55 @@ fn resolve_method_inner(
     }
 }
 
+/// Where a more specific setting of `settings` outranks the shared one at `key`: the settings
+/// that win, with their values and the key that would change them instead.
+pub fn outranked_by(settings: &Settings, key: &str) -> Vec<(String, String)> {
+    let mut winners = Vec::new();
+    if let Some(field) = key.strip_prefix("experts.ppo.") {
+        for (group, g) in &settings.experts.ppo.groups {
+            let value = match field {
+                "num_envs" => g.num_envs.map(|v| v.to_string()),
+                "steps_per_env" => g.steps_per_env.map(|v| v.to_string()),
+                "iterations" => g.iterations.map(|v| v.to_string()),
+                "init_noise_std" => g.init_noise_std.map(|v| v.to_string()),
+                "residual_to_controller" => g.residual_to_controller.map(|v| v.to_string()),
+                "warm_start" => g.warm_start.map(|w| format!("{w:?}")),
+                "learning_rate" | "desired_kl" => g.fixed_learning_rate.map(|r| format!("{r} (fixed_learning_rate)")),
+                _ => None,
+            };
+            let winner_field = if matches!(field, "learning_rate" | "desired_kl") { "fixed_learning_rate" } else { field };
+            if let Some(value) = value {
+                winners.push((format!("experts.ppo.groups.{group:?}.{winner_field}"), value));
+            }
+        }
+    }
+    if key == "distillation.training.epochs" {
+        for (method, epochs) in &settings.distillation.epochs_by_method {
+            winners.push((format!("distillation.epochs_by_method.{method}"), epochs.to_string()));
+        }
+    }
+    winners
+}
+
+/// A warning for each `--set` or `XNAV_…` value that a more specific setting outranks (a
+/// profile's per-group PPO values, per-method epochs), naming what wins and how to change it.
+pub fn outranked_overrides(resolved: &ResolvedExperiment, request: &OverrideRequest) -> Vec<String> {
+    let mut user: Vec<Override> = overrides::from_environment(request.env.clone()).unwrap_or_default();
+    user.extend(request.set.iter().filter_map(|a| overrides::from_set_argument(a).ok()));
+    let mut warnings = Vec::new();
+    for o in &user {
+        let winners = outranked_by(&resolved.settings, &o.key);
+        if winners.is_empty() {
+            continue;
+        }
+        let value = o.written.split_once('=').map_or("", |(_, v)| v);
+        let list = winners.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ");
+        let fixes = winners.iter().map(|(k, _)| format!("--set {k}={value}")).collect::<Vec<_>>().join(" ");
+        warnings.push(format!("warning: {} is outranked where a more specific setting applies: {list}; to change those too, {fixes}", o.written));
+    }
+    warnings
+}
+
 /// Loads, overrides, checks and resolves an experiment. `experiment` is a path to its file.
 pub fn resolve_experiment(
     project: &Project,
