@@ -311,3 +311,19 @@ fn an_outranked_set_is_named_with_what_wins_and_how_to_change_it() {
     let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "eval.trials_per_robot=7"], &[]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"));
 }
+
+/// Absurd sizes are positioned errors, not a run that allocates gigabytes or never ends.
+#[test]
+fn absurd_sizes_are_positioned_errors() {
+    assert_eq!(fixture_error("huge_subfield"), "tests/fixtures/bad/huge_subfield.ron:12:14: subfield.x: must be at most 1000 m, got 1000000: worlds are planned on 5–10 cm occupancy grids");
+    assert_eq!(fixture_error("huge_camera"), "tests/fixtures/bad/huge_camera.ron:38:7: body.camera.width: must be at most 4096, got 100000: depth pixels are ray-cast every step");
+    for (set, message) in [
+        ("unified.laser.rays=1000000000", "unified.laser.rays: must be at most 65536, got 1000000000"),
+        ("eval.max_steps=1000000000", "eval.max_steps: must be at most 10000000, got 1000000000"),
+        ("experts.ppo.num_envs=1000000000", "experts.ppo.num_envs: must be at most 1048576, got 1000000000"),
+    ] {
+        let lines = errors(&["config", "show", "experiments/table3.ron", "--set", set], &[]);
+        assert_eq!(lines.len(), 1, "{lines:#?}");
+        assert!(lines[0].starts_with(&format!("--set {set}: {message}")), "{}", lines[0]);
+    }
+}

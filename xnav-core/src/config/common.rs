@@ -95,9 +95,13 @@ pub struct Extent2 {
 }
 
 impl Extent2 {
+    /// Both sides positive and at most 1 km: worlds are planned on 5–10 cm occupancy grids, so
+    /// a side of 10⁶ m would need 10¹⁴ cells.
     pub fn check(&self, v: &mut Validator) {
-        v.positive("x", self.x, "m");
-        v.positive("y", self.y, "m");
+        for (name, side) in [("x", self.x), ("y", self.y)] {
+            v.positive(name, side, "m");
+            v.field(name, |v| v.ensure(!(side > 1000.0), || format!("must be at most 1000 m, got {side}: worlds are planned on 5–10 cm occupancy grids")));
+        }
     }
 }
 

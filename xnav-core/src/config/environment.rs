@@ -135,6 +135,7 @@ impl Validate for RoughTerrain {
     fn validate(&self, v: &mut Validator) {
         v.field("roughness", |v| self.roughness.check(v, "m"));
         v.positive("cell_size", self.cell_size, "m");
+        v.field("cell_size", |v| v.ensure(!(self.cell_size > 0.0) || self.cell_size >= 1e-3, || format!("must be at least 0.001 m, got {}: a 10 m subfield would need {:.0e} height samples", self.cell_size, (10.0 / self.cell_size).powi(2))));
     }
 }
 
@@ -196,7 +197,7 @@ pub struct TrainingGrid {
 
 impl Validate for TrainingGrid {
     fn validate(&self, v: &mut Validator) {
-        v.at_least_one("levels", u64::from(self.levels));
+        v.count("levels", u64::from(self.levels), 10_000, "difficulty levels of the curriculum grid");
         v.field("subfield", |v| self.subfield.check(v));
         v.field("obstacles", |v| {
             v.ensure(!self.obstacles.is_empty(), || "declare at least one obstacle generator".into());
@@ -302,7 +303,7 @@ impl Validate for TrialPairs {
 
 impl Validate for EvalSuite {
     fn validate(&self, v: &mut Validator) {
-        v.at_least_one("environments", u64::from(self.environments));
+        v.count("environments", u64::from(self.environments), 1_000_000, "each environment is generated and kept for its trials");
         v.field("levels", |v| self.levels.check(v));
         v.field("start_goal", |v| {
             v.non_negative("boundary_margin", self.start_goal.boundary_margin, "m");

@@ -61,8 +61,8 @@ impl Simulation {
 impl Validate for Simulation {
     fn validate(&self, v: &mut Validator) {
         v.positive("physics_dt", self.physics_dt, "s");
-        v.at_least_one("decimation", u64::from(self.decimation));
-        v.at_least_one("solver_iterations", u64::from(self.solver_iterations));
+        v.count("decimation", u64::from(self.decimation), 1000, "physics steps per control step");
+        v.count("solver_iterations", u64::from(self.solver_iterations), 1000, "solver iterations per physics step");
     }
 }
 
@@ -95,7 +95,7 @@ pub struct UnifiedSpace {
 impl Validate for UnifiedSpace {
     fn validate(&self, v: &mut Validator) {
         v.field("laser", |v| {
-            v.at_least_one("rays", self.laser.rays as u64);
+            v.count("rays", self.laser.rays as u64, 65_536, "every ray is cast and fed to the network each step (the paper uses 128)");
             v.field("fov", |v| {
                 v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || {
                     format!("must lie in (0, 2π) rad, got {}", self.laser.fov)
@@ -112,7 +112,7 @@ impl Validate for UnifiedSpace {
                 })
             });
         });
-        v.at_least_one("history_steps", self.history_steps as u64);
+        v.count("history_steps", self.history_steps as u64, 10_000, "every step of history is stored and fed to the network");
     }
 }
 
@@ -465,8 +465,8 @@ impl Ppo {
 
 impl Validate for Ppo {
     fn validate(&self, v: &mut Validator) {
-        v.at_least_one("num_envs", self.num_envs as u64);
-        v.at_least_one("steps_per_env", self.steps_per_env as u64);
+        v.count("num_envs", self.num_envs as u64, 1 << 20, "every environment is a physics world in memory (the paper uses 4096)");
+        v.count("steps_per_env", self.steps_per_env as u64, 1 << 20, "the rollout buffer holds num_envs × steps_per_env observations");
         v.at_least_one("iterations", self.iterations as u64);
         v.positive("learning_rate", self.learning_rate, "(step size)");
         for (name, layers) in [("actor_hidden", &self.actor_hidden), ("critic_hidden", &self.critic_hidden)] {
@@ -920,8 +920,8 @@ impl Validate for Evaluation {
                 }
             });
         }
-        v.at_least_one("trials_per_robot", u64::from(self.trials_per_robot));
-        v.at_least_one("max_steps", u64::from(self.max_steps));
+        v.count("trials_per_robot", u64::from(self.trials_per_robot), 10_000_000, "trials per method and robot (the paper runs 3000)");
+        v.count("max_steps", u64::from(self.max_steps), 10_000_000, "steps of one trial (the paper stops at 750)");
         v.positive("success_radius", self.success_radius, "m");
     }
 }

@@ -302,8 +302,8 @@ impl Validate for DepthCamera {
                 format!("must lie in (−π/2, π/2) rad, got {}", self.pitch_down)
             })
         });
-        v.at_least_one("width", u64::from(self.width));
-        v.at_least_one("height", u64::from(self.height));
+        v.count("width", u64::from(self.width), 4096, "depth pixels are ray-cast every step");
+        v.count("height", u64::from(self.height), 4096, "depth pixels are ray-cast every step");
         v.non_negative("near", self.near, "m");
         v.field("far", |v| {
             v.ensure(self.far > self.near, || {

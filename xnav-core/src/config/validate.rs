@@ -78,6 +78,15 @@ impl Validator {
         self.field(name, |v| v.ensure(value >= 1, || format!("must be at least 1, got {value}")));
     }
 
+    /// A count in 1..=`max`: a larger one would take more memory or time than any machine has
+    /// (`why` says what it would take).
+    pub fn count(&mut self, name: &str, value: u64, max: u64, why: &str) {
+        self.field(name, |v| {
+            v.ensure(value >= 1, || format!("must be at least 1, got {value}"));
+            v.ensure(value <= max, || format!("must be at most {max}, got {value}: {why}"));
+        });
+    }
+
     /// A fraction in [0, 1].
     pub fn fraction(&mut self, name: &str, value: f64) {
         self.field(name, |v| {
