@@ -443,13 +443,7 @@ fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), CliError> {
 /// robot's geodesic lengths.
 pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, suite: &Suite, robot: &str) -> Result<(RobotModel, Vec<HouseWorld>), CliError> {
     let settings = &resolved.settings;
-    let robot_file = &resolved.robots[robot];
-    let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
-    if let Some(gains) = trial_gains(resolved, &model) {
-        if let Actuation::Legs { kp, kd, .. } = &mut model.actuation {
-            (*kp, *kd) = (gains.kp, gains.kd);
-        }
-    }
+    let (model, _) = trial_model(project, experiment_dir, resolved, robot)?;
     let Suite::Houses(h) = suite else { return Ok((model, Vec::new())) };
     let robot_radius = footprint_radius(&model);
     let draw_radius = h.pairs.map_or(robot_radius, |p| p.footprint_radius);
@@ -475,10 +469,22 @@ pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &R
     Ok((model, houses))
 }
 
+/// Robot `robot` as its trials simulate it: its file's model with the gains of
+/// `eval.quadruped_gains`, and those gains where they replace the file's.
+fn trial_model(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, robot: &str) -> Result<(RobotModel, Option<TrialPdGains>), CliError> {
+    let robot_file = &resolved.robots[robot];
+    let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
+    let gains = trial_gains(resolved, &model);
+    if let (Some(g), Actuation::Legs { kp, kd, .. }) = (&gains, &mut model.actuation) {
+        (*kp, *kd) = (g.kp, g.kd);
+    }
+    Ok((model, gains))
+}
+
 /// A quadruped's joint PD gains in a trial when `eval.quadruped_gains` is `Eq2`: eq. 2 (v = 1)
 /// from the template of its group's expert. `None` for wheeled robots, for `RobotFile`, and where
 /// the experiment trains no expert of the robot's group (the file's gains stand).
-pub(crate) fn trial_gains(resolved: &ResolvedExperiment, model: &RobotModel) -> Option<TrialPdGains> {
+fn trial_gains(resolved: &ResolvedExperiment, model: &RobotModel) -> Option<TrialPdGains> {
     let settings = &resolved.settings;
     let Actuation::Legs { kp, kd, .. } = model.actuation else { return None };
     if settings.eval.quadruped_gains != TrialGains::Eq2 {
@@ -590,7 +596,9 @@ pub fn report_run(run_dir: &Path) -> Result<String, CliError> {
     report_cells(run_dir, false)
 }
 
-fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
+/// A run's table layout and the trial records of its cells (with `partial`, of those evaluated
+/// so far).
+fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRecord>), CliError> {
     let layout_path = run_dir.join("layout.json");
     let text = std::fs::read_to_string(&layout_path).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
     let layout: RunLayout = serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", layout_path.display())))?;
@@ -609,6 +617,11 @@ fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
         }
     }
     let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), references: layout.references.clone(), robots: layout.robots.clone() };
+    Ok((table, records))
+}
+
+fn report_cells(run_dir: &Path, partial: bool) -> Result<String, CliError> {
+    let (table, records) = run_cells(run_dir, partial)?;
     let rows = table_rows(&table, &records);
     write_tables(&run_dir.join("tables"), &table, &rows).map_err(|e| CliError::Usage(e.to_string()))?;
     let diagnostics = xnav_data::tables::diagnostics_markdown(&table, &records);
@@ -621,31 +634,18 @@ pub fn report(args: &ReportArgs) -> Result<ExitCode, CliError> {
     let markdown = report_cells(&args.run_dir, args.partial)?;
     println!("{markdown}");
     if let Some(paper) = &args.paper {
-        println!("{}", compare_with_paper(&args.run_dir, paper)?);
+        println!("{}", compare_with_paper(&args.run_dir, args.partial, paper)?);
     }
     Ok(ExitCode::SUCCESS)
 }
 
 /// Writes tables/<table>_vs_paper.md: the run's cells (as the report just wrote them) against
 /// published ones.
-fn compare_with_paper(run_dir: &Path, paper: &Path) -> Result<String, CliError> {
+fn compare_with_paper(run_dir: &Path, partial: bool, paper: &Path) -> Result<String, CliError> {
     let text = std::fs::read_to_string(paper).map_err(|error| CliError::Io { path: paper.to_path_buf(), error })?;
     let cells = xnav_data::paper::read_paper_csv(&text).map_err(|e| CliError::Usage(format!("{}: {e}", paper.display())))?;
-    let layout_path = run_dir.join("layout.json");
-    let layout_text = std::fs::read_to_string(&layout_path).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
-    let layout: RunLayout = serde_json::from_str(&layout_text).map_err(|e| CliError::Usage(format!("{}: {e}", layout_path.display())))?;
-    let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), references: layout.references.clone(), robots: layout.robots.clone() };
-    let mut records: Vec<TrialRecord> = Vec::new();
-    for (method, _) in &table.methods {
-        for (robot, _) in &table.robots {
-            let path = run_dir.join("trials").join(file_stem(method)).join(format!("{}.parquet", file_stem(robot)));
-            if path.is_file() {
-                records.extend(xnav_data::trials::read(&path).map_err(|e| CliError::Usage(e.to_string()))?);
-            }
-        }
-    }
-    let rows = table_rows(&table, &records);
-    let markdown = xnav_data::paper::comparison_markdown(&table, &rows, &cells, "xnav");
+    let (table, records) = run_cells(run_dir, partial)?;
+    let markdown = xnav_data::paper::comparison_markdown(&table, &table_rows(&table, &records), &cells, "xnav");
     let path = run_dir.join("tables").join(format!("{}_vs_paper.md", table.table));
     write_atomic(&path, markdown.as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
     Ok(markdown)
@@ -872,8 +872,8 @@ pub(crate) fn print_trial_gains(project: &Project, experiment_file: &Path, resol
         if robot_file.kind() != RobotKind::Quadruped {
             continue;
         }
-        let (model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, &experiment_dir, robot)).map_err(|e| CliError::Usage(format!("robot {robot}: {e}")))?;
-        match trial_gains(resolved, &model) {
+        let (model, gains) = trial_model(project, &experiment_dir, resolved, robot)?;
+        match gains {
             Some(g) => eprintln!(
                 "gains     {robot:<12} kp {:.1} N·m/rad, kd {:.2} N·m·s/rad: eq. 2 from {} at {:.2} kg (the file's kp {}, kd {} apply with eval.quadruped_gains: RobotFile)",
                 g.kp,
