@@ -154,6 +154,44 @@ fn unified_observations_are_380_long_padded_for_wheeled_robots_and_see_obstacles
     }
 }
 
+/// With `unified.gait_clock` the student sees the phase its teacher's gait prior followed (the
+/// expert observation's `gait_phase`), also when it drives the robot itself, and wheeled robots
+/// see zeros there.
+#[test]
+fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
+    let mut r = resolved();
+    r.settings.unified.gait_clock = true;
+    let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
+    let clock = layout.slice("gait_clock").expect("a gait_clock slice").clone();
+    let mut quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
+    let expert = expert_layout(RobotKind::Quadruped, &r.settings.experts.height_scan, true);
+    let phase = expert.slice("gait_phase").unwrap().clone();
+    let prior = r.settings.experts.action_prior(RobotGroup::SmallQuad).expect("the small quadrupeds have a gait prior");
+    let dt = r.settings.simulation.control_dt();
+    let mut seen = Vec::new();
+    for step in 0..8 {
+        let obs = quad.unified_observation();
+        assert_eq!(obs.len(), layout.size());
+        let got = &obs[clock.start..clock.start + 2];
+        if quad.gait_prior().is_some() {
+            let expert_obs = quad.expert_observation();
+            assert_eq!(got, &expert_obs[phase.start..phase.start + 2], "step {step}");
+        }
+        let want = prior.phase_features(step as f64 * dt).map(|x| x as f32);
+        assert_eq!(got, &want[..], "step {step}");
+        seen.push(got[0]);
+        if step == 3 {
+            quad.use_gait_prior(false); // a student's trial: no prior under the actions
+        }
+        quad.step(&vec![0.0; 12]);
+    }
+    assert!(seen.windows(2).all(|w| w[0] != w[1]), "the clock runs: {seen:?}");
+    let mut wheeled = envs(&r, RobotGroup::Wheeled, 1).remove(0);
+    wheeled.step(&[0.1, 0.0]);
+    let obs = wheeled.unified_observation();
+    assert_eq!(&obs[clock.start..clock.start + 2], &[0.0, 0.0]);
+}
+
 /// The steerable trot: a positive (counter-clockwise) turn shortens the left legs' strides and
 /// lengthens the right legs'; no stride leaves only the knee lift; and knees bend their own way,
 /// so the rear legs of an "X" configuration lift their feet instead of pushing them down.

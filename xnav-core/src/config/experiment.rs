@@ -90,6 +90,12 @@ pub struct UnifiedSpace {
     pub laser: LaserScan,
     /// Past unified actions and proprioceptions in the history (5 ⇒ 5 × (14 + 30) = 220).
     pub history_steps: usize,
+    /// Adds the quadruped experts' gait phase (sin, cos of their `action_prior`'s clock; zeros
+    /// for wheeled robots) to the unified observation, after the proprioception. Not in the
+    /// paper, whose experts have no clock: ours act on an open-loop trot (`action_prior`), so
+    /// their joint targets are a function of a phase the student cannot otherwise see.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gait_clock: bool,
 }
 
 impl Validate for UnifiedSpace {
@@ -845,7 +851,16 @@ impl Validate for Distillation {
 impl Validate for Pipeline {
     fn validate(&self, v: &mut Validator) {
         v.field("simulation", |v| self.simulation.validate(v));
-        v.field("unified", |v| self.unified.validate(v));
+        v.field("unified", |v| {
+            self.unified.validate(v);
+            if self.unified.gait_clock {
+                v.field("gait_clock", |v| {
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || {
+                        "is the phase of an expert's action_prior, and no expert group declares one".into()
+                    })
+                });
+            }
+        });
         v.field("experts", |v| {
             self.experts.validate(v);
             let control_dt = self.simulation.control_dt();

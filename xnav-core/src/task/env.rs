@@ -525,6 +525,12 @@ impl NavEnv {
         let (gx, gy) = self.goal_in_robot_frame();
         let mut obs = vec![gx as f32, gy as f32];
         obs.extend(self.unified_proprioception());
+        if self.settings.unified.gait_clock {
+            // The group's clock whether or not the prior drives this robot: a student in a trial
+            // sets whole joint targets, and its teacher's targets followed this phase.
+            let clock = self.settings.experts.action_prior(self.group).map_or([0.0; 2], |p| p.phase_features(self.time()));
+            obs.extend(clock.map(|x| x as f32));
+        }
         for entry in &self.history {
             obs.extend(entry);
         }

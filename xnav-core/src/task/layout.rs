@@ -134,12 +134,12 @@ pub fn unified_proprioception_size() -> usize {
 /// The student's unified observation.
 pub fn unified_layout(space: &UnifiedSpace) -> Layout {
     let step = unified_action_layout().size() + unified_proprioception_size();
-    Layout::from_terms(&[
-        ("goal", 2),
-        ("proprioception", unified_proprioception_size()),
-        ("history", space.history_steps * step),
-        ("laser", space.laser.rays),
-    ])
+    let mut terms = vec![("goal", 2), ("proprioception", unified_proprioception_size())];
+    if space.gait_clock {
+        terms.push(("gait_clock", 2));
+    }
+    terms.extend([("history", space.history_steps * step), ("laser", space.laser.rays)]);
+    Layout::from_terms(&terms)
 }
 
 #[cfg(test)]
@@ -152,7 +152,17 @@ mod tests {
         UnifiedSpace {
             laser: LaserScan { rays: 128, fov: 1.5707963, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 },
             history_steps: 5,
+            gait_clock: false,
         }
+    }
+
+    #[test]
+    fn the_gait_clock_follows_the_proprioception() {
+        let l = unified_layout(&UnifiedSpace { gait_clock: true, ..space() });
+        assert_eq!(
+            l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(),
+            [("goal", 0, 2), ("proprioception", 2, 30), ("gait_clock", 32, 2), ("history", 34, 220), ("laser", 254, 128)]
+        );
     }
 
     #[test]

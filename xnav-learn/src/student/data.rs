@@ -107,12 +107,15 @@ pub struct InputSlices {
     pub history: (usize, usize),
     pub proprioception: (usize, usize),
     pub goal: (usize, usize),
+    /// The gait phase, when the unified space has one; it enters the proprioception encoder.
+    pub gait_clock: Option<(usize, usize)>,
 }
 
 impl InputSlices {
     pub fn of(layout: &Layout) -> Self {
-        let get = |name: &str| layout.slice(name).map(|s| (s.start, s.len)).unwrap_or_else(|| panic!("the unified layout has a {name:?} slice"));
-        Self { laser: get("laser"), history: get("history"), proprioception: get("proprioception"), goal: get("goal") }
+        let find = |name: &str| layout.slice(name).map(|s| (s.start, s.len));
+        let get = |name: &str| find(name).unwrap_or_else(|| panic!("the unified layout has a {name:?} slice"));
+        Self { laser: get("laser"), history: get("history"), proprioception: get("proprioception"), goal: get("goal"), gait_clock: find("gait_clock") }
     }
 }
 
@@ -122,6 +125,9 @@ pub fn push_inputs(slices: &InputSlices, obs: &[f32], laser: &mut Vec<f32>, hist
     laser.extend_from_slice(part(slices.laser));
     history.extend_from_slice(part(slices.history));
     proprioception_goal.extend_from_slice(part(slices.proprioception));
+    if let Some(clock) = slices.gait_clock {
+        proprioception_goal.extend_from_slice(part(clock));
+    }
     proprioception_goal.extend_from_slice(part(slices.goal));
 }
 

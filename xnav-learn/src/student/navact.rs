@@ -38,7 +38,8 @@ impl NavActShape {
         Self {
             laser: size("laser"),
             history: size("history"),
-            proprioception: size("proprioception"),
+            // The gait clock, when there is one, is encoded with the proprioception.
+            proprioception: size("proprioception") + size("gait_clock"),
             goal: size("goal"),
             laser_width: distillation.encoders.laser,
             history_width: distillation.encoders.history,
