@@ -125,10 +125,14 @@ fn task_rollout_prints_the_promised_json() {
 }
 
 #[test]
-fn unified_observations_are_380_long_padded_for_wheeled_robots_and_see_obstacles() {
-    let r = resolved();
+fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheeled_robots_and_see_obstacles() {
+    let mut r = resolved();
+    assert!(r.settings.unified.gait_clock, "the pipeline adds the gait clock");
     let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
-    assert_eq!(layout.size(), 380);
+    assert_eq!(layout.size(), 382);
+    r.settings.unified.gait_clock = false;
+    assert_eq!(xnav_core::task::layout::unified_layout(&r.settings.unified).size(), 380, "eq. 10 without the clock");
+    r.settings.unified.gait_clock = true;
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
         let mut e = envs(&r, group, 1).remove(0);
         e.set_level(5);

@@ -122,6 +122,12 @@ pub(crate) fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, Training
     }
 }
 
+/// The unified space as an expert's key sees it: the gait clock is a student's input only, so
+/// turning it on retrains no expert and re-runs no reference row.
+fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) -> Value {
+    to_value(&xnav_core::config::experiment::UnifiedSpace { gait_clock: false, ..*unified })
+}
+
 struct Plan {
     jobs: Vec<Job>,
     run_dir: PathBuf,
@@ -141,7 +147,7 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
             "stage": "expert",
             "seed": s.seed,
             "simulation": to_value(&s.simulation),
-            "unified": to_value(&s.unified),
+            "unified": unified_for_experts(&s.unified),
             "experts": experts_value,
             "template": to_value(&resolved.robots[&spec.template]),
             "grid": to_value(&resolved.environments[&s.experts.grid]),
@@ -221,7 +227,7 @@ fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<
                 "success_radius": s.eval.success_radius,
                 "worlds": suite_key,
                 "simulation": to_value(&s.simulation),
-                "unified": to_value(&s.unified),
+                "unified": if method.is_reference() { unified_for_experts(&s.unified) } else { to_value(&s.unified) },
                 "robot": r,
                 "robot_file": to_value(&resolved.robots[r]),
             });

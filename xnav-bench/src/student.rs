@@ -285,7 +285,10 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     let threads = args.run.threads.unwrap_or_else(all_cores);
     let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
     let mut groups = Vec::new();
-    for spec in &settings.experts.groups {
+    if episodes == 0 {
+        eprintln!("no held-out evaluation (--eval-episodes 0)");
+    }
+    for spec in settings.experts.groups.iter().filter(|_| episodes > 0) {
         let name = spec.group.snake_name();
         let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
         let level = collection_level(settings.demonstrations.level, setup.grid.levels);

@@ -3,7 +3,8 @@
 //!
 //! Expert (privileged, Section IV.A.1): `[a, o_prio, l_g, λ, o_embod, o_scan]`. Student
 //! (unified, eq. 10): `[l_g, o_prio^uni, o_hist^uni, o_ray]` = 2 + 30 + 220 + 128 = 380 with the
-//! paper's settings; the goal is 2-d (x, y in the robot's heading frame).
+//! paper's settings; the goal is 2-d (x, y in the robot's heading frame). `unified.gait_clock`
+//! adds the experts' gait phase (2) after the proprioception.
 
 use crate::config::experiment::{HeightScan, UnifiedSpace};
 use crate::config::robot::RobotKind;
