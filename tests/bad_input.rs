@@ -327,3 +327,12 @@ fn absurd_sizes_are_positioned_errors() {
         assert!(lines[0].starts_with(&format!("--set {set}: {message}")), "{}", lines[0]);
     }
 }
+
+#[test]
+fn a_gait_clock_without_a_gait_prior_is_an_error() {
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#], &[]);
+    assert_eq!(lines.len(), 1, "{lines:#?}");
+    assert!(lines[0].ends_with("unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"), "{}", lines[0]);
+    let out = xnav(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#], &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
