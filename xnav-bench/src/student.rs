@@ -72,7 +72,7 @@ pub fn collect_demos(project: &Project, args: &CollectArgs) -> Result<ExitCode, 
         let level = collection_level(demos.level, setup.grid.levels);
         let mut bar = Progress::new(format!("collect {name} (level {level})"), demos.max_episodes_per_expert);
         let collected = collect(&setup, &expert, &demos, episodes.len() as u64, &mut |p| {
-            bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.kept as f64 / p.episodes_run.max(1) as f64));
+            bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64));
         })
         .map_err(CliError::Usage)?;
         let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();

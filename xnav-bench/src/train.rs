@@ -169,14 +169,17 @@ pub(crate) fn expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCo
         let bar = bar.get_or_insert_with(|| Progress::new(format!("expert {}", group.snake_name()), total));
         let it = m.get("iteration").unwrap_or(0.0) as usize;
         let f = |n: &str| m.get(n).unwrap_or(f64::NAN);
+        // Before any episode has ended there is no return or success to show.
+        let shown = |x: f64, text: String| if x.is_finite() { text } else { "–".into() };
+        let (ret, success) = (f("mean_return"), f("success_rate"));
         bar.update(
             it,
             &format!(
-                "{:.2} it/s {:.0} samples/s return {:.1} success {:.0}% level {:.2}",
+                "{:.2} it/s {:.0} samples/s return {} success {} level {:.2}",
                 1.0 / (f("rollout_s") + f("update_s")),
                 f("samples_per_s"),
-                f("mean_return"),
-                100.0 * f("success_rate"),
+                shown(ret, format!("{ret:.1}")),
+                shown(success, format!("{:.0}%", 100.0 * success)),
                 f("mean_level")
             ),
         );

@@ -40,6 +40,7 @@ pub struct Collected {
 #[derive(Debug, Clone, Copy)]
 pub struct CollectProgress {
     pub episodes_run: usize,
+    pub successes: usize,
     pub kept: usize,
     pub target: usize,
     pub max_episodes: usize,
@@ -91,7 +92,7 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
                 let episode_number = venv.envs[report.env].episode_count() - 1;
                 candidates.push(Candidate { env: report.env, episode_number, commands: episode_commands, report });
             }
-            progress(CollectProgress { episodes_run, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
+            progress(CollectProgress { episodes_run, successes, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
         }
     }
     let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| e.to_string())?;
