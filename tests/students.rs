@@ -130,7 +130,7 @@ fn a_collected_dataset_round_trips_through_parquet() {
     }
     let info = xnav_data::demos::info(&path).unwrap();
     assert_eq!(info.rows, set.steps());
-    assert_eq!(info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["goal", "proprioception", "history", "laser", "action (masked)"]);
+    assert_eq!(info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["goal", "proprioception", "gait_clock", "history", "laser", "action (masked)"]);
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }
 
