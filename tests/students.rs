@@ -176,7 +176,7 @@ fn navact_trains_and_a_resumed_run_matches_an_uninterrupted_one() {
     let (whole, split) = (scratch("whole"), scratch("split"));
     let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student::<NavAct>(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
     assert_eq!(metrics.len(), 3);
-    assert!(metrics.iter().all(|m| m.train_loss.is_finite() && m.validation_loss.is_finite()), "{metrics:?}");
+    assert!(metrics.iter().all(|m| m.train_loss.is_finite() && m.validation_loss.is_finite() && m.validation_next_action_mse.is_finite()), "{metrics:?}");
     assert!(whole.join("curves.png").is_file());
     let StudentOutcome::Paused { epoch } = train_student::<NavAct>(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
     assert_eq!(epoch, 1);
@@ -190,6 +190,35 @@ fn navact_trains_and_a_resumed_run_matches_an_uninterrupted_one() {
     for dir in [whole, split] {
         let _ = std::fs::remove_dir_all(dir);
     }
+}
+
+/// The next-action error compares methods on one footing: for a one-action student it is the
+/// training loss itself, and a chunking student is judged on its first action only.
+#[test]
+fn the_next_action_error_is_the_error_of_the_first_predicted_action() {
+    use xnav_learn::student::data::{ChunkSamples, Normalization};
+    use xnav_learn::student::nets::BcNet;
+    use xnav_learn::student::policy::fresh;
+    use xnav_learn::student::train::{evaluate_loss, next_action_mse};
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let device = xnav_learn::device::device("flex").unwrap();
+    let all: Vec<usize> = (0..set.episodes.len()).collect();
+    let norm = Normalization::fit(&set, &all);
+    let one = NavActShape::new(&set.observation, &r.settings.distillation, 1, 1);
+    let bc: BcNet = fresh(&NetworkSpec::Bc { hidden: vec![16] }, &one, &device, 3).unwrap();
+    let samples = ChunkSamples::new(&set, &all, &norm, 1, 1);
+    let (next, loss) = (next_action_mse(&bc, &samples, 7, &device), evaluate_loss(&bc, &samples, ChunkLoss::Mse, 7, &device));
+    assert!(next > 0.0 && (next - loss).abs() < 1e-5 * loss, "{next} vs {loss}");
+    // A chunk of six is judged on its first action: windows whose targets hold only that action
+    // give the same error as windows holding all six.
+    let six = NavActShape::new(&set.observation, &r.settings.distillation, 4, 6);
+    let navact: NavAct = fresh(&NetworkSpec::NavAct, &six, &device, 3).unwrap();
+    let chunks = ChunkSamples::new(&set, &all, &norm, 4, 6);
+    let firsts = ChunkSamples::new(&set, &all, &norm, 4, 1);
+    let (next, first) = (next_action_mse(&navact, &chunks, 5, &device), next_action_mse(&navact, &firsts, 5, &device));
+    assert!(next > 0.0 && (next - first).abs() < 1e-9 * next, "{next} vs {first}");
+    assert!((next - evaluate_loss(&navact, &chunks, ChunkLoss::Mse, 5, &device)).abs() > 1e-6, "the chunk's loss is not the first action's");
 }
 
 /// CP distils a trained DP: the run loads the teacher from its policy folder, and a paused and

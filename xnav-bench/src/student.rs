@@ -271,7 +271,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     }
     .map_err(CliError::Usage)?;
     let train_minutes = started.elapsed().as_secs_f64() / 60.0;
-    let (policy_dir, metrics) = match outcome {
+    let (policy_dir, metrics, next_action_mse_by_group) = match outcome {
         StudentOutcome::Paused { epoch } => {
             eprintln!("paused after epoch {epoch}; continue with --resume");
             if args.run.json {
@@ -279,7 +279,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
             }
             return Ok(ExitCode::SUCCESS);
         }
-        StudentOutcome::Finished { policy_dir, metrics, .. } => (policy_dir, metrics),
+        StudentOutcome::Finished { policy_dir, metrics, next_action_mse_by_group, .. } => (policy_dir, metrics, next_action_mse_by_group),
     };
     // The student against its teachers on held-out embodiments of the training groups.
     let threads = args.run.threads.unwrap_or_else(all_cores);
@@ -325,6 +325,7 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
         "epochs": metrics.len(),
         "final_train_loss": last.map(|m| m.train_loss),
         "final_validation_loss": last.map(|m| m.validation_loss).filter(|v| v.is_finite()),
+        "validation_next_action_mse": next_action_mse_by_group.iter().map(|(g, v)| (g.snake_name().to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
         "train_minutes_this_call": train_minutes,
         "dataset": data_path,
         "dataset_episodes": set.episodes.len(),

@@ -22,7 +22,8 @@ use xnav_core::task::demos::DemoSet;
 use super::data::{ChunkSamples, Normalization, split_episodes};
 use super::fit::{optimizer, step};
 use super::navact::NavActShape;
-use super::nets::StudentModel;
+use super::nets::{StudentModel, batch_tensors};
+use xnav_core::config::robot::RobotGroup;
 use xnav_core::rng::Rng;
 use super::policy::{Buildable, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, save_student};
 use crate::ppo::checkpoint::{io, write_checkpoint_folder};
@@ -54,17 +55,22 @@ pub struct EpochMetrics {
     pub train_loss: f64,
     /// NaN without validation episodes.
     pub validation_loss: f64,
+    /// The squared error of the action a policy would run next (the first of each predicted
+    /// chunk) on the validation episodes, in standardised units: unlike the training loss (a
+    /// chunk's mean, or a denoising error), comparable across methods. NaN without validation
+    /// episodes, and in metrics written before it existed.
+    pub validation_next_action_mse: f64,
     pub learning_rate: f64,
     pub samples: usize,
     pub samples_per_s: f64,
     pub wall_s: f64,
 }
 
-const METRICS_HEADER: &str = "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s";
+const METRICS_HEADER: &str = "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s,validation_next_action_mse";
 
 impl EpochMetrics {
     fn csv(&self) -> String {
-        format!("{},{},{},{},{},{:.1},{:.3}", self.epoch, self.train_loss, self.validation_loss, self.learning_rate, self.samples, self.samples_per_s, self.wall_s)
+        format!("{},{},{},{},{},{:.1},{:.3},{}", self.epoch, self.train_loss, self.validation_loss, self.learning_rate, self.samples, self.samples_per_s, self.wall_s, self.validation_next_action_mse)
     }
 
     fn parse(line: &str) -> Option<Self> {
@@ -77,6 +83,7 @@ impl EpochMetrics {
             samples: f.get(4)?.parse().ok()?,
             samples_per_s: f.get(5)?.parse().ok()?,
             wall_s: f.get(6)?.parse().ok()?,
+            validation_next_action_mse: f.get(7).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN),
         })
     }
 }
@@ -93,7 +100,13 @@ struct StudentState {
 /// How a call ended.
 #[derive(Debug)]
 pub enum StudentOutcome {
-    Finished { policy_dir: PathBuf, metrics: Vec<EpochMetrics>, parameters: usize },
+    Finished {
+        policy_dir: PathBuf,
+        metrics: Vec<EpochMetrics>,
+        parameters: usize,
+        /// The final network's next-action error on each group's validation episodes.
+        next_action_mse_by_group: Vec<(RobotGroup, f64)>,
+    },
     Paused { epoch: usize },
 }
 
@@ -160,9 +173,10 @@ fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<()
     let panels = vec![
         Panel { title: format!("{method} training loss"), series: vec![series(&|m| m.train_loss)] },
         Panel { title: format!("{method} validation loss"), series: vec![series(&|m| m.validation_loss)] },
+        Panel { title: "next-action MSE (validation)".into(), series: vec![series(&|m| m.validation_next_action_mse)] },
         Panel { title: "samples per second".into(), series: vec![series(&|m| m.samples_per_s)] },
     ];
-    save_panels(&panels, 3, path).map_err(|e| io(path, e))
+    save_panels(&panels, 2, path).map_err(|e| io(path, e))
 }
 
 /// The masked loss of a model without gradients over `samples`, in batches; what the method
@@ -176,6 +190,32 @@ pub fn evaluate_loss<M: StudentModel>(model: &M, samples: &ChunkSamples, loss: C
         let valid: f64 = b.mask.iter().map(|&m| f64::from(m)).sum();
         total += f64::from(model.batch_loss(&b, loss, &mut rng, device).into_scalar::<f32>()) * valid;
         weight += valid;
+    }
+    if weight > 0.0 { total / weight } else { f64::NAN }
+}
+
+/// The masked squared error, in standardised units, of the first action of every predicted chunk
+/// against the demonstrated action of that step: what a policy executes next (a first action, or
+/// the newest term of a temporal ensemble). A sampling method's chunk is drawn from a fixed seed.
+pub fn next_action_mse<M: StudentModel>(model: &M, samples: &ChunkSamples, batch_size: usize, device: &Device) -> f64 {
+    let (mut total, mut weight) = (0.0f64, 0.0f64);
+    let mut rng = Rng::new(0);
+    let all: Vec<usize> = (0..samples.len()).collect();
+    for which in all.chunks(batch_size) {
+        let b = samples.batch(which);
+        let [laser, history, prop, _, _] = batch_tensors(&b, device);
+        let (chunks, _) = model.predict(laser, history, prop, &mut rng);
+        let predicted: Vec<f32> = chunks.into_data().try_to_vec::<f32>().expect("f32 tensor");
+        let actions = b.target.len() / (b.batch * b.chunk_length);
+        let predicted_length = predicted.len() / (b.batch * actions);
+        for row in 0..b.batch {
+            let (p, t) = (row * predicted_length * actions, row * b.chunk_length * actions);
+            for k in 0..actions {
+                let m = f64::from(b.mask[t + k]);
+                total += m * (f64::from(predicted[p + k]) - f64::from(b.target[t + k])).powi(2);
+                weight += m;
+            }
+        }
     }
     if weight > 0.0 { total / weight } else { f64::NAN }
 }
@@ -248,11 +288,16 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
             count += which.len() as f64;
             progress(StudentProgress { epoch, epochs, batch: k + 1, batches, last_loss: loss });
         }
-        let validation_loss = if val.is_empty() { f64::NAN } else { evaluate_loss(&model.valid(), &val, run.loss, batch_size, &run.device) };
+        let (validation_loss, validation_next_action_mse) = if val.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            let inference = model.valid();
+            (evaluate_loss(&inference, &val, run.loss, batch_size, &run.device), next_action_mse(&inference, &val, batch_size, &run.device))
+        };
         epoch += 1;
         done_here += 1;
         let wall_s = started.elapsed().as_secs_f64();
-        metrics.push(EpochMetrics { epoch, train_loss: sum / count.max(1.0), validation_loss, learning_rate: run.training.learning_rate, samples: train.len(), samples_per_s: train.len() as f64 / wall_s, wall_s });
+        metrics.push(EpochMetrics { epoch, train_loss: sum / count.max(1.0), validation_loss, learning_rate: run.training.learning_rate, samples: train.len(), samples_per_s: train.len() as f64 / wall_s, wall_s, validation_next_action_mse });
         write_metrics(&metrics_path, &metrics)?;
         draw_curves(&run.out_dir.join("curves.png"), &run.method, &metrics)?;
         write_checkpoint(&root, &model, &optim, &StudentState { epoch, ..state.clone() })?;
@@ -261,5 +306,13 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
     let file = StudentFile { format: STUDENT_FORMAT.into(), model: run.network.clone(), shape: run.shape.clone(), normalization: state.normalization.clone(), inference: run.inference };
     let inference_model = model.valid();
     save_student(&policy_dir, &file, &inference_model)?;
-    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: inference_model.policy_parameters() })
+    let next_action_mse_by_group = RobotGroup::ALL
+        .into_iter()
+        .filter_map(|group| {
+            let episodes: Vec<usize> = state.validation_episodes.iter().copied().filter(|&e| set.episodes[e].group == group).collect();
+            let samples = ChunkSamples::new(set, &episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
+            (!samples.is_empty()).then(|| (group, next_action_mse(&inference_model, &samples, batch_size, &run.device)))
+        })
+        .collect();
+    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: inference_model.policy_parameters(), next_action_mse_by_group })
 }
