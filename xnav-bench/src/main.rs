@@ -223,6 +223,21 @@ pub enum DatasetCommand {
         #[arg(long)]
         json: bool,
     },
+    /// How much trained students' actions move when one input of the dataset's windows changes
+    /// (the goal turned by 45°; the history, the laser or the gait clock taken from another demonstration)
+    Sensitivity {
+        /// The dataset (demonstrations.parquet)
+        file: PathBuf,
+        /// Student run folders (results/policies/<profile>/<method>), each with its policy/
+        #[arg(required = true)]
+        students: Vec<PathBuf>,
+        /// Windows per training group
+        #[arg(long, default_value_t = 256)]
+        windows: usize,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Args)]

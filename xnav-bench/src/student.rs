@@ -137,6 +137,35 @@ pub fn dataset(command: &DatasetCommand) -> Result<ExitCode, CliError> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        DatasetCommand::Sensitivity { file, students, windows, json } => {
+            let meta = xnav_data::demos::read_meta(file).map_err(json_error)?;
+            // The dataset's own slices are the layout its students were trained on.
+            let terms: Vec<(&'static str, usize)> = meta.observation_slices.iter().map(|s| (&*Box::leak(s.name.clone().into_boxed_str()), s.len)).collect();
+            let layout = xnav_core::task::layout::Layout::from_terms(&terms);
+            let (set, _) = xnav_data::demos::read(file, &layout).map_err(json_error)?;
+            let device = xnav_learn::device::device("flex").map_err(CliError::Usage)?;
+            let mut rows = Vec::new();
+            if !json {
+                println!("mean squared change of the executed action, {windows} windows per group of {}", file.display());
+                println!("  {:<12} {:<10} {:>12} {:>12} {:>12} {:>12} {:>12}", "student", "group", "vs demo", "goal +45°", "history", "laser", "gait clock");
+            }
+            for dir in students {
+                let method = dir.file_name().and_then(|n| n.to_str()).unwrap_or("student").to_string();
+                let mut policy = load_policy(&method, &dir.join("policy"), &layout, None, &device).map_err(CliError::Usage)?;
+                for group in xnav_core::config::robot::RobotGroup::ALL {
+                    let Some(s) = xnav_learn::student::sensitivity::sensitivity(&set, policy.as_mut(), group, *windows, 7) else { continue };
+                    if !json {
+                        let clock = s.gait_clock_replaced.map_or("–".to_string(), |c| format!("{c:.5}"));
+                        println!("  {:<12} {:<10} {:>12.5} {:>12.5} {:>12.5} {:>12.5} {:>12}", method, s.group, s.error_to_demonstration, s.goal_turned_45_deg, s.history_replaced, s.laser_replaced, clock);
+                    }
+                    rows.push(serde_json::json!({ "student": method, "folder": dir, "sensitivity": s }));
+                }
+            }
+            if *json {
+                println!("{}", serde_json::json!({ "dataset": file, "windows_per_group": windows, "rows": rows }));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 

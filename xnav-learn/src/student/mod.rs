@@ -11,5 +11,6 @@ pub mod fit;
 pub mod navact;
 pub mod nets;
 pub mod policy;
+pub mod sensitivity;
 pub mod train;
 pub mod trials;
