@@ -152,6 +152,33 @@ fn a_changed_method_changes_its_rows_and_reruns_only_its_jobs() {
     }
 }
 
+/// A trial record left from other settings is not reported as this run's cell: `report` stops
+/// and names it, and `report --partial` leaves it out.
+#[test]
+fn a_cell_evaluated_under_other_settings_is_not_reported() {
+    let (base_results, _) = baseline();
+    let results = scratch("stale-cell");
+    copy_dir(base_results, &results);
+    let run_dir = results.join("table3/smoke");
+    let status = run_dir.join("trials/bc/go2.json");
+    let text = std::fs::read_to_string(&status).unwrap();
+    let mut job: serde_json::Value = serde_json::from_str(&text).unwrap();
+    job["key"] = serde_json::json!("0000000000000000");
+    std::fs::write(&status, job.to_string()).unwrap();
+    let dir = run_dir.to_str().unwrap();
+    let out = xnav(&root(), &["report", dir]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a stale cell must not be reported: {err}");
+    assert!(err.contains("trials of bc on go2 were made under other settings") && err.contains("go2.json"), "{err}");
+    let out = xnav(&root(), &["report", dir, "--partial"]).output().unwrap();
+    let (stdout, err) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("bc on go2: left out"), "{err}");
+    let bc_row = stdout.lines().find(|l| l.starts_with("| BC |")).unwrap();
+    assert!(bc_row.starts_with("| BC | – |"), "the stale cell is a dash: {bc_row}");
+    let _ = std::fs::remove_dir_all(results);
+}
+
 /// A profile that gives one method its own number of epochs plans to rerun that method's jobs
 /// alone: every other method keeps the key of the shared training budget.
 #[test]

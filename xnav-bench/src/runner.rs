@@ -583,10 +583,16 @@ struct RunLayout {
     #[serde(default)]
     references: Vec<(String, String)>,
     robots: Vec<(String, String)>,
+    /// The key each cell's evaluation carries in this run (`"method/robot"` → key): a trial
+    /// record left from other settings is not one of this run's cells. Absent in runs written
+    /// before it existed, whose cells are not checked.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    cell_keys: BTreeMap<String, String>,
 }
 
-fn run_layout(resolved: &ResolvedExperiment) -> RunLayout {
+fn run_layout(resolved: &ResolvedExperiment, jobs: &[Job]) -> RunLayout {
     RunLayout {
+        cell_keys: jobs.iter().filter_map(|j| j.id.strip_prefix("evaluate/").map(|cell| (cell.to_string(), j.key.clone()))).collect(),
         table: resolved.experiment.clone(),
         title: resolved.settings.description.clone(),
         methods: resolved.settings.eval.methods.iter().filter(|m| !resolved.methods[*m].is_reference()).map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
@@ -618,6 +624,22 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
                     continue;
                 }
                 return Err(CliError::Usage(format!("{}: missing; the evaluation of {method} on {robot} has not run (run the experiment again)", path.display())));
+            }
+            if let Some(expected) = layout.cell_keys.get(&format!("{method}/{robot}")) {
+                let status_path = path.with_extension("json");
+                let found = read_status(&status_path).filter(|s| s.finished).map(|s| s.key);
+                if found.as_ref() != Some(expected) {
+                    let why = format!(
+                        "{}: the trials of {method} on {robot} were made under other settings (key {}, this run's is {expected}); run the experiment again",
+                        status_path.display(),
+                        found.as_deref().unwrap_or("none")
+                    );
+                    if partial {
+                        eprintln!("{method} on {robot}: left out, {why}");
+                        continue;
+                    }
+                    return Err(CliError::Usage(why));
+                }
             }
             records.extend(xnav_data::trials::read(&path).map_err(|e| CliError::Usage(e.to_string()))?);
         }
@@ -716,7 +738,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let resolved_path = run_dir.join("resolved.ron");
     write_atomic(&resolved_path, xnav_core::config::to_ron_string(&resolved).as_bytes()).map_err(|error| CliError::Io { path: resolved_path.clone(), error })?;
     let layout_path = run_dir.join("layout.json");
-    write_atomic(&layout_path, serde_json::to_string_pretty(&run_layout(&resolved)).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
+    write_atomic(&layout_path, serde_json::to_string_pretty(&run_layout(&resolved, &jobs)).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
 
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
