@@ -133,6 +133,42 @@ fn resumes_exactly(group: RobotGroup) {
     let _ = std::fs::remove_dir_all(&split);
 }
 
+/// A paused run whose newest checkpoint was damaged resumes from the one before it, with a
+/// warning, and still ends with the uninterrupted run's policy, byte for byte.
+#[test]
+fn a_damaged_checkpoint_is_skipped_for_the_one_before() {
+    let group = RobotGroup::Wheeled;
+    let whole = scratch("whole-damaged");
+    train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
+    let split = scratch("split-damaged");
+    let Outcome::Paused { iteration: 2 } = train_expert(setup(group, 3), &options(&split, false, Some(2)), &mut |_, _| {}).unwrap() else {
+        panic!("should pause after two iterations")
+    };
+    let checkpoints = split.join("checkpoints");
+    let kept: Vec<String> = {
+        let mut names: Vec<String> = std::fs::read_dir(&checkpoints).unwrap().flatten().filter(|e| e.path().is_dir()).map(|e| e.file_name().to_string_lossy().to_string()).collect();
+        names.sort();
+        names
+    };
+    assert_eq!(kept, ["iteration_000001", "iteration_000002"], "the checkpoint before the newest is kept");
+    let model = checkpoints.join("iteration_000002/model.bpk");
+    let mut bytes = std::fs::read(&model).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle] ^= 0x10;
+    std::fs::write(&model, bytes).unwrap();
+    assert_eq!(Checkpoint::latest(&checkpoints).unwrap().map(|c| c.state.iteration), Some(1), "the damaged newest is skipped");
+    let mut seen = Vec::new();
+    let Outcome::Finished(_) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else {
+        panic!("paused")
+    };
+    assert_eq!(seen, vec![2.0, 3.0], "iteration 2 runs again");
+    for file in ["policy/model.bpk", "policy/policy.json"] {
+        assert!(std::fs::read(whole.join(file)).unwrap() == std::fs::read(split.join(file)).unwrap(), "{file}: the resumed run wrote other bytes ({} and {})", whole.display(), split.display());
+    }
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&split);
+}
+
 #[test]
 fn a_resumed_run_continues_the_count_and_matches_an_uninterrupted_one() {
     resumes_exactly(RobotGroup::Wheeled);

@@ -179,6 +179,54 @@ fn a_cell_evaluated_under_other_settings_is_not_reported() {
     let _ = std::fs::remove_dir_all(results);
 }
 
+/// Damaged artifacts of a finished run, one per kind of job: `verify` names each, and running
+/// again reruns exactly the jobs that wrote them (their dependants get the bytes they ran on
+/// back, so they are reused) and gives the undamaged run's table.
+#[test]
+fn a_damaged_artifact_reruns_exactly_its_job_and_gives_the_same_table() {
+    let (base_results, base) = baseline();
+    let results = scratch("damaged");
+    copy_dir(base_results, &results);
+    let verify = |results: &Path| xnav(&root(), &["verify", results.to_str().unwrap(), "--json"]).output().unwrap();
+    let out = verify(&results);
+    assert!(out.status.success(), "an intact run verifies: {}", String::from_utf8_lossy(&out.stdout));
+    let truncate = |rel: &str| {
+        let path = results.join(rel);
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len().min(100)]).unwrap();
+    };
+    let flip = |rel: &str| {
+        let path = results.join(rel);
+        let mut bytes = std::fs::read(&path).unwrap();
+        let middle = bytes.len() / 2;
+        bytes[middle] ^= 0x01;
+        std::fs::write(&path, bytes).unwrap();
+    };
+    truncate("experts/smoke/wheeled/policy/model.bpk");
+    flip("demos/smoke/demonstrations.parquet");
+    flip("policies/smoke/bc/policy/model.bpk");
+    truncate("table3/smoke/trials/dp/go2.parquet");
+    flip("table3/smoke/trajectories/xnav_jackal.png");
+    flip("table3/smoke/tables/table3.csv");
+    let out = verify(&results);
+    assert!(!out.status.success());
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["problems"], 6, "{report}");
+    let problems: Vec<String> = report["checked"].as_array().unwrap().iter().flat_map(|j| j["problems"].as_array().unwrap().iter().map(|p| format!("{} {}", p["file"].as_str().unwrap(), p["problem"].as_str().unwrap()))).collect();
+    assert!(problems.iter().any(|p| p.contains("wheeled/policy/model.bpk is truncated (100 of its")), "{problems:?}");
+    assert!(problems.iter().any(|p| p.ends_with("demonstrations.parquet changed since it was written")), "{problems:?}");
+
+    let out = run(&root(), "table3", &results, &["--jobs", "1", "--threads", "1"]);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.contains("expert/wheeled: policy/model.bpk is truncated"), "{log}");
+    let mut rerun: Vec<&str> = log.lines().filter(|l| l.starts_with('[') && !l.ends_with(" reused")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    rerun.sort();
+    assert_eq!(rerun, ["demonstrations", "evaluate/dp/go2", "evaluate/xnav/jackal", "expert/wheeled", "policy/bc", "report"], "{log}");
+    assert_eq!(&digest(&results, "table3"), base);
+    assert!(verify(&results).status.success());
+    let _ = std::fs::remove_dir_all(results);
+}
+
 /// A profile that gives one method its own number of epochs plans to rerun that method's jobs
 /// alone: every other method keeps the key of the shared training budget.
 #[test]
@@ -232,6 +280,34 @@ fn an_experiment_outside_the_project_runs_its_own_urdf_robot() {
     run(&root(), experiment.to_str().unwrap(), &results, &["--jobs", "1", "--threads", "1"]);
     let table = std::fs::read_to_string(results.join("mine/smoke/tables/mine.csv")).unwrap();
     assert!(table.contains("my_robot"), "{table}");
+    for dir in [outside, results] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+/// A robot whose simulation blows up (every mass 1e-12 kg: rapier fails inside its first step)
+/// does not take the run down: each of its trials ends as `diverged`, a failure, and the tables
+/// are written with the diverged share.
+#[test]
+fn an_unstable_robot_s_trials_end_as_diverged_and_the_run_completes() {
+    let outside = scratch("unstable-experiment");
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::copy(root().join("tests/fixtures/unstable/unstable_quadruped.ron"), outside.join("unstable.ron")).unwrap();
+    let table3 = std::fs::read_to_string(root().join("experiments/table3.ron")).unwrap();
+    let robots = r#"robots: ["go2", "a1", "anymal_b", "jackal", "dingo", "create3"]"#;
+    let methods = r#"methods: ["bc", "bct", "dp", "cp", "xnav", "planner", "expert"]"#;
+    assert!(table3.contains(robots) && table3.contains(methods));
+    let experiment = outside.join("unstable_run.ron");
+    std::fs::write(&experiment, table3.replace(robots, r#"robots: ["unstable.ron"]"#).replace(methods, r#"methods: ["planner"]"#)).unwrap();
+    let results = scratch("unstable-results");
+    let out = run(&root(), experiment.to_str().unwrap(), &results, &["--jobs", "1", "--threads", "1"]);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(!log.contains("panicked"), "a diverged trial is an outcome, not a crash report:\n{log}");
+    let records = xnav_data::trials::read(&results.join("unstable_run/smoke/trials/planner/unstable.parquet")).unwrap();
+    assert_eq!(records.len(), 4);
+    assert!(records.iter().all(|r| r.termination == "diverged" && !r.success && r.final_distance_m.is_finite()), "{records:?}");
+    let trials = std::fs::read_to_string(results.join("unstable_run/smoke/tables/unstable_run_trials.md")).unwrap();
+    assert!(trials.contains("diverged (%)") && trials.contains("| 100.0 |"), "{trials}");
     for dir in [outside, results] {
         let _ = std::fs::remove_dir_all(dir);
     }

@@ -53,6 +53,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Config { command: ConfigCommand::Show(args) } => config_show(&project()?, args),
         Command::Run(args) => crate::runner::run(&project()?, args),
         Command::Report(args) => crate::runner::report(args),
+        Command::Verify(args) => crate::artifacts::verify(args),
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
         Command::Task { command } => task(&project()?, command),
@@ -265,7 +266,11 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
                     report.max_tilt_rad.to_degrees(),
                     report.mean_joint_error_rad,
                     report.mean_joint_speed_radps,
-                    if report.fell { "FELL" } else { "stood" }
+                    match (&report.diverged, report.fell) {
+                        (Some(why), _) => format!("DIVERGED: {why}"),
+                        (None, true) => "FELL".into(),
+                        (None, false) => "stood".into(),
+                    }
                 )
             });
         }
@@ -739,7 +744,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
             .map(|r| EpisodeOut {
                 env: r.env,
                 level: r.level,
-                ending: if r.ending == Ending::Fell { "fell" } else { "timeout" },
+                ending: r.ending.name(),
                 success: r.success,
                 final_goal_distance_m: r.final_goal_distance,
                 steps: r.steps,

@@ -1,6 +1,7 @@
 //! `xnav-bench`: the command line of xnav. Parsing arguments and printing live here; everything
 //! else is in `xnav-core`.
 
+mod artifacts;
 mod commands;
 mod progress;
 mod runner;
@@ -30,6 +31,8 @@ pub enum Command {
     Run(RunArgs),
     /// Rebuild a run's tables (Markdown, CSV, LaTeX) from its trial records
     Report(ReportArgs),
+    /// Check that every finished job's files under a results folder are as the job wrote them
+    Verify(VerifyArgs),
     /// Check config files: syntax, types, cross-field rules and references
     Validate(ValidateArgs),
     /// List the names in a catalog folder, one per line
@@ -517,6 +520,15 @@ pub struct ReportArgs {
     /// experiments/published/table3.csv): writes tables/<table>_vs_paper.md
     #[arg(long, value_name = "CSV")]
     pub paper: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// A results folder: results/, or a run's results/<experiment>/<profile>/
+    pub results: PathBuf,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

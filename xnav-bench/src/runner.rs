@@ -32,6 +32,7 @@ use xnav_core::config::method::Method;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::trials::{Driver, group_of_model, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, shared_pair_lengths, trial_lengths, house_floor, house_world, run_trials};
 
+use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
 use crate::commands::{CliError, resolve};
 use crate::progress::Progress;
 use crate::train::all_cores;
@@ -57,13 +58,6 @@ struct Job {
     deps: Vec<usize>,
     /// Where the job's `job.json` lives.
     status_path: PathBuf,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct JobStatus {
-    key: String,
-    finished: bool,
-    seconds: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -292,17 +286,6 @@ fn robot_dir(project: &Project, experiment_dir: &Path, robot: &str) -> PathBuf {
     path.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("robots"))
 }
 
-fn read_status(path: &Path) -> Option<JobStatus> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
-}
-
-fn write_status(path: &Path, status: &JobStatus) -> Result<(), CliError> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|error| CliError::Io { path: dir.to_path_buf(), error })?;
-    }
-    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.to_path_buf(), error })
-}
-
 /// The resolved experiment a finished artifact of `job` was made under, if the artifact is there
 /// and says (artifacts of the standalone `train expert`, `collect` and `train policy` commands).
 fn artifact_config(job: &Job) -> Option<ResolvedExperiment> {
@@ -327,7 +310,7 @@ fn adopt(results: &Path, profile: &str, job: &Job) -> bool {
     let Some(theirs) = artifact_config(job) else { return false };
     let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
     let same = their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key);
-    same && write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds: 0.0 }).is_ok()
+    same && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
 }
 
 /// An expert trained before its own config could be read back is adopted through the
@@ -349,17 +332,87 @@ fn adopt_expert_through_demonstrations(results: &Path, profile: &str, job: &Job,
     let policy = job.status_path.with_file_name("policy");
     let Ok(hash) = xnav_core::fsutil::content_hash(&[&policy.join("policy.json"), &policy.join("model.bpk")]) else { return false };
     let recorded = meta.experts.iter().any(|e| e.expert_id == group.snake_name() && e.checkpoint_hash == hash);
-    recorded && write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds: 0.0 }).is_ok()
+    recorded && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
 }
 
-fn decide(job: &Job) -> Decision {
+fn trains(job: &Job) -> bool {
+    matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_))
+}
+
+/// The files `job` writes, relative to the folder of its status file.
+fn job_files(job: &Job) -> Vec<String> {
+    let dir = job.status_path.parent().unwrap_or(Path::new("."));
+    match &job.kind {
+        JobKind::Expert(_) | JobKind::Policy(_) | JobKind::Demonstrations => files_under(dir),
+        JobKind::Evaluate { method, robot } => [format!("{}.parquet", file_stem(robot)), format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot))].into_iter().filter(|f| dir.join(f).is_file()).collect(),
+        // `report --paper` adds its comparison later; it is not the run's.
+        JobKind::Report => files_under(dir).into_iter().filter(|f| !f.ends_with("_vs_paper.md")).collect(),
+    }
+}
+
+/// The files of `job` that other jobs read.
+fn consumed_outputs(job: &Job) -> Vec<String> {
+    match &job.kind {
+        JobKind::Expert(_) | JobKind::Policy(_) => vec!["policy/model.bpk".into(), "policy/policy.json".into()],
+        JobKind::Demonstrations => vec!["demonstrations.parquet".into()],
+        JobKind::Evaluate { robot, .. } => vec![format!("{}.parquet", file_stem(robot))],
+        JobKind::Report => Vec::new(),
+    }
+}
+
+/// What to do with `job`, and why it runs again when it had finished.
+fn decide(job: &Job) -> (Decision, Option<String>) {
+    let resumable = trains(job) && job.status_path.with_file_name("checkpoints").join("latest.json").is_file();
     match read_status(&job.status_path) {
-        Some(s) if s.key == job.key && s.finished => Decision::Reuse,
+        Some(s) if s.key == job.key && s.finished => {
+            let dir = job.status_path.parent().unwrap_or(Path::new("."));
+            match check(dir, &s.artifacts).first() {
+                None => (Decision::Reuse, None),
+                // A finished job reruns from the start: resuming would keep whatever of its
+                // output the last checkpoint does not rewrite.
+                Some((file, problem)) => (Decision::Run, Some(format!("{}: {file} {problem}; rerunning", job.id))),
+            }
+        }
         // Only training keeps checkpoints to resume from (once its first is written); an
         // evaluation or report reruns.
-        Some(s) if s.key == job.key && matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_)) && job.status_path.with_file_name("checkpoints").join("latest.json").is_file() => Decision::Resume,
-        _ => Decision::Run,
+        Some(s) if s.key == job.key && resumable => (Decision::Resume, None),
+        _ => (Decision::Run, None),
     }
+}
+
+/// Before a job of unchanged settings runs again from the start: its checkpoints would make
+/// the trainer refuse to start over.
+fn clear_for_rerun(job: &Job) -> Result<(), CliError> {
+    let checkpoints = job.status_path.with_file_name("checkpoints");
+    if trains(job) && read_status(&job.status_path).is_some_and(|s| s.key == job.key) && checkpoints.exists() {
+        std::fs::remove_dir_all(&checkpoints).map_err(|error| CliError::Io { path: checkpoints, error })?;
+    }
+    Ok(())
+}
+
+/// The status of finished `job`, its files recorded, and the digest of the outputs others read.
+fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>) -> Result<String, CliError> {
+    let dir = job.status_path.parent().unwrap_or(Path::new("."));
+    let artifacts = record(dir, &job_files(job))?;
+    let digest = outputs_digest(&artifacts, &consumed_outputs(job));
+    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs })?;
+    Ok(digest)
+}
+
+/// The digest of a reused job's outputs; a status written before files were recorded gets them
+/// (and its inputs) recorded now.
+fn reuse(job: &Job, inputs: &BTreeMap<String, String>) -> Result<String, CliError> {
+    let status = read_status(&job.status_path).ok_or_else(|| CliError::Usage(format!("{}: unreadable", job.status_path.display())))?;
+    if status.artifacts.is_empty() {
+        return finish(job, status.seconds, inputs.clone());
+    }
+    Ok(outputs_digest(&status.artifacts, &consumed_outputs(job)))
+}
+
+/// The first dependency whose outputs are not those `job` ran on.
+fn changed_input(job: &Job, inputs: &BTreeMap<String, String>) -> Option<String> {
+    let status = read_status(&job.status_path)?;
+    inputs.iter().find(|(id, digest)| status.inputs.get(*id).is_some_and(|then| then != *digest)).map(|(id, _)| id.clone())
 }
 
 /// Everything a job needs to run.
@@ -723,8 +776,11 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
     print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
     print_trial_gains(project, &experiment_file, &resolved)?;
-    let decisions: Vec<Decision> = jobs.iter().map(decide).collect();
+    let (decisions, reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
     eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
+    for reason in reasons.iter().flatten() {
+        eprintln!("{reason}");
+    }
     let count = |d: Decision| decisions.iter().filter(|&&x| x == d).count();
     eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", jobs.len(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
     if args.dry_run {
@@ -744,8 +800,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
     let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
     let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, experiment_dir, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
-    // 0 waiting, 1 running, 2 done.
-    let state = Mutex::new((vec![0u8; jobs.len()], vec![0.0f64; jobs.len()], None::<CliError>));
+    // 0 waiting, 1 running, 2 done; seconds; the first error; each done job's outputs digest;
+    // the decision each job was run under.
+    let state = Mutex::new((vec![0u8; jobs.len()], vec![0.0f64; jobs.len()], None::<CliError>, vec![String::new(); jobs.len()], decisions.clone()));
     let wake = std::sync::Condvar::new();
     let total = jobs.len();
     std::thread::scope(|scope| {
@@ -777,18 +834,31 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                     };
                     let job = &jobs[i];
                     let began = Instant::now();
-                    let decision = decide(job);
+                    let inputs: BTreeMap<String, String> = {
+                        let guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                        job.deps.iter().map(|&d| (jobs[d].id.clone(), guard.3[d].clone())).collect()
+                    };
+                    let mut decision = decisions[i];
+                    if decision == Decision::Reuse
+                        && let Some(changed) = changed_input(job, &inputs)
+                    {
+                        eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
+                        decision = Decision::Run;
+                    }
                     let outcome = match decision {
-                        Decision::Reuse => Ok(()),
-                        _ => write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: false, seconds: 0.0 })
+                        Decision::Reuse => reuse(job, &inputs),
+                        _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
+                            .and_then(|_| write_status(&job.status_path, &JobStatus::started(&job.key)))
                             .and_then(|_| execute(&ctx, job, decision == Decision::Resume))
-                            .and_then(|_| write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds: began.elapsed().as_secs_f64() })),
+                            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs)),
                     };
                     let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                     match outcome {
-                        Ok(()) => {
+                        Ok(digest) => {
                             guard.0[i] = 2;
                             guard.1[i] = began.elapsed().as_secs_f64();
+                            guard.3[i] = digest;
+                            guard.4[i] = decision;
                             let done = guard.0.iter().filter(|&&s| s == 2).count();
                             let how = if decision == Decision::Reuse { "reused".to_string() } else { format!("{:.1} s", guard.1[i]) };
                             eprintln!("[{done}/{total}] {} {how}", job.id);
@@ -803,7 +873,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
             });
         }
     });
-    let (_, seconds, error) = state.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let (_, seconds, error, _, decisions) = state.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
     if let Some(e) = error {
         return Err(e);
     }

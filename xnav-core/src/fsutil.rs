@@ -30,6 +30,60 @@ pub fn content_hash(paths: &[&Path]) -> std::io::Result<String> {
     Ok(hash.hex())
 }
 
+/// The name of the list of files [`write_folder_manifest`] writes into a folder.
+pub const FOLDER_MANIFEST: &str = "files.json";
+
+fn folder_files(dir: &Path) -> std::io::Result<Vec<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)?
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n != FOLDER_MANIFEST && !n.starts_with('.'))
+        .collect();
+    names.sort();
+    Ok(names)
+}
+
+/// Writes `dir/files.json`: the size and content hash of each file directly in `dir`, so a
+/// reader can tell a complete, unchanged folder from a damaged one ([`check_folder_manifest`]).
+pub fn write_folder_manifest(dir: &Path) -> std::io::Result<()> {
+    let mut text = String::from("{\"files\":[");
+    for (i, name) in folder_files(dir)?.iter().enumerate() {
+        let bytes = std::fs::read(dir.join(name))?;
+        let mut hash = Fnv1a::new();
+        hash.update(&bytes);
+        let sep = if i == 0 { "" } else { "," };
+        text.push_str(&format!("{sep}{{\"name\":{name:?},\"bytes\":{},\"hash\":\"{}\"}}", bytes.len(), hash.hex()));
+    }
+    text.push_str("]}");
+    write_atomic(&dir.join(FOLDER_MANIFEST), text.as_bytes())
+}
+
+/// Checks `dir` against its `files.json`: `Ok(false)` when there is none (a folder written
+/// before manifests were), `Ok(true)` when every listed file is as listed, else why not.
+pub fn check_folder_manifest(dir: &Path) -> Result<bool, String> {
+    let path = dir.join(FOLDER_MANIFEST);
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(false) };
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let files = value["files"].as_array().ok_or_else(|| format!("{}: no \"files\" list", path.display()))?;
+    for f in files {
+        let (Some(name), Some(bytes), Some(hash)) = (f["name"].as_str(), f["bytes"].as_u64(), f["hash"].as_str()) else {
+            return Err(format!("{}: an entry lacks name, bytes or hash", path.display()));
+        };
+        let file = dir.join(name);
+        let data = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        if data.len() as u64 != bytes {
+            return Err(format!("{}: {} bytes, {bytes} when it was written", file.display(), data.len()));
+        }
+        let mut h = Fnv1a::new();
+        h.update(&data);
+        if h.hex() != hash {
+            return Err(format!("{}: changed since it was written", file.display()));
+        }
+    }
+    Ok(true)
+}
+
 /// 64-bit FNV-1a, fed in pieces: stable across platforms and releases, which std's hashers
 /// do not promise, so it can name files and runner jobs in committed results.
 #[derive(Debug, Clone, Copy)]
@@ -72,6 +126,26 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "second");
         let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap()).unwrap().flatten().collect();
         assert_eq!(leftovers.len(), 1);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_folder_manifest_tells_a_damaged_folder_from_an_intact_one() {
+        let dir = std::env::temp_dir().join(format!("xnav-manifest-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(check_folder_manifest(&dir), Ok(false));
+        std::fs::write(dir.join("model.bpk"), b"weights").unwrap();
+        std::fs::write(dir.join("state.json"), b"{}").unwrap();
+        write_folder_manifest(&dir).unwrap();
+        assert_eq!(check_folder_manifest(&dir), Ok(true));
+        std::fs::write(dir.join("model.bpk"), b"weighs").unwrap();
+        assert!(check_folder_manifest(&dir).unwrap_err().contains("6 bytes, 7 when it was written"));
+        std::fs::write(dir.join("model.bpk"), b"weightz").unwrap();
+        assert!(check_folder_manifest(&dir).unwrap_err().contains("changed since it was written"));
+        std::fs::remove_file(dir.join("state.json")).unwrap();
+        std::fs::write(dir.join("model.bpk"), b"weights").unwrap();
+        assert!(check_folder_manifest(&dir).unwrap_err().contains("state.json"));
         std::fs::remove_dir_all(dir).unwrap();
     }
 

@@ -25,7 +25,7 @@ pub struct TrialRecord {
     pub steps: u32,
     pub collisions: u32,
     pub final_distance_m: f64,
-    /// `timeout` (the trial ran its steps) or `fell`.
+    /// `timeout` (the trial ran its steps), `fell`, or `diverged` (the simulation blew up).
     pub termination: String,
     /// The trial's share of its batch's wall time [s]; not part of any table.
     pub wall_s: f64,

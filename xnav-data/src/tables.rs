@@ -181,11 +181,11 @@ pub fn latex(layout: &TableLayout, rows: &[TableRow]) -> String {
 }
 
 /// What the trials of each cell did beyond SR and SPL: how far from the goal they ended, how far
-/// they went, how often they fell and touched an obstacle. For reading a table whose SR is low.
+/// they went, how often they fell, diverged (the simulation blew up) and touched an obstacle. For reading a table whose SR is low.
 pub fn diagnostics_markdown(layout: &TableLayout, records: &[TrialRecord]) -> String {
     let mut out = format!("## {}: what the trials did
 
-| Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|\n", layout.title);
+| Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | diverged (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n", layout.title);
     for (method, method_name, _) in layout.all_rows() {
         for (robot, robot_name) in &layout.robots {
             let cell: Vec<&TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).collect();
@@ -195,12 +195,13 @@ pub fn diagnostics_markdown(layout: &TableLayout, records: &[TrialRecord]) -> St
             let n = cell.len() as f64;
             let mean = |f: &dyn Fn(&TrialRecord) -> f64| cell.iter().map(|r| f(r)).sum::<f64>() / n;
             out.push_str(&format!(
-                "| {method_name} | {robot_name} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} |\n",
+                "| {method_name} | {robot_name} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} |\n",
                 cell.len(),
                 mean(&|r| r.geodesic_m),
                 mean(&|r| r.final_distance_m),
                 mean(&|r| r.path_m),
                 100.0 * mean(&|r| f64::from(u8::from(r.termination == "fell"))),
+                100.0 * mean(&|r| f64::from(u8::from(r.termination == "diverged"))),
                 mean(&|r| f64::from(r.collisions)),
             ));
         }

@@ -47,6 +47,22 @@ pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl Fn
     module
 }
 
+/// `module` with its parameters numbered 1, 2, … in the order the module visits them. burn
+/// gives every parameter a random id, and a saved file records it: two runs that learn the same
+/// weights would write policy files that differ in those bytes alone, and a file's hash could
+/// not tell whether a rerun gave the same policy. Only for files no optimiser state refers to.
+pub fn with_stable_ids<M: burn::module::Module>(module: M) -> M {
+    struct Renumber(u64);
+    impl burn::module::ModuleMapper for Renumber {
+        fn map_float<const D: usize>(&mut self, param: burn::module::Param<burn::tensor::Tensor<D>>) -> burn::module::Param<burn::tensor::Tensor<D>> {
+            self.0 += 1;
+            let (_, value, _) = param.consume();
+            burn::module::Param::initialized(burn::module::ParamId::from(self.0), value)
+        }
+    }
+    module.map(&mut Renumber(0))
+}
+
 /// Loads a module's burnpack file fully into memory. burn's `load_file` reads tensors from the
 /// file lazily, on first use: a policy loaded that way fails, or reads other weights, if its file
 /// is removed or replaced afterwards (seen in a test here).

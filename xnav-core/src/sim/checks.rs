@@ -28,6 +28,8 @@ pub struct StandReport {
     pub trunk_touched_ground: bool,
     /// Fell: the trunk dropped below 60% of its start height or touched the ground.
     pub fell: bool,
+    /// Why the simulation left physical behaviour, if it did (the check stops there).
+    pub diverged: Option<String>,
 }
 
 /// Holds the standing pose for `seconds` on flat ground.
@@ -45,8 +47,12 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
     let (mut min_height, mut max_tilt, mut touched) = (start, 0.0f64, false);
     let last_second = steps.saturating_sub((1.0 / sim.control_dt()).round() as usize);
     let (mut error_sum, mut speed_sum, mut samples) = (0.0, 0.0, 0usize);
+    let mut diverged = None;
     for step in 0..steps {
-        sim.step();
+        if let Err(why) = sim.try_step() {
+            diverged = Some(why.to_string());
+            break;
+        }
         if step >= last_second
             && let Some((q, qd)) = sim.joint_state()
         {
@@ -59,7 +65,7 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
         max_tilt = max_tilt.max((-sim.projected_gravity().z).clamp(-1.0, 1.0).acos());
         touched |= sim.base_touches_ground();
     }
-    let end = sim.base_position().z;
+    let end = if diverged.is_some() { f64::NAN } else { sim.base_position().z };
     StandReport {
         robot: model.name.clone(),
         seconds,
@@ -70,7 +76,8 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
         mean_joint_error_rad: error_sum / samples.max(1) as f64,
         mean_joint_speed_radps: speed_sum / samples.max(1) as f64,
         trunk_touched_ground: touched,
-        fell: touched || min_height < 0.6 * start,
+        fell: touched || min_height < 0.6 * start || diverged.is_some(),
+        diverged,
     }
 }
 

@@ -351,6 +351,44 @@ impl RobotSim {
         }
     }
 
+    /// [`RobotSim::step`], then a check that the state is still physical. A panic inside the
+    /// physics engine (rapier clamps a motor impulse with a NaN bound when a link's mass is near
+    /// zero) and a non-finite or impossibly fast state are both a [`Divergence`]; after one the
+    /// simulation is not to be stepped again (episodes rebuild it).
+    pub fn try_step(&mut self) -> Result<(), Divergence> {
+        quiet_panics(|| self.step()).map_err(Divergence::EnginePanicked)?;
+        self.divergence().map_or(Ok(()), Err)
+    }
+
+    /// Why the state is not physical, if it is not: a non-finite base pose or velocity, or a
+    /// speed beyond [`MAX_BASE_SPEED_MPS`], [`MAX_BASE_ANGULAR_SPEED`] or [`MAX_JOINT_SPEED`].
+    pub fn divergence(&self) -> Option<Divergence> {
+        let body = &self.world.bodies[self.base];
+        let (t, v, w) = (body.translation(), body.linvel(), body.angvel());
+        let finite = [t.x, t.y, t.z, v.x, v.y, v.z, w.x, w.y, w.z].iter().all(|x| x.is_finite());
+        if !finite {
+            return Some(Divergence::NonFinite);
+        }
+        let speed = f64::from(v.length());
+        if speed > MAX_BASE_SPEED_MPS {
+            return Some(Divergence::TooFast { what: "base", speed, bound: MAX_BASE_SPEED_MPS });
+        }
+        let spin = f64::from(w.length());
+        if spin > MAX_BASE_ANGULAR_SPEED {
+            return Some(Divergence::TooFast { what: "base rotation", speed: spin, bound: MAX_BASE_ANGULAR_SPEED });
+        }
+        if let Some((q, qd)) = self.joint_state() {
+            if !q.iter().chain(&qd).all(|x| x.is_finite()) {
+                return Some(Divergence::NonFinite);
+            }
+            let fastest = qd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if fastest > MAX_JOINT_SPEED {
+                return Some(Divergence::TooFast { what: "joint", speed: fastest, bound: MAX_JOINT_SPEED });
+            }
+        }
+        None
+    }
+
     /// Base position in the world [m].
     pub fn base_position(&self) -> DVec3 {
         let t = self.world.bodies[self.base].translation();
@@ -485,6 +523,55 @@ fn drive_servo(bodies: &mut RigidBodySet, drive: &mut DriveState, dt: f64) {
     body.reset_torques(false);
     body.add_force(v3(force), false);
     body.add_torque(v3(torque), false);
+}
+
+/// Bounds no robot of this benchmark approaches (the fastest drives at 2 m/s; a fall from a
+/// metre reaches 4.4 m/s): beyond them the solver has blown up, and the episode ends as
+/// `diverged`.
+pub const MAX_BASE_SPEED_MPS: f64 = 50.0;
+/// [rad/s]
+pub const MAX_BASE_ANGULAR_SPEED: f64 = 200.0;
+/// [rad/s]; the shipped robots' joint velocity limits are 15–30 rad/s.
+pub const MAX_JOINT_SPEED: f64 = 1000.0;
+
+/// How a simulation left physical behaviour.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Divergence {
+    EnginePanicked(String),
+    NonFinite,
+    TooFast { what: &'static str, speed: f64, bound: f64 },
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Divergence::EnginePanicked(why) => write!(f, "the physics engine failed: {why}"),
+            Divergence::NonFinite => write!(f, "the state became non-finite"),
+            Divergence::TooFast { what, speed, bound } => write!(f, "{what} speed {speed:.3e} beyond the bound {bound}"),
+        }
+    }
+}
+
+thread_local! {
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, returning a panic inside it as its message, unprinted: a diverged episode is an
+/// outcome, not a crash report. Other panics print through the hook that was there before.
+fn quiet_panics<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    QUIET.with(|q| q.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    QUIET.with(|q| q.set(false));
+    result.map_err(|e| e.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| e.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into()))
 }
 
 pub mod bench;

@@ -29,6 +29,20 @@ pub enum Ending {
     Timeout,
     /// The robot fell.
     Fell,
+    /// The simulation left physical behaviour (a non-finite state, an impossible speed, or a
+    /// failure inside the physics engine): a failure, and the episode starts anew.
+    Diverged,
+}
+
+impl Ending {
+    /// The name trial records and reports use (`termination`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Timeout => "timeout",
+            Ending::Fell => "fell",
+            Ending::Diverged => "diverged",
+        }
+    }
 }
 
 /// A finished episode.
@@ -662,8 +676,14 @@ impl NavEnv {
             }
             Actuation::Drive { .. } => self.sim.set_velocity_command(action.first().copied().unwrap_or(0.0), action.get(1).copied().unwrap_or(0.0)),
         }
-        self.sim.step();
+        let stepped = self.sim.try_step();
         self.step += 1;
+        if stepped.is_err() {
+            // The state is not to be read: the episode ends where the robot last was.
+            let (x, y) = self.last_planar;
+            let distance = (self.field.goal.0 - x).hypot(self.field.goal.1 - y);
+            return (0.0, Some(self.end_episode(Ending::Diverged, distance, f64::NEG_INFINITY)));
+        }
         let dt = self.sim.control_dt();
 
         let contacts = self.sim.foot_contacts().unwrap_or([false; 4]);
@@ -745,13 +765,20 @@ impl NavEnv {
         if !(fell || timeout) {
             return (reward, None);
         }
+        (reward, Some(self.end_episode(if fell { Ending::Fell } else { Ending::Timeout }, distance, success_radius)))
+    }
+
+    /// The report of the episode ending now, `distance` from the goal; then the next episode's
+    /// level and a reset.
+    fn end_episode(&mut self, ending: Ending, distance: f64, success_radius: f64) -> EpisodeReport {
+        let dt = self.sim.control_dt();
         let travelled = self.step - self.episode_start_step;
         let (arrival_steps, arrival_distance) = self.arrival.unwrap_or((travelled, distance));
         let report = EpisodeReport {
             env: self.index,
             level: self.level,
-            ending: if fell { Ending::Fell } else { Ending::Timeout },
-            success: !fell && distance < success_radius,
+            success: ending == Ending::Timeout && distance < success_radius,
+            ending,
             final_goal_distance: distance,
             steps: self.step,
             total_return: self.term_sums.iter().sum(),
@@ -769,7 +796,7 @@ impl NavEnv {
             }
         };
         self.reset();
-        (reward, Some(report))
+        report
     }
 
     /// A privileged scripted controller: follow the shortest path's corners, turning toward the

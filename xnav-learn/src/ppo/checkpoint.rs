@@ -82,15 +82,60 @@ pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, p
     }
     std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
     contents(&dir)?;
+    xnav_core::fsutil::write_folder_manifest(&dir).map_err(|e| io(&dir, e))?;
     let latest = root.join("latest.json");
     write_atomic(&latest, pointer.as_bytes()).map_err(|e| io(&latest, e))?;
-    for entry in std::fs::read_dir(root).map_err(|e| io(root, e))?.flatten() {
-        let name = entry.file_name().to_string_lossy().to_string();
-        if name.starts_with(prefix) && name != folder {
-            let _ = std::fs::remove_dir_all(entry.path());
-        }
+    // The one before stays: a damaged newest checkpoint falls back to it.
+    let older = checkpoint_folders(root, prefix)?;
+    for name in older.iter().filter(|n| n.as_str() != folder).skip(1) {
+        let _ = std::fs::remove_dir_all(root.join(name));
     }
     Ok(dir)
+}
+
+/// The names of the checkpoint folders `prefix…` under `root`, newest first (their numbers are
+/// zero-padded).
+fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, String> {
+    let mut names: Vec<String> = std::fs::read_dir(root)
+        .map_err(|e| io(root, e))?
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(prefix))
+        .collect();
+    names.sort();
+    names.reverse();
+    Ok(names)
+}
+
+/// The newest checkpoint under `root` that is intact and that `open` accepts: the one
+/// `latest.json` names, else the one before it. A checkpoint whose files differ from its
+/// `files.json` is skipped, with a warning that names it.
+pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl Fn(&Path) -> Result<T, String>) -> Result<Option<T>, String> {
+    let latest = root.join("latest.json");
+    if !latest.exists() {
+        return Ok(None);
+    }
+    let pointed = std::fs::read_to_string(&latest).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["folder"].as_str().map(str::to_string));
+    let mut candidates: Vec<String> = pointed.clone().into_iter().collect();
+    candidates.extend(checkpoint_folders(root, prefix)?.into_iter().filter(|n| Some(n) != pointed.as_ref()));
+    let mut damaged = Vec::new();
+    for name in candidates {
+        let dir = root.join(&name);
+        match xnav_core::fsutil::check_folder_manifest(&dir).and_then(|_| open(&dir)) {
+            Ok(t) => {
+                if !damaged.is_empty() {
+                    eprintln!("warning: using checkpoint {} instead", dir.display());
+                }
+                return Ok(Some(t));
+            }
+            Err(why) => {
+                eprintln!("warning: checkpoint {} is damaged ({why}); trying the one before", dir.display());
+                damaged.push(why);
+            }
+        }
+    }
+    Err(format!("{}: no intact checkpoint ({})", root.display(), damaged.join("; ")))
 }
 
 impl Checkpoint {
@@ -109,17 +154,12 @@ impl Checkpoint {
 
     /// The newest complete checkpoint under `root`, if any.
     pub fn latest(root: &Path) -> Result<Option<Self>, String> {
-        let latest = root.join("latest.json");
-        if !latest.exists() {
-            return Ok(None);
-        }
-        let text = std::fs::read_to_string(&latest).map_err(|e| io(&latest, e))?;
-        let pointer: Latest = serde_json::from_str(&text).map_err(|e| io(&latest, e))?;
-        let dir = root.join(&pointer.folder);
-        let state_path = dir.join("state.json");
-        let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
-        let state: TrainerState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
-        Ok(Some(Self { dir, state }))
+        newest_intact_checkpoint(root, "iteration_", |dir| {
+            let state_path = dir.join("state.json");
+            let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
+            let state: TrainerState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
+            Ok(Self { dir: dir.to_path_buf(), state })
+        })
     }
 
     pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, String> {
@@ -163,7 +203,7 @@ impl ExpertPolicy {
     pub fn save(&self, dir: &Path) -> Result<(), String> {
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         let tmp = dir.join("model.bpk.tmp");
-        self.model.clone().save_file(&tmp).map_err(|e| io(&tmp, e))?;
+        crate::device::with_stable_ids(self.model.clone()).save_file(&tmp).map_err(|e| io(&tmp, e))?;
         let model_path = dir.join("model.bpk");
         std::fs::rename(&tmp, &model_path).map_err(|e| io(&model_path, e))?;
         let file = PolicyFile { format: POLICY_FORMAT.into(), meta: self.meta.clone(), normalizer: self.normalizer.clone() };

@@ -168,12 +168,45 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
 /// `metrics.csv`: a header of metric names, one row per iteration (NaN where an iteration had no
 /// finished episode).
 pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), String> {
-    let Some(first) = rows.first() else { return Ok(()) };
-    let mut text = header_line(first);
+    // Every column any row has, in order of first appearance: a run resumed from a checkpoint
+    // of an older version gains the newer columns, the older rows NaN there.
+    let mut names: Vec<&str> = Vec::new();
     for row in rows {
-        text.push_str(&values_line(row));
+        for (n, _) in &row.values {
+            if !names.contains(&n.as_str()) {
+                names.push(n);
+            }
+        }
+    }
+    if names.is_empty() {
+        return Ok(());
+    }
+    let mut text = names.join(",") + "\n";
+    for row in rows {
+        text.push_str(&names.iter().map(|n| row.get(n).unwrap_or(f64::NAN).to_string()).collect::<Vec<_>>().join(","));
+        text.push('\n');
     }
     write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
+}
+
+/// Appends one row (and the header first, for the first row) to `metrics.csv`, so a long run
+/// can be watched while it trains.
+fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), String> {
+    use std::io::Write;
+    let header = header_line(row);
+    if !first && std::fs::read_to_string(path).ok().and_then(|t| t.lines().next().map(|h| h.to_string() + "\n")).is_some_and(|h| h != header) {
+        // Rows of an older version, with other columns: rewrite the file with all of them.
+        let mut rows = read_metrics(path, usize::MAX)?;
+        rows.push(row.clone());
+        return write_metrics(path, &rows);
+    }
+    let mut text = if first { header } else { String::new() };
+    text.push_str(&values_line(row));
+    let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| io(path, e))?;
+    if first {
+        file.set_len(0).map_err(|e| io(path, e))?;
+    }
+    file.write_all(text.as_bytes()).map_err(|e| io(path, e))
 }
 
 fn header_line(row: &IterationMetrics) -> String {
@@ -182,19 +215,6 @@ fn header_line(row: &IterationMetrics) -> String {
 
 fn values_line(row: &IterationMetrics) -> String {
     row.values.iter().map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",") + "\n"
-}
-
-/// Appends one row (and the header first, for the first row) to `metrics.csv`, so a long run
-/// can be watched while it trains.
-fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), String> {
-    use std::io::Write;
-    let mut text = if first { header_line(row) } else { String::new() };
-    text.push_str(&values_line(row));
-    let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| io(path, e))?;
-    if first {
-        file.set_len(0).map_err(|e| io(path, e))?;
-    }
-    file.write_all(text.as_bytes()).map_err(|e| io(path, e))
 }
 
 /// The rows of `metrics.csv` for the first `iterations` iterations.

@@ -486,6 +486,8 @@ impl Trainer {
             ("mean_forward_speed_mps".into(), mean_of(&|e| e.progress_speed)),
             ("mean_speed_to_goal_mps".into(), mean_of(&|e| e.speed_to_goal)),
             ("mean_episode_steps".into(), mean_of(&|e| e.steps as f64)),
+            // Episodes of this iteration whose simulation blew up; they were reset.
+            ("diverged_episodes".into(), r.episodes.iter().filter(|e| e.ending == Ending::Diverged).count() as f64),
         ];
         for (k, name) in self.term_names.iter().enumerate() {
             values.push((format!("term_{name}"), mean_of(&|e| e.term_sums[k])));

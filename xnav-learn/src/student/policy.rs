@@ -266,7 +266,7 @@ pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
 pub fn save_student<M: StudentModel>(dir: &Path, file: &StudentFile, model: &M) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let tmp = dir.join("model.bpk.tmp");
-    model.clone().save_file(&tmp).map_err(|e| io(&tmp, e))?;
+    crate::device::with_stable_ids(model.clone()).save_file(&tmp).map_err(|e| io(&tmp, e))?;
     let model_path = dir.join("model.bpk");
     std::fs::rename(&tmp, &model_path).map_err(|e| io(&model_path, e))?;
     let path = dir.join("policy.json");

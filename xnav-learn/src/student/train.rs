@@ -139,18 +139,12 @@ fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptim
 }
 
 fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, String> {
-    let latest = root.join("latest.json");
-    if !latest.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&latest).map_err(|e| io(&latest, e))?;
-    let pointer: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&latest, e))?;
-    let folder = pointer["folder"].as_str().ok_or_else(|| io(&latest, "no \"folder\""))?;
-    let dir = root.join(folder);
-    let state_path = dir.join("state.json");
-    let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
-    let state: StudentState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
-    Ok(Some((dir, state)))
+    crate::ppo::checkpoint::newest_intact_checkpoint(root, "epoch_", |dir| {
+        let state_path = dir.join("state.json");
+        let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
+        let state: StudentState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
+        Ok((dir.to_path_buf(), state))
+    })
 }
 
 /// The rows of a run's `metrics.csv` (none if it does not exist yet).

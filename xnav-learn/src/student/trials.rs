@@ -23,7 +23,7 @@ use xnav_core::metrics::TrialRecord;
 use xnav_core::config::robot::{RobotFile, RobotGroup, RobotKind};
 use xnav_core::rng::{Rng, derive};
 use xnav_core::robot::model::{Actuation, RobotModel};
-use xnav_core::task::env::{Ending, NavEnv, TrialSetup, VecEnv};
+use xnav_core::task::env::{NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
 use xnav_core::config::common::Range;
 use xnav_core::world::field::{Field, connect_start_goal, draw_pair_by_geodesic, eval_environment};
@@ -341,10 +341,7 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                 steps: report.steps as u32,
                 collisions: report.collisions as u32,
                 final_distance_m: report.final_goal_distance,
-                termination: match report.ending {
-                    Ending::Timeout => "timeout".into(),
-                    Ending::Fell => "fell".into(),
-                },
+                termination: report.ending.name().into(),
                 wall_s: wall,
             });
         }

@@ -1,0 +1,294 @@
+//! What a finished job wrote. Its `job.json` records the size and a content hash of every file
+//! it wrote, and the digest of the outputs it read from each job it depends on; the runner checks
+//! both before reusing the job, and `xnav-bench verify` checks a whole results tree.
+//!
+//! The hash is FNV-1a (`xnav_core::fsutil`): it catches truncation, bit rot and edits, not
+//! tampering.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use xnav_core::fsutil::{Fnv1a, write_atomic};
+
+use crate::commands::CliError;
+
+/// One file a job wrote, relative to the folder of its `job.json`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub(crate) struct ArtifactRecord {
+    pub path: String,
+    pub bytes: u64,
+    pub hash: String,
+}
+
+/// A job's `job.json` (an evaluation's is `trials/<method>/<robot>.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct JobStatus {
+    pub key: String,
+    pub finished: bool,
+    pub seconds: f64,
+    /// Every file the finished job wrote. Empty in records written before artifacts were
+    /// recorded: such a job is reused as it is and its files are recorded then.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub artifacts: Vec<ArtifactRecord>,
+    /// For each job this one depends on (by id), the digest of that job's outputs when this one
+    /// ran: a dependency rerun into different bytes makes this job run again.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub inputs: BTreeMap<String, String>,
+}
+
+impl JobStatus {
+    pub fn started(key: &str) -> Self {
+        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new() }
+    }
+}
+
+pub(crate) fn read_status(path: &Path) -> Option<JobStatus> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+pub(crate) fn write_status(path: &Path, status: &JobStatus) -> Result<(), CliError> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|error| CliError::Io { path: dir.to_path_buf(), error })?;
+    }
+    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.to_path_buf(), error })
+}
+
+fn hash_file(path: &Path) -> std::io::Result<(u64, String)> {
+    let bytes = std::fs::read(path)?;
+    let mut hash = Fnv1a::new();
+    hash.update(&bytes);
+    Ok((bytes.len() as u64, hash.hex()))
+}
+
+/// Records `files` (paths relative to `dir`).
+pub(crate) fn record(dir: &Path, files: &[String]) -> Result<Vec<ArtifactRecord>, CliError> {
+    files
+        .iter()
+        .map(|rel| {
+            let path = dir.join(rel);
+            let (bytes, hash) = hash_file(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
+            Ok(ArtifactRecord { path: rel.clone(), bytes, hash })
+        })
+        .collect()
+}
+
+/// The files under `dir`, relative to it and sorted, leaving out the job's own status, resumable
+/// checkpoints and the temporary files of writes in progress.
+pub(crate) fn files_under(dir: &Path) -> Vec<String> {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().to_string();
+            if name.starts_with('.') || name == "checkpoints" || (dir == root && name == "job.json") {
+                continue;
+            }
+            if path.is_dir() {
+                walk(root, &path, out);
+            } else if let Ok(rel) = path.strip_prefix(root) {
+                out.push(rel.to_string_lossy().replace('\\', "/"));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// Why a recorded file no longer is what the job wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Problem {
+    Missing,
+    Truncated { bytes: u64, recorded: u64 },
+    Resized { bytes: u64, recorded: u64 },
+    Changed,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Problem::Missing => write!(f, "is missing"),
+            Problem::Truncated { bytes, recorded } => write!(f, "is truncated ({bytes} of its {recorded} bytes)"),
+            Problem::Resized { bytes, recorded } => write!(f, "has {bytes} bytes, {recorded} when it was written"),
+            Problem::Changed => write!(f, "changed since it was written"),
+        }
+    }
+}
+
+/// The recorded files of `records` that are not as recorded, checked in order.
+pub(crate) fn check(dir: &Path, records: &[ArtifactRecord]) -> Vec<(String, Problem)> {
+    let mut problems = Vec::new();
+    for r in records {
+        let path = dir.join(&r.path);
+        let problem = match std::fs::metadata(&path) {
+            Err(_) => Some(Problem::Missing),
+            Ok(m) if m.len() < r.bytes => Some(Problem::Truncated { bytes: m.len(), recorded: r.bytes }),
+            Ok(m) if m.len() != r.bytes => Some(Problem::Resized { bytes: m.len(), recorded: r.bytes }),
+            Ok(_) => match hash_file(&path) {
+                Ok((_, hash)) if hash == r.hash => None,
+                Ok(_) => Some(Problem::Changed),
+                Err(_) => Some(Problem::Missing),
+            },
+        };
+        if let Some(p) = problem {
+            problems.push((r.path.clone(), p));
+        }
+    }
+    problems
+}
+
+/// The digest of the recorded files that other jobs read (`consumed`): what a dependent job
+/// compares with the one it ran on.
+pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) -> String {
+    let mut hash = Fnv1a::new();
+    for r in records.iter().filter(|r| consumed.contains(&r.path)) {
+        hash.update(r.path.as_bytes());
+        hash.update(b"\0");
+        hash.update(r.hash.as_bytes());
+        hash.update(b"\n");
+    }
+    hash.hex()
+}
+
+/// One status file's check, for `verify`.
+#[derive(Debug, Clone, Serialize)]
+pub(crate) struct VerifiedJob {
+    pub status: PathBuf,
+    pub key: String,
+    pub finished: bool,
+    pub files: usize,
+    /// No file was recorded: written before artifacts were, or not finished.
+    pub unrecorded: bool,
+    pub problems: Vec<VerifiedProblem>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub(crate) struct VerifiedProblem {
+    pub file: PathBuf,
+    pub problem: String,
+}
+
+/// Every job status under `root` (each `job.json`, and each evaluation's `trials/<method>/<robot>.json`)
+/// checked against the files it recorded, in path order.
+pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, CliError> {
+    if !root.is_dir() {
+        return Err(CliError::Usage(format!("{}: not a folder (verify takes a results folder, e.g. results/ or results/table3/cpu/)", root.display())));
+    }
+    fn statuses(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        let mut entries: Vec<PathBuf> = entries.flatten().map(|e| e.path()).collect();
+        entries.sort();
+        for path in entries {
+            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            if name.starts_with('.') || name == "checkpoints" {
+                continue;
+            }
+            if path.is_dir() {
+                statuses(&path, out);
+            } else if name == "job.json" || (path.extension().is_some_and(|e| e == "json") && path.parent().and_then(Path::parent).and_then(Path::file_name).is_some_and(|n| n == "trials")) {
+                out.push(path);
+            }
+        }
+    }
+    let mut paths = Vec::new();
+    statuses(root, &mut paths);
+    let mut jobs = Vec::new();
+    for path in paths {
+        let Some(status) = read_status(&path) else {
+            jobs.push(VerifiedJob {
+                status: path.clone(),
+                key: String::new(),
+                finished: false,
+                files: 0,
+                unrecorded: true,
+                problems: vec![VerifiedProblem { file: path, problem: "is not a readable job status".into() }],
+            });
+            continue;
+        };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let problems = check(dir, &status.artifacts).into_iter().map(|(file, p)| VerifiedProblem { file: dir.join(file), problem: p.to_string() }).collect();
+        jobs.push(VerifiedJob { status: path.clone(), key: status.key.clone(), finished: status.finished, files: status.artifacts.len(), unrecorded: status.artifacts.is_empty(), problems });
+    }
+    Ok(jobs)
+}
+
+#[derive(Serialize)]
+struct VerifyReport<'a> {
+    results: &'a Path,
+    jobs: usize,
+    jobs_unrecorded: usize,
+    files_checked: usize,
+    problems: usize,
+    ok: bool,
+    checked: &'a [VerifiedJob],
+}
+
+/// `xnav-bench verify`: succeeds when every recorded file under the folder is as written.
+pub(crate) fn verify(args: &crate::VerifyArgs) -> Result<std::process::ExitCode, CliError> {
+    let jobs = verify_tree(&args.results)?;
+    let problems: usize = jobs.iter().map(|j| j.problems.len()).sum();
+    let report = VerifyReport {
+        results: &args.results,
+        jobs: jobs.len(),
+        jobs_unrecorded: jobs.iter().filter(|j| j.unrecorded).count(),
+        files_checked: jobs.iter().map(|j| j.files).sum(),
+        problems,
+        ok: problems == 0,
+        checked: &jobs,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report).expect("serializes"));
+    } else {
+        for job in &jobs {
+            for p in &job.problems {
+                println!("{}: {}", p.file.display(), p.problem);
+            }
+        }
+        println!(
+            "{} job statuses, {} files checked, {} problems{}",
+            report.jobs,
+            report.files_checked,
+            problems,
+            if report.jobs_unrecorded > 0 { format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded) } else { String::new() }
+        );
+    }
+    Ok(if problems == 0 { std::process::ExitCode::SUCCESS } else { std::process::ExitCode::FAILURE })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_truncated_flipped_or_removed_file_is_named_and_an_intact_one_is_not() {
+        let dir = std::env::temp_dir().join(format!("xnav-artifacts-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("policy/checkpoints")).unwrap();
+        for (name, text) in [("policy/model.bpk", "0123456789"), ("policy/policy.json", "{}"), ("metrics.csv", "a,b\n"), ("job.json", "{}"), ("policy/checkpoints/x", "y")] {
+            std::fs::write(dir.join(name), text).unwrap();
+        }
+        let files = files_under(&dir);
+        // The status itself and checkpoints are not artifacts.
+        assert_eq!(files, ["metrics.csv", "policy/model.bpk", "policy/policy.json"]);
+        let records = record(&dir, &files).unwrap();
+        assert!(check(&dir, &records).is_empty());
+        let consumed = ["policy/model.bpk".to_string(), "policy/policy.json".to_string()];
+        let digest = outputs_digest(&records, &consumed);
+
+        std::fs::write(dir.join("policy/model.bpk"), "01234").unwrap();
+        assert_eq!(check(&dir, &records), [("policy/model.bpk".to_string(), Problem::Truncated { bytes: 5, recorded: 10 })]);
+        std::fs::write(dir.join("policy/model.bpk"), "0123456788").unwrap();
+        assert_eq!(check(&dir, &records), [("policy/model.bpk".to_string(), Problem::Changed)]);
+        assert_ne!(outputs_digest(&record(&dir, &files).unwrap(), &consumed), digest);
+        std::fs::write(dir.join("policy/model.bpk"), "0123456789").unwrap();
+        // What no other job reads does not move the digest.
+        std::fs::write(dir.join("metrics.csv"), "a,c\n").unwrap();
+        assert_eq!(outputs_digest(&record(&dir, &files).unwrap(), &consumed), digest);
+        std::fs::remove_file(dir.join("policy/policy.json")).unwrap();
+        assert_eq!(check(&dir, &records).iter().map(|(f, p)| (f.as_str(), p.to_string())).collect::<Vec<_>>(), [("metrics.csv", "changed since it was written".to_string()), ("policy/policy.json", "is missing".to_string())]);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
