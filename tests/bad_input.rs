@@ -321,6 +321,7 @@ fn absurd_sizes_are_positioned_errors() {
         ("unified.laser.rays=1000000000", "unified.laser.rays: must be at most 65536, got 1000000000"),
         ("eval.max_steps=1000000000", "eval.max_steps: must be at most 10000000, got 1000000000"),
         ("experts.ppo.num_envs=1000000000", "experts.ppo.num_envs: must be at most 1048576, got 1000000000"),
+        ("experts.episode_length=1000000000.0", "experts.episode_length: must be at most 3600 s, got 1000000000"),
     ] {
         let lines = errors(&["config", "show", "experiments/table3.ron", "--set", set], &[]);
         assert_eq!(lines.len(), 1, "{lines:#?}");

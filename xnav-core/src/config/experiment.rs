@@ -297,6 +297,9 @@ impl Validate for Experts {
             }
         });
         v.positive("episode_length", self.episode_length, "s");
+        v.field("episode_length", |v| {
+            v.ensure(self.episode_length <= 3600.0, || format!("must be at most 3600 s, got {}: one episode of simulated time (the paper's last 20 s)", self.episode_length));
+        });
         v.field("ppo", |v| self.ppo.validate(v));
         v.field("rewards", |v| {
             self.rewards.validate(v);

@@ -48,10 +48,43 @@ pub fn import(name: &str, robot: &UrdfRobot, ron_dir: &Path) -> Result<UrdfImpor
     let path = ron_dir.join(&robot.urdf);
     let text = std::fs::read_to_string(&path)
         .or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
+    if let Some(depth) = nesting_beyond(&text, MAX_URDF_DEPTH) {
+        return err(format!("{} nests its elements {depth} deep (at most {MAX_URDF_DEPTH}): not a robot description", path.display()));
+    }
     let urdf = urdf_rs::read_from_string(&without_visuals(&text))
         .or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
     let urdf_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     build(name, robot, &urdf, &urdf_dir)
+}
+
+/// Element nesting no robot description needs; the XML reader recurses per level, and a file
+/// nested thousands deep would overflow its stack.
+const MAX_URDF_DEPTH: usize = 64;
+
+/// The element depth of `xml` once it passes `limit`, if it does: a scan of tags, not a parse
+/// (comments, declarations and self-closing tags do not nest).
+fn nesting_beyond(xml: &str, limit: usize) -> Option<usize> {
+    let bytes = xml.as_bytes();
+    let mut depth = 0usize;
+    let mut i = 0;
+    while let Some(offset) = bytes[i..].iter().position(|&b| b == b'<') {
+        let start = i + offset;
+        let end = bytes[start..].iter().position(|&b| b == b'>').map_or(bytes.len(), |e| start + e);
+        let tag = &bytes[start + 1..end.min(bytes.len())];
+        match tag.first() {
+            Some(b'/') => depth = depth.saturating_sub(1),
+            Some(b'?') | Some(b'!') => {}
+            _ if tag.last() == Some(&b'/') => {}
+            _ => {
+                depth += 1;
+                if depth > limit {
+                    return Some(depth);
+                }
+            }
+        }
+        i = (end + 1).min(bytes.len());
+    }
+    None
 }
 
 /// The URDF text without its `<visual>` elements: xnav needs only collisions and inertias, and

@@ -33,6 +33,25 @@ pub struct PolicyMeta {
     pub residual_to_controller: bool,
 }
 
+/// Sizes beyond any network here: a file that asks for more is damaged, not ambitious (the paper's
+/// experts have 512-unit layers).
+const MAX_LAYER_WIDTH: usize = 1 << 14;
+const MAX_LAYERS: usize = 16;
+
+impl PolicyMeta {
+    /// Whether the sizes read from a file describe a network that can be built.
+    pub fn check(&self) -> Result<(), String> {
+        let widths = [self.observation_size, self.action_size].into_iter().chain(self.actor_hidden.iter().copied()).chain(self.critic_hidden.iter().copied());
+        if let Some(w) = widths.clone().find(|&w| w == 0 || w > MAX_LAYER_WIDTH) {
+            return Err(format!("a layer of {w} units (each must be 1 to {MAX_LAYER_WIDTH})"));
+        }
+        if self.actor_hidden.len() > MAX_LAYERS || self.critic_hidden.len() > MAX_LAYERS {
+            return Err(format!("{} actor and {} critic hidden layers (at most {MAX_LAYERS})", self.actor_hidden.len(), self.critic_hidden.len()));
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EnvState {
     pub level: u32,
@@ -158,6 +177,7 @@ impl Checkpoint {
             let state_path = dir.join("state.json");
             let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
             let state: TrainerState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
+            state.meta.check().and_then(|_| state.normalizer.check(state.meta.observation_size)).map_err(|e| io(&state_path, e))?;
             Ok(Self { dir: dir.to_path_buf(), state })
         })
     }
@@ -219,6 +239,7 @@ impl ExpertPolicy {
             return Err(format!("{}: format {:?} is not an expert policy ({POLICY_FORMAT})", path.display(), file.format));
         }
         let m = &file.meta;
+        m.check().and_then(|_| file.normalizer.check(m.observation_size)).map_err(|e| io(&path, e))?;
         // The fresh weights are overwritten; creating them under the lock keeps their draws out
         // of another thread's seeded initialisation.
         let fresh = crate::device::seeded(device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device));
