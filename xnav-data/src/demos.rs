@@ -146,8 +146,21 @@ pub fn read_meta(path: &Path) -> Result<DatasetMeta, DataError> {
 }
 
 fn read_frame(path: &Path) -> Result<DataFrame, DataError> {
+    read_parquet(path)
+}
+
+/// The Parquet file at `path` as a frame. polars' reader panics on some damaged files (a bad
+/// thrift footer, a page shorter than its header says: found by `tests/fuzz.rs`); that is an
+/// error here, like any other unreadable file.
+pub(crate) fn read_parquet(path: &Path) -> Result<DataFrame, DataError> {
     let file = std::fs::File::open(path).map_err(|e| error(path, e))?;
-    ParquetReader::new(file).finish().map_err(|e| error(path, format!("not a readable Parquet file: {e}")))
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ParquetReader::new(file).finish())) {
+        Ok(result) => result.map_err(|e| error(path, format!("not a readable Parquet file: {e}"))),
+        Err(panic) => {
+            let why = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_default();
+            Err(error(path, format!("not a readable Parquet file (the reader failed: {why})")))
+        }
+    }
 }
 
 fn column<'a>(df: &'a DataFrame, path: &Path, name: &str) -> Result<&'a Column, DataError> {

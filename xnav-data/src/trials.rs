@@ -42,8 +42,7 @@ pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
 }
 
 pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
-    let file = std::fs::File::open(path).map_err(|e| error(path, e))?;
-    let df = ParquetReader::new(file).finish().map_err(|e| error(path, format!("not a readable Parquet file: {e}")))?;
+    let df = crate::demos::read_parquet(path)?;
     let col = |name: &str| df.column(name).map(|c| c.as_materialized_series().clone()).map_err(|_| error(path, format!("has no column {name:?}; columns: {:?}", df.get_column_names())));
     let typed = |name: &str, what: &str| error(path, format!("column {name:?} is not {what}"));
     let strings = |name: &str| -> Result<Vec<String>, DataError> { Ok(col(name)?.str().map_err(|_| typed(name, "text"))?.iter().map(|v| v.unwrap_or("").to_string()).collect()) };

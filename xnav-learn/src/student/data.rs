@@ -49,6 +49,17 @@ impl Standardizer {
         Self { mean: mean.into_iter().map(|m| m as f32).collect(), std }
     }
 
+    /// Whether statistics read from a file standardise vectors of `width` values.
+    pub fn check(&self, what: &str, width: usize) -> Result<(), String> {
+        if self.mean.len() != width || self.std.len() != width {
+            return Err(format!("the {what} normalization holds {} means and {} deviations for {width} values", self.mean.len(), self.std.len()));
+        }
+        if let Some(k) = self.mean.iter().position(|m| !m.is_finite()).or_else(|| self.std.iter().position(|s| !(s.is_finite() && *s > 0.0))) {
+            return Err(format!("the {what} normalization's value {k} is not finite, or its deviation not positive"));
+        }
+        Ok(())
+    }
+
     pub fn identity(width: usize) -> Self {
         Self { mean: vec![0.0; width], std: vec![1.0; width] }
     }

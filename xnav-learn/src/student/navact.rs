@@ -54,6 +54,27 @@ impl NavActShape {
         }
     }
 
+    /// Whether sizes read from a file describe a network that can be built: every size from 1
+    /// (0 for an absent input) to 2^16, and at most 64 layers, steps or heads.
+    pub fn check(&self) -> Result<(), String> {
+        const MAX_SIZE: usize = 1 << 16;
+        let sizes = [("laser", self.laser), ("history", self.history), ("proprioception", self.proprioception), ("goal", self.goal), ("laser_width", self.laser_width), ("history_width", self.history_width), ("proprioception_width", self.proprioception_width), ("feedforward", self.feedforward), ("actions", self.actions)];
+        if let Some((name, v)) = sizes.iter().find(|(_, v)| *v > MAX_SIZE) {
+            return Err(format!("{name} is {v} (at most {MAX_SIZE})"));
+        }
+        let counts = [("observation_steps", self.observation_steps), ("chunk_length", self.chunk_length), ("layers", self.layers), ("heads", self.heads)];
+        if let Some((name, v)) = counts.iter().find(|(_, v)| *v == 0 || *v > 64) {
+            return Err(format!("{name} is {v} (1 to 64)"));
+        }
+        if self.actions == 0 || self.model_width() == 0 || self.model_width() % self.heads != 0 {
+            return Err(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads));
+        }
+        if !(0.0..1.0).contains(&self.dropout) {
+            return Err(format!("dropout {} (must be in [0, 1))", self.dropout));
+        }
+        Ok(())
+    }
+
     /// d: the step-embedding width.
     pub fn model_width(&self) -> usize {
         self.laser_width + self.history_width + self.proprioception_width

@@ -228,6 +228,15 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
         return Err(format!("{}: format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?", path.display()));
     }
     let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
+    file.shape.check().map_err(|e| io(&path, e))?;
+    if let NetworkSpec::Bc { hidden } = &file.model
+        && (hidden.len() > 16 || hidden.iter().any(|&h| h == 0 || h > 1 << 16))
+    {
+        return Err(io(&path, format!("a BC head of {hidden:?} (at most 16 layers of 1 to 65536 units)")));
+    }
+    let s = &file.shape;
+    let observation = s.laser + s.history + s.proprioception + s.goal;
+    file.normalization.observation.check("observation", observation).and_then(|_| file.normalization.action.check("action", s.actions)).map_err(|e| io(&path, e))?;
     if let Some(want) = expected
         && &file.shape != want
     {
