@@ -8,7 +8,7 @@
 //! allocator below records the largest request), never a case slower than 20 s.
 //!
 //! `XNAV_FUZZ_CASES` sets the cases per input (default 40, about 3 000 cases in all, ~1 min);
-//! `XNAV_FUZZ_SEED` the seed. Counts are printed (`cargo test --test fuzz -- --nocapture`).
+//! `XNAV_FUZZ_SEED` the seed. The counts print in the test output.
 
 // The allocator that records the largest request needs `unsafe impl GlobalAlloc`.
 #![allow(unsafe_code)]
@@ -159,7 +159,10 @@ fn fuzz(tally: &mut Tally, label: &str, input: &[u8], text: bool, rng: &mut Rng,
 }
 
 fn report(name: &str, tally: &Tally) {
-    println!("fuzz {name}: {} cases, {} loaded, {} rejected with an error, {} failures", tally.cases, tally.ok, tally.errors, tally.failures.len());
+    // Written to stderr directly, not through `println!`, so the counts show in the test output
+    // without `--nocapture`.
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "fuzz {name}: {} cases, {} loaded, {} rejected with an error, {} failures", tally.cases, tally.ok, tally.errors, tally.failures.len());
     assert!(tally.failures.is_empty(), "{name}: {} of {} cases failed:\n{}", tally.failures.len(), tally.cases, tally.failures.iter().take(20).cloned().collect::<Vec<_>>().join("\n"));
 }
 
