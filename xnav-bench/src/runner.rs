@@ -839,7 +839,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                         job.deps.iter().map(|&d| (jobs[d].id.clone(), guard.3[d].clone())).collect()
                     };
                     let mut decision = decisions[i];
-                    if decision == Decision::Reuse
+                    // A finished job, or a training to resume, made from other inputs than
+                    // those there now starts over.
+                    if decision != Decision::Run
                         && let Some(changed) = changed_input(job, &inputs)
                     {
                         eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
@@ -848,7 +850,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                     let outcome = match decision {
                         Decision::Reuse => reuse(job, &inputs),
                         _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
-                            .and_then(|_| write_status(&job.status_path, &JobStatus::started(&job.key)))
+                            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), ..JobStatus::started(&job.key) }))
                             .and_then(|_| execute(&ctx, job, decision == Decision::Resume))
                             .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs)),
                     };
