@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use xnav_core::fsutil::{Fnv1a, write_atomic};
+use xnav_core::fsutil::{Fnv1a, file_digest, write_atomic};
 
 use crate::commands::CliError;
 
@@ -55,20 +55,13 @@ pub(crate) fn write_status(path: &Path, status: &JobStatus) -> Result<(), CliErr
     write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.to_path_buf(), error })
 }
 
-fn hash_file(path: &Path) -> std::io::Result<(u64, String)> {
-    let bytes = std::fs::read(path)?;
-    let mut hash = Fnv1a::new();
-    hash.update(&bytes);
-    Ok((bytes.len() as u64, hash.hex()))
-}
-
 /// Records `files` (paths relative to `dir`).
 pub(crate) fn record(dir: &Path, files: &[String]) -> Result<Vec<ArtifactRecord>, CliError> {
     files
         .iter()
         .map(|rel| {
             let path = dir.join(rel);
-            let (bytes, hash) = hash_file(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
+            let (bytes, hash) = file_digest(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
             Ok(ArtifactRecord { path: rel.clone(), bytes, hash })
         })
         .collect()
@@ -127,7 +120,7 @@ pub(crate) fn check(dir: &Path, records: &[ArtifactRecord]) -> Vec<(String, Prob
             Err(_) => Some(Problem::Missing),
             Ok(m) if m.len() < r.bytes => Some(Problem::Truncated { bytes: m.len(), recorded: r.bytes }),
             Ok(m) if m.len() != r.bytes => Some(Problem::Resized { bytes: m.len(), recorded: r.bytes }),
-            Ok(_) => match hash_file(&path) {
+            Ok(_) => match file_digest(&path) {
                 Ok((_, hash)) if hash == r.hash => None,
                 Ok(_) => Some(Problem::Changed),
                 Err(_) => Some(Problem::Missing),

@@ -44,19 +44,23 @@ fn folder_files(dir: &Path) -> std::io::Result<Vec<String>> {
     Ok(names)
 }
 
+/// A file's size in bytes and its FNV-1a digest (16 hex digits).
+pub fn file_digest(path: &Path) -> std::io::Result<(u64, String)> {
+    let bytes = std::fs::read(path)?;
+    let mut hash = Fnv1a::new();
+    hash.update(&bytes);
+    Ok((bytes.len() as u64, hash.hex()))
+}
+
 /// Writes `dir/files.json`: the size and content hash of each file directly in `dir`, so a
 /// reader can tell a complete, unchanged folder from a damaged one ([`check_folder_manifest`]).
 pub fn write_folder_manifest(dir: &Path) -> std::io::Result<()> {
-    let mut text = String::from("{\"files\":[");
-    for (i, name) in folder_files(dir)?.iter().enumerate() {
-        let bytes = std::fs::read(dir.join(name))?;
-        let mut hash = Fnv1a::new();
-        hash.update(&bytes);
-        let sep = if i == 0 { "" } else { "," };
-        text.push_str(&format!("{sep}{{\"name\":{name:?},\"bytes\":{},\"hash\":\"{}\"}}", bytes.len(), hash.hex()));
+    let mut files = Vec::new();
+    for name in folder_files(dir)? {
+        let (bytes, hash) = file_digest(&dir.join(&name))?;
+        files.push(serde_json::json!({ "name": name, "bytes": bytes, "hash": hash }));
     }
-    text.push_str("]}");
-    write_atomic(&dir.join(FOLDER_MANIFEST), text.as_bytes())
+    write_atomic(&dir.join(FOLDER_MANIFEST), serde_json::json!({ "files": files }).to_string().as_bytes())
 }
 
 /// Checks `dir` against its `files.json`: `Ok(false)` when there is none (a folder written
@@ -71,13 +75,11 @@ pub fn check_folder_manifest(dir: &Path) -> Result<bool, String> {
             return Err(format!("{}: an entry lacks name, bytes or hash", path.display()));
         };
         let file = dir.join(name);
-        let data = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-        if data.len() as u64 != bytes {
-            return Err(format!("{}: {} bytes, {bytes} when it was written", file.display(), data.len()));
+        let (found, digest) = file_digest(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        if found != bytes {
+            return Err(format!("{}: {found} bytes, {bytes} when it was written", file.display()));
         }
-        let mut h = Fnv1a::new();
-        h.update(&data);
-        if h.hex() != hash {
+        if digest != hash {
             return Err(format!("{}: changed since it was written", file.display()));
         }
     }

@@ -682,7 +682,7 @@ impl NavEnv {
             // The state is not to be read: the episode ends where the robot last was.
             let (x, y) = self.last_planar;
             let distance = (self.field.goal.0 - x).hypot(self.field.goal.1 - y);
-            return (0.0, Some(self.end_episode(Ending::Diverged, distance, f64::NEG_INFINITY)));
+            return (0.0, Some(self.end_episode(Ending::Diverged, distance, false)));
         }
         let dt = self.sim.control_dt();
 
@@ -765,19 +765,19 @@ impl NavEnv {
         if !(fell || timeout) {
             return (reward, None);
         }
-        (reward, Some(self.end_episode(if fell { Ending::Fell } else { Ending::Timeout }, distance, success_radius)))
+        (reward, Some(self.end_episode(if fell { Ending::Fell } else { Ending::Timeout }, distance, !fell && distance < success_radius)))
     }
 
     /// The report of the episode ending now, `distance` from the goal; then the next episode's
     /// level and a reset.
-    fn end_episode(&mut self, ending: Ending, distance: f64, success_radius: f64) -> EpisodeReport {
+    fn end_episode(&mut self, ending: Ending, distance: f64, success: bool) -> EpisodeReport {
         let dt = self.sim.control_dt();
         let travelled = self.step - self.episode_start_step;
         let (arrival_steps, arrival_distance) = self.arrival.unwrap_or((travelled, distance));
         let report = EpisodeReport {
             env: self.index,
             level: self.level,
-            success: ending == Ending::Timeout && distance < success_radius,
+            success,
             ending,
             final_goal_distance: distance,
             steps: self.step,
