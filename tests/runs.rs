@@ -340,3 +340,85 @@ fn a_killed_run_continues_and_gives_the_uninterrupted_table() {
     assert_eq!(&digest(&results, "table3"), base);
     let _ = std::fs::remove_dir_all(results);
 }
+
+/// Jobs the runners of a folder ran (not reused), from each runner's record under `runners/`.
+fn runs_per_job(results: &Path, experiment: &str) -> std::collections::BTreeMap<String, Vec<String>> {
+    let mut ran = std::collections::BTreeMap::<String, Vec<String>>::new();
+    for entry in std::fs::read_dir(results.join(experiment).join("smoke").join("runners")).unwrap() {
+        let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(entry.unwrap().path()).unwrap()).unwrap();
+        for job in record["jobs"].as_array().unwrap() {
+            if job["decision"] != "reuse" {
+                ran.entry(job["id"].as_str().unwrap().to_string()).or_default().push(record["runner"].as_str().unwrap().to_string());
+            }
+        }
+    }
+    ran
+}
+
+#[test]
+fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_tables() {
+    let (base_dir, base) = baseline();
+    let tables = |results: &Path| -> Vec<Vec<u8>> { ["csv", "md", "tex"].iter().map(|ext| std::fs::read(results.join(format!("table3/smoke/tables/table3.{ext}"))).unwrap()).collect() };
+    for runners in [2, 3] {
+        let results = scratch(&format!("{runners}-runners"));
+        let args = ["run", "table3", "--profile", "smoke", "--results", results.to_str().unwrap(), "--jobs", "1", "--threads", "1"];
+        let children: Vec<_> = (0..runners).map(|_| xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap()).collect();
+        for child in children {
+            let out = child.wait_with_output().unwrap();
+            assert!(out.status.success(), "a runner failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let ran = runs_per_job(&results, "table3");
+        assert_eq!(ran.len(), 52, "every job ran: {ran:?}");
+        let twice: Vec<_> = ran.iter().filter(|(_, by)| by.len() != 1).collect();
+        assert!(twice.is_empty(), "jobs run by more than one runner: {twice:?}");
+        let by: std::collections::BTreeSet<&String> = ran.values().flatten().collect();
+        assert_eq!(by.len(), runners, "each of the {runners} runners ran jobs: {by:?}");
+        assert_eq!(&digest(&results, "table3"), base);
+        assert_eq!(tables(&results), tables(base_dir), "{runners} runners: the tables' bytes");
+        let leftover: Vec<_> = walk(&results).into_iter().filter(|p| p.to_string_lossy().contains(".claim")).collect();
+        assert!(leftover.is_empty(), "claims left behind: {leftover:?}");
+        let _ = std::fs::remove_dir_all(results);
+    }
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            out.extend(walk(&path));
+        } else {
+            out.push(path);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkpoint() {
+    let (_, base) = baseline();
+    let results = scratch("killed-claim");
+    let args = ["run", "table3", "--profile", "smoke", "--results", results.to_str().unwrap(), "--jobs", "1", "--threads", "1"];
+    let mut child = xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    // The first expert has written its last checkpoint and is evaluating, its claim held.
+    let expert = results.join("experts/smoke/small_quad");
+    let started = std::time::Instant::now();
+    while !(expert.join("checkpoints/iteration_000002").is_dir() && expert.join("job.claim").is_file()) {
+        assert!(started.elapsed().as_secs() < 300, "the first expert never reached its last checkpoint");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be killed");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(expert.join("job.claim").is_file(), "the killed runner's claim stays behind");
+    let out = run(&root(), "table3", &results, &["--jobs", "1", "--threads", "1"]);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.contains(&format!("expert/small_quad: its runner {}:{} is gone; taking it over", std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default(), child.id())), "{log}");
+    let ran = runs_per_job(&results, "table3");
+    assert_eq!(ran.len(), 52);
+    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
+    let expert_record = record["jobs"].as_array().unwrap().iter().find(|j| j["id"] == "expert/small_quad").unwrap();
+    assert_eq!(expert_record["decision"], "resume", "continued from its checkpoint: {expert_record}");
+    assert_eq!(&digest(&results, "table3"), base);
+    let _ = std::fs::remove_dir_all(results);
+}

@@ -36,11 +36,15 @@ pub(crate) struct JobStatus {
     /// ran: a dependency rerun into different bytes makes this job run again.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub inputs: BTreeMap<String, String>,
+    /// The runner that ran it, `host:pid` (absent in records written before runners shared a
+    /// folder).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub runner: Option<String>,
 }
 
 impl JobStatus {
     pub fn started(key: &str) -> Self {
-        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new() }
+        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new(), runner: None }
     }
 }
 
@@ -75,7 +79,7 @@ pub(crate) fn files_under(dir: &Path) -> Vec<String> {
         for entry in entries.flatten() {
             let path = entry.path();
             let name = entry.file_name().to_string_lossy().to_string();
-            if name.starts_with('.') || name == "checkpoints" || (dir == root && name == "job.json") {
+            if name.starts_with('.') || name == "checkpoints" || (dir == root && name == "job.json") || crate::claims::is_claim_file(&name) {
                 continue;
             }
             if path.is_dir() {

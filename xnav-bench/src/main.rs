@@ -2,6 +2,7 @@
 //! else is in `xnav-core`.
 
 mod artifacts;
+mod claims;
 mod commands;
 mod progress;
 mod runner;

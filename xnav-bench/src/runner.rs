@@ -32,11 +32,15 @@ use xnav_core::config::method::Method;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::trials::{Driver, group_of_model, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, shared_pair_lengths, trial_lengths, house_floor, house_world, run_trials};
 
+use crate::claims::{Attempt, Claims};
 use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
 use crate::commands::{CliError, resolve};
 use crate::progress::Progress;
 use crate::train::all_cores;
 use crate::{CollectArgs, ExperimentArgs, Group, ReportArgs, RunArgs, TrainExpertArgs, TrainPolicyArgs, TrainingRunArgs};
+
+/// How often a runner looks again at jobs another runner holds.
+const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// Trials per (method, robot) whose paths are drawn in the run's pictures.
 const PICTURED_TRIALS: usize = 4;
@@ -391,11 +395,11 @@ fn clear_for_rerun(job: &Job) -> Result<(), CliError> {
 }
 
 /// The status of finished `job`, its files recorded, and the digest of the outputs others read.
-fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>) -> Result<String, CliError> {
+fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>, runner: Option<String>) -> Result<String, CliError> {
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     let artifacts = record(dir, &job_files(job))?;
     let digest = outputs_digest(&artifacts, &consumed_outputs(job));
-    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs })?;
+    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs, runner })?;
     Ok(digest)
 }
 
@@ -404,7 +408,7 @@ fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>) -> Result<S
 fn reuse(job: &Job, inputs: &BTreeMap<String, String>) -> Result<String, CliError> {
     let status = read_status(&job.status_path).ok_or_else(|| CliError::Usage(format!("{}: unreadable", job.status_path.display())))?;
     if status.artifacts.is_empty() {
-        return finish(job, status.seconds, inputs.clone());
+        return finish(job, status.seconds, inputs.clone(), status.runner);
     }
     Ok(outputs_digest(&status.artifacts, &consumed_outputs(job)))
 }
@@ -800,11 +804,15 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
     let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
     let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, experiment_dir, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
-    // 0 waiting, 1 running, 2 done; seconds; the first error; each done job's outputs digest;
-    // the decision each job was run under.
+    let claims = Claims::new();
+    let me = claims.me().name();
+    // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first
+    // error; each done job's outputs digest; the decision each job was run under.
     let state = Mutex::new((vec![0u8; jobs.len()], vec![0.0f64; jobs.len()], None::<CliError>, vec![String::new(); jobs.len()], decisions.clone()));
     let wake = std::sync::Condvar::new();
     let total = jobs.len();
+    // Jobs whose holder was announced, so that waiting on another runner is said once per job.
+    let announced = Mutex::new(std::collections::BTreeSet::<usize>::new());
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
@@ -825,7 +833,16 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                                 guard.0[i] = 1;
                                 break Some(i);
                             }
-                            guard = wake.wait(guard).unwrap_or_else(std::sync::PoisonError::into_inner);
+                            if guard.0.contains(&3) {
+                                // Another runner's jobs: look again shortly (its claim gone,
+                                // its status finished, or its holder dead).
+                                guard = wake.wait_timeout(guard, CLAIM_POLL).unwrap_or_else(std::sync::PoisonError::into_inner).0;
+                                for s in guard.0.iter_mut().filter(|s| **s == 3) {
+                                    *s = 0;
+                                }
+                            } else {
+                                guard = wake.wait(guard).unwrap_or_else(std::sync::PoisonError::into_inner);
+                            }
                         }
                     };
                     let Some(i) = next else {
@@ -839,6 +856,42 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                         job.deps.iter().map(|&d| (jobs[d].id.clone(), guard.3[d].clone())).collect()
                     };
                     let mut decision = decisions[i];
+                    // A job finished before this run started is read, not claimed; any other
+                    // is claimed first, and decided again under the claim: another runner may
+                    // have finished or begun it since.
+                    let mut claimed = false;
+                    if decision != Decision::Reuse {
+                        match claims.try_claim(&job.status_path) {
+                            Ok(Attempt::Taken { took_over_from }) => {
+                                claimed = true;
+                                if let Some(gone) = took_over_from {
+                                    eprintln!("{}: its runner {} is gone; taking it over", job.id, gone.name());
+                                }
+                                let (now, reason) = decide(job);
+                                if let Some(reason) = reason.filter(|_| now != decision) {
+                                    eprintln!("{reason}");
+                                }
+                                decision = now;
+                            }
+                            Ok(Attempt::Held(holder)) => {
+                                if announced.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(i) {
+                                    eprintln!("{}: running in {}; waiting for it", job.id, holder.name());
+                                }
+                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                                guard.0[i] = 3;
+                                drop(guard);
+                                wake.notify_all();
+                                continue;
+                            }
+                            Err(error) => {
+                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                                guard.2.get_or_insert(CliError::Io { path: crate::claims::claim_path(&job.status_path), error });
+                                drop(guard);
+                                wake.notify_all();
+                                continue;
+                            }
+                        }
+                    }
                     // A finished job, or a training to resume, made from other inputs than
                     // those there now starts over.
                     if decision != Decision::Run
@@ -847,13 +900,17 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                         eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
                         decision = Decision::Run;
                     }
+                    let runner = Some(me.clone());
                     let outcome = match decision {
                         Decision::Reuse => reuse(job, &inputs),
                         _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
-                            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), ..JobStatus::started(&job.key) }))
+                            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) }))
                             .and_then(|_| execute(&ctx, job, decision == Decision::Resume))
-                            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs)),
+                            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
                     };
+                    if claimed {
+                        claims.release(&job.status_path);
+                    }
                     let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                     match outcome {
                         Ok(digest) => {
@@ -890,10 +947,18 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
         "jobs_at_once": workers,
         "threads_per_job": threads,
         "wall_s": started.elapsed().as_secs_f64(),
-        "jobs": jobs.iter().zip(&decisions).zip(&seconds).map(|((j, d), s)| json!({ "id": j.id, "key": j.key, "decision": d, "seconds_this_run": s, "seconds_when_run": read_status(&j.status_path).map(|s| s.seconds) })).collect::<Vec<_>>(),
+        "runner": me,
+        "jobs": jobs.iter().zip(&decisions).zip(&seconds).map(|((j, d), s)| {
+            let status = read_status(&j.status_path);
+            json!({ "id": j.id, "key": j.key, "decision": d, "seconds_this_run": s, "seconds_when_run": status.as_ref().map(|s| s.seconds), "ran_by": status.and_then(|s| s.runner) })
+        }).collect::<Vec<_>>(),
     });
+    // Each runner's own record, and the run's manifest: the last runner to finish writes it.
+    let text = serde_json::to_string_pretty(&manifest).expect("serializes");
+    let runner_path = run_dir.join("runners").join(format!("{}.json", me.replace(':', "-")));
+    write_atomic(&runner_path, text.as_bytes()).map_err(|error| CliError::Io { path: runner_path.clone(), error })?;
     let manifest_path = run_dir.join("manifest.json");
-    write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: manifest_path.clone(), error })?;
+    write_atomic(&manifest_path, text.as_bytes()).map_err(|error| CliError::Io { path: manifest_path.clone(), error })?;
     let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
     println!("{markdown}");
     eprintln!("tables, trials, trajectories and manifest in {} ({:.1} s)", project.display(&run_dir).display(), started.elapsed().as_secs_f64());

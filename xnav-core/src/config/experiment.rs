@@ -731,6 +731,16 @@ pub struct Demonstrations {
     /// Keep only successful episodes (the paper). `false` keeps every episode, marked by its
     /// `success` column: for the smoke profile, whose two-iteration experts never succeed.
     pub successful_only: bool,
+    /// Standard deviation of Gaussian noise added to the expert's action (in its network's units)
+    /// while it drives, the recorded action staying the noiseless one (DART, Laskey et al. 2017).
+    /// The student then sees states off the expert's path labelled with the way back. 0, the
+    /// paper's collection, when absent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub action_noise: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Output widths of the three linear encoders; their sum is the transformer width d.
@@ -880,6 +890,10 @@ impl Validate for Pipeline {
                 v.ensure(d.max_episodes_per_expert >= d.per_expert, || {
                     format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert)
                 })
+            });
+            v.field("action_noise", |v| {
+                let noise = self.demonstrations.action_noise;
+                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || format!("must be in [0, 10], got {noise}"));
             });
         });
         v.field("distillation", |v| self.distillation.validate(v));

@@ -8,11 +8,15 @@
 //! observation — the depth image and its laser scan, the costly part of a step — along the way.
 //! Simulation is deterministic, so a replay ends where its screening ended; that is checked, and
 //! a replay that diverges is an error, not a silently different demonstration.
+//!
+//! With `action_noise` the expert drives with Gaussian noise on its action while the noiseless
+//! action is what the demonstration records (DART): the screening pass remembers both, the
+//! replay executes the noisy one and records the other.
 
 use rayon::prelude::*;
 
 use xnav_core::config::experiment::{DemoLevel, Demonstrations};
-use xnav_core::rng::derive;
+use xnav_core::rng::{Rng, derive};
 use xnav_core::task::demos::DemoEpisode;
 use xnav_core::task::env::{EpisodeReport, NavEnv, VecEnv};
 
@@ -49,7 +53,10 @@ pub struct CollectProgress {
 struct Candidate {
     env: usize,
     episode_number: u64,
+    /// What was executed, step by step.
     commands: Vec<Vec<f64>>,
+    /// What the expert asked for: the recorded action (the executed one without noise).
+    demonstrated: Vec<Vec<f64>>,
     report: EpisodeReport,
 }
 
@@ -69,15 +76,27 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
     }
     let mut venv = VecEnv::new(envs, setup.threads);
     let mut commands: Vec<Vec<Vec<f64>>> = vec![Vec::new(); count];
+    let mut demonstrated: Vec<Vec<Vec<f64>>> = vec![Vec::new(); count];
+    // One stream per environment, drawn in environment order: the noise does not depend on the
+    // thread count.
+    let mut noise: Vec<Rng> = (0..count).map(|e| Rng::new(derive(seed, &["action-noise", &e.to_string()]))).collect();
     let mut candidates: Vec<Candidate> = Vec::new();
     let (mut episodes_run, mut successes) = (0usize, 0usize);
     let mut obs = Vec::new();
     let done = |run: usize, kept: usize| kept >= demos.per_expert || run >= demos.max_episodes_per_expert;
     while !done(episodes_run, candidates.len()) {
         venv.expert_observations_into(&mut obs);
-        let step_commands = venv.expert_commands(&policy.act(&obs));
-        for (history, c) in commands.iter_mut().zip(&step_commands) {
+        let raw = policy.act(&obs);
+        let clean_commands = venv.expert_commands(&raw);
+        let step_commands = if demos.action_noise > 0.0 {
+            let noisy: Vec<Vec<f64>> = raw.iter().zip(&mut noise).map(|(a, rng)| a.iter().map(|x| x + demos.action_noise * rng.normal()).collect()).collect();
+            venv.expert_commands(&noisy)
+        } else {
+            clean_commands.clone()
+        };
+        for ((history, wanted), (c, clean)) in commands.iter_mut().zip(&mut demonstrated).zip(step_commands.iter().zip(clean_commands)) {
             history.push(c.clone());
+            wanted.push(clean);
         }
         let (_, reports) = venv.step(&step_commands);
         for report in reports {
@@ -87,10 +106,11 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
             episodes_run += 1;
             successes += usize::from(report.success);
             let episode_commands = std::mem::take(&mut commands[report.env]);
+            let episode_demonstrated = std::mem::take(&mut demonstrated[report.env]);
             if report.success || !demos.successful_only {
                 // The environment has already begun its next episode.
                 let episode_number = venv.envs[report.env].episode_count() - 1;
-                candidates.push(Candidate { env: report.env, episode_number, commands: episode_commands, report });
+                candidates.push(Candidate { env: report.env, episode_number, commands: episode_commands, demonstrated: episode_demonstrated, report });
             }
             progress(CollectProgress { episodes_run, successes, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
         }
@@ -111,9 +131,9 @@ fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id:
     let mut observations = Vec::new();
     let mut actions = Vec::new();
     let mut ending = None;
-    for command in &c.commands {
+    for (command, wanted) in c.commands.iter().zip(&c.demonstrated) {
         observations.extend(env.unified_observation());
-        actions.extend(env.unified_action(command));
+        actions.extend(env.unified_action(wanted));
         ending = env.step(command).1;
     }
     match ending {
