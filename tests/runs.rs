@@ -375,6 +375,9 @@ fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_table
         assert_eq!(by.len(), runners, "each of the {runners} runners ran jobs: {by:?}");
         assert_eq!(&digest(&results, "table3"), base);
         assert_eq!(tables(&results), tables(base_dir), "{runners} runners: the tables' bytes");
+        let status = xnav(&root(), &["status", results.join("table3/smoke").to_str().unwrap(), "--json"]).output().unwrap();
+        let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
+        assert_eq!((status["done"].as_u64(), status["running"].as_u64(), status["queued"].as_u64()), (Some(52), Some(0), Some(0)), "{status}");
         let leftover: Vec<_> = walk(&results).into_iter().filter(|p| p.to_string_lossy().contains(".claim")).collect();
         assert!(leftover.is_empty(), "claims left behind: {leftover:?}");
         let _ = std::fs::remove_dir_all(results);

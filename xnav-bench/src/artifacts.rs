@@ -40,11 +40,14 @@ pub(crate) struct JobStatus {
     /// folder).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub runner: Option<String>,
+    /// Why the job failed, when its last attempt did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl JobStatus {
     pub fn started(key: &str) -> Self {
-        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new(), runner: None }
+        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new(), runner: None, error: None }
     }
 }
 

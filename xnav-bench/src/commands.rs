@@ -54,6 +54,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Run(args) => crate::runner::run(&project()?, args),
         Command::Report(args) => crate::runner::report(args),
         Command::Verify(args) => crate::artifacts::verify(args),
+        Command::Status(args) => crate::runner::status(args),
+        Command::RunJob(args) => crate::runner::run_job(args),
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
         Command::Task { command } => task(&project()?, command),

@@ -6,6 +6,7 @@ mod claims;
 mod commands;
 mod progress;
 mod runner;
+mod slurm;
 mod student;
 mod train;
 
@@ -34,6 +35,11 @@ pub enum Command {
     Report(ReportArgs),
     /// Check that every finished job's files under a results folder are as the job wrote them
     Verify(VerifyArgs),
+    /// Show each job of a run: queued, running (where, since when), done or failed (and its log)
+    Status(StatusArgs),
+    /// Run one job of a run planned by `run` (what a Slurm batch script calls); its
+    /// dependencies must have finished
+    RunJob(RunJobArgs),
     /// Check config files: syntax, types, cross-field rules and references
     Validate(ValidateArgs),
     /// List the names in a catalog folder, one per line
@@ -508,6 +514,65 @@ pub struct RunArgs {
     /// policies/ [default: results/ in the project]
     #[arg(long, value_name = "DIR")]
     pub results: Option<PathBuf>,
+    /// Where the jobs run: in this process (any number of runners may share a results folder),
+    /// or submitted to Slurm with `sbatch`, one batch job per job and the evaluations as one
+    /// job array
+    #[arg(long, value_enum, default_value = "local")]
+    pub executor: Executor,
+    #[command(flatten)]
+    pub cluster: ClusterArgs,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Executor {
+    Local,
+    Slurm,
+}
+
+/// Slurm resources, each over the profile's `cluster` section.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ClusterArgs {
+    /// Slurm partition for every job
+    #[arg(long, value_name = "NAME")]
+    pub partition: Option<String>,
+    /// Slurm partition for training jobs (experts, policies), e.g. a GPU partition
+    #[arg(long, value_name = "NAME")]
+    pub training_partition: Option<String>,
+    /// Slurm account to charge
+    #[arg(long, value_name = "NAME")]
+    pub account: Option<String>,
+    /// GPUs per training job (`--gres=gpu:N`)
+    #[arg(long, value_name = "N")]
+    pub gpus_per_training: Option<u32>,
+    /// CPUs per job (`--cpus-per-task`; also the job's stepping threads)
+    #[arg(long, value_name = "N")]
+    pub cpus_per_job: Option<u32>,
+    /// Time limit of a training job (Slurm's format, e.g. 4:00:00)
+    #[arg(long, value_name = "TIME")]
+    pub training_time: Option<String>,
+    /// Time limit of every other job
+    #[arg(long, value_name = "TIME")]
+    pub job_time: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    /// A run's folder, results/<experiment>/<profile>/
+    pub run_dir: PathBuf,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RunJobArgs {
+    /// A run's folder, results/<experiment>/<profile>/, as `run` planned it
+    pub run_dir: PathBuf,
+    /// The job's id (`expert/small_quad`, `policy/xnav`, `evaluate/xnav/go2`, `report`)
+    pub job: String,
+    /// Environment-stepping threads [default: $SLURM_CPUS_PER_TASK, else all cores]
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]

@@ -46,7 +46,7 @@ const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 const PICTURED_TRIALS: usize = 4;
 
 #[derive(Debug, Clone, PartialEq)]
-enum JobKind {
+pub(crate) enum JobKind {
     Expert(RobotGroup),
     Demonstrations,
     Policy(String),
@@ -55,18 +55,18 @@ enum JobKind {
 }
 
 #[derive(Debug, Clone)]
-struct Job {
-    id: String,
-    kind: JobKind,
-    key: String,
-    deps: Vec<usize>,
+pub(crate) struct Job {
+    pub id: String,
+    pub kind: JobKind,
+    pub key: String,
+    pub deps: Vec<usize>,
     /// Where the job's `job.json` lives.
-    status_path: PathBuf,
+    pub status_path: PathBuf,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
-enum Decision {
+pub(crate) enum Decision {
     Reuse,
     Resume,
     Run,
@@ -126,12 +126,12 @@ fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) ->
     to_value(&xnav_core::config::experiment::UnifiedSpace { gait_clock: false, ..*unified })
 }
 
-struct Plan {
-    jobs: Vec<Job>,
-    run_dir: PathBuf,
+pub(crate) struct Plan {
+    pub jobs: Vec<Job>,
+    pub run_dir: PathBuf,
 }
 
-fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<Plan, CliError> {
+pub(crate) fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<Plan, CliError> {
     let s = &resolved.settings;
     let run_dir = results.join(&resolved.experiment).join(profile);
     let mut jobs: Vec<Job> = Vec::new();
@@ -339,7 +339,7 @@ fn adopt_expert_through_demonstrations(results: &Path, profile: &str, job: &Job,
     recorded && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
 }
 
-fn trains(job: &Job) -> bool {
+pub(crate) fn trains(job: &Job) -> bool {
     matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_))
 }
 
@@ -365,7 +365,7 @@ fn consumed_outputs(job: &Job) -> Vec<String> {
 }
 
 /// What to do with `job`, and why it runs again when it had finished.
-fn decide(job: &Job) -> (Decision, Option<String>) {
+pub(crate) fn decide(job: &Job) -> (Decision, Option<String>) {
     let resumable = trains(job) && job.status_path.with_file_name("checkpoints").join("latest.json").is_file();
     match read_status(&job.status_path) {
         Some(s) if s.key == job.key && s.finished => {
@@ -399,7 +399,7 @@ fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>, runner: Opt
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     let artifacts = record(dir, &job_files(job))?;
     let digest = outputs_digest(&artifacts, &consumed_outputs(job));
-    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs, runner })?;
+    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs, runner, error: None })?;
     Ok(digest)
 }
 
@@ -762,6 +762,44 @@ mod tests {
 }
 
 pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
+    run_graph(project, args, None)
+}
+
+/// What `run` records so that `run-job` can run one of its jobs elsewhere (a Slurm node) with
+/// the same experiment, profile, overrides and results folder.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct Invocation {
+    pub project_root: PathBuf,
+    pub experiment: String,
+    pub profile: Option<String>,
+    pub set: Vec<String>,
+    pub results: PathBuf,
+}
+
+pub(crate) const INVOCATION: &str = "invocation.json";
+
+/// `xnav-bench run-job RUN_DIR JOB`: one job of a planned run, through the same code path as a
+/// local runner's (claimed, decided, executed, recorded).
+pub fn run_job(args: &crate::RunJobArgs) -> Result<ExitCode, CliError> {
+    let path = args.run_dir.join(INVOCATION);
+    let text = std::fs::read_to_string(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
+    let invocation: Invocation = serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+    let project = Project::at(&invocation.project_root);
+    let threads = args.threads.or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|s| s.parse().ok()));
+    let run_args = RunArgs {
+        experiment: ExperimentArgs { experiment: invocation.experiment, profile: invocation.profile, set: invocation.set },
+        dry_run: false,
+        jobs: Some(1),
+        threads,
+        results: Some(invocation.results),
+        executor: crate::Executor::Local,
+        cluster: crate::ClusterArgs::default(),
+    };
+    run_graph(&project, &run_args, Some(&args.job))
+}
+
+/// The run, or with `only` one job of it whose dependencies have finished.
+fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<ExitCode, CliError> {
     if args.jobs == Some(0) || args.threads == Some(0) {
         return Err(CliError::Usage("--jobs and --threads must be at least 1".into()));
     }
@@ -769,24 +807,64 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let resolved = resolve(project, &args.experiment)?;
     let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let results = if results.is_absolute() { results } else { std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results) };
     let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
-    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().filter(|j| adopt(&results, &profile, j)).map(|j| j.id.as_str()).collect() };
+    // With `only`, the job and what it needs; the rest of the graph is left alone.
+    let scope: Vec<bool> = match only {
+        None => vec![true; jobs.len()],
+        Some(id) => {
+            let target = jobs.iter().position(|j| j.id == id).ok_or_else(|| {
+                CliError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", ")))
+            })?;
+            let mut scope = vec![false; jobs.len()];
+            let mut stack = vec![target];
+            while let Some(i) = stack.pop() {
+                if !scope[i] {
+                    scope[i] = true;
+                    stack.extend(jobs[i].deps.iter().copied());
+                }
+            }
+            scope
+        }
+    };
+    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt(&results, &profile, j)).map(|(j, _)| j.id.as_str()).collect() };
     if !args.dry_run && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations) {
-        adopted.extend(jobs.iter().filter(|j| adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|j| j.id.as_str()));
+        adopted.extend(jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|(j, _)| j.id.as_str()));
     }
     if !adopted.is_empty() {
         eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
     }
     let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
-    print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
-    print_trial_gains(project, &experiment_file, &resolved)?;
-    let (decisions, reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
-    eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
-    for reason in reasons.iter().flatten() {
-        eprintln!("{reason}");
+    if only.is_none() {
+        print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
+        print_trial_gains(project, &experiment_file, &resolved)?;
     }
-    let count = |d: Decision| decisions.iter().filter(|&&x| x == d).count();
-    eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", jobs.len(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
+    let (decisions, reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
+    if let Some(id) = only {
+        let unfinished: Vec<&str> = jobs.iter().zip(&scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
+        if !unfinished.is_empty() {
+            return Err(CliError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
+        }
+    }
+    eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
+    for (reason, _) in reasons.iter().zip(&scope).filter(|(_, s)| **s) {
+        if let Some(reason) = reason {
+            eprintln!("{reason}");
+        }
+    }
+    let count = |d: Decision| decisions.iter().zip(&scope).filter(|&(&x, &s)| s && x == d).count();
+    eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
+    if args.executor == crate::Executor::Slurm {
+        let invocation = Invocation {
+            project_root: project.root.canonicalize().unwrap_or_else(|_| project.root.clone()),
+            experiment: experiment_file.canonicalize().unwrap_or_else(|_| experiment_file.clone()).to_string_lossy().to_string(),
+            profile: args.experiment.profile.clone(),
+            set: args.experiment.set.clone(),
+            results: results.clone(),
+        };
+        let submission = crate::slurm::Submission { resolved: &resolved, jobs: &jobs, decisions: &decisions, run_dir: &run_dir, invocation: &invocation, cluster: &args.cluster };
+        return crate::slurm::submit(&submission, args.dry_run).map(|()| ExitCode::SUCCESS);
+    }
     if args.dry_run {
         for (job, decision) in jobs.iter().zip(&decisions) {
             let deps: Vec<&str> = job.deps.iter().map(|&d| jobs[d].id.as_str()).collect();
@@ -794,11 +872,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    std::fs::create_dir_all(&run_dir).map_err(|error| CliError::Io { path: run_dir.clone(), error })?;
-    let resolved_path = run_dir.join("resolved.ron");
-    write_atomic(&resolved_path, xnav_core::config::to_ron_string(&resolved).as_bytes()).map_err(|error| CliError::Io { path: resolved_path.clone(), error })?;
-    let layout_path = run_dir.join("layout.json");
-    write_atomic(&layout_path, serde_json::to_string_pretty(&run_layout(&resolved, &jobs)).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: layout_path.clone(), error })?;
+    if only.is_none() {
+        write_run_files(&resolved, &jobs, &run_dir)?;
+    }
 
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
@@ -808,7 +884,7 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let me = claims.me().name();
     // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first
     // error; each done job's outputs digest; the decision each job was run under.
-    let state = Mutex::new((vec![0u8; jobs.len()], vec![0.0f64; jobs.len()], None::<CliError>, vec![String::new(); jobs.len()], decisions.clone()));
+    let state = Mutex::new((scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(), vec![0.0f64; jobs.len()], None::<CliError>, vec![String::new(); jobs.len()], decisions.clone()));
     let wake = std::sync::Condvar::new();
     let total = jobs.len();
     // Jobs whose holder was announced, so that waiting on another runner is said once per job.
@@ -900,7 +976,10 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                         eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
                         decision = Decision::Run;
                     }
-                    let runner = Some(me.clone());
+                    let runner = Some(match std::env::var("SLURM_JOB_ID") {
+                        Ok(slurm) => format!("{me} (slurm job {slurm})"),
+                        Err(_) => me.clone(),
+                    });
                     let outcome = match decision {
                         Decision::Reuse => reuse(job, &inputs),
                         _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
@@ -923,6 +1002,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
                             eprintln!("[{done}/{total}] {} {how}", job.id);
                         }
                         Err(e) => {
+                            // Recorded for `status`; the claim is released, so another runner
+                            // may try the job again.
+                            let _ = write_status(&job.status_path, &JobStatus { inputs: BTreeMap::new(), runner: Some(me.clone()), error: Some(e.to_string()), ..JobStatus::started(&job.key) });
                             guard.2.get_or_insert(CliError::Usage(format!("job {}: {e}", job.id)));
                         }
                     }
@@ -957,12 +1039,71 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     let text = serde_json::to_string_pretty(&manifest).expect("serializes");
     let runner_path = run_dir.join("runners").join(format!("{}.json", me.replace(':', "-")));
     write_atomic(&runner_path, text.as_bytes()).map_err(|error| CliError::Io { path: runner_path.clone(), error })?;
-    let manifest_path = run_dir.join("manifest.json");
-    write_atomic(&manifest_path, text.as_bytes()).map_err(|error| CliError::Io { path: manifest_path.clone(), error })?;
+    if only.is_none_or(|id| jobs.iter().any(|j| j.id == id && j.kind == JobKind::Report)) {
+        let manifest_path = run_dir.join("manifest.json");
+        write_atomic(&manifest_path, text.as_bytes()).map_err(|error| CliError::Io { path: manifest_path.clone(), error })?;
+    }
+    if only.is_some() {
+        return Ok(ExitCode::SUCCESS);
+    }
     let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
     println!("{markdown}");
     eprintln!("tables, trials, trajectories and manifest in {} ({:.1} s)", project.display(&run_dir).display(), started.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)
+}
+
+/// `xnav-bench status RUN_DIR`: each job of the run as queued, running (where, since when),
+/// done or failed (with its log), from the statuses and claims on disk and, for a run
+/// submitted to Slurm, its submission record.
+pub fn status(args: &crate::StatusArgs) -> Result<ExitCode, CliError> {
+    let path = args.run_dir.join("resolved.ron");
+    let text = std::fs::read_to_string(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
+    let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+    let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
+    let results = args.run_dir.parent().and_then(Path::parent).ok_or_else(|| CliError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>/)", args.run_dir.display())))?;
+    let Plan { jobs, .. } = plan(&resolved, results, &profile)?;
+    let slurm = crate::slurm::submitted(&args.run_dir);
+    let mut rows = Vec::new();
+    for job in &jobs {
+        let status = read_status(&job.status_path).filter(|s| s.key == job.key);
+        let holder = crate::claims::is_held(&job.status_path);
+        let (state, detail) = match (&status, &holder) {
+            (Some(s), _) if s.finished => ("done", format!("{:.1} s by {}", s.seconds, s.runner.as_deref().unwrap_or("an earlier runner"))),
+            (_, Some(h)) => ("running", format!("on {} since {}", h.name(), crate::claims::utc_time(h.since_unix_s))),
+            (Some(s), None) if s.error.is_some() => ("failed", s.error.clone().unwrap_or_default()),
+            _ => ("queued", String::new()),
+        };
+        let submission = slurm.get(&job.id);
+        rows.push(json!({
+            "job": job.id,
+            "state": state,
+            "detail": detail,
+            "executor": if submission.is_some() { "slurm" } else { "local" },
+            "slurm_job": submission.map(|(id, _)| id),
+            "log": submission.map(|(_, log)| log),
+            "runner": holder.as_ref().map(crate::claims::Holder::name).or_else(|| status.as_ref().and_then(|s| s.runner.clone())),
+        }));
+    }
+    if args.json {
+        let count = |state: &str| rows.iter().filter(|r| r["state"] == state).count();
+        println!("{}", json!({ "run_dir": args.run_dir, "jobs": rows, "queued": count("queued"), "running": count("running"), "done": count("done"), "failed": count("failed") }));
+    } else {
+        for r in &rows {
+            let slurm = r["slurm_job"].as_str().map(|id| format!(" [slurm {id}]")).unwrap_or_default();
+            let log = if r["state"] == "failed" { r["log"].as_str().map(|l| format!(" (log {l})")).unwrap_or_default() } else { String::new() };
+            println!("{:<8} {:<36} {}{slurm}{log}", r["state"].as_str().unwrap_or(""), r["job"].as_str().unwrap_or(""), r["detail"].as_str().unwrap_or(""));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The run's configuration and layout, written before its first job.
+pub(crate) fn write_run_files(resolved: &ResolvedExperiment, jobs: &[Job], run_dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(run_dir).map_err(|error| CliError::Io { path: run_dir.to_path_buf(), error })?;
+    let resolved_path = run_dir.join("resolved.ron");
+    write_atomic(&resolved_path, xnav_core::config::to_ron_string(resolved).as_bytes()).map_err(|error| CliError::Io { path: resolved_path.clone(), error })?;
+    let layout_path = run_dir.join("layout.json");
+    write_atomic(&layout_path, serde_json::to_string_pretty(&run_layout(resolved, jobs)).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: layout_path.clone(), error })
 }
 
 /// Every evaluated robot's [`Feasibility`] on the trials `resolved` runs. Unless

@@ -1043,6 +1043,36 @@ pub struct Profile {
     pub description: String,
     /// Dotted [`Settings`] paths and their values; enum values are written as strings.
     pub set: BTreeMap<String, ron::Value>,
+    /// Resources for `run --executor slurm`; they change where jobs run, never what they compute.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<Cluster>,
+}
+
+/// Slurm resources of a profile (`run --executor slurm`); command-line flags of the same names
+/// take precedence.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cluster {
+    /// Partition for every job.
+    #[serde(default)]
+    pub partition: Option<String>,
+    /// Partition for the training jobs (experts and policies), e.g. one of GPU nodes.
+    #[serde(default)]
+    pub training_partition: Option<String>,
+    #[serde(default)]
+    pub account: Option<String>,
+    /// GPUs per training job (`--gres=gpu:N`).
+    #[serde(default)]
+    pub gpus_per_training: Option<u32>,
+    /// CPUs per job (`--cpus-per-task`, and the job's stepping threads).
+    #[serde(default)]
+    pub cpus_per_job: Option<u32>,
+    /// Time limit of a training job, in Slurm's format (`4:00:00`).
+    #[serde(default)]
+    pub training_time: Option<String>,
+    /// Time limit of every other job.
+    #[serde(default)]
+    pub job_time: Option<String>,
 }
 
 impl Validate for Profile {

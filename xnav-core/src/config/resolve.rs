@@ -210,6 +210,9 @@ pub struct ResolvedExperiment {
     /// `inference`): method → the method whose training they share.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub shared_policies: BTreeMap<String, String>,
+    /// The profile's Slurm resources, if it declares them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<super::experiment::Cluster>,
 }
 
 impl ResolvedExperiment {
@@ -390,6 +393,7 @@ pub fn resolve_experiment(
     // Overrides, in order: profile, environment, command line.
     let mut layers: Vec<Override> = Vec::new();
     let mut profile_name = None;
+    let mut cluster = None;
     if let Some(profile) = &request.profile {
         let path = project.path_of(Catalog::Profiles, profile, &std::env::current_dir().unwrap_or_default());
         if !path.is_file() {
@@ -401,6 +405,7 @@ pub fn resolve_experiment(
         }
         let file = project.read(&path)?;
         let parsed: Profile = file.parse_validated()?;
+        cluster = parsed.cluster.clone();
         layers.extend(overrides::from_set_map(&parsed.set, &file, &format!("profile {profile}"))?);
         profile_name = Some(path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default());
     }
@@ -666,6 +671,7 @@ pub fn resolve_experiment(
         environments,
         methods,
         shared_policies,
+        cluster,
     })
 }
 
