@@ -168,22 +168,13 @@ fn the_smoke_table3_through_slurm_is_the_local_run_s() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     let remote = cluster.dir.join("slurm-results");
-    let out = xnav(&["run", "table3", "--profile", "smoke", "--results", remote.to_str().unwrap(), "--executor", "slurm"]).env("SLURM_CONF", &cluster.conf).output().unwrap();
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{log}");
-    assert!(log.contains("submitted evaluate") && log.contains("submitted report"), "{log}");
+    let submit = || xnav(&["run", "table3", "--profile", "smoke", "--results", remote.to_str().unwrap(), "--executor", "slurm", "--wait"]).env("SLURM_CONF", &cluster.conf).output().unwrap();
+    let out = submit();
+    let log = String::from_utf8_lossy(&out.stderr).to_string();
     let run_dir = remote.join("table3/smoke");
-    let started = Instant::now();
-    loop {
-        let queue = Command::new("squeue").args(["-h", "-o", "%i %T %r"]).env("SLURM_CONF", &cluster.conf).output().unwrap();
-        let queue = String::from_utf8_lossy(&queue.stdout).to_string();
-        if queue.trim().is_empty() {
-            break;
-        }
-        assert!(!queue.contains("DependencyNeverSatisfied"), "a job failed; its dependants cannot run:\n{queue}\n{}", status_text(&run_dir));
-        assert!(started.elapsed() < Duration::from_secs(900), "the jobs did not finish in 15 minutes:\n{queue}");
-        std::thread::sleep(Duration::from_millis(500));
-    }
+    assert!(out.status.success(), "{log}\n{}", status_text(&run_dir));
+    assert!(log.contains("submitted evaluate") && log.contains("submitted report"), "{log}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Table III"), "--wait prints the table");
     let status = xnav(&["status", run_dir.to_str().unwrap(), "--json"]).output().unwrap();
     let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
     assert_eq!((status["done"].as_u64(), status["failed"].as_u64()), (Some(52), Some(0)), "{}", status_text(&run_dir));
@@ -192,6 +183,20 @@ fn the_smoke_table3_through_slurm_is_the_local_run_s() {
     // Every job ran in a batch job of its own (an array task for the evaluations).
     let ran_in_slurm = walk(&remote).into_iter().filter(|p| p.file_name().is_some_and(|n| n == "job.json" || p.parent().is_some_and(|d| d.ends_with("trials") || d.parent().is_some_and(|d| d.ends_with("trials"))))).filter_map(|p| std::fs::read_to_string(p).ok()).filter(|t| t.contains("(slurm job ")).count();
     assert_eq!(ran_in_slurm, 52);
+
+    // A cell that cannot write its trials fails; the submission names it, its error and its log.
+    let trials = run_dir.join("trials/bc/go2.parquet");
+    std::fs::remove_file(&trials).unwrap();
+    std::fs::create_dir_all(trials.join("in-the-way")).unwrap();
+    let out = submit();
+    let log = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "{log}");
+    assert!(log.contains("submitted evaluate") && !log.contains("submitted policy"), "only the damaged cell and the report rerun: {log}");
+    let named = log.lines().find(|l| l.contains("  evaluate/bc/go2 (slurm job ")).unwrap_or_else(|| panic!("{log}"));
+    let job_log = log.lines().skip_while(|l| *l != named).nth(1).and_then(|l| l.split_once("log: ")).map(|(_, path)| path.trim()).unwrap_or_else(|| panic!("{log}"));
+    assert!(Path::new(job_log).is_file() && std::fs::read_to_string(job_log).unwrap().contains("go2.parquet"), "the log {job_log} tells what failed");
+    assert!(log.contains("  report (slurm job "), "the report did not run: {log}");
+    assert!(status_text(&run_dir).lines().any(|l| l.starts_with("failed") && l.contains("evaluate/bc/go2") && l.contains("(log ")), "{}", status_text(&run_dir));
     drop(cluster);
 }
 

@@ -519,6 +519,10 @@ pub struct RunArgs {
     /// job array
     #[arg(long, value_enum, default_value = "local")]
     pub executor: Executor,
+    /// With `--executor slurm`: wait for the submitted jobs, then print the table, or name the
+    /// failed jobs and their logs and exit non-zero
+    #[arg(long)]
+    pub wait: bool,
     #[command(flatten)]
     pub cluster: ClusterArgs,
 }

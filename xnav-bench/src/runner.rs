@@ -793,6 +793,7 @@ pub fn run_job(args: &crate::RunJobArgs) -> Result<ExitCode, CliError> {
         threads,
         results: Some(invocation.results),
         executor: crate::Executor::Local,
+        wait: false,
         cluster: crate::ClusterArgs::default(),
     };
     run_graph(&project, &run_args, Some(&args.job))
@@ -863,7 +864,13 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
             results: results.clone(),
         };
         let submission = crate::slurm::Submission { resolved: &resolved, jobs: &jobs, decisions: &decisions, run_dir: &run_dir, invocation: &invocation, cluster: &args.cluster };
-        return crate::slurm::submit(&submission, args.dry_run).map(|()| ExitCode::SUCCESS);
+        crate::slurm::submit(&submission, args.dry_run)?;
+        if args.wait && !args.dry_run {
+            crate::slurm::wait(&submission)?;
+            let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
+            println!("{markdown}");
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     if args.dry_run {
         for (job, decision) in jobs.iter().zip(&decisions) {

@@ -111,8 +111,20 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     let mut batches: Vec<Batch> = Vec::new();
     let mut batch_of: Vec<Option<usize>> = vec![None; s.jobs.len()];
     let mut evaluations: Option<usize> = None;
+    // What is not done, and what comes after it: a dependant decides at run time whether its
+    // inputs changed (a finished report after a rerun cell, say) and reruns if so.
+    let mut to_submit: Vec<bool> = s.decisions.iter().map(|&d| d != Decision::Reuse).collect();
+    loop {
+        let more: Vec<usize> = (0..s.jobs.len()).filter(|&i| !to_submit[i] && s.jobs[i].deps.iter().any(|&d| to_submit[d])).collect();
+        if more.is_empty() {
+            break;
+        }
+        for i in more {
+            to_submit[i] = true;
+        }
+    }
     for (i, job) in s.jobs.iter().enumerate() {
-        if s.decisions[i] == Decision::Reuse {
+        if !to_submit[i] {
             continue;
         }
         if matches!(job.kind, JobKind::Evaluate { .. }) {
@@ -187,6 +199,48 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
         eprintln!("{} batch jobs submitted; follow them with `xnav-bench status {}`", order.len(), s.run_dir.display());
     }
     Ok(())
+}
+
+/// Waits until none of the submission's batch jobs is queued or running, then checks that
+/// every job of the graph finished; a failed one is named with its Slurm id, its error and its
+/// log.
+pub(crate) fn wait(s: &Submission) -> Result<(), CliError> {
+    let submitted = submitted(s.run_dir);
+    let mut ids: Vec<String> = submitted.values().map(|(id, _)| id.split('_').next().unwrap_or(id).to_string()).collect();
+    ids.sort();
+    ids.dedup();
+    if !ids.is_empty() {
+        eprintln!("waiting for slurm jobs {}", ids.join(", "));
+    }
+    while !ids.is_empty() {
+        let out = Command::new("squeue").args(["-h", "-o", "%i", "-j", &ids.join(",")]).output().map_err(|error| CliError::Usage(format!("cannot run squeue ({error})")))?;
+        // squeue fails for ids it has forgotten: those have ended.
+        if !out.status.success() || String::from_utf8_lossy(&out.stdout).trim().is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_secs(2));
+    }
+    let mut failures = Vec::new();
+    for job in s.jobs {
+        let status = crate::artifacts::read_status(&job.status_path).filter(|st| st.key == job.key);
+        // A batch job that started has its log; one cancelled before it started (a job it
+        // needs failed) has none, whatever an earlier run left in its status.
+        let ran = submitted.get(&job.id).is_none_or(|(_, log)| log.is_file());
+        if ran && status.as_ref().is_some_and(|st| st.finished) {
+            continue;
+        }
+        let (slurm, log) = submitted.get(&job.id).map_or(("-".to_string(), "-".to_string()), |(id, log)| (id.clone(), log.display().to_string()));
+        let why = match status.and_then(|st| st.error) {
+            Some(error) if ran => error,
+            _ => "did not run (a job it needs failed, or it was cancelled)".into(),
+        };
+        failures.push(format!("  {} (slurm job {slurm}): {why}\n    log: {log}", job.id));
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Usage(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n"))))
+    }
 }
 
 /// Each job's Slurm id and log, from a submission's record.
