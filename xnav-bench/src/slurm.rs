@@ -268,6 +268,16 @@ mod tests {
     }
 
     #[test]
+    fn a_profile_declares_its_cluster_resources() {
+        let text = r#"Profile(description: "on our cluster", set: {}, cluster: (training_partition: Some("gpu"), gpus_per_training: Some(1), cpus_per_job: Some(8)))"#;
+        let profile: xnav_core::config::experiment::Profile = xnav_core::config::ron_options().from_str(text).unwrap();
+        let r = resources(&ClusterArgs::default(), profile.cluster.as_ref());
+        assert_eq!((r.training_partition.as_deref(), r.gpus_per_training, r.cpus_per_job, r.partition), (Some("gpu"), Some(1), Some(8), None));
+        let typo = r#"Profile(description: "", set: {}, cluster: (gpu_per_training: Some(1)))"#;
+        assert!(xnav_core::config::ron_options().from_str::<xnav_core::config::experiment::Profile>(typo).is_err(), "a misspelt resource is an error");
+    }
+
+    #[test]
     fn arguments_with_spaces_are_quoted_for_the_shell() {
         assert_eq!(shell_quote("/a/b-c.ron"), "/a/b-c.ron");
         assert_eq!(shell_quote("/my runs/it's"), "'/my runs/it'\\''s'");

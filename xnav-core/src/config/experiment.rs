@@ -771,6 +771,20 @@ pub struct Decoder {
     /// Width of the position-wise feed-forward layer.
     pub feedforward: usize,
     pub dropout: f64,
+    /// Standard deviation of the learned query (and memory position) embeddings at
+    /// initialisation. 0.02 (GPT-2's) when absent; ACT's queries are a PyTorch `nn.Embedding`,
+    /// initialised N(0, 1). With pre-norm layers and small queries, the cross-attention output
+    /// dominates every query's residual stream from the first layer on.
+    #[serde(default = "default_query_init_std", skip_serializing_if = "is_default_query_init_std")]
+    pub query_init_std: f64,
+}
+
+fn default_query_init_std() -> f64 {
+    0.02
+}
+
+fn is_default_query_init_std(x: &f64) -> bool {
+    *x == 0.02
 }
 
 /// Optimisation budget of Stage 2, the same for every method.
@@ -826,6 +840,10 @@ impl Validate for Distillation {
             v.at_least_one("layers", self.decoder.layers as u64);
             v.at_least_one("heads", self.decoder.heads as u64);
             v.at_least_one("feedforward", self.decoder.feedforward as u64);
+            v.field("query_init_std", |v| {
+                let std = self.decoder.query_init_std;
+                v.ensure(std.is_finite() && std > 0.0 && std <= 10.0, || format!("must lie in (0, 10], got {std}"));
+            });
             v.field("dropout", |v| {
                 v.ensure((0.0..1.0).contains(&self.decoder.dropout), || {
                     format!("must lie in [0, 1), got {}", self.decoder.dropout)

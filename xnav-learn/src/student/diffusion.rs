@@ -160,6 +160,7 @@ pub(crate) mod tests {
             feedforward: 64,
             dropout: 0.0,
             actions,
+            query_init_std: 0.02,
         }
     }
 

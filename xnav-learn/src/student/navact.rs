@@ -30,6 +30,14 @@ pub struct NavActShape {
     pub feedforward: usize,
     pub dropout: f64,
     pub actions: usize,
+    /// [`Decoder::query_init_std`](xnav_core::config::experiment::Decoder); 0.02 in policies
+    /// saved before it existed.
+    #[serde(default = "default_query_init_std")]
+    pub query_init_std: f64,
+}
+
+fn default_query_init_std() -> f64 {
+    0.02
 }
 
 impl NavActShape {
@@ -51,6 +59,7 @@ impl NavActShape {
             feedforward: distillation.decoder.feedforward,
             dropout: distillation.decoder.dropout,
             actions: unified_action_layout().size(),
+            query_init_std: distillation.decoder.query_init_std,
         }
     }
 
@@ -68,6 +77,9 @@ impl NavActShape {
         }
         if self.actions == 0 || self.model_width() == 0 || self.model_width() % self.heads != 0 {
             return Err(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads));
+        }
+        if !(self.query_init_std.is_finite() && self.query_init_std > 0.0) {
+            return Err(format!("query_init_std {} (must be positive)", self.query_init_std));
         }
         if !(0.0..1.0).contains(&self.dropout) {
             return Err(format!("dropout {} (must be in [0, 1))", self.dropout));
@@ -95,7 +107,8 @@ pub struct NavAct {
 impl NavAct {
     pub fn new(shape: &NavActShape, device: &Device) -> Self {
         let d = shape.model_width();
-        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, 0.02), device));
+        let std = shape.query_init_std;
+        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, std), device));
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),
@@ -147,7 +160,7 @@ mod tests {
         let layout = Layout::from_terms(&[("goal", 2), ("proprioception", 30), ("history", 220), ("laser", 128)]);
         let distillation = Distillation {
             encoders: Encoders { laser: 128, history: 64, proprioception: 64 },
-            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1 },
+            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1, query_init_std: 0.02 },
             training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
             epochs_by_method: Default::default(),
         };

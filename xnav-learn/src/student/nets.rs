@@ -146,6 +146,7 @@ mod tests {
             feedforward: 32,
             dropout: 0.0,
             actions: 14,
+            query_init_std: 0.02,
         }
     }
 

@@ -379,6 +379,7 @@ mod tests {
             feedforward: 16,
             dropout: 0.0,
             actions: 14,
+            query_init_std: 0.02,
         }
     }
 
