@@ -22,10 +22,7 @@ fn xnav(args: &[&str], env: &[(&str, &str)]) -> Output {
 fn errors(args: &[&str], env: &[(&str, &str)]) -> Vec<String> {
     let out = xnav(args, env);
     assert!(!out.status.success(), "{args:?} should fail, printed:\n{}", String::from_utf8_lossy(&out.stdout));
-    String::from_utf8_lossy(&out.stderr)
-        .lines()
-        .filter_map(|l| l.strip_prefix("error: ").map(str::to_string))
-        .collect()
+    String::from_utf8_lossy(&out.stderr).lines().filter_map(|l| l.strip_prefix("error: ").map(str::to_string)).collect()
 }
 
 fn fixture_error(name: &str) -> String {
@@ -74,10 +71,7 @@ fn range_with_min_above_max_says_how_to_fix_it() {
 
 #[test]
 fn negative_mass() {
-    assert_eq!(
-        fixture_error("negative_mass"),
-        "tests/fixtures/bad/negative_mass.ron:7:68: body.base.mass: must be a positive number of kg, got -10"
-    );
+    assert_eq!(fixture_error("negative_mass"), "tests/fixtures/bad/negative_mass.ron:7:68: body.base.mass: must be a positive number of kg, got -10");
 }
 
 #[test]
@@ -244,10 +238,7 @@ fn stage_two_commands_name_what_is_missing() {
 #[test]
 fn a_method_given_no_epochs_is_named() {
     let lines = errors(&["config", "show", "table3", "--set", r#"distillation.epochs_by_method={"cp": 0}"#], &[]);
-    assert_eq!(
-        lines,
-        [r#"--set distillation.epochs_by_method={"cp": 0}: distillation.epochs_by_method.cp: must be at least 1, got 0"#]
-    );
+    assert_eq!(lines, [r#"--set distillation.epochs_by_method={"cp": 0}: distillation.epochs_by_method.cp: must be at least 1, got 0"#]);
 }
 
 /// The suite of before 2026-12-15 (start and goal on the boundary, at least 6 m apart) asks
@@ -334,6 +325,9 @@ fn a_gait_clock_without_a_gait_prior_is_an_error() {
     let lines = errors(&["config", "show", "experiments/table3.ron", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#], &[]);
     assert_eq!(lines.len(), 1, "{lines:#?}");
     assert!(lines[0].ends_with("unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"), "{}", lines[0]);
-    let out = xnav(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#], &[]);
+    let out = xnav(
+        &["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#],
+        &[],
+    );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

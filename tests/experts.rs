@@ -15,23 +15,11 @@ use xnav_learn::ppo::train::ExpertSetup;
 fn setup(group: RobotGroup, iterations: usize) -> ExpertSetup {
     let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
     let path = project.folder(Catalog::Experiments).join("table3.ron");
-    let request = OverrideRequest {
-        profile: Some("smoke".into()),
-        set: vec![format!("experts.ppo.iterations={iterations}"), "experts.eval_episodes_per_level=2".into()],
-        ..Default::default()
-    };
+    let request = OverrideRequest { profile: Some("smoke".into()), set: vec![format!("experts.ppo.iterations={iterations}"), "experts.eval_episodes_per_level=2".into()], ..Default::default() };
     let r = resolve_experiment(&project, &path, &request).unwrap();
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup {
-        settings: r.settings.clone(),
-        group,
-        template: r.robots[&spec.template].clone(),
-        template_name: spec.template,
-        grid,
-        threads: 2,
-        device: xnav_learn::device::device("flex").unwrap(),
-    }
+    ExpertSetup { settings: r.settings.clone(), group, template: r.robots[&spec.template].clone(), template_name: spec.template, grid, threads: 2, device: xnav_learn::device::device("flex").unwrap() }
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -41,15 +29,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn options(out: &Path, resume: bool, stop_after: Option<usize>) -> RunOptions {
-    RunOptions {
-        out_dir: out.to_path_buf(),
-        resume,
-        resolved_ron: "test".into(),
-        command: "test".into(),
-        eval_levels: vec![0],
-        eval_episodes_per_level: 2,
-        stop_after,
-    }
+    RunOptions { out_dir: out.to_path_buf(), resume, resolved_ron: "test".into(), command: "test".into(), eval_levels: vec![0], eval_episodes_per_level: 2, stop_after }
 }
 
 /// Observations to probe a policy with: a fixed pseudo-random batch.
@@ -107,14 +87,10 @@ fn resumes_exactly(group: RobotGroup) {
     train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
 
     let split = scratch(&format!("split-{}", group.snake_name()));
-    let Outcome::Paused { iteration } = train_expert(setup(group, 3), &options(&split, false, Some(1)), &mut |_, _| {}).unwrap() else {
-        panic!("should pause")
-    };
+    let Outcome::Paused { iteration } = train_expert(setup(group, 3), &options(&split, false, Some(1)), &mut |_, _| {}).unwrap() else { panic!("should pause") };
     assert_eq!(iteration, 1);
     let mut seen = Vec::new();
-    let Outcome::Finished(summary) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else {
-        panic!("paused")
-    };
+    let Outcome::Finished(summary) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else { panic!("paused") };
     assert_eq!(summary.iterations, 3);
     assert_eq!(seen, vec![2.0, 3.0], "resume continues the iteration count");
     let (a_rows, b_rows) = (read_metrics(&whole.join("metrics.csv"), usize::MAX).unwrap(), read_metrics(&split.join("metrics.csv"), usize::MAX).unwrap());
@@ -141,9 +117,7 @@ fn a_damaged_checkpoint_is_skipped_for_the_one_before() {
     let whole = scratch("whole-damaged");
     train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
     let split = scratch("split-damaged");
-    let Outcome::Paused { iteration: 2 } = train_expert(setup(group, 3), &options(&split, false, Some(2)), &mut |_, _| {}).unwrap() else {
-        panic!("should pause after two iterations")
-    };
+    let Outcome::Paused { iteration: 2 } = train_expert(setup(group, 3), &options(&split, false, Some(2)), &mut |_, _| {}).unwrap() else { panic!("should pause after two iterations") };
     let checkpoints = split.join("checkpoints");
     let kept: Vec<String> = {
         let mut names: Vec<String> = std::fs::read_dir(&checkpoints).unwrap().flatten().filter(|e| e.path().is_dir()).map(|e| e.file_name().to_string_lossy().to_string()).collect();
@@ -158,9 +132,7 @@ fn a_damaged_checkpoint_is_skipped_for_the_one_before() {
     std::fs::write(&model, bytes).unwrap();
     assert_eq!(Checkpoint::latest(&checkpoints).unwrap().map(|c| c.state.iteration), Some(1), "the damaged newest is skipped");
     let mut seen = Vec::new();
-    let Outcome::Finished(_) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else {
-        panic!("paused")
-    };
+    let Outcome::Finished(_) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else { panic!("paused") };
     assert_eq!(seen, vec![2.0, 3.0], "iteration 2 runs again");
     for file in ["policy/model.bpk", "policy/policy.json"] {
         assert!(std::fs::read(whole.join(file)).unwrap() == std::fs::read(split.join(file)).unwrap(), "{file}: the resumed run wrote other bytes ({} and {})", whole.display(), split.display());

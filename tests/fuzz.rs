@@ -66,7 +66,8 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const REPLACEMENTS: &[&str] = &["1e308", "-1e308", "1e999", "NaN", "inf", "-inf", "-1", "0", "-0.0", "1e-320", "18446744073709551616", "4294967296", "1000000000", "\"x\"", "[]", "()", "{}", "true", "Some(1)", "None"];
+const REPLACEMENTS: &[&str] =
+    &["1e308", "-1e308", "1e999", "NaN", "inf", "-inf", "-1", "0", "-0.0", "1e-320", "18446744073709551616", "4294967296", "1000000000", "\"x\"", "[]", "()", "{}", "true", "Some(1)", "None"];
 
 /// One mutation of `input`; text mutations replace number-like tokens and insert nesting.
 fn mutate(input: &[u8], text: bool, rng: &mut Rng) -> (String, Vec<u8>) {
@@ -227,9 +228,7 @@ fn mutated_urdf_and_obj_files_load_or_fail_with_an_error() {
         });
     }
     let obj = std::fs::read(root().join("environments/houses/house_a.obj")).unwrap();
-    fuzz(&mut tally, "house_a.obj", &obj, true, &mut rng, &|bytes| {
-        xnav_core::world::mesh::parse_obj(&String::from_utf8_lossy(bytes), xnav_core::config::environment::UpAxis::Z, 1.0).map(|_| ())
-    });
+    fuzz(&mut tally, "house_a.obj", &obj, true, &mut rng, &|bytes| xnav_core::world::mesh::parse_obj(&String::from_utf8_lossy(bytes), xnav_core::config::environment::UpAxis::Z, 1.0).map(|_| ()));
     report("URDF and OBJ", &tally);
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -261,7 +260,15 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         device: device.clone(),
     };
     let expert_dir = dir.join("expert");
-    let options = xnav_learn::ppo::run::RunOptions { out_dir: expert_dir.clone(), resume: false, resolved_ron: "fuzz".into(), command: "fuzz".into(), eval_levels: vec![0], eval_episodes_per_level: 1, stop_after: None };
+    let options = xnav_learn::ppo::run::RunOptions {
+        out_dir: expert_dir.clone(),
+        resume: false,
+        resolved_ron: "fuzz".into(),
+        command: "fuzz".into(),
+        eval_levels: vec![0],
+        eval_episodes_per_level: 1,
+        stop_after: None,
+    };
     xnav_learn::ppo::run::train_expert(setup, &options, &mut |_, _| {}).unwrap();
     let checkpoint = Checkpoint::latest(&expert_dir.join("checkpoints")).unwrap().unwrap();
     let mut expert_files: Vec<PathBuf> = ["policy/policy.json", "policy/model.bpk", "checkpoints/latest.json"].iter().map(|f| expert_dir.join(f)).collect();
@@ -298,7 +305,23 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
     // Trial records.
     let trials = dir.join("trials.parquet");
     let records: Vec<TrialRecord> = (0..8)
-        .map(|i| TrialRecord { experiment: "table3".into(), method: "bc".into(), robot: "go2".into(), trial: i, seed: 7, environment: i, level: 0, success: i % 2 == 0, geodesic_m: 2.5, path_m: 3.0, steps: 700, collisions: 1, final_distance_m: 0.4, termination: "timeout".into(), wall_s: 1.0 })
+        .map(|i| TrialRecord {
+            experiment: "table3".into(),
+            method: "bc".into(),
+            robot: "go2".into(),
+            trial: i,
+            seed: 7,
+            environment: i,
+            level: 0,
+            success: i % 2 == 0,
+            geodesic_m: 2.5,
+            path_m: 3.0,
+            steps: 700,
+            collisions: 1,
+            final_distance_m: 0.4,
+            termination: "timeout".into(),
+            wall_s: 1.0,
+        })
         .collect();
     xnav_data::trials::write(&trials, &records).unwrap();
     let original = std::fs::read(&trials).unwrap();

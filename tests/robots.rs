@@ -93,12 +93,7 @@ fn a_thousand_samples_per_template_lie_in_table_i_follow_eq_2_and_repeat_per_see
     let r = &t.randomization;
     for k in 0..1000 {
         let (s, body) = sample_wheeled("template_wheeled", &t, 42, k);
-        for (value, range) in [
-            (s.base_length, r.base_length),
-            (s.base_width, r.base_width),
-            (s.base_height, r.base_height),
-            (s.base_mass, r.base_mass),
-        ] {
+        for (value, range) in [(s.base_length, r.base_length), (s.base_width, r.base_width), (s.base_height, r.base_height), (s.base_mass, r.base_mass)] {
             assert!(range.contains(value), "template_wheeled#{k}: {value} outside [{}, {}]", range.min, range.max);
         }
         assert_eq!((body.base.length, body.base.width, body.base.height, body.base.mass), (s.base_length, s.base_width, s.base_height, s.base_mass));
@@ -302,19 +297,14 @@ fn bad_urdf_input_gives_clear_errors() {
     let (name, file, dir) = fixture("unmatched_pattern");
     let e = model_of(&name, &file, &dir).unwrap_err().to_string();
     assert!(e.starts_with("the joint pattern \"{leg}_{joint}_jnt\" gives \"FL_hip_jnt\", which matches no joint of the URDF; its joints are: FL_hip_joint,"), "{e}");
-    let out = Command::new(env!("CARGO_BIN_EXE_xnav-bench"))
-        .args(["validate", "tests/fixtures/urdf/missing_link.ron"])
-        .current_dir(&project().root)
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(["validate", "tests/fixtures/urdf/missing_link.ron"]).current_dir(&project().root).output().unwrap();
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("tests/fixtures/urdf/missing_link.ron:5:3: urdf: joint \"caster_joint\""), "{stderr}");
 }
 
 /// The published total masses (ROBOT_SPECS.md) of the real robots' URDFs.
-const PUBLISHED_MASSES: [(&str, f64); 6] =
-    [("a1", 13.741), ("go2", 16.087), ("anymal_b", 30.621), ("jackal", 18.432), ("dingo", 10.323), ("create3", 3.05)];
+const PUBLISHED_MASSES: [(&str, f64); 6] = [("a1", 13.741), ("go2", 16.087), ("anymal_b", 30.621), ("jackal", 18.432), ("dingo", 10.323), ("create3", 3.05)];
 
 #[test]
 fn real_urdfs_load_through_robot_files_with_their_published_masses() {

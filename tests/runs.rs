@@ -212,7 +212,12 @@ fn a_damaged_artifact_reruns_exactly_its_job_and_gives_the_same_table() {
     assert!(!out.status.success());
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["problems"], 6, "{report}");
-    let problems: Vec<String> = report["checked"].as_array().unwrap().iter().flat_map(|j| j["problems"].as_array().unwrap().iter().map(|p| format!("{} {}", p["file"].as_str().unwrap(), p["problem"].as_str().unwrap()))).collect();
+    let problems: Vec<String> = report["checked"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|j| j["problems"].as_array().unwrap().iter().map(|p| format!("{} {}", p["file"].as_str().unwrap(), p["problem"].as_str().unwrap())))
+        .collect();
     assert!(problems.iter().any(|p| p.contains("wheeled/policy/model.bpk is truncated (100 of its")), "{problems:?}");
     assert!(problems.iter().any(|p| p.ends_with("demonstrations.parquet changed since it was written")), "{problems:?}");
 
@@ -416,7 +421,14 @@ fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkp
     assert!(expert.join("job.claim").is_file(), "the killed runner's claim stays behind");
     let out = run(&root(), "table3", &results, &["--jobs", "1", "--threads", "1"]);
     let log = String::from_utf8_lossy(&out.stderr);
-    assert!(log.contains(&format!("expert/small_quad: its runner {}:{} is gone; taking it over", std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default(), child.id())), "{log}");
+    assert!(
+        log.contains(&format!(
+            "expert/small_quad: its runner {}:{} is gone; taking it over",
+            std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_default(),
+            child.id()
+        )),
+        "{log}"
+    );
     let ran = runs_per_job(&results, "table3");
     assert_eq!(ran.len(), 52);
     let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();

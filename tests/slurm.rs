@@ -181,7 +181,12 @@ fn the_smoke_table3_through_slurm_is_the_local_run_s() {
     assert!(status["jobs"].as_array().unwrap().iter().all(|j| j["executor"] == "slurm" && j["slurm_job"].is_string()), "{status}");
     assert_eq!(outcome(&run_dir), outcome(&local.join("table3/smoke")), "the tables through Slurm are the local run's");
     // Every job ran in a batch job of its own (an array task for the evaluations).
-    let ran_in_slurm = walk(&remote).into_iter().filter(|p| p.file_name().is_some_and(|n| n == "job.json" || p.parent().is_some_and(|d| d.ends_with("trials") || d.parent().is_some_and(|d| d.ends_with("trials"))))).filter_map(|p| std::fs::read_to_string(p).ok()).filter(|t| t.contains("(slurm job ")).count();
+    let ran_in_slurm = walk(&remote)
+        .into_iter()
+        .filter(|p| p.file_name().is_some_and(|n| n == "job.json" || p.parent().is_some_and(|d| d.ends_with("trials") || d.parent().is_some_and(|d| d.ends_with("trials")))))
+        .filter_map(|p| std::fs::read_to_string(p).ok())
+        .filter(|t| t.contains("(slurm job "))
+        .count();
     assert_eq!(ran_in_slurm, 52);
 
     // A cell that cannot write its trials fails; the submission names it, its error and its log.

@@ -30,15 +30,7 @@ fn resolved(set: &[&str]) -> ResolvedExperiment {
 fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup {
-        settings: r.settings.clone(),
-        group,
-        template: r.robots[&spec.template].clone(),
-        template_name: spec.template,
-        grid,
-        threads: 2,
-        device: xnav_learn::device::device("flex").unwrap(),
-    }
+    ExpertSetup { settings: r.settings.clone(), group, template: r.robots[&spec.template].clone(), template_name: spec.template, grid, threads: 2, device: xnav_learn::device::device("flex").unwrap() }
 }
 
 /// An untrained expert: collection and evaluation do not care how good it is.
@@ -237,7 +229,12 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     let teacher_run = StudentRun { method: "dp".into(), network: NetworkSpec::Diffusion(diffusion.clone()), ..student_run(&r, &teacher_out, 1, false, None) };
     let StudentOutcome::Finished { policy_dir: teacher, .. } = train_student::<DpNet>(&set, &teacher_run, &mut |_| {}).unwrap() else { panic!("paused") };
     let consistency = ConsistencySettings { teacher: diffusion, ctm: CtmConfig { discretization_steps: 6, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay: 0.9 }, inference_steps: 1 };
-    let cp = |out: &Path, resume: bool, stop_after: Option<usize>| StudentRun { method: "cp".into(), network: NetworkSpec::Consistency(consistency.clone()), teacher: Some(teacher.clone()), ..student_run(&r, out, 2, resume, stop_after) };
+    let cp = |out: &Path, resume: bool, stop_after: Option<usize>| StudentRun {
+        method: "cp".into(),
+        network: NetworkSpec::Consistency(consistency.clone()),
+        teacher: Some(teacher.clone()),
+        ..student_run(&r, out, 2, resume, stop_after)
+    };
     let no_teacher = StudentRun { teacher: None, ..cp(&whole, false, None) };
     let error = train_student::<CpNet>(&set, &no_teacher, &mut |_| {}).unwrap_err();
     assert!(error.contains("teacher"), "{error}");

@@ -99,10 +99,14 @@ fn one_and_two_threads_give_identical_trajectories() {
             let actions: Vec<Vec<f64>> = (0..3).map(|_| (0..12).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect();
             rewards.extend(vec.step(&actions).0);
         }
-        let state: Vec<(f64, f64, f64)> = vec.envs.iter().map(|e| {
-            let p = e.base_position();
-            (p.x, p.y, p.z)
-        }).collect();
+        let state: Vec<(f64, f64, f64)> = vec
+            .envs
+            .iter()
+            .map(|e| {
+                let p = e.base_position();
+                (p.x, p.y, p.z)
+            })
+            .collect();
         (rewards, state)
     };
     assert_eq!(run(1), run(2));
@@ -210,7 +214,11 @@ fn the_trot_prior_steers_and_bends_each_knee_its_own_way() {
     let left_turn = prior.steered_offsets(t, unitree, 1.0, 0.5);
     for (leg, left) in [(0, true), (1, false), (2, true), (3, false)] {
         let (steered, base) = (left_turn[3 * leg + 1].abs(), plain[3 * leg + 1].abs());
-        if left { assert!(steered < base, "leg {leg}") } else { assert!(steered > base, "leg {leg}") }
+        if left {
+            assert!(steered < base, "leg {leg}")
+        } else {
+            assert!(steered > base, "leg {leg}")
+        }
         assert_eq!(left_turn[3 * leg + 2], plain[3 * leg + 2], "the knee lift does not steer");
     }
     let in_place = prior.steered_offsets(t, unitree, 0.0, 0.0);
@@ -247,7 +255,11 @@ fn the_foot_space_trot_lifts_swinging_feet_and_steers_by_stride() {
     let plain = prior.foot_displacements(0.03, 1.0, 0.0).unwrap();
     for (leg, left) in [(0, true), (1, false), (2, true), (3, false)] {
         let (steered, base) = (turning[leg].0.abs(), plain[leg].0.abs());
-        if left { assert!(steered < base, "leg {leg}") } else { assert!(steered > base, "leg {leg}") }
+        if left {
+            assert!(steered < base, "leg {leg}")
+        } else {
+            assert!(steered > base, "leg {leg}")
+        }
         assert_eq!(turning[leg].1, plain[leg].1, "the lift does not steer");
     }
     assert!(prior.foot_displacements(0.03, 0.0, 0.0).unwrap().iter().all(|(dx, _)| *dx == 0.0));

@@ -3,11 +3,11 @@
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
+use xnav_core::config::common::{Range, Vec3};
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, TrainingGrid};
 use xnav_core::config::experiment::{HeightScan, LaserScan};
-use xnav_core::config::robot::DepthCamera;
-use xnav_core::config::common::{Range, Vec3};
 use xnav_core::config::experiment::{JointModel, Simulation};
+use xnav_core::config::robot::DepthCamera;
 use xnav_core::config::{Catalog, Project};
 use xnav_core::sim::scene::{ObstacleShape, add_field, add_obstacle};
 use xnav_core::sim::sensors::{depth_image, depth_to_laser, height_scan};
@@ -67,9 +67,7 @@ fn obstacle_count_and_size_rise_with_their_level_and_roughness_stays_in_bound() 
         assert!(last.0 > first.0 || last.1 > first.1, "{} must get harder", generator.name);
     }
     // Placed obstacles (after keeping start and goal clear) rise too, on average over episodes.
-    let mean_count = |level: u32, column: u32| -> f64 {
-        (0..20).map(|e| training_subfield(&g, level, column, e, false).obstacles.len() as f64).sum::<f64>() / 20.0
-    };
+    let mean_count = |level: u32, column: u32| -> f64 { (0..20).map(|e| training_subfield(&g, level, column, e, false).obstacles.len() as f64).sum::<f64>() / 20.0 };
     assert!(mean_count(5, 0) > mean_count(0, 0) + 5.0);
     for level in 0..g.levels {
         let bound = g.terrain.roughness.at(level, g.levels);
@@ -125,8 +123,7 @@ fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
     let s = suite();
     for index in 0..30 {
         for radius in [0.25, 0.45] {
-            let (f, length) = xnav_core::world::field::reachable_eval_environment(&s, &g, index, false, radius)
-                .unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
+            let (f, length) = xnav_core::world::field::reachable_eval_environment(&s, &g, index, false, radius).unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
             let occupancy = Occupancy::of_field(&f, radius, 0.05);
             assert_eq!(shortest_path(&occupancy, f.start, f.goal).length(), Some(length));
             assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= s.start_goal.min_distance);
@@ -136,17 +133,7 @@ fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
 }
 
 fn camera(pitch_down: f64) -> DepthCamera {
-    DepthCamera {
-        position: Vec3 { x: 0.0, y: 0.0, z: 0.0 },
-        pitch_down,
-        horizontal_fov: 1.5184,
-        vertical_fov: 1.0123,
-        width: 64,
-        height: 42,
-        near: 0.105,
-        far: 8.0,
-        source: "test".into(),
-    }
+    DepthCamera { position: Vec3 { x: 0.0, y: 0.0, z: 0.0 }, pitch_down, horizontal_fov: 1.5184, vertical_fov: 1.0123, width: 64, height: 42, near: 0.105, far: 8.0, source: "test".into() }
 }
 
 fn laser() -> LaserScan {
@@ -177,9 +164,12 @@ fn ray_angle(k: usize) -> f64 {
 
 #[test]
 fn a_wall_two_metres_ahead_reads_two_metres_on_every_ray_in_view() {
-    let rays = scan(|w| {
-        add_obstacle(w, ObstacleShape::Box { hx: 0.05, hy: 10.0, hz: 1.5 }, (2.05, 0.0, 1.5), 0.0);
-    }, 0.0);
+    let rays = scan(
+        |w| {
+            add_obstacle(w, ObstacleShape::Box { hx: 0.05, hy: 10.0, hz: 1.5 }, (2.05, 0.0, 1.5), 0.0);
+        },
+        0.0,
+    );
     let half_fov = 0.5 * camera(0.0).horizontal_fov;
     let mut in_view = 0;
     for (k, r) in rays.iter().enumerate() {
@@ -200,9 +190,12 @@ fn a_wall_two_metres_ahead_reads_two_metres_on_every_ray_in_view() {
 fn a_cylinder_shows_up_at_its_bearing_and_only_there() {
     // A 0.3 m-radius cylinder 3 m away, 20° to the left.
     let bearing = 20f64.to_radians();
-    let rays = scan(|w| {
-        add_obstacle(w, ObstacleShape::Cylinder { radius: 0.3, half_height: 1.0 }, (3.0 * bearing.cos(), 3.0 * bearing.sin(), 1.0), 0.0);
-    }, 0.0);
+    let rays = scan(
+        |w| {
+            add_obstacle(w, ObstacleShape::Cylinder { radius: 0.3, half_height: 1.0 }, (3.0 * bearing.cos(), 3.0 * bearing.sin(), 1.0), 0.0);
+        },
+        0.0,
+    );
     let angular_radius = (0.3f64 / 3.0).asin();
     for (k, r) in rays.iter().enumerate() {
         let off = (ray_angle(k) - bearing).abs();
@@ -338,7 +331,10 @@ fn a_user_mesh_loads_and_bad_meshes_are_clear_errors() {
     assert_eq!((lo[2], hi[2]), (0.0, 2.5), "y-up centimetres become z-up metres");
     assert!((hi[1] - 2.0).abs() < 1e-12, "the wall at z = −200 cm is at y = +2 m");
     std::fs::write(dir.join("bad.obj"), "v 1 2\nf 1 1 1\n").unwrap();
-    assert_eq!(xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err(), format!("{}: line 1: a vertex needs x, y and z", dir.join("bad.obj").display()));
+    assert_eq!(
+        xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err(),
+        format!("{}: line 1: a vertex needs x, y and z", dir.join("bad.obj").display())
+    );
     std::fs::write(dir.join("empty.obj"), "# nothing here\n").unwrap();
     assert!(xnav_core::world::mesh::read_obj(&dir.join("empty.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err().ends_with("the mesh has no faces"));
     std::fs::remove_dir_all(dir).unwrap();

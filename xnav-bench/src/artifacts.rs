@@ -252,7 +252,11 @@ pub(crate) fn verify(args: &crate::VerifyArgs) -> Result<std::process::ExitCode,
             report.jobs,
             report.files_checked,
             problems,
-            if report.jobs_unrecorded > 0 { format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded) } else { String::new() }
+            if report.jobs_unrecorded > 0 {
+                format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded)
+            } else {
+                String::new()
+            }
         );
     }
     Ok(if problems == 0 { std::process::ExitCode::SUCCESS } else { std::process::ExitCode::FAILURE })
@@ -288,7 +292,10 @@ mod tests {
         std::fs::write(dir.join("metrics.csv"), "a,c\n").unwrap();
         assert_eq!(outputs_digest(&record(&dir, &files).unwrap(), &consumed), digest);
         std::fs::remove_file(dir.join("policy/policy.json")).unwrap();
-        assert_eq!(check(&dir, &records).iter().map(|(f, p)| (f.as_str(), p.to_string())).collect::<Vec<_>>(), [("metrics.csv", "changed since it was written".to_string()), ("policy/policy.json", "is missing".to_string())]);
+        assert_eq!(
+            check(&dir, &records).iter().map(|(f, p)| (f.as_str(), p.to_string())).collect::<Vec<_>>(),
+            [("metrics.csv", "changed since it was written".to_string()), ("policy/policy.json", "is missing".to_string())]
+        );
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

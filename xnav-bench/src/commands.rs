@@ -4,13 +4,12 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use xnav_core::config::{
-    AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, ResolvedExperiment, resolve_experiment,
-    to_ron_string,
-};
+use xnav_core::config::{AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, ResolvedExperiment, resolve_experiment, to_ron_string};
 use xnav_core::fsutil::write_atomic;
 
-use crate::{BenchCommand, ObservationKind, ScriptedPolicy, TaskCommand, Cli, Command, EnvCommand, FieldArgs, SensorCommand, ConfigCommand, ExperimentArgs, ListWhat, RobotArgs, RobotCommand, ValidateArgs};
+use crate::{
+    BenchCommand, Cli, Command, ConfigCommand, EnvCommand, ExperimentArgs, FieldArgs, ListWhat, ObservationKind, RobotArgs, RobotCommand, ScriptedPolicy, SensorCommand, TaskCommand, ValidateArgs,
+};
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
@@ -64,9 +63,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Dataset { command } => crate::student::dataset(command),
         Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
         Command::Env { command: EnvCommand::House { house, out } } => env_house(&project()?, house, out),
-        Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
-            sensor_render(&project()?, robot, field, pipeline, out)
-        }
+        Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => sensor_render(&project()?, robot, field, pipeline, out),
     }
 }
 
@@ -94,7 +91,10 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
     let (lo, hi) = mesh.bounds();
     let size = (((hi[0] - lo[0]) / 0.05).ceil() as usize, ((hi[1] - lo[1]) / 0.05).ceil() as usize);
     let occupancy = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, 0.05, floor, (0.1, 1.0)).inflated(0.3);
-    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, 0).first().map(|p| p.0).unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
+    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, 0)
+        .first()
+        .map(|p| p.0)
+        .unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
     let at = glam::DVec3::new(start.0, start.1, floor + position.z);
     rows.extend(sensor_rates(&world, house, at, &model.camera, &laser, &|_, _| floor, seconds));
     if json {
@@ -139,8 +139,13 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
                 if !json {
                     println!(
                         "{:<24} {:<6} envs {:>3} threads {}: {:>8.0} control steps per CPU-s ({:.0} per wall-s, {:.1} µs CPU per physics step)",
-                        row.robot, format!("{:?}", row.scene).to_lowercase(), row.envs, row.threads,
-                        row.control_steps_per_cpu_s, row.control_steps_per_wall_s, row.physics_step_cpu_us
+                        row.robot,
+                        format!("{:?}", row.scene).to_lowercase(),
+                        row.envs,
+                        row.threads,
+                        row.control_steps_per_cpu_s,
+                        row.control_steps_per_wall_s,
+                        row.physics_step_cpu_us
                     );
                 }
                 rows.push(row);
@@ -170,11 +175,7 @@ fn emit<T: serde::Serialize>(json: bool, value: &T, text: impl FnOnce() -> Strin
 
 /// A robot file by path or name, parsed and checked.
 fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), CliError> {
-    let path = if Path::new(reference).is_file() {
-        PathBuf::from(reference)
-    } else {
-        project.path_of(Catalog::Robots, reference, Path::new(""))
-    };
+    let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Robots, reference, Path::new("")) };
     let file = project.read(&path)?;
     let robot: RobotFile = file.parse_validated()?;
     let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
@@ -191,11 +192,9 @@ fn simulation_of(project: &Project, pipeline: &str) -> Result<Simulation, CliErr
 fn robot_model(project: &Project, args: &RobotArgs) -> Result<RobotModel, CliError> {
     let (name, file, dir) = load_robot(project, &args.robot)?;
     if let Some(k) = args.sample {
-        return sampled_model(&name, &file, args.seed, k)
-            .ok_or_else(|| CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate")));
+        return sampled_model(&name, &file, args.seed, k).ok_or_else(|| CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate")));
     }
-    let (model, warnings) =
-        model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{}: {e}", args.robot)))?;
+    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{}: {e}", args.robot)))?;
     for w in warnings {
         eprintln!("warning: {}: {w}", args.robot);
     }
@@ -244,10 +243,7 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
                     });
                 }
                 other => {
-                    return Err(CliError::Usage(format!(
-                        "{template} is a {} robot, not a template (QuadrupedTemplate or WheeledTemplate)",
-                        other.variant_name()
-                    )));
+                    return Err(CliError::Usage(format!("{template} is a {} robot, not a template (QuadrupedTemplate or WheeledTemplate)", other.variant_name())));
                 }
             }
         }
@@ -452,20 +448,12 @@ fn config_show(project: &Project, args: &ExperimentArgs) -> Result<ExitCode, Cli
 fn field_of(project: &Project, args: &FieldArgs) -> Result<xnav_core::world::field::Field, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::world::field::{eval_environment, training_subfield};
-    let path = if Path::new(&args.env).is_file() {
-        PathBuf::from(&args.env)
-    } else {
-        project.path_of(Catalog::Environments, &args.env, Path::new(""))
-    };
+    let path = if Path::new(&args.env).is_file() { PathBuf::from(&args.env) } else { project.path_of(Catalog::Environments, &args.env, Path::new("")) };
     let env: EnvironmentFile = project.read(&path)?.parse_validated()?;
     match env {
         EnvironmentFile::TrainingGrid(grid) => {
             if args.level >= grid.levels || args.column >= grid.columns {
-                return Err(CliError::Usage(format!(
-                    "the grid has levels 0..{} and columns 0..{}",
-                    grid.levels - 1,
-                    grid.columns - 1
-                )));
+                return Err(CliError::Usage(format!("the grid has levels 0..{} and columns 0..{}", grid.levels - 1, grid.columns - 1)));
             }
             Ok(training_subfield(&grid, args.level, args.column, args.seed, args.rough))
         }
@@ -480,20 +468,12 @@ fn field_of(project: &Project, args: &FieldArgs) -> Result<xnav_core::world::fie
             }
             Ok(eval_environment(&suite, &grid, args.seed as u32, args.rough))
         }
-        other => Err(CliError::Usage(format!(
-            "{} is a {}: rendering draws TrainingGrid subfields and EvalSuite environments",
-            args.env,
-            other.variant_name()
-        ))),
+        other => Err(CliError::Usage(format!("{} is a {}: rendering draws TrainingGrid subfields and EvalSuite environments", args.env, other.variant_name()))),
     }
 }
 
 fn environment_file(project: &Project, reference: &str) -> Result<(xnav_core::config::environment::EnvironmentFile, PathBuf), CliError> {
-    let path = if Path::new(reference).is_file() {
-        PathBuf::from(reference)
-    } else {
-        project.path_of(Catalog::Environments, reference, Path::new(""))
-    };
+    let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Environments, reference, Path::new("")) };
     let env = project.read(&path)?.parse_validated()?;
     Ok((env, path.parent().unwrap_or(Path::new(".")).to_path_buf()))
 }
@@ -535,7 +515,13 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
     let px = |x: f64, y: f64| view.pixel(x - centre.0, y - centre.1);
     for j in 0..size.1 {
         for i in 0..size.0 {
-            let colour = if raw.is_blocked((i, j)) { [60, 50, 45] } else if occupancy.is_blocked((i, j)) { [215, 205, 195] } else { continue };
+            let colour = if raw.is_blocked((i, j)) {
+                [60, 50, 45]
+            } else if occupancy.is_blocked((i, j)) {
+                [215, 205, 195]
+            } else {
+                continue;
+            };
             let (x, y) = raw.centre((i, j));
             let (a, b) = px(x - 0.5 * cell, y + 0.5 * cell);
             let (c, d) = px(x + 0.5 * cell, y - 0.5 * cell);
@@ -579,13 +565,9 @@ fn env_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) -> R
     let canvas = xnav_core::render::render_field(&field, 60.0, waypoints);
     canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
     match path {
-        PathResult::Found { length, .. } => println!(
-            "{}: level {}, {} ({} obstacles), shortest path {length:.2} m for a {radius} m footprint",
-            out.display(),
-            field.level,
-            field.generator,
-            field.obstacles.len()
-        ),
+        PathResult::Found { length, .. } => {
+            println!("{}: level {}, {} ({} obstacles), shortest path {length:.2} m for a {radius} m footprint", out.display(), field.level, field.generator, field.obstacles.len())
+        }
         PathResult::Unreachable { reason } => {
             println!("{}: level {}, {}: goal unreachable ({reason})", out.display(), field.level, field.generator)
         }
@@ -648,18 +630,14 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, experiment)?;
     let group = crate::train::group_of(*group);
-    let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
-        CliError::Usage(format!("the experiment trains no {} expert", group.snake_name()))
-    })?;
+    let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| CliError::Usage(format!("the experiment trains no {} expert", group.snake_name())))?;
     let template = &resolved.robots[&spec.template];
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
         return Err(CliError::Usage("the experts' grid is not a TrainingGrid".into()));
     };
     let count = envs.unwrap_or((*episodes).clamp(1, 8));
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let mut list: Vec<NavEnv> = (0..count)
-        .map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed))
-        .collect();
+    let mut list: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed)).collect();
     if let Some(l) = level {
         for e in &mut list {
             e.set_level(*l);
@@ -760,7 +738,16 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     emit(*json, &report, || {
         let mut lines = vec![format!(
             "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s ({:.2} m/s until the goal)",
-            report.group, report.policy, report.observation, report.observation_size, report.episodes, 100.0 * report.success_rate, 100.0 * report.fall_rate, report.mean_return, report.mean_progress_speed_mps, report.mean_speed_to_goal_mps
+            report.group,
+            report.policy,
+            report.observation,
+            report.observation_size,
+            report.episodes,
+            100.0 * report.success_rate,
+            100.0 * report.fall_rate,
+            report.mean_return,
+            report.mean_progress_speed_mps,
+            report.mean_speed_to_goal_mps
         )];
         for (name, sum) in &report.term_sums {
             lines.push(format!("  reward/{name:<20} {sum:>10.3} per episode"));
@@ -827,16 +814,18 @@ fn bench_env(project: &Project, experiment: &str, count: usize, seconds: f64, js
     let mut rows = Vec::new();
     for spec in &resolved.settings.experts.groups {
         let template = &resolved.robots[&spec.template];
-        let mut envs: Vec<NavEnv> = (0..count)
-            .map(|i| NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed))
-            .collect();
+        let mut envs: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed)).collect();
         let physics = time(&mut envs, false);
         let full = time(&mut envs, true);
         let row = Row { group: spec.group.snake_name(), envs: count, physics_steps_per_cpu_s: physics, env_steps_per_cpu_s: full, task_overhead: physics / full - 1.0 };
         if !json {
             println!(
                 "{:<11} {} envs: {:>8.0} env steps per CPU-s with observations and rewards, {:>8.0} physics alone ({:+.0}% for the task layer)",
-                row.group, row.envs, row.env_steps_per_cpu_s, row.physics_steps_per_cpu_s, 100.0 * row.task_overhead
+                row.group,
+                row.envs,
+                row.env_steps_per_cpu_s,
+                row.physics_steps_per_cpu_s,
+                100.0 * row.task_overhead
             );
         }
         rows.push(row);

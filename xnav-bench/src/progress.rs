@@ -23,15 +23,7 @@ impl Progress {
         let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { f64::NAN };
         let width = 24;
         let filled = (fraction * width as f64).round() as usize;
-        let line = format!(
-            "{} [{}{}] {done}/{} {} eta {} {detail}",
-            self.label,
-            "#".repeat(filled),
-            " ".repeat(width - filled),
-            self.total,
-            clock(elapsed),
-            clock(eta)
-        );
+        let line = format!("{} [{}{}] {done}/{} {} eta {} {detail}", self.label, "#".repeat(filled), " ".repeat(width - filled), self.total, clock(elapsed), clock(eta));
         let mut err = std::io::stderr().lock();
         if self.terminal {
             let _ = write!(err, "\r\x1b[2K{line}");

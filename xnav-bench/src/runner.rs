@@ -19,21 +19,24 @@ use serde_json::{Value, json};
 
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, HouseSuite, TrainingGrid};
 use xnav_core::config::experiment::TrialGains;
+use xnav_core::config::method::Method;
 use xnav_core::config::robot::{RobotFile, RobotGroup, RobotKind};
-use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::fsutil::write_atomic;
 use xnav_core::metrics::TrialRecord;
+use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::layout::unified_layout;
 use xnav_data::tables::{TableLayout, table_rows, write_tables};
+use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy_with_inference;
-use xnav_core::config::method::Method;
-use xnav_learn::ppo::checkpoint::ExpertPolicy;
-use xnav_learn::student::trials::{Driver, group_of_model, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, shared_pair_lengths, trial_lengths, house_floor, house_world, run_trials};
+use xnav_learn::student::trials::{
+    Driver, Feasibility, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, feasibility, footprint_radius, group_of_model, house_floor, house_world, run_trials, shared_pair_lengths,
+    trial_lengths,
+};
 
-use crate::claims::{Attempt, Claims};
 use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
+use crate::claims::{Attempt, Claims};
 use crate::commands::{CliError, resolve};
 use crate::progress::Progress;
 use crate::train::all_cores;
@@ -348,7 +351,9 @@ fn job_files(job: &Job) -> Vec<String> {
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     match &job.kind {
         JobKind::Expert(_) | JobKind::Policy(_) | JobKind::Demonstrations => files_under(dir),
-        JobKind::Evaluate { method, robot } => [format!("{}.parquet", file_stem(robot)), format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot))].into_iter().filter(|f| dir.join(f).is_file()).collect(),
+        JobKind::Evaluate { method, robot } => {
+            [format!("{}.parquet", file_stem(robot)), format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot))].into_iter().filter(|f| dir.join(f).is_file()).collect()
+        }
         // `report --paper` adds its comparison later; it is not the run's.
         JobKind::Report => files_under(dir).into_iter().filter(|f| !f.ends_with("_vs_paper.md")).collect(),
     }
@@ -814,9 +819,10 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
     let scope: Vec<bool> = match only {
         None => vec![true; jobs.len()],
         Some(id) => {
-            let target = jobs.iter().position(|j| j.id == id).ok_or_else(|| {
-                CliError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", ")))
-            })?;
+            let target = jobs
+                .iter()
+                .position(|j| j.id == id)
+                .ok_or_else(|| CliError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", "))))?;
             let mut scope = vec![false; jobs.len()];
             let mut stack = vec![target];
             while let Some(i) = stack.pop() {
@@ -829,7 +835,9 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
         }
     };
     let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt(&results, &profile, j)).map(|(j, _)| j.id.as_str()).collect() };
-    if !args.dry_run && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations) {
+    if !args.dry_run
+        && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations)
+    {
         adopted.extend(jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|(j, _)| j.id.as_str()));
     }
     if !adopted.is_empty() {
@@ -886,7 +894,17 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
     let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
-    let ctx = Context { project, resolved: &resolved, experiment: &args.experiment, experiment_dir, results: results.clone(), profile: profile.clone(), run_dir: run_dir.clone(), threads, training: Mutex::new(()) };
+    let ctx = Context {
+        project,
+        resolved: &resolved,
+        experiment: &args.experiment,
+        experiment_dir,
+        results: results.clone(),
+        profile: profile.clone(),
+        run_dir: run_dir.clone(),
+        threads,
+        training: Mutex::new(()),
+    };
     let claims = Claims::new();
     let me = claims.me().name();
     // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first

@@ -81,7 +81,9 @@ fn script(s: &Submission, r: &Cluster, batch: &Batch, after: &[String], exe: &Pa
     if let Some(t) = time {
         lines.push(format!("#SBATCH --time={t}"));
     }
-    if batch.trains && let Some(g) = r.gpus_per_training.filter(|&g| g > 0) {
+    if batch.trains
+        && let Some(g) = r.gpus_per_training.filter(|&g| g > 0)
+    {
         lines.push(format!("#SBATCH --gres=gpu:{g}"));
     }
     if array {
@@ -236,23 +238,14 @@ pub(crate) fn wait(s: &Submission) -> Result<(), CliError> {
         };
         failures.push(format!("  {} (slurm job {slurm}): {why}\n    log: {log}", job.id));
     }
-    if failures.is_empty() {
-        Ok(())
-    } else {
-        Err(CliError::Usage(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n"))))
-    }
+    if failures.is_empty() { Ok(()) } else { Err(CliError::Usage(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n")))) }
 }
 
 /// Each job's Slurm id and log, from a submission's record.
 pub(crate) fn submitted(run_dir: &Path) -> BTreeMap<String, (String, PathBuf)> {
     let Ok(text) = std::fs::read_to_string(run_dir.join("slurm").join("submitted.json")) else { return BTreeMap::new() };
     let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else { return BTreeMap::new() };
-    value["jobs"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|j| Some((j["job"].as_str()?.to_string(), (j["slurm_job"].as_str()?.to_string(), PathBuf::from(j["log"].as_str()?)))))
-        .collect()
+    value["jobs"].as_array().into_iter().flatten().filter_map(|j| Some((j["job"].as_str()?.to_string(), (j["slurm_job"].as_str()?.to_string(), PathBuf::from(j["log"].as_str()?))))).collect()
 }
 
 #[cfg(test)]

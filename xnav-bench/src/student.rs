@@ -7,6 +7,7 @@ use std::time::Instant;
 use burn::module::Module;
 
 use xnav_core::config::method::Method;
+use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
 use xnav_core::config::resolve::resolve_method;
 use xnav_core::config::{Project, ResolvedExperiment, to_ron_string};
 use xnav_core::fsutil::{content_hash, write_atomic};
@@ -16,12 +17,11 @@ use xnav_core::task::layout::unified_layout;
 use xnav_data::demos::{DatasetMeta, ExpertContribution, FORMAT};
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::collect::{collect, collection_level};
-use xnav_learn::student::navact::{NavAct, NavActShape};
-use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
 use xnav_learn::student::consistency::{ConsistencySettings, CpNet};
 use xnav_learn::student::diffusion::{DiffusionSettings, DpNet};
-use xnav_learn::student::nets::StudentModel;
+use xnav_learn::student::navact::{NavAct, NavActShape};
 use xnav_learn::student::nets::BcNet;
+use xnav_learn::student::nets::StudentModel;
 use xnav_learn::student::policy::{NetworkSpec, fresh, load_policy};
 use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
 
@@ -156,7 +156,10 @@ pub fn dataset(command: &DatasetCommand) -> Result<ExitCode, CliError> {
                     let Some(s) = xnav_learn::student::sensitivity::sensitivity(&set, policy.as_mut(), group, *windows, 7) else { continue };
                     if !json {
                         let clock = s.gait_clock_replaced.map_or("–".to_string(), |c| format!("{c:.5}"));
-                        println!("  {:<12} {:<10} {:>12.5} {:>12.5} {:>12.5} {:>12.5} {:>12}", method, s.group, s.error_to_demonstration, s.goal_turned_45_deg, s.history_replaced, s.laser_replaced, clock);
+                        println!(
+                            "  {:<12} {:<10} {:>12.5} {:>12.5} {:>12.5} {:>12.5} {:>12}",
+                            method, s.group, s.error_to_demonstration, s.goal_turned_45_deg, s.history_replaced, s.laser_replaced, clock
+                        );
                     }
                     rows.push(serde_json::json!({ "student": method, "folder": dir, "sensitivity": s }));
                 }
@@ -232,9 +235,8 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
     let plan = plan_of(project, &resolved, &method, &args.method)?;
     let layout = unified_layout(&settings.unified);
     let data_path = args.dataset.clone().unwrap_or_else(|| dataset_path(&results, &profile));
-    let (set, _) = xnav_data::demos::read(&data_path, &layout).map_err(|e| {
-        CliError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment))
-    })?;
+    let (set, _) =
+        xnav_data::demos::read(&data_path, &layout).map_err(|e| CliError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment)))?;
     let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
     let device = xnav_learn::device::device(&args.run.backend).map_err(CliError::Usage)?;
     let out_dir = results.join("policies").join(&profile).join(&args.method);
@@ -393,7 +395,14 @@ fn time_it(seconds: f64, f: &mut dyn FnMut()) -> f64 {
     started.elapsed().as_secs_f64() / n.max(1) as f64
 }
 
-fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(plan: &StudentPlan, shape: &NavActShape, training_batch: usize, weight_decay: f64, batch: usize, seconds: f64) -> Result<NetworkTimings, CliError> {
+fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
+    plan: &StudentPlan,
+    shape: &NavActShape,
+    training_batch: usize,
+    weight_decay: f64,
+    batch: usize,
+    seconds: f64,
+) -> Result<NetworkTimings, CliError> {
     use burn::prelude::{Device, Tensor, TensorData};
     let device = Device::flex();
     let model = fresh::<M>(&plan.network, shape, &device, 1).map_err(CliError::Usage)?;
@@ -408,9 +417,11 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(plan: &Student
         out.into_data().try_to_vec::<f32>().expect("f32").len()
     };
     let one_core = xnav_core::numerics::thread_pool(1).map_err(|e| CliError::Usage(e.to_string()))?;
-    let latency_s = one_core.install(|| time_it(seconds, &mut || {
-        forward(1);
-    }));
+    let latency_s = one_core.install(|| {
+        time_it(seconds, &mut || {
+            forward(1);
+        })
+    });
     let batched_s = time_it(seconds, &mut || {
         forward(batch);
     });

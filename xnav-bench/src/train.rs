@@ -31,11 +31,7 @@ pub fn group_of(group: Group) -> RobotGroup {
 pub fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
     let settings = &resolved.settings;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
-        CliError::Usage(format!(
-            "the experiment trains no {} expert (it trains: {})",
-            group.snake_name(),
-            settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")
-        ))
+        CliError::Usage(format!("the experiment trains no {} expert (it trains: {})", group.snake_name(), settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")))
     })?;
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&settings.experts.grid] else {
         return Err(CliError::Usage(format!("experts.grid {:?} is not a TrainingGrid", settings.experts.grid)));
@@ -128,8 +124,12 @@ pub fn bench_learn(
             ppo.actor_hidden,
             ppo.critic_hidden
         );
-        println!("compare: python3 bench/ppo_update.py --observations {obs} --actions {act} --hidden {} --batch {batch_size} --minibatches {} --epochs {} --threads {threads}",
-            ppo.actor_hidden.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(" "), ppo.minibatches, update_ppo.learning_epochs);
+        println!(
+            "compare: python3 bench/ppo_update.py --observations {obs} --actions {act} --hidden {} --batch {batch_size} --minibatches {} --epochs {} --threads {threads}",
+            ppo.actor_hidden.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(" "),
+            ppo.minibatches,
+            update_ppo.learning_epochs
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

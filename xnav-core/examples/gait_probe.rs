@@ -86,7 +86,18 @@ fn main() {
             let stand = model.foot_position(0, &standing);
             let world = e.base_position() + e.base_rotation() * foot;
             print!("world foot ({:+.3},{:+.3}) base x {:+.3} z {:.3} | ", world.x, world.z, e.base_position().x, e.base_position().z);
-            println!("FL target ({:+.3},{:+.3}) actual ({:+.3},{:+.3}) vx {:+.2} q {:+.2} {:+.2} tq {:+.2} {:+.2}", want.x - stand.x, want.z - stand.z, foot.x - stand.x, foot.z - stand.z, e.base_linear_velocity().x, q[1], q[2], tq[1], tq[2]);
+            println!(
+                "FL target ({:+.3},{:+.3}) actual ({:+.3},{:+.3}) vx {:+.2} q {:+.2} {:+.2} tq {:+.2} {:+.2}",
+                want.x - stand.x,
+                want.z - stand.z,
+                foot.x - stand.x,
+                foot.z - stand.z,
+                e.base_linear_velocity().x,
+                q[1],
+                q[2],
+                tq[1],
+                tq[2]
+            );
         }
         let (_, finished) = vec.step(&actions);
         for r in finished {

@@ -111,11 +111,7 @@ pub fn render_field(field: &Field, pixels_per_metre: f64, path: Option<&[(f64, f
             let y = 0.5 * field.size.y - (py as f64 + 0.5) / pixels_per_metre;
             let ground = field.terrain.height(x, y);
             let above = field.obstacles.iter().map(|o| o.height_at(x, y)).fold(0.0, f64::max);
-            let colour = if above > 0.0 {
-                mix([240, 170, 90], [120, 50, 20], above / tallest)
-            } else {
-                mix([200, 200, 205], [245, 245, 250], 0.5 + 0.5 * ground / rough)
-            };
+            let colour = if above > 0.0 { mix([240, 170, 90], [120, 50, 20], above / tallest) } else { mix([200, 200, 205], [245, 245, 250], 0.5 + 0.5 * ground / rough) };
             canvas.set(px as i64, py as i64, colour);
         }
     }

@@ -280,14 +280,7 @@ fn stats(name: &str, len: usize, values: &[f32]) -> SliceStats {
     let n = finite.len().max(1) as f64;
     let mean = finite.iter().sum::<f64>() / n;
     let var = finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-    SliceStats {
-        name: name.into(),
-        len,
-        mean,
-        std: var.sqrt(),
-        min: finite.iter().copied().fold(f64::INFINITY, f64::min),
-        max: finite.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    }
+    SliceStats { name: name.into(), len, mean, std: var.sqrt(), min: finite.iter().copied().fold(f64::INFINITY, f64::min), max: finite.iter().copied().fold(f64::NEG_INFINITY, f64::max) }
 }
 
 /// Counts and per-slice statistics, from the file and its metadata alone.

@@ -86,7 +86,18 @@ pub fn comparison_markdown(layout: &TableLayout, rows: &[TableRow], paper: &[Pap
             let mark = |b: bool| if b { "yes" } else { "no" };
             out.push_str(&format!(
                 "| {robot_name} | {display} | {:.1} [{:.1}, {:.1}] | {:.1} | {} | {:.3} [{:.3}, {:.3}] | {:.2} | {} | {} | {} |\n",
-                r.sr, r.sr_ci_low, r.sr_ci_high, p.sr, mark(sr_in), r.spl, r.spl_ci_low, r.spl_ci_high, p.spl, mark(spl_in), our_ranks[i], paper_ranks[i]
+                r.sr,
+                r.sr_ci_low,
+                r.sr_ci_high,
+                p.sr,
+                mark(sr_in),
+                r.spl,
+                r.spl_ci_low,
+                r.spl_ci_high,
+                p.spl,
+                mark(spl_in),
+                our_ranks[i],
+                paper_ranks[i]
             ));
             if method == focus {
                 // Every method at 0% ranks no one first.
@@ -112,7 +123,19 @@ mod tests {
     use super::*;
 
     fn row(method: &str, robot: &str, sr: f64, low: f64, high: f64) -> TableRow {
-        TableRow { table: "t".into(), method: method.into(), robot: robot.into(), trials: 100, sr, spl: sr / 100.0, sr_ci_low: low, sr_ci_high: high, spl_ci_low: (sr - 10.0) / 100.0, spl_ci_high: (sr + 10.0) / 100.0, reference: false }
+        TableRow {
+            table: "t".into(),
+            method: method.into(),
+            robot: robot.into(),
+            trials: 100,
+            sr,
+            spl: sr / 100.0,
+            sr_ci_low: low,
+            sr_ci_high: high,
+            spl_ci_low: (sr - 10.0) / 100.0,
+            spl_ci_high: (sr + 10.0) / 100.0,
+            reference: false,
+        }
     }
 
     #[test]

@@ -183,9 +183,12 @@ pub fn latex(layout: &TableLayout, rows: &[TableRow]) -> String {
 /// What the trials of each cell did beyond SR and SPL: how far from the goal they ended, how far
 /// they went, how often they fell, diverged (the simulation blew up) and touched an obstacle. For reading a table whose SR is low.
 pub fn diagnostics_markdown(layout: &TableLayout, records: &[TrialRecord]) -> String {
-    let mut out = format!("## {}: what the trials did
+    let mut out = format!(
+        "## {}: what the trials did
 
-| Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | diverged (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n", layout.title);
+| Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | diverged (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        layout.title
+    );
     for (method, method_name, _) in layout.all_rows() {
         for (robot, robot_name) in &layout.robots {
             let cell: Vec<&TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).collect();

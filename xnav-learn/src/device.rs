@@ -18,10 +18,7 @@ pub fn device(name: &str) -> Result<Device, String> {
         "cuda" => Ok(Device::cuda(0)),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::prelude::DeviceKind::default())),
-        other => Err(format!(
-            "backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or `--features wgpu`",
-            COMPILED.join(", ")
-        )),
+        other => Err(format!("backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or `--features wgpu`", COMPILED.join(", "))),
     }
 }
 

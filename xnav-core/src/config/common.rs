@@ -23,15 +23,9 @@ impl Range {
         if !(self.min.is_finite() && self.max.is_finite()) {
             v.error(format!("bounds must be finite numbers of {unit}, got [{}, {}]", self.min, self.max));
         } else if self.min > self.max {
-            v.error(format!(
-                "min ({}) exceeds max ({}); swap them or write the interval as (min: {}, max: {})",
-                self.min, self.max, self.max, self.min
-            ));
+            v.error(format!("min ({}) exceeds max ({}); swap them or write the interval as (min: {}, max: {})", self.min, self.max, self.max, self.min));
         } else if positive && self.min <= 0.0 {
-            v.error(format!(
-                "must lie above zero (a physical {unit} quantity), got min {}; raise min above 0",
-                self.min
-            ));
+            v.error(format!("must lie above zero (a physical {unit} quantity), got min {}; raise min above 0", self.min));
         }
     }
 }
@@ -46,9 +40,7 @@ pub struct CountRange {
 
 impl CountRange {
     pub fn check(&self, v: &mut Validator) {
-        v.ensure(self.min <= self.max, || {
-            format!("min ({}) exceeds max ({}); swap them", self.min, self.max)
-        });
+        v.ensure(self.min <= self.max, || format!("min ({}) exceeds max ({}); swap them", self.min, self.max));
     }
 }
 

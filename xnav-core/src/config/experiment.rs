@@ -102,21 +102,10 @@ impl Validate for UnifiedSpace {
     fn validate(&self, v: &mut Validator) {
         v.field("laser", |v| {
             v.count("rays", self.laser.rays as u64, 65_536, "every ray is cast and fed to the network each step (the paper uses 128)");
-            v.field("fov", |v| {
-                v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || {
-                    format!("must lie in (0, 2π) rad, got {}", self.laser.fov)
-                })
-            });
+            v.field("fov", |v| v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || format!("must lie in (0, 2π) rad, got {}", self.laser.fov)));
             v.non_negative("min_range", self.laser.min_range, "m");
             v.positive("obstacle_min_height", self.laser.obstacle_min_height, "m");
-            v.field("max_range", |v| {
-                v.ensure(self.laser.max_range > self.laser.min_range, || {
-                    format!(
-                        "must exceed min_range ({} m), got {} m",
-                        self.laser.min_range, self.laser.max_range
-                    )
-                })
-            });
+            v.field("max_range", |v| v.ensure(self.laser.max_range > self.laser.min_range, || format!("must exceed min_range ({} m), got {} m", self.laser.min_range, self.laser.max_range)));
         });
         v.count("history_steps", self.history_steps as u64, 10_000, "every step of history is stored and fed to the network");
     }
@@ -277,9 +266,7 @@ impl Validate for Experts {
             v.ensure(!self.groups.is_empty(), || "train at least one expert".into());
             for (i, g) in self.groups.iter().enumerate() {
                 if self.groups[..i].iter().any(|other| other.group == g.group) {
-                    v.index(i, |v| {
-                        v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group)))
-                    });
+                    v.index(i, |v| v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group))));
                 }
                 v.index(i, |v| {
                     v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into()));
@@ -305,10 +292,7 @@ impl Validate for Experts {
             self.rewards.validate(v);
             v.field("activation_window", |v| {
                 v.ensure(self.rewards.activation_window <= self.episode_length, || {
-                    format!(
-                        "T_r ({} s) must not exceed the episode length T ({} s)",
-                        self.rewards.activation_window, self.episode_length
-                    )
+                    format!("T_r ({} s) must not exceed the episode length T ({} s)", self.rewards.activation_window, self.episode_length)
                 })
             });
         });
@@ -492,13 +476,7 @@ impl Validate for Ppo {
         v.at_least_one("learning_epochs", self.learning_epochs as u64);
         v.at_least_one("minibatches", self.minibatches as u64);
         v.field("minibatches", |v| {
-            v.ensure(self.minibatches <= self.batch_size(), || {
-                format!(
-                    "{} minibatches cannot split a batch of {} samples (num_envs × steps_per_env)",
-                    self.minibatches,
-                    self.batch_size()
-                )
-            })
+            v.ensure(self.minibatches <= self.batch_size(), || format!("{} minibatches cannot split a batch of {} samples (num_envs × steps_per_env)", self.minibatches, self.batch_size()))
         });
         v.non_negative("value_loss_coef", self.value_loss_coef, "(weight)");
         v.non_negative("entropy_coef", self.entropy_coef, "(weight)");
@@ -623,9 +601,7 @@ impl Validate for Rewards {
                 }
             }
         });
-        for (field, terms) in
-            [("quadruped_regularizers", &self.quadruped_regularizers), ("wheeled_regularizers", &self.wheeled_regularizers)]
-        {
+        for (field, terms) in [("quadruped_regularizers", &self.quadruped_regularizers), ("wheeled_regularizers", &self.wheeled_regularizers)] {
             v.field(field, |v| {
                 for (i, term) in terms.iter().enumerate() {
                     if let RegularizerTerm::FeetAirTime { target, .. } = term {
@@ -671,14 +647,7 @@ pub enum AfterTopLevel {
 impl Validate for Curriculum {
     fn validate(&self, v: &mut Validator) {
         v.positive("sigma_close", self.sigma_close, "m");
-        v.field("sigma_far", |v| {
-            v.ensure(self.sigma_far > self.sigma_close, || {
-                format!(
-                    "σ_far ({} m) must exceed σ_close ({} m), or no level is stable",
-                    self.sigma_far, self.sigma_close
-                )
-            })
-        });
+        v.field("sigma_far", |v| v.ensure(self.sigma_far > self.sigma_close, || format!("σ_far ({} m) must exceed σ_close ({} m), or no level is stable", self.sigma_far, self.sigma_close)));
     }
 }
 
@@ -844,11 +813,7 @@ impl Validate for Distillation {
                 let std = self.decoder.query_init_std;
                 v.ensure(std.is_finite() && std > 0.0 && std <= 10.0, || format!("must lie in (0, 10], got {std}"));
             });
-            v.field("dropout", |v| {
-                v.ensure((0.0..1.0).contains(&self.decoder.dropout), || {
-                    format!("must lie in [0, 1), got {}", self.decoder.dropout)
-                })
-            });
+            v.field("dropout", |v| v.ensure((0.0..1.0).contains(&self.decoder.dropout), || format!("must lie in [0, 1), got {}", self.decoder.dropout)));
             let width = self.encoders.model_width();
             v.field("heads", |v| {
                 v.ensure(self.decoder.heads > 0 && width % self.decoder.heads == 0, || {
@@ -870,11 +835,7 @@ impl Validate for Distillation {
             v.at_least_one("batch_size", self.training.batch_size as u64);
             v.positive("learning_rate", self.training.learning_rate, "(step size)");
             v.non_negative("weight_decay", self.training.weight_decay, "(coefficient)");
-            v.field("validation_fraction", |v| {
-                v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || {
-                    format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)
-                })
-            });
+            v.field("validation_fraction", |v| v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)));
         });
     }
 }
@@ -886,28 +847,20 @@ impl Validate for Pipeline {
             self.unified.validate(v);
             if self.unified.gait_clock {
                 v.field("gait_clock", |v| {
-                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || {
-                        "is the phase of an expert's action_prior, and no expert group declares one".into()
-                    })
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "is the phase of an expert's action_prior, and no expert group declares one".into())
                 });
             }
         });
         v.field("experts", |v| {
             self.experts.validate(v);
             let control_dt = self.simulation.control_dt();
-            v.field("episode_length", |v| {
-                v.ensure(self.experts.episode_length >= control_dt, || {
-                    format!("the episode must last at least one control step ({control_dt} s)")
-                })
-            });
+            v.field("episode_length", |v| v.ensure(self.experts.episode_length >= control_dt, || format!("the episode must last at least one control step ({control_dt} s)")));
         });
         v.field("demonstrations", |v| {
             v.at_least_one("per_expert", self.demonstrations.per_expert as u64);
             v.field("max_episodes_per_expert", |v| {
                 let d = &self.demonstrations;
-                v.ensure(d.max_episodes_per_expert >= d.per_expert, || {
-                    format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert)
-                })
+                v.ensure(d.max_episodes_per_expert >= d.per_expert, || format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert))
             });
             v.field("action_noise", |v| {
                 let noise = self.demonstrations.action_noise;
@@ -1031,14 +984,7 @@ impl Settings {
 
     /// The pipeline part, with the pipeline file's description.
     pub fn pipeline_part(&self, description: String) -> Pipeline {
-        Pipeline {
-            description,
-            simulation: self.simulation,
-            unified: self.unified,
-            experts: self.experts.clone(),
-            demonstrations: self.demonstrations,
-            distillation: self.distillation.clone(),
-        }
+        Pipeline { description, simulation: self.simulation, unified: self.unified, experts: self.experts.clone(), demonstrations: self.demonstrations, distillation: self.distillation.clone() }
     }
 }
 
@@ -1047,9 +993,7 @@ impl Validate for Settings {
         self.pipeline_part(String::new()).validate(v);
         v.field("eval", |v| {
             self.eval.validate(v);
-            v.field("max_steps", |v| {
-                v.ensure(self.eval.max_steps >= 1, || "a trial needs at least one step".into())
-            });
+            v.field("max_steps", |v| v.ensure(self.eval.max_steps >= 1, || "a trial needs at least one step".into()));
         });
     }
 }
@@ -1100,9 +1044,7 @@ impl Validate for Profile {
             for key in &keys {
                 for other in &keys {
                     if other.len() > key.len() && other.starts_with(key.as_str()) && other[key.len()..].starts_with('.') {
-                        v.field(other, |v| {
-                            v.error(format!("also sets its parent {key:?}; keep one of the two"))
-                        });
+                        v.field(other, |v| v.error(format!("also sets its parent {key:?}; keep one of the two")));
                     }
                 }
             }

@@ -406,13 +406,8 @@ impl SourceMap {
                 current = &items[0];
             }
             let next = match (&current.node, segment) {
-                (Node::Fields(fields), Segment::Field(name)) => fields
-                    .iter()
-                    .find(|(key, _, _)| key == name)
-                    .map(|(_, key_position, value)| (*key_position, value)),
-                (Node::Elements(items), Segment::Index(i)) => {
-                    items.get(*i).map(|value| (value.position, value))
-                }
+                (Node::Fields(fields), Segment::Field(name)) => fields.iter().find(|(key, _, _)| key == name).map(|(_, key_position, value)| (*key_position, value)),
+                (Node::Elements(items), Segment::Index(i)) => items.get(*i).map(|value| (value.position, value)),
                 _ => None,
             };
             match next {
@@ -476,28 +471,16 @@ Experiment(
     fn locates_fields_elements_and_map_entries() {
         let map = SourceMap::new(TEXT);
         assert_eq!(map.locate(&path(&[field("description")])), Some(Position { line: 4, column: 5 }));
-        assert_eq!(
-            map.locate(&path(&[field("eval"), field("robots"), Segment::Index(2)])),
-            Some(Position { line: 7, column: 13 })
-        );
-        assert_eq!(
-            map.locate(&path(&[field("eval"), field("inner"), field("x")])),
-            Some(Position { line: 8, column: 22 })
-        );
+        assert_eq!(map.locate(&path(&[field("eval"), field("robots"), Segment::Index(2)])), Some(Position { line: 7, column: 13 }));
+        assert_eq!(map.locate(&path(&[field("eval"), field("inner"), field("x")])), Some(Position { line: 8, column: 22 }));
         assert_eq!(map.locate(&path(&[field("map"), field("a.b")])), Some(Position { line: 10, column: 11 }));
-        assert_eq!(
-            map.locate(&path(&[field("last"), field("trunk"), field("mass")])),
-            Some(Position { line: 11, column: 62 })
-        );
+        assert_eq!(map.locate(&path(&[field("last"), field("trunk"), field("mass")])), Some(Position { line: 11, column: 62 }));
     }
 
     #[test]
     fn missing_field_falls_back_to_the_nearest_written_ancestor() {
         let map = SourceMap::new(TEXT);
-        assert_eq!(
-            map.locate(&path(&[field("eval"), field("not_written")])),
-            Some(Position { line: 5, column: 5 })
-        );
+        assert_eq!(map.locate(&path(&[field("eval"), field("not_written")])), Some(Position { line: 5, column: 5 }));
     }
 
     #[test]

@@ -178,9 +178,7 @@ impl Validate for Method {
                 v.at_least_one("chunk_length", m.chunk_length as u64);
                 v.field("inference", |v| m.inference.check(v, m.chunk_length));
             }
-            Method::Planner(m) | Method::Expert(m) => {
-                v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into()))
-            }
+            Method::Planner(m) | Method::Expert(m) => v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into())),
         }
     }
 }
@@ -292,11 +290,7 @@ pub struct EdmSchedule {
 impl Validate for EdmSchedule {
     fn validate(&self, v: &mut Validator) {
         v.positive("sigma_min", self.sigma_min, "(noise level)");
-        v.field("sigma_max", |v| {
-            v.ensure(self.sigma_max > self.sigma_min, || {
-                format!("must exceed sigma_min ({}), got {}", self.sigma_min, self.sigma_max)
-            })
-        });
+        v.field("sigma_max", |v| v.ensure(self.sigma_max > self.sigma_min, || format!("must exceed sigma_min ({}), got {}", self.sigma_min, self.sigma_max)));
         v.positive("sigma_data", self.sigma_data, "(standard deviation)");
         v.positive("rho", self.rho, "(exponent)");
     }

@@ -161,12 +161,7 @@ fn closest<'a>(name: &str, known: &'a [String]) -> Option<&'a str> {
         }
         row[b.len()]
     }
-    known
-        .iter()
-        .map(|k| (distance(name, k), k))
-        .filter(|(d, k)| *d <= 2.max(k.len() / 4))
-        .min()
-        .map(|(_, k)| k.as_str())
+    known.iter().map(|k| (distance(name, k), k)).filter(|(d, k)| *d <= 2.max(k.len() / 4)).min().map(|(_, k)| k.as_str())
 }
 
 /// Overrides on top of an experiment, in the order they apply.
@@ -256,12 +251,7 @@ pub enum MethodProblem {
     Broken(ConfigError),
 }
 
-fn resolve_method_inner(
-    project: &Project,
-    name: &str,
-    referrer_dir: &Path,
-    chain: &mut Vec<String>,
-) -> Result<Method, MethodProblem> {
+fn resolve_method_inner(project: &Project, name: &str, referrer_dir: &Path, chain: &mut Vec<String>) -> Result<Method, MethodProblem> {
     let path = project.path_of(Catalog::Methods, name, referrer_dir);
     if !path.is_file() {
         return Err(MethodProblem::Unknown(project.unknown(Catalog::Methods, name, &path)));
@@ -273,28 +263,19 @@ fn resolve_method_inner(
         Err(variant) => {
             if chain.iter().any(|n| n == name) || chain.len() > 8 {
                 chain.push(name.to_string());
-                return Err(MethodProblem::Broken(ConfigError::single(
-                    file.origin_of(&FieldPath::from_dotted("base")),
-                    None,
-                    format!("variants form a cycle: {}", chain.join(" → ")),
-                )));
+                return Err(MethodProblem::Broken(ConfigError::single(file.origin_of(&FieldPath::from_dotted("base")), None, format!("variants form a cycle: {}", chain.join(" → ")))));
             }
             chain.push(name.to_string());
             let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
             let base = match resolve_method_inner(project, &variant.base, &dir, chain) {
                 Ok(m) => m,
                 Err(MethodProblem::Unknown(message)) => {
-                    return Err(MethodProblem::Broken(ConfigError::single(
-                        file.origin_of(&FieldPath::from_dotted("base")),
-                        None,
-                        message,
-                    )));
+                    return Err(MethodProblem::Broken(ConfigError::single(file.origin_of(&FieldPath::from_dotted("base")), None, message)));
                 }
                 Err(broken) => return Err(broken),
             };
             let tag = format!("{}.", base.variant_name());
-            let mut set = overrides::from_set_map(&variant.set, &file, &format!("variant {name}"))
-                .map_err(MethodProblem::Broken)?;
+            let mut set = overrides::from_set_map(&variant.set, &file, &format!("variant {name}")).map_err(MethodProblem::Broken)?;
             set.push(Override {
                 key: "display_name".into(),
                 value: figment::value::Value::from(variant.display_name.clone()),
@@ -369,11 +350,7 @@ pub fn outranked_overrides(resolved: &ResolvedExperiment, request: &OverrideRequ
 }
 
 /// Loads, overrides, checks and resolves an experiment. `experiment` is a path to its file.
-pub fn resolve_experiment(
-    project: &Project,
-    experiment_path: &Path,
-    request: &OverrideRequest,
-) -> ConfigResult<ResolvedExperiment> {
+pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &OverrideRequest) -> ConfigResult<ResolvedExperiment> {
     let experiment_file = project.read(experiment_path)?;
     let experiment: Experiment = experiment_file.parse_validated()?;
     let experiment_dir = experiment_path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -397,11 +374,7 @@ pub fn resolve_experiment(
     if let Some(profile) = &request.profile {
         let path = project.path_of(Catalog::Profiles, profile, &std::env::current_dir().unwrap_or_default());
         if !path.is_file() {
-            return Err(ConfigError::in_file(
-                project.display(&path),
-                None,
-                project.unknown(Catalog::Profiles, profile, &path),
-            ));
+            return Err(ConfigError::in_file(project.display(&path), None, project.unknown(Catalog::Profiles, profile, &path)));
         }
         let file = project.read(&path)?;
         let parsed: Profile = file.parse_validated()?;
@@ -468,10 +441,7 @@ pub fn resolve_experiment(
                             Ok(robot) => {
                                 match robot.template_group() {
                                     Some(group) if group == spec.group => {}
-                                    Some(group) => v.error(format!(
-                                        "{:?} is a template of group {group:?}, but this expert trains {:?}",
-                                        spec.template, spec.group
-                                    )),
+                                    Some(group) => v.error(format!("{:?} is a template of group {group:?}, but this expert trains {:?}", spec.template, spec.group)),
                                     None => v.error(format!(
                                         "{:?} is a single {} robot, not a template; experts train on \
                                          randomized embodiments, so name a QuadrupedTemplate or WheeledTemplate",
@@ -493,11 +463,7 @@ pub fn resolve_experiment(
                 Ok(env @ EnvironmentFile::TrainingGrid(_)) => {
                     environments.insert(settings.experts.grid.clone(), env);
                 }
-                Ok(other) => v.error(format!(
-                    "{:?} is a {}, not a TrainingGrid",
-                    settings.experts.grid,
-                    other.variant_name()
-                )),
+                Ok(other) => v.error(format!("{:?} is a {}, not a TrainingGrid", settings.experts.grid, other.variant_name())),
                 Err(e) => broken.push(e),
             }
         });
@@ -529,16 +495,8 @@ pub fn resolve_experiment(
                         Ok(grid @ EnvironmentFile::TrainingGrid(_)) => {
                             if let EnvironmentFile::TrainingGrid(g) = &grid {
                                 if s.levels.max >= g.levels {
-                                    let message = format!(
-                                        "levels.max ({}) must be below the grid's {} levels (0..={})",
-                                        s.levels.max,
-                                        g.levels,
-                                        g.levels.saturating_sub(1)
-                                    );
-                                    broken.push(file.locate_issues(vec![Issue {
-                                        path: FieldPath::from_dotted("levels.max"),
-                                        message,
-                                    }]).expect("one issue"));
+                                    let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
+                                    broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
                                 }
                             }
                             environments.insert(s.grid.clone(), grid);
@@ -556,13 +514,8 @@ pub fn resolve_experiment(
                                 Ok(h) if h.is_house() => {
                                     environments.insert(house.clone(), h);
                                 }
-                                Ok(other) => iv.error(format!(
-                                    "{house:?} is a {}, not a ProceduralHouse or MeshHouse",
-                                    other.variant_name()
-                                )),
-                                Err(_) if !path.is_file() => {
-                                    iv.error(project.unknown(Catalog::Environments, house, &path))
-                                }
+                                Ok(other) => iv.error(format!("{house:?} is a {}, not a ProceduralHouse or MeshHouse", other.variant_name())),
+                                Err(_) if !path.is_file() => iv.error(project.unknown(Catalog::Environments, house, &path)),
                                 Err(e) => broken.push(e),
                             }
                         });
@@ -580,9 +533,7 @@ pub fn resolve_experiment(
                 v.index(i, |v| {
                     let Some(file) = load(Catalog::Robots, reference, &experiment_dir, v, &mut broken) else { return };
                     match file.parse_validated::<RobotFile>() {
-                        Ok(robot) if robot.template_group().is_some() => v.error(format!(
-                            "{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)"
-                        )),
+                        Ok(robot) if robot.template_group().is_some() => v.error(format!("{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)")),
                         Ok(robot) => {
                             robots.insert(reference.clone(), robot);
                         }
@@ -622,8 +573,7 @@ pub fn resolve_experiment(
     }
 
     // Teachers are trained too; check what a student needs of its teacher.
-    let students: Vec<(String, Method)> =
-        methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
+    let students: Vec<(String, Method)> = methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
     for (student, method) in students {
         let teacher = method.teacher().unwrap_or_default().to_string();
         let path = project.path_of(Catalog::Methods, &teacher, &experiment_dir);
@@ -646,33 +596,18 @@ pub fn resolve_experiment(
                 }
                 methods.insert(teacher, Method::DiffusionPolicy(dp));
             }
-            Ok(other) => broken.push(at_teacher(format!(
-                "the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy",
-                other.variant_name()
-            ))),
+            Ok(other) => broken.push(at_teacher(format!("the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy", other.variant_name()))),
             Err(MethodProblem::Unknown(_)) => broken.push(at_teacher(project.unknown(Catalog::Methods, &teacher, &path))),
             Err(MethodProblem::Broken(e)) => broken.push(e),
         }
     }
 
     let reference_errors = references.into_issues().into_iter().map(blame).collect::<Vec<_>>();
-    if let Some(e) = ConfigError::merge(
-        std::iter::once(ConfigError { diagnostics: reference_errors }).chain(broken),
-    ) {
+    if let Some(e) = ConfigError::merge(std::iter::once(ConfigError { diagnostics: reference_errors }).chain(broken)) {
         return Err(e);
     }
 
-    Ok(ResolvedExperiment {
-        experiment: name,
-        profile: profile_name,
-        overrides: layers.iter().map(|o| o.written.clone()).collect(),
-        settings,
-        robots,
-        environments,
-        methods,
-        shared_policies,
-        cluster,
-    })
+    Ok(ResolvedExperiment { experiment: name, profile: profile_name, overrides: layers.iter().map(|o| o.written.clone()).collect(), settings, robots, environments, methods, shared_policies, cluster })
 }
 
 #[cfg(test)]

@@ -287,29 +287,13 @@ pub struct DepthCamera {
 impl Validate for DepthCamera {
     fn validate(&self, v: &mut Validator) {
         let pi = std::f64::consts::PI;
-        v.field("horizontal_fov", |v| {
-            v.ensure(self.horizontal_fov > 0.0 && self.horizontal_fov < pi, || {
-                format!("must lie in (0, π) rad, got {}", self.horizontal_fov)
-            })
-        });
-        v.field("vertical_fov", |v| {
-            v.ensure(self.vertical_fov > 0.0 && self.vertical_fov < pi, || {
-                format!("must lie in (0, π) rad, got {}", self.vertical_fov)
-            })
-        });
-        v.field("pitch_down", |v| {
-            v.ensure(self.pitch_down.abs() < pi / 2.0, || {
-                format!("must lie in (−π/2, π/2) rad, got {}", self.pitch_down)
-            })
-        });
+        v.field("horizontal_fov", |v| v.ensure(self.horizontal_fov > 0.0 && self.horizontal_fov < pi, || format!("must lie in (0, π) rad, got {}", self.horizontal_fov)));
+        v.field("vertical_fov", |v| v.ensure(self.vertical_fov > 0.0 && self.vertical_fov < pi, || format!("must lie in (0, π) rad, got {}", self.vertical_fov)));
+        v.field("pitch_down", |v| v.ensure(self.pitch_down.abs() < pi / 2.0, || format!("must lie in (−π/2, π/2) rad, got {}", self.pitch_down)));
         v.count("width", u64::from(self.width), 4096, "depth pixels are ray-cast every step");
         v.count("height", u64::from(self.height), 4096, "depth pixels are ray-cast every step");
         v.non_negative("near", self.near, "m");
-        v.field("far", |v| {
-            v.ensure(self.far > self.near, || {
-                format!("must exceed near ({} m), got {} m", self.near, self.far)
-            })
-        });
+        v.field("far", |v| v.ensure(self.far > self.near, || format!("must exceed near ({} m), got {} m", self.near, self.far)));
     }
 }
 
@@ -361,24 +345,11 @@ impl Validate for QuadrupedBody {
             v.field("calf", |v| self.joints.calf.validate(v));
         });
         v.field("standing_pose", |v| {
-            for (end, pose, rear) in
-                [("front", &self.standing_pose.front, false), ("rear", &self.standing_pose.rear, true)]
-            {
+            for (end, pose, rear) in [("front", &self.standing_pose.front, false), ("rear", &self.standing_pose.rear, true)] {
                 v.field(end, |v| {
-                    for (name, angle, spec) in [
-                        ("hip", pose.hip, &self.joints.hip),
-                        ("thigh", pose.thigh, &self.joints.thigh),
-                        ("calf", pose.calf, &self.joints.calf),
-                    ] {
+                    for (name, angle, spec) in [("hip", pose.hip, &self.joints.hip), ("thigh", pose.thigh, &self.joints.thigh), ("calf", pose.calf, &self.joints.calf)] {
                         let limits = if rear { spec.rear_limits.unwrap_or(spec.limits) } else { spec.limits };
-                        v.field(name, |v| {
-                            v.ensure(limits.contains(angle), || {
-                                format!(
-                                    "standing angle {angle} rad lies outside the joint limits [{}, {}]",
-                                    limits.min, limits.max
-                                )
-                            })
-                        });
+                        v.field(name, |v| v.ensure(limits.contains(angle), || format!("standing angle {angle} rad lies outside the joint limits [{}, {}]", limits.min, limits.max)));
                     }
                 });
             }
@@ -470,11 +441,7 @@ pub struct SampledStance {
 
 impl Validate for QuadrupedTemplate {
     fn validate(&self, v: &mut Validator) {
-        v.field("group", |v| {
-            v.ensure(self.group.kind() == RobotKind::Quadruped, || {
-                "a quadruped template belongs to `SmallQuad` or `LargeQuad`".to_string()
-            })
-        });
+        v.field("group", |v| v.ensure(self.group.kind() == RobotKind::Quadruped, || "a quadruped template belongs to `SmallQuad` or `LargeQuad`".to_string()));
         v.field("template", |v| self.template.validate(v));
         v.field("sampled_stance", |v| {
             v.field("leg_extension", |v| {
@@ -482,11 +449,7 @@ impl Validate for QuadrupedTemplate {
                     format!("must lie in (0, 1): a share of the leg's length, got {}", self.sampled_stance.leg_extension)
                 })
             });
-            v.field("leg_splay", |v| {
-                v.ensure(self.sampled_stance.leg_splay.abs() < 0.8, || {
-                    format!("must lie in (−0.8, 0.8) rad, got {}", self.sampled_stance.leg_splay)
-                })
-            });
+            v.field("leg_splay", |v| v.ensure(self.sampled_stance.leg_splay.abs() < 0.8, || format!("must lie in (−0.8, 0.8) rad, got {}", self.sampled_stance.leg_splay)));
         });
         v.field("randomization", |v| {
             for (name, range, unit, template_value) in self.randomization.entries(&self.template) {
@@ -615,9 +578,7 @@ pub struct WheeledBody {
 impl WheeledBody {
     /// Chassis, wheels and casters [kg].
     pub fn total_mass(&self) -> f64 {
-        self.base.mass
-            + 2.0 * f64::from(self.wheels.pairs) * self.wheels.mass
-            + self.casters.iter().map(|c| c.mass).sum::<f64>()
+        self.base.mass + 2.0 * f64::from(self.wheels.pairs) * self.wheels.mass + self.casters.iter().map(|c| c.mass).sum::<f64>()
     }
 }
 
@@ -630,14 +591,7 @@ impl Validate for WheeledBody {
             v.positive("mass", self.base.mass, "kg");
             v.non_negative("ground_clearance", self.base.ground_clearance, "m");
             if self.base.shape == BaseShape::Cylinder {
-                v.field("width", |v| {
-                    v.ensure((self.base.width - self.base.length).abs() < 1e-9, || {
-                        format!(
-                            "a cylinder base has one diameter: set width equal to length ({})",
-                            self.base.length
-                        )
-                    })
-                });
+                v.field("width", |v| v.ensure((self.base.width - self.base.length).abs() < 1e-9, || format!("a cylinder base has one diameter: set width equal to length ({})", self.base.length)));
             }
         });
         v.field("wheels", |v| {
@@ -646,11 +600,7 @@ impl Validate for WheeledBody {
             v.positive("mass", self.wheels.mass, "kg");
             v.positive("track", self.wheels.track, "m");
             v.non_negative("wheelbase", self.wheels.wheelbase, "m");
-            v.field("pairs", |v| {
-                v.ensure(matches!(self.wheels.pairs, 1 | 2), || {
-                    format!("must be 1 or 2 wheel pairs, got {}", self.wheels.pairs)
-                })
-            });
+            v.field("pairs", |v| v.ensure(matches!(self.wheels.pairs, 1 | 2), || format!("must be 1 or 2 wheel pairs, got {}", self.wheels.pairs)));
             if self.wheels.pairs == 2 {
                 v.positive("wheelbase", self.wheels.wheelbase, "m (two axles need a wheelbase)");
             }
@@ -663,15 +613,11 @@ impl Validate for WheeledBody {
                 });
             }
         });
-        v.field("drive", |v| {
-            match self.drive {
-                DriveModel::Differential => v.ensure(self.wheels.pairs == 1, || {
-                    "a differential drive has one wheel pair; use SkidSteer for two".to_string()
-                }),
-                DriveModel::SkidSteer { track_multiplier } => {
-                    v.ensure(self.wheels.pairs == 2, || "SkidSteer needs two wheel pairs".to_string());
-                    v.positive("track_multiplier", track_multiplier, "(factor)");
-                }
+        v.field("drive", |v| match self.drive {
+            DriveModel::Differential => v.ensure(self.wheels.pairs == 1, || "a differential drive has one wheel pair; use SkidSteer for two".to_string()),
+            DriveModel::SkidSteer { track_multiplier } => {
+                v.ensure(self.wheels.pairs == 2, || "SkidSteer needs two wheel pairs".to_string());
+                v.positive("track_multiplier", track_multiplier, "(factor)");
             }
         });
         v.field("limits", |v| self.limits.validate(v));
@@ -712,23 +658,14 @@ impl Validate for WheeledTemplate {
     fn validate(&self, v: &mut Validator) {
         v.field("template", |v| {
             self.template.validate(v);
-            v.field("base", |v| {
-                v.field("shape", |v| {
-                    v.ensure(self.template.base.shape == BaseShape::Box, || {
-                        "Table I randomizes a box base (length, width, height): use shape: Box".to_string()
-                    })
-                })
-            });
+            v.field("base", |v| v.field("shape", |v| v.ensure(self.template.base.shape == BaseShape::Box, || "Table I randomizes a box base (length, width, height): use shape: Box".to_string())));
         });
         let r = &self.randomization;
         let b = &self.template.base;
         v.field("randomization", |v| {
-            for (name, range, unit, value) in [
-                ("base_length", &r.base_length, "m", b.length),
-                ("base_width", &r.base_width, "m", b.width),
-                ("base_height", &r.base_height, "m", b.height),
-                ("base_mass", &r.base_mass, "kg", b.mass),
-            ] {
+            for (name, range, unit, value) in
+                [("base_length", &r.base_length, "m", b.length), ("base_width", &r.base_width, "m", b.width), ("base_height", &r.base_height, "m", b.height), ("base_mass", &r.base_mass, "kg", b.mass)]
+            {
                 v.field(name, |v| {
                     range.check(v, unit, true);
                     v.ensure(range.min > range.max || range.contains(value), || {
@@ -777,9 +714,7 @@ pub struct MeshBox {
 
 impl Validate for UrdfRobot {
     fn validate(&self, v: &mut Validator) {
-        v.field("urdf", |v| {
-            v.ensure(!self.urdf.trim().is_empty(), || "name the URDF file, relative to this RON file".into())
-        });
+        v.field("urdf", |v| v.ensure(!self.urdf.trim().is_empty(), || "name the URDF file, relative to this RON file".into()));
         match &self.model {
             UrdfModel::Quadruped(q) => v.field("model", |v| q.validate(v)),
             UrdfModel::Wheeled(w) => v.field("model", |v| w.validate(v)),
@@ -835,17 +770,10 @@ impl Validate for UrdfQuadruped {
         v.field("naming", |v| {
             v.field("pattern", |v| {
                 v.ensure(self.naming.pattern.contains("{leg}") && self.naming.pattern.contains("{joint}"), || {
-                    format!(
-                        "the pattern must contain both {{leg}} and {{joint}}, got {:?}",
-                        self.naming.pattern
-                    )
+                    format!("the pattern must contain both {{leg}} and {{joint}}, got {:?}", self.naming.pattern)
                 })
             });
-            v.field("foot_link", |v| {
-                v.ensure(self.naming.foot_link.contains("{leg}"), || {
-                    format!("the foot link pattern must contain {{leg}}, got {:?}", self.naming.foot_link)
-                })
-            });
+            v.field("foot_link", |v| v.ensure(self.naming.foot_link.contains("{leg}"), || format!("the foot link pattern must contain {{leg}}, got {:?}", self.naming.foot_link)));
         });
         v.field("pd_gains", |v| self.pd_gains.validate(v));
         v.positive("action_scale", self.action_scale, "rad per action unit");
@@ -870,12 +798,8 @@ pub struct UrdfWheeled {
 
 impl Validate for UrdfWheeled {
     fn validate(&self, v: &mut Validator) {
-        v.field("left_wheels", |v| {
-            v.ensure(!self.left_wheels.is_empty(), || "name at least one left wheel joint".into())
-        });
-        v.field("right_wheels", |v| {
-            v.ensure(!self.right_wheels.is_empty(), || "name at least one right wheel joint".into())
-        });
+        v.field("left_wheels", |v| v.ensure(!self.left_wheels.is_empty(), || "name at least one left wheel joint".into()));
+        v.field("right_wheels", |v| v.ensure(!self.right_wheels.is_empty(), || "name at least one right wheel joint".into()));
         v.field("limits", |v| self.limits.validate(v));
         v.field("camera", |v| self.camera.validate(v));
     }

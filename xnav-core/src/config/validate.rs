@@ -52,20 +52,12 @@ impl Validator {
 
     /// A strictly positive, finite quantity.
     pub fn positive(&mut self, name: &str, value: f64, unit: &str) {
-        self.field(name, |v| {
-            v.ensure(value.is_finite() && value > 0.0, || {
-                format!("must be a positive number of {unit}, got {value}")
-            })
-        });
+        self.field(name, |v| v.ensure(value.is_finite() && value > 0.0, || format!("must be a positive number of {unit}, got {value}")));
     }
 
     /// A finite quantity that is zero or more.
     pub fn non_negative(&mut self, name: &str, value: f64, unit: &str) {
-        self.field(name, |v| {
-            v.ensure(value.is_finite() && value >= 0.0, || {
-                format!("must be zero or a positive number of {unit}, got {value}")
-            })
-        });
+        self.field(name, |v| v.ensure(value.is_finite() && value >= 0.0, || format!("must be zero or a positive number of {unit}, got {value}")));
     }
 
     /// A finite number.
@@ -89,9 +81,7 @@ impl Validator {
 
     /// A fraction in [0, 1].
     pub fn fraction(&mut self, name: &str, value: f64) {
-        self.field(name, |v| {
-            v.ensure((0.0..=1.0).contains(&value), || format!("must lie in [0, 1], got {value}"))
-        });
+        self.field(name, |v| v.ensure((0.0..=1.0).contains(&value), || format!("must lie in [0, 1], got {value}")));
     }
 
     pub fn into_issues(self) -> Vec<Issue> {

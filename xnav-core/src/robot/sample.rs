@@ -132,20 +132,14 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     let stance = &t.sampled_stance;
     for (pose, outward, thigh_limits, calf_limits) in [
         (&mut body.standing_pose.front, 1.0, body.joints.thigh.limits, body.joints.calf.limits),
-        (
-            &mut body.standing_pose.rear,
-            -1.0,
-            body.joints.thigh.rear_limits.unwrap_or(body.joints.thigh.limits),
-            body.joints.calf.rear_limits.unwrap_or(body.joints.calf.limits),
-        ),
+        (&mut body.standing_pose.rear, -1.0, body.joints.thigh.rear_limits.unwrap_or(body.joints.thigh.limits), body.joints.calf.rear_limits.unwrap_or(body.joints.calf.limits)),
     ] {
         let bend = pose.calf.signum();
         let knee = knee_angle_for_extension(thigh_length, calf_length, stance.leg_extension, bend);
         pose.calf = knee.clamp(calf_limits.min, calf_limits.max);
         // Front feet ahead of their hips, rear feet behind: foot direction −outward × splay.
         let along = -outward * stance.leg_splay;
-        pose.thigh = (along + thigh_angle_for_foot_under_hip(thigh_length, calf_length, pose.calf))
-            .clamp(thigh_limits.min, thigh_limits.max);
+        pose.thigh = (along + thigh_angle_for_foot_under_hip(thigh_length, calf_length, pose.calf)).clamp(thigh_limits.min, thigh_limits.max);
     }
 
     let template_mass = base.total_mass();
@@ -154,11 +148,7 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     let (kp, kd) = eq2_gains(t, total_mass);
     body.pd_gains.kp = kp * kp_factor;
     body.pd_gains.kd = kd * kd_factor;
-    for (spec, template_spec) in [
-        (&mut body.joints.hip, &base.joints.hip),
-        (&mut body.joints.thigh, &base.joints.thigh),
-        (&mut body.joints.calf, &base.joints.calf),
-    ] {
+    for (spec, template_spec) in [(&mut body.joints.hip, &base.joints.hip), (&mut body.joints.thigh, &base.joints.thigh), (&mut body.joints.calf, &base.joints.calf)] {
         spec.torque_limit = template_spec.torque_limit * ratio;
     }
     let sample = QuadrupedSample {
@@ -239,14 +229,6 @@ pub fn sample_wheeled(name: &str, t: &WheeledTemplate, seed: u64, index: usize) 
     }
     body.camera.position.x = tb.camera.position.x * length_ratio;
     body.camera.position.z = tb.camera.position.z - 0.5 * tb.base.height + 0.5 * base_height;
-    let sample = WheeledSample {
-        index,
-        seed: sample_seed,
-        base_length,
-        base_width,
-        base_height,
-        base_mass,
-        total_mass: body.total_mass(),
-    };
+    let sample = WheeledSample { index, seed: sample_seed, base_length, base_width, base_height, base_mass, total_mass: body.total_mass() };
     (sample, body)
 }

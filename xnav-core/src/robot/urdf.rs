@@ -46,13 +46,11 @@ pub struct UrdfImport {
 /// Loads the URDF named by `robot` (a path relative to `ron_dir`) and builds the model.
 pub fn import(name: &str, robot: &UrdfRobot, ron_dir: &Path) -> Result<UrdfImport, UrdfError> {
     let path = ron_dir.join(&robot.urdf);
-    let text = std::fs::read_to_string(&path)
-        .or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(&path).or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
     if let Some(depth) = nesting_beyond(&text, MAX_URDF_DEPTH) {
         return err(format!("{} nests its elements {depth} deep (at most {MAX_URDF_DEPTH}): not a robot description", path.display()));
     }
-    let urdf = urdf_rs::read_from_string(&without_visuals(&text))
-        .or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
+    let urdf = urdf_rs::read_from_string(&without_visuals(&text)).or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
     let urdf_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     build(name, robot, &urdf, &urdf_dir)
 }
@@ -105,11 +103,7 @@ fn without_visuals(text: &str) -> String {
             }
             (_, Some(v)) => {
                 let tag_end = rest[v..].find('>').map_or(rest.len(), |e| v + e);
-                let end = if rest[..tag_end].ends_with('/') {
-                    tag_end + 1
-                } else {
-                    rest[v..].find("</visual>").map_or(rest.len(), |e| v + e + "</visual>".len())
-                };
+                let end = if rest[..tag_end].ends_with('/') { tag_end + 1 } else { rest[v..].find("</visual>").map_or(rest.len(), |e| v + e + "</visual>".len()) };
                 (v, end)
             }
             _ => break,
@@ -137,10 +131,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         UrdfModel::Wheeled(w) => &w.base_link,
     };
     if !link_index.contains_key(base_link.as_str()) {
-        return err(format!(
-            "base_link {base_link:?} is not a link of the URDF; its links are: {}",
-            urdf.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")
-        ));
+        return err(format!("base_link {base_link:?} is not a link of the URDF; its links are: {}", urdf.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")));
     }
 
     // Which joints stay movable: the 12 leg joints of a quadruped, none for a wheeled robot.
@@ -185,8 +176,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
             if let Some(k) = actuated.iter().position(|n| n == &joint.name) {
                 body_of[child] = Some((k + 1, Pose::IDENTITY));
                 let [ax, ay, az] = joint.axis.xyz.0;
-                let limits = matches!(joint.joint_type, urdf_rs::JointType::Revolute)
-                    .then_some((joint.limit.lower, joint.limit.upper));
+                let limits = matches!(joint.joint_type, urdf_rs::JointType::Revolute).then_some((joint.limit.lower, joint.limit.upper));
                 joint_models[k] = Some(Joint {
                     name: joint.name.clone(),
                     parent: parent_body,
@@ -199,10 +189,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 });
             } else {
                 if !matches!(joint.joint_type, urdf_rs::JointType::Fixed) && !is_wheel(&robot.model, &joint.name) {
-                    warnings.push(format!(
-                        "joint {:?} ({:?}) is not mapped to a canonical part: frozen at 0",
-                        joint.name, joint.joint_type
-                    ));
+                    warnings.push(format!("joint {:?} ({:?}) is not mapped to a canonical part: frozen at 0", joint.name, joint.joint_type));
                 }
                 body_of[child] = Some((parent_body, origin));
             }
@@ -223,8 +210,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         })
         .collect();
     let wheeled = matches!(robot.model, UrdfModel::Wheeled(_));
-    let wheel_links: Vec<&str> =
-        urdf.joints.iter().filter(|j| is_wheel(&robot.model, &j.name)).map(|j| j.child.link.as_str()).collect();
+    let wheel_links: Vec<&str> = urdf.joints.iter().filter(|j| is_wheel(&robot.model, &j.name)).map(|j| j.child.link.as_str()).collect();
     // The shapes of each URDF link, with their body, for finding feet and wheels afterwards.
     let mut shapes_of: HashMap<&str, Vec<(usize, Shape)>> = HashMap::new();
     for (i, link) in urdf.links.iter().enumerate() {
@@ -232,11 +218,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         let inertial = &link.inertial;
         if inertial.mass.value > 0.0 {
             let ine = &inertial.inertia;
-            let inertia = DMat3::from_cols(
-                DVec3::new(ine.ixx, ine.ixy, ine.ixz),
-                DVec3::new(ine.ixy, ine.iyy, ine.iyz),
-                DVec3::new(ine.ixz, ine.iyz, ine.izz),
-            );
+            let inertia = DMat3::from_cols(DVec3::new(ine.ixx, ine.ixy, ine.ixz), DVec3::new(ine.ixy, ine.iyy, ine.iyz), DVec3::new(ine.ixz, ine.iyz, ine.izz));
             let local = MassProps { mass: inertial.mass.value, com: DVec3::ZERO, inertia };
             let in_body = local.transformed(&pose.mul(&pose_of(&inertial.origin)));
             links[body].mass = links[body].mass.combine(&in_body);
@@ -298,13 +280,7 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 kind: RobotKind::Quadruped,
                 links,
                 joints,
-                actuation: Actuation::Legs {
-                    kp: q.pd_gains.kp,
-                    kd: q.pd_gains.kd,
-                    action_scale: q.action_scale,
-                    standing_pose: standing,
-                    feet,
-                },
+                actuation: Actuation::Legs { kp: q.pd_gains.kp, kd: q.pd_gains.kd, action_scale: q.action_scale, standing_pose: standing, feet },
                 camera: q.camera.clone(),
             }
         }
@@ -386,10 +362,7 @@ fn wheel_geometry(
         for pattern in patterns {
             let found: Vec<&urdf_rs::Joint> = urdf.joints.iter().filter(|j| matches_glob(pattern, &j.name)).collect();
             if found.is_empty() {
-                return err(format!(
-                    "the wheel pattern {pattern:?} matches no joint of the URDF; its joints are: {}",
-                    urdf.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
-                ));
+                return err(format!("the wheel pattern {pattern:?} matches no joint of the URDF; its joints are: {}", urdf.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")));
             }
             for joint in found {
                 let child = link_index[joint.child.link.as_str()];
@@ -416,24 +389,13 @@ fn wheel_geometry(
 }
 
 /// A collision shape from URDF geometry, with an extra offset (a mesh box's centre).
-fn shape_of(
-    geometry: &urdf_rs::Geometry,
-    link: &str,
-    mesh_boxes: &[MeshBox],
-    urdf_dir: &Path,
-    inertial: &urdf_rs::Inertial,
-    warnings: &mut Vec<String>,
-) -> Option<(ShapeKind, Pose)> {
+fn shape_of(geometry: &urdf_rs::Geometry, link: &str, mesh_boxes: &[MeshBox], urdf_dir: &Path, inertial: &urdf_rs::Inertial, warnings: &mut Vec<String>) -> Option<(ShapeKind, Pose)> {
     use urdf_rs::Geometry as G;
     match geometry {
         G::Box { size } => Some((ShapeKind::Box { half_extents: DVec3::from_array(size.0) * 0.5 }, Pose::IDENTITY)),
         G::Sphere { radius } => Some((ShapeKind::Sphere { radius: *radius }, Pose::IDENTITY)),
-        G::Cylinder { radius, length } => {
-            Some((ShapeKind::Cylinder { half_height: 0.5 * length, radius: *radius }, Pose::IDENTITY))
-        }
-        G::Capsule { radius, length } => {
-            Some((ShapeKind::Capsule { half_length: 0.5 * length, radius: *radius }, Pose::IDENTITY))
-        }
+        G::Cylinder { radius, length } => Some((ShapeKind::Cylinder { half_height: 0.5 * length, radius: *radius }, Pose::IDENTITY)),
+        G::Capsule { radius, length } => Some((ShapeKind::Capsule { half_length: 0.5 * length, radius: *radius }, Pose::IDENTITY)),
         G::Mesh { filename, scale } => {
             let scale = scale.as_ref().map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
             let file_name = filename.rsplit('/').next().unwrap_or(filename);

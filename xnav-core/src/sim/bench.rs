@@ -250,20 +250,32 @@ pub fn sensor_rates(
             frames_per_cpu_s: frames as f64 / cpu,
         });
     };
-    push(&format!("depth_{}x{}", camera.width, camera.height), depth_rays, time(&mut || {
-        std::hint::black_box(depth_image(world, position, rotation, camera));
-    }));
+    push(
+        &format!("depth_{}x{}", camera.width, camera.height),
+        depth_rays,
+        time(&mut || {
+            std::hint::black_box(depth_image(world, position, rotation, camera));
+        }),
+    );
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(super::robot_groups()));
     let origin = Vector::new(position.x as f32, position.y as f32, position.z as f32);
-    push("lidar_128", 128, time(&mut || {
-        for k in 0..128 {
-            let a = std::f32::consts::TAU * k as f32 / 128.0;
-            std::hint::black_box(query.cast_ray(&Ray::new(origin, Vector::new(a.cos(), a.sin(), 0.0)), 10.0, true));
-        }
-    }));
-    push("unified_laser", depth_rays, time(&mut || {
-        let image = depth_image(world, position, rotation, camera);
-        std::hint::black_box(depth_to_laser(&image, position, 0.0, camera, laser, laser.obstacle_min_height, ground));
-    }));
+    push(
+        "lidar_128",
+        128,
+        time(&mut || {
+            for k in 0..128 {
+                let a = std::f32::consts::TAU * k as f32 / 128.0;
+                std::hint::black_box(query.cast_ray(&Ray::new(origin, Vector::new(a.cos(), a.sin(), 0.0)), 10.0, true));
+            }
+        }),
+    );
+    push(
+        "unified_laser",
+        depth_rays,
+        time(&mut || {
+            let image = depth_image(world, position, rotation, camera);
+            std::hint::black_box(depth_to_laser(&image, position, 0.0, camera, laser, laser.obstacle_min_height, ground));
+        }),
+    );
     rows
 }

@@ -74,30 +74,16 @@ fn collider_of(kind: &ShapeKind, local: &ModelPose, friction: f64, role: Role) -
     let (builder, local) = match *kind {
         ShapeKind::Box { half_extents: h } => (ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32), *local),
         ShapeKind::Sphere { radius } => (ColliderBuilder::ball(radius as f32), *local),
-        ShapeKind::Capsule { half_length, radius } => {
-            (ColliderBuilder::capsule_y(half_length as f32, radius as f32), local.mul(&along_z))
-        }
-        ShapeKind::Cylinder { half_height, radius } => {
-            (ColliderBuilder::cylinder(half_height as f32, radius as f32), local.mul(&along_z))
-        }
+        ShapeKind::Capsule { half_length, radius } => (ColliderBuilder::capsule_y(half_length as f32, radius as f32), local.mul(&along_z)),
+        ShapeKind::Cylinder { half_height, radius } => (ColliderBuilder::cylinder(half_height as f32, radius as f32), local.mul(&along_z)),
     };
-    builder
-        .position(pose(&local))
-        .density(0.0)
-        .friction(friction as f32)
-        .friction_combine_rule(CoefficientCombineRule::Multiply)
-        .collision_groups(robot_groups())
-        .user_data(role as u128)
+    builder.position(pose(&local)).density(0.0).friction(friction as f32).friction_combine_rule(CoefficientCombineRule::Multiply).collision_groups(robot_groups()).user_data(role as u128)
 }
 
 /// A flat ground: its top face is z = 0.
 pub fn add_ground_plane(world: &mut PhysicsWorld, half_size: f32) -> ColliderHandle {
     let body = world.insert_body(RigidBodyBuilder::fixed());
-    let collider = ColliderBuilder::cuboid(half_size, half_size, 0.5)
-        .translation(Vector::new(0.0, 0.0, -0.5))
-        .friction(1.0)
-        .collision_groups(world_groups())
-        .user_data(Role::Ground as u128);
+    let collider = ColliderBuilder::cuboid(half_size, half_size, 0.5).translation(Vector::new(0.0, 0.0, -0.5)).friction(1.0).collision_groups(world_groups()).user_data(Role::Ground as u128);
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
 
@@ -184,15 +170,17 @@ impl RobotSim {
             let m = &link.mass;
             let inertia = Matrix::from_cols(v3(m.inertia.x_axis), v3(m.inertia.y_axis), v3(m.inertia.z_axis));
             let props = MassProperties::with_inertia_matrix(v3(m.com), m.mass.max(1e-4) as f32, inertia);
-            let body = world.insert_body(
-                RigidBodyBuilder::dynamic().pose(pose(&world_pose)).can_sleep(false).additional_mass_properties(props),
-            );
+            let body = world.insert_body(RigidBodyBuilder::dynamic().pose(pose(&world_pose)).can_sleep(false).additional_mass_properties(props));
             for shape in &link.shapes {
-                let is_foot = feet.iter().any(|(l, c)| *l == i && (shape.pose.translation - *c).length() < 1e-6)
-                    && matches!(shape.kind, ShapeKind::Sphere { .. });
-                let role = if i == 0 { Role::Base } else if is_foot { Role::Foot } else { Role::Limb };
-                let handle =
-                    world.colliders.insert_with_parent(collider_of(&shape.kind, &shape.pose, shape.friction, role), body, &mut world.bodies);
+                let is_foot = feet.iter().any(|(l, c)| *l == i && (shape.pose.translation - *c).length() < 1e-6) && matches!(shape.kind, ShapeKind::Sphere { .. });
+                let role = if i == 0 {
+                    Role::Base
+                } else if is_foot {
+                    Role::Foot
+                } else {
+                    Role::Limb
+                };
+                let handle = world.colliders.insert_with_parent(collider_of(&shape.kind, &shape.pose, shape.friction, role), body, &mut world.bodies);
                 if i == 0 {
                     base_colliders.push(handle);
                 }
@@ -224,11 +212,7 @@ impl RobotSim {
                         builder = builder.limits(JointAxis::AngX, [lo as f32, hi as f32]);
                     }
                     match settings.joints {
-                        JointModel::Multibody => multibody.push(
-                            world
-                                .insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build())
-                                .expect("a robot's joints form a tree"),
-                        ),
+                        JointModel::Multibody => multibody.push(world.insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build()).expect("a robot's joints form a tree")),
                         JointModel::Impulse => {
                             let (p, c) = (bodies[joint.parent], bodies[joint.child]);
                             let handle = world.insert_impulse_joint(p, c, builder.build());
@@ -261,26 +245,11 @@ impl RobotSim {
             }
             Actuation::Drive { limits, .. } => {
                 let m = &model.links[0].mass;
-                Actuators::Drive(DriveState {
-                    body: bodies[0],
-                    command: [0.0; 2],
-                    reference: [0.0; 2],
-                    limits: *limits,
-                    mass: m.mass,
-                    yaw_inertia: m.inertia.z_axis.z,
-                })
+                Actuators::Drive(DriveState { body: bodies[0], command: [0.0; 2], reference: [0.0; 2], limits: *limits, mass: m.mass, yaw_inertia: m.inertia.z_axis.z })
             }
         };
         let settings_control_dt = settings.control_dt();
-        let mut sim = Self {
-            world,
-            model,
-            base: bodies[0],
-            base_colliders,
-            actuators,
-            decimation: settings.decimation,
-            control_dt: settings_control_dt,
-        };
+        let mut sim = Self { world, model, base: bodies[0], base_colliders, actuators, decimation: settings.decimation, control_dt: settings_control_dt };
         sim.check_link_order();
         sim
     }
@@ -333,10 +302,7 @@ impl RobotSim {
     /// Target forward [m/s] and yaw [rad/s] velocity of a wheeled robot, clamped to its limits.
     pub fn set_velocity_command(&mut self, linear: f64, angular: f64) {
         if let Actuators::Drive(drive) = &mut self.actuators {
-            drive.command = [
-                linear.clamp(-drive.limits.linear, drive.limits.linear),
-                angular.clamp(-drive.limits.angular, drive.limits.angular),
-            ];
+            drive.command = [linear.clamp(-drive.limits.linear, drive.limits.linear), angular.clamp(-drive.limits.angular, drive.limits.angular)];
         }
     }
 
@@ -464,17 +430,13 @@ impl RobotSim {
     fn touching(&self, collider: ColliderHandle, roles: &[Role]) -> bool {
         self.world.narrow_phase.contact_pairs_with(collider).any(|pair| {
             let other = if pair.collider1 == collider { pair.collider2 } else { pair.collider1 };
-            pair.has_any_active_contact()
-                && self.world.colliders.get(other).is_some_and(|c| roles.contains(&Role::of(c)))
+            pair.has_any_active_contact() && self.world.colliders.get(other).is_some_and(|c| roles.contains(&Role::of(c)))
         })
     }
 
     /// Whether the trunk/base touches the ground.
     pub fn base_touches_ground(&self) -> bool {
-        self.base_colliders
-            .iter()
-            .filter(|c| self.world.colliders.get(**c).is_some_and(|col| col.friction() > 0.0))
-            .any(|c| self.touching(*c, &[Role::Ground]))
+        self.base_colliders.iter().filter(|c| self.world.colliders.get(**c).is_some_and(|col| col.friction() > 0.0)).any(|c| self.touching(*c, &[Role::Ground]))
     }
 
     /// Whether the trunk/base touches an obstacle (an undesired collision).

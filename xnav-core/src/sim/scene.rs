@@ -6,13 +6,7 @@ use super::{Role, add_ground_plane, world_groups};
 
 /// A heightfield covering `[-size_x/2, size_x/2] × [-size_y/2, size_y/2]` around (cx, cy),
 /// sampled `nx × ny` times from `height(x, y)` [m] in world coordinates.
-pub fn add_heightfield(
-    world: &mut PhysicsWorld,
-    center: (f64, f64),
-    size: (f64, f64),
-    samples: (usize, usize),
-    height: impl Fn(f64, f64) -> f64,
-) -> ColliderHandle {
+pub fn add_heightfield(world: &mut PhysicsWorld, center: (f64, f64), size: (f64, f64), samples: (usize, usize), height: impl Fn(f64, f64) -> f64) -> ColliderHandle {
     let (nx, ny) = samples;
     let (sx, sy) = size;
     // parry's heightfield is y-up with rows along its z axis and columns along x; rotated +90°
@@ -26,18 +20,11 @@ pub fn add_heightfield(
         }
     }
     let heights = rapier3d::parry::utils::Array2::new(ny, nx, data);
-    let collider = ColliderBuilder::heightfield_with_flags(
-        heights,
-        Vector::new(sx as f32, 1.0, sy as f32),
-        HeightFieldFlags::FIX_INTERNAL_EDGES,
-    )
-    .position(Pose::from_parts(
-        Vector::new(center.0 as f32, center.1 as f32, 0.0),
-        Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
-    ))
-    .friction(1.0)
-    .collision_groups(world_groups())
-    .user_data(Role::Ground as u128);
+    let collider = ColliderBuilder::heightfield_with_flags(heights, Vector::new(sx as f32, 1.0, sy as f32), HeightFieldFlags::FIX_INTERNAL_EDGES)
+        .position(Pose::from_parts(Vector::new(center.0 as f32, center.1 as f32, 0.0), Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2)))
+        .friction(1.0)
+        .collision_groups(world_groups())
+        .user_data(Role::Ground as u128);
     let body = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
@@ -60,11 +47,7 @@ pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f6
         // rapier's cylinders run along y: stand them up.
         ObstacleShape::Cylinder { .. } => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
     };
-    let collider = builder
-        .position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), rotation))
-        .friction(0.8)
-        .collision_groups(world_groups())
-        .user_data(Role::Obstacle as u128);
+    let collider = builder.position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), rotation)).friction(0.8).collision_groups(world_groups()).user_data(Role::Obstacle as u128);
     let body = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
@@ -72,18 +55,9 @@ pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f6
 /// A square pyramid with base side `size` and `height`, its base centred at (x, y, z).
 pub fn add_pyramid(world: &mut PhysicsWorld, size: f64, height: f64, at: (f64, f64, f64), yaw: f64) -> Option<ColliderHandle> {
     let h = 0.5 * size as f32;
-    let points = [
-        Vector::new(-h, -h, 0.0),
-        Vector::new(h, -h, 0.0),
-        Vector::new(h, h, 0.0),
-        Vector::new(-h, h, 0.0),
-        Vector::new(0.0, 0.0, height as f32),
-    ];
+    let points = [Vector::new(-h, -h, 0.0), Vector::new(h, -h, 0.0), Vector::new(h, h, 0.0), Vector::new(-h, h, 0.0), Vector::new(0.0, 0.0, height as f32)];
     let collider = ColliderBuilder::convex_hull(&points)?
-        .position(Pose::from_parts(
-            Vector::new(at.0 as f32, at.1 as f32, at.2 as f32),
-            Rotation::from_rotation_z(yaw as f32),
-        ))
+        .position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), Rotation::from_rotation_z(yaw as f32)))
         .friction(0.8)
         .collision_groups(world_groups())
         .user_data(Role::Obstacle as u128);
@@ -160,14 +134,7 @@ fn is_floor(mesh: &crate::world::mesh::TriMesh, triangle: &[u32; 3], lowest: f64
 /// `floor + band.0` to `floor + band.1` intersects a surface (a wall, furniture), so floors and
 /// ceilings outside the band do not count. (A mesh is hollow: the inside of a thick wall stays
 /// free, but it is enclosed by blocked cells and unreachable.)
-pub fn occupancy_of_world(
-    world: &PhysicsWorld,
-    origin: (f64, f64),
-    size: (usize, usize),
-    cell: f64,
-    floor: f64,
-    band: (f64, f64),
-) -> crate::world::paths::Occupancy {
+pub fn occupancy_of_world(world: &PhysicsWorld, origin: (f64, f64), size: (usize, usize), cell: f64, floor: f64, band: (f64, f64)) -> crate::world::paths::Occupancy {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(super::robot_groups()));
     let column = Cuboid::new(Vector::new(0.5 * cell as f32, 0.5 * cell as f32, 0.5 * (band.1 - band.0) as f32));
     let mid = floor + 0.5 * (band.0 + band.1);

@@ -417,10 +417,7 @@ impl NavEnv {
             RobotKind::Quadruped => {
                 let g = self.sim.projected_gravity();
                 let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
-                let values = [v.x, v.y, v.z, g.x, g.y, g.z]
-                    .into_iter()
-                    .chain(q.iter().zip(self.standing()).map(|(a, b)| a - b))
-                    .chain(qd);
+                let values = [v.x, v.y, v.z, g.x, g.y, g.z].into_iter().chain(q.iter().zip(self.standing()).map(|(a, b)| a - b)).chain(qd);
                 for (slot, x) in p.iter_mut().zip(values) {
                     *slot = x as f32;
                 }
@@ -751,8 +748,7 @@ impl NavEnv {
             self.episode_commands.push(action.to_vec());
         }
 
-        let fell = self.kind() == RobotKind::Quadruped
-            && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));
+        let fell = self.kind() == RobotKind::Quadruped && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));
         let (max_steps, success_radius) = match &self.trial {
             Some(t) => (t.max_steps, t.success_radius),
             None => (self.episode_steps(), self.settings.experts.rewards.goal_radius),
@@ -956,7 +952,9 @@ pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
                     .shapes
                     .iter()
                     .find_map(|s| match s.kind {
-                        crate::robot::model::ShapeKind::Capsule { radius, .. } | crate::robot::model::ShapeKind::Cylinder { radius, .. } | crate::robot::model::ShapeKind::Sphere { radius } => Some(radius),
+                        crate::robot::model::ShapeKind::Capsule { radius, .. } | crate::robot::model::ShapeKind::Cylinder { radius, .. } | crate::robot::model::ShapeKind::Sphere { radius } => {
+                            Some(radius)
+                        }
                         crate::robot::model::ShapeKind::Box { .. } => None,
                     })
                     .unwrap_or(0.02)
@@ -1071,8 +1069,7 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[Vec<f64>]) -> (Vec<f64>, Vec<EpisodeReport>) {
         use rayon::prelude::*;
         let envs = &mut self.envs;
-        let results: Vec<(f64, Option<EpisodeReport>)> =
-            self.pool.install(|| envs.par_iter_mut().zip(actions.par_iter()).map(|(e, a)| e.step(a)).collect());
+        let results: Vec<(f64, Option<EpisodeReport>)> = self.pool.install(|| envs.par_iter_mut().zip(actions.par_iter()).map(|(e, a)| e.step(a)).collect());
         let rewards = results.iter().map(|(r, _)| *r).collect();
         let episodes = results.into_iter().filter_map(|(_, e)| e).collect();
         (rewards, episodes)

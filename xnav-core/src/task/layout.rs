@@ -48,14 +48,12 @@ impl Layout {
 
 /// Quadruped proprioception: trunk velocity 3, projected gravity 3, joint positions 12, joint
 /// velocities 12.
-pub const QUADRUPED_PROPRIOCEPTION: [(&str, usize); 4] =
-    [("trunk_velocity", 3), ("projected_gravity", 3), ("joint_positions", 12), ("joint_velocities", 12)];
+pub const QUADRUPED_PROPRIOCEPTION: [(&str, usize); 4] = [("trunk_velocity", 3), ("projected_gravity", 3), ("joint_positions", 12), ("joint_velocities", 12)];
 /// Wheeled proprioception: linear and angular velocity.
 pub const WHEELED_PROPRIOCEPTION: [(&str, usize); 2] = [("linear_velocity", 1), ("angular_velocity", 1)];
 /// Embodiment parameters. Quadrupeds: trunk size (3) and mass, thigh and calf size (radius,
 /// length) and mass. Wheeled: base size (3) and mass.
-pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] =
-    [("trunk_size", 3), ("trunk_mass", 1), ("thigh_size", 2), ("thigh_mass", 1), ("calf_size", 2), ("calf_mass", 1)];
+pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] = [("trunk_size", 3), ("trunk_mass", 1), ("thigh_size", 2), ("thigh_mass", 1), ("calf_size", 2), ("calf_mass", 1)];
 pub const WHEELED_EMBODIMENT: [(&str, usize); 2] = [("base_size", 3), ("base_mass", 1)];
 
 fn total(terms: &[(&str, usize)]) -> usize {
@@ -86,14 +84,7 @@ pub fn expert_layout(kind: RobotKind, scan: &HeightScan, gait_prior: bool) -> La
         RobotKind::Quadruped => total(&QUADRUPED_EMBODIMENT),
         RobotKind::Wheeled => total(&WHEELED_EMBODIMENT),
     };
-    let mut terms = vec![
-        ("last_action", action_size(kind)),
-        ("proprioception", proprioception_size(kind)),
-        ("goal", 2),
-        ("time_left", 1),
-        ("embodiment", embodiment),
-        ("height_scan", nx * ny),
-    ];
+    let mut terms = vec![("last_action", action_size(kind)), ("proprioception", proprioception_size(kind)), ("goal", 2), ("time_left", 1), ("embodiment", embodiment), ("height_scan", nx * ny)];
     if gait_prior {
         terms.push(("gait_phase", 2));
     }
@@ -150,11 +141,7 @@ mod tests {
     use crate::config::experiment::LaserScan;
 
     fn space() -> UnifiedSpace {
-        UnifiedSpace {
-            laser: LaserScan { rays: 128, fov: 1.5707963, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 },
-            history_steps: 5,
-            gait_clock: false,
-        }
+        UnifiedSpace { laser: LaserScan { rays: 128, fov: 1.5707963, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 }, history_steps: 5, gait_clock: false }
     }
 
     #[test]
@@ -169,10 +156,7 @@ mod tests {
     #[test]
     fn the_unified_observation_is_2_30_220_128() {
         let l = unified_layout(&space());
-        assert_eq!(
-            l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(),
-            [("goal", 0, 2), ("proprioception", 2, 30), ("history", 32, 220), ("laser", 252, 128)]
-        );
+        assert_eq!(l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(), [("goal", 0, 2), ("proprioception", 2, 30), ("history", 32, 220), ("laser", 252, 128)]);
         assert_eq!(l.size(), 380);
     }
 

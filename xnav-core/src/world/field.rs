@@ -190,15 +190,7 @@ pub fn count_and_size(generator: &ObstacleGenerator, level: u32, levels: u32) ->
 
 /// Places obstacles uniformly, keeping `clearance` free around start and goal; an obstacle that
 /// finds no free place in 200 draws is left out.
-fn place_obstacles(
-    generator: &ObstacleGenerator,
-    level: u32,
-    levels: u32,
-    size: Extent2,
-    keep_clear: &[(f64, f64)],
-    clearance: f64,
-    rng: &mut Rng,
-) -> Vec<Obstacle> {
+fn place_obstacles(generator: &ObstacleGenerator, level: u32, levels: u32, size: Extent2, keep_clear: &[(f64, f64)], clearance: f64, rng: &mut Rng) -> Vec<Obstacle> {
     let (count, footprint) = count_and_size(generator, level, levels);
     let mut obstacles = Vec::with_capacity(count);
     for _ in 0..count {
@@ -328,13 +320,7 @@ pub fn draw_pair_by_geodesic(
 
 /// Up to 100 start/goal pairs on `field`'s boundary until `occupancy` connects one; sets it on
 /// the field and returns its shortest path length. `keep_given` tries the field's own pair first.
-pub fn connect_start_goal(
-    field: &mut Field,
-    occupancy: &crate::world::paths::Occupancy,
-    start_goal: &StartGoal,
-    rng: &mut Rng,
-    keep_given: bool,
-) -> Option<f64> {
+pub fn connect_start_goal(field: &mut Field, occupancy: &crate::world::paths::Occupancy, start_goal: &StartGoal, rng: &mut Rng, keep_given: bool) -> Option<f64> {
     for attempt in 0..100 {
         if attempt > 0 || !keep_given {
             (field.start, field.goal) = sample_start_goal(field.size, start_goal, rng);

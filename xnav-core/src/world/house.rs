@@ -62,12 +62,7 @@ pub fn generate(config: &ProceduralHouse) -> House {
     let rooms_total = config.rooms.min + rng.below(u64::from(config.rooms.max - config.rooms.min) + 1) as u32;
     let per_side = [rooms_total.div_ceil(2) as usize, (rooms_total / 2) as usize];
 
-    let mut boxes = vec![
-        wall_x(0.0, length, 0.0, t, h),
-        wall_x(0.0, length, depth, t, h),
-        wall_y(0.0, depth, 0.0, t, h),
-        wall_y(0.0, depth, length, t, h),
-    ];
+    let mut boxes = vec![wall_x(0.0, length, 0.0, t, h), wall_x(0.0, length, depth, t, h), wall_y(0.0, depth, 0.0, t, h), wall_y(0.0, depth, length, t, h)];
     let mut rooms = 0;
     for (side, &count) in per_side.iter().enumerate() {
         let (y_room0, y_room1, y_corridor_wall) = if side == 0 { (0.0, c0, c0) } else { (c1, depth, c1) };
@@ -85,8 +80,7 @@ pub fn generate(config: &ProceduralHouse) -> House {
                 boxes.push(wall_y(y_room0, y_room1, u1, t, h));
             }
             // Furniture, clear of the door's approach and of each other.
-            let pieces = config.furniture_per_room.min
-                + rng.below(u64::from(config.furniture_per_room.max - config.furniture_per_room.min) + 1) as u32;
+            let pieces = config.furniture_per_room.min + rng.below(u64::from(config.furniture_per_room.max - config.furniture_per_room.min) + 1) as u32;
             let door_y = y_corridor_wall;
             let mut placed: Vec<HouseBox> = Vec::new();
             for _ in 0..pieces {
@@ -101,9 +95,7 @@ pub fn generate(config: &ProceduralHouse) -> House {
                     }
                     let (cu, cv) = (rng.uniform(lo_u, hi_u), rng.uniform(lo_v, hi_v));
                     let near_door = (cu - door_at).abs() < 0.5 * a + door && (cv - door_y).abs() < 0.5 * b + 1.2;
-                    let overlaps = placed.iter().any(|p| {
-                        (p.centre[0] - cu).abs() < p.half[0] + 0.5 * a + 0.6 && (p.centre[1] - cv).abs() < p.half[1] + 0.5 * b + 0.6
-                    });
+                    let overlaps = placed.iter().any(|p| (p.centre[0] - cu).abs() < p.half[0] + 0.5 * a + 0.6 && (p.centre[1] - cv).abs() < p.half[1] + 0.5 * b + 0.6);
                     if !near_door && !overlaps {
                         placed.push(HouseBox { centre: [cu, cv, 0.5 * height], half: [0.5 * a, 0.5 * b, 0.5 * height], kind: BoxKind::Furniture });
                         break;
@@ -145,20 +137,12 @@ impl House {
 
 /// Start/goal pairs in free space of `occupancy` (already inflated by the robot's radius) whose
 /// geodesic distance lies in `geodesic`, drawn from `seed`; each with its path length.
-pub fn sample_pairs(
-    occupancy: &crate::world::paths::Occupancy,
-    count: usize,
-    geodesic: crate::config::common::Range,
-    seed: u64,
-) -> Vec<((f64, f64), (f64, f64), f64)> {
+pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, geodesic: crate::config::common::Range, seed: u64) -> Vec<((f64, f64), (f64, f64), f64)> {
     let min_distance = geodesic.min;
     use crate::world::paths::shortest_path;
     let mut rng = Rng::new(seed);
     let mut pairs = Vec::with_capacity(count);
-    let free: Vec<(usize, usize)> = (0..occupancy.ny)
-        .flat_map(|j| (0..occupancy.nx).map(move |i| (i, j)))
-        .filter(|c| !occupancy.is_blocked(*c))
-        .collect();
+    let free: Vec<(usize, usize)> = (0..occupancy.ny).flat_map(|j| (0..occupancy.nx).map(move |i| (i, j))).filter(|c| !occupancy.is_blocked(*c)).collect();
     if free.is_empty() {
         return pairs;
     }

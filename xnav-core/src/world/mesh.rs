@@ -45,10 +45,7 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> 
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                let coords: Vec<f64> = words
-                    .take(3)
-                    .map(|w| w.parse::<f64>().map_err(|_| format!("line {line_no}: {w:?} is not a number")))
-                    .collect::<Result<_, _>>()?;
+                let coords: Vec<f64> = words.take(3).map(|w| w.parse::<f64>().map_err(|_| format!("line {line_no}: {w:?} is not a number"))).collect::<Result<_, _>>()?;
                 let [x, y, z] = <[f64; 3]>::try_from(coords).map_err(|_| format!("line {line_no}: a vertex needs x, y and z"))?;
                 let (x, y, z) = match up {
                     UpAxis::Z => (x, y, z),

@@ -54,9 +54,7 @@ impl Occupancy {
                 for dj in -r..=r {
                     for di in -r..=r {
                         let (x, y) = (i + di, j + dj);
-                        if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny
-                            && ((di * di + dj * dj) as f64) * self.cell * self.cell <= radius * radius
-                        {
+                        if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny && ((di * di + dj * dj) as f64) * self.cell * self.cell <= radius * radius {
                             out.blocked[y as usize * self.nx + x as usize] = true;
                         }
                     }
@@ -158,7 +156,15 @@ pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> P
     let mut cost = vec![f64::INFINITY; n];
     let mut parent = vec![usize::MAX; n];
     let mut closed = vec![false; n];
-    let position = |k: usize| if k == index(s) { start } else if k == index(g) { goal } else { grid.centre(unindex(k)) };
+    let position = |k: usize| {
+        if k == index(s) {
+            start
+        } else if k == index(g) {
+            goal
+        } else {
+            grid.centre(unindex(k))
+        }
+    };
     let distance = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0).hypot(b.1 - a.1);
     let (si, gi) = (index(s), index(g));
     cost[si] = 0.0;
@@ -191,17 +197,12 @@ pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> P
                 continue;
             }
             // Diagonal moves may not cut the corner of a blocked cell.
-            if di != 0 && dj != 0
-                && (grid.is_blocked((ci, nj as usize)) || grid.is_blocked((ni as usize, cj)))
-            {
+            if di != 0 && dj != 0 && (grid.is_blocked((ci, nj as usize)) || grid.is_blocked((ni as usize, cj))) {
                 continue;
             }
             let p = parent[cell];
-            let (from, via) = if grid.line_of_sight(position(p), position(next)) {
-                (p, cost[p] + distance(position(p), position(next)))
-            } else {
-                (cell, cost[cell] + distance(position(cell), position(next)))
-            };
+            let (from, via) =
+                if grid.line_of_sight(position(p), position(next)) { (p, cost[p] + distance(position(p), position(next))) } else { (cell, cost[cell] + distance(position(cell), position(next))) };
             if via < cost[next] {
                 cost[next] = via;
                 parent[next] = from;
@@ -249,10 +250,7 @@ impl DistanceField {
         distance[start] = (cx - goal.0).hypot(cy - goal.1) * weight(start);
         let mut open = BinaryHeap::new();
         open.push(Open { f: distance[start], cell: start });
-        const STENCIL: [(i64, i64); 16] = [
-            (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
-            (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1),
-        ];
+        const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
         while let Some(Open { f, cell }) = open.pop() {
             if f > distance[cell] {
                 continue;

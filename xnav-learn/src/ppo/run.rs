@@ -69,9 +69,10 @@ pub struct Summary {
 pub enum Outcome {
     Finished(Box<Summary>),
     /// `stop_after` was reached first; `iteration` iterations are done and checkpointed.
-    Paused { iteration: usize },
+    Paused {
+        iteration: usize,
+    },
 }
-
 
 /// Trains (or resumes) the expert of `setup`; `progress` sees every iteration's metrics and the
 /// total iteration count.
@@ -92,11 +93,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         }
         (true, None) => return Err(format!("--resume: no checkpoint under {}", checkpoints.display())),
         (false, Some(c)) => {
-            return Err(format!(
-                "{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over",
-                out.display(),
-                c.state.iteration
-            ));
+            return Err(format!("{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over", out.display(), c.state.iteration));
         }
         (false, None) => (Trainer::new(setup), Vec::new(), (0.0, 0.0)),
     };

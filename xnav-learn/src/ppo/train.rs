@@ -9,8 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use burn::optim::{AdamConfig, GradientsParams};
 use burn::optim::ModuleOptimizer;
+use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 
 use xnav_core::config::environment::TrainingGrid;
@@ -221,7 +221,6 @@ impl Learner {
         }
         losses
     }
-
 }
 
 /// A rollout, step-major: `observations` and `actions` are rows of `[step][env]`.
@@ -295,10 +294,7 @@ impl Trainer {
         let mut trainer = Self::new(setup);
         let meta = trainer.meta();
         if checkpoint.state.meta != meta {
-            return Err(format!(
-                "the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})",
-                checkpoint.state.meta, meta
-            ));
+            return Err(format!("the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})", checkpoint.state.meta, meta));
         }
         if checkpoint.state.envs.len() != trainer.venv.len() {
             return Err(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.venv.len()));
@@ -347,15 +343,21 @@ impl Trainer {
     /// module's note on resuming); training goes on undisturbed.
     pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, String> {
         let envs = self.venv.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) }).collect();
-        let path = Checkpoint::write(dir, self.iteration, &self.learner.model, &self.learner.optim, super::checkpoint::TrainerState {
-            meta: self.meta(),
-            iteration: self.iteration,
-            learning_rate: self.learner.learning_rate,
-            env_steps: self.env_steps,
-            normalizer: self.normalizer.clone(),
-            envs,
-            recent_episodes: self.recent.iter().cloned().collect(),
-        })?;
+        let path = Checkpoint::write(
+            dir,
+            self.iteration,
+            &self.learner.model,
+            &self.learner.optim,
+            super::checkpoint::TrainerState {
+                meta: self.meta(),
+                iteration: self.iteration,
+                learning_rate: self.learner.learning_rate,
+                env_steps: self.env_steps,
+                normalizer: self.normalizer.clone(),
+                envs,
+                recent_episodes: self.recent.iter().cloned().collect(),
+            },
+        )?;
         Ok(path)
     }
 
@@ -642,7 +644,13 @@ mod learning_tests {
             let x: Vec<f32> = (0..2 * 256).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
             let out = learner.model.valid().forward(Tensor::from_data(TensorData::new(x.clone(), [256, 2]), &device));
             let mean = to_f64(out.mean.into_data());
-            (0..256).map(|e| { let o = optimum(&x[2 * e..2 * e + 2]); (mean[2 * e] - o[0]).powi(2) + (mean[2 * e + 1] - o[1]).powi(2) }).sum::<f64>() / 256.0
+            (0..256)
+                .map(|e| {
+                    let o = optimum(&x[2 * e..2 * e + 2]);
+                    (mean[2 * e] - o[0]).powi(2) + (mean[2 * e + 1] - o[1]).powi(2)
+                })
+                .sum::<f64>()
+                / 256.0
         };
         let before = error(&learner, &mut rng);
         for _ in 0..60 {

@@ -116,12 +116,6 @@ impl Trainer {
             actor_mse = a_sum / count;
             critic_mse = c_sum / count;
         }
-        WarmStartReport {
-            samples,
-            episodes,
-            controller_success_rate: if episodes == 0 { f64::NAN } else { successes as f64 / episodes as f64 },
-            actor_mse,
-            critic_mse,
-        }
+        WarmStartReport { samples, episodes, controller_success_rate: if episodes == 0 { f64::NAN } else { successes as f64 / episodes as f64 }, actor_mse, critic_mse }
     }
 }

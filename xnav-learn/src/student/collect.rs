@@ -116,9 +116,7 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
         }
     }
     let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| e.to_string())?;
-    let episodes: Vec<DemoEpisode> = pool.install(|| {
-        candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>()
-    })?;
+    let episodes: Vec<DemoEpisode> = pool.install(|| candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>())?;
     Ok(Collected { episodes, level, episodes_run, successes })
 }
 

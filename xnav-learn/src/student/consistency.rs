@@ -232,11 +232,7 @@ impl StudentModel for CpNet {
         let dir = teacher.ok_or("a consistency policy is distilled from a teacher: name its policy folder")?;
         let plain = device.clone().inner();
         let teacher = super::policy::load_teacher(dir, &self.settings.teacher, &self.shape, &plain)?;
-        if fresh {
-            Ok(self.distilling(teacher))
-        } else {
-            Ok(Self { teacher: Some(teacher), ..self })
-        }
+        if fresh { Ok(self.distilling(teacher)) } else { Ok(Self { teacher: Some(teacher), ..self }) }
     }
 
     fn after_step(self) -> Self {

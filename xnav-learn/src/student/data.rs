@@ -182,7 +182,8 @@ impl ChunkSamples {
     pub fn batch(&self, which: &[usize]) -> ChunkBatch {
         let (d, lo, la) = (self.observation_size, self.observation_steps, self.chunk_length);
         let a = unified_action_layout().size();
-        let mut b = ChunkBatch { batch: which.len(), observation_steps: lo, chunk_length: la, laser: Vec::new(), history: Vec::new(), proprioception_goal: Vec::new(), target: Vec::new(), mask: Vec::new() };
+        let mut b =
+            ChunkBatch { batch: which.len(), observation_steps: lo, chunk_length: la, laser: Vec::new(), history: Vec::new(), proprioception_goal: Vec::new(), target: Vec::new(), mask: Vec::new() };
         for &i in which {
             let (e, t) = self.index[i];
             let (obs, act, mask) = &self.episodes[e];

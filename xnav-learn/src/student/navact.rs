@@ -67,7 +67,17 @@ impl NavActShape {
     /// (0 for an absent input) to 2^16, and at most 64 layers, steps or heads.
     pub fn check(&self) -> Result<(), String> {
         const MAX_SIZE: usize = 1 << 16;
-        let sizes = [("laser", self.laser), ("history", self.history), ("proprioception", self.proprioception), ("goal", self.goal), ("laser_width", self.laser_width), ("history_width", self.history_width), ("proprioception_width", self.proprioception_width), ("feedforward", self.feedforward), ("actions", self.actions)];
+        let sizes = [
+            ("laser", self.laser),
+            ("history", self.history),
+            ("proprioception", self.proprioception),
+            ("goal", self.goal),
+            ("laser_width", self.laser_width),
+            ("history_width", self.history_width),
+            ("proprioception_width", self.proprioception_width),
+            ("feedforward", self.feedforward),
+            ("actions", self.actions),
+        ];
         if let Some((name, v)) = sizes.iter().find(|(_, v)| *v > MAX_SIZE) {
             return Err(format!("{name} is {v} (at most {MAX_SIZE})"));
         }
@@ -115,10 +125,7 @@ impl NavAct {
             proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
             memory_positions: init(shape.observation_steps),
             queries: init(shape.chunk_length),
-            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers)
-                .with_dropout(shape.dropout)
-                .with_norm_first(true)
-                .init(device),
+            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers).with_dropout(shape.dropout).with_norm_first(true).init(device),
             head: LinearConfig::new(d, shape.actions).init(device),
         }
     }

@@ -15,13 +15,13 @@ use xnav_core::fsutil::write_atomic;
 use xnav_core::task::layout::{Layout, action_mask};
 
 use super::chunks::ChunkExecutor;
-use super::data::{InputSlices, Normalization, push_inputs};
-use super::navact::{NavAct, NavActShape};
 use super::consistency::{ConsistencySettings, CpNet};
+use super::data::{InputSlices, Normalization, push_inputs};
 use super::diffusion::{DiffusionSettings, DpNet};
+use super::navact::{NavAct, NavActShape};
 use super::nets::{BcNet, StudentModel};
-use xnav_core::rng::Rng;
 use crate::ppo::checkpoint::io;
+use xnav_core::rng::Rng;
 
 /// A student policy in the unified space.
 pub trait Policy {
@@ -102,7 +102,18 @@ pub type NavActPolicy = StudentPolicy<NavAct>;
 
 impl<M: StudentModel> StudentPolicy<M> {
     pub fn new(method: &str, file: StudentFile, model: M, observation: &Layout, device: &Device) -> Self {
-        Self { method: method.into(), file, model, device: device.clone(), slices: InputSlices::of(observation), windows: Vec::new(), executors: Vec::new(), kinds: Vec::new(), rng: Rng::new(0), evaluations: 0 }
+        Self {
+            method: method.into(),
+            file,
+            model,
+            device: device.clone(),
+            slices: InputSlices::of(observation),
+            windows: Vec::new(),
+            executors: Vec::new(),
+            kinds: Vec::new(),
+            rng: Rng::new(0),
+            evaluations: 0,
+        }
     }
 
     /// The network (for saving and for benchmarks).
@@ -252,7 +263,14 @@ pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Opt
 
 /// [`load_policy`], acting by `inference` instead of the file's own where given: an inference
 /// variant runs its base's weights.
-pub fn load_policy_with_inference(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, inference: Option<ChunkInference>, device: &Device) -> Result<Box<dyn Policy>, String> {
+pub fn load_policy_with_inference(
+    method: &str,
+    dir: &Path,
+    observation: &Layout,
+    expected: Option<&NavActShape>,
+    inference: Option<ChunkInference>,
+    device: &Device,
+) -> Result<Box<dyn Policy>, String> {
     let mut file = read_student_file(dir, expected)?;
     if let Some(inference) = inference {
         file.inference = inference;

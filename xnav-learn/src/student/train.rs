@@ -23,10 +23,10 @@ use super::data::{ChunkSamples, Normalization, split_episodes};
 use super::fit::{optimizer, step};
 use super::navact::NavActShape;
 use super::nets::{StudentModel, batch_tensors};
-use xnav_core::config::robot::RobotGroup;
-use xnav_core::rng::Rng;
 use super::policy::{Buildable, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, save_student};
 use crate::ppo::checkpoint::{io, write_checkpoint_folder};
+use xnav_core::config::robot::RobotGroup;
+use xnav_core::rng::Rng;
 
 /// Everything a student run needs besides the data.
 #[derive(Debug, Clone)]
@@ -107,7 +107,9 @@ pub enum StudentOutcome {
         /// The final network's next-action error on each group's validation episodes.
         next_action_mse_by_group: Vec<(RobotGroup, f64)>,
     },
-    Paused { epoch: usize },
+    Paused {
+        epoch: usize,
+    },
 }
 
 /// Progress within an epoch.
@@ -229,11 +231,7 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
     let (mut model, mut optim, state, mut metrics) = match latest_checkpoint(&root)? {
         Some((dir, state)) if run.resume => {
             if state.shape != run.shape {
-                return Err(format!(
-                    "{}: the checkpoint's network differs from this experiment's: {}",
-                    dir.display(),
-                    super::policy::shape_difference(&state.shape, &run.shape)
-                ));
+                return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", dir.display(), super::policy::shape_difference(&state.shape, &run.shape)));
             }
             let model = crate::device::load_module(fresh::<M>(&run.network, &run.shape, &device, 0)?, &dir.join("model.bpk"))?;
             let model = model.prepare_training(run.teacher.as_deref(), false, &device)?;
@@ -291,7 +289,16 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
         epoch += 1;
         done_here += 1;
         let wall_s = started.elapsed().as_secs_f64();
-        metrics.push(EpochMetrics { epoch, train_loss: sum / count.max(1.0), validation_loss, learning_rate: run.training.learning_rate, samples: train.len(), samples_per_s: train.len() as f64 / wall_s, wall_s, validation_next_action_mse });
+        metrics.push(EpochMetrics {
+            epoch,
+            train_loss: sum / count.max(1.0),
+            validation_loss,
+            learning_rate: run.training.learning_rate,
+            samples: train.len(),
+            samples_per_s: train.len() as f64 / wall_s,
+            wall_s,
+            validation_next_action_mse,
+        });
         write_metrics(&metrics_path, &metrics)?;
         draw_curves(&run.out_dir.join("curves.png"), &run.method, &metrics)?;
         write_checkpoint(&root, &model, &optim, &StudentState { epoch, ..state.clone() })?;

@@ -17,15 +17,15 @@
 
 use std::time::Instant;
 
+use xnav_core::config::common::Range;
 use xnav_core::config::environment::{EvalSuite, TrainingGrid};
 use xnav_core::config::experiment::Settings;
-use xnav_core::metrics::TrialRecord;
 use xnav_core::config::robot::{RobotFile, RobotGroup, RobotKind};
+use xnav_core::metrics::TrialRecord;
 use xnav_core::rng::{Rng, derive};
 use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::env::{NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
-use xnav_core::config::common::Range;
 use xnav_core::world::field::{Field, connect_start_goal, draw_pair_by_geodesic, eval_environment};
 use xnav_core::world::mesh::TriMesh;
 use xnav_core::world::paths::Occupancy;
@@ -93,13 +93,7 @@ pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pair
     let occupancy = floor.occupancy.inflated(draw_radius);
     let mut drawn = xnav_core::world::house::sample_pairs(&occupancy, pairs, geodesic, seed);
     if drawn.len() < pairs {
-        return Err(format!(
-            "house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint",
-            floor.name,
-            drawn.len(),
-            geodesic.min,
-            geodesic.max
-        ));
+        return Err(format!("house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint", floor.name, drawn.len(), geodesic.min, geodesic.max));
     }
     if robot_radius != draw_radius {
         let own = floor.occupancy.inflated(robot_radius);
@@ -270,7 +264,16 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                 TrialWorlds::Houses(houses) => Some(houses[environment as usize].walls.clone()),
                 TrialWorlds::Fields(_) => None,
             };
-            let setup = TrialSetup { robot: plan.robot.into(), model: plan.model.clone(), field: field.clone(), max_steps: eval.max_steps as usize, success_radius: eval.success_radius, mesh, walls, embodiment: Vec::new() };
+            let setup = TrialSetup {
+                robot: plan.robot.into(),
+                model: plan.model.clone(),
+                field: field.clone(),
+                max_steps: eval.max_steps as usize,
+                success_radius: eval.success_radius,
+                mesh,
+                walls,
+                embodiment: Vec::new(),
+            };
             let mut env = NavEnv::for_trial(plan.settings, plan.grid, group, plan.robot_file, setup, slot);
             match driver {
                 Driver::Student(_) => {}
