@@ -191,7 +191,7 @@ fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
         if step == 3 {
             quad.use_gait_prior(false); // a student's trial: no prior under the actions
         }
-        quad.step(&vec![0.0; 12]);
+        quad.step(&[0.0; 12]);
     }
     assert!(seen.windows(2).all(|w| w[0] != w[1]), "the clock runs: {seen:?}");
     let mut wheeled = envs(&r, RobotGroup::Wheeled, 1).remove(0);

@@ -336,7 +336,7 @@ mod tests {
             group,
             embodiment_id: 40 + id,
             level: 2,
-            success: id % 2 == 0,
+            success: id.is_multiple_of(2),
             final_goal_distance: f64::NAN,
             observations: (0..steps * d).map(|i| (id * 100 + i as u64) as f32 * 0.5).collect(),
             actions: (0..steps * 14).map(|i| (i as f32).sin()).collect(),

@@ -92,7 +92,10 @@ impl Extent2 {
     pub fn check(&self, v: &mut Validator) {
         for (name, side) in [("x", self.x), ("y", self.y)] {
             v.positive(name, side, "m");
-            v.field(name, |v| v.ensure(!(side > 1000.0), || format!("must be at most 1000 m, got {side}: worlds are planned on 5–10 cm occupancy grids")));
+            // NaN is `positive`'s to report: only a number above the bound fails here.
+            v.field(name, |v| {
+                v.ensure(side.partial_cmp(&1000.0) != Some(std::cmp::Ordering::Greater), || format!("must be at most 1000 m, got {side}: worlds are planned on 5–10 cm occupancy grids"))
+            });
         }
     }
 }

@@ -126,7 +126,7 @@ impl Validate for RoughTerrain {
         v.field("roughness", |v| self.roughness.check(v, "m"));
         v.positive("cell_size", self.cell_size, "m");
         v.field("cell_size", |v| {
-            v.ensure(!(self.cell_size > 0.0) || self.cell_size >= 1e-3, || {
+            v.ensure(self.cell_size.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || self.cell_size >= 1e-3, || {
                 format!("must be at least 0.001 m, got {}: a 10 m subfield would need {:.0e} height samples", self.cell_size, (10.0 / self.cell_size).powi(2))
             })
         });

@@ -816,7 +816,7 @@ impl Validate for Distillation {
             v.field("dropout", |v| v.ensure((0.0..1.0).contains(&self.decoder.dropout), || format!("must lie in [0, 1), got {}", self.decoder.dropout)));
             let width = self.encoders.model_width();
             v.field("heads", |v| {
-                v.ensure(self.decoder.heads > 0 && width % self.decoder.heads == 0, || {
+                v.ensure(self.decoder.heads > 0 && width.is_multiple_of(self.decoder.heads), || {
                     format!(
                         "the model width d = laser + history + proprioception = {width} must split \
                          evenly into {} heads; change the encoder widths or the head count",

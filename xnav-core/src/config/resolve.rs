@@ -493,11 +493,11 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
                     let path = project.path_of(Catalog::Environments, &s.grid, &suite_dir);
                     match project.read(&path).and_then(|f| f.parse_validated::<EnvironmentFile>()) {
                         Ok(grid @ EnvironmentFile::TrainingGrid(_)) => {
-                            if let EnvironmentFile::TrainingGrid(g) = &grid {
-                                if s.levels.max >= g.levels {
-                                    let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
-                                    broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
-                                }
+                            if let EnvironmentFile::TrainingGrid(g) = &grid
+                                && s.levels.max >= g.levels
+                            {
+                                let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
+                                broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
                             }
                             environments.insert(s.grid.clone(), grid);
                         }

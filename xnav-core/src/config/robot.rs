@@ -10,6 +10,8 @@ use super::validate::{Validate, Validator};
 /// The top level of a robot file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+// Read once per robot: boxing the large variant would only make the RON mirror less direct.
+#[allow(clippy::large_enum_variant)]
 pub enum RobotFile {
     /// Randomized quadrupeds around a template robot (Table I, eq. 2).
     QuadrupedTemplate(QuadrupedTemplate),

@@ -143,6 +143,8 @@ pub const LEG_JOINTS: [&str; 3] = ["hip", "thigh", "calf"];
 
 /// How a robot is driven.
 #[derive(Debug, Clone, PartialEq)]
+// One per robot model; the legs' variant holds its gains and feet inline on purpose.
+#[allow(clippy::large_enum_variant)]
 pub enum Actuation {
     /// Joint PD position control of the 12 leg joints (in canonical order, `joints[0..12]`).
     Legs {
@@ -213,9 +215,9 @@ impl RobotModel {
         let Actuation::Legs { feet, .. } = &self.actuation else { return DVec3::ZERO };
         let (foot_link, centre, _) = feet[leg];
         let mut pose = Pose::IDENTITY;
-        for k in 3 * leg..3 * leg + 3 {
-            let joint = &self.joints[k];
-            let rotation = DQuat::from_axis_angle(joint.axis.normalize(), q[k]);
+        let leg_joints = 3 * leg..3 * leg + 3;
+        for (joint, angle) in self.joints[leg_joints.clone()].iter().zip(&q[leg_joints]) {
+            let rotation = DQuat::from_axis_angle(joint.axis.normalize(), *angle);
             pose = pose.mul(&joint.origin).mul(&Pose::new(DVec3::ZERO, rotation));
         }
         if self.joints[3 * leg + 2].child != foot_link {

@@ -225,10 +225,9 @@ impl RobotSim {
                 if let Some(first) = multibody.first()
                     && let Some((mb, _)) = world.multibody_joints.get_mut(*first)
                 {
-                    for k in 0..multibody.len() {
-                        let link_id = k + 1;
-                        if let Some(link) = mb.link_mut(link_id) {
-                            link.joint.apply_displacement(&[standing_pose[k] as f32]);
+                    for (k, angle) in standing_pose.iter().enumerate().take(multibody.len()) {
+                        if let Some(link) = mb.link_mut(k + 1) {
+                            link.joint.apply_displacement(&[*angle as f32]);
                         }
                     }
                     mb.forward_kinematics(&world.bodies, true);
@@ -281,9 +280,9 @@ impl RobotSim {
             match &legs.chain {
                 Chain::Multibody(joints) => {
                     if let Some((mb, _)) = self.world.multibody_joints.get_mut(joints[0]) {
-                        for k in 0..12 {
+                        for (k, target) in targets.iter().enumerate().take(12) {
                             if let Some(link) = mb.link_mut(k + 1) {
-                                link.joint.data.set_motor_position(JointAxis::AngX, targets[k] as f32, kp, kd);
+                                link.joint.data.set_motor_position(JointAxis::AngX, *target as f32, kp, kd);
                             }
                         }
                     }

@@ -691,8 +691,8 @@ impl NavEnv {
             }
         }
         let air_time = self.air_time;
-        for f in 0..4 {
-            self.air_time[f] = if contacts[f] { 0.0 } else { self.air_time[f] + dt };
+        for (air, contact) in self.air_time.iter_mut().zip(contacts) {
+            *air = if contact { 0.0 } else { *air + dt };
         }
         self.was_in_contact = contacts;
 

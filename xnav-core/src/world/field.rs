@@ -286,6 +286,7 @@ pub fn sample_interior_start_goal(field: &Field, sg: &StartGoal, rng: &mut Rng) 
 /// up to `attempts` of them, until `occupancy` connects one along a path of a length in
 /// `geodesic` (with `blocked`, one whose straight line `occupancy` blocks); sets it on the field
 /// and returns that length.
+#[allow(clippy::too_many_arguments)]
 pub fn draw_pair_by_geodesic(
     field: &mut Field,
     occupancy: &crate::world::paths::Occupancy,

@@ -135,9 +135,12 @@ impl House {
     }
 }
 
+/// A start, a goal and the geodesic length between them [m].
+pub type Pair = ((f64, f64), (f64, f64), f64);
+
 /// Start/goal pairs in free space of `occupancy` (already inflated by the robot's radius) whose
 /// geodesic distance lies in `geodesic`, drawn from `seed`; each with its path length.
-pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, geodesic: crate::config::common::Range, seed: u64) -> Vec<((f64, f64), (f64, f64), f64)> {
+pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, geodesic: crate::config::common::Range, seed: u64) -> Vec<Pair> {
     let min_distance = geodesic.min;
     use crate::world::paths::shortest_path;
     let mut rng = Rng::new(seed);
@@ -165,6 +168,20 @@ pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, ge
         }
     }
     pairs
+}
+
+/// The triangle mesh of a house environment file (generated, or read relative to `ron_dir`) and
+/// the height of its walkable floor.
+pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &std::path::Path) -> Result<(crate::world::mesh::TriMesh, f64), String> {
+    use crate::config::environment::{EnvironmentFile, UpAxis};
+    match env {
+        EnvironmentFile::ProceduralHouse(config) => {
+            let obj = generate(config).to_obj("generated");
+            Ok((crate::world::mesh::parse_obj(&obj, UpAxis::Z, 1.0)?, 0.0))
+        }
+        EnvironmentFile::MeshHouse(m) => Ok((crate::world::mesh::read_obj(&ron_dir.join(&m.mesh), m.up_axis, m.scale)?, m.floor_height)),
+        other => Err(format!("a {} is not a house", other.variant_name())),
+    }
 }
 
 #[cfg(test)]
@@ -205,19 +222,5 @@ mod tests {
         let obj = a.to_obj("test");
         let mesh = crate::world::mesh::parse_obj(&obj, crate::config::environment::UpAxis::Z, 1.0).unwrap();
         assert_eq!(mesh.triangles.len(), 2 + 12 * a.boxes.len());
-    }
-}
-
-/// The triangle mesh of a house environment file (generated, or read relative to `ron_dir`) and
-/// the height of its walkable floor.
-pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &std::path::Path) -> Result<(crate::world::mesh::TriMesh, f64), String> {
-    use crate::config::environment::{EnvironmentFile, UpAxis};
-    match env {
-        EnvironmentFile::ProceduralHouse(config) => {
-            let obj = generate(config).to_obj("generated");
-            Ok((crate::world::mesh::parse_obj(&obj, UpAxis::Z, 1.0)?, 0.0))
-        }
-        EnvironmentFile::MeshHouse(m) => Ok((crate::world::mesh::read_obj(&ron_dir.join(&m.mesh), m.up_axis, m.scale)?, m.floor_height)),
-        other => Err(format!("a {} is not a house", other.variant_name())),
     }
 }

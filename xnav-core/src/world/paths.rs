@@ -72,7 +72,7 @@ impl Occupancy {
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let i = ((x - self.origin.0) / self.cell).floor();
         let j = ((y - self.origin.1) / self.cell).floor();
-        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then(|| (i as usize, j as usize))
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then_some((i as usize, j as usize))
     }
 
     pub fn centre(&self, (i, j): (usize, usize)) -> (f64, f64) {

@@ -60,7 +60,10 @@ pub fn evaluate_reference(setup: &ExpertSetup, levels: &[u32], episodes_per_leve
 
 /// One episode per environment, `episodes_per_level` environments per level, the level fixed;
 /// `act` gives every environment's command for the current step.
-fn score_episodes(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize, act: &mut dyn FnMut(&mut VecEnv, &mut Vec<f32>) -> Vec<Vec<f64>>) -> ExpertScore {
+/// Every environment's command for the current step, from the environments and an observation buffer.
+type ActFn<'a> = dyn FnMut(&mut VecEnv, &mut Vec<f32>) -> Vec<Vec<f64>> + 'a;
+
+fn score_episodes(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize, act: &mut ActFn) -> ExpertScore {
     let seed = derive(setup.settings.seed, &["expert-evaluation", setup.group.snake_name()]);
     let mut all = Vec::new();
     let mut per_level = Vec::new();

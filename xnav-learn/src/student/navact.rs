@@ -85,7 +85,7 @@ impl NavActShape {
         if let Some((name, v)) = counts.iter().find(|(_, v)| *v == 0 || *v > 64) {
             return Err(format!("{name} is {v} (1 to 64)"));
         }
-        if self.actions == 0 || self.model_width() == 0 || self.model_width() % self.heads != 0 {
+        if self.actions == 0 || self.model_width() == 0 || !self.model_width().is_multiple_of(self.heads) {
             return Err(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads));
         }
         if !(self.query_init_std.is_finite() && self.query_init_std > 0.0) {

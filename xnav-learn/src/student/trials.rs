@@ -54,7 +54,7 @@ pub struct HouseWorld {
     /// The walls and furniture in the robot's band, for pictures.
     pub walls: std::sync::Arc<Occupancy>,
     pub field: Field,
-    pub pairs: Vec<((f64, f64), (f64, f64), f64)>,
+    pub pairs: Vec<xnav_core::world::house::Pair>,
 }
 
 /// A house's geometry, independent of the robot: its mesh and an empty flat field of its
@@ -148,10 +148,13 @@ pub struct TrialPath {
     pub walls: Option<std::sync::Arc<Occupancy>>,
 }
 
+/// A trial's world: its field, its environment index, the geodesic length and the house mesh.
+pub type TrialWorld = (Field, u32, f64, Option<std::sync::Arc<TriMesh>>);
+
 /// Trial `index`'s field (start and goal drawn for it), its environment's index, the geodesic
 /// length and the house mesh if any, or why none exists. In houses, trial `i` takes house
 /// `i mod H` and that house's pair `(i / H) mod P`.
-pub fn trial_world(plan: &TrialPlan, index: u32) -> Result<(Field, u32, f64, Option<std::sync::Arc<TriMesh>>), String> {
+pub fn trial_world(plan: &TrialPlan, index: u32) -> Result<TrialWorld, String> {
     match plan.worlds {
         TrialWorlds::Fields(suite) => trial_field(plan, suite, index).map(|(f, e, l)| (f, e, l, None)),
         TrialWorlds::Houses(houses) => {
