@@ -87,6 +87,34 @@ fn collection_records_the_unified_space_of_replayed_episodes() {
     }
 }
 
+/// Per step after the first: the newest action in the observation's history (what was
+/// executed one step before) and the action recorded one step before.
+fn executed_and_recorded(r: &ResolvedExperiment, e: &xnav_core::task::demos::DemoEpisode) -> Vec<(Vec<f32>, Vec<f32>)> {
+    let layout = unified_layout(&r.settings.unified);
+    let history = layout.slice("history").unwrap();
+    let newest = history.start + history.len - history.len / r.settings.unified.history_steps;
+    (1..e.steps()).map(|t| (e.observations[t * layout.size() + newest..][..14].to_vec(), e.actions[(t - 1) * 14..t * 14].to_vec())).collect()
+}
+
+#[test]
+fn with_action_noise_the_expert_drives_noisily_and_the_noiseless_action_is_recorded() {
+    let clean = resolved(&[]);
+    let s = setup(&clean, RobotGroup::Wheeled);
+    let c = collect(&s, &expert(&s), &clean.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    let pairs: Vec<_> = c.episodes.iter().flat_map(|e| executed_and_recorded(&clean, e)).collect();
+    assert!(!pairs.is_empty() && pairs.iter().all(|(executed, recorded)| executed == recorded), "without noise the recorded action is the executed one");
+
+    let noisy = resolved(&["demonstrations.action_noise=0.3"]);
+    let s = setup(&noisy, RobotGroup::Wheeled);
+    // The replays of the noisy screening runs are checked inside `collect`.
+    let c = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    let pairs: Vec<_> = c.episodes.iter().flat_map(|e| executed_and_recorded(&noisy, e)).collect();
+    let differing = pairs.iter().filter(|(executed, recorded)| executed != recorded).count();
+    assert!(differing * 10 >= pairs.len() * 9, "{differing} of {} steps executed something other than what was recorded", pairs.len());
+    let again = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    assert_eq!(again.episodes, c.episodes, "the noise is seeded");
+}
+
 #[test]
 fn an_expert_that_never_succeeds_yields_no_demonstrations_and_stops_at_the_cap() {
     let r = resolved(&["demonstrations.successful_only=true", "demonstrations.max_episodes_per_expert=3"]);

@@ -22,6 +22,8 @@ use std::time::{Duration, SystemTime};
 
 use serde::{Deserialize, Serialize};
 
+use xnav_core::fsutil::host_name;
+
 /// How often a runner refreshes the claims it holds.
 pub const HEARTBEAT: Duration = Duration::from_secs(15);
 
@@ -48,7 +50,12 @@ impl Holder {
     /// This process.
     pub fn this_process() -> Self {
         let pid = std::process::id();
-        Self { host: host_name(), pid, process_start_ticks: process_start_ticks(pid).unwrap_or(0), since_unix_s: unix_seconds(SystemTime::now()) }
+        Self { host: host_name().to_string(), pid, process_start_ticks: process_start_ticks(pid).unwrap_or(0), since_unix_s: unix_seconds(SystemTime::now()) }
+    }
+
+    /// A claim that exists but cannot be read (another runner's, being replaced).
+    fn unknown() -> Self {
+        Self { host: "unknown".into(), pid: 0, process_start_ticks: 0, since_unix_s: 0.0 }
     }
 
     /// `host:pid`, as the status and the manifest write it.
@@ -66,16 +73,6 @@ impl Holder {
         }
         heartbeat.and_then(|t| SystemTime::now().duration_since(t).ok()).is_some_and(|age| age > stale_after)
     }
-}
-
-/// This machine's name: the kernel's host name, else `$HOSTNAME`, else `localhost`.
-pub fn host_name() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .ok()
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .or_else(|| std::env::var("HOSTNAME").ok().filter(|s| !s.is_empty()))
-        .unwrap_or_else(|| "localhost".into())
 }
 
 fn process_start_ticks(pid: u32) -> Option<u64> {
@@ -207,7 +204,7 @@ impl Claims {
                 // Released (or unreadable: a claim is written before it is linked, so not
                 // half-written) since the link failed: try again.
                 if path.exists() {
-                    return Ok(Attempt::Held(Holder { host: "unknown".into(), pid: 0, process_start_ticks: 0, since_unix_s: 0.0 }));
+                    return Ok(Attempt::Held(Holder::unknown()));
                 }
                 continue;
             };
@@ -225,10 +222,7 @@ impl Claims {
                 Err(e) => return Err(e),
             }
         }
-        Ok(match holder(status_path) {
-            Some(h) => Attempt::Held(h),
-            None => Attempt::Held(Holder { host: "unknown".into(), pid: 0, process_start_ticks: 0, since_unix_s: 0.0 }),
-        })
+        Ok(Attempt::Held(holder(status_path).unwrap_or_else(Holder::unknown)))
     }
 
     /// Releases a claim this runner holds.
@@ -276,7 +270,7 @@ mod tests {
         let claims = Claims::new();
         assert!(matches!(claims.try_claim(&status).unwrap(), Attempt::Taken { took_over_from: None }));
         let holder = holder(&status).unwrap();
-        assert_eq!((holder.host.as_str(), holder.pid), (host_name().as_str(), std::process::id()));
+        assert_eq!((holder.host.as_str(), holder.pid), (host_name(), std::process::id()));
         // A live holder (this process) keeps it, also against another runner of this process.
         assert!(matches!(Claims::new().try_claim(&status).unwrap(), Attempt::Held(h) if h.pid == std::process::id()));
         claims.release(&status);
@@ -293,7 +287,7 @@ mod tests {
         let mut child = std::process::Command::new("true").spawn().unwrap();
         let pid = child.id();
         child.wait().unwrap();
-        let dead = Holder { host: host_name(), pid, process_start_ticks: 1, since_unix_s: 0.0 };
+        let dead = Holder { host: host_name().to_string(), pid, process_start_ticks: 1, since_unix_s: 0.0 };
         std::fs::write(claim_path(&status), serde_json::to_string(&dead).unwrap()).unwrap();
         assert!(is_held(&status).is_none());
         match Claims::new().try_claim(&status).unwrap() {

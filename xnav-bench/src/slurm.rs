@@ -143,8 +143,8 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     }
     // An evaluation's dependencies may come after the array's place (a later method's policy):
     // the array waits for all of them, so it is submitted after the last.
-    let deps_of = |b: &Batch| -> Vec<usize> {
-        let mut deps: Vec<usize> = b.members.iter().flat_map(|&i| s.jobs[i].deps.iter().filter_map(|&d| batch_of[d])).collect();
+    let deps_of = |b: usize| -> Vec<usize> {
+        let mut deps: Vec<usize> = batches[b].members.iter().flat_map(|&i| s.jobs[i].deps.iter().filter_map(|&d| batch_of[d])).filter(|&d| d != b).collect();
         deps.sort_unstable();
         deps.dedup();
         deps
@@ -152,7 +152,7 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     let mut order: Vec<usize> = Vec::new();
     let mut placed = vec![false; batches.len()];
     while order.len() < batches.len() {
-        let next = (0..batches.len()).find(|&b| !placed[b] && deps_of(&batches[b]).iter().all(|&d| placed[d] || d == b)).expect("the job graph has no cycles");
+        let next = (0..batches.len()).find(|&b| !placed[b] && deps_of(b).iter().all(|&d| placed[d])).expect("the job graph has no cycles");
         placed[next] = true;
         order.push(next);
     }
@@ -172,7 +172,7 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     }
     for &b in &order {
         let batch = &batches[b];
-        let after: Vec<String> = deps_of(batch).iter().filter(|&&d| d != b).map(|d| ids.get(d).cloned().unwrap_or_else(|| format!("<{}>", batches[*d].name))).collect();
+        let after: Vec<String> = deps_of(b).iter().map(|d| ids.get(d).cloned().unwrap_or_else(|| format!("<{}>", batches[*d].name))).collect();
         let text = script(s, &r, batch, &after, &exe);
         let path = slurm_dir.join(format!("{}.sh", batch.name));
         if dry_run {

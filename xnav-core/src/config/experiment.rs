@@ -1013,27 +1013,20 @@ pub struct Profile {
 /// Slurm resources of a profile (`run --executor slurm`); command-line flags of the same names
 /// take precedence.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Cluster {
     /// Partition for every job.
-    #[serde(default)]
     pub partition: Option<String>,
     /// Partition for the training jobs (experts and policies), e.g. one of GPU nodes.
-    #[serde(default)]
     pub training_partition: Option<String>,
-    #[serde(default)]
     pub account: Option<String>,
     /// GPUs per training job (`--gres=gpu:N`).
-    #[serde(default)]
     pub gpus_per_training: Option<u32>,
     /// CPUs per job (`--cpus-per-task`, and the job's stepping threads).
-    #[serde(default)]
     pub cpus_per_job: Option<u32>,
     /// Time limit of a training job, in Slurm's format (`4:00:00`).
-    #[serde(default)]
     pub training_time: Option<String>,
     /// Time limit of every other job.
-    #[serde(default)]
     pub job_time: Option<String>,
 }
 
