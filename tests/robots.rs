@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use xnav_core::config::experiment::{JointModel, Simulation};
+use xnav_core::config::experiment::{JointModel, JointPd, Simulation};
 use xnav_core::config::robot::{RobotFile, RobotKind};
 use xnav_core::config::{Catalog, Project};
 use xnav_core::robot::sample::{sample_quadruped, sample_wheeled};
@@ -15,7 +15,16 @@ fn project() -> Project {
 }
 
 fn settings() -> Simulation {
-    Simulation { physics_dt: 0.005, decimation: 4, solver_iterations: 4, joints: JointModel::Multibody }
+    Simulation {
+        physics_dt: 0.005,
+        decimation: 4,
+        solver_iterations: 4,
+        joints: JointModel::Multibody,
+        joint_pd: JointPd::SolverMotor,
+        internal_pgs_iterations: 1,
+        internal_stabilization_iterations: 1,
+        armature: 0.0,
+    }
 }
 
 fn robot_file(path: &Path) -> RobotFile {

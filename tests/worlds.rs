@@ -6,7 +6,7 @@ use glam::{DQuat, DVec3};
 use xnav_core::config::common::{Range, Vec3};
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, TrainingGrid};
 use xnav_core::config::experiment::{HeightScan, LaserScan};
-use xnav_core::config::experiment::{JointModel, Simulation};
+use xnav_core::config::experiment::{JointModel, JointPd, Simulation};
 use xnav_core::config::robot::DepthCamera;
 use xnav_core::config::{Catalog, Project};
 use xnav_core::sim::scene::{ObstacleShape, add_field, add_obstacle};
@@ -141,7 +141,16 @@ fn laser() -> LaserScan {
 }
 
 fn settings() -> Simulation {
-    Simulation { physics_dt: 0.005, decimation: 4, solver_iterations: 4, joints: JointModel::Multibody }
+    Simulation {
+        physics_dt: 0.005,
+        decimation: 4,
+        solver_iterations: 4,
+        joints: JointModel::Multibody,
+        joint_pd: JointPd::SolverMotor,
+        internal_pgs_iterations: 1,
+        internal_stabilization_iterations: 1,
+        armature: 0.0,
+    }
 }
 
 /// The laser scan of a camera 0.3 m above a plane at the origin, looking along +x.

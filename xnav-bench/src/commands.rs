@@ -69,7 +69,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
 
 fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
     use xnav_core::sim::bench::{BenchScene, bench_env, sensor_rates};
-    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: "xnav".into(), json: false })?;
+    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: "xnav".into(), set: Vec::new(), json: false })?;
     let pipeline_path = project.path_of(Catalog::Pipelines, "xnav", Path::new(""));
     let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
     let laser = parsed.unified.laser;
@@ -116,17 +116,21 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
         BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
         BenchCommand::Policy(args) => return crate::student::bench_policy(project, args),
-        BenchCommand::Env { experiment, envs, seconds, json } => return bench_env(project, experiment, *envs, *seconds, *json),
+        BenchCommand::Env { experiment, profile, set, envs, seconds, json } => {
+            return bench_env(project, &ExperimentArgs { experiment: experiment.clone(), profile: profile.clone(), set: set.clone() }, *envs, *seconds, *json);
+        }
+        BenchCommand::Physics { sweep, only, json } => return crate::physics_bench::bench_physics(project, sweep, only, *json),
         BenchCommand::Learn { experiment, group, envs, iterations, epochs, threads, json } => {
             return crate::train::bench_learn(project, experiment, *group, *envs, *iterations, *epochs, *threads, *json);
         }
-        BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, json } => (robots, envs, scenes, seconds, threads, pipeline, json),
+        BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, set, json } => (robots, envs, scenes, seconds, threads, (pipeline, set), json),
     };
-    let settings = simulation_of(project, pipeline)?;
+    let settings = simulation_of(project, pipeline.0, pipeline.1)?;
+    let pipeline = pipeline.0;
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut rows = Vec::new();
     for reference in robots {
-        let args = RobotArgs { robot: reference.clone(), sample: None, seed: 0, pipeline: pipeline.clone(), json: false };
+        let args = RobotArgs { robot: reference.clone(), sample: None, seed: 0, pipeline: pipeline.clone(), set: Vec::new(), json: false };
         let model = robot_model(project, &args)?;
         for scene in scenes {
             let scene = match scene.as_str() {
@@ -183,22 +187,49 @@ fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, 
     Ok((name, robot, dir))
 }
 
-fn simulation_of(project: &Project, pipeline: &str) -> Result<Simulation, CliError> {
+/// The pipeline's simulation settings with `sets` (`field=value`, the value as JSON or else a
+/// bare word such as a variant name) applied and checked.
+pub(crate) fn simulation_of(project: &Project, pipeline: &str, sets: &[String]) -> Result<Simulation, CliError> {
     let path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
     let parsed: Pipeline = project.read(&path)?.parse_validated()?;
-    Ok(parsed.simulation)
+    with_simulation_sets(parsed.simulation, sets)
+}
+
+pub(crate) fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Simulation, CliError> {
+    if sets.is_empty() {
+        return Ok(settings);
+    }
+    let mut value = serde_json::to_value(settings).expect("settings serialize");
+    for set in sets {
+        let (field, raw) = set.split_once('=').ok_or_else(|| CliError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
+        let parsed = serde_json::from_str(raw).unwrap_or_else(|_| serde_json::Value::String(raw.to_string()));
+        value[field.trim()] = parsed;
+    }
+    let settings: Simulation = serde_json::from_value(value).map_err(|e| CliError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
+    let issues = xnav_core::config::Validate::issues(&settings);
+    if let Some(first) = issues.first() {
+        let all: Vec<String> = issues.iter().map(|i| format!("simulation.{}: {}", i.path, i.message)).collect();
+        return Err(CliError::Usage(format!("--set {}: {}", first.path, all.join("; "))));
+    }
+    Ok(settings)
+}
+
+/// A robot file by path or name, and its model (a template's nominal robot), warnings printed.
+pub(crate) fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile, RobotModel), CliError> {
+    let (name, file, dir) = load_robot(project, reference)?;
+    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{reference}: {e}")))?;
+    for w in warnings {
+        eprintln!("warning: {reference}: {w}");
+    }
+    Ok((file, model))
 }
 
 fn robot_model(project: &Project, args: &RobotArgs) -> Result<RobotModel, CliError> {
-    let (name, file, dir) = load_robot(project, &args.robot)?;
     if let Some(k) = args.sample {
+        let (name, file, _) = load_robot(project, &args.robot)?;
         return sampled_model(&name, &file, args.seed, k).ok_or_else(|| CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate")));
     }
-    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{}: {e}", args.robot)))?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", args.robot);
-    }
-    Ok(model)
+    Ok(load_robot_model(project, &args.robot)?.1)
 }
 
 fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError> {
@@ -252,7 +283,7 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
             if model.kind != xnav_core::config::robot::RobotKind::Quadruped {
                 return Err(CliError::Usage(format!("{} is wheeled: `robot stand` is for quadrupeds; try `robot drive`", model.name)));
             }
-            let report = checks::stand(&model, &simulation_of(project, &robot.pipeline)?, *seconds);
+            let report = checks::stand(&model, &simulation_of(project, &robot.pipeline, &robot.set)?, *seconds);
             emit(robot.json, &report, || {
                 format!(
                     "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, joint error {:.3} rad, joint speed {:.3} rad/s, {}",
@@ -277,7 +308,7 @@ fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliError
             if model.kind != xnav_core::config::robot::RobotKind::Wheeled {
                 return Err(CliError::Usage(format!("{} is a quadruped: `robot drive` is for wheeled robots", model.name)));
             }
-            let report = checks::drive(&model, &simulation_of(project, &robot.pipeline)?, *linear, *angular, *seconds);
+            let report = checks::drive(&model, &simulation_of(project, &robot.pipeline, &robot.set)?, *linear, *angular, *seconds);
             emit(robot.json, &report, || {
                 format!(
                     "{}: commanded {:.3} m/s, {:.3} rad/s; after 1 s measured {:.3} m/s, {:.3} rad/s (mean error {:.1}%, {:.1}%)",
@@ -498,7 +529,7 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
     let (env, dir) = environment_file(project, &args.env)?;
     let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir).map_err(CliError::Usage)?;
     let (lo, hi) = mesh.bounds();
-    let settings = simulation_of(project, "xnav")?;
+    let settings = simulation_of(project, "xnav", &[])?;
     let mut world = xnav_core::sim::new_world(&settings);
     xnav_core::sim::scene::add_trimesh(&mut world, &mesh).map_err(CliError::Usage)?;
     world.step();
@@ -580,7 +611,7 @@ fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline: &st
     use xnav_core::render::{Canvas, GOAL, PATH, START, mix};
     use xnav_core::sim::sensors::{camera_pose, depth_image, depth_to_laser};
     let field = field_of(project, args)?;
-    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: pipeline.into(), json: false })?;
+    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: pipeline.into(), set: Vec::new(), json: false })?;
     let pipeline_path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
     let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
     let mut world = xnav_core::sim::new_world(&parsed.simulation);
@@ -757,11 +788,11 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_env(project: &Project, experiment: &str, count: usize, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
+fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::sim::bench::process_cpu_seconds;
     use xnav_core::task::env::NavEnv;
-    let resolved = resolve(project, &ExperimentArgs { experiment: experiment.into(), profile: None, set: vec![] })?;
+    let resolved = resolve(project, experiment)?;
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
         return Err(CliError::Usage("the experts' grid is not a TrainingGrid".into()));
     };

@@ -4,6 +4,7 @@
 mod artifacts;
 mod claims;
 mod commands;
+mod physics_bench;
 mod progress;
 mod runner;
 mod slurm;
@@ -307,6 +308,12 @@ pub enum BenchCommand {
         /// Experiment whose pipeline and profile are used
         #[arg(default_value = "table3")]
         experiment: String,
+        /// Named profile of overrides (smoke, cpu, paper)
+        #[arg(long)]
+        profile: Option<String>,
+        /// Override one setting: key.path=value (repeatable), e.g. simulation.solver_iterations=1
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Environments per group
         #[arg(long, default_value_t = 64)]
         envs: usize,
@@ -333,6 +340,19 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Simulation settings side by side: cost per control step, standing quality and the gait
+    /// prior's walk, for each variant of a sweep file (bench/physics_sweep.ron)
+    Physics {
+        /// Sweep file
+        #[arg(default_value = "bench/physics_sweep.ron")]
+        sweep: PathBuf,
+        /// Only the variants of these names (repeatable)
+        #[arg(long = "variant")]
+        only: Vec<String>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Control steps (physics substeps included) per CPU-second, by robot, scene and number of
     /// environments
     Sim {
@@ -354,6 +374,9 @@ pub enum BenchCommand {
         /// Pipeline whose simulation settings are used
         #[arg(long, default_value = "xnav")]
         pipeline: String,
+        /// Override one of the pipeline's simulation settings: field=value (repeatable)
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<String>,
         /// Print one JSON object
         #[arg(long)]
         json: bool,
@@ -374,6 +397,10 @@ pub struct RobotArgs {
     /// Pipeline whose simulation settings (physics step, decimation) are used
     #[arg(long, default_value = "xnav")]
     pub pipeline: String,
+    /// Override one of the pipeline's simulation settings: field=value (repeatable), e.g.
+    /// `--set joint_pd=ImplicitSpring --set solver_iterations=1`
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,

@@ -49,6 +49,48 @@ pub struct Simulation {
     /// default is 4).
     pub solver_iterations: u32,
     pub joints: JointModel,
+    /// How the legs' PD law is applied (docs/performance.md measures both).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub joint_pd: JointPd,
+    /// Projected Gauss–Seidel iterations inside each solver iteration (rapier's default, 1).
+    /// Unlike `solver_iterations` they do not move the bodies, so a multibody's mass matrix is
+    /// not rebuilt for them.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub internal_pgs_iterations: u32,
+    /// Position-stabilization iterations inside each solver iteration (rapier's default, 1).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub internal_stabilization_iterations: u32,
+    /// Reflected rotor inertia added to every leg joint [kg·m²] (MuJoCo's `armature`; 0 here
+    /// unless set). Multibody joints only.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub armature: f64,
+}
+
+/// Where a quadruped's joint PD law τ = kp (q* − q) − kd q̇ lives.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointPd {
+    /// rapier's position motor (`MotorModel::ForceBased`), one solver constraint per joint,
+    /// clamped to the joint's torque limit inside the solver.
+    #[default]
+    SolverMotor,
+    /// The multibody's own joint spring and damper, integrated implicitly in its mass matrix
+    /// (M + dt·kd + dt²·kp on the diagonal, as MuJoCo integrates joint damping): no constraint
+    /// to iterate on, so one solver iteration holds a stiff target. The torque limit bounds the
+    /// spring's pull by clamping its rest angle to q ± τ_max / kp at every physics step.
+    /// Multibody joints only.
+    ImplicitSpring,
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(n: &u32) -> bool {
+    *n == 1
+}
+
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 impl Simulation {
@@ -63,6 +105,13 @@ impl Validate for Simulation {
         v.positive("physics_dt", self.physics_dt, "s");
         v.count("decimation", u64::from(self.decimation), 1000, "physics steps per control step");
         v.count("solver_iterations", u64::from(self.solver_iterations), 1000, "solver iterations per physics step");
+        v.count("internal_pgs_iterations", u64::from(self.internal_pgs_iterations), 1000, "PGS iterations per solver iteration");
+        v.count("internal_stabilization_iterations", u64::from(self.internal_stabilization_iterations), 1000, "stabilization iterations per solver iteration");
+        v.non_negative("armature", self.armature, "kg·m²");
+        if self.joints == JointModel::Impulse {
+            v.field("joint_pd", |v| v.ensure(self.joint_pd == JointPd::SolverMotor, || "ImplicitSpring needs `joints: Multibody`: impulse joints have no joint coordinates to spring".into()));
+            v.field("armature", |v| v.ensure(self.armature == 0.0, || "armature needs `joints: Multibody`".into()));
+        }
     }
 }
 

@@ -17,7 +17,7 @@
 use glam::{DQuat, DVec3};
 use rapier3d::prelude::*;
 
-use crate::config::experiment::{JointModel, Simulation};
+use crate::config::experiment::{JointModel, JointPd, Simulation};
 use crate::config::robot::RobotKind;
 use crate::robot::model::{Actuation, Pose as ModelPose, RobotModel, ShapeKind};
 
@@ -94,6 +94,8 @@ pub fn new_world(settings: &Simulation) -> PhysicsWorld {
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters.dt = settings.physics_dt as f32;
     world.integration_parameters.num_solver_iterations = settings.solver_iterations as usize;
+    world.integration_parameters.num_internal_pgs_iterations = settings.internal_pgs_iterations as usize;
+    world.integration_parameters.num_internal_stabilization_iterations = settings.internal_stabilization_iterations as usize;
     world
 }
 
@@ -108,6 +110,8 @@ enum Chain {
 #[derive(Debug, Clone)]
 struct LegState {
     chain: Chain,
+    /// The multibody's own implicit joint springs hold the targets (else rapier's motors do).
+    implicit_pd: bool,
     targets: [f64; 12],
     kp: f64,
     kd: f64,
@@ -140,6 +144,24 @@ pub struct RobotSim {
     actuators: Actuators,
     decimation: u32,
     control_dt: f64,
+}
+
+/// A revolute multibody joint's one free axis (AngX) in rapier's 6-DoF spatial layout.
+const SPRING_AXIS: usize = 3;
+
+/// Moves each implicit joint spring's rest angle to the target, but no further from the joint's
+/// angle than its torque limit allows (|kp (rest − q)| ≤ τ_max): a spring has no force bound of
+/// its own, and the motor variant clamps inside the solver.
+fn clamp_springs(world: &mut PhysicsWorld, legs: &LegState) {
+    let Chain::Multibody(joints) = &legs.chain else { return };
+    let Some((mb, _)) = world.multibody_joints.get_mut(joints[0]) else { return };
+    for k in 0..12 {
+        let Some(link) = mb.link_mut(k + 1) else { continue };
+        let q = f64::from(link.joint.coords()[SPRING_AXIS]);
+        let reach = legs.torque_limits[k] / legs.kp.max(1e-9);
+        let rest = legs.targets[k].clamp(q - reach, q + reach);
+        link.joint.set_spring(SPRING_AXIS, legs.kp as f32, rest as f32);
+    }
 }
 
 /// The velocity servo's time constant [s]: how fast the base force closes a velocity error.
@@ -193,6 +215,7 @@ impl RobotSim {
 
         let actuators = match &model.actuation {
             Actuation::Legs { kp, kd, standing_pose, .. } => {
+                let implicit_pd = settings.joint_pd == JointPd::ImplicitSpring && settings.joints == JointModel::Multibody;
                 let mut multibody = Vec::with_capacity(model.joints.len());
                 let mut impulse = Vec::with_capacity(model.joints.len());
                 let mut torque_limits = [0.0; 12];
@@ -201,13 +224,13 @@ impl RobotSim {
                     let align = DQuat::from_rotation_arc(DVec3::X, axis);
                     let frame1 = ModelPose::new(joint.origin.translation, joint.origin.rotation * align);
                     let frame2 = ModelPose::new(DVec3::ZERO, align);
-                    let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                        .local_frame1(pose(&frame1))
-                        .local_frame2(pose(&frame2))
-                        .contacts_enabled(false)
-                        .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                        .motor_position(JointAxis::AngX, standing_pose[k] as f32, *kp as f32, *kd as f32)
-                        .motor_max_force(JointAxis::AngX, joint.torque_limit as f32);
+                    let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES).local_frame1(pose(&frame1)).local_frame2(pose(&frame2)).contacts_enabled(false);
+                    if !implicit_pd {
+                        builder = builder
+                            .motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                            .motor_position(JointAxis::AngX, standing_pose[k] as f32, *kp as f32, *kd as f32)
+                            .motor_max_force(JointAxis::AngX, joint.torque_limit as f32);
+                    }
                     if let Some((lo, hi)) = joint.limits {
                         builder = builder.limits(JointAxis::AngX, [lo as f32, hi as f32]);
                     }
@@ -228,6 +251,18 @@ impl RobotSim {
                     for (k, angle) in standing_pose.iter().enumerate().take(multibody.len()) {
                         if let Some(link) = mb.link_mut(k + 1) {
                             link.joint.apply_displacement(&[*angle as f32]);
+                            if implicit_pd {
+                                link.joint.set_spring(SPRING_AXIS, *kp as f32, *angle as f32);
+                            }
+                        }
+                    }
+                    // Armature, and the PD law's damping as the joint's own (implicit) damping on
+                    // top of rapier's default 0.1 N·m·s/rad, which the motor variant also keeps.
+                    for k in 0..multibody.len() {
+                        let Some(dof) = mb.link(k + 1).map(|l| l.assembly_id()) else { continue };
+                        mb.armature_mut()[dof] += settings.armature as f32;
+                        if implicit_pd {
+                            mb.damping_mut()[dof] += *kd as f32;
                         }
                     }
                     mb.forward_kinematics(&world.bodies, true);
@@ -235,6 +270,7 @@ impl RobotSim {
                 }
                 Actuators::Legs(LegState {
                     chain: if multibody.is_empty() { Chain::Impulse(impulse) } else { Chain::Multibody(multibody) },
+                    implicit_pd,
                     targets: *standing_pose,
                     kp: *kp,
                     kd: *kd,
@@ -278,6 +314,8 @@ impl RobotSim {
             legs.targets = *targets;
             let (kp, kd) = (legs.kp as f32, legs.kd as f32);
             match &legs.chain {
+                // The springs' rest angles follow the targets at each physics step (`step`).
+                Chain::Multibody(_) if legs.implicit_pd => {}
                 Chain::Multibody(joints) => {
                     if let Some((mb, _)) = self.world.multibody_joints.get_mut(joints[0]) {
                         for (k, target) in targets.iter().enumerate().take(12) {
@@ -309,8 +347,10 @@ impl RobotSim {
     pub fn step(&mut self) {
         let dt = f64::from(self.world.integration_parameters.dt);
         for _ in 0..self.decimation {
-            if let Actuators::Drive(drive) = &mut self.actuators {
-                drive_servo(&mut self.world.bodies, drive, dt);
+            match &mut self.actuators {
+                Actuators::Drive(drive) => drive_servo(&mut self.world.bodies, drive, dt),
+                Actuators::Legs(legs) if legs.implicit_pd => clamp_springs(&mut self.world, legs),
+                Actuators::Legs(_) => {}
             }
             self.world.step();
         }

@@ -4,5 +4,6 @@
 pub mod curriculum;
 pub mod demos;
 pub mod env;
+pub mod gait_check;
 pub mod layout;
 pub mod rewards;
