@@ -10,7 +10,7 @@ use xnav_core::config::experiment::{JointModel, JointPd, Simulation};
 use xnav_core::config::robot::DepthCamera;
 use xnav_core::config::{Catalog, Project};
 use xnav_core::sim::scene::{ObstacleShape, add_field, add_obstacle};
-use xnav_core::sim::sensors::{depth_image, depth_to_laser, height_scan};
+use xnav_core::sim::sensors::{depth_image, depth_to_laser, height_scan, height_scan_by_bvh};
 use xnav_core::sim::{add_ground_plane, new_world};
 use xnav_core::world::field::{count_and_size, eval_environment, training_subfield};
 use xnav_core::world::paths::{Occupancy, shortest_path};
@@ -266,6 +266,34 @@ fn the_height_scan_reads_the_base_height_and_obstacles() {
     let iy_right = 0; // y = −1 m
     let ix_one = ((1.0 - scan.x.min) / scan.spacing).round() as usize;
     assert!((turned[ix_one * ny + iy_right] - 0.4).abs() < 1e-4);
+}
+
+#[test]
+fn the_height_scan_matches_the_bvh_cast_to_the_bit() {
+    // Generated fields at several levels and obstacle columns, read at positions and
+    // headings across the field (edges included, where part of the grid leaves the terrain).
+    let g = grid();
+    let scan = HeightScan { x: Range { min: -1.0, max: 1.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.1 };
+    let mut compared = 0;
+    for (level, column, episode) in [(0, 0, 0), (3, 20, 4), (5, 40, 8), (5, 63, 2)] {
+        let field = training_subfield(&g, level, column, episode, true);
+        let mut world = new_world(&settings());
+        add_field(&mut world, &field);
+        world.step();
+        for k in 0..40 {
+            let t = k as f64;
+            let position = DVec3::new(-5.2 + 0.27 * t, 4.9 - 0.25 * t, 0.3 + 0.01 * t);
+            let heading = 0.7 * t;
+            let fast = height_scan(&world, position, heading, &scan);
+            let reference = height_scan_by_bvh(&world, position, heading, &scan);
+            assert_eq!(fast.len(), reference.len());
+            for (a, b) in fast.iter().zip(&reference) {
+                assert_eq!(a.to_bits(), b.to_bits(), "level {level} column {column} episode {episode} at {position:?}");
+            }
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 160);
 }
 
 #[test]

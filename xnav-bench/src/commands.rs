@@ -116,8 +116,8 @@ fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
         BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
         BenchCommand::Policy(args) => return crate::student::bench_policy(project, args),
-        BenchCommand::Env { experiment, profile, set, envs, seconds, json } => {
-            return bench_env(project, &ExperimentArgs { experiment: experiment.clone(), profile: profile.clone(), set: set.clone() }, *envs, *seconds, *json);
+        BenchCommand::Env { experiment, profile, set, envs, seconds, groups, json } => {
+            return bench_env(project, &ExperimentArgs { experiment: experiment.clone(), profile: profile.clone(), set: set.clone() }, *envs, *seconds, groups, *json);
         }
         BenchCommand::Physics { sweep, only, json } => return crate::physics_bench::bench_physics(project, sweep, only, *json),
         BenchCommand::Learn { experiment, group, envs, iterations, epochs, threads, json } => {
@@ -788,7 +788,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
+fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, seconds: f64, groups: &[String], json: bool) -> Result<ExitCode, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::sim::bench::process_cpu_seconds;
     use xnav_core::task::env::NavEnv;
@@ -805,7 +805,15 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
         env_steps_per_cpu_s: f64,
         task_overhead: f64,
     }
-    let time = |envs: &mut Vec<NavEnv>, full: bool| -> f64 {
+    let known: Vec<&str> = resolved.settings.experts.groups.iter().map(|g| g.group.snake_name()).collect();
+    if let Some(unknown) = groups.iter().find(|g| !known.contains(&g.as_str())) {
+        return Err(CliError::Usage(format!("--group {unknown}: the experiment's expert groups are {}", known.join(", "))));
+    }
+    // Physics alone and the full step alternate in short rounds, so that a change in the
+    // machine's speed during the run weighs on both alike.
+    const ROUNDS: usize = 4;
+    let seconds = seconds / ROUNDS as f64;
+    let time = |envs: &mut Vec<NavEnv>, full: bool| -> (f64, f64) {
         let per = envs.len().div_ceil(threads).max(1);
         let cpu0 = process_cpu_seconds();
         let start = std::time::Instant::now();
@@ -840,14 +848,23 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
             (Some(a), Some(b)) if b > a => b - a,
             _ => start.elapsed().as_secs_f64() * threads as f64,
         };
-        steps as f64 / cpu
+        (steps as f64, cpu)
     };
     let mut rows = Vec::new();
     for spec in &resolved.settings.experts.groups {
+        if !groups.is_empty() && !groups.iter().any(|g| g == spec.group.snake_name()) {
+            continue;
+        }
         let template = &resolved.robots[&spec.template];
         let mut envs: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed)).collect();
-        let physics = time(&mut envs, false);
-        let full = time(&mut envs, true);
+        let (mut physics_steps, mut physics_cpu, mut full_steps, mut full_cpu) = (0.0, 0.0, 0.0, 0.0);
+        for _ in 0..ROUNDS {
+            let (steps, cpu) = time(&mut envs, false);
+            (physics_steps, physics_cpu) = (physics_steps + steps, physics_cpu + cpu);
+            let (steps, cpu) = time(&mut envs, true);
+            (full_steps, full_cpu) = (full_steps + steps, full_cpu + cpu);
+        }
+        let (physics, full) = (physics_steps / physics_cpu, full_steps / full_cpu);
         let row = Row { group: spec.group.snake_name(), envs: count, physics_steps_per_cpu_s: physics, env_steps_per_cpu_s: full, task_overhead: physics / full - 1.0 };
         if !json {
             println!(

@@ -320,6 +320,9 @@ pub enum BenchCommand {
         /// Wall-clock seconds per row
         #[arg(long, default_value_t = 2.0)]
         seconds: f64,
+        /// Only these expert groups (repeatable; small_quad, large_quad, wheeled) [default: all]
+        #[arg(long = "group", value_name = "GROUP")]
+        groups: Vec<String>,
         /// Print one JSON object
         #[arg(long)]
         json: bool,

@@ -156,19 +156,66 @@ pub fn height_scan(world: &PhysicsWorld, base_position: DVec3, heading: f64, sca
 }
 
 /// [`height_scan`] appended to `out`, for loops that reuse their buffers.
+///
+/// Every ray is vertical and they all fall in one small footprint, so the colliders the footprint
+/// overlaps are found once and each ray is cast against them alone, instead of descending the
+/// world's BVH 441 times. The result is the BVH cast's to the bit (each collider's ray cast is the
+/// same call; the nearest of them wins either way), see the `height_scan_matches_the_bvh_cast`
+/// test.
 pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan, out: &mut Vec<f32>) {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
     let (nx, ny) = scan.points();
     let (sin, cos) = heading.sin_cos();
     let top = base_position.z + 5.0;
+    let point = |ix: usize, iy: usize| {
+        let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
+        ((base_position.x + cos * lx - sin * ly) as f32, (base_position.y + sin * lx + cos * ly) as f32)
+    };
+    let (mut lo, mut hi) = (Vector::new(f32::MAX, f32::MAX, (top - HEIGHT_SCAN_REACH) as f32), Vector::new(f32::MIN, f32::MIN, top as f32));
+    for (ix, iy) in [(0, 0), (nx - 1, 0), (0, ny - 1), (nx - 1, ny - 1)] {
+        let (x, y) = point(ix, iy);
+        (lo.x, lo.y, hi.x, hi.y) = (lo.x.min(x), lo.y.min(y), hi.x.max(x), hi.y.max(y));
+    }
+    let margin = Vector::new(1.0e-3, 1.0e-3, 1.0e-3);
+    let footprint = Aabb::new(lo - margin, hi + margin);
+    // With their boxes: a ray outside a collider's box cannot hit it, and that test is what spares
+    // the BVH the convex (pyramid) ray casts that miss.
+    let candidates: Vec<(&Collider, Aabb)> = query.intersect_aabb_conservative(footprint).map(|(_, collider)| (collider, collider.compute_aabb())).collect();
     out.reserve(nx * ny);
+    let reach = HEIGHT_SCAN_REACH as f32;
     for ix in 0..nx {
         for iy in 0..ny {
-            let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
-            let (x, y) = (base_position.x + cos * lx - sin * ly, base_position.y + sin * lx + cos * ly);
-            let ray = Ray::new(Vector::new(x as f32, y as f32, top as f32), Vector::new(0.0, 0.0, -1.0));
-            let surface = query.cast_ray(&ray, 20.0, true).map_or(top - 20.0, |(_, t)| top - f64::from(t));
+            let (x, y) = point(ix, iy);
+            let ray = Ray::new(Vector::new(x, y, top as f32), Vector::new(0.0, 0.0, -1.0));
+            let nearest = candidates
+                .iter()
+                .filter(|(_, aabb)| aabb.mins.x <= x && x <= aabb.maxs.x && aabb.mins.y <= y && y <= aabb.maxs.y)
+                .fold(reach, |best, (collider, _)| collider.shape().cast_ray(collider.position(), &ray, best, true).map_or(best, |t| t.min(best)));
+            let surface = if nearest < reach { top - f64::from(nearest) } else { top - HEIGHT_SCAN_REACH };
             out.push((base_position.z - surface) as f32);
         }
     }
+}
+
+/// How far below the ray origin (5 m above the base) the height scan looks [m].
+const HEIGHT_SCAN_REACH: f64 = 20.0;
+
+/// The height scan by casting each ray through the world's BVH, the straightforward way: the
+/// reference that [`height_scan_into`] equals to the bit (kept for that test, and slower).
+pub fn height_scan_by_bvh(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan) -> Vec<f32> {
+    let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
+    let (nx, ny) = scan.points();
+    let (sin, cos) = heading.sin_cos();
+    let top = base_position.z + 5.0;
+    let mut out = Vec::with_capacity(nx * ny);
+    for ix in 0..nx {
+        for iy in 0..ny {
+            let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
+            let (x, y) = ((base_position.x + cos * lx - sin * ly) as f32, (base_position.y + sin * lx + cos * ly) as f32);
+            let ray = Ray::new(Vector::new(x, y, top as f32), Vector::new(0.0, 0.0, -1.0));
+            let surface = query.cast_ray(&ray, HEIGHT_SCAN_REACH as f32, true).map_or(top - HEIGHT_SCAN_REACH, |(_, t)| top - f64::from(t));
+            out.push((base_position.z - surface) as f32);
+        }
+    }
+    out
 }
