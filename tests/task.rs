@@ -89,6 +89,37 @@ fn expert_observations_have_their_layouts_size() {
 }
 
 #[test]
+fn a_height_scan_every_4_steps_is_the_live_scan_at_those_steps_and_held_between() {
+    let live = resolved();
+    let mut held = resolved();
+    held.settings.experts.height_scan.every = 4;
+    let group = RobotGroup::Wheeled;
+    let layout = expert_layout(group.kind(), &live.settings.experts.height_scan, false);
+    let scan = layout.slice("height_scan").unwrap();
+    let part = |o: &[f32]| o[scan.start..scan.start + scan.len].to_vec();
+    let (mut a, mut b) = (envs(&live, group, 1).remove(0), envs(&held, group, 1).remove(0));
+    let mut last_scan = Vec::new();
+    let mut changed = 0;
+    for step in 0..80 {
+        let (oa, ob) = (a.expert_observation(), b.expert_observation());
+        assert_eq!(oa.len(), ob.len());
+        if step % 4 == 0 {
+            assert_eq!(part(&oa), part(&ob), "step {step}: scanned now");
+            changed += usize::from(part(&ob) != last_scan);
+            last_scan = part(&ob);
+        } else {
+            assert_eq!(part(&ob), last_scan, "step {step}: held since the last scan");
+        }
+        // Everything else in the observation is live.
+        assert_eq!(oa[..scan.start], ob[..scan.start]);
+        let action = [0.3, 0.2];
+        a.step(&action);
+        b.step(&action);
+    }
+    assert!(changed >= 2, "the robot drives, so the scans differ");
+}
+
+#[test]
 fn one_and_two_threads_give_identical_trajectories() {
     let r = resolved();
     let run = |threads: usize| {

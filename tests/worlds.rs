@@ -249,7 +249,7 @@ fn the_height_scan_reads_the_base_height_and_obstacles() {
     add_ground_plane(&mut world, 30.0);
     add_obstacle(&mut world, ObstacleShape::Box { hx: 0.5, hy: 0.5, hz: 0.25 }, (2.0, 0.0, 0.25), 0.0);
     world.step();
-    let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.5 };
+    let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.5, every: 1 };
     let (nx, ny) = scan.points();
     assert_eq!((nx, ny), (9, 5));
     let values = height_scan(&world, DVec3::new(0.0, 0.0, 0.4), 0.0, &scan);
@@ -273,7 +273,7 @@ fn the_height_scan_matches_the_bvh_cast_to_the_bit() {
     // Generated fields at several levels and obstacle columns, read at positions and
     // headings across the field (edges included, where part of the grid leaves the terrain).
     let g = grid();
-    let scan = HeightScan { x: Range { min: -1.0, max: 1.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.1 };
+    let scan = HeightScan { x: Range { min: -1.0, max: 1.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.1, every: 1 };
     let mut compared = 0;
     for (level, column, episode) in [(0, 0, 0), (3, 20, 4), (5, 40, 8), (5, 63, 2)] {
         let field = training_subfield(&g, level, column, episode, true);

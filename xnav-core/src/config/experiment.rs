@@ -710,6 +710,11 @@ pub struct HeightScan {
     pub y: Range,
     /// Distance between grid points [m].
     pub spacing: f64,
+    /// Scan every this many control steps and hold the last scan in between (1: every step, as
+    /// in the paper). For wheeled robots, whose physics is cheap, the 441 rays of a scan cost
+    /// as much as the step itself (docs/performance.md, "Task layer").
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub every: u32,
 }
 
 impl HeightScan {
@@ -725,6 +730,7 @@ impl Validate for HeightScan {
         v.field("x", |v| self.x.check(v, "m", false));
         v.field("y", |v| self.y.check(v, "m", false));
         v.positive("spacing", self.spacing, "m");
+        v.field("every", |v| v.ensure(self.every >= 1, || "must be at least 1 (1: scan every step)".to_string()));
     }
 }
 

@@ -118,6 +118,8 @@ pub struct NavEnv {
     history: std::collections::VecDeque<Vec<f32>>,
     /// This step's reward per term (reused every step).
     step_terms: Vec<f64>,
+    /// The last height scan, where `height_scan.every` > 1 (see [`Self::hold_height_scan_if_due`]).
+    held_height_scan: Vec<f32>,
     /// Set for an evaluation trial: every episode is that trial.
     trial: Option<Box<TrialSetup>>,
     path_length: f64,
@@ -219,6 +221,7 @@ impl NavEnv {
             plan: Vec::new(),
             history: std::collections::VecDeque::new(),
             step_terms: Vec::new(),
+            held_height_scan: Vec::new(),
             fixed_level: None,
             prior: if trial.is_some() { None } else { settings.experts.action_prior(group) },
             trial,
@@ -390,6 +393,7 @@ impl NavEnv {
         self.geodesic = self.geodesic_distance();
         let step = super::layout::unified_action_layout().size() + super::layout::unified_proprioception_size();
         self.history = std::iter::repeat_n(vec![0.0; step], self.settings.unified.history_steps).collect();
+        self.hold_height_scan_if_due();
     }
 
     /// Pushes this step's unified action and proprioception into the history, reusing the oldest
@@ -634,11 +638,25 @@ impl NavEnv {
         let episode_steps = self.episode_steps();
         obs.push((1.0 - self.step as f64 / episode_steps as f64) as f32);
         obs.extend(self.embodiment.iter().map(|x| *x as f32));
-        height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
+        if self.settings.experts.height_scan.every > 1 {
+            obs.extend_from_slice(&self.held_height_scan);
+        } else {
+            height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
+        }
         if let Some(prior) = &self.prior {
             obs.extend(prior.phase_features(self.time()).map(|x| x as f32));
         }
         debug_assert_eq!(obs.len(), expert_layout(self.kind(), &self.settings.experts.height_scan, self.prior.is_some()).size());
+    }
+
+    /// With `height_scan.every` = N > 1, scans at steps 0, N, 2N, … of an episode into the
+    /// scan that observations read until the next.
+    fn hold_height_scan_if_due(&mut self) {
+        let every = self.settings.experts.height_scan.every as usize;
+        if every > 1 && self.step % every == 0 {
+            self.held_height_scan.clear();
+            height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, &mut self.held_height_scan);
+        }
     }
 
     /// Time since the episode began [s].
@@ -675,6 +693,9 @@ impl NavEnv {
         }
         let stepped = self.sim.try_step();
         self.step += 1;
+        if stepped.is_ok() {
+            self.hold_height_scan_if_due();
+        }
         if stepped.is_err() {
             // The state is not to be read: the episode ends where the robot last was.
             let (x, y) = self.last_planar;

@@ -162,7 +162,7 @@ mod tests {
 
     #[test]
     fn expert_layouts_per_kind() {
-        let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2 };
+        let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2, every: 1 };
         let quad = expert_layout(RobotKind::Quadruped, &scan, false);
         assert_eq!(quad.slice("proprioception").unwrap().len, 30);
         assert_eq!(quad.slice("embodiment").unwrap().len, 10);
