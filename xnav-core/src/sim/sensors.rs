@@ -179,8 +179,10 @@ pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64
     let margin = Vector::new(1.0e-3, 1.0e-3, 1.0e-3);
     let footprint = Aabb::new(lo - margin, hi + margin);
     // With their boxes: a ray outside a collider's box cannot hit it, and that test is what spares
-    // the BVH the convex (pyramid) ray casts that miss.
-    let candidates: Vec<(&Collider, Aabb)> = query.intersect_aabb_conservative(footprint).map(|(_, collider)| (collider, collider.compute_aabb())).collect();
+    // the BVH the convex (pyramid) ray casts that miss. Loosened by a millimetre, as the BVH's
+    // boxes are: a shape's own ray cast counts hits on its boundary, which rounding can put a
+    // hair outside its exact box (a heightfield's edge).
+    let candidates: Vec<(&Collider, Aabb)> = query.intersect_aabb_conservative(footprint).map(|(_, collider)| (collider, collider.compute_aabb().loosened(1.0e-3))).collect();
     out.reserve(nx * ny);
     let reach = HEIGHT_SCAN_REACH as f32;
     for ix in 0..nx {

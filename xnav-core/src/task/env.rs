@@ -653,7 +653,7 @@ impl NavEnv {
     /// scan that observations read until the next.
     fn hold_height_scan_if_due(&mut self) {
         let every = self.settings.experts.height_scan.every as usize;
-        if every > 1 && self.step % every == 0 {
+        if every > 1 && self.step.is_multiple_of(every) {
             self.held_height_scan.clear();
             height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, &mut self.held_height_scan);
         }
