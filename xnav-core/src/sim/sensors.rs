@@ -160,8 +160,8 @@ pub fn height_scan(world: &PhysicsWorld, base_position: DVec3, heading: f64, sca
 /// Every ray is vertical and they all fall in one small footprint, so the colliders the footprint
 /// overlaps are found once and each ray is cast against them alone, instead of descending the
 /// world's BVH 441 times. The result is the BVH cast's to the bit (each collider's ray cast is the
-/// same call; the nearest of them wins either way), see the `height_scan_matches_the_bvh_cast`
-/// test.
+/// same call; the nearest of them wins either way): `the_height_scan_matches_the_bvh_cast_to_the_bit`
+/// in tests/worlds.rs.
 pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan, out: &mut Vec<f32>) {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
     let (nx, ny) = scan.points();
