@@ -24,6 +24,7 @@ fn settings() -> Simulation {
         internal_pgs_iterations: 1,
         internal_stabilization_iterations: 1,
         armature: 0.0,
+        mass_matrix_once_per_step: false,
     }
 }
 

@@ -118,6 +118,24 @@ fn shortest_paths_on_generated_fields_are_at_least_the_straight_line() {
 }
 
 #[test]
+fn the_occupancy_of_a_field_is_every_cell_some_obstacle_covers() {
+    // `Occupancy::of_field` tests each obstacle only near it; this is the definition it must match.
+    let g = grid();
+    let mut blocked = 0;
+    for (level, column, episode) in [(0, 0, 1), (5, 10, 2), (9, 40, 3), (9, 63, 4), (7, 25, 5)] {
+        let field = training_subfield(&g, level, column, episode, false);
+        for (radius, cell) in [(0.0, 0.1), (0.3, 0.1), (0.27, 0.05), (1.1, 0.1)] {
+            let fast = Occupancy::of_field(&field, radius, cell);
+            let (nx, ny) = ((field.size.x / cell).ceil() as usize, (field.size.y / cell).ceil() as usize);
+            let every = Occupancy::from_fn((-0.5 * field.size.x, -0.5 * field.size.y), nx, ny, cell, |x, y| field.obstacles.iter().any(|o| o.covers(x, y, radius)));
+            assert_eq!(fast, every, "level {level} column {column}, radius {radius} m, cell {cell} m");
+            blocked += nx * ny - every.free_cells();
+        }
+    }
+    assert!(blocked > 1000, "the fields have obstacles to cover: {blocked} blocked cells");
+}
+
+#[test]
 fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
     let g = grid();
     let s = suite();
@@ -150,6 +168,7 @@ fn settings() -> Simulation {
         internal_pgs_iterations: 1,
         internal_stabilization_iterations: 1,
         armature: 0.0,
+        mass_matrix_once_per_step: false,
     }
 }
 

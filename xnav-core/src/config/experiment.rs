@@ -64,6 +64,13 @@ pub struct Simulation {
     /// unless set). Multibody joints only.
     #[serde(default, skip_serializing_if = "is_default")]
     pub armature: f64,
+    /// Build and factorise a multibody's mass matrix once per physics step and keep it through
+    /// the step's `solver_iterations` substeps, instead of at every substep (the patched
+    /// rapier's `multibody_mass_matrix_once_per_step`; docs/performance.md measures it). Each
+    /// substep still moves the legs and computes fresh forces; rebuilding the matrix is most of
+    /// a substep's cost, so substeps become cheap. Multibody joints only.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub mass_matrix_once_per_step: bool,
 }
 
 /// Where a quadruped's joint PD law τ = kp (q* − q) − kd q̇ lives.

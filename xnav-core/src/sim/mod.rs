@@ -96,6 +96,7 @@ pub fn new_world(settings: &Simulation) -> PhysicsWorld {
     world.integration_parameters.num_solver_iterations = settings.solver_iterations as usize;
     world.integration_parameters.num_internal_pgs_iterations = settings.internal_pgs_iterations as usize;
     world.integration_parameters.num_internal_stabilization_iterations = settings.internal_stabilization_iterations as usize;
+    world.integration_parameters.multibody_mass_matrix_once_per_step = settings.mass_matrix_once_per_step;
     world
 }
 

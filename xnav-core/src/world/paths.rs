@@ -39,7 +39,28 @@ impl Occupancy {
         let nx = (field.size.x / cell).ceil() as usize;
         let ny = (field.size.y / cell).ceil() as usize;
         let origin = (-0.5 * field.size.x, -0.5 * field.size.y);
-        Self::from_fn(origin, nx, ny, cell, |x, y| field.obstacles.iter().any(|o| o.covers(x, y, radius)))
+        let mut grid = Self { cell, nx, ny, origin, blocked: vec![false; nx * ny] };
+        // Each obstacle tests only the cells near its bounding circle (a cell further away
+        // cannot be covered; one cell of slack absorbs rounding), so a reset costs the
+        // obstacles' area rather than obstacles × field: the same cells as testing all of them.
+        for o in &field.obstacles {
+            let reach = o.bounding_radius() + radius + cell;
+            let span = |centre: f64, origin: f64, n: usize| {
+                let lo = ((centre - reach - origin) / cell - 0.5).floor().max(0.0) as usize;
+                let hi = (((centre + reach - origin) / cell - 0.5).ceil().max(0.0) as usize).min(n.saturating_sub(1));
+                lo..=hi
+            };
+            for j in span(o.y, origin.1, ny) {
+                for i in span(o.x, origin.0, nx) {
+                    let k = j * nx + i;
+                    if !grid.blocked[k] {
+                        let (x, y) = grid.centre((i, j));
+                        grid.blocked[k] = o.covers(x, y, radius);
+                    }
+                }
+            }
+        }
+        grid
     }
 
     /// These blocked cells grown by `radius` (a disc), for a robot's footprint.
@@ -251,22 +272,40 @@ impl DistanceField {
         let mut open = BinaryHeap::new();
         open.push(Open { f: distance[start], cell: start });
         const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+        // A step's cost by stencil entry and by whether each end is blocked, precomputed by the
+        // same arithmetic (so the same bits) as evaluating it at each step; cells two or more away
+        // from the edge take the stencil without bounds checks.
+        let weights = [1.0, BLOCKED_COST];
+        let costs = STENCIL.map(|(di, dj)| {
+            let length = ((di * di + dj * dj) as f64).sqrt() * grid.cell;
+            [[length * 0.5 * (weights[0] + weights[0]), length * 0.5 * (weights[0] + weights[1])], [length * 0.5 * (weights[1] + weights[0]), length * 0.5 * (weights[1] + weights[1])]]
+        });
+        let offsets = STENCIL.map(|(di, dj)| dj as isize * nx as isize + di as isize);
+        let blocked = &grid.blocked;
         while let Some(Open { f, cell }) = open.pop() {
             if f > distance[cell] {
                 continue;
             }
-            let (ci, cj) = ((cell % nx) as i64, (cell / nx) as i64);
-            for (di, dj) in STENCIL {
-                let (ni, nj) = (ci + di, cj + dj);
-                if ni < 0 || nj < 0 || ni as usize >= nx || nj as usize >= ny {
-                    continue;
-                }
-                let next = nj as usize * nx + ni as usize;
-                let length = ((di * di + dj * dj) as f64).sqrt() * grid.cell;
-                let via = f + length * 0.5 * (weight(cell) + weight(next));
+            let (ci, cj) = (cell % nx, cell / nx);
+            let here = usize::from(blocked[cell]);
+            let mut relax = |k: usize, next: usize| {
+                let via = f + costs[k][here][usize::from(blocked[next])];
                 if via < distance[next] {
                     distance[next] = via;
                     open.push(Open { f: via, cell: next });
+                }
+            };
+            if ci >= 2 && cj >= 2 && ci + 2 < nx && cj + 2 < ny {
+                for (k, offset) in offsets.iter().enumerate() {
+                    relax(k, cell.wrapping_add_signed(*offset));
+                }
+            } else {
+                for (k, (di, dj)) in STENCIL.into_iter().enumerate() {
+                    let (ni, nj) = (ci as i64 + di, cj as i64 + dj);
+                    if ni < 0 || nj < 0 || ni as usize >= nx || nj as usize >= ny {
+                        continue;
+                    }
+                    relax(k, nj as usize * nx + ni as usize);
                 }
             }
         }
@@ -357,5 +396,56 @@ mod tests {
         assert!(d > 0.97 * around && d < 1.05 * around, "{d} vs {around}");
         // Inside the wall the potential is finite and falls toward its free side.
         assert!(field.at(0.0, 0.0).is_finite());
+    }
+
+    /// Dijkstra evaluated the plain way, every step's cost and every bound checked in the loop:
+    /// what `DistanceField::to_goal`'s precomputed costs and interior fast path must equal.
+    fn distances_the_plain_way(grid: &Occupancy, goal: (f64, f64)) -> Vec<f64> {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let mut distance = vec![f64::INFINITY; nx * ny];
+        let i = (((goal.0 - grid.origin.0) / grid.cell).floor().max(0.0) as usize).min(nx - 1);
+        let j = (((goal.1 - grid.origin.1) / grid.cell).floor().max(0.0) as usize).min(ny - 1);
+        let weight = |k: usize| if grid.blocked[k] { BLOCKED_COST } else { 1.0 };
+        let start = j * nx + i;
+        let (cx, cy) = grid.centre((i, j));
+        distance[start] = (cx - goal.0).hypot(cy - goal.1) * weight(start);
+        let mut open = BinaryHeap::new();
+        open.push(Open { f: distance[start], cell: start });
+        let stencil: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+        while let Some(Open { f, cell }) = open.pop() {
+            if f > distance[cell] {
+                continue;
+            }
+            let (ci, cj) = ((cell % nx) as i64, (cell / nx) as i64);
+            for (di, dj) in stencil {
+                let (ni, nj) = (ci + di, cj + dj);
+                if ni < 0 || nj < 0 || ni as usize >= nx || nj as usize >= ny {
+                    continue;
+                }
+                let next = nj as usize * nx + ni as usize;
+                let via = f + ((di * di + dj * dj) as f64).sqrt() * grid.cell * 0.5 * (weight(cell) + weight(next));
+                if via < distance[next] {
+                    distance[next] = via;
+                    open.push(Open { f: via, cell: next });
+                }
+            }
+        }
+        distance
+    }
+
+    #[test]
+    fn the_distance_field_equals_plain_dijkstra_to_the_bit() {
+        let mut rng = crate::rng::Rng::new(11);
+        for trial in 0..6 {
+            let (nx, ny) = (37 + 11 * trial, 61 - 5 * trial);
+            let discs: Vec<(f64, f64, f64)> = (0..8).map(|_| (rng.uniform(-2.0, 2.0), rng.uniform(-3.0, 3.0), rng.uniform(0.1, 0.6))).collect();
+            let grid = Occupancy::from_fn((-2.0, -3.0), nx, ny, 0.1, |x, y| discs.iter().any(|(cx, cy, r)| (x - cx).hypot(y - cy) <= *r));
+            // Goals inside, on the edge and outside the grid (clamped to its nearest cell).
+            for goal in [(rng.uniform(-2.0, 2.0), rng.uniform(-3.0, 3.0)), (-2.0, -3.0), (5.0, 0.3)] {
+                let fast = DistanceField::to_goal(&grid, goal).distance;
+                let plain = distances_the_plain_way(&grid, goal);
+                assert!(fast.iter().zip(&plain).all(|(a, b)| a.to_bits() == b.to_bits()), "trial {trial}, goal {goal:?}");
+            }
+        }
     }
 }
