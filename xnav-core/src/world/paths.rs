@@ -254,6 +254,9 @@ pub struct DistanceField {
 /// How much more a step through a blocked cell costs than one through a free cell.
 pub const BLOCKED_COST: f64 = 10.0;
 
+/// The distance field's neighbours: the 8 adjacent cells and the 8 a knight's move away.
+const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+
 impl DistanceField {
     pub fn to_goal(grid: &Occupancy, goal: (f64, f64)) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
@@ -271,14 +274,13 @@ impl DistanceField {
         distance[start] = (cx - goal.0).hypot(cy - goal.1) * weight(start);
         let mut open = BinaryHeap::new();
         open.push(Open { f: distance[start], cell: start });
-        const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
         // A step's cost by stencil entry and by whether each end is blocked, precomputed by the
         // same arithmetic (so the same bits) as evaluating it at each step; cells two or more away
         // from the edge take the stencil without bounds checks.
         let weights = [1.0, BLOCKED_COST];
         let costs = STENCIL.map(|(di, dj)| {
             let length = ((di * di + dj * dj) as f64).sqrt() * grid.cell;
-            [[length * 0.5 * (weights[0] + weights[0]), length * 0.5 * (weights[0] + weights[1])], [length * 0.5 * (weights[1] + weights[0]), length * 0.5 * (weights[1] + weights[1])]]
+            weights.map(|here| weights.map(|next| length * 0.5 * (here + next)))
         });
         let offsets = STENCIL.map(|(di, dj)| dj as isize * nx as isize + di as isize);
         let blocked = &grid.blocked;
@@ -411,13 +413,12 @@ mod tests {
         distance[start] = (cx - goal.0).hypot(cy - goal.1) * weight(start);
         let mut open = BinaryHeap::new();
         open.push(Open { f: distance[start], cell: start });
-        let stencil: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
         while let Some(Open { f, cell }) = open.pop() {
             if f > distance[cell] {
                 continue;
             }
             let (ci, cj) = ((cell % nx) as i64, (cell / nx) as i64);
-            for (di, dj) in stencil {
+            for (di, dj) in STENCIL {
                 let (ni, nj) = (ci + di, cj + dj);
                 if ni < 0 || nj < 0 || ni as usize >= nx || nj as usize >= ny {
                     continue;
