@@ -375,6 +375,12 @@ pub(crate) fn decide(job: &Job) -> (Decision, Option<String>) {
     match read_status(&job.status_path) {
         Some(s) if s.key == job.key && s.finished => {
             let dir = job.status_path.parent().unwrap_or(Path::new("."));
+            // A status written before files were recorded is trusted once, but not for an
+            // output it cannot have: a fresh clone lacks the git-ignored datasets.
+            let missing = if s.artifacts.is_empty() { consumed_outputs(job).into_iter().find(|file| !dir.join(file).is_file()) } else { None };
+            if let Some(file) = missing {
+                return (Decision::Run, Some(format!("{}: {file} is missing; rerunning", job.id)));
+            }
             match check(dir, &s.artifacts).first() {
                 None => (Decision::Reuse, None),
                 // A finished job reruns from the start: resuming would keep whatever of its
@@ -754,7 +760,25 @@ fn git_commit(root: &Path) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::file_stem;
+    use super::*;
+
+    fn demonstrations_job(dir: &Path) -> Job {
+        Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: dir.join("job.json") }
+    }
+
+    #[test]
+    fn a_finished_status_without_recorded_files_is_not_reused_when_its_output_is_missing() {
+        let dir = std::env::temp_dir().join(format!("xnav-decide-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let job = demonstrations_job(&dir);
+        std::fs::write(&job.status_path, r#"{"key": "k", "finished": true, "seconds": 0.0}"#).unwrap();
+        let (decision, why) = decide(&job);
+        assert_eq!(decision, Decision::Run);
+        assert_eq!(why.as_deref(), Some("demonstrations: demonstrations.parquet is missing; rerunning"));
+        std::fs::write(dir.join("demonstrations.parquet"), b"rows").unwrap();
+        assert_eq!(decide(&job), (Decision::Reuse, None));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn file_stems_stay_inside_their_folder() {

@@ -808,6 +808,28 @@ pub struct Decoder {
     /// dominates every query's residual stream from the first layer on.
     #[serde(default = "default_query_init_std", skip_serializing_if = "is_default_query_init_std")]
     pub query_init_std: f64,
+    /// How the layers use the learned queries. `PreNorm` (when absent) feeds them in
+    /// once as the decoder's input to burn's pre-norm layers; `Act` is ACT's (DETR's) decoder.
+    #[serde(default, skip_serializing_if = "DecoderStyle::is_pre_norm")]
+    pub style: DecoderStyle,
+}
+
+/// The two ways a decoder can treat its learned queries.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DecoderStyle {
+    /// The queries are the decoder's input; pre-norm layers (burn's `norm_first`), no final norm.
+    #[default]
+    PreNorm,
+    /// ACT's decoder (DETR's `forward_post`): the input is zeros, the queries are added to the
+    /// attention queries (and the memory positions to the keys) in every layer, and each
+    /// sublayer is followed by its layer norm. A chunk position cannot wash out with depth.
+    Act,
+}
+
+impl DecoderStyle {
+    fn is_pre_norm(&self) -> bool {
+        *self == DecoderStyle::PreNorm
+    }
 }
 
 fn default_query_init_std() -> f64 {

@@ -161,6 +161,7 @@ pub(crate) mod tests {
             dropout: 0.0,
             actions,
             query_init_std: 0.02,
+            style: xnav_core::config::experiment::DecoderStyle::PreNorm,
         }
     }
 

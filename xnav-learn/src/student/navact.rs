@@ -6,11 +6,12 @@
 //! cross-attend to it and emit L_a unified actions in one pass (no autoregression).
 
 use burn::module::Param;
+use burn::nn::attention::MhaInput;
 use burn::nn::transformer::{TransformerDecoder, TransformerDecoderConfig, TransformerDecoderInput};
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 
-use xnav_core::config::experiment::Distillation;
+use xnav_core::config::experiment::{DecoderStyle, Distillation};
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
 /// Sizes that fix the network's shape.
@@ -34,6 +35,10 @@ pub struct NavActShape {
     /// saved before it existed.
     #[serde(default = "default_query_init_std")]
     pub query_init_std: f64,
+    /// [`Decoder::style`](xnav_core::config::experiment::Decoder); pre-norm in policies saved
+    /// before it existed.
+    #[serde(default)]
+    pub style: DecoderStyle,
 }
 
 fn default_query_init_std() -> f64 {
@@ -60,6 +65,7 @@ impl NavActShape {
             dropout: distillation.decoder.dropout,
             actions: unified_action_layout().size(),
             query_init_std: distillation.decoder.query_init_std,
+            style: distillation.decoder.style,
         }
     }
 
@@ -112,6 +118,8 @@ pub struct NavAct {
     queries: Param<Tensor<2>>,
     decoder: TransformerDecoder,
     head: Linear,
+    #[module(skip)]
+    style: DecoderStyle,
 }
 
 impl NavAct {
@@ -127,6 +135,7 @@ impl NavAct {
             queries: init(shape.chunk_length),
             decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers).with_dropout(shape.dropout).with_norm_first(true).init(device),
             head: LinearConfig::new(d, shape.actions).init(device),
+            style: shape.style,
         }
     }
 
@@ -136,12 +145,34 @@ impl NavAct {
         let [batch, steps, _] = laser.dims();
         let embedding = Tensor::cat(vec![self.laser.forward(laser), self.history.forward(history), self.proprioception.forward(proprioception_goal)], 2);
         let d = embedding.dims()[2];
-        let memory = embedding + self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>();
+        let positions = self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>();
         let [queries, _] = self.queries.val().dims();
-        let target = self.queries.val().unsqueeze::<3>().expand([batch, queries, d]);
-        let decoded = self.decoder.forward(TransformerDecoderInput::new(target, memory));
+        let queries = self.queries.val().unsqueeze::<3>().expand([batch, queries, d]);
+        let decoded = match self.style {
+            DecoderStyle::PreNorm => self.decoder.forward(TransformerDecoderInput::new(queries, embedding + positions)),
+            DecoderStyle::Act => act_decoder(&self.decoder, queries, embedding, positions.expand([batch, steps, d])),
+        };
         self.head.forward(decoded)
     }
+}
+
+/// ACT's decoder (DETR's `TransformerDecoderLayer.forward_post`) on burn's layers, whose
+/// parameters it uses as they are: the target starts at zero, every layer adds the query
+/// embeddings to its attention queries and the memory positions to its cross-attention keys,
+/// and each sublayer's residual sum is layer-normalised (norm 1, 2, 3 in that order).
+fn act_decoder(decoder: &TransformerDecoder, queries: Tensor<3>, memory: Tensor<3>, memory_positions: Tensor<3>) -> Tensor<3> {
+    let keys = memory.clone() + memory_positions;
+    let mut x = queries.zeros_like();
+    for layer in &decoder.layers {
+        let q = x.clone() + queries.clone();
+        let attended = layer.self_attn.forward(MhaInput::new(q.clone(), q, x.clone())).context;
+        x = layer.norm_1.forward(x + layer.dropout.forward(attended));
+        let attended = layer.cross_attn.forward(MhaInput::new(x.clone() + queries.clone(), keys.clone(), memory.clone())).context;
+        x = layer.norm_2.forward(x + layer.dropout.forward(attended));
+        let fed = layer.pwff.forward(x.clone());
+        x = layer.norm_3.forward(x + layer.dropout.forward(fed));
+    }
+    x
 }
 
 /// Mean squared error over the chunk (eq. 11), counting only valid action dimensions and
@@ -160,14 +191,14 @@ pub fn masked_l1(prediction: Tensor<3>, target: Tensor<3>, mask: Tensor<3>) -> T
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xnav_core::config::experiment::{Decoder, Encoders, PolicyTraining};
+    use xnav_core::config::experiment::{Decoder, DecoderStyle, Encoders, PolicyTraining};
     use xnav_core::task::layout::Layout;
 
     fn paper_shape() -> NavActShape {
         let layout = Layout::from_terms(&[("goal", 2), ("proprioception", 30), ("history", 220), ("laser", 128)]);
         let distillation = Distillation {
             encoders: Encoders { laser: 128, history: 64, proprioception: 64 },
-            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1, query_init_std: 0.02 },
+            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1, query_init_std: 0.02, style: DecoderStyle::PreNorm },
             training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
             epochs_by_method: Default::default(),
         };

@@ -147,6 +147,7 @@ mod tests {
             dropout: 0.0,
             actions: 14,
             query_init_std: 0.02,
+            style: xnav_core::config::experiment::DecoderStyle::PreNorm,
         }
     }
 
@@ -197,6 +198,28 @@ mod tests {
         let s = shape(4, 6);
         let model = crate::device::seeded(&device, 3, || NavAct::new(&s, &device));
         let (first, last) = fit_seeded(model, &batch_for(&s, 8, 5, true), 400, 1);
+        assert!(first > 0.5, "targets are unit Gaussians: the first loss is about 1, got {first}");
+        assert!(last < 0.05, "loss {first:.3} → {last:.4} after 400 steps");
+    }
+
+    /// ACT's decoder learns through the same parameters, and with ACT's N(0, 1) queries its
+    /// chunk steps differ from the start: the queries enter every layer's attention, not the
+    /// residual stream, so their scale does not swamp what the decoder reads from the memory.
+    #[test]
+    fn navact_with_act_s_decoder_overfits_a_tiny_dataset_and_separates_its_chunk_steps() {
+        use xnav_core::config::experiment::DecoderStyle;
+        let device = Device::flex().autodiff();
+        let s = NavActShape { style: DecoderStyle::Act, query_init_std: 1.0, ..shape(4, 6) };
+        let model = crate::device::seeded(&device, 3, || NavAct::new(&s, &device));
+        let data = batch_for(&s, 8, 5, true);
+        let spread = |m: &NavAct| {
+            let [l, h, p, _, _] = batch_tensors(&data, &m.devices()[0]);
+            let out = m.forward(l, h, p).into_data().to_vec::<f32>().unwrap();
+            // Row 0: how far chunk step 5 lies from chunk step 0.
+            (0..14).map(|k| (out[5 * 14 + k] - out[k]).powi(2)).sum::<f32>()
+        };
+        assert!(spread(&model) > 1e-2, "chunk steps 0 and 5 coincide at initialisation: {}", spread(&model));
+        let (first, last) = fit_seeded(model, &data, 400, 1);
         assert!(first > 0.5, "targets are unit Gaussians: the first loss is about 1, got {first}");
         assert!(last < 0.05, "loss {first:.3} → {last:.4} after 400 steps");
     }

@@ -398,6 +398,7 @@ mod tests {
             dropout: 0.0,
             actions: 14,
             query_init_std: 0.02,
+            style: xnav_core::config::experiment::DecoderStyle::PreNorm,
         }
     }
 
