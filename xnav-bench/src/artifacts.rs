@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use xnav_core::fsutil::{Fnv1a, file_digest, write_atomic};
 
-use crate::commands::CliError;
+use crate::error::CliError;
 
 /// One file a job wrote, relative to the folder of its `job.json`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -227,7 +227,7 @@ struct VerifyReport<'a> {
 }
 
 /// `xnav-bench verify`: succeeds when every recorded file under the folder is as written.
-pub(crate) fn verify(args: &crate::VerifyArgs) -> Result<std::process::ExitCode, CliError> {
+pub(crate) fn verify(args: &crate::cli::VerifyArgs) -> Result<std::process::ExitCode, CliError> {
     let jobs = verify_tree(&args.results)?;
     let problems: usize = jobs.iter().map(|j| j.problems.len()).sum();
     let report = VerifyReport {

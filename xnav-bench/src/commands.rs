@@ -1,43 +1,21 @@
 //! One function per command.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use xnav_core::config::{AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, ResolvedExperiment, resolve_experiment, to_ron_string};
+use xnav_core::config::{AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, resolve_experiment, to_ron_string};
 use xnav_core::fsutil::write_atomic;
 
-use crate::{
-    BenchCommand, Cli, Command, ConfigCommand, EnvCommand, ExperimentArgs, FieldArgs, ListWhat, ObservationKind, RobotArgs, RobotCommand, ScriptedPolicy, SensorCommand, TaskCommand, ValidateArgs,
+use crate::cli::{
+    BenchCommand, Cli, Command, ConfigCommand, EnvCommand, ExperimentArgs, FieldArgs, ListWhat, ObservationKind, RobotArgs, RobotCommand, ScriptedPolicy, SensorCommand, TaskCommand, TrainCommand,
+    ValidateArgs,
 };
-use xnav_core::config::experiment::{Pipeline, Simulation};
+use crate::error::CliError;
+use crate::setup::{load_robot, load_robot_model, resolve, simulation_of};
+use xnav_core::config::experiment::Pipeline;
 use xnav_core::config::robot::RobotFile;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
 use xnav_core::sim::checks;
-
-/// A command's failure, printed line by line after `error: `.
-#[derive(Debug)]
-pub enum CliError {
-    Config(ConfigError),
-    Io { path: PathBuf, error: std::io::Error },
-    Usage(String),
-}
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CliError::Config(e) => write!(f, "{e}"),
-            CliError::Io { path, error } => write!(f, "{}: {error}", path.display()),
-            CliError::Usage(message) => f.write_str(message),
-        }
-    }
-}
-
-impl From<ConfigError> for CliError {
-    fn from(e: ConfigError) -> Self {
-        CliError::Config(e)
-    }
-}
 
 pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
     let project = || -> Result<Project, CliError> {
@@ -58,7 +36,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Robot { command } => robot(&project()?, command),
         Command::Bench { command } => bench(&project()?, command),
         Command::Task { command } => task(&project()?, command),
-        Command::Train { command } => crate::train::train(&project()?, command),
+        Command::Train { command } => train(&project()?, command),
         Command::Collect(args) => crate::student::collect_demos(&project()?, args),
         Command::Dataset { command } => crate::student::dataset(command),
         Command::Env { command: EnvCommand::Render { field, radius, out } } => env_render(&project()?, field, *radius, out),
@@ -175,53 +153,6 @@ fn emit<T: serde::Serialize>(json: bool, value: &T, text: impl FnOnce() -> Strin
     } else {
         println!("{}", text());
     }
-}
-
-/// A robot file by path or name, parsed and checked.
-fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), CliError> {
-    let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Robots, reference, Path::new("")) };
-    let file = project.read(&path)?;
-    let robot: RobotFile = file.parse_validated()?;
-    let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    Ok((name, robot, dir))
-}
-
-/// The pipeline's simulation settings with `sets` (`field=value`, the value as JSON or else a
-/// bare word such as a variant name) applied and checked.
-pub(crate) fn simulation_of(project: &Project, pipeline: &str, sets: &[String]) -> Result<Simulation, CliError> {
-    let path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
-    let parsed: Pipeline = project.read(&path)?.parse_validated()?;
-    with_simulation_sets(parsed.simulation, sets)
-}
-
-pub(crate) fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Simulation, CliError> {
-    if sets.is_empty() {
-        return Ok(settings);
-    }
-    let mut value = serde_json::to_value(settings).expect("settings serialize");
-    for set in sets {
-        let (field, raw) = set.split_once('=').ok_or_else(|| CliError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
-        let parsed = serde_json::from_str(raw).unwrap_or_else(|_| serde_json::Value::String(raw.to_string()));
-        value[field.trim()] = parsed;
-    }
-    let settings: Simulation = serde_json::from_value(value).map_err(|e| CliError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
-    let issues = xnav_core::config::Validate::issues(&settings);
-    if let Some(first) = issues.first() {
-        let all: Vec<String> = issues.iter().map(|i| format!("simulation.{}: {}", i.path, i.message)).collect();
-        return Err(CliError::Usage(format!("--set {}: {}", first.path, all.join("; "))));
-    }
-    Ok(settings)
-}
-
-/// A robot file by path or name, and its model (a template's nominal robot), warnings printed.
-pub(crate) fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile, RobotModel), CliError> {
-    let (name, file, dir) = load_robot(project, reference)?;
-    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{reference}: {e}")))?;
-    for w in warnings {
-        eprintln!("warning: {reference}: {w}");
-    }
-    Ok((file, model))
 }
 
 fn robot_model(project: &Project, args: &RobotArgs) -> Result<RobotModel, CliError> {
@@ -441,33 +372,6 @@ fn list(project: &Project, what: ListWhat) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The experiment's file: a path when one exists, else a name in experiments/.
-pub(crate) fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, CliError> {
-    let as_path = PathBuf::from(reference);
-    if as_path.is_file() {
-        return Ok(as_path);
-    }
-    let by_name = project.folder(Catalog::Experiments).join(format!("{reference}.ron"));
-    if by_name.is_file() {
-        return Ok(by_name);
-    }
-    Err(CliError::Usage(format!(
-        "no experiment {reference:?}: neither a file nor a name in {}; known experiments: {}",
-        project.display(&project.folder(Catalog::Experiments)).display(),
-        project.list(Catalog::Experiments).join(", ")
-    )))
-}
-
-pub(crate) fn resolve(project: &Project, args: &ExperimentArgs) -> Result<ResolvedExperiment, CliError> {
-    let path = experiment_path(project, &args.experiment)?;
-    let request = OverrideRequest::from_process(args.profile.clone(), args.set.clone());
-    let resolved = resolve_experiment(project, &path, &request)?;
-    for warning in xnav_core::config::resolve::outranked_overrides(&resolved, &request) {
-        eprintln!("{warning}");
-    }
-    Ok(resolved)
-}
-
 fn config_show(project: &Project, args: &ExperimentArgs) -> Result<ExitCode, CliError> {
     let resolved = resolve(project, args)?;
     println!("{}", to_ron_string(&resolved));
@@ -660,7 +564,7 @@ fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> 
     use xnav_core::task::env::{Ending, NavEnv, VecEnv};
     let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, experiment)?;
-    let group = crate::train::group_of(*group);
+    let group = crate::setup::group_of(*group);
     let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| CliError::Usage(format!("the experiment trains no {} expert", group.snake_name())))?;
     let template = &resolved.robots[&spec.template];
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
@@ -886,4 +790,11 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
         println!("{}", serde_json::to_string(&Report { rows }).expect("serializes"));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn train(project: &Project, command: &TrainCommand) -> Result<ExitCode, CliError> {
+    match command {
+        TrainCommand::Expert(args) => crate::train::expert(project, args),
+        TrainCommand::Policy(args) => crate::student::train_policy(project, args),
+    }
 }

@@ -13,7 +13,8 @@ use xnav_core::sim::bench::{BenchScene, run as bench_run};
 use xnav_core::sim::checks::{StandReport, stand};
 use xnav_core::task::gait_check::{TrotReport, trot};
 
-use crate::commands::{CliError, experiment_path, load_robot_model};
+use crate::error::CliError;
+use crate::setup::{experiment_path, load_robot_model};
 
 /// A sweep file: what to measure, and the settings to measure it under.
 #[derive(Debug, Clone, Deserialize)]

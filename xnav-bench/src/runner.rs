@@ -37,43 +37,18 @@ use xnav_learn::student::trials::{
 
 use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
 use crate::claims::{Attempt, Claims};
-use crate::commands::{CliError, resolve};
+use crate::cli::{CollectArgs, ExperimentArgs, Group, ReportArgs, RunArgs, TrainExpertArgs, TrainPolicyArgs, TrainingRunArgs};
+use crate::error::CliError;
+use crate::jobs::{Decision, INVOCATION, Invocation, Job, JobKind, trains};
 use crate::progress::Progress;
-use crate::train::all_cores;
-use crate::{CollectArgs, ExperimentArgs, Group, ReportArgs, RunArgs, TrainExpertArgs, TrainPolicyArgs, TrainingRunArgs};
+use crate::setup::all_cores;
+use crate::setup::resolve;
 
 /// How often a runner looks again at jobs another runner holds.
 const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// Trials per (method, robot) whose paths are drawn in the run's pictures.
 const PICTURED_TRIALS: usize = 4;
-
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) enum JobKind {
-    Expert(RobotGroup),
-    Demonstrations,
-    Policy(String),
-    Evaluate { method: String, robot: String },
-    Report,
-}
-
-#[derive(Debug, Clone)]
-pub(crate) struct Job {
-    pub id: String,
-    pub kind: JobKind,
-    pub key: String,
-    pub deps: Vec<usize>,
-    /// Where the job's `job.json` lives.
-    pub status_path: PathBuf,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub(crate) enum Decision {
-    Reuse,
-    Resume,
-    Run,
-}
 
 fn key_of(parts: Value) -> String {
     let mut hash = xnav_core::fsutil::Fnv1a::new();
@@ -340,10 +315,6 @@ fn adopt_expert_through_demonstrations(results: &Path, profile: &str, job: &Job,
     let Ok(hash) = xnav_core::fsutil::content_hash(&[&policy.join("policy.json"), &policy.join("model.bpk")]) else { return false };
     let recorded = meta.experts.iter().any(|e| e.expert_id == group.snake_name() && e.checkpoint_hash == hash);
     recorded && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
-}
-
-pub(crate) fn trains(job: &Job) -> bool {
-    matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_))
 }
 
 /// The files `job` writes, relative to the folder of its status file.
@@ -794,22 +765,9 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     run_graph(project, args, None)
 }
 
-/// What `run` records so that `run-job` can run one of its jobs elsewhere (a Slurm node) with
-/// the same experiment, profile, overrides and results folder.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub(crate) struct Invocation {
-    pub project_root: PathBuf,
-    pub experiment: String,
-    pub profile: Option<String>,
-    pub set: Vec<String>,
-    pub results: PathBuf,
-}
-
-pub(crate) const INVOCATION: &str = "invocation.json";
-
 /// `xnav-bench run-job RUN_DIR JOB`: one job of a planned run, through the same code path as a
 /// local runner's (claimed, decided, executed, recorded).
-pub fn run_job(args: &crate::RunJobArgs) -> Result<ExitCode, CliError> {
+pub fn run_job(args: &crate::cli::RunJobArgs) -> Result<ExitCode, CliError> {
     let path = args.run_dir.join(INVOCATION);
     let text = std::fs::read_to_string(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
     let invocation: Invocation = serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
@@ -821,9 +779,9 @@ pub fn run_job(args: &crate::RunJobArgs) -> Result<ExitCode, CliError> {
         jobs: Some(1),
         threads,
         results: Some(invocation.results),
-        executor: crate::Executor::Local,
+        executor: crate::cli::Executor::Local,
         wait: false,
-        cluster: crate::ClusterArgs::default(),
+        cluster: crate::cli::ClusterArgs::default(),
     };
     run_graph(&project, &run_args, Some(&args.job))
 }
@@ -867,7 +825,7 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
     if !adopted.is_empty() {
         eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
     }
-    let experiment_file = crate::commands::experiment_path(project, &args.experiment.experiment)?;
+    let experiment_file = crate::setup::experiment_path(project, &args.experiment.experiment)?;
     if only.is_none() {
         print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
         print_trial_gains(project, &experiment_file, &resolved)?;
@@ -887,7 +845,7 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
     }
     let count = |d: Decision| decisions.iter().zip(&scope).filter(|&(&x, &s)| s && x == d).count();
     eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
-    if args.executor == crate::Executor::Slurm {
+    if args.executor == crate::cli::Executor::Slurm {
         let invocation = Invocation {
             project_root: project.root.canonicalize().unwrap_or_else(|_| project.root.clone()),
             experiment: experiment_file.canonicalize().unwrap_or_else(|_| experiment_file.clone()).to_string_lossy().to_string(),
@@ -896,6 +854,9 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
             results: results.clone(),
         };
         let submission = crate::slurm::Submission { resolved: &resolved, jobs: &jobs, decisions: &decisions, run_dir: &run_dir, invocation: &invocation, cluster: &args.cluster };
+        if !args.dry_run {
+            write_run_files(&resolved, &jobs, &run_dir)?;
+        }
         crate::slurm::submit(&submission, args.dry_run)?;
         if args.wait && !args.dry_run {
             crate::slurm::wait(&submission)?;
@@ -1104,7 +1065,7 @@ fn run_graph(project: &Project, args: &RunArgs, only: Option<&str>) -> Result<Ex
 /// `xnav-bench status RUN_DIR`: each job of the run as queued, running (where, since when),
 /// done or failed (with its log), from the statuses and claims on disk and, for a run
 /// submitted to Slurm, its submission record.
-pub fn status(args: &crate::StatusArgs) -> Result<ExitCode, CliError> {
+pub fn status(args: &crate::cli::StatusArgs) -> Result<ExitCode, CliError> {
     let path = args.run_dir.join("resolved.ron");
     let text = std::fs::read_to_string(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
     let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;

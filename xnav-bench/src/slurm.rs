@@ -14,9 +14,9 @@ use xnav_core::config::ResolvedExperiment;
 use xnav_core::config::experiment::Cluster;
 use xnav_core::fsutil::write_atomic;
 
-use crate::ClusterArgs;
-use crate::commands::CliError;
-use crate::runner::{Decision, INVOCATION, Invocation, Job, JobKind, trains, write_run_files};
+use crate::cli::ClusterArgs;
+use crate::error::CliError;
+use crate::jobs::{Decision, INVOCATION, Invocation, Job, JobKind, trains};
 
 /// Everything a submission needs.
 pub(crate) struct Submission<'a> {
@@ -165,7 +165,6 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     let mut ids: BTreeMap<usize, String> = BTreeMap::new();
     let mut submitted = Vec::new();
     if !dry_run {
-        write_run_files(s.resolved, s.jobs, s.run_dir)?;
         let path = s.run_dir.join(INVOCATION);
         write_atomic(&path, serde_json::to_string_pretty(s.invocation).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
         std::fs::create_dir_all(slurm_dir.join("logs")).map_err(|error| CliError::Io { path: slurm_dir.join("logs"), error })?;

@@ -25,10 +25,11 @@ use xnav_learn::student::nets::StudentModel;
 use xnav_learn::student::policy::{NetworkSpec, fresh, load_policy};
 use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
 
-use crate::commands::{CliError, resolve};
+use crate::cli::{BenchPolicyArgs, CollectArgs, DatasetCommand, TrainPolicyArgs};
+use crate::error::CliError;
 use crate::progress::Progress;
-use crate::train::{all_cores, expert_setup};
-use crate::{BenchPolicyArgs, CollectArgs, DatasetCommand, TrainPolicyArgs};
+use crate::setup::resolve;
+use crate::setup::{all_cores, expert_setup};
 
 fn profile_name(resolved: &ResolvedExperiment) -> String {
     resolved.profile.clone().unwrap_or_else(|| "paper".into())
@@ -451,7 +452,7 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
 /// Per method and robot kind: latency of one action at batch 1 on one core, batched actions/s,
 /// network evaluations per action and training samples/s.
 pub fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
-    let experiment = crate::ExperimentArgs { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
+    let experiment = crate::cli::ExperimentArgs { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
     let resolved = resolve(project, &experiment)?;
     let settings = &resolved.settings;
     let layout = unified_layout(&settings.unified);

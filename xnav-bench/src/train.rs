@@ -2,62 +2,18 @@
 
 use std::process::ExitCode;
 
-use xnav_core::config::environment::EnvironmentFile;
-use xnav_core::config::robot::RobotGroup;
 use xnav_core::config::{Project, to_ron_string};
 use xnav_learn::ppo::run::{Outcome, RunOptions, train_expert};
-use xnav_learn::ppo::train::ExpertSetup;
 
-use crate::commands::{CliError, resolve};
+use crate::cli::{Group, TrainExpertArgs};
+use crate::error::CliError;
 use crate::progress::Progress;
-use crate::{Group, TrainCommand, TrainExpertArgs};
-
-pub fn train(project: &Project, command: &TrainCommand) -> Result<ExitCode, CliError> {
-    match command {
-        TrainCommand::Expert(args) => expert(project, args),
-        TrainCommand::Policy(args) => crate::student::train_policy(project, args),
-    }
-}
-
-pub fn group_of(group: Group) -> RobotGroup {
-    match group {
-        Group::Wheeled => RobotGroup::Wheeled,
-        Group::SmallQuad => RobotGroup::SmallQuad,
-        Group::LargeQuad => RobotGroup::LargeQuad,
-    }
-}
-
-/// The expert setup of one group of a resolved experiment.
-pub fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
-    let settings = &resolved.settings;
-    let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
-        CliError::Usage(format!("the experiment trains no {} expert (it trains: {})", group.snake_name(), settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")))
-    })?;
-    let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&settings.experts.grid] else {
-        return Err(CliError::Usage(format!("experts.grid {:?} is not a TrainingGrid", settings.experts.grid)));
-    };
-    if let Some(bad) = spec.eval_levels.iter().find(|l| **l >= grid.levels) {
-        return Err(CliError::Usage(format!("experts.groups: eval level {bad} does not exist (the grid has levels 0..{})", grid.levels - 1)));
-    }
-    Ok(ExpertSetup {
-        settings: settings.clone(),
-        group,
-        template_name: spec.template.clone(),
-        template: resolved.robots[&spec.template].clone(),
-        grid: grid.clone(),
-        threads,
-        device: xnav_learn::device::device(backend).map_err(CliError::Usage)?,
-    })
-}
-
-pub fn all_cores() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
+use crate::setup::{all_cores, expert_setup, group_of, resolve};
 
 #[allow(clippy::too_many_arguments)]
 pub fn bench_learn(
     project: &Project,
-    experiment: &crate::ExperimentArgs,
+    experiment: &crate::cli::ExperimentArgs,
     group: Group,
     envs: usize,
     iterations: usize,
