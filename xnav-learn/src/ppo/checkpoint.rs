@@ -255,7 +255,7 @@ impl ExpertPolicy {
         let mut x = observations.to_vec();
         self.normalizer.apply(&mut x);
         let out = self.model.forward(Tensor::from_data(TensorData::new(x, [n, d]), &self.device));
-        let mean = super::train::to_f64(out.mean.into_data());
+        let mean = super::algorithm::to_f64(out.mean.into_data());
         mean.chunks(self.meta.action_size).map(<[f64]>::to_vec).collect()
     }
 }

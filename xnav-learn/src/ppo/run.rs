@@ -101,7 +101,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     let resolved = out.join("resolved.ron");
     write_atomic(&resolved, options.resolved_ron.as_bytes()).map_err(|e| io(&resolved, e))?;
 
-    let ppo = trainer.setup.ppo();
+    let ppo = trainer.setup().ppo();
     let total = ppo.iterations;
     let started = std::time::Instant::now();
     let cpu = || xnav_core::sim::bench::process_cpu_seconds().unwrap_or(f64::NAN);
@@ -132,13 +132,13 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     elapsed_before += started.elapsed().as_secs_f64();
     cpu_before += cpu() - cpu_started;
 
-    let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup.device);
+    let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup().device);
     policy.save(&out.join("policy"))?;
-    let score = evaluate(&trainer.setup, &policy, &options.eval_levels, options.eval_episodes_per_level);
-    let reference = evaluate_reference(&trainer.setup, &options.eval_levels, options.eval_episodes_per_level);
+    let score = evaluate(&trainer.setup(), &policy, &options.eval_levels, options.eval_episodes_per_level);
+    let reference = evaluate_reference(&trainer.setup(), &options.eval_levels, options.eval_episodes_per_level);
     let last = rows.last();
     let summary = Summary {
-        group: trainer.setup.group.snake_name().into(),
+        group: trainer.setup().group.snake_name().into(),
         command: options.command.clone(),
         iterations: trainer.iteration,
         env_steps: trainer.env_steps,
@@ -154,8 +154,8 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         evaluation: score,
         reference,
         warm_start: std::fs::read_to_string(&warm_start_path).ok().and_then(|t| serde_json::from_str(&t).ok()),
-        threads: trainer.setup.threads,
-        backend: format!("{:?}", trainer.setup.device),
+        threads: trainer.setup().threads,
+        backend: format!("{:?}", trainer.setup().device),
     };
     let path = out.join("summary.json");
     write_atomic(&path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| io(&path, e))?;

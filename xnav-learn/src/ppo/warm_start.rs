@@ -10,6 +10,7 @@ use burn::prelude::*;
 use xnav_core::config::experiment::WarmStart;
 use xnav_core::rng::{Rng, derive};
 
+use super::environment::ExpertEnvs;
 use super::train::Trainer;
 
 /// What the warm start did, for the log and `metrics.csv`'s first rows.
@@ -25,14 +26,14 @@ pub struct WarmStartReport {
     pub critic_mse: f64,
 }
 
-impl Trainer {
+impl Trainer<ExpertEnvs> {
     /// Runs the warm start `ws` on this trainer's environments and networks (before the first
     /// iteration). Deterministic: the environments are seeded and minibatches are drawn from a
     /// stream of the run's seed.
     pub fn warm_start(&mut self, ws: &WarmStart, gamma: f64) -> WarmStartReport {
-        let n = self.venv.len();
-        let obs_size = self.setup.observation_size();
-        let act_size = self.setup.action_size();
+        let n = self.env.vec.len();
+        let obs_size = self.env.setup.observation_size();
+        let act_size = self.env.setup.action_size();
         let mut raw_obs: Vec<f32> = Vec::with_capacity(ws.steps_per_env * n * obs_size);
         let mut actions: Vec<f32> = Vec::with_capacity(ws.steps_per_env * n * act_size);
         let mut rewards = vec![vec![0.0; n]; ws.steps_per_env];
@@ -43,12 +44,12 @@ impl Trainer {
             raw_obs.extend_from_slice(&self.raw);
             // A residual expert's label for the controller's action is 0: the controller
             // then drives through the residual's own path.
-            let raw = if self.venv.residual_to_controller() { vec![vec![0.0; act_size]; n] } else { self.venv.goal_seeking_raw_actions() };
+            let raw = if self.env.vec.residual_to_controller() { vec![vec![0.0; act_size]; n] } else { self.env.vec.goal_seeking_raw_actions() };
             for a in &raw {
                 actions.extend(a.iter().map(|x| *x as f32));
             }
-            let commands = self.venv.expert_commands(&raw);
-            let (r, ended) = self.venv.step(&commands);
+            let commands = self.env.vec.expert_commands(&raw);
+            let (r, ended) = self.env.vec.step(&commands);
             rewards[t] = r;
             for ep in ended {
                 dones[t][ep.env] = true;
@@ -77,8 +78,8 @@ impl Trainer {
         let samples = ws.steps_per_env * n;
         let fitted_steps = ws.steps_per_env - horizon;
         let device = self.learner.device.clone();
-        let mut optim = super::train::adam();
-        let mut rng = Rng::new(derive(self.setup.settings.seed, &["warm-start", self.setup.group.snake_name()]));
+        let mut optim = super::algorithm::adam();
+        let mut rng = Rng::new(derive(self.env.setup.settings.seed, &["warm-start", self.env.setup.group.snake_name()]));
         let (mut actor_mse, mut critic_mse) = (f64::NAN, f64::NAN);
         let batch = ws.batch_size.min(samples);
         for _ in 0..ws.epochs {

@@ -214,7 +214,7 @@ mod tests {
         let data = batch_for(&s, 8, 5, true);
         let spread = |m: &NavAct| {
             let [l, h, p, _, _] = batch_tensors(&data, &m.devices()[0]);
-            let out = m.forward(l, h, p).into_data().to_vec::<f32>().unwrap();
+            let out = m.forward(l, h, p).into_data().try_to_vec::<f32>().unwrap();
             // Row 0: how far chunk step 5 lies from chunk step 0.
             (0..14).map(|k| (out[5 * 14 + k] - out[k]).powi(2)).sum::<f32>()
         };
