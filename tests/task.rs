@@ -364,3 +364,30 @@ fn a_zero_residual_on_the_controller_is_the_controller() {
         }
     }
 }
+
+#[test]
+fn the_declared_terminations_decide_when_a_quadruped_has_fallen() {
+    use xnav_core::config::experiment::Termination;
+    // One episode of a trotting small quadruped (the gait prior under zero actions).
+    let episode = |terminations: Vec<Termination>| {
+        let mut r = resolved();
+        r.settings.experts.terminations = terminations;
+        let mut list = envs(&r, RobotGroup::SmallQuad, 1);
+        list[0].set_level(0);
+        let mut vec = VecEnv::new(list, 1);
+        loop {
+            let (_, finished) = vec.step(&[vec![0.0; 12]]);
+            if let Some(report) = finished.into_iter().next() {
+                return report;
+            }
+        }
+    };
+    // A trot sways the trunk by more than half a degree: with that as the limit it has fallen
+    // within the first second.
+    let strict = episode(vec![Termination::Tilt { max_degrees: 0.5 }]);
+    assert_eq!(strict.ending, Ending::Fell, "{strict:?}");
+    assert!(strict.steps < 50, "fell after {} steps", strict.steps);
+    // With no termination declared nothing ends the episode before its 8 s.
+    let none = episode(Vec::new());
+    assert_eq!((none.ending, none.steps), (Ending::Timeout, 400), "{none:?}");
+}

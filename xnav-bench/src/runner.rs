@@ -729,38 +729,6 @@ fn git_commit(root: &Path) -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn demonstrations_job(dir: &Path) -> Job {
-        Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: dir.join("job.json") }
-    }
-
-    #[test]
-    fn a_finished_status_without_recorded_files_is_not_reused_when_its_output_is_missing() {
-        let dir = std::env::temp_dir().join(format!("xnav-decide-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let job = demonstrations_job(&dir);
-        std::fs::write(&job.status_path, r#"{"key": "k", "finished": true, "seconds": 0.0}"#).unwrap();
-        let (decision, why) = decide(&job);
-        assert_eq!(decision, Decision::Run);
-        assert_eq!(why.as_deref(), Some("demonstrations: demonstrations.parquet is missing; rerunning"));
-        std::fs::write(dir.join("demonstrations.parquet"), b"rows").unwrap();
-        assert_eq!(decide(&job), (Decision::Reuse, None));
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn file_stems_stay_inside_their_folder() {
-        assert_eq!(file_stem("go2"), "go2");
-        assert_eq!(file_stem("xnav_wo_te"), "xnav_wo_te");
-        assert_eq!(file_stem("../robots/urdf/go2.ron"), "robots_urdf_go2");
-        assert_eq!(file_stem("/abs/my robot.ron"), "abs_my_robot");
-        assert_eq!(file_stem("../.ron"), "robot");
-    }
-}
-
 pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     run_graph(project, args, None)
 }
@@ -1225,5 +1193,37 @@ pub(crate) fn print_feasibility(report: &[Feasibility]) {
             100.0 * f.beyond_80_percent_share,
             100.0 * f.straight_line_blocked_share
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demonstrations_job(dir: &Path) -> Job {
+        Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: dir.join("job.json") }
+    }
+
+    #[test]
+    fn a_finished_status_without_recorded_files_is_not_reused_when_its_output_is_missing() {
+        let dir = std::env::temp_dir().join(format!("xnav-decide-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let job = demonstrations_job(&dir);
+        std::fs::write(&job.status_path, r#"{"key": "k", "finished": true, "seconds": 0.0}"#).unwrap();
+        let (decision, why) = decide(&job);
+        assert_eq!(decision, Decision::Run);
+        assert_eq!(why.as_deref(), Some("demonstrations: demonstrations.parquet is missing; rerunning"));
+        std::fs::write(dir.join("demonstrations.parquet"), b"rows").unwrap();
+        assert_eq!(decide(&job), (Decision::Reuse, None));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn file_stems_stay_inside_their_folder() {
+        assert_eq!(file_stem("go2"), "go2");
+        assert_eq!(file_stem("xnav_wo_te"), "xnav_wo_te");
+        assert_eq!(file_stem("../robots/urdf/go2.ron"), "robots_urdf_go2");
+        assert_eq!(file_stem("/abs/my robot.ron"), "abs_my_robot");
+        assert_eq!(file_stem("../.ron"), "robot");
     }
 }

@@ -18,23 +18,43 @@ pub struct PaperCell {
     pub spl: f64,
 }
 
+/// What is wrong with a published table's CSV, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperCsvError {
+    /// The line (1-based); 0 when the file has no lines at all.
+    pub line: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for PaperCsvError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.line {
+            0 => write!(f, "{}", self.message),
+            line => write!(f, "line {line}: {}", self.message),
+        }
+    }
+}
+
+impl std::error::Error for PaperCsvError {}
+
 /// Reads `table,method,robot,sr,spl` lines (a header first; `#` lines are comments). An error
 /// names the line and what is wrong with it.
-pub fn read_paper_csv(text: &str) -> Result<Vec<PaperCell>, String> {
+pub fn read_paper_csv(text: &str) -> Result<Vec<PaperCell>, PaperCsvError> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let Some((_, header)) = lines.next() else { return Err("empty: expected the header table,method,robot,sr,spl".into()) };
+    let Some((_, header)) = lines.next() else { return Err(PaperCsvError { line: 0, message: "empty: expected the header table,method,robot,sr,spl".into() }) };
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    let at = |name: &str| columns.iter().position(|c| *c == name).ok_or_else(|| format!("line 1: no column {name:?} in the header {header:?}"));
+    let at = |name: &str| columns.iter().position(|c| *c == name).ok_or_else(|| PaperCsvError { line: 1, message: format!("no column {name:?} in the header {header:?}") });
     let (method, robot, sr, spl) = (at("method")?, at("robot")?, at("sr")?, at("spl")?);
     let mut cells = Vec::new();
     for (index, line) in lines {
+        let error = |message: String| PaperCsvError { line: index + 1, message };
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let field = |i: usize, name: &str| fields.get(i).copied().ok_or_else(|| format!("line {}: no {name} field in {line:?}", index + 1));
-        let number = |i: usize, name: &str, max: f64| -> Result<f64, String> {
+        let field = |i: usize, name: &str| fields.get(i).copied().ok_or_else(|| error(format!("no {name} field in {line:?}")));
+        let number = |i: usize, name: &str, max: f64| -> Result<f64, PaperCsvError> {
             let text = field(i, name)?;
-            let value: f64 = text.parse().map_err(|_| format!("line {}: {name} {text:?} is not a number", index + 1))?;
+            let value: f64 = text.parse().map_err(|_| error(format!("{name} {text:?} is not a number")))?;
             if !(0.0..=max).contains(&value) {
-                return Err(format!("line {}: {name} {value} outside [0, {max}]", index + 1));
+                return Err(error(format!("{name} {value} outside [0, {max}]")));
             }
             Ok(value)
         };
@@ -142,9 +162,11 @@ mod tests {
     fn the_published_cells_are_read_and_bad_lines_named() {
         let cells = read_paper_csv("# Table III\ntable,method,robot,sr,spl\ntable3,xnav,go2,69.1,0.60\n").unwrap();
         assert_eq!(cells, [PaperCell { method: "xnav".into(), robot: "go2".into(), sr: 69.1, spl: 0.6 }]);
-        assert_eq!(read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,abc,0.5\n").unwrap_err(), "line 2: sr \"abc\" is not a number");
-        assert_eq!(read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,120,0.5\n").unwrap_err(), "line 2: sr 120 outside [0, 100]");
-        assert!(read_paper_csv("method,robot,sr\n").unwrap_err().contains("no column \"spl\""));
+        let error = read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,abc,0.5\n").unwrap_err();
+        assert_eq!((error.line, error.to_string()), (2, "line 2: sr \"abc\" is not a number".to_string()));
+        assert_eq!(read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,120,0.5\n").unwrap_err().to_string(), "line 2: sr 120 outside [0, 100]");
+        let error = read_paper_csv("method,robot,sr\n").unwrap_err();
+        assert!(error.line == 1 && error.to_string().contains("no column \"spl\""), "{error}");
     }
 
     #[test]

@@ -307,6 +307,29 @@ pub struct Experts {
     pub height_scan: HeightScan,
     /// Episodes per level of an expert's final evaluation.
     pub eval_episodes_per_level: usize,
+    /// What ends a quadruped's training episode, and its evaluation trial, as a fall; any one
+    /// of them does. Wheeled robots do not fall. When absent: the trunk touching the ground or
+    /// tilting past 60° (the paper's Isaac Lab terminations).
+    #[serde(default = "default_terminations", skip_serializing_if = "is_default_terminations")]
+    pub terminations: Vec<Termination>,
+}
+
+/// One condition that ends a quadruped's episode as a fall (`xnav_core::task::terminations`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Termination {
+    /// The trunk (the base link) touches the ground or an obstacle's floor contact.
+    TrunkContact,
+    /// The trunk's up axis leans more than `max_degrees` from the world's.
+    Tilt { max_degrees: f64 },
+}
+
+pub fn default_terminations() -> Vec<Termination> {
+    vec![Termination::TrunkContact, Termination::Tilt { max_degrees: 60.0 }]
+}
+
+fn is_default_terminations(terminations: &Vec<Termination>) -> bool {
+    *terminations == default_terminations()
 }
 
 impl Experts {
@@ -355,6 +378,13 @@ impl Validate for Experts {
         v.field("curriculum", |v| self.curriculum.validate(v));
         v.field("height_scan", |v| self.height_scan.validate(v));
         v.at_least_one("eval_episodes_per_level", self.eval_episodes_per_level as u64);
+        v.field("terminations", |v| {
+            for (i, t) in self.terminations.iter().enumerate() {
+                if let Termination::Tilt { max_degrees } = *t {
+                    v.index(i, |v| v.field("max_degrees", |v| v.ensure(max_degrees > 0.0 && max_degrees <= 180.0, || format!("must lie in (0, 180], got {max_degrees}"))));
+                }
+            }
+        });
     }
 }
 

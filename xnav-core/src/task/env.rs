@@ -2,8 +2,8 @@
 //! curriculum subfield, stepped at the control rate, with the privileged observation, the reward
 //! terms and episode bookkeeping; and many of them stepped at once on all cores.
 //!
-//! Episodes last T; a timeout is distinguished from a failure (a fall: the trunk touches the
-//! ground or tilts past 60°). Success is ending within σ_hard of the goal. At each reset the
+//! Episodes last T; a timeout is distinguished from a failure (a fall: by default the trunk
+//! touches the ground or tilts past 60°, `experts.terminations`). Success is ending within σ_hard of the goal. At each reset the
 //! curriculum of eq. 9 moves the environment's level, the column and the embodiment are drawn
 //! anew, and the world is rebuilt.
 
@@ -769,7 +769,11 @@ impl NavEnv {
             self.episode_commands.push(action.to_vec());
         }
 
-        let fell = self.kind() == RobotKind::Quadruped && (self.sim.base_touches_ground() || self.sim.projected_gravity().z > -(60f64.to_radians().cos()));
+        let fell = self.kind() == RobotKind::Quadruped
+            && super::terminations::any_terminates(
+                &self.settings.experts.terminations,
+                &super::terminations::TrunkState { touches_ground: self.sim.base_touches_ground(), projected_gravity_z: self.sim.projected_gravity().z },
+            );
         let (max_steps, success_radius) = match &self.trial {
             Some(t) => (t.max_steps, t.success_radius),
             None => (self.episode_steps(), self.settings.experts.rewards.goal_radius),

@@ -7,3 +7,4 @@ pub mod env;
 pub mod gait_check;
 pub mod layout;
 pub mod rewards;
+pub mod terminations;

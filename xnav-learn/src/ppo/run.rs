@@ -134,8 +134,8 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
 
     let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup().device);
     policy.save(&out.join("policy"))?;
-    let score = evaluate(&trainer.setup(), &policy, &options.eval_levels, options.eval_episodes_per_level);
-    let reference = evaluate_reference(&trainer.setup(), &options.eval_levels, options.eval_episodes_per_level);
+    let score = evaluate(trainer.setup(), &policy, &options.eval_levels, options.eval_episodes_per_level);
+    let reference = evaluate_reference(trainer.setup(), &options.eval_levels, options.eval_episodes_per_level);
     let last = rows.last();
     let summary = Summary {
         group: trainer.setup().group.snake_name().into(),
