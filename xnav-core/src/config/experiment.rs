@@ -318,7 +318,7 @@ pub struct Experts {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Termination {
-    /// The trunk (the base link) touches the ground or an obstacle's floor contact.
+    /// The trunk (the base link) touches the ground.
     TrunkContact,
     /// The trunk's up axis leans more than `max_degrees` from the world's.
     Tilt { max_degrees: f64 },

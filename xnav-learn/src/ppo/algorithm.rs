@@ -209,11 +209,12 @@ mod tests {
 }
 
 #[cfg(test)]
-mod learning_tests {
+pub(crate) mod learning_tests {
     use super::*;
     use crate::ppo::model::log_prob_f64;
 
-    fn bandit_ppo() -> Ppo {
+    /// Small PPO settings for tests on toy problems (the bandit here, `point_mass`).
+    pub(crate) fn bandit_ppo() -> Ppo {
         Ppo {
             num_envs: 256,
             steps_per_env: 1,

@@ -62,7 +62,7 @@ impl ExpertSetup {
         action_size(self.group.kind())
     }
 
-    pub fn seed(&self) -> u64 {
+    fn seed(&self) -> u64 {
         derive(self.settings.seed, &["expert", self.group.snake_name()])
     }
 }
