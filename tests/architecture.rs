@@ -1,5 +1,6 @@
-//! The binary's modules form layers: no module imports, directly or through others, a module
-//! that imports it. A cycle is named in the failure, e.g. `runner → slurm → runner`.
+//! The binary's and the runner library's modules form layers: no module imports, directly or
+//! through others, a module that imports it. A cycle is named in the failure, e.g.
+//! `runner → slurm → runner`. And the library knows nothing of the command line.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -103,12 +104,27 @@ fn a_cycle_is_found_and_named() {
     assert_eq!(find_cycle(&acyclic), None);
 }
 
-#[test]
-fn the_binary_s_modules_import_each_other_without_a_cycle() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let graph = module_graph(&src);
-    assert!(graph.len() >= 10, "read {} modules from {}", graph.len(), src.display());
+fn assert_layered(src: &Path, at_least: usize) {
+    let graph = module_graph(src);
+    assert!(graph.len() >= at_least, "read {} modules from {}", graph.len(), src.display());
     if let Some(cycle) = find_cycle(&graph) {
         panic!("the modules of {} import each other in a cycle: {}", src.display(), cycle.join(" → "));
     }
+}
+
+#[test]
+fn the_binary_s_modules_import_each_other_without_a_cycle() {
+    assert_layered(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), 8);
+}
+
+#[test]
+fn the_runner_library_s_modules_import_each_other_without_a_cycle() {
+    assert_layered(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../xnav-run/src"), 14);
+}
+
+#[test]
+fn the_runner_library_does_not_know_the_command_line() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../xnav-run");
+    let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).expect("xnav-run/Cargo.toml");
+    assert!(!manifest.lines().any(|l| l.trim_start().starts_with("clap")), "xnav-run depends on clap: argv belongs to xnav-bench");
 }

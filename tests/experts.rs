@@ -3,6 +3,7 @@
 //! never stopped.
 
 use std::path::{Path, PathBuf};
+use xnav_learn::error::LearnError;
 
 use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::robot::RobotGroup;
@@ -63,7 +64,8 @@ fn trains_and_round_trips(group: RobotGroup) {
     assert_eq!(a.meta.observation_size, s.observation_size());
     // A finished run is not silently overwritten.
     let again = train_expert(s, &options(&out, false, None), &mut |_, _| {});
-    assert!(again.err().unwrap().contains("--resume"));
+    let Err(e) = again else { panic!("a second run over a finished one started") };
+    assert!(matches!(&e, LearnError::Checkpoint(m) if m.contains("--resume")), "{e:?}");
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -210,5 +212,5 @@ fn a_warm_start_clones_the_privileged_controller() {
 fn resume_without_a_checkpoint_is_a_clear_error() {
     let out = scratch("none");
     let e = train_expert(setup(RobotGroup::Wheeled, 1), &options(&out, true, None), &mut |_, _| {}).err().unwrap();
-    assert!(e.contains("no checkpoint"), "{e}");
+    assert!(matches!(&e, LearnError::Checkpoint(m) if m.contains("no checkpoint")), "{e:?}");
 }

@@ -288,12 +288,12 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         fuzz(&mut tally, &label, &original, text, &mut rng, &|bytes| {
             std::fs::write(file, bytes).unwrap();
             let result = (|| {
-                let policy = ExpertPolicy::load(&expert_dir.join("policy"), &device)?;
+                let policy = ExpertPolicy::load(&expert_dir.join("policy"), &device).map_err(|e| e.to_string())?;
                 let observation = vec![0.25f32; policy.meta.observation_size];
                 let _ = policy.act(&observation);
-                let c = Checkpoint::latest(&expert_dir.join("checkpoints"))?.ok_or("no checkpoint")?;
+                let c = Checkpoint::latest(&expert_dir.join("checkpoints")).map_err(|e| e.to_string())?.ok_or("no checkpoint")?;
                 let fresh = xnav_learn::ppo::model::ActorCritic::new(c.state.meta.observation_size, c.state.meta.action_size, &c.state.meta.actor_hidden, &c.state.meta.critic_hidden, 1.0, &device);
-                c.load_model(fresh)?;
+                c.load_model(fresh).map_err(|e| e.to_string())?;
                 Ok::<(), String>(())
             })();
             std::fs::write(file, &original).unwrap();
@@ -392,10 +392,12 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         let original = std::fs::read(&file).unwrap();
         fuzz(&mut tally, &format!("bc/policy/{name}"), &original, name.ends_with(".json"), &mut rng, &|bytes| {
             std::fs::write(&file, bytes).unwrap();
-            let result = xnav_learn::student::policy::load_policy("bc", &student_dir.join("policy"), &layout, None, &device).map(|mut policy| {
-                policy.start(&[xnav_core::config::robot::RobotKind::Wheeled]);
-                let _ = policy.act(&[vec![0.5f32; layout.size()]]);
-            });
+            let result = xnav_learn::student::policy::load_policy("bc", &student_dir.join("policy"), &layout, None, &device)
+                .map(|mut policy| {
+                    policy.start(&[xnav_core::config::robot::RobotKind::Wheeled]);
+                    let _ = policy.act(&[vec![0.5f32; layout.size()]]);
+                })
+                .map_err(|e| e.to_string());
             std::fs::write(&file, &original).unwrap();
             result
         });

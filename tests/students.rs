@@ -3,6 +3,7 @@
 //! and resumes exactly, and the student is scored against its expert on the same environments.
 
 use std::path::{Path, PathBuf};
+use xnav_learn::error::LearnError;
 
 use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
@@ -265,7 +266,7 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     };
     let no_teacher = StudentRun { teacher: None, ..cp(&whole, false, None) };
     let error = train_student::<CpNet>(&set, &no_teacher, &mut |_| {}).unwrap_err();
-    assert!(error.contains("teacher"), "{error}");
+    assert!(matches!(&error, LearnError::Invalid(m) if m.contains("teacher")), "{error:?}");
     let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student::<CpNet>(&set, &cp(&whole, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
     assert!(metrics.iter().all(|m| m.train_loss.is_finite()), "{metrics:?}");
     let StudentOutcome::Paused { .. } = train_student::<CpNet>(&set, &cp(&split, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
@@ -315,17 +316,17 @@ fn a_checkpoint_of_another_model_or_shape_is_rejected() {
     let mut other = student_run(&r, &out, 1, false, None).shape;
     other.laser_width *= 2;
     let e = NavActPolicy::load("xnav", &policy_dir, &set.observation, Some(&other), &device).err().unwrap();
-    assert!(e.contains("laser_width: 16 in the checkpoint, 32 here"), "{e}");
+    assert!(matches!(&e, LearnError::File { path, message } if path.ends_with("policy.json") && message.contains("laser_width: 16 in the checkpoint, 32 here")), "{e:?}");
     // An expert's policy folder is not a student.
     let s = setup(&r, RobotGroup::Wheeled);
     let expert_dir = out.join("expert");
     expert(&s).save(&expert_dir).unwrap();
     let e = NavActPolicy::load("xnav", &expert_dir, &set.observation, None, &device).err().unwrap();
-    assert!(e.contains("policy.json") && e.contains("not a student policy"), "{e}");
+    assert!(matches!(&e, LearnError::File { path, message } if path.ends_with("policy.json") && message.contains("not a student policy")), "{e:?}");
     // Resuming with another network shape names the difference instead of loading garbage.
     let mut run = student_run(&r, &out, 2, true, None);
     run.shape = other;
     let e = train_student::<NavAct>(&set, &run, &mut |_| {}).err().unwrap();
-    assert!(e.contains("laser_width"), "{e}");
+    assert!(matches!(&e, LearnError::File { message, .. } if message.contains("laser_width")), "{e:?}");
     let _ = std::fs::remove_dir_all(out);
 }

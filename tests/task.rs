@@ -73,7 +73,7 @@ fn expert_observations_have_their_layouts_size() {
     let r = resolved();
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
         let mut e = envs(&r, group, 1).remove(0);
-        let layout = expert_layout(group.kind(), &r.settings.experts.height_scan, e.gait_prior().is_some());
+        let layout = expert_layout(group.kind(), &r.settings.experts.observations, &r.settings.experts.height_scan, e.gait_prior().is_some());
         let first = e.expert_observation();
         assert_eq!(first.len(), layout.size(), "{group:?}");
         let t = layout.slice("time_left").unwrap().start;
@@ -88,13 +88,48 @@ fn expert_observations_have_their_layouts_size() {
     }
 }
 
+/// `experts.observations` is the one list: the layout's slices and the values written follow
+/// it, and each remaining term holds what the full observation holds there.
+#[test]
+fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
+    use xnav_core::config::experiment::ObservationTerm;
+    let full = resolved();
+    let mut short = resolved();
+    short.settings.experts.observations = vec![ObservationTerm::Goal, ObservationTerm::LastAction, ObservationTerm::TimeLeft, ObservationTerm::GaitPhase];
+    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
+        let (mut a, mut b) = (envs(&full, group, 1).remove(0), envs(&short, group, 1).remove(0));
+        let action = vec![0.1; action_size(group.kind())];
+        for _ in 0..3 {
+            a.step(&action);
+            b.step(&action);
+        }
+        let prior = a.gait_prior().is_some();
+        let long = expert_layout(group.kind(), &full.settings.experts.observations, &full.settings.experts.height_scan, prior);
+        let cut = expert_layout(group.kind(), &short.settings.experts.observations, &short.settings.experts.height_scan, prior);
+        let names: Vec<&str> = cut.slices.iter().map(|s| s.name).collect();
+        let expected: &[&str] = if prior { &["goal", "last_action", "time_left", "gait_phase"] } else { &["goal", "last_action", "time_left"] };
+        assert_eq!(names, expected, "{group:?}");
+        let (fa, sb) = (a.expert_observation(), b.expert_observation());
+        assert_eq!(sb.len(), cut.size(), "{group:?}");
+        assert!(sb.len() < fa.len());
+        for s in &cut.slices {
+            let f = long.slice(s.name).unwrap();
+            assert_eq!(&sb[s.start..s.start + s.len], &fa[f.start..f.start + f.len], "{group:?} {}", s.name);
+        }
+    }
+    let mut twice = resolved();
+    twice.settings.experts.observations = vec![ObservationTerm::Goal, ObservationTerm::Goal];
+    let issues = xnav_core::config::Validate::issues(&twice.settings.experts);
+    assert!(issues.iter().any(|i| i.path.to_string() == "observations[1]" && i.message.contains("listed twice")), "{issues:?}");
+}
+
 #[test]
 fn a_height_scan_every_4_steps_is_the_live_scan_at_those_steps_and_held_between() {
     let live = resolved();
     let mut held = resolved();
     held.settings.experts.height_scan.every = 4;
     let group = RobotGroup::Wheeled;
-    let layout = expert_layout(group.kind(), &live.settings.experts.height_scan, false);
+    let layout = expert_layout(group.kind(), &live.settings.experts.observations, &live.settings.experts.height_scan, false);
     let scan = layout.slice("height_scan").unwrap();
     let part = |o: &[f32]| o[scan.start..scan.start + scan.len].to_vec();
     let (mut a, mut b) = (envs(&live, group, 1).remove(0), envs(&held, group, 1).remove(0));
@@ -203,7 +238,7 @@ fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
     let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
     let clock = layout.slice("gait_clock").expect("a gait_clock slice").clone();
     let mut quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
-    let expert = expert_layout(RobotKind::Quadruped, &r.settings.experts.height_scan, true);
+    let expert = expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, true);
     let phase = expert.slice("gait_phase").unwrap().clone();
     let prior = r.settings.experts.action_prior(RobotGroup::SmallQuad).expect("the small quadrupeds have a gait prior");
     let dt = r.settings.simulation.control_dt();

@@ -1,30 +1,29 @@
 //! A command's failure: what `main` prints after `error: `.
 
-use std::fmt;
 use std::path::PathBuf;
 
 use xnav_core::config::ConfigError;
 
 /// A command's failure, printed line by line after `error: `.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    Config(ConfigError),
+    /// A step of the pipeline failed (`xnav-run`).
+    #[error("{0}")]
+    Run(#[from] xnav_run::RunError),
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    /// A network or a policy could not be built or loaded (`xnav-learn`).
+    #[error("{0}")]
+    Learn(#[from] xnav_learn::error::LearnError),
+    /// A dataset could not be read (`xnav-data`).
+    #[error("{0}")]
+    Data(#[from] xnav_data::demos::DataError),
+    /// A robot, a house or a simulation could not be built from its files.
+    #[error("{0}")]
+    Model(String),
+    #[error("{}: {error}", path.display())]
     Io { path: PathBuf, error: std::io::Error },
+    /// The command cannot do what was asked, and says what to do instead.
+    #[error("{0}")]
     Usage(String),
-}
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CliError::Config(e) => write!(f, "{e}"),
-            CliError::Io { path, error } => write!(f, "{}: {error}", path.display()),
-            CliError::Usage(message) => f.write_str(message),
-        }
-    }
-}
-
-impl From<ConfigError> for CliError {
-    fn from(e: ConfigError) -> Self {
-        CliError::Config(e)
-    }
 }

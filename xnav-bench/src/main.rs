@@ -1,19 +1,14 @@
-//! `xnav-bench`: the command line of xnav. Parsing arguments and printing live here; everything
-//! else is in `xnav-core`.
+//! `xnav-bench`: the command line of xnav. Parsing arguments and printing live here; running
+//! experiments is `xnav-run`, everything below it `xnav-learn`, `xnav-data` and `xnav-core`.
 
-mod artifacts;
-mod claims;
+mod benches;
 mod cli;
 mod commands;
+mod dataset;
 mod error;
-mod jobs;
+mod inspect;
 mod physics_bench;
-mod progress;
-mod runner;
-mod setup;
-mod slurm;
-mod student;
-mod train;
+mod pipeline;
 
 use std::process::ExitCode;
 

@@ -14,7 +14,7 @@ use xnav_core::sim::checks::{StandReport, stand};
 use xnav_core::task::gait_check::{TrotReport, trot};
 
 use crate::error::CliError;
-use crate::setup::{experiment_path, load_robot_model};
+use xnav_run::setup::{experiment_path, load_robot_model};
 
 /// A sweep file: what to measure, and the settings to measure it under.
 #[derive(Debug, Clone, Deserialize)]

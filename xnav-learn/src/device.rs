@@ -3,6 +3,8 @@
 
 use burn::prelude::Device;
 
+use crate::error::LearnError;
+
 pub const COMPILED: &[&str] = &[
     "flex",
     #[cfg(feature = "cuda")]
@@ -11,14 +13,14 @@ pub const COMPILED: &[&str] = &[
     "wgpu",
 ];
 
-pub fn device(name: &str) -> Result<Device, String> {
+pub fn device(name: &str) -> Result<Device, LearnError> {
     match name {
         "flex" | "cpu" => Ok(Device::flex()),
         #[cfg(feature = "cuda")]
         "cuda" => Ok(Device::cuda(0)),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::prelude::DeviceKind::default())),
-        other => Err(format!("backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or `--features wgpu`", COMPILED.join(", "))),
+        other => Err(LearnError::Backend(format!("backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or `--features wgpu`", COMPILED.join(", ")))),
     }
 }
 
@@ -63,8 +65,8 @@ pub fn with_stable_ids<M: burn::module::Module>(module: M) -> M {
 /// Loads a module's burnpack file fully into memory. burn's `load_file` reads tensors from the
 /// file lazily, on first use: a policy loaded that way fails, or reads other weights, if its file
 /// is removed or replaced afterwards (seen in a test here).
-pub fn load_module<M: burn::module::Module>(fresh: M, path: &std::path::Path) -> Result<M, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| format!("{}: {e}", path.display()))?;
-    fresh.try_load_record(record).map_err(|e| format!("{}: {e}", path.display()))
+pub fn load_module<M: burn::module::Module>(fresh: M, path: &std::path::Path) -> Result<M, LearnError> {
+    let bytes = std::fs::read(path).map_err(|e| LearnError::file(path, e))?;
+    let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| LearnError::file(path, e))?;
+    fresh.try_load_record(record).map_err(|e| LearnError::file(path, e))
 }

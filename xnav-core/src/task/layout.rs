@@ -6,7 +6,7 @@
 //! paper's settings; the goal is 2-d (x, y in the robot's heading frame). `unified.gait_clock`
 //! adds the experts' gait phase (2) after the proprioception.
 
-use crate::config::experiment::{HeightScan, UnifiedSpace};
+use crate::config::experiment::{HeightScan, ObservationTerm, UnifiedSpace};
 use crate::config::robot::RobotKind;
 
 /// One named part of a flat vector.
@@ -75,19 +75,28 @@ pub fn proprioception_size(kind: RobotKind) -> usize {
     }
 }
 
-/// The expert's privileged observation.
-///
-/// With a gait prior the expert also sees the gait's phase (`gait_phase`, 2 values).
-pub fn expert_layout(kind: RobotKind, scan: &HeightScan, gait_prior: bool) -> Layout {
+/// The size of one term of the expert's observation; `None` when the robot has no such part
+/// (the gait phase without a gait prior).
+pub fn expert_term_size(term: ObservationTerm, kind: RobotKind, scan: &HeightScan, gait_prior: bool) -> Option<usize> {
     let (nx, ny) = scan.points();
-    let embodiment = match kind {
-        RobotKind::Quadruped => total(&QUADRUPED_EMBODIMENT),
-        RobotKind::Wheeled => total(&WHEELED_EMBODIMENT),
-    };
-    let mut terms = vec![("last_action", action_size(kind)), ("proprioception", proprioception_size(kind)), ("goal", 2), ("time_left", 1), ("embodiment", embodiment), ("height_scan", nx * ny)];
-    if gait_prior {
-        terms.push(("gait_phase", 2));
+    match term {
+        ObservationTerm::LastAction => Some(action_size(kind)),
+        ObservationTerm::Proprioception => Some(proprioception_size(kind)),
+        ObservationTerm::Goal => Some(2),
+        ObservationTerm::TimeLeft => Some(1),
+        ObservationTerm::Embodiment => Some(match kind {
+            RobotKind::Quadruped => total(&QUADRUPED_EMBODIMENT),
+            RobotKind::Wheeled => total(&WHEELED_EMBODIMENT),
+        }),
+        ObservationTerm::HeightScan => Some(nx * ny),
+        ObservationTerm::GaitPhase => gait_prior.then_some(2),
     }
+}
+
+/// The expert's privileged observation: `terms` (`experts.observations`) in order, each the
+/// size [`expert_term_size`] gives, those a robot lacks left out.
+pub fn expert_layout(kind: RobotKind, terms: &[ObservationTerm], scan: &HeightScan, gait_prior: bool) -> Layout {
+    let terms: Vec<(&'static str, usize)> = terms.iter().filter_map(|&t| expert_term_size(t, kind, scan, gait_prior).map(|n| (t.name(), n))).collect();
     Layout::from_terms(&terms)
 }
 
@@ -163,12 +172,12 @@ mod tests {
     #[test]
     fn expert_layouts_per_kind() {
         let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2, every: 1 };
-        let quad = expert_layout(RobotKind::Quadruped, &scan, false);
+        let quad = expert_layout(RobotKind::Quadruped, &crate::config::experiment::default_observations(), &scan, false);
         assert_eq!(quad.slice("proprioception").unwrap().len, 30);
         assert_eq!(quad.slice("embodiment").unwrap().len, 10);
         assert_eq!(quad.slice("height_scan").unwrap().len, 21 * 21);
         assert_eq!(quad.size(), 12 + 30 + 2 + 1 + 10 + 441);
-        let wheeled = expert_layout(RobotKind::Wheeled, &scan, false);
+        let wheeled = expert_layout(RobotKind::Wheeled, &crate::config::experiment::default_observations(), &scan, false);
         assert_eq!(wheeled.size(), 2 + 2 + 2 + 1 + 4 + 441);
     }
 

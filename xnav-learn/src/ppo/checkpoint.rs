@@ -19,6 +19,8 @@ use xnav_core::fsutil::write_atomic;
 use super::model::ActorCritic;
 use super::normalizer::Normalizer;
 
+use crate::error::LearnError;
+
 /// What fixes the shape of the networks and the meaning of their inputs and outputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyMeta {
@@ -40,13 +42,13 @@ const MAX_LAYERS: usize = 16;
 
 impl PolicyMeta {
     /// Whether the sizes read from a file describe a network that can be built.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), LearnError> {
         let widths = [self.observation_size, self.action_size].into_iter().chain(self.actor_hidden.iter().copied()).chain(self.critic_hidden.iter().copied());
         if let Some(w) = widths.clone().find(|&w| w == 0 || w > MAX_LAYER_WIDTH) {
-            return Err(format!("a layer of {w} units (each must be 1 to {MAX_LAYER_WIDTH})"));
+            return Err(LearnError::Invalid(format!("a layer of {w} units (each must be 1 to {MAX_LAYER_WIDTH})")));
         }
         if self.actor_hidden.len() > MAX_LAYERS || self.critic_hidden.len() > MAX_LAYERS {
-            return Err(format!("{} actor and {} critic hidden layers (at most {MAX_LAYERS})", self.actor_hidden.len(), self.critic_hidden.len()));
+            return Err(LearnError::Invalid(format!("{} actor and {} critic hidden layers (at most {MAX_LAYERS})", self.actor_hidden.len(), self.critic_hidden.len())));
         }
         Ok(())
     }
@@ -87,14 +89,14 @@ struct Latest {
     iteration: usize,
 }
 
-pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> String {
-    format!("{}: {e}", path.display())
+pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> LearnError {
+    LearnError::file(path, e)
 }
 
 /// Writes a checkpoint folder `root/folder` with `contents`, then points `root/latest.json` at
 /// it (`pointer`, replaced atomically), then removes the older folders named `prefix…`. An
 /// interruption at any moment leaves the previous checkpoint complete and pointed at.
-pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, pointer: &str, contents: impl FnOnce(&Path) -> Result<(), String>) -> Result<PathBuf, String> {
+pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, pointer: &str, contents: impl FnOnce(&Path) -> Result<(), LearnError>) -> Result<PathBuf, LearnError> {
     let dir = root.join(folder);
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
@@ -114,7 +116,7 @@ pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, p
 
 /// The names of the checkpoint folders `prefix…` under `root`, newest first (their numbers are
 /// zero-padded).
-fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, String> {
+fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, LearnError> {
     let mut names: Vec<String> = std::fs::read_dir(root)
         .map_err(|e| io(root, e))?
         .flatten()
@@ -130,7 +132,7 @@ fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, String> 
 /// The newest checkpoint under `root` that is intact and that `open` accepts: the one
 /// `latest.json` names, else the one before it. A checkpoint whose files differ from its
 /// `files.json` is skipped, with a warning that names it.
-pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl Fn(&Path) -> Result<T, String>) -> Result<Option<T>, String> {
+pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl Fn(&Path) -> Result<T, LearnError>) -> Result<Option<T>, LearnError> {
     let latest = root.join("latest.json");
     if !latest.exists() {
         return Ok(None);
@@ -141,7 +143,7 @@ pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl 
     let mut damaged = Vec::new();
     for name in candidates {
         let dir = root.join(&name);
-        match xnav_core::fsutil::check_folder_manifest(&dir).and_then(|_| open(&dir)) {
+        match xnav_core::fsutil::check_folder_manifest(&dir).map_err(LearnError::Checkpoint).and_then(|_| open(&dir)) {
             Ok(t) => {
                 if !damaged.is_empty() {
                     eprintln!("warning: using checkpoint {} instead", dir.display());
@@ -150,15 +152,15 @@ pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl 
             }
             Err(why) => {
                 eprintln!("warning: checkpoint {} is damaged ({why}); trying the one before", dir.display());
-                damaged.push(why);
+                damaged.push(why.to_string());
             }
         }
     }
-    Err(format!("{}: no intact checkpoint ({})", root.display(), damaged.join("; ")))
+    Err(LearnError::file(root, format!("no intact checkpoint ({})", damaged.join("; "))))
 }
 
 impl Checkpoint {
-    pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, String> {
+    pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, LearnError> {
         let folder = format!("iteration_{iteration:06}");
         let pointer = serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes");
         write_checkpoint_folder(root, &folder, "iteration_", &pointer, |dir| {
@@ -172,7 +174,7 @@ impl Checkpoint {
     }
 
     /// The newest complete checkpoint under `root`, if any.
-    pub fn latest(root: &Path) -> Result<Option<Self>, String> {
+    pub fn latest(root: &Path) -> Result<Option<Self>, LearnError> {
         newest_intact_checkpoint(root, "iteration_", |dir| {
             let state_path = dir.join("state.json");
             let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
@@ -182,12 +184,12 @@ impl Checkpoint {
         })
     }
 
-    pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, String> {
+    pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, LearnError> {
         let path = self.dir.join("model.bpk");
         crate::device::load_module(fresh, &path)
     }
 
-    pub fn load_optimizer(&self, fresh: ModuleOptimizer) -> Result<ModuleOptimizer, String> {
+    pub fn load_optimizer(&self, fresh: ModuleOptimizer) -> Result<ModuleOptimizer, LearnError> {
         let path = self.dir.join("optimizer.bpk");
         // Read into memory, not lazily from the file: the next checkpoint deletes this folder.
         let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
@@ -220,7 +222,7 @@ impl ExpertPolicy {
     }
 
     /// Writes `policy.json` and `model.bpk` into `dir` (each written, then renamed).
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
+    pub fn save(&self, dir: &Path) -> Result<(), LearnError> {
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         let tmp = dir.join("model.bpk.tmp");
         crate::device::with_stable_ids(self.model.clone()).save_file(&tmp).map_err(|e| io(&tmp, e))?;
@@ -231,12 +233,12 @@ impl ExpertPolicy {
         write_atomic(&path, serde_json::to_string_pretty(&file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
     }
 
-    pub fn load(dir: &Path, device: &Device) -> Result<Self, String> {
+    pub fn load(dir: &Path, device: &Device) -> Result<Self, LearnError> {
         let path = dir.join("policy.json");
         let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
         let file: PolicyFile = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
         if file.format != POLICY_FORMAT {
-            return Err(format!("{}: format {:?} is not an expert policy ({POLICY_FORMAT})", path.display(), file.format));
+            return Err(LearnError::file(&path, format!("format {:?} is not an expert policy ({POLICY_FORMAT})", file.format)));
         }
         let m = &file.meta;
         m.check().and_then(|_| file.normalizer.check(m.observation_size)).map_err(|e| io(&path, e))?;

@@ -21,6 +21,8 @@ use super::checkpoint::{Checkpoint, ExpertPolicy, io};
 use super::evaluate::{ExpertScore, evaluate, evaluate_reference};
 use super::train::{ExpertSetup, IterationMetrics, Trainer};
 
+use crate::error::LearnError;
+
 pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Continue from the latest checkpoint (an error when there is none).
@@ -76,14 +78,14 @@ pub enum Outcome {
 
 /// Trains (or resumes) the expert of `setup`; `progress` sees every iteration's metrics and the
 /// total iteration count.
-pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn FnMut(&IterationMetrics, usize)) -> Result<Outcome, String> {
+pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn FnMut(&IterationMetrics, usize)) -> Result<Outcome, LearnError> {
     let out = &options.out_dir;
     let checkpoints = out.join("checkpoints");
     let existing = Checkpoint::latest(&checkpoints)?;
     let metrics_path = out.join("metrics.csv");
     let (mut trainer, mut rows, (mut elapsed_before, mut cpu_before)) = match (options.resume, existing) {
         (true, Some(checkpoint)) => {
-            let trainer = Trainer::resume(setup, &checkpoint).map_err(|e| format!("{}: {e}", checkpoint.dir.display()))?;
+            let trainer = Trainer::resume(setup, &checkpoint).map_err(|e| LearnError::file(&checkpoint.dir, e))?;
             let rows = read_metrics(&metrics_path, trainer.iteration)?;
             // Rows written after the checkpoint belong to iterations that will run again.
             write_metrics(&metrics_path, &rows)?;
@@ -91,9 +93,9 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
             let cpu = rows.last().and_then(|r| r.get("cpu_s")).unwrap_or(0.0);
             (trainer, rows, (elapsed, cpu))
         }
-        (true, None) => return Err(format!("--resume: no checkpoint under {}", checkpoints.display())),
+        (true, None) => return Err(LearnError::Checkpoint(format!("--resume: no checkpoint under {}", checkpoints.display()))),
         (false, Some(c)) => {
-            return Err(format!("{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over", out.display(), c.state.iteration));
+            return Err(LearnError::Checkpoint(format!("{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over", out.display(), c.state.iteration)));
         }
         (false, None) => (Trainer::new(setup), Vec::new(), (0.0, 0.0)),
     };
@@ -164,7 +166,7 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
 
 /// `metrics.csv`: a header of metric names, one row per iteration (NaN where an iteration had no
 /// finished episode).
-pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), String> {
+pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), LearnError> {
     // Every column any row has, in order of first appearance: a run resumed from a checkpoint
     // of an older version gains the newer columns, the older rows NaN there.
     let mut names: Vec<&str> = Vec::new();
@@ -188,7 +190,7 @@ pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), Strin
 
 /// Appends one row (and the header first, for the first row) to `metrics.csv`, so a long run
 /// can be watched while it trains.
-fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), String> {
+fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), LearnError> {
     use std::io::Write;
     let header = header_line(row);
     if !first && std::fs::read_to_string(path).ok().and_then(|t| t.lines().next().map(|h| h.to_string() + "\n")).is_some_and(|h| h != header) {
@@ -215,7 +217,7 @@ fn values_line(row: &IterationMetrics) -> String {
 }
 
 /// The rows of `metrics.csv` for the first `iterations` iterations.
-pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetrics>, String> {
+pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetrics>, LearnError> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(Vec::new()) };
     let mut lines = text.lines();
     let Some(header) = lines.next() else { return Ok(Vec::new()) };
@@ -223,7 +225,7 @@ pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetri
     let mut rows = Vec::new();
     for (n, line) in lines.enumerate().take(iterations) {
         let values: Result<Vec<f64>, _> = line.split(',').map(str::parse::<f64>).collect();
-        let values = values.map_err(|e| format!("{}:{}: {e}", path.display(), n + 2))?;
+        let values = values.map_err(|e| LearnError::File { path: path.to_path_buf(), message: format!("line {}: {e}", n + 2) })?;
         rows.push(IterationMetrics { values: names.iter().map(|s| s.to_string()).zip(values).collect() });
     }
     Ok(rows)

@@ -24,7 +24,9 @@ use super::checkpoint::{Checkpoint, EnvState, PolicyMeta};
 pub use super::environment::{ExpertEnvs, VecEnvironment};
 use super::model::{ActorCritic, log_prob_f64};
 use super::normalizer::Normalizer;
+
 pub use super::storage::Rollout;
+use crate::error::LearnError;
 
 /// What one expert is trained on.
 #[derive(Clone)]
@@ -50,7 +52,7 @@ impl ExpertSetup {
     }
 
     pub fn observation_size(&self) -> usize {
-        expert_layout(self.group.kind(), &self.settings.experts.height_scan, self.action_prior().is_some()).size()
+        expert_layout(self.group.kind(), &self.settings.experts.observations, &self.settings.experts.height_scan, self.action_prior().is_some()).size()
     }
 
     /// The group's declared gait prior.
@@ -303,14 +305,17 @@ impl Trainer<ExpertEnvs> {
     }
 
     /// A trainer at the state a checkpoint holds.
-    pub fn resume(setup: ExpertSetup, checkpoint: &Checkpoint) -> Result<Self, String> {
+    pub fn resume(setup: ExpertSetup, checkpoint: &Checkpoint) -> Result<Self, LearnError> {
         let mut trainer = Self::new(setup);
         let meta = trainer.meta();
         if checkpoint.state.meta != meta {
-            return Err(format!("the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})", checkpoint.state.meta, meta));
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})",
+                checkpoint.state.meta, meta
+            )));
         }
         if checkpoint.state.envs.len() != trainer.env.len() {
-            return Err(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.env.len()));
+            return Err(LearnError::Checkpoint(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.env.len())));
         }
         let model = trainer.learner.model.clone();
         trainer.learner.model = checkpoint.load_model(model)?;
@@ -346,7 +351,7 @@ impl Trainer<ExpertEnvs> {
 
     /// Writes a checkpoint of the current state, the episodes in progress included (see the
     /// module's note on resuming); training goes on undisturbed.
-    pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, String> {
+    pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, LearnError> {
         let envs = self.env.vec.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) }).collect();
         let path = Checkpoint::write(
             dir,

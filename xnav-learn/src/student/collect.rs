@@ -23,6 +23,8 @@ use xnav_core::task::env::{EpisodeReport, NavEnv, VecEnv};
 use crate::ppo::checkpoint::ExpertPolicy;
 use crate::ppo::train::ExpertSetup;
 
+use crate::error::LearnError;
+
 /// The level `demonstrations.level` names on this grid.
 pub fn collection_level(level: DemoLevel, levels: u32) -> u32 {
     match level {
@@ -66,7 +68,7 @@ const SCREENING_ENVS: usize = 64;
 /// Collects up to `demos.per_expert` episodes of this expert. Episode ids start at
 /// `first_episode_id` and run on in the order the episodes finished (then by environment), so
 /// the result does not depend on the thread count.
-pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstrations, first_episode_id: u64, progress: &mut dyn FnMut(CollectProgress)) -> Result<Collected, String> {
+pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstrations, first_episode_id: u64, progress: &mut dyn FnMut(CollectProgress)) -> Result<Collected, LearnError> {
     let level = collection_level(demos.level, setup.grid.levels);
     let seed = derive(setup.settings.seed, &["demonstrations", setup.group.snake_name()]);
     let count = SCREENING_ENVS.min(demos.max_episodes_per_expert);
@@ -115,13 +117,13 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
             progress(CollectProgress { episodes_run, successes, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
         }
     }
-    let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| e.to_string())?;
+    let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| LearnError::Invalid(e.to_string()))?;
     let episodes: Vec<DemoEpisode> = pool.install(|| candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>())?;
     Ok(Collected { episodes, level, episodes_run, successes })
 }
 
 /// Runs a screened episode again from its start and records it in the unified space.
-fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id: u64) -> Result<DemoEpisode, String> {
+fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id: u64) -> Result<DemoEpisode, LearnError> {
     let mut env = NavEnv::new(&setup.settings, &setup.grid, setup.group, &setup.template_name, &setup.template, c.env, seed);
     env.fix_level(Some(level));
     env.restore(level, c.episode_number - 1);
@@ -146,7 +148,7 @@ fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id:
             observations,
             actions,
         }),
-        other => Err(format!(
+        other => Err(LearnError::Trials(format!(
             "replaying {} episode {} of environment {} diverged from its screening run (ended {:?} at {:.6} m, screening {} steps at {:.6} m): the simulation is not deterministic here",
             setup.group.snake_name(),
             c.episode_number,
@@ -155,6 +157,6 @@ fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id:
             other.as_ref().map_or(f64::NAN, |r| r.final_goal_distance),
             c.report.steps,
             c.report.final_goal_distance
-        )),
+        ))),
     }
 }

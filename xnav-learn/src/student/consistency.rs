@@ -34,6 +34,8 @@ use super::fit::ChunkBatch;
 use super::navact::NavActShape;
 use super::nets::{StudentModel, batch_tensors};
 
+use crate::error::LearnError;
+
 /// What a consistency student needs beyond the shared shape: its teacher's diffusion settings
 /// (the student's network is the teacher's), the CTM training settings and the jumps at
 /// inference.
@@ -228,8 +230,8 @@ impl StudentModel for CpNet {
         (x, levels.len() - 1)
     }
 
-    fn prepare_training(self, teacher: Option<&Path>, fresh: bool, device: &Device) -> Result<Self, String> {
-        let dir = teacher.ok_or("a consistency policy is distilled from a teacher: name its policy folder")?;
+    fn prepare_training(self, teacher: Option<&Path>, fresh: bool, device: &Device) -> Result<Self, LearnError> {
+        let dir = teacher.ok_or_else(|| LearnError::Invalid("a consistency policy is distilled from a teacher: name its policy folder".into()))?;
         let plain = device.clone().inner();
         let teacher = super::policy::load_teacher(dir, &self.settings.teacher, &self.shape, &plain)?;
         if fresh { Ok(self.distilling(teacher)) } else { Ok(Self { teacher: Some(teacher), ..self }) }

@@ -17,6 +17,8 @@ use xnav_core::task::layout::{Layout, unified_action_layout};
 
 use super::fit::ChunkBatch;
 
+use crate::error::LearnError;
+
 /// Per-dimension mean and standard deviation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Standardizer {
@@ -50,12 +52,12 @@ impl Standardizer {
     }
 
     /// Whether statistics read from a file standardise vectors of `width` values.
-    pub fn check(&self, what: &str, width: usize) -> Result<(), String> {
+    pub fn check(&self, what: &str, width: usize) -> Result<(), LearnError> {
         if self.mean.len() != width || self.std.len() != width {
-            return Err(format!("the {what} normalization holds {} means and {} deviations for {width} values", self.mean.len(), self.std.len()));
+            return Err(LearnError::Invalid(format!("the {what} normalization holds {} means and {} deviations for {width} values", self.mean.len(), self.std.len())));
         }
         if let Some(k) = self.mean.iter().position(|m| !m.is_finite()).or_else(|| self.std.iter().position(|s| !(s.is_finite() && *s > 0.0))) {
-            return Err(format!("the {what} normalization's value {k} is not finite, or its deviation not positive"));
+            return Err(LearnError::Invalid(format!("the {what} normalization's value {k} is not finite, or its deviation not positive")));
         }
         Ok(())
     }

@@ -14,6 +14,8 @@ use burn::prelude::*;
 use xnav_core::config::experiment::{DecoderStyle, Distillation};
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
+use crate::error::LearnError;
+
 /// Sizes that fix the network's shape.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NavActShape {
@@ -71,7 +73,7 @@ impl NavActShape {
 
     /// Whether sizes read from a file describe a network that can be built: every size from 1
     /// (0 for an absent input) to 2^16, and at most 64 layers, steps or heads.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), LearnError> {
         const MAX_SIZE: usize = 1 << 16;
         let sizes = [
             ("laser", self.laser),
@@ -85,20 +87,20 @@ impl NavActShape {
             ("actions", self.actions),
         ];
         if let Some((name, v)) = sizes.iter().find(|(_, v)| *v > MAX_SIZE) {
-            return Err(format!("{name} is {v} (at most {MAX_SIZE})"));
+            return Err(LearnError::Invalid(format!("{name} is {v} (at most {MAX_SIZE})")));
         }
         let counts = [("observation_steps", self.observation_steps), ("chunk_length", self.chunk_length), ("layers", self.layers), ("heads", self.heads)];
         if let Some((name, v)) = counts.iter().find(|(_, v)| *v == 0 || *v > 64) {
-            return Err(format!("{name} is {v} (1 to 64)"));
+            return Err(LearnError::Invalid(format!("{name} is {v} (1 to 64)")));
         }
         if self.actions == 0 || self.model_width() == 0 || !self.model_width().is_multiple_of(self.heads) {
-            return Err(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads));
+            return Err(LearnError::Invalid(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads)));
         }
         if !(self.query_init_std.is_finite() && self.query_init_std > 0.0) {
-            return Err(format!("query_init_std {} (must be positive)", self.query_init_std));
+            return Err(LearnError::Invalid(format!("query_init_std {} (must be positive)", self.query_init_std)));
         }
         if !(0.0..1.0).contains(&self.dropout) {
-            return Err(format!("dropout {} (must be in [0, 1))", self.dropout));
+            return Err(LearnError::Invalid(format!("dropout {} (must be in [0, 1))", self.dropout)));
         }
         Ok(())
     }

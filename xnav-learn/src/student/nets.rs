@@ -16,6 +16,8 @@ use xnav_core::rng::Rng;
 use super::fit::ChunkBatch;
 use super::navact::{NavAct, NavActShape, masked_l1, masked_mse};
 
+use crate::error::LearnError;
+
 /// A student network as the epoch trainer optimises it and a policy evaluates it. Inputs and
 /// outputs are standardised (`student::data`).
 pub trait StudentModel: Module + Clone + std::fmt::Debug + Send + 'static {
@@ -26,7 +28,7 @@ pub trait StudentModel: Module + Clone + std::fmt::Debug + Send + 'static {
     fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize);
     /// Readies a network for training: a distilled student loads its teacher from the teacher's
     /// policy folder, and a `fresh` one starts from the teacher's weights.
-    fn prepare_training(self, _teacher: Option<&std::path::Path>, _fresh: bool, _device: &Device) -> Result<Self, String> {
+    fn prepare_training(self, _teacher: Option<&std::path::Path>, _fresh: bool, _device: &Device) -> Result<Self, LearnError> {
         Ok(self)
     }
     /// Called after every optimiser step (a consistency student moves its EMA target here).

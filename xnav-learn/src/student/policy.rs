@@ -23,6 +23,8 @@ use super::nets::{BcNet, StudentModel};
 use crate::ppo::checkpoint::io;
 use xnav_core::rng::Rng;
 
+use crate::error::LearnError;
+
 /// A student policy in the unified space.
 pub trait Policy {
     /// The method's name (`xnav`, `bc`, …).
@@ -122,14 +124,14 @@ impl<M: StudentModel> StudentPolicy<M> {
     }
 
     /// Writes `policy.json` and `model.bpk` into `dir`.
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
+    pub fn save(&self, dir: &Path) -> Result<(), LearnError> {
         save_student(dir, &self.file, &self.model)
     }
 
     /// Loads a student saved by [`Self::save`] for an experiment whose network shape is
     /// `expected` (`None`: whatever the file says). A file of another format, another network
     /// or another shape is rejected, naming what differs.
-    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, String>
+    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, LearnError>
     where
         M: Buildable,
     {
@@ -137,11 +139,11 @@ impl<M: StudentModel> StudentPolicy<M> {
     }
 
     /// The network of a checked policy file, read from `dir/model.bpk`.
-    fn open(method: &str, dir: &Path, file: StudentFile, observation: &Layout, device: &Device) -> Result<Self, String>
+    fn open(method: &str, dir: &Path, file: StudentFile, observation: &Layout, device: &Device) -> Result<Self, LearnError>
     where
         M: Buildable,
     {
-        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| format!("{}: {e}", dir.join("policy.json").display()))?;
+        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| LearnError::file(&dir.join("policy.json"), e))?;
         let model = crate::device::load_module(model, &dir.join("model.bpk"))?;
         Ok(Self::new(method, file, model, observation, device))
     }
@@ -161,9 +163,9 @@ pub trait Buildable: StudentModel {
 }
 
 /// A fresh network of kind `M` with parameters drawn from `seed`, or why `spec` is not one.
-pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device, seed: u64) -> Result<M, String> {
+pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device, seed: u64) -> Result<M, LearnError> {
     if !M::describes(spec) {
-        return Err(format!("the network is {}, not {}", spec.kind(), M::KIND));
+        return Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)));
     }
     Ok(crate::device::seeded(device, seed, || M::build(spec, shape, device)))
 }
@@ -217,26 +219,26 @@ impl Buildable for CpNet {
 
 /// A consistency student's Diffusion Policy teacher from its policy folder: it must be a
 /// diffusion policy of the student's shape and diffusion settings.
-pub fn load_teacher(dir: &Path, settings: &DiffusionSettings, shape: &NavActShape, device: &Device) -> Result<DpNet, String> {
-    let file = read_student_file(dir, Some(shape)).map_err(|e| format!("the teacher: {e}"))?;
+pub fn load_teacher(dir: &Path, settings: &DiffusionSettings, shape: &NavActShape, device: &Device) -> Result<DpNet, LearnError> {
+    let file = read_student_file(dir, Some(shape)).map_err(|e| LearnError::Checkpoint(format!("the teacher: {e}")))?;
     let path = dir.join("policy.json");
     match &file.model {
         NetworkSpec::Diffusion(have) if have == settings => {}
-        NetworkSpec::Diffusion(have) => return Err(format!("{}: the teacher's diffusion settings {have:?} differ from the student's {settings:?}", path.display())),
-        other => return Err(format!("{}: the teacher is a {} network, not a DiffusionPolicy", path.display(), other.kind())),
+        NetworkSpec::Diffusion(have) => return Err(LearnError::file(&path, format!("the teacher's diffusion settings {have:?} differ from the student's {settings:?}"))),
+        other => return Err(LearnError::file(&path, format!("the teacher is a {} network, not a DiffusionPolicy", other.kind()))),
     }
     let model = fresh::<DpNet>(&file.model, shape, device, 0)?;
     crate::device::load_module(model, &dir.join("model.bpk"))
 }
 
 /// Reads and checks `policy.json`.
-pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<StudentFile, String> {
+pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<StudentFile, LearnError> {
     let path = dir.join("policy.json");
     let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
     let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
     if format != STUDENT_FORMAT {
-        return Err(format!("{}: format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?", path.display()));
+        return Err(LearnError::file(&path, format!("format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?")));
     }
     let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
     file.shape.check().map_err(|e| io(&path, e))?;
@@ -251,13 +253,13 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
     if let Some(want) = expected
         && &file.shape != want
     {
-        return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", path.display(), shape_difference(&file.shape, want)));
+        return Err(LearnError::file(&path, format!("the checkpoint's network differs from this experiment's: {}", shape_difference(&file.shape, want))));
     }
     Ok(file)
 }
 
 /// Any saved student, behind the [`Policy`] interface.
-pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, String> {
+pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, LearnError> {
     load_policy_with_inference(method, dir, observation, expected, None, device)
 }
 
@@ -270,7 +272,7 @@ pub fn load_policy_with_inference(
     expected: Option<&NavActShape>,
     inference: Option<ChunkInference>,
     device: &Device,
-) -> Result<Box<dyn Policy>, String> {
+) -> Result<Box<dyn Policy>, LearnError> {
     let mut file = read_student_file(dir, expected)?;
     if let Some(inference) = inference {
         file.inference = inference;
@@ -290,7 +292,7 @@ pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
     a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k])).collect::<Vec<_>>().join("; ")
 }
 
-pub fn save_student<M: StudentModel>(dir: &Path, file: &StudentFile, model: &M) -> Result<(), String> {
+pub fn save_student<M: StudentModel>(dir: &Path, file: &StudentFile, model: &M) -> Result<(), LearnError> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let tmp = dir.join("model.bpk.tmp");
     crate::device::with_stable_ids(model.clone()).save_file(&tmp).map_err(|e| io(&tmp, e))?;

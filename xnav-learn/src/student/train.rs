@@ -28,6 +28,8 @@ use crate::ppo::checkpoint::{io, write_checkpoint_folder};
 use xnav_core::config::robot::RobotGroup;
 use xnav_core::rng::Rng;
 
+use crate::error::LearnError;
+
 /// Everything a student run needs besides the data.
 #[derive(Debug, Clone)]
 pub struct StudentRun {
@@ -126,7 +128,7 @@ fn checkpoints(run: &StudentRun) -> PathBuf {
     run.out_dir.join("checkpoints")
 }
 
-fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), String> {
+fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), LearnError> {
     let folder = format!("epoch_{:06}", state.epoch);
     let pointer = serde_json::json!({ "folder": folder }).to_string();
     write_checkpoint_folder(root, &folder, "epoch_", &pointer, |dir| {
@@ -140,7 +142,7 @@ fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptim
     .map(|_| ())
 }
 
-fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, String> {
+fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, LearnError> {
     crate::ppo::checkpoint::newest_intact_checkpoint(root, "epoch_", |dir| {
         let state_path = dir.join("state.json");
         let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
@@ -154,7 +156,7 @@ pub fn read_student_metrics(path: &Path) -> Vec<EpochMetrics> {
     std::fs::read_to_string(path).map(|t| t.lines().skip(1).filter_map(EpochMetrics::parse).collect()).unwrap_or_default()
 }
 
-fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), String> {
+fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), LearnError> {
     let mut text = String::from(METRICS_HEADER);
     text.push('\n');
     for m in metrics {
@@ -164,7 +166,7 @@ fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), String> {
     write_atomic(path, text.as_bytes()).map_err(|e| io(path, e))
 }
 
-fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<(), String> {
+fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<(), LearnError> {
     let series = |f: &dyn Fn(&EpochMetrics) -> f64| metrics.iter().map(|m| (m.epoch as f64, f(m))).filter(|(_, y)| y.is_finite()).collect::<Vec<_>>();
     let panels = vec![
         Panel { title: format!("{method} training loss"), series: vec![series(&|m| m.train_loss)] },
@@ -217,9 +219,9 @@ pub fn next_action_mse<M: StudentModel>(model: &M, samples: &ChunkSamples, batch
 }
 
 /// Trains (or continues training) a student on `set`.
-pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, String> {
+pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, LearnError> {
     if set.episodes.is_empty() {
-        return Err("the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into());
+        return Err(LearnError::Invalid("the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into()));
     }
     std::fs::create_dir_all(&run.out_dir).map_err(|e| io(&run.out_dir, e))?;
     let resolved = run.out_dir.join("resolved.ron");
@@ -231,7 +233,7 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
     let (mut model, mut optim, state, mut metrics) = match latest_checkpoint(&root)? {
         Some((dir, state)) if run.resume => {
             if state.shape != run.shape {
-                return Err(format!("{}: the checkpoint's network differs from this experiment's: {}", dir.display(), super::policy::shape_difference(&state.shape, &run.shape)));
+                return Err(LearnError::file(&dir, format!("the checkpoint's network differs from this experiment's: {}", super::policy::shape_difference(&state.shape, &run.shape))));
             }
             let model = crate::device::load_module(fresh::<M>(&run.network, &run.shape, &device, 0)?, &dir.join("model.bpk"))?;
             let model = model.prepare_training(run.teacher.as_deref(), false, &device)?;
@@ -242,7 +244,7 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
             let metrics: Vec<EpochMetrics> = read_student_metrics(&metrics_path).into_iter().filter(|m| m.epoch <= state.epoch).collect();
             (model, optim, state, metrics)
         }
-        None if run.resume => return Err(format!("{}: no checkpoint to resume from (train without --resume first)", root.display())),
+        None if run.resume => return Err(LearnError::file(&root, "no checkpoint to resume from (train without --resume first)")),
         _ => {
             let (train, val) = split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
             let normalization = Normalization::fit(set, &train);

@@ -33,6 +33,8 @@ use xnav_core::world::paths::Occupancy;
 use super::policy::Policy;
 use crate::ppo::checkpoint::ExpertPolicy;
 
+use crate::error::LearnError;
+
 /// Trials evaluated side by side.
 pub const TRIAL_BATCH: usize = 32;
 
@@ -69,7 +71,7 @@ pub struct HouseFloor {
 }
 
 /// The floor of house `name` from its mesh and floor height (`world::house::house_mesh`).
-pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_core::config::experiment::Simulation) -> Result<HouseFloor, String> {
+pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_core::config::experiment::Simulation) -> Result<HouseFloor, LearnError> {
     use xnav_core::config::common::Extent2;
     use xnav_core::world::field::Terrain;
     let (lo, hi) = mesh.bounds();
@@ -77,7 +79,7 @@ pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_cor
     let centred = TriMesh { vertices: mesh.vertices.iter().map(|v| [v[0] - centre.0, v[1] - centre.1, v[2] - floor]).collect(), triangles: mesh.triangles.clone() };
     let size = Extent2 { x: hi[0] - lo[0], y: hi[1] - lo[1] };
     let mut world = xnav_core::sim::new_world(simulation);
-    xnav_core::sim::scene::add_trimesh(&mut world, &centred).map_err(|e| format!("house {name}: {e}"))?;
+    xnav_core::sim::scene::add_trimesh(&mut world, &centred).map_err(|e| LearnError::Trials(format!("house {name}: {e}")))?;
     world.step();
     let cell = 0.1;
     let cells = ((size.x / cell).ceil() as usize, (size.y / cell).ceil() as usize);
@@ -89,21 +91,27 @@ pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_cor
 /// `floor` with `pairs` start/goal pairs whose shortest path for a footprint of `draw_radius`
 /// has a length in `geodesic`, drawn from `seed`; each pair's length is then that of the path a
 /// robot of footprint `robot_radius` takes.
-pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pairs: usize, geodesic: Range, seed: u64) -> Result<HouseWorld, String> {
+pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pairs: usize, geodesic: Range, seed: u64) -> Result<HouseWorld, LearnError> {
     let occupancy = floor.occupancy.inflated(draw_radius);
     let mut drawn = xnav_core::world::house::sample_pairs(&occupancy, pairs, geodesic, seed);
     if drawn.len() < pairs {
-        return Err(format!("house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint", floor.name, drawn.len(), geodesic.min, geodesic.max));
+        return Err(LearnError::Trials(format!(
+            "house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint",
+            floor.name,
+            drawn.len(),
+            geodesic.min,
+            geodesic.max
+        )));
     }
     if robot_radius != draw_radius {
         let own = floor.occupancy.inflated(robot_radius);
         for (k, (a, b, length)) in drawn.iter_mut().enumerate() {
             *length = xnav_core::world::paths::shortest_path(&own, *a, *b).length().ok_or_else(|| {
-                format!(
+                LearnError::Trials(format!(
                     "house {}: pair {k} drawn for a {draw_radius:.2} m footprint has no path for this robot's {robot_radius:.2} m \
                      footprint; raise the suite's pairs.footprint_radius to at least {robot_radius:.2}",
                     floor.name
-                )
+                ))
             })?;
         }
     }
@@ -154,7 +162,7 @@ pub type TrialWorld = (Field, u32, f64, Option<std::sync::Arc<TriMesh>>);
 /// Trial `index`'s field (start and goal drawn for it), its environment's index, the geodesic
 /// length and the house mesh if any, or why none exists. In houses, trial `i` takes house
 /// `i mod H` and that house's pair `(i / H) mod P`.
-pub fn trial_world(plan: &TrialPlan, index: u32) -> Result<TrialWorld, String> {
+pub fn trial_world(plan: &TrialPlan, index: u32) -> Result<TrialWorld, LearnError> {
     match plan.worlds {
         TrialWorlds::Fields(suite) => trial_field(plan, suite, index).map(|(f, e, l)| (f, e, l, None)),
         TrialWorlds::Houses(houses) => {
@@ -167,7 +175,7 @@ pub fn trial_world(plan: &TrialPlan, index: u32) -> Result<TrialWorld, String> {
 }
 
 /// Trial `index`'s obstacle field (start and goal drawn for it) and geodesic length.
-fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field, u32, f64), String> {
+fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field, u32, f64), LearnError> {
     let environment = index % suite.environments;
     let rough = group_of_model(plan.model).kind() == RobotKind::Quadruped;
     let mut field = eval_environment(suite, plan.grid, environment, rough);
@@ -178,7 +186,7 @@ fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field
         if let Some(length) = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, false) {
             return Ok((field, environment, length));
         }
-        return Err(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws"));
+        return Err(LearnError::Trials(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws")));
     };
     let shared = Occupancy::of_field(&field, pairs.footprint_radius, 0.05);
     let length = draw_shared_pair(plan.settings.seed, plan.experiment, suite, &mut field, &shared, index)?;
@@ -188,11 +196,11 @@ fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field
     let own = Occupancy::of_field(&field, radius, 0.05);
     match xnav_core::world::paths::shortest_path(&own, field.start, field.goal).length() {
         Some(length) => Ok((field, environment, length)),
-        None => Err(format!(
+        None => Err(LearnError::Trials(format!(
             "trial {index}: robot {}'s footprint ({radius:.2} m) cannot connect the pair drawn for the suite's {:.2} m \
              footprint; raise pairs.footprint_radius to at least {radius:.2}",
             plan.robot, pairs.footprint_radius
-        )),
+        ))),
     }
 }
 
@@ -204,25 +212,25 @@ const PAIR_DRAWS: usize = 1000;
 /// that footprint. The pair depends on the trial alone, not the robot: every robot faces the
 /// same pairs. Obstacles do not depend on the terrain, so quadrupeds and wheeled robots share
 /// them too.
-pub fn draw_shared_pair(seed: u64, experiment: &str, suite: &EvalSuite, field: &mut Field, shared: &Occupancy, index: u32) -> Result<f64, String> {
+pub fn draw_shared_pair(seed: u64, experiment: &str, suite: &EvalSuite, field: &mut Field, shared: &Occupancy, index: u32) -> Result<f64, LearnError> {
     let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
     let mut rng = Rng::new(derive(seed, &["trial-pair", experiment, &index.to_string()]));
     let blocked = rng.uniform(0.0, 1.0) < pairs.blocked_share;
     draw_pair_by_geodesic(field, shared, &suite.start_goal, pairs.geodesic, pairs.placement, blocked, &mut rng, PAIR_DRAWS).ok_or_else(|| {
-        format!(
+        LearnError::Trials(format!(
             "trial {index}: no start and goal in environment {} {}–{} m apart along a path for a {:.2} m footprint in {PAIR_DRAWS} \
              draws; widen the suite's pairs.geodesic",
             index % suite.environments,
             pairs.geodesic.min,
             pairs.geodesic.max,
             pairs.footprint_radius
-        )
+        ))
     })
 }
 
 /// Geodesic lengths (for the suite's footprint) and whether the straight line is blocked, of
 /// trials `0..trials` of a suite with shared pairs: the same for every robot.
-pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid: &TrainingGrid, trials: u32) -> Result<Vec<(f64, bool)>, String> {
+pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid: &TrainingGrid, trials: u32) -> Result<Vec<(f64, bool)>, LearnError> {
     let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
     let mut occupancies: std::collections::BTreeMap<u32, Occupancy> = Default::default();
     let mut out = Vec::with_capacity(trials as usize);
@@ -251,7 +259,7 @@ pub enum Driver<'a> {
 /// Runs trials `indices` of `plan` with `driver`; `on_trial(done)` after each batch. Returns the
 /// records in trial order and, for the first `keep_paths` trials, the planar path of the base
 /// and the trial's field.
-pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), String> {
+pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), LearnError> {
     let group = group_of_model(plan.model);
     let kind = group.kind();
     let eval = &plan.settings.eval;
@@ -283,7 +291,7 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                 Driver::Planner => env.drive_as_expert(plan.robot_file, false),
                 Driver::Expert(expert) => {
                     if expert.meta.group != group {
-                        return Err(format!("the {} expert cannot drive {} (a {} robot)", expert.meta.group.snake_name(), plan.robot, group.snake_name()));
+                        return Err(LearnError::Trials(format!("the {} expert cannot drive {} (a {} robot)", expert.meta.group.snake_name(), plan.robot, group.snake_name())));
                     }
                     env.drive_as_expert(plan.robot_file, expert.meta.residual_to_controller);
                 }
@@ -404,7 +412,7 @@ pub fn speed_limit(model: &RobotModel, settings: &Settings) -> (f64, String) {
 
 /// Geodesic lengths for this robot's footprint and whether the straight line is blocked, of
 /// every trial of `plan`: the same pairs and lengths its trials get.
-pub fn trial_lengths(plan: &TrialPlan) -> Result<Vec<(f64, bool)>, String> {
+pub fn trial_lengths(plan: &TrialPlan) -> Result<Vec<(f64, bool)>, LearnError> {
     let radius = footprint_radius(plan.model);
     let house_walls: Vec<Occupancy> = match plan.worlds {
         TrialWorlds::Houses(houses) => houses.iter().map(|h| h.walls.inflated(radius)).collect(),

@@ -14,8 +14,7 @@ use xnav_core::config::ResolvedExperiment;
 use xnav_core::config::experiment::Cluster;
 use xnav_core::fsutil::write_atomic;
 
-use crate::cli::ClusterArgs;
-use crate::error::CliError;
+use crate::error::RunError;
 use crate::jobs::{Decision, INVOCATION, Invocation, Job, JobKind, trains};
 
 /// Everything a submission needs.
@@ -25,11 +24,12 @@ pub(crate) struct Submission<'a> {
     pub decisions: &'a [Decision],
     pub run_dir: &'a Path,
     pub invocation: &'a Invocation,
-    pub cluster: &'a ClusterArgs,
+    /// Resources asked for by the caller, over the profile's.
+    pub cluster: &'a Cluster,
 }
 
 /// The flags over the profile's `cluster` section.
-fn resources(flags: &ClusterArgs, profile: Option<&Cluster>) -> Cluster {
+fn resources(flags: &Cluster, profile: Option<&Cluster>) -> Cluster {
     let p = profile.cloned().unwrap_or_default();
     Cluster {
         partition: flags.partition.clone().or(p.partition),
@@ -105,8 +105,9 @@ fn script(s: &Submission, r: &Cluster, batch: &Batch, after: &[String], exe: &Pa
     lines.join("\n") + "\n"
 }
 
-/// Submits the jobs of `s` that are not done, or with `dry_run` prints their scripts.
-pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
+/// Submits the jobs of `s` that are not done; with `dry_run`, returns the batch scripts it
+/// would submit (each with the path it would have) and submits nothing.
+pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, String)>, RunError> {
     let r = resources(s.cluster, s.resolved.cluster.as_ref());
     // The batch jobs, in the graph's order (dependencies first): every job to do on its own,
     // but the evaluations, which share one array placed where the first of them is.
@@ -158,16 +159,17 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     }
     if batches.is_empty() {
         eprintln!("nothing to submit: every job has finished");
-        return Ok(());
+        return Ok(Vec::new());
     }
-    let exe = std::env::current_exe().map_err(|error| CliError::Io { path: PathBuf::from("xnav-bench"), error })?;
+    let exe = std::env::current_exe().map_err(|error| RunError::Io { path: PathBuf::from("xnav-bench"), error })?;
     let slurm_dir = s.run_dir.join("slurm");
     let mut ids: BTreeMap<usize, String> = BTreeMap::new();
     let mut submitted = Vec::new();
+    let mut scripts = Vec::new();
     if !dry_run {
         let path = s.run_dir.join(INVOCATION);
-        write_atomic(&path, serde_json::to_string_pretty(s.invocation).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
-        std::fs::create_dir_all(slurm_dir.join("logs")).map_err(|error| CliError::Io { path: slurm_dir.join("logs"), error })?;
+        write_atomic(&path, serde_json::to_string_pretty(s.invocation).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
+        std::fs::create_dir_all(slurm_dir.join("logs")).map_err(|error| RunError::Io { path: slurm_dir.join("logs"), error })?;
     }
     for &b in &order {
         let batch = &batches[b];
@@ -175,14 +177,14 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
         let text = script(s, &r, batch, &after, &exe);
         let path = slurm_dir.join(format!("{}.sh", batch.name));
         if dry_run {
-            println!("# {}\n{text}", path.display());
+            scripts.push((path, text));
             ids.insert(b, format!("<{}>", batch.name));
             continue;
         }
-        write_atomic(&path, text.as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
-        let out = Command::new("sbatch").arg("--parsable").arg(&path).output().map_err(|error| CliError::Usage(format!("cannot run sbatch ({error}): is Slurm installed here?")))?;
+        write_atomic(&path, text.as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
+        let out = Command::new("sbatch").arg("--parsable").arg(&path).output().map_err(|error| RunError::Cluster(format!("cannot run sbatch ({error}): is Slurm installed here?")))?;
         if !out.status.success() {
-            return Err(CliError::Usage(format!("sbatch {} failed: {}", path.display(), String::from_utf8_lossy(&out.stderr).trim())));
+            return Err(RunError::Cluster(format!("sbatch {} failed: {}", path.display(), String::from_utf8_lossy(&out.stderr).trim())));
         }
         // `--parsable` prints `id` or `id;cluster`.
         let id = String::from_utf8_lossy(&out.stdout).trim().split(';').next().unwrap_or_default().to_string();
@@ -196,16 +198,16 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<(), CliError> {
     }
     if !dry_run {
         let path = slurm_dir.join("submitted.json");
-        write_atomic(&path, serde_json::to_string_pretty(&json!({ "jobs": submitted })).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.clone(), error })?;
+        write_atomic(&path, serde_json::to_string_pretty(&json!({ "jobs": submitted })).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
         eprintln!("{} batch jobs submitted; follow them with `xnav-bench status {}`", order.len(), s.run_dir.display());
     }
-    Ok(())
+    Ok(scripts)
 }
 
 /// Waits until none of the submission's batch jobs is queued or running, then checks that
 /// every job of the graph finished; a failed one is named with its Slurm id, its error and its
 /// log.
-pub(crate) fn wait(s: &Submission) -> Result<(), CliError> {
+pub(crate) fn wait(s: &Submission) -> Result<(), RunError> {
     let submitted = submitted(s.run_dir);
     let mut ids: Vec<String> = submitted.values().map(|(id, _)| id.split('_').next().unwrap_or(id).to_string()).collect();
     ids.sort();
@@ -214,7 +216,7 @@ pub(crate) fn wait(s: &Submission) -> Result<(), CliError> {
         eprintln!("waiting for slurm jobs {}", ids.join(", "));
     }
     while !ids.is_empty() {
-        let out = Command::new("squeue").args(["-h", "-o", "%i", "-j", &ids.join(",")]).output().map_err(|error| CliError::Usage(format!("cannot run squeue ({error})")))?;
+        let out = Command::new("squeue").args(["-h", "-o", "%i", "-j", &ids.join(",")]).output().map_err(|error| RunError::Cluster(format!("cannot run squeue ({error})")))?;
         // squeue fails for ids it has forgotten: those have ended.
         if !out.status.success() || String::from_utf8_lossy(&out.stdout).trim().is_empty() {
             break;
@@ -237,7 +239,7 @@ pub(crate) fn wait(s: &Submission) -> Result<(), CliError> {
         };
         failures.push(format!("  {} (slurm job {slurm}): {why}\n    log: {log}", job.id));
     }
-    if failures.is_empty() { Ok(()) } else { Err(CliError::Usage(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n")))) }
+    if failures.is_empty() { Ok(()) } else { Err(RunError::Cluster(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n")))) }
 }
 
 /// Each job's Slurm id and log, from a submission's record.
@@ -254,7 +256,7 @@ mod tests {
     #[test]
     fn flags_win_over_the_profile_s_cluster_section() {
         let profile = Cluster { partition: Some("cpu".into()), gpus_per_training: Some(1), training_time: Some("4:00:00".into()), ..Cluster::default() };
-        let flags = ClusterArgs { partition: Some("short".into()), ..ClusterArgs::default() };
+        let flags = Cluster { partition: Some("short".into()), ..Cluster::default() };
         let r = resources(&flags, Some(&profile));
         assert_eq!((r.partition.as_deref(), r.gpus_per_training, r.training_time.as_deref()), (Some("short"), Some(1), Some("4:00:00")));
     }
@@ -263,7 +265,7 @@ mod tests {
     fn a_profile_declares_its_cluster_resources() {
         let text = r#"Profile(description: "on our cluster", set: {}, cluster: (training_partition: Some("gpu"), gpus_per_training: Some(1), cpus_per_job: Some(8)))"#;
         let profile: xnav_core::config::experiment::Profile = xnav_core::config::ron_options().from_str(text).unwrap();
-        let r = resources(&ClusterArgs::default(), profile.cluster.as_ref());
+        let r = resources(&Cluster::default(), profile.cluster.as_ref());
         assert_eq!((r.training_partition.as_deref(), r.gpus_per_training, r.cpus_per_job, r.partition), (Some("gpu"), Some(1), Some(8), None));
         let typo = r#"Profile(description: "", set: {}, cluster: (gpu_per_training: Some(1)))"#;
         assert!(xnav_core::config::ron_options().from_str::<xnav_core::config::experiment::Profile>(typo).is_err(), "a misspelt resource is an error");

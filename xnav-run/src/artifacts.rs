@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use xnav_core::fsutil::{Fnv1a, file_digest, write_atomic};
 
-use crate::error::CliError;
+use crate::error::RunError;
 
 /// One file a job wrote, relative to the folder of its `job.json`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -55,20 +55,20 @@ pub(crate) fn read_status(path: &Path) -> Option<JobStatus> {
     serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
 }
 
-pub(crate) fn write_status(path: &Path, status: &JobStatus) -> Result<(), CliError> {
+pub(crate) fn write_status(path: &Path, status: &JobStatus) -> Result<(), RunError> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|error| CliError::Io { path: dir.to_path_buf(), error })?;
+        std::fs::create_dir_all(dir).map_err(|error| RunError::Io { path: dir.to_path_buf(), error })?;
     }
-    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| CliError::Io { path: path.to_path_buf(), error })
+    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.to_path_buf(), error })
 }
 
 /// Records `files` (paths relative to `dir`).
-pub(crate) fn record(dir: &Path, files: &[String]) -> Result<Vec<ArtifactRecord>, CliError> {
+pub(crate) fn record(dir: &Path, files: &[String]) -> Result<Vec<ArtifactRecord>, RunError> {
     files
         .iter()
         .map(|rel| {
             let path = dir.join(rel);
-            let (bytes, hash) = file_digest(&path).map_err(|error| CliError::Io { path: path.clone(), error })?;
+            let (bytes, hash) = file_digest(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
             Ok(ArtifactRecord { path: rel.clone(), bytes, hash })
         })
         .collect()
@@ -155,10 +155,12 @@ pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) ->
 
 /// One status file's check, for `verify`.
 #[derive(Debug, Clone, Serialize)]
-pub(crate) struct VerifiedJob {
+pub struct VerifiedJob {
+    /// The job's `job.json`.
     pub status: PathBuf,
     pub key: String,
     pub finished: bool,
+    /// How many files the status records.
     pub files: usize,
     /// No file was recorded: written before artifacts were, or not finished.
     pub unrecorded: bool,
@@ -166,16 +168,17 @@ pub(crate) struct VerifiedJob {
 }
 
 #[derive(Debug, Clone, Serialize)]
-pub(crate) struct VerifiedProblem {
+pub struct VerifiedProblem {
     pub file: PathBuf,
+    /// Missing, or changed in size or content since the job wrote it.
     pub problem: String,
 }
 
 /// Every job status under `root` (each `job.json`, and each evaluation's `trials/<method>/<robot>.json`)
 /// checked against the files it recorded, in path order.
-pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, CliError> {
+pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
     if !root.is_dir() {
-        return Err(CliError::Usage(format!("{}: not a folder (verify takes a results folder, e.g. results/ or results/table3/cpu/)", root.display())));
+        return Err(RunError::Usage(format!("{}: not a folder (verify takes a results folder, e.g. results/ or results/table3/cpu/)", root.display())));
     }
     fn statuses(dir: &Path, out: &mut Vec<PathBuf>) {
         let Ok(entries) = std::fs::read_dir(dir) else { return };
@@ -215,51 +218,35 @@ pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, CliError> {
     Ok(jobs)
 }
 
-#[derive(Serialize)]
-struct VerifyReport<'a> {
-    results: &'a Path,
-    jobs: usize,
-    jobs_unrecorded: usize,
-    files_checked: usize,
-    problems: usize,
-    ok: bool,
-    checked: &'a [VerifiedJob],
+/// What [`verify`] found under a results folder.
+#[derive(Debug, Serialize)]
+pub struct VerifyReport {
+    /// The folder checked.
+    pub results: PathBuf,
+    /// Job statuses found.
+    pub jobs: usize,
+    /// Statuses that record no files (unfinished, or written before files were recorded).
+    pub jobs_unrecorded: usize,
+    pub files_checked: usize,
+    pub problems: usize,
+    /// No problems.
+    pub ok: bool,
+    pub checked: Vec<VerifiedJob>,
 }
 
-/// `xnav-bench verify`: succeeds when every recorded file under the folder is as written.
-pub(crate) fn verify(args: &crate::cli::VerifyArgs) -> Result<std::process::ExitCode, CliError> {
-    let jobs = verify_tree(&args.results)?;
+/// Every job status under `results`, its recorded files checked against their digests.
+pub fn verify(results: &Path) -> Result<VerifyReport, RunError> {
+    let jobs = verify_tree(results)?;
     let problems: usize = jobs.iter().map(|j| j.problems.len()).sum();
-    let report = VerifyReport {
-        results: &args.results,
+    Ok(VerifyReport {
+        results: results.to_path_buf(),
         jobs: jobs.len(),
         jobs_unrecorded: jobs.iter().filter(|j| j.unrecorded).count(),
         files_checked: jobs.iter().map(|j| j.files).sum(),
         problems,
         ok: problems == 0,
-        checked: &jobs,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report).expect("serializes"));
-    } else {
-        for job in &jobs {
-            for p in &job.problems {
-                println!("{}: {}", p.file.display(), p.problem);
-            }
-        }
-        println!(
-            "{} job statuses, {} files checked, {} problems{}",
-            report.jobs,
-            report.files_checked,
-            problems,
-            if report.jobs_unrecorded > 0 {
-                format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded)
-            } else {
-                String::new()
-            }
-        );
-    }
-    Ok(if problems == 0 { std::process::ExitCode::SUCCESS } else { std::process::ExitCode::FAILURE })
+        checked: jobs,
+    })
 }
 
 #[cfg(test)]

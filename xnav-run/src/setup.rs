@@ -10,11 +10,11 @@ use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, r
 use xnav_core::robot::{RobotModel, model_of};
 use xnav_learn::ppo::train::ExpertSetup;
 
-use crate::cli::{ExperimentArgs, Group};
-use crate::error::CliError;
+use crate::error::RunError;
+use crate::request::ExperimentRequest;
 
 /// The experiment's file: a path when one exists, else a name in experiments/.
-pub(crate) fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, CliError> {
+pub fn experiment_path(project: &Project, reference: &str) -> Result<PathBuf, RunError> {
     let as_path = PathBuf::from(reference);
     if as_path.is_file() {
         return Ok(as_path);
@@ -23,14 +23,16 @@ pub(crate) fn experiment_path(project: &Project, reference: &str) -> Result<Path
     if by_name.is_file() {
         return Ok(by_name);
     }
-    Err(CliError::Usage(format!(
+    Err(RunError::Usage(format!(
         "no experiment {reference:?}: neither a file nor a name in {}; known experiments: {}",
         project.display(&project.folder(Catalog::Experiments)).display(),
         project.list(Catalog::Experiments).join(", ")
     )))
 }
 
-pub(crate) fn resolve(project: &Project, args: &ExperimentArgs) -> Result<ResolvedExperiment, CliError> {
+/// The experiment of `args`, resolved with its profile and overrides; an override that a more
+/// specific setting outranks is reported on stderr.
+pub fn resolve(project: &Project, args: &ExperimentRequest) -> Result<ResolvedExperiment, RunError> {
     let path = experiment_path(project, &args.experiment)?;
     let request = OverrideRequest::from_process(args.profile.clone(), args.set.clone());
     let resolved = resolve_experiment(project, &path, &request)?;
@@ -41,7 +43,7 @@ pub(crate) fn resolve(project: &Project, args: &ExperimentArgs) -> Result<Resolv
 }
 
 /// A robot file by path or name, parsed and checked.
-pub(crate) fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), CliError> {
+pub fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), RunError> {
     let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Robots, reference, Path::new("")) };
     let file = project.read(&path)?;
     let robot: RobotFile = file.parse_validated()?;
@@ -51,9 +53,9 @@ pub(crate) fn load_robot(project: &Project, reference: &str) -> Result<(String, 
 }
 
 /// A robot file by path or name, and its model (a template's nominal robot), warnings printed.
-pub(crate) fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile, RobotModel), CliError> {
+pub fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile, RobotModel), RunError> {
     let (name, file, dir) = load_robot(project, reference)?;
-    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| CliError::Usage(format!("{reference}: {e}")))?;
+    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| RunError::Model(format!("{reference}: {e}")))?;
     for w in warnings {
         eprintln!("warning: {reference}: {w}");
     }
@@ -62,50 +64,43 @@ pub(crate) fn load_robot_model(project: &Project, reference: &str) -> Result<(Ro
 
 /// The pipeline's simulation settings with `sets` (`field=value`, the value as JSON or else a
 /// bare word such as a variant name) applied and checked.
-pub(crate) fn simulation_of(project: &Project, pipeline: &str, sets: &[String]) -> Result<Simulation, CliError> {
+pub fn simulation_of(project: &Project, pipeline: &str, sets: &[String]) -> Result<Simulation, RunError> {
     let path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
     let parsed: Pipeline = project.read(&path)?.parse_validated()?;
     with_simulation_sets(parsed.simulation, sets)
 }
 
-pub(crate) fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Simulation, CliError> {
+/// `settings` with `sets` (`field=value`) applied and checked.
+pub fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Simulation, RunError> {
     if sets.is_empty() {
         return Ok(settings);
     }
     let mut value = serde_json::to_value(settings).expect("settings serialize");
     for set in sets {
-        let (field, raw) = set.split_once('=').ok_or_else(|| CliError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
+        let (field, raw) = set.split_once('=').ok_or_else(|| RunError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
         let parsed = serde_json::from_str(raw).unwrap_or_else(|_| serde_json::Value::String(raw.to_string()));
         value[field.trim()] = parsed;
     }
-    let settings: Simulation = serde_json::from_value(value).map_err(|e| CliError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
+    let settings: Simulation = serde_json::from_value(value).map_err(|e| RunError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
     let issues = xnav_core::config::Validate::issues(&settings);
     if let Some(first) = issues.first() {
         let all: Vec<String> = issues.iter().map(|i| format!("simulation.{}: {}", i.path, i.message)).collect();
-        return Err(CliError::Usage(format!("--set {}: {}", first.path, all.join("; "))));
+        return Err(RunError::Usage(format!("--set {}: {}", first.path, all.join("; "))));
     }
     Ok(settings)
 }
 
-pub(crate) fn group_of(group: Group) -> RobotGroup {
-    match group {
-        Group::Wheeled => RobotGroup::Wheeled,
-        Group::SmallQuad => RobotGroup::SmallQuad,
-        Group::LargeQuad => RobotGroup::LargeQuad,
-    }
-}
-
 /// The expert setup of one group of a resolved experiment.
-pub(crate) fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, CliError> {
+pub fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, RunError> {
     let settings = &resolved.settings;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
-        CliError::Usage(format!("the experiment trains no {} expert (it trains: {})", group.snake_name(), settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")))
+        RunError::Usage(format!("the experiment trains no {} expert (it trains: {})", group.snake_name(), settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")))
     })?;
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&settings.experts.grid] else {
-        return Err(CliError::Usage(format!("experts.grid {:?} is not a TrainingGrid", settings.experts.grid)));
+        return Err(RunError::Usage(format!("experts.grid {:?} is not a TrainingGrid", settings.experts.grid)));
     };
     if let Some(bad) = spec.eval_levels.iter().find(|l| **l >= grid.levels) {
-        return Err(CliError::Usage(format!("experts.groups: eval level {bad} does not exist (the grid has levels 0..{})", grid.levels - 1)));
+        return Err(RunError::Usage(format!("experts.groups: eval level {bad} does not exist (the grid has levels 0..{})", grid.levels - 1)));
     }
     Ok(ExpertSetup {
         settings: settings.clone(),
@@ -114,10 +109,21 @@ pub(crate) fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, gro
         template: resolved.robots[&spec.template].clone(),
         grid: grid.clone(),
         threads,
-        device: xnav_learn::device::device(backend).map_err(CliError::Usage)?,
+        device: xnav_learn::device::device(backend)?,
     })
 }
 
-pub(crate) fn all_cores() -> usize {
+/// The cores this process may use.
+pub fn all_cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The profile a resolved experiment runs under; `paper` when none was asked for.
+pub fn profile_name(resolved: &ResolvedExperiment) -> String {
+    resolved.profile.clone().unwrap_or_else(|| "paper".into())
+}
+
+/// This process's command line as a user would retype it, for the records.
+pub fn command_line() -> String {
+    format!("xnav-bench {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "))
 }

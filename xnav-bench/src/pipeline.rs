@@ -1,0 +1,147 @@
+//! The pipeline's commands: `run`, `run-job`, `status`, `report`, `verify`, `train expert`,
+//! `collect` and `train policy`. Each calls `xnav-run` and prints what it returns.
+
+use std::process::ExitCode;
+
+use xnav_core::config::Project;
+use xnav_learn::ppo::run::Outcome;
+use xnav_run::runner::RunOutcome;
+use xnav_run::students::{PolicyRequest, PolicyTraining};
+
+use crate::cli::{CollectArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs, VerifyArgs};
+use crate::error::CliError;
+
+fn print_run(project: &Project, outcome: RunOutcome) -> ExitCode {
+    match outcome {
+        RunOutcome::Finished { markdown, run_dir, wall_s } => {
+            println!("{markdown}");
+            eprintln!("tables, trials, trajectories and manifest in {} ({wall_s:.1} s)", project.display(&run_dir).display());
+        }
+        RunOutcome::JobFinished => {}
+        RunOutcome::Planned(jobs) => {
+            for job in jobs {
+                println!("{:<8} {:<36} key {}  after [{}]", format!("{:?}", job.decision).to_lowercase(), job.id, job.key, job.after.join(", "));
+            }
+        }
+        RunOutcome::Submitted { scripts, markdown } => {
+            for (path, text) in scripts {
+                println!("# {}\n{text}", path.display());
+            }
+            if let Some(markdown) = markdown {
+                println!("{markdown}");
+            }
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
+    Ok(print_run(project, xnav_run::runner::run(project, &args.request())?))
+}
+
+pub fn run_job(args: &RunJobArgs) -> Result<ExitCode, CliError> {
+    let outcome = xnav_run::runner::run_job(&args.run_dir, &args.job, args.threads)?;
+    Ok(print_run(&Project::at(&args.run_dir), outcome))
+}
+
+pub fn status(args: &StatusArgs) -> Result<ExitCode, CliError> {
+    let status = xnav_run::runner::status(&args.run_dir)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&status).expect("serializes"));
+    } else {
+        for r in &status.jobs {
+            let slurm = r.slurm_job.as_ref().map(|id| format!(" [slurm {id}]")).unwrap_or_default();
+            let log = if r.state == "failed" { r.log.as_ref().map(|l| format!(" (log {})", l.display())).unwrap_or_default() } else { String::new() };
+            println!("{:<8} {:<36} {}{slurm}{log}", r.state, r.job, r.detail);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn report(args: &ReportArgs) -> Result<ExitCode, CliError> {
+    let (markdown, comparison) = xnav_run::report::report(&args.run_dir, args.partial, args.paper.as_deref())?;
+    println!("{markdown}");
+    if let Some(comparison) = comparison {
+        println!("{comparison}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Succeeds when every recorded file under the folder is as written.
+pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
+    let report = xnav_run::artifacts::verify(&args.results)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report).expect("serializes"));
+    } else {
+        for job in &report.checked {
+            for p in &job.problems {
+                println!("{}: {}", p.file.display(), p.problem);
+            }
+        }
+        println!(
+            "{} job statuses, {} files checked, {} problems{}",
+            report.jobs,
+            report.files_checked,
+            report.problems,
+            if report.jobs_unrecorded > 0 {
+                format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(if report.ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+pub fn train_expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliError> {
+    let training = xnav_run::experts::train(project, &args.experiment.request(), args.group.into(), &args.run.request())?;
+    match training.outcome {
+        Outcome::Paused { iteration } => {
+            eprintln!("paused at iteration {iteration}; continue with --resume");
+            if args.run.json {
+                println!("{}", serde_json::json!({ "paused_at_iteration": iteration }));
+            }
+        }
+        Outcome::Finished(summary) => {
+            if args.run.json {
+                println!("{}", serde_json::to_string(&summary).expect("serializes"));
+            } else {
+                for line in xnav_run::experts::summary_lines(&summary) {
+                    println!("{line}");
+                }
+                println!("results in {}", project.display(&training.out_dir).display());
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn collect(project: &Project, args: &CollectArgs) -> Result<ExitCode, CliError> {
+    let c = xnav_run::students::collect_demonstrations(project, &args.experiment.request(), args.results.as_deref(), args.threads)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&c).expect("serializes"));
+    } else {
+        println!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, project.display(&c.dataset).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCode, CliError> {
+    let request = PolicyRequest { experiment: args.experiment.request(), method: args.method.clone(), dataset: args.dataset.clone(), eval_episodes: args.eval_episodes, run: args.run.request() };
+    match xnav_run::students::train_policy(project, &request)? {
+        PolicyTraining::Paused { epoch } => {
+            eprintln!("paused after epoch {epoch}; continue with --resume");
+            if args.run.json {
+                println!("{}", serde_json::json!({ "paused_at_epoch": epoch }));
+            }
+        }
+        PolicyTraining::Finished { out_dir, summary } => {
+            if args.run.json {
+                println!("{summary}");
+            } else {
+                println!("results in {}", project.display(&out_dir).display());
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

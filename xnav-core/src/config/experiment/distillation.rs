@@ -1,0 +1,182 @@
+//! Stage 2: demonstrations, the students' shared encoders and decoder, their training budget.
+
+use super::*;
+
+/// Which curriculum level demonstrations are collected in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DemoLevel {
+    /// The most difficult level (Section IV.B.2).
+    Hardest,
+    Level(u32),
+}
+
+/// Stage 2 data: successful expert episodes in the unified space.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Demonstrations {
+    /// Successful episodes kept per expert (4096).
+    pub per_expert: usize,
+    pub level: DemoLevel,
+    /// Episodes an expert may run before collection stops short of `per_expert` (not in the
+    /// paper; a weak expert then yields fewer demonstrations and says so instead of running on).
+    pub max_episodes_per_expert: usize,
+    /// Keep only successful episodes (the paper). `false` keeps every episode, marked by its
+    /// `success` column: for the smoke profile, whose two-iteration experts never succeed.
+    pub successful_only: bool,
+    /// Standard deviation of Gaussian noise added to the expert's action (in its network's units)
+    /// while it drives, the recorded action staying the noiseless one (DART, Laskey et al. 2017).
+    /// The student then sees states off the expert's path labelled with the way back. 0, the
+    /// paper's collection, when absent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub action_noise: f64,
+}
+
+/// Output widths of the three linear encoders; their sum is the transformer width d.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Encoders {
+    /// Laser rays (128) → this width.
+    pub laser: usize,
+    /// History (220) → this width.
+    pub history: usize,
+    /// Proprioception (30) and goal (2) → this width.
+    pub proprioception: usize,
+}
+
+impl Encoders {
+    /// The step-embedding width d: the three encoder outputs concatenated.
+    pub fn model_width(&self) -> usize {
+        self.laser + self.history + self.proprioception
+    }
+}
+
+/// The transformer decoder shared by the transformer-based methods.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decoder {
+    pub layers: usize,
+    pub heads: usize,
+    /// Width of the position-wise feed-forward layer.
+    pub feedforward: usize,
+    pub dropout: f64,
+    /// Standard deviation of the learned query (and memory position) embeddings at
+    /// initialisation. 0.02 (GPT-2's) when absent; ACT's queries are a PyTorch `nn.Embedding`,
+    /// initialised N(0, 1). With pre-norm layers and small queries, the cross-attention output
+    /// dominates every query's residual stream from the first layer on.
+    #[serde(default = "default_query_init_std", skip_serializing_if = "is_default_query_init_std")]
+    pub query_init_std: f64,
+    /// How the layers use the learned queries. `PreNorm` (when absent) feeds them in
+    /// once as the decoder's input to burn's pre-norm layers; `Act` is ACT's (DETR's) decoder.
+    #[serde(default, skip_serializing_if = "DecoderStyle::is_pre_norm")]
+    pub style: DecoderStyle,
+}
+
+/// The two ways a decoder can treat its learned queries.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DecoderStyle {
+    /// The queries are the decoder's input; pre-norm layers (burn's `norm_first`), no final norm.
+    #[default]
+    PreNorm,
+    /// ACT's decoder (DETR's `forward_post`): the input is zeros, the queries are added to the
+    /// attention queries (and the memory positions to the keys) in every layer, and each
+    /// sublayer is followed by its layer norm. A chunk position cannot wash out with depth.
+    Act,
+}
+
+impl DecoderStyle {
+    fn is_pre_norm(&self) -> bool {
+        *self == DecoderStyle::PreNorm
+    }
+}
+
+fn default_query_init_std() -> f64 {
+    0.02
+}
+
+fn is_default_query_init_std(x: &f64) -> bool {
+    *x == 0.02
+}
+
+/// Optimisation budget of Stage 2, the same for every method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyTraining {
+    pub epochs: usize,
+    pub batch_size: usize,
+    pub learning_rate: f64,
+    /// Adam's (coupled, L2) weight decay.
+    pub weight_decay: f64,
+    /// Share of episodes held out to measure validation loss.
+    pub validation_fraction: f64,
+}
+
+/// Stage 2: the shared encoders, decoder and training budget of every student method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distillation {
+    pub encoders: Encoders,
+    pub decoder: Decoder,
+    pub training: PolicyTraining,
+    /// Methods (by name) that train for another number of epochs than `training.epochs`. A
+    /// profile uses it where one method's step costs several times the others' (CP solves its
+    /// teacher's ODE in every step) and the shared budget would not fit the machine. The
+    /// experiments of one pipeline share a profile, so a name that is not among an experiment's
+    /// methods is not an error there: it is not used.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub epochs_by_method: BTreeMap<String, usize>,
+}
+
+impl Distillation {
+    /// What the method named `method` trains with: `epochs_by_method` folded into `training`.
+    /// A method without an entry gets exactly the shared section, so adding an entry for one
+    /// method changes no other method's run.
+    pub fn for_method(&self, method: &str) -> Distillation {
+        let mut own = Distillation { epochs_by_method: BTreeMap::new(), ..self.clone() };
+        if let Some(&epochs) = self.epochs_by_method.get(method) {
+            own.training.epochs = epochs;
+        }
+        own
+    }
+}
+
+impl Validate for Distillation {
+    fn validate(&self, v: &mut Validator) {
+        v.field("encoders", |v| {
+            v.at_least_one("laser", self.encoders.laser as u64);
+            v.at_least_one("history", self.encoders.history as u64);
+            v.at_least_one("proprioception", self.encoders.proprioception as u64);
+        });
+        v.field("decoder", |v| {
+            v.at_least_one("layers", self.decoder.layers as u64);
+            v.at_least_one("heads", self.decoder.heads as u64);
+            v.at_least_one("feedforward", self.decoder.feedforward as u64);
+            v.field("query_init_std", |v| {
+                let std = self.decoder.query_init_std;
+                v.ensure(std.is_finite() && std > 0.0 && std <= 10.0, || format!("must lie in (0, 10], got {std}"));
+            });
+            v.field("dropout", |v| v.ensure((0.0..1.0).contains(&self.decoder.dropout), || format!("must lie in [0, 1), got {}", self.decoder.dropout)));
+            let width = self.encoders.model_width();
+            v.field("heads", |v| {
+                v.ensure(self.decoder.heads > 0 && width.is_multiple_of(self.decoder.heads), || {
+                    format!(
+                        "the model width d = laser + history + proprioception = {width} must split \
+                         evenly into {} heads; change the encoder widths or the head count",
+                        self.decoder.heads
+                    )
+                })
+            });
+        });
+        v.field("epochs_by_method", |v| {
+            for (method, &epochs) in &self.epochs_by_method {
+                v.at_least_one(method, epochs as u64);
+            }
+        });
+        v.field("training", |v| {
+            v.at_least_one("epochs", self.training.epochs as u64);
+            v.at_least_one("batch_size", self.training.batch_size as u64);
+            v.positive("learning_rate", self.training.learning_rate, "(step size)");
+            v.non_negative("weight_decay", self.training.weight_decay, "(coefficient)");
+            v.field("validation_fraction", |v| v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)));
+        });
+    }
+}

@@ -1,0 +1,166 @@
+//! Experiments (`experiments/*.ron`), the training pipeline they share
+//! (`experiments/pipelines/*.ron`) and profiles of overrides (`experiments/profiles/*.ron`).
+//!
+//! An experiment names a pipeline (experts → demonstrations → distillation) and says what to
+//! evaluate; one experiment is one table of the paper. [`Settings`] is the experiment with its
+//! pipeline inlined: the value that profiles, `XNAV_…` variables and `--set` override.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::common::Range;
+use super::robot::RobotGroup;
+use super::validate::{Validate, Validator};
+
+mod distillation;
+mod evaluation;
+mod experts;
+mod profile;
+mod simulation;
+mod task;
+
+pub use distillation::*;
+pub use evaluation::*;
+pub use experts::*;
+pub use profile::*;
+pub use simulation::*;
+pub use task::*;
+
+// ---------------------------------------------------------------------------------------------
+// The pipeline
+
+/// The training pipeline: simulation settings, the unified space, Stage 1 and Stage 2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pipeline {
+    pub description: String,
+    pub simulation: Simulation,
+    pub unified: UnifiedSpace,
+    pub experts: Experts,
+    pub demonstrations: Demonstrations,
+    pub distillation: Distillation,
+}
+
+impl Validate for Pipeline {
+    fn validate(&self, v: &mut Validator) {
+        v.field("simulation", |v| self.simulation.validate(v));
+        v.field("unified", |v| {
+            self.unified.validate(v);
+            if self.unified.gait_clock {
+                v.field("gait_clock", |v| {
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "is the phase of an expert's action_prior, and no expert group declares one".into())
+                });
+            }
+        });
+        v.field("experts", |v| {
+            self.experts.validate(v);
+            let control_dt = self.simulation.control_dt();
+            v.field("episode_length", |v| v.ensure(self.experts.episode_length >= control_dt, || format!("the episode must last at least one control step ({control_dt} s)")));
+        });
+        v.field("demonstrations", |v| {
+            v.at_least_one("per_expert", self.demonstrations.per_expert as u64);
+            v.field("max_episodes_per_expert", |v| {
+                let d = &self.demonstrations;
+                v.ensure(d.max_episodes_per_expert >= d.per_expert, || format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert))
+            });
+            v.field("action_noise", |v| {
+                let noise = self.demonstrations.action_noise;
+                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || format!("must be in [0, 10], got {noise}"));
+            });
+        });
+        v.field("distillation", |v| self.distillation.validate(v));
+    }
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(n: &u32) -> bool {
+    *n == 1
+}
+
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+// ---------------------------------------------------------------------------------------------
+// Experiments and settings
+
+/// An experiment file: one table of the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// The table's caption.
+    pub description: String,
+    /// The training pipeline (`experiments/pipelines/`).
+    pub pipeline: String,
+    /// Root seed; every other seed is derived from it.
+    pub seed: u64,
+    pub eval: Evaluation,
+}
+
+impl Validate for Experiment {
+    fn validate(&self, v: &mut Validator) {
+        v.field("eval", |v| self.eval.validate(v));
+    }
+}
+
+/// An experiment with its pipeline inlined; profiles, `XNAV_…` variables and `--set` address its
+/// fields (`experts.ppo.iterations`, `eval.trials_per_robot`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    pub description: String,
+    pub pipeline: String,
+    pub seed: u64,
+    pub simulation: Simulation,
+    pub unified: UnifiedSpace,
+    pub experts: Experts,
+    pub demonstrations: Demonstrations,
+    pub distillation: Distillation,
+    pub eval: Evaluation,
+}
+
+/// Top-level fields of [`Settings`] that come from the pipeline file.
+pub const PIPELINE_FIELDS: [&str; 5] = ["simulation", "unified", "experts", "demonstrations", "distillation"];
+
+impl Settings {
+    pub fn compose(experiment: Experiment, pipeline: Pipeline) -> Self {
+        Self {
+            description: experiment.description,
+            pipeline: experiment.pipeline,
+            seed: experiment.seed,
+            simulation: pipeline.simulation,
+            unified: pipeline.unified,
+            experts: pipeline.experts,
+            demonstrations: pipeline.demonstrations,
+            distillation: pipeline.distillation,
+            eval: experiment.eval,
+        }
+    }
+
+    /// The pipeline part, with the pipeline file's description.
+    pub fn pipeline_part(&self, description: String) -> Pipeline {
+        Pipeline { description, simulation: self.simulation, unified: self.unified, experts: self.experts.clone(), demonstrations: self.demonstrations, distillation: self.distillation.clone() }
+    }
+}
+
+impl Validate for Settings {
+    fn validate(&self, v: &mut Validator) {
+        self.pipeline_part(String::new()).validate(v);
+        v.field("eval", |v| {
+            self.eval.validate(v);
+            v.field("max_steps", |v| v.ensure(self.eval.max_steps >= 1, || "a trial needs at least one step".into()));
+        });
+    }
+}

@@ -1,0 +1,34 @@
+//! Running xnav experiments: an experiment file becomes a graph of jobs (experts →
+//! demonstrations → students → evaluations → report), each keyed by what it reads, reused,
+//! resumed or run, locally or through Slurm, and its tables written.
+//!
+//! The command line (`xnav-bench`) parses argv into the requests of [`request`], calls the
+//! entry points below and prints what they return. Long work shows progress on stderr.
+//!
+//! Entry points:
+//! - [`runner::run`], [`runner::run_job`] and [`runner::status`]: a whole run, one of its jobs,
+//!   and the state of each job;
+//! - [`experts::train`], [`students::collect_demonstrations`] and [`students::train_policy`]:
+//!   one stage, as a run's jobs call them;
+//! - [`report::report`] and [`artifacts::verify`]: tables rebuilt from trial records, and a
+//!   results folder checked against what its jobs recorded.
+
+pub mod artifacts;
+pub mod claims;
+pub mod decide;
+pub mod error;
+pub mod evaluate;
+pub mod experts;
+pub mod feasibility;
+pub mod jobs;
+pub mod plan;
+pub mod progress;
+pub mod report;
+pub mod request;
+pub mod runner;
+pub mod setup;
+pub mod slurm;
+pub mod students;
+
+pub use error::RunError;
+pub use request::{Executor, ExperimentRequest, RunRequest, TrainingRequest};

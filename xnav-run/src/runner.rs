@@ -1,0 +1,454 @@
+//! The scheduler: a run's jobs decided, then executed by `--jobs` workers in dependency order
+//! (training jobs one at a time), each claimed so that several runners (or Slurm nodes) can
+//! share one results folder; then the manifest. Also `run-job` (one job of a planned run) and
+//! `status`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use serde_json::json;
+
+use xnav_core::config::{Project, ResolvedExperiment};
+use xnav_core::fsutil::write_atomic;
+
+use crate::artifacts::{JobStatus, read_status, write_status};
+use crate::claims::{Attempt, Claims};
+use crate::decide::{adopt, adopt_expert_through_demonstrations, changed_input, clear_for_rerun, decide, finish, reuse};
+use crate::error::RunError;
+use crate::evaluate::{Context, evaluate};
+use crate::feasibility::{check_feasibility, print_feasibility, print_trial_gains};
+use crate::jobs::{Decision, INVOCATION, Invocation, Job, JobKind};
+use crate::plan::{Plan, plan, write_run_files};
+use crate::report::report_run;
+use crate::request::{Executor, ExperimentRequest, RunRequest, TrainingRequest};
+use crate::setup::{all_cores, command_line, resolve};
+use crate::students::{PolicyRequest, PolicyTraining};
+use xnav_learn::ppo::run::Outcome;
+
+/// How often a runner looks again at jobs another runner holds.
+const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
+
+fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
+    let run = TrainingRequest { resume, results: Some(ctx.results.clone()), threads: Some(ctx.threads), backend: "flex".into(), stop_after: None };
+    match &job.kind {
+        JobKind::Expert(group) => {
+            let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            match crate::experts::train(ctx.project, ctx.experiment, *group, &run)?.outcome {
+                Outcome::Finished(summary) => crate::experts::summary_lines(&summary).iter().for_each(|line| eprintln!("{line}")),
+                Outcome::Paused { iteration } => return Err(RunError::Usage(format!("job {}: paused at iteration {iteration}", job.id))),
+            }
+            Ok(())
+        }
+        JobKind::Demonstrations => {
+            let c = crate::students::collect_demonstrations(ctx.project, ctx.experiment, Some(&ctx.results), Some(ctx.threads))?;
+            eprintln!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, ctx.project.display(&c.dataset).display());
+            Ok(())
+        }
+        JobKind::Policy(method) => {
+            let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let request = PolicyRequest { experiment: ctx.experiment.clone(), method: method.clone(), dataset: None, eval_episodes: Some(0), run };
+            match crate::students::train_policy(ctx.project, &request)? {
+                PolicyTraining::Finished { .. } => Ok(()),
+                PolicyTraining::Paused { epoch } => Err(RunError::Usage(format!("job {}: paused after epoch {epoch}", job.id))),
+            }
+        }
+        JobKind::Evaluate { method, robot } => evaluate(ctx, method, robot),
+        JobKind::Report => report_run(&ctx.run_dir).map(|_| ()),
+    }
+}
+
+fn git_commit(root: &Path) -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(root)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// How a run ended, for the caller to show.
+#[derive(Debug)]
+pub enum RunOutcome {
+    /// Every job finished here; `markdown` is the experiment's table.
+    Finished { markdown: String, run_dir: PathBuf, wall_s: f64 },
+    /// `run-job`: the one job (and nothing else) finished.
+    JobFinished,
+    /// A dry run: what each job would do.
+    Planned(Vec<PlannedJob>),
+    /// Submitted to Slurm. With a dry run, `scripts` holds the batch scripts it would submit;
+    /// with `wait`, `markdown` holds the table once every job finished.
+    Submitted { scripts: Vec<(PathBuf, String)>, markdown: Option<String> },
+}
+
+/// One job of a dry run.
+#[derive(Debug, Clone)]
+pub struct PlannedJob {
+    pub decision: Decision,
+    pub id: String,
+    pub key: String,
+    /// The ids of the jobs it waits for.
+    pub after: Vec<String>,
+}
+
+/// Runs an experiment's whole pipeline: its job graph planned, decided and executed.
+pub fn run(project: &Project, request: &RunRequest) -> Result<RunOutcome, RunError> {
+    run_graph(project, request, None)
+}
+
+/// One job of a run planned by [`run`] (what a Slurm batch script calls), through the same code
+/// path as a local runner's (claimed, decided, executed, recorded). Its dependencies must have
+/// finished. `threads` defaults to Slurm's `SLURM_CPUS_PER_TASK`, then to all cores.
+pub fn run_job(run_dir: &Path, job: &str, threads: Option<usize>) -> Result<RunOutcome, RunError> {
+    let path = run_dir.join(INVOCATION);
+    let text = std::fs::read_to_string(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
+    let invocation: Invocation = serde_json::from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
+    let project = Project::at(&invocation.project_root);
+    let threads = threads.or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|s| s.parse().ok()));
+    let request = RunRequest {
+        experiment: ExperimentRequest { experiment: invocation.experiment, profile: invocation.profile, set: invocation.set },
+        jobs: Some(1),
+        threads,
+        results: Some(invocation.results),
+        ..RunRequest::default()
+    };
+    run_graph(&project, &request, Some(job))
+}
+
+/// The run, or with `only` one job of it whose dependencies have finished.
+fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result<RunOutcome, RunError> {
+    if args.jobs == Some(0) || args.threads == Some(0) {
+        return Err(RunError::Usage("--jobs and --threads must be at least 1".into()));
+    }
+    let started = Instant::now();
+    let resolved = resolve(project, &args.experiment)?;
+    let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
+    let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let results = if results.is_absolute() { results } else { std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results) };
+    let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
+    // With `only`, the job and what it needs; the rest of the graph is left alone.
+    let scope: Vec<bool> = match only {
+        None => vec![true; jobs.len()],
+        Some(id) => {
+            let target = jobs
+                .iter()
+                .position(|j| j.id == id)
+                .ok_or_else(|| RunError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", "))))?;
+            let mut scope = vec![false; jobs.len()];
+            let mut stack = vec![target];
+            while let Some(i) = stack.pop() {
+                if !scope[i] {
+                    scope[i] = true;
+                    stack.extend(jobs[i].deps.iter().copied());
+                }
+            }
+            scope
+        }
+    };
+    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt(&results, &profile, j)).map(|(j, _)| j.id.as_str()).collect() };
+    if !args.dry_run
+        && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations)
+    {
+        adopted.extend(jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|(j, _)| j.id.as_str()));
+    }
+    if !adopted.is_empty() {
+        eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
+    }
+    let experiment_file = crate::setup::experiment_path(project, &args.experiment.experiment)?;
+    if only.is_none() {
+        print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
+        print_trial_gains(project, &experiment_file, &resolved)?;
+    }
+    let (decisions, reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
+    if let Some(id) = only {
+        let unfinished: Vec<&str> = jobs.iter().zip(&scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
+        if !unfinished.is_empty() {
+            return Err(RunError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
+        }
+    }
+    eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
+    for (reason, _) in reasons.iter().zip(&scope).filter(|(_, s)| **s) {
+        if let Some(reason) = reason {
+            eprintln!("{reason}");
+        }
+    }
+    let count = |d: Decision| decisions.iter().zip(&scope).filter(|&(&x, &s)| s && x == d).count();
+    eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
+    if args.executor == Executor::Slurm {
+        let invocation = Invocation {
+            project_root: project.root.canonicalize().unwrap_or_else(|_| project.root.clone()),
+            experiment: experiment_file.canonicalize().unwrap_or_else(|_| experiment_file.clone()).to_string_lossy().to_string(),
+            profile: args.experiment.profile.clone(),
+            set: args.experiment.set.clone(),
+            results: results.clone(),
+        };
+        let submission = crate::slurm::Submission { resolved: &resolved, jobs: &jobs, decisions: &decisions, run_dir: &run_dir, invocation: &invocation, cluster: &args.cluster };
+        if !args.dry_run {
+            write_run_files(&resolved, &jobs, &run_dir)?;
+        }
+        let scripts = crate::slurm::submit(&submission, args.dry_run)?;
+        let mut markdown = None;
+        if args.wait && !args.dry_run {
+            crate::slurm::wait(&submission)?;
+            markdown = Some(std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default());
+        }
+        return Ok(RunOutcome::Submitted { scripts, markdown });
+    }
+    if args.dry_run {
+        let planned = jobs
+            .iter()
+            .zip(&decisions)
+            .map(|(job, decision)| PlannedJob { decision: *decision, id: job.id.clone(), key: job.key.clone(), after: job.deps.iter().map(|&d| jobs[d].id.clone()).collect() })
+            .collect();
+        return Ok(RunOutcome::Planned(planned));
+    }
+    if only.is_none() {
+        write_run_files(&resolved, &jobs, &run_dir)?;
+    }
+
+    let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
+    let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
+    let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
+    let ctx = Context {
+        project,
+        resolved: &resolved,
+        experiment: &args.experiment,
+        experiment_dir,
+        results: results.clone(),
+        profile: profile.clone(),
+        run_dir: run_dir.clone(),
+        threads,
+        training: Mutex::new(()),
+    };
+    let claims = Claims::new();
+    let me = claims.me().name();
+    // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first
+    // error; each done job's outputs digest; the decision each job was run under.
+    let state = Mutex::new((scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(), vec![0.0f64; jobs.len()], None::<RunError>, vec![String::new(); jobs.len()], decisions.clone()));
+    let wake = std::sync::Condvar::new();
+    let total = jobs.len();
+    // Jobs whose holder was announced, so that waiting on another runner is said once per job.
+    let announced = Mutex::new(std::collections::BTreeSet::<usize>::new());
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                xnav_core::numerics::flush_subnormals();
+                loop {
+                    let next = {
+                        let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                        loop {
+                            if guard.2.is_some() || guard.0.iter().all(|&s| s == 2) {
+                                break None;
+                            }
+                            // Training jobs take turns: while one trains, another worker
+                            // takes an evaluation rather than wait for its turn.
+                            let trains = |i: usize| matches!(jobs[i].kind, JobKind::Expert(_) | JobKind::Policy(_)) && decisions[i] != Decision::Reuse;
+                            let training_now = (0..total).any(|i| guard.0[i] == 1 && trains(i));
+                            let ready = (0..total).find(|&i| guard.0[i] == 0 && jobs[i].deps.iter().all(|&d| guard.0[d] == 2) && !(training_now && trains(i)));
+                            if let Some(i) = ready {
+                                guard.0[i] = 1;
+                                break Some(i);
+                            }
+                            if guard.0.contains(&3) {
+                                // Another runner's jobs: look again shortly (its claim gone,
+                                // its status finished, or its holder dead).
+                                guard = wake.wait_timeout(guard, CLAIM_POLL).unwrap_or_else(std::sync::PoisonError::into_inner).0;
+                                for s in guard.0.iter_mut().filter(|s| **s == 3) {
+                                    *s = 0;
+                                }
+                            } else {
+                                guard = wake.wait(guard).unwrap_or_else(std::sync::PoisonError::into_inner);
+                            }
+                        }
+                    };
+                    let Some(i) = next else {
+                        wake.notify_all();
+                        return;
+                    };
+                    let job = &jobs[i];
+                    let began = Instant::now();
+                    let inputs: BTreeMap<String, String> = {
+                        let guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                        job.deps.iter().map(|&d| (jobs[d].id.clone(), guard.3[d].clone())).collect()
+                    };
+                    let mut decision = decisions[i];
+                    // A job finished before this run started is read, not claimed; any other
+                    // is claimed first, and decided again under the claim: another runner may
+                    // have finished or begun it since.
+                    let mut claimed = false;
+                    if decision != Decision::Reuse {
+                        match claims.try_claim(&job.status_path) {
+                            Ok(Attempt::Taken { took_over_from }) => {
+                                claimed = true;
+                                if let Some(gone) = took_over_from {
+                                    eprintln!("{}: its runner {} is gone; taking it over", job.id, gone.name());
+                                }
+                                let (now, reason) = decide(job);
+                                if let Some(reason) = reason.filter(|_| now != decision) {
+                                    eprintln!("{reason}");
+                                }
+                                decision = now;
+                            }
+                            Ok(Attempt::Held(holder)) => {
+                                if announced.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(i) {
+                                    eprintln!("{}: running in {}; waiting for it", job.id, holder.name());
+                                }
+                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                                guard.0[i] = 3;
+                                drop(guard);
+                                wake.notify_all();
+                                continue;
+                            }
+                            Err(error) => {
+                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                                guard.2.get_or_insert(RunError::Io { path: crate::claims::claim_path(&job.status_path), error });
+                                drop(guard);
+                                wake.notify_all();
+                                continue;
+                            }
+                        }
+                    }
+                    // A finished job, or a training to resume, made from other inputs than
+                    // those there now starts over.
+                    if decision != Decision::Run
+                        && let Some(changed) = changed_input(job, &inputs)
+                    {
+                        eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
+                        decision = Decision::Run;
+                    }
+                    let runner = Some(match std::env::var("SLURM_JOB_ID") {
+                        Ok(slurm) => format!("{me} (slurm job {slurm})"),
+                        Err(_) => me.clone(),
+                    });
+                    let outcome = match decision {
+                        Decision::Reuse => reuse(job, &inputs),
+                        _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
+                            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) }))
+                            .and_then(|_| execute(&ctx, job, decision == Decision::Resume))
+                            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
+                    };
+                    if claimed {
+                        claims.release(&job.status_path);
+                    }
+                    let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    match outcome {
+                        Ok(digest) => {
+                            guard.0[i] = 2;
+                            guard.1[i] = began.elapsed().as_secs_f64();
+                            guard.3[i] = digest;
+                            guard.4[i] = decision;
+                            let done = guard.0.iter().filter(|&&s| s == 2).count();
+                            let how = if decision == Decision::Reuse { "reused".to_string() } else { format!("{:.1} s", guard.1[i]) };
+                            eprintln!("[{done}/{total}] {} {how}", job.id);
+                        }
+                        Err(e) => {
+                            // Recorded for `status`; the claim is released, so another runner
+                            // may try the job again.
+                            let _ = write_status(&job.status_path, &JobStatus { inputs: BTreeMap::new(), runner: Some(me.clone()), error: Some(e.to_string()), ..JobStatus::started(&job.key) });
+                            guard.2.get_or_insert(RunError::Job { job: job.id.clone(), error: Box::new(e) });
+                        }
+                    }
+                    drop(guard);
+                    wake.notify_all();
+                }
+            });
+        }
+    });
+    let (_, seconds, error, _, decisions) = state.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(e) = error {
+        return Err(e);
+    }
+    let manifest = json!({
+        "experiment": resolved.experiment,
+        "profile": profile,
+        "overrides": resolved.overrides,
+        "xnav_version": env!("CARGO_PKG_VERSION"),
+        "git_commit": git_commit(&project.root),
+        "command": command_line(),
+        "seed": resolved.settings.seed,
+        "jobs_at_once": workers,
+        "threads_per_job": threads,
+        "wall_s": started.elapsed().as_secs_f64(),
+        "runner": me,
+        "jobs": jobs.iter().zip(&decisions).zip(&seconds).map(|((j, d), s)| {
+            let status = read_status(&j.status_path);
+            json!({ "id": j.id, "key": j.key, "decision": d, "seconds_this_run": s, "seconds_when_run": status.as_ref().map(|s| s.seconds), "ran_by": status.and_then(|s| s.runner) })
+        }).collect::<Vec<_>>(),
+    });
+    // Each runner's own record, and the run's manifest: the last runner to finish writes it.
+    let text = serde_json::to_string_pretty(&manifest).expect("serializes");
+    let runner_path = run_dir.join("runners").join(format!("{}.json", me.replace(':', "-")));
+    write_atomic(&runner_path, text.as_bytes()).map_err(|error| RunError::Io { path: runner_path.clone(), error })?;
+    if only.is_none_or(|id| jobs.iter().any(|j| j.id == id && j.kind == JobKind::Report)) {
+        let manifest_path = run_dir.join("manifest.json");
+        write_atomic(&manifest_path, text.as_bytes()).map_err(|error| RunError::Io { path: manifest_path.clone(), error })?;
+    }
+    if only.is_some() {
+        return Ok(RunOutcome::JobFinished);
+    }
+    let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
+    Ok(RunOutcome::Finished { markdown, run_dir, wall_s: started.elapsed().as_secs_f64() })
+}
+
+/// Each job of a run, as [`status`] found it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunStatus {
+    pub run_dir: PathBuf,
+    pub jobs: Vec<JobState>,
+    pub queued: usize,
+    pub running: usize,
+    pub done: usize,
+    pub failed: usize,
+}
+
+/// One job's state: `queued`, `running`, `done` or `failed`, with where and since when, or why.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct JobState {
+    pub job: String,
+    pub state: &'static str,
+    pub detail: String,
+    /// `local` or `slurm`.
+    pub executor: &'static str,
+    pub slurm_job: Option<String>,
+    pub log: Option<PathBuf>,
+    pub runner: Option<String>,
+}
+
+/// `xnav-bench status RUN_DIR`: each job of the run as queued, running (where, since when),
+/// done or failed (with its log), from the statuses and claims on disk and, for a run
+/// submitted to Slurm, its submission record.
+pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
+    let path = run_dir.join("resolved.ron");
+    let text = std::fs::read_to_string(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
+    let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
+    let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
+    let results = run_dir.parent().and_then(Path::parent).ok_or_else(|| RunError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>/)", run_dir.display())))?;
+    let Plan { jobs, .. } = plan(&resolved, results, &profile)?;
+    let slurm = crate::slurm::submitted(run_dir);
+    let mut rows = Vec::new();
+    for job in &jobs {
+        let status = read_status(&job.status_path).filter(|s| s.key == job.key);
+        let holder = crate::claims::is_held(&job.status_path);
+        let (state, detail) = match (&status, &holder) {
+            (Some(s), _) if s.finished => ("done", format!("{:.1} s by {}", s.seconds, s.runner.as_deref().unwrap_or("an earlier runner"))),
+            (_, Some(h)) => ("running", format!("on {} since {}", h.name(), crate::claims::utc_time(h.since_unix_s))),
+            (Some(s), None) if s.error.is_some() => ("failed", s.error.clone().unwrap_or_default()),
+            _ => ("queued", String::new()),
+        };
+        let submission = slurm.get(&job.id);
+        rows.push(JobState {
+            job: job.id.clone(),
+            state,
+            detail,
+            executor: if submission.is_some() { "slurm" } else { "local" },
+            slurm_job: submission.map(|(id, _)| id.clone()),
+            log: submission.map(|(_, log)| log.clone()),
+            runner: holder.as_ref().map(crate::claims::Holder::name).or_else(|| status.as_ref().and_then(|s| s.runner.clone())),
+        });
+    }
+    let count = |state: &str| rows.iter().filter(|r| r.state == state).count();
+    Ok(RunStatus { run_dir: run_dir.to_path_buf(), queued: count("queued"), running: count("running"), done: count("done"), failed: count("failed"), jobs: rows })
+}

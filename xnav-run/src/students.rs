@@ -1,0 +1,327 @@
+//! Stage 2: the experts' demonstrations collected, and a method's student trained on them.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use burn::module::Module;
+
+use xnav_core::config::method::Method;
+use xnav_core::config::method::{ChunkInference, ChunkLoss, InferenceStrategy};
+use xnav_core::config::resolve::resolve_method;
+use xnav_core::config::{Project, ResolvedExperiment, to_ron_string};
+use xnav_core::fsutil::{content_hash, write_atomic};
+use xnav_core::rng::derive;
+use xnav_core::task::demos::DemoSet;
+use xnav_core::task::layout::unified_layout;
+use xnav_data::demos::{DatasetMeta, ExpertContribution, FORMAT};
+use xnav_learn::ppo::checkpoint::ExpertPolicy;
+use xnav_learn::student::collect::{collect, collection_level};
+use xnav_learn::student::consistency::{ConsistencySettings, CpNet};
+use xnav_learn::student::diffusion::{DiffusionSettings, DpNet};
+use xnav_learn::student::navact::{NavAct, NavActShape};
+use xnav_learn::student::nets::BcNet;
+use xnav_learn::student::nets::StudentModel;
+use xnav_learn::student::policy::{NetworkSpec, fresh, load_policy};
+use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
+
+use crate::error::RunError;
+use crate::progress::Progress;
+use crate::request::{ExperimentRequest, TrainingRequest};
+use crate::setup::{all_cores, command_line, expert_setup, profile_name, resolve};
+
+/// Where a group's trained expert policy lives.
+pub fn expert_policy_dir(results: &Path, profile: &str, group: &str) -> PathBuf {
+    results.join("experts").join(profile).join(group).join("policy")
+}
+
+/// Where `collect` writes and `train policy` reads the demonstrations.
+pub fn dataset_path(results: &Path, profile: &str) -> PathBuf {
+    results.join("demos").join(profile).join("demonstrations.parquet")
+}
+
+/// What [`collect_demonstrations`] wrote.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Collection {
+    pub dataset: PathBuf,
+    pub episodes: usize,
+    pub steps: usize,
+    pub experts: Vec<ExpertContribution>,
+    pub wall_minutes: f64,
+}
+
+/// Every trained expert of the experiment drives its own group's robots; the episodes kept go
+/// to `results/demos/<profile>/demonstrations.parquet`.
+pub fn collect_demonstrations(project: &Project, experiment: &ExperimentRequest, results: Option<&Path>, threads: Option<usize>) -> Result<Collection, RunError> {
+    let resolved = resolve(project, experiment)?;
+    let settings = &resolved.settings;
+    let profile = profile_name(&resolved);
+    let results = results.map_or_else(|| project.root.join("results"), Path::to_path_buf);
+    let threads = threads.unwrap_or_else(all_cores);
+    let demos = settings.demonstrations;
+    let mut episodes = Vec::new();
+    let mut contributions = Vec::new();
+    let started = Instant::now();
+    for spec in &settings.experts.groups {
+        let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let name = spec.group.snake_name();
+        let dir = expert_policy_dir(&results, &profile, name);
+        let expert = ExpertPolicy::load(&dir, &setup.device).map_err(|e| {
+            RunError::Usage(format!("{e}\nno trained {name} expert for profile {profile}: run `xnav-bench train expert {} --profile {profile} --group {name}` first", resolved.experiment))
+        })?;
+        let hash = content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")]).map_err(|e| RunError::Io { path: dir.clone(), error: e })?;
+        let level = collection_level(demos.level, setup.grid.levels);
+        let mut bar = Progress::new(format!("collect {name} (level {level})"), demos.max_episodes_per_expert);
+        let collected = collect(&setup, &expert, &demos, episodes.len() as u64, &mut |p| {
+            bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64));
+        })?;
+        let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();
+        eprintln!(
+            "{name}: {} episodes run at level {level}, {} successful ({:.1}%), {} kept ({steps} steps)",
+            collected.episodes_run,
+            collected.successes,
+            100.0 * collected.successes as f64 / collected.episodes_run.max(1) as f64,
+            collected.episodes.len()
+        );
+        contributions.push(ExpertContribution {
+            expert_id: name.into(),
+            checkpoint_hash: hash,
+            level,
+            episodes_run: collected.episodes_run,
+            successes: collected.successes,
+            kept: collected.episodes.len(),
+            steps,
+        });
+        episodes.extend(collected.episodes);
+    }
+    let set = DemoSet { observation: unified_layout(&settings.unified), episodes };
+    let path = dataset_path(&results, &profile);
+    let meta = DatasetMeta {
+        format: FORMAT.into(),
+        observation_slices: DatasetMeta::slices_of(&set.observation),
+        action_size: xnav_core::task::layout::unified_action_layout().size(),
+        episodes: set.episodes.len(),
+        steps: set.steps(),
+        experts: contributions,
+        command: command_line(),
+        resolved_config: to_ron_string(&resolved),
+    };
+    xnav_data::demos::write(&path, &set, &meta)?;
+    let wall_minutes = started.elapsed().as_secs_f64() / 60.0;
+    Ok(Collection { dataset: path, episodes: meta.episodes, steps: meta.steps, experts: meta.experts, wall_minutes })
+}
+
+/// The named method, from the experiment's evaluated ones or the method catalog.
+pub fn method_named(project: &Project, resolved: &ResolvedExperiment, name: &str) -> Result<Method, RunError> {
+    if let Some(m) = resolved.methods.get(name) {
+        return Ok(m.clone());
+    }
+    resolve_method(project, name, &project.root.join("experiments")).map_err(|e| match e {
+        xnav_core::config::resolve::MethodProblem::Unknown(message) => RunError::Usage(format!("--method: {message}")),
+        xnav_core::config::resolve::MethodProblem::Broken(error) => RunError::Config(error),
+    })
+}
+
+/// How a method's student is built and driven: its network, window, chunk, loss and inference.
+pub struct StudentPlan {
+    pub network: NetworkSpec,
+    pub observation_steps: usize,
+    pub chunk_length: usize,
+    pub loss: ChunkLoss,
+    pub inference: ChunkInference,
+    /// The method a distilled student learns from (CP's Diffusion Policy).
+    pub teacher: Option<String>,
+}
+
+fn diffusion_settings(m: &xnav_core::config::method::DiffusionPolicy) -> DiffusionSettings {
+    DiffusionSettings { edm: m.edm, train_noise_levels: m.train_noise_levels, inference_steps: m.inference_steps, solver: m.solver }
+}
+
+pub fn plan_of(project: &Project, resolved: &ResolvedExperiment, method: &Method, name: &str) -> Result<StudentPlan, RunError> {
+    // A one-action chunk is executed as it comes, whatever the robot.
+    let single = ChunkInference { wheeled: InferenceStrategy::FirstAction, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 1 };
+    let plan = |network, observation_steps, chunk_length, loss, inference| StudentPlan { network, observation_steps, chunk_length, loss, inference, teacher: None };
+    Ok(match method {
+        Method::NavAct(m) => plan(NetworkSpec::NavAct, m.observation_steps, m.chunk_length, m.loss, m.inference),
+        Method::Bct(m) => plan(NetworkSpec::NavAct, m.context_steps, 1, ChunkLoss::Mse, single),
+        Method::Bc(m) => plan(NetworkSpec::Bc { hidden: m.hidden.clone() }, 1, 1, ChunkLoss::Mse, single),
+        Method::DiffusionPolicy(m) => plan(NetworkSpec::Diffusion(diffusion_settings(m)), m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference),
+        Method::ConsistencyPolicy(m) => {
+            let Method::DiffusionPolicy(teacher) = method_named(project, resolved, &m.teacher)? else {
+                return Err(RunError::Usage(format!("method {name:?}: its teacher {:?} is not a DiffusionPolicy", m.teacher)));
+            };
+            if (teacher.observation_steps, teacher.chunk_length) != (m.observation_steps, m.chunk_length) {
+                return Err(RunError::Usage(format!(
+                    "method {name:?}: observation_steps {} and chunk_length {} must equal its teacher {:?}'s ({} and {}): the student starts from the teacher's network",
+                    m.observation_steps, m.chunk_length, m.teacher, teacher.observation_steps, teacher.chunk_length
+                )));
+            }
+            let network = NetworkSpec::Consistency(ConsistencySettings { teacher: diffusion_settings(&teacher), ctm: m.ctm, inference_steps: m.inference_steps });
+            StudentPlan { teacher: Some(m.teacher.clone()), ..plan(network, m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference) }
+        }
+        Method::Planner(_) | Method::Expert(_) => {
+            return Err(RunError::Usage(format!("method {name:?} is a reference row ({}): it has no student to train", method.variant_name())));
+        }
+    })
+}
+
+/// A student's training: which method, on which dataset, evaluated how.
+#[derive(Debug, Clone)]
+pub struct PolicyRequest {
+    pub experiment: ExperimentRequest,
+    /// The method's name (the experiment's, or one in `experiments/methods/`).
+    pub method: String,
+    /// The demonstrations [default: the profile's collected dataset].
+    pub dataset: Option<PathBuf>,
+    /// Held-out embodiments per group to compare student and expert on [default: the
+    /// experts' `eval_episodes_per_level`]; 0 skips the comparison.
+    pub eval_episodes: Option<usize>,
+    pub run: TrainingRequest,
+}
+
+/// A training call's end.
+pub enum PolicyTraining {
+    /// `stop_after` was reached: `epoch` epochs are done and checkpointed.
+    Paused { epoch: usize },
+    /// Trained; `summary` is what `summary.json` in `out_dir` holds.
+    Finished { out_dir: PathBuf, summary: serde_json::Value },
+}
+
+/// Trains (or with `run.resume` continues) a method's student into
+/// `results/policies/<profile>/<method>/`, then compares it with the experts on held-out
+/// embodiments.
+pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTraining, RunError> {
+    let resolved = resolve(project, &args.experiment)?;
+    let settings = &resolved.settings;
+    let profile = profile_name(&resolved);
+    let results = args.run.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let method = method_named(project, &resolved, &args.method)?;
+    let plan = plan_of(project, &resolved, &method, &args.method)?;
+    let layout = unified_layout(&settings.unified);
+    let data_path = args.dataset.clone().unwrap_or_else(|| dataset_path(&results, &profile));
+    let (set, _) =
+        xnav_data::demos::read(&data_path, &layout).map_err(|e| RunError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment)))?;
+    let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
+    let device = xnav_learn::device::device(&args.run.backend)?;
+    let out_dir = results.join("policies").join(&profile).join(&args.method);
+    let teacher_dir = match &plan.teacher {
+        Some(teacher) => {
+            let dir = results.join("policies").join(&profile).join(teacher).join("policy");
+            if !dir.join("policy.json").exists() {
+                return Err(RunError::Usage(format!(
+                    "{} distils its teacher {teacher:?}, which is not trained for profile {profile}: {} is missing (run `xnav-bench train policy {} --profile {profile} --method {teacher}` first)",
+                    args.method,
+                    project.display(&dir.join("policy.json")).display(),
+                    resolved.experiment
+                )));
+            }
+            Some(dir)
+        }
+        None => None,
+    };
+    let run = StudentRun {
+        method: args.method.clone(),
+        network: plan.network.clone(),
+        shape: shape.clone(),
+        inference: plan.inference,
+        loss: plan.loss,
+        training: settings.distillation.for_method(&args.method).training,
+        seed: derive(settings.seed, &["student", &args.method]),
+        out_dir: out_dir.clone(),
+        resume: args.run.resume,
+        resolved_ron: to_ron_string(&resolved),
+        stop_after: args.run.stop_after,
+        device: device.clone(),
+        teacher: teacher_dir,
+    };
+    let parameters = match &plan.network {
+        NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Diffusion(_) => fresh::<DpNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Consistency(_) => fresh::<CpNet>(&plan.network, &shape, &device, 0).map(|m| m.policy_parameters()),
+    }?;
+    eprintln!(
+        "training {} ({}): {parameters} parameters (d = {}), {} episodes / {} steps, {} epochs of batch {}, into {}",
+        args.method,
+        method.display_name(),
+        shape.model_width(),
+        set.episodes.len(),
+        set.steps(),
+        run.training.epochs,
+        run.training.batch_size,
+        project.display(&out_dir).display()
+    );
+    let started = Instant::now();
+    let mut bar: Option<Progress> = None;
+    let mut on_batch = |p: xnav_learn::student::train::StudentProgress| {
+        let bar = bar.get_or_insert_with(|| Progress::new(format!("{} epochs", args.method), p.epochs * p.batches));
+        bar.update(p.epoch * p.batches + p.batch, &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss));
+    };
+    let outcome = match &plan.network {
+        NetworkSpec::NavAct => train_student::<NavAct>(&set, &run, &mut on_batch),
+        NetworkSpec::Bc { .. } => train_student::<BcNet>(&set, &run, &mut on_batch),
+        NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &run, &mut on_batch),
+        NetworkSpec::Consistency(_) => train_student::<CpNet>(&set, &run, &mut on_batch),
+    }?;
+    let train_minutes = started.elapsed().as_secs_f64() / 60.0;
+    let (policy_dir, metrics, next_action_mse_by_group) = match outcome {
+        StudentOutcome::Paused { epoch } => {
+            return Ok(PolicyTraining::Paused { epoch });
+        }
+        StudentOutcome::Finished { policy_dir, metrics, next_action_mse_by_group, .. } => (policy_dir, metrics, next_action_mse_by_group),
+    };
+    // The student against its teachers on held-out embodiments of the training groups.
+    let threads = args.run.threads.unwrap_or_else(all_cores);
+    let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
+    let mut groups = Vec::new();
+    if episodes == 0 {
+        eprintln!("no held-out evaluation (--eval-episodes 0)");
+    }
+    for spec in settings.experts.groups.iter().filter(|_| episodes > 0) {
+        let name = spec.group.snake_name();
+        let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let level = collection_level(settings.demonstrations.level, setup.grid.levels);
+        let seed = derive(settings.seed, &["student-evaluation", name]);
+        let mut policy = load_policy(&args.method, &policy_dir, &layout, Some(&shape), &setup.device)?;
+        let mut bar = Progress::new(format!("evaluate {} on {name}", args.method), episodes);
+        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(&setup, policy.as_mut(), level, episodes, seed, |_, finished| bar.update(finished, ""));
+        let expert_dir = expert_policy_dir(&results, &profile, name);
+        let expert = ExpertPolicy::load(&expert_dir, &setup.device)?;
+        let teacher = xnav_learn::student::evaluate::evaluate_expert(&setup, &expert, level, episodes, seed);
+        let ratio = if teacher.success_rate > 0.0 { student.success_rate / teacher.success_rate } else { f64::NAN };
+        eprintln!(
+            "{name} (level {level}, {episodes} held-out embodiments): student success {:.1}%, expert {:.1}%, ratio {}",
+            100.0 * student.success_rate,
+            100.0 * teacher.success_rate,
+            if ratio.is_finite() { format!("{ratio:.2}") } else { "undefined (the expert never succeeds)".into() }
+        );
+        groups.push(serde_json::json!({
+            "group": name,
+            "level": level,
+            "episodes": episodes,
+            "student": student,
+            "expert": teacher,
+            "success_ratio": if ratio.is_finite() { serde_json::json!(ratio) } else { serde_json::Value::Null },
+            "network_evaluations_per_action": evals_per_action,
+        }));
+    }
+    let last = metrics.last();
+    let summary = serde_json::json!({
+        "method": args.method,
+        "display_name": method.display_name(),
+        "parameters": parameters,
+        "model_width": shape.model_width(),
+        "epochs": metrics.len(),
+        "final_train_loss": last.map(|m| m.train_loss),
+        "final_validation_loss": last.map(|m| m.validation_loss).filter(|v| v.is_finite()),
+        "validation_next_action_mse": next_action_mse_by_group.iter().map(|(g, v)| (g.snake_name().to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+        "train_minutes_this_call": train_minutes,
+        "dataset": data_path,
+        "dataset_episodes": set.episodes.len(),
+        "dataset_steps": set.steps(),
+        "groups": groups,
+        "command": command_line(),
+    });
+    let summary_path = out_dir.join("summary.json");
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
+    Ok(PolicyTraining::Finished { out_dir, summary })
+}
