@@ -4,6 +4,9 @@
 # wall time and keeps the logs. Run it on an otherwise idle machine.
 #
 #   bench/newcomer.sh [REPO] [WORKDIR]
+#
+# With TIMINGS=1 the first command also writes cargo's build timings (which crate took how long,
+# and when) to WORKDIR/xnav/target/cargo-timings/.
 set -u
 repo="${1:-$(cd "$(dirname "$0")/.." && pwd)}"
 work="${2:-$(mktemp -d)}"
@@ -11,7 +14,7 @@ git clone -q "$repo" "$work/xnav"
 cd "$work/xnav"
 unset CARGO_TARGET_DIR
 t0=$(date +%s)
-cargo run -p xnav-bench -- run experiments/table3.ron --profile smoke >"$work/run.log" 2>&1
+cargo run ${TIMINGS:+--timings} -p xnav-bench -- run experiments/table3.ron --profile smoke >"$work/run.log" 2>&1
 echo "first command (cargo run): exit $?, $(( $(date +%s) - t0 )) s; $(grep -m1 'Finished' "$work/run.log" | sed 's/^ *//')"
 t1=$(date +%s)
 cargo test --workspace >"$work/test.log" 2>&1

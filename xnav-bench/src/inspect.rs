@@ -366,7 +366,13 @@ pub fn env_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) 
         PathResult::Found { waypoints, .. } => Some(waypoints.as_slice()),
         PathResult::Unreachable { .. } => None,
     };
-    let canvas = xnav_core::render::render_field(&field, 60.0, waypoints);
+    use xnav_core::plot::{Mark, with_key};
+    use xnav_core::render::{GOAL, PATH, START};
+    let canvas = with_key(
+        &xnav_core::render::render_field(&field, 60.0, waypoints),
+        60.0,
+        &[("start", START, Mark::Disc), ("goal", GOAL, Mark::Disc), ("shortest path", PATH, Mark::Line), ("obstacle", [180, 110, 55], Mark::Square)],
+    );
     canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
     match path {
         PathResult::Found { length, .. } => {

@@ -108,10 +108,12 @@ pub fn check_folder_manifest(dir: &Path) -> Result<bool, String> {
 pub struct Fnv1a(u64);
 
 impl Fnv1a {
+    /// The hash of nothing.
     pub fn new() -> Self {
         Fnv1a(0xcbf2_9ce4_8422_2325)
     }
 
+    /// Feeds `bytes`.
     pub fn update(&mut self, bytes: &[u8]) {
         for &byte in bytes {
             self.0 ^= u64::from(byte);

@@ -1,4 +1,9 @@
-//! xnav: cross-embodiment navigation experiments, from RON files to SR/SPL tables.
+//! xnav: cross-embodiment navigation experiments, from RON files to SR/SPL tables. This crate
+//! holds everything but networks (`xnav-learn`), dataframes (`xnav-data`), orchestration
+//! (`xnav-run`) and argv (`xnav-bench`): configs, robots, worlds, physics, sensors, the
+//! navigation task and the metrics.
+
+#![warn(missing_docs)]
 
 pub mod config;
 pub mod fsutil;

@@ -9,21 +9,31 @@ use crate::rng::Rng;
 /// One trial's outcome: a row of `trials.parquet`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
+    /// The experiment (its table).
     pub experiment: String,
+    /// The method (the row).
     pub method: String,
+    /// The robot (the column).
     pub robot: String,
+    /// The trial's index.
     pub trial: u32,
     /// The method's own random stream for this trial's batch (a sampling policy's noise).
     pub seed: u64,
+    /// The suite environment (or house) it ran in.
     pub environment: u32,
+    /// Its curriculum level.
     pub level: u32,
+    /// Whether it ended within the success radius.
     pub success: bool,
     /// ℓ, the geodesic shortest path from start to goal [m].
     pub geodesic_m: f64,
     /// ρ, the planar path the base travelled [m].
     pub path_m: f64,
+    /// Control steps.
     pub steps: u32,
+    /// Steps on which the trunk or base touched an obstacle.
     pub collisions: u32,
+    /// Distance to the goal at the end [m].
     pub final_distance_m: f64,
     /// `timeout` (the trial ran its steps), `fell`, or `diverged` (the simulation blew up).
     pub termination: String,

@@ -9,28 +9,35 @@ use crate::world::field::Field;
 /// An RGB image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Canvas {
+    /// Pixels across.
     pub width: usize,
+    /// Pixels down.
     pub height: usize,
     pixels: Vec<[u8; 3]>,
 }
 
+/// A colour: red, green, blue.
 pub type Rgb = [u8; 3];
 
 impl Canvas {
+    /// A canvas of `background`.
     pub fn new(width: usize, height: usize, background: Rgb) -> Self {
         Self { width, height, pixels: vec![background; width * height] }
     }
 
+    /// The colour at (x, y).
     pub fn get(&self, x: usize, y: usize) -> Rgb {
         self.pixels[y * self.width + x]
     }
 
+    /// Paints (x, y); outside the canvas, nothing.
     pub fn set(&mut self, x: i64, y: i64, colour: Rgb) {
         if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
             self.pixels[y as usize * self.width + x as usize] = colour;
         }
     }
 
+    /// Fills the rectangle with corners (x0, y0) and (x1, y1), inclusive.
     pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, colour: Rgb) {
         for y in y0.min(y1)..=y0.max(y1) {
             for x in x0.min(x1)..=x0.max(x1) {
@@ -39,6 +46,7 @@ impl Canvas {
         }
     }
 
+    /// A filled disc.
     pub fn disc(&mut self, cx: f64, cy: f64, radius: f64, colour: Rgb) {
         let r = radius.ceil() as i64;
         for dy in -r..=r {
@@ -57,6 +65,19 @@ impl Canvas {
         for k in 0..=steps {
             let t = k as f64 / steps as f64;
             self.disc(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 0.5 * thickness, colour);
+        }
+    }
+
+    /// The pixels as RGB bytes, row by row.
+    pub fn rgb_bytes(&self) -> Vec<u8> {
+        self.pixels.iter().flatten().copied().collect()
+    }
+
+    /// Replaces the pixels with `bytes` (RGB, row by row, as [`Self::rgb_bytes`] gives them).
+    pub fn set_rgb_bytes(&mut self, bytes: &[u8]) {
+        assert_eq!(bytes.len(), 3 * self.pixels.len(), "an RGB image of the canvas's size");
+        for (pixel, rgb) in self.pixels.iter_mut().zip(bytes.chunks_exact(3)) {
+            *pixel = [rgb[0], rgb[1], rgb[2]];
         }
     }
 
@@ -81,17 +102,23 @@ pub fn mix(a: Rgb, b: Rgb, t: f64) -> Rgb {
     [0, 1, 2].map(|i| (f64::from(a[i]) * (1.0 - t) + f64::from(b[i]) * t).round() as u8)
 }
 
+/// The start's colour in pictures.
 pub const START: Rgb = [30, 160, 60];
+/// The goal's colour in pictures.
 pub const GOAL: Rgb = [210, 40, 40];
+/// A path's colour in pictures.
 pub const PATH: Rgb = [40, 90, 220];
 
 /// Maps world (x, y) in a `size_x × size_y` field centred at the origin to pixels, y up.
 pub struct TopView {
+    /// Pixels per metre.
     pub scale: f64,
+    /// The field's size (x, y) [m].
     pub size: (f64, f64),
 }
 
 impl TopView {
+    /// The pixel of world point (x, y).
     pub fn pixel(&self, x: f64, y: f64) -> (f64, f64) {
         ((x + 0.5 * self.size.0) * self.scale, (0.5 * self.size.1 - y) * self.scale)
     }

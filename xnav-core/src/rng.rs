@@ -16,11 +16,13 @@ fn splitmix(state: &mut u64) -> u64 {
 }
 
 impl Rng {
+    /// A generator seeded with `seed` (through SplitMix64).
     pub fn new(seed: u64) -> Self {
         let mut state = seed;
         Self { s: [splitmix(&mut state), splitmix(&mut state), splitmix(&mut state), splitmix(&mut state)] }
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         let result = self.s[0].wrapping_add(self.s[3]).rotate_left(23).wrapping_add(self.s[0]);
         let t = self.s[1] << 17;

@@ -28,13 +28,16 @@ use xnav_core::fsutil::write_atomic;
 use xnav_core::task::demos::{DemoEpisode, DemoSet};
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
+/// The `format` a dataset's metadata names; another is refused.
 pub const FORMAT: &str = "xnav-demonstrations-1";
 
 /// A problem with a dataset file, naming the file.
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: {message}")]
 pub struct DataError {
+    /// The file.
     pub path: PathBuf,
+    /// What is wrong with it, or what reading or writing it said.
     pub message: String,
 }
 
@@ -42,40 +45,57 @@ fn error(path: &Path, message: impl std::fmt::Display) -> DataError {
     DataError { path: path.to_path_buf(), message: message.to_string() }
 }
 
+/// One observation slice as the dataset stores it: its name and width.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SliceMeta {
+    /// The slice's name in the layout (`goal`, `laser`, …), also its column's.
     pub name: String,
+    /// Values per step.
     pub len: usize,
 }
 
 /// What one expert contributed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExpertContribution {
+    /// The expert's group (`wheeled`, `small_quad`, `large_quad`).
     pub expert_id: String,
     /// FNV-1a of the expert policy's files (`policy.json`, `model.bpk`).
     pub checkpoint_hash: String,
+    /// The curriculum level it was collected at.
     pub level: u32,
+    /// Episodes screened.
     pub episodes_run: usize,
+    /// Of those, successful.
     pub successes: usize,
+    /// Episodes written to the dataset.
     pub kept: usize,
+    /// Steps of the kept episodes.
     pub steps: usize,
 }
 
 /// The metadata file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DatasetMeta {
+    /// [`FORMAT`].
     pub format: String,
+    /// The unified observation's slices, in order.
     pub observation_slices: Vec<SliceMeta>,
+    /// Width of the unified action.
     pub action_size: usize,
+    /// Episodes in the file.
     pub episodes: usize,
+    /// Steps in the file, one row each.
     pub steps: usize,
+    /// What each expert contributed.
     pub experts: Vec<ExpertContribution>,
+    /// The command line that collected it.
     pub command: String,
     /// The experiment's resolved settings (RON) the dataset was collected under.
     pub resolved_config: String,
 }
 
 impl DatasetMeta {
+    /// The slices of `layout`, as the metadata records them.
     pub fn slices_of(layout: &Layout) -> Vec<SliceMeta> {
         layout.slices.iter().map(|s| SliceMeta { name: s.name.to_string(), len: s.len }).collect()
     }
@@ -135,6 +155,7 @@ pub fn write(path: &Path, set: &DemoSet, meta: &DatasetMeta) -> Result<(), DataE
     write_atomic(&meta_file, serde_json::to_string_pretty(meta).expect("serializes").as_bytes()).map_err(|e| error(&meta_file, e))
 }
 
+/// The metadata beside dataset `path`, its format checked.
 pub fn read_meta(path: &Path) -> Result<DatasetMeta, DataError> {
     let meta_file = meta_path(path);
     let text = std::fs::read_to_string(&meta_file).map_err(|e| error(&meta_file, format!("{e} (every dataset has its metadata file beside it)")))?;
@@ -257,21 +278,34 @@ pub fn read(path: &Path, expected: &Layout) -> Result<(DemoSet, DatasetMeta), Da
 /// Summary statistics of one column or slice.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SliceStats {
+    /// The slice or column.
     pub name: String,
+    /// Values per step.
     pub len: usize,
+    /// Mean over every finite value of every step.
     pub mean: f64,
+    /// Standard deviation, likewise.
     pub std: f64,
+    /// The smallest finite value.
     pub min: f64,
+    /// The largest finite value.
     pub max: f64,
 }
 
+/// What `dataset info` shows of a dataset.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DatasetInfo {
+    /// The Parquet file.
     pub file: String,
+    /// Rows, one per step.
     pub rows: usize,
+    /// Episodes, counted from the rows' episode ids.
     pub episodes: usize,
+    /// Of those, the ones that ended at the goal.
     pub successful_episodes: usize,
+    /// From the metadata.
     pub experts: Vec<ExpertContribution>,
+    /// Each observation slice's statistics, then the action's.
     pub slices: Vec<SliceStats>,
 }
 

@@ -11,10 +11,13 @@ use crate::tables::{TableLayout, TableRow};
 /// One published cell.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PaperCell {
+    /// The method's name, as xnav names it (`xnav`, `bc`, …).
     pub method: String,
+    /// The robot's name, as xnav names it (`go2`, `jackal`, …).
     pub robot: String,
-    /// [%]
+    /// Success rate [%].
     pub sr: f64,
+    /// SPL, as the paper prints it.
     pub spl: f64,
 }
 
@@ -23,6 +26,7 @@ pub struct PaperCell {
 pub struct PaperCsvError {
     /// The line (1-based); 0 when the file has no lines at all.
     pub line: usize,
+    /// What is wrong there.
     pub message: String,
 }
 

@@ -20,16 +20,25 @@ pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 /// One cell of a table: a method on a robot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableRow {
+    /// The table (`table3`).
     pub table: String,
+    /// The method's name (the row).
     pub method: String,
+    /// The robot's name (the column).
     pub robot: String,
+    /// Trials behind the cell.
     pub trials: usize,
     /// Success rate [%].
     pub sr: f64,
+    /// Success weighted by path length, in [0, 1].
     pub spl: f64,
+    /// Wilson's 95% interval of SR [%].
     pub sr_ci_low: f64,
+    /// Upper end of SR's interval [%].
     pub sr_ci_high: f64,
+    /// The seeded percentile bootstrap's 95% interval of SPL.
     pub spl_ci_low: f64,
+    /// Upper end of SPL's interval.
     pub spl_ci_high: f64,
     /// A reference row (Planner, Expert): shown below the methods, never ranked with them.
     pub reference: bool,
@@ -38,7 +47,9 @@ pub struct TableRow {
 /// A table's rows and columns, with the names people read.
 #[derive(Debug, Clone)]
 pub struct TableLayout {
+    /// The table's name, its files' stem (`table3`).
     pub table: String,
+    /// The caption.
     pub title: String,
     /// (method name, display name), in row order.
     pub methods: Vec<(String, String)>,

@@ -15,6 +15,7 @@ fn error(path: &Path, message: impl std::fmt::Display) -> DataError {
     DataError { path: path.to_path_buf(), message: message.to_string() }
 }
 
+/// Writes `records` to a Parquet file, atomically.
 pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
     let n = records.len();
     let text = |f: fn(&TrialRecord) -> &str| records.iter().map(f).collect::<Vec<&str>>();
@@ -41,6 +42,7 @@ pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
     write_atomic(path, bytes.get_ref()).map_err(|e| error(path, e))
 }
 
+/// Reads the records [`write`] wrote; a file of another shape is an error naming it.
 pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
     let df = crate::demos::read_parquet(path)?;
     let col = |name: &str| df.column(name).map(|c| c.as_materialized_series().clone()).map_err(|_| error(path, format!("has no column {name:?}; columns: {:?}", df.get_column_names())));

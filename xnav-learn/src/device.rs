@@ -5,6 +5,7 @@ use burn::prelude::Device;
 
 use crate::error::LearnError;
 
+/// The backends compiled into this build.
 pub const COMPILED: &[&str] = &[
     "flex",
     #[cfg(feature = "cuda")]
@@ -13,6 +14,7 @@ pub const COMPILED: &[&str] = &[
     "wgpu",
 ];
 
+/// The burn device of backend `name` (`flex`, or `cuda`/`wgpu` where compiled).
 pub fn device(name: &str) -> Result<Device, LearnError> {
     match name {
         "flex" | "cpu" => Ok(Device::flex()),

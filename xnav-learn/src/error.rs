@@ -9,7 +9,12 @@ pub enum LearnError {
     /// A file (checkpoint, policy, metrics, curves) could not be read or written, or is not
     /// what it should be.
     #[error("{}: {message}", path.display())]
-    File { path: PathBuf, message: String },
+    File {
+        /// The file or folder.
+        path: PathBuf,
+        /// What is wrong with it, or what reading or writing it said.
+        message: String,
+    },
     /// A saved run or network does not fit what is asked of it: another shape, nothing to
     /// resume, or a run already there.
     #[error("{0}")]

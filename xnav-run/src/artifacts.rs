@@ -158,17 +158,22 @@ pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) ->
 pub struct VerifiedJob {
     /// The job's `job.json`.
     pub status: PathBuf,
+    /// The key the status holds.
     pub key: String,
+    /// Whether the job finished.
     pub finished: bool,
     /// How many files the status records.
     pub files: usize,
     /// No file was recorded: written before artifacts were, or not finished.
     pub unrecorded: bool,
+    /// Each recorded file that is not as written.
     pub problems: Vec<VerifiedProblem>,
 }
 
+/// One recorded file that is not as its job wrote it.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerifiedProblem {
+    /// The file, under the job's folder.
     pub file: PathBuf,
     /// Missing, or changed in size or content since the job wrote it.
     pub problem: String,
@@ -227,10 +232,13 @@ pub struct VerifyReport {
     pub jobs: usize,
     /// Statuses that record no files (unfinished, or written before files were recorded).
     pub jobs_unrecorded: usize,
+    /// Recorded files checked, over every status.
     pub files_checked: usize,
+    /// Files that are not as written.
     pub problems: usize,
     /// No problems.
     pub ok: bool,
+    /// Each status and what was found.
     pub checked: Vec<VerifiedJob>,
 }
 

@@ -152,9 +152,11 @@ pub(crate) struct TrialPdGains {
 }
 
 /// A 2 × 2 (or smaller) mosaic of top views, each with its trial's path (blue), start (green),
-/// goal (red), and a house's walls and furniture (dark).
+/// goal (red), and a house's walls and furniture (dark), over a legend and a scale bar.
 fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
+    use xnav_core::plot::{Mark, with_key};
     use xnav_core::render::{Canvas, GOAL, PATH, START, TopView, render_field};
+    const WALL: [u8; 3] = [60, 50, 45];
     if paths.is_empty() {
         return Ok(());
     }
@@ -172,7 +174,7 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
                             let (x, y) = walls.centre((i, j));
                             let (a, b) = view.pixel(x - half, y + half);
                             let (c, d) = view.pixel(x + half, y - half);
-                            canvas.fill_rect(a.floor() as i64, b.floor() as i64, c.ceil() as i64, d.ceil() as i64, [60, 50, 45]);
+                            canvas.fill_rect(a.floor() as i64, b.floor() as i64, c.ceil() as i64, d.ceil() as i64, WALL);
                         }
                     }
                 }
@@ -201,6 +203,11 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
             }
         }
     }
+    let mut key = vec![("start", START, Mark::Disc), ("goal", GOAL, Mark::Disc), ("path", PATH, Mark::Line), ("obstacle", [180, 110, 55], Mark::Square)];
+    if paths.iter().any(|p| p.walls.is_some()) {
+        key.push(("wall", WALL, Mark::Square));
+    }
+    let mosaic = with_key(&mosaic, ppm, &key);
     let dir = path.parent().expect("a file in a folder");
     std::fs::create_dir_all(dir).map_err(|error| RunError::Io { path: dir.to_path_buf(), error })?;
     let tmp = path.with_extension("png.tmp");

@@ -14,7 +14,9 @@ use crate::setup::{all_cores, command_line, expert_setup, profile_name, resolve}
 
 /// A training call's end, and the folder it wrote.
 pub struct ExpertTraining {
+    /// `results/experts/<profile>/<group>/`.
     pub out_dir: PathBuf,
+    /// Finished with its summary, or paused (`stop_after`).
     pub outcome: Outcome,
 }
 
@@ -39,7 +41,7 @@ pub fn train(project: &Project, experiment: &ExperimentRequest, group: RobotGrou
         stop_after: run.stop_after,
     };
     let ppo = setup.ppo();
-    eprintln!(
+    say!(
         "training the {} expert: {} envs × {} steps, {} iterations, {} threads, into {}",
         group.snake_name(),
         ppo.num_envs,

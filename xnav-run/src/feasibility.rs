@@ -86,7 +86,7 @@ pub fn print_trial_gains(project: &Project, experiment_file: &Path, resolved: &R
         }
         let (model, gains) = trial_model(project, &experiment_dir, resolved, robot)?;
         match gains {
-            Some(g) => eprintln!(
+            Some(g) => say!(
                 "gains     {robot:<12} kp {:.1} N·m/rad, kd {:.2} N·m·s/rad: eq. 2 from {} at {:.2} kg (the file's kp {}, kd {} apply with eval.quadruped_gains: RobotFile)",
                 g.kp,
                 g.kd,
@@ -97,7 +97,7 @@ pub fn print_trial_gains(project: &Project, experiment_file: &Path, resolved: &R
             ),
             None => {
                 if let Actuation::Legs { kp, kd, .. } = model.actuation {
-                    eprintln!("gains     {robot:<12} kp {kp} N·m/rad, kd {kd} N·m·s/rad: the robot file's");
+                    say!("gains     {robot:<12} kp {kp} N·m/rad, kd {kd} N·m·s/rad: the robot file's");
                 }
             }
         }
@@ -108,7 +108,7 @@ pub fn print_trial_gains(project: &Project, experiment_file: &Path, resolved: &R
 /// One line per robot for the terminal.
 pub fn print_feasibility(report: &[Feasibility]) {
     for f in report {
-        eprintln!(
+        say!(
             "feasible  {:<12} {} trials, geodesic {:.2}–{:.2} m (mean {:.2}), reach {:.2} m at {:.3} m/s: {:.1}% beyond reach, {:.1}% beyond 80% of it; straight line blocked in {:.1}%",
             f.robot,
             f.trials,

@@ -17,7 +17,12 @@ pub enum JobKind {
     /// Train one method's student (Stage 2).
     Policy(String),
     /// One table cell: a method (or reference row) on one robot's trials.
-    Evaluate { method: String, robot: String },
+    Evaluate {
+        /// The method's (or reference row's) name.
+        method: String,
+        /// The robot's name or path.
+        robot: String,
+    },
     /// The tables, from every cell's trial records.
     Report,
 }
@@ -27,6 +32,7 @@ pub enum JobKind {
 pub struct Job {
     /// A name unique in the run (`expert/wheeled`, `evaluate/xnav/go2`).
     pub id: String,
+    /// What it does.
     pub kind: JobKind,
     /// A hash of everything the job reads: equal keys, equal outputs.
     pub key: String,
@@ -61,9 +67,11 @@ pub struct Invocation {
     pub project_root: PathBuf,
     /// The experiment file, as an absolute path.
     pub experiment: String,
+    /// The profile asked for, if any.
     pub profile: Option<String>,
     /// The `--set` overrides, in order.
     pub set: Vec<String>,
+    /// The results folder, as an absolute path.
     pub results: PathBuf,
 }
 

@@ -13,21 +13,30 @@
 //! - [`report::report`] and [`artifacts::verify`]: tables rebuilt from trial records, and a
 //!   results folder checked against what its jobs recorded.
 
+#![warn(missing_docs)]
+
+/// `eprintln!` that leaves the progress bars intact ([`progress::say`]).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::progress::say(&format!($($arg)*))
+    };
+}
+
 pub mod artifacts;
-pub mod claims;
+mod claims;
 pub mod decide;
 pub mod error;
-pub mod evaluate;
+mod evaluate;
 pub mod experts;
 pub mod feasibility;
 pub mod jobs;
 pub mod plan;
-pub mod progress;
+mod progress;
 pub mod report;
 pub mod request;
 pub mod runner;
 pub mod setup;
-pub mod slurm;
+mod slurm;
 pub mod students;
 
 pub use error::RunError;

@@ -30,7 +30,7 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
             let path = run_dir.join("trials").join(file_stem(method)).join(format!("{}.parquet", file_stem(robot)));
             if !path.is_file() {
                 if partial {
-                    eprintln!("{method} on {robot}: not evaluated yet");
+                    say!("{method} on {robot}: not evaluated yet");
                     continue;
                 }
                 return Err(RunError::Usage(format!("{}: missing; the evaluation of {method} on {robot} has not run (run the experiment again)", path.display())));
@@ -45,7 +45,7 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
                         found.as_deref().unwrap_or("none")
                     );
                     if partial {
-                        eprintln!("{method} on {robot}: left out, {why}");
+                        say!("{method} on {robot}: left out, {why}");
                         continue;
                     }
                     return Err(RunError::Usage(why));

@@ -36,14 +36,14 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
         JobKind::Expert(group) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             match crate::experts::train(ctx.project, ctx.experiment, *group, &run)?.outcome {
-                Outcome::Finished(summary) => crate::experts::summary_lines(&summary).iter().for_each(|line| eprintln!("{line}")),
+                Outcome::Finished(summary) => crate::experts::summary_lines(&summary).iter().for_each(|line| say!("{line}")),
                 Outcome::Paused { iteration } => return Err(RunError::Usage(format!("job {}: paused at iteration {iteration}", job.id))),
             }
             Ok(())
         }
         JobKind::Demonstrations => {
             let c = crate::students::collect_demonstrations(ctx.project, ctx.experiment, Some(&ctx.results), Some(ctx.threads))?;
-            eprintln!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, ctx.project.display(&c.dataset).display());
+            say!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, ctx.project.display(&c.dataset).display());
             Ok(())
         }
         JobKind::Policy(method) => {
@@ -74,21 +74,36 @@ fn git_commit(root: &Path) -> String {
 #[derive(Debug)]
 pub enum RunOutcome {
     /// Every job finished here; `markdown` is the experiment's table.
-    Finished { markdown: String, run_dir: PathBuf, wall_s: f64 },
+    Finished {
+        /// The experiment's table.
+        markdown: String,
+        /// Where its tables, trials, pictures and manifest are.
+        run_dir: PathBuf,
+        /// Wall time of this call.
+        wall_s: f64,
+    },
     /// `run-job`: the one job (and nothing else) finished.
     JobFinished,
     /// A dry run: what each job would do.
     Planned(Vec<PlannedJob>),
     /// Submitted to Slurm. With a dry run, `scripts` holds the batch scripts it would submit;
     /// with `wait`, `markdown` holds the table once every job finished.
-    Submitted { scripts: Vec<(PathBuf, String)>, markdown: Option<String> },
+    Submitted {
+        /// With a dry run: each batch script's path and text.
+        scripts: Vec<(PathBuf, String)>,
+        /// With `wait`: the table.
+        markdown: Option<String>,
+    },
 }
 
 /// One job of a dry run.
 #[derive(Debug, Clone)]
 pub struct PlannedJob {
+    /// What the runner would do with it.
     pub decision: Decision,
+    /// The job's id.
     pub id: String,
+    /// The job's key.
     pub key: String,
     /// The ids of the jobs it waits for.
     pub after: Vec<String>,
@@ -155,7 +170,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         adopted.extend(jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|(j, _)| j.id.as_str()));
     }
     if !adopted.is_empty() {
-        eprintln!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
+        say!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
     }
     let experiment_file = crate::setup::experiment_path(project, &args.experiment.experiment)?;
     if only.is_none() {
@@ -169,14 +184,14 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
             return Err(RunError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
         }
     }
-    eprintln!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
+    say!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
     for (reason, _) in reasons.iter().zip(&scope).filter(|(_, s)| **s) {
         if let Some(reason) = reason {
-            eprintln!("{reason}");
+            say!("{reason}");
         }
     }
     let count = |d: Decision| decisions.iter().zip(&scope).filter(|&(&x, &s)| s && x == d).count();
-    eprintln!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
+    say!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
     if args.executor == Executor::Slurm {
         let invocation = Invocation {
             project_root: project.root.canonicalize().unwrap_or_else(|_| project.root.clone()),
@@ -284,17 +299,17 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
                             Ok(Attempt::Taken { took_over_from }) => {
                                 claimed = true;
                                 if let Some(gone) = took_over_from {
-                                    eprintln!("{}: its runner {} is gone; taking it over", job.id, gone.name());
+                                    say!("{}: its runner {} is gone; taking it over", job.id, gone.name());
                                 }
                                 let (now, reason) = decide(job);
                                 if let Some(reason) = reason.filter(|_| now != decision) {
-                                    eprintln!("{reason}");
+                                    say!("{reason}");
                                 }
                                 decision = now;
                             }
                             Ok(Attempt::Held(holder)) => {
                                 if announced.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(i) {
-                                    eprintln!("{}: running in {}; waiting for it", job.id, holder.name());
+                                    say!("{}: running in {}; waiting for it", job.id, holder.name());
                                 }
                                 let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                                 guard.0[i] = 3;
@@ -316,7 +331,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
                     if decision != Decision::Run
                         && let Some(changed) = changed_input(job, &inputs)
                     {
-                        eprintln!("{}: the output of {changed} changed since it ran; rerunning", job.id);
+                        say!("{}: the output of {changed} changed since it ran; rerunning", job.id);
                         decision = Decision::Run;
                     }
                     let runner = Some(match std::env::var("SLURM_JOB_ID") {
@@ -342,7 +357,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
                             guard.4[i] = decision;
                             let done = guard.0.iter().filter(|&&s| s == 2).count();
                             let how = if decision == Decision::Reuse { "reused".to_string() } else { format!("{:.1} s", guard.1[i]) };
-                            eprintln!("[{done}/{total}] {} {how}", job.id);
+                            say!("[{done}/{total}] {} {how}", job.id);
                         }
                         Err(e) => {
                             // Recorded for `status`; the claim is released, so another runner
@@ -396,24 +411,36 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
 /// Each job of a run, as [`status`] found it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RunStatus {
+    /// The run's folder.
     pub run_dir: PathBuf,
+    /// Every job of the run, in the plan's order.
     pub jobs: Vec<JobState>,
+    /// Jobs waiting to run.
     pub queued: usize,
+    /// Jobs a live runner holds.
     pub running: usize,
+    /// Jobs finished under their current key.
     pub done: usize,
+    /// Jobs whose last attempt failed.
     pub failed: usize,
 }
 
 /// One job's state: `queued`, `running`, `done` or `failed`, with where and since when, or why.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct JobState {
+    /// The job's id.
     pub job: String,
+    /// `queued`, `running`, `done` or `failed`.
     pub state: &'static str,
+    /// How long it took and who ran it; where and since when it runs; or its error.
     pub detail: String,
     /// `local` or `slurm`.
     pub executor: &'static str,
+    /// Its Slurm job id, if it was submitted.
     pub slurm_job: Option<String>,
+    /// Its Slurm log, if it was submitted.
     pub log: Option<PathBuf>,
+    /// The runner that holds it, or that ran it.
     pub runner: Option<String>,
 }
 

@@ -37,7 +37,7 @@ pub fn resolve(project: &Project, args: &ExperimentRequest) -> Result<ResolvedEx
     let request = OverrideRequest::from_process(args.profile.clone(), args.set.clone());
     let resolved = resolve_experiment(project, &path, &request)?;
     for warning in xnav_core::config::resolve::outranked_overrides(&resolved, &request) {
-        eprintln!("{warning}");
+        say!("{warning}");
     }
     Ok(resolved)
 }
@@ -57,7 +57,7 @@ pub fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile
     let (name, file, dir) = load_robot(project, reference)?;
     let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| RunError::Model(format!("{reference}: {e}")))?;
     for w in warnings {
-        eprintln!("warning: {reference}: {w}");
+        say!("warning: {reference}: {w}");
     }
     Ok((file, model))
 }

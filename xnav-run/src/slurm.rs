@@ -158,7 +158,7 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
         order.push(next);
     }
     if batches.is_empty() {
-        eprintln!("nothing to submit: every job has finished");
+        say!("nothing to submit: every job has finished");
         return Ok(Vec::new());
     }
     let exe = std::env::current_exe().map_err(|error| RunError::Io { path: PathBuf::from("xnav-bench"), error })?;
@@ -188,7 +188,7 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
         }
         // `--parsable` prints `id` or `id;cluster`.
         let id = String::from_utf8_lossy(&out.stdout).trim().split(';').next().unwrap_or_default().to_string();
-        eprintln!("submitted {:<28} as slurm job {id}{}", batch.name, if after.is_empty() { String::new() } else { format!(" after {}", after.join(", ")) });
+        say!("submitted {:<28} as slurm job {id}{}", batch.name, if after.is_empty() { String::new() } else { format!(" after {}", after.join(", ")) });
         for (task, &i) in batch.members.iter().enumerate() {
             let slurm = if batch.array { format!("{id}_{task}") } else { id.clone() };
             let log = slurm_dir.join("logs").join(format!("{}-{slurm}.out", batch.name));
@@ -199,7 +199,7 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     if !dry_run {
         let path = slurm_dir.join("submitted.json");
         write_atomic(&path, serde_json::to_string_pretty(&json!({ "jobs": submitted })).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
-        eprintln!("{} batch jobs submitted; follow them with `xnav-bench status {}`", order.len(), s.run_dir.display());
+        say!("{} batch jobs submitted; follow them with `xnav-bench status {}`", order.len(), s.run_dir.display());
     }
     Ok(scripts)
 }
@@ -213,7 +213,7 @@ pub(crate) fn wait(s: &Submission) -> Result<(), RunError> {
     ids.sort();
     ids.dedup();
     if !ids.is_empty() {
-        eprintln!("waiting for slurm jobs {}", ids.join(", "));
+        say!("waiting for slurm jobs {}", ids.join(", "));
     }
     while !ids.is_empty() {
         let out = Command::new("squeue").args(["-h", "-o", "%i", "-j", &ids.join(",")]).output().map_err(|error| RunError::Cluster(format!("cannot run squeue ({error})")))?;

@@ -42,10 +42,15 @@ pub fn dataset_path(results: &Path, profile: &str) -> PathBuf {
 /// What [`collect_demonstrations`] wrote.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Collection {
+    /// The Parquet file written.
     pub dataset: PathBuf,
+    /// Episodes kept.
     pub episodes: usize,
+    /// Their steps.
     pub steps: usize,
+    /// What each expert contributed.
     pub experts: Vec<ExpertContribution>,
+    /// Wall time of the collection [min].
     pub wall_minutes: f64,
 }
 
@@ -75,7 +80,7 @@ pub fn collect_demonstrations(project: &Project, experiment: &ExperimentRequest,
             bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64));
         })?;
         let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();
-        eprintln!(
+        say!(
             "{name}: {} episodes run at level {level}, {} successful ({:.1}%), {} kept ({steps} steps)",
             collected.episodes_run,
             collected.successes,
@@ -123,10 +128,15 @@ pub fn method_named(project: &Project, resolved: &ResolvedExperiment, name: &str
 
 /// How a method's student is built and driven: its network, window, chunk, loss and inference.
 pub struct StudentPlan {
+    /// The network and its settings.
     pub network: NetworkSpec,
+    /// Observations in its input window.
     pub observation_steps: usize,
+    /// Actions per predicted chunk.
     pub chunk_length: usize,
+    /// How a chunk is scored against the demonstration.
     pub loss: ChunkLoss,
+    /// How chunks become executed actions, per robot kind.
     pub inference: ChunkInference,
     /// The method a distilled student learns from (CP's Diffusion Policy).
     pub teacher: Option<String>,
@@ -136,6 +146,8 @@ fn diffusion_settings(m: &xnav_core::config::method::DiffusionPolicy) -> Diffusi
     DiffusionSettings { edm: m.edm, train_noise_levels: m.train_noise_levels, inference_steps: m.inference_steps, solver: m.solver }
 }
 
+/// How `method` (named `name`) is built and driven; a Consistency Policy's teacher is looked up
+/// and must match its window and chunk.
 pub fn plan_of(project: &Project, resolved: &ResolvedExperiment, method: &Method, name: &str) -> Result<StudentPlan, RunError> {
     // A one-action chunk is executed as it comes, whatever the robot.
     let single = ChunkInference { wheeled: InferenceStrategy::FirstAction, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 1 };
@@ -167,6 +179,7 @@ pub fn plan_of(project: &Project, resolved: &ResolvedExperiment, method: &Method
 /// A student's training: which method, on which dataset, evaluated how.
 #[derive(Debug, Clone)]
 pub struct PolicyRequest {
+    /// The experiment whose settings the student trains under.
     pub experiment: ExperimentRequest,
     /// The method's name (the experiment's, or one in `experiments/methods/`).
     pub method: String,
@@ -175,15 +188,24 @@ pub struct PolicyRequest {
     /// Held-out embodiments per group to compare student and expert on [default: the
     /// experts' `eval_episodes_per_level`]; 0 skips the comparison.
     pub eval_episodes: Option<usize>,
+    /// Resume, results folder, threads, backend, pause point.
     pub run: TrainingRequest,
 }
 
 /// A training call's end.
 pub enum PolicyTraining {
     /// `stop_after` was reached: `epoch` epochs are done and checkpointed.
-    Paused { epoch: usize },
+    Paused {
+        /// Epochs done.
+        epoch: usize,
+    },
     /// Trained; `summary` is what `summary.json` in `out_dir` holds.
-    Finished { out_dir: PathBuf, summary: serde_json::Value },
+    Finished {
+        /// `results/policies/<profile>/<method>/`.
+        out_dir: PathBuf,
+        /// The student's numbers, and its scores against the experts.
+        summary: serde_json::Value,
+    },
 }
 
 /// Trains (or with `run.resume` continues) a method's student into
@@ -239,7 +261,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         NetworkSpec::Diffusion(_) => fresh::<DpNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
         NetworkSpec::Consistency(_) => fresh::<CpNet>(&plan.network, &shape, &device, 0).map(|m| m.policy_parameters()),
     }?;
-    eprintln!(
+    say!(
         "training {} ({}): {parameters} parameters (d = {}), {} episodes / {} steps, {} epochs of batch {}, into {}",
         args.method,
         method.display_name(),
@@ -274,7 +296,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
     let mut groups = Vec::new();
     if episodes == 0 {
-        eprintln!("no held-out evaluation (--eval-episodes 0)");
+        say!("no held-out evaluation (--eval-episodes 0)");
     }
     for spec in settings.experts.groups.iter().filter(|_| episodes > 0) {
         let name = spec.group.snake_name();
@@ -288,7 +310,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         let expert = ExpertPolicy::load(&expert_dir, &setup.device)?;
         let teacher = xnav_learn::student::evaluate::evaluate_expert(&setup, &expert, level, episodes, seed);
         let ratio = if teacher.success_rate > 0.0 { student.success_rate / teacher.success_rate } else { f64::NAN };
-        eprintln!(
+        say!(
             "{name} (level {level}, {episodes} held-out embodiments): student success {:.1}%, expert {:.1}%, ratio {}",
             100.0 * student.success_rate,
             100.0 * teacher.success_rate,

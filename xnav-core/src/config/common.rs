@@ -9,11 +9,14 @@ use super::validate::Validator;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Range {
+    /// The lower bound.
     pub min: f64,
+    /// The upper bound.
     pub max: f64,
 }
 
 impl Range {
+    /// Whether `value` lies in the interval.
     pub fn contains(&self, value: f64) -> bool {
         self.min <= value && value <= self.max
     }
@@ -34,11 +37,14 @@ impl Range {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CountRange {
+    /// The smallest count.
     pub min: u32,
+    /// The largest count.
     pub max: u32,
 }
 
 impl CountRange {
+    /// Checks `min <= max`.
     pub fn check(&self, v: &mut Validator) {
         v.ensure(self.min <= self.max, || format!("min ({}) exceeds max ({}); swap them", self.min, self.max));
     }
@@ -49,7 +55,9 @@ impl CountRange {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LevelRamp {
+    /// The value at the lowest level.
     pub level_0: f64,
+    /// The value at the highest level.
     pub level_max: f64,
 }
 
@@ -63,6 +71,7 @@ impl LevelRamp {
         self.level_0 + t * (self.level_max - self.level_0)
     }
 
+    /// Checks that both ends are non-negative numbers of `unit`.
     pub fn check(&self, v: &mut Validator, unit: &str) {
         v.non_negative("level_0", self.level_0, unit);
         v.non_negative("level_max", self.level_max, unit);
@@ -73,8 +82,11 @@ impl LevelRamp {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vec3 {
+    /// Forward [m].
     pub x: f64,
+    /// Left [m].
     pub y: f64,
+    /// Up [m].
     pub z: f64,
 }
 
@@ -82,7 +94,9 @@ pub struct Vec3 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Extent2 {
+    /// Along x [m].
     pub x: f64,
+    /// Along y [m].
     pub y: f64,
 }
 

@@ -23,6 +23,7 @@ pub enum EnvironmentFile {
 }
 
 impl EnvironmentFile {
+    /// The variant's name as RON writes it.
     pub fn variant_name(&self) -> &'static str {
         match self {
             EnvironmentFile::TrainingGrid(_) => "TrainingGrid",
@@ -38,6 +39,7 @@ impl EnvironmentFile {
         matches!(self, EnvironmentFile::EvalSuite(_) | EnvironmentFile::HouseSuite(_))
     }
 
+    /// True for the kinds that describe one house.
     pub fn is_house(&self) -> bool {
         matches!(self, EnvironmentFile::ProceduralHouse(_) | EnvironmentFile::MeshHouse(_))
     }
@@ -70,17 +72,30 @@ pub enum ObstacleShape {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Difficulty {
     /// More obstacles of a fixed size [m] as the level rises.
-    Density { count: LevelRamp, size: f64 },
+    Density {
+        /// Obstacles per subfield, rising with the level.
+        count: LevelRamp,
+        /// Their size [m].
+        size: f64,
+    },
     /// Larger obstacles [m], a fixed number of them, as the level rises.
-    Size { size: LevelRamp, count: u32 },
+    Size {
+        /// Their size [m], rising with the level.
+        size: LevelRamp,
+        /// Obstacles per subfield.
+        count: u32,
+    },
 }
 
 /// One named obstacle generator: an obstacle type and its difficulty progression.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleGenerator {
+    /// The generator's name (`boxes`, `pyramids`, …).
     pub name: String,
+    /// Box, pyramid or cylinder, with its footprint.
     pub shape: ObstacleShape,
+    /// How density and size rise with the level.
     pub difficulty: Difficulty,
     /// Obstacle heights, sampled uniformly [m].
     pub height: Range,
@@ -171,7 +186,9 @@ impl StartGoal {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingGrid {
+    /// What the grid is for.
     pub description: String,
+    /// The seed every subfield derives from.
     pub seed: u64,
     /// Rows of the grid = difficulty levels; L_min = 0, L_max = levels − 1.
     pub levels: u32,
@@ -179,9 +196,11 @@ pub struct TrainingGrid {
     pub columns: u32,
     /// Size of one subfield [m].
     pub subfield: Extent2,
+    /// The obstacle generators and the columns each fills.
     pub obstacles: Vec<ObstacleGenerator>,
     /// Roughness for quadrupeds; wheeled robots train on flat ground (Section IV.A.5).
     pub terrain: RoughTerrain,
+    /// How starts and goals are drawn in a subfield.
     pub start_goal: StartGoal,
 }
 
@@ -216,6 +235,7 @@ impl Validate for TrainingGrid {
 /// Terrain per robot kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TerrainKind {
+    /// Flat ground.
     Flat,
     /// Roughness of the environment's level, from the grid's ramp.
     Rough,
@@ -225,7 +245,9 @@ pub enum TerrainKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerrainByKind {
+    /// For quadrupeds.
     pub quadruped: TerrainKind,
+    /// For wheeled robots.
     pub wheeled: TerrainKind,
 }
 
@@ -233,6 +255,7 @@ pub struct TerrainByKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EvalSuite {
+    /// What the suite is for.
     pub description: String,
     /// Seed of the suite; environments are unseen because this differs from the grid's seed.
     pub seed: u64,
@@ -242,7 +265,9 @@ pub struct EvalSuite {
     pub grid: String,
     /// Levels the environments are drawn from, uniformly.
     pub levels: CountRange,
+    /// Terrain for each kind of robot.
     pub terrain: TerrainByKind,
+    /// How starts and goals are drawn.
     pub start_goal: StartGoal,
     /// Start/goal pairs shared by every evaluated robot, drawn by their geodesic length. Without
     /// it each robot gets its own pairs, only `start_goal`'s straight-line distances apply.
@@ -320,10 +345,13 @@ impl Validate for EvalSuite {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProceduralHouse {
+    /// What the house is for.
     pub description: String,
+    /// The seed of its layout.
     pub seed: u64,
     /// Outer size of the house [m].
     pub footprint: Extent2,
+    /// Rooms.
     pub rooms: CountRange,
     /// Minimum side length of a room [m].
     pub min_room_side: f64,
@@ -335,6 +363,7 @@ pub struct ProceduralHouse {
     pub wall_height: f64,
     /// [m]
     pub wall_thickness: f64,
+    /// Furniture pieces per room.
     pub furniture_per_room: CountRange,
     /// Footprint side of furniture pieces, sampled uniformly [m].
     pub furniture_size: Range,
@@ -361,7 +390,9 @@ impl Validate for ProceduralHouse {
 /// Which mesh axis points up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum UpAxis {
+    /// The mesh's y axis points up (Matterport, most OBJ exports).
     Y,
+    /// The mesh's z axis points up.
     Z,
 }
 
@@ -369,9 +400,11 @@ pub enum UpAxis {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshHouse {
+    /// What the house is.
     pub description: String,
     /// Mesh path, relative to this RON file.
     pub mesh: String,
+    /// Which mesh axis points up.
     pub up_axis: UpAxis,
     /// Multiplies mesh coordinates to get metres.
     pub scale: f64,
@@ -391,7 +424,9 @@ impl Validate for MeshHouse {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HouseSuite {
+    /// What the suite is for.
     pub description: String,
+    /// The seed of its start/goal pairs.
     pub seed: u64,
     /// Environment names of the houses (`houses/house_a`).
     pub houses: Vec<String>,

@@ -10,11 +10,22 @@ use super::locate::{FieldPath, Position};
 #[derive(Debug, Clone, PartialEq)]
 pub enum Origin {
     /// A RON file, with the position of the value when it is known.
-    File { path: PathBuf, position: Option<Position> },
+    File {
+        /// The file, as messages show it.
+        path: PathBuf,
+        /// Line and column, when known.
+        position: Option<Position>,
+    },
     /// An `XNAV_…` environment variable.
-    Env { variable: String },
+    Env {
+        /// The variable's name.
+        variable: String,
+    },
     /// A `--set key=value` command-line argument.
-    Cli { argument: String },
+    Cli {
+        /// The argument as written.
+        argument: String,
+    },
 }
 
 impl fmt::Display for Origin {
@@ -31,9 +42,11 @@ impl fmt::Display for Origin {
 /// One problem, located.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostic {
+    /// Where it is: a file position, an environment variable or a `--set` argument.
     pub origin: Origin,
     /// The field the problem is about, when there is one.
     pub path: Option<FieldPath>,
+    /// What is wrong, and what to do about it.
     pub message: String,
 }
 
@@ -50,14 +63,17 @@ impl fmt::Display for Diagnostic {
 /// A config could not be loaded: one or more located problems.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConfigError {
+    /// Each problem, in the order found.
     pub diagnostics: Vec<Diagnostic>,
 }
 
 impl ConfigError {
+    /// An error of one problem.
     pub fn single(origin: Origin, path: Option<FieldPath>, message: impl Into<String>) -> Self {
         Self { diagnostics: vec![Diagnostic { origin, path, message: message.into() }] }
     }
 
+    /// An error of one problem in file `path`, at `position` when known.
     pub fn in_file(path: impl Into<PathBuf>, position: Option<Position>, message: impl Into<String>) -> Self {
         Self::single(Origin::File { path: path.into(), position }, None, message)
     }
@@ -88,4 +104,5 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
+/// A result whose error is a [`ConfigError`].
 pub type ConfigResult<T> = Result<T, ConfigError>;

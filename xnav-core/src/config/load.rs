@@ -45,11 +45,13 @@ pub fn to_ron_string<T: Serialize>(value: &T) -> String {
 pub struct SourceFile {
     /// The path as shown in messages (relative to the project root when inside it).
     pub display_path: PathBuf,
+    /// The file's text.
     pub text: String,
     source_map: std::sync::OnceLock<SourceMap>,
 }
 
 impl SourceFile {
+    /// Reads `path`; messages name it `display_path`.
     pub fn read(path: &Path, display_path: PathBuf) -> ConfigResult<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             let reason = match e.kind() {
@@ -61,6 +63,7 @@ impl SourceFile {
         Ok(Self::from_text(display_path, text))
     }
 
+    /// A file of `text`, named `display_path` in messages (tests, overrides).
     pub fn from_text(display_path: PathBuf, text: String) -> Self {
         Self { display_path, text, source_map: std::sync::OnceLock::new() }
     }
@@ -71,6 +74,7 @@ impl SourceFile {
         Origin::File { path: self.display_path.clone(), position: map.locate(path) }
     }
 
+    /// The origin of a position in this file.
     pub fn origin_at(&self, position: Option<Position>) -> Origin {
         Origin::File { path: self.display_path.clone(), position }
     }
@@ -106,11 +110,17 @@ impl SourceFile {
 /// The kinds of config file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileKind {
+    /// `robots/`.
     Robot,
+    /// `environments/`.
     Environment,
+    /// `experiments/methods/`.
     Method,
+    /// `experiments/pipelines/`.
     Pipeline,
+    /// `experiments/`.
     Experiment,
+    /// `experiments/profiles/`.
     Profile,
 }
 
@@ -125,6 +135,7 @@ impl FileKind {
         (FileKind::Profile, &["Profile"]),
     ];
 
+    /// The kind as a message names it (`robot`, `experiment`).
     pub fn noun(self) -> &'static str {
         match self {
             FileKind::Robot => "robot",
@@ -178,15 +189,22 @@ impl FileKind {
 /// Any config file, parsed and checked on its own (references to other files are not followed).
 #[derive(Debug, Clone, PartialEq)]
 pub enum AnyConfig {
+    /// A robot file.
     Robot(RobotFile),
+    /// An environment file.
     Environment(EnvironmentFile),
+    /// A method file.
     Method(MethodFile),
+    /// A pipeline file.
     Pipeline(Pipeline),
+    /// An experiment file.
     Experiment(Experiment),
+    /// A profile file.
     Profile(Profile),
 }
 
 impl AnyConfig {
+    /// Parses `file` as `kind` and validates it on its own.
     pub fn parse(file: &SourceFile, kind: FileKind) -> ConfigResult<Self> {
         Ok(match kind {
             FileKind::Robot => AnyConfig::Robot(file.parse_validated()?),

@@ -22,6 +22,7 @@ pub enum Segment {
 pub struct FieldPath(pub Vec<Segment>);
 
 impl FieldPath {
+    /// The path of the whole value.
     pub fn root() -> Self {
         Self(Vec::new())
     }
@@ -31,16 +32,19 @@ impl FieldPath {
         Self(key.split('.').map(|s| Segment::Field(s.to_string())).collect())
     }
 
+    /// This path, one segment deeper.
     pub fn join(&self, segment: Segment) -> Self {
         let mut next = self.clone();
         next.0.push(segment);
         next
     }
 
+    /// Whether `prefix` is this path or one of its ancestors.
     pub fn starts_with(&self, prefix: &FieldPath) -> bool {
         self.0.len() >= prefix.0.len() && self.0[..prefix.0.len()] == prefix.0[..]
     }
 
+    /// Whether this is the path of the whole value.
     pub fn is_root(&self) -> bool {
         self.0.is_empty()
     }
@@ -65,7 +69,9 @@ impl fmt::Display for FieldPath {
 /// A 1-based line and column (in characters).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Position {
+    /// The line, from 1.
     pub line: usize,
+    /// The column, from 1, in characters.
     pub column: usize,
 }
 
@@ -382,6 +388,7 @@ pub struct SourceMap {
 }
 
 impl SourceMap {
+    /// The map of `text`'s values to their positions.
     pub fn new(text: &str) -> Self {
         let mut lexer = Lexer::new(text);
         let mut tokens = Vec::new();

@@ -13,10 +13,15 @@ use super::validate::{Validate, Validator};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum MethodFile {
+    /// Behaviour cloning.
     Bc(Bc),
+    /// BC Transformer.
     Bct(Bct),
+    /// Diffusion Policy.
     DiffusionPolicy(DiffusionPolicy),
+    /// Consistency Policy.
     ConsistencyPolicy(ConsistencyPolicy),
+    /// Nav-ACT (X-Nav's student).
     NavAct(NavAct),
     /// A reference row: the privileged shortest-path controller.
     Planner(Reference),
@@ -30,12 +35,19 @@ pub enum MethodFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Method {
+    /// Behaviour cloning.
     Bc(Bc),
+    /// BC Transformer.
     Bct(Bct),
+    /// Diffusion Policy.
     DiffusionPolicy(DiffusionPolicy),
+    /// Consistency Policy.
     ConsistencyPolicy(ConsistencyPolicy),
+    /// Nav-ACT (X-Nav's student).
     NavAct(NavAct),
+    /// The privileged shortest-path controller (a reference row).
     Planner(Reference),
+    /// The group's Stage-1 expert (a reference row).
     Expert(Reference),
 }
 
@@ -44,10 +56,12 @@ pub enum Method {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
+    /// Name in tables.
     pub display_name: String,
 }
 
 impl Method {
+    /// The kinds' names as RON writes them.
     pub const KINDS: [&'static str; 7] = ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Planner", "Expert"];
 
     /// A reference row (Planner, Expert), not a student: nothing to train, out of rankings.
@@ -55,6 +69,7 @@ impl Method {
         matches!(self, Method::Planner(_) | Method::Expert(_))
     }
 
+    /// Name in tables.
     pub fn display_name(&self) -> &str {
         match self {
             Method::Bc(m) => &m.display_name,
@@ -66,6 +81,7 @@ impl Method {
         }
     }
 
+    /// The kind's name as RON writes it.
     pub fn variant_name(&self) -> &'static str {
         match self {
             Method::Bc(_) => "Bc",
@@ -123,6 +139,7 @@ impl MethodFile {
         })
     }
 
+    /// The kind's name as RON writes it.
     pub fn variant_name(&self) -> &'static str {
         match self {
             MethodFile::Variant(_) => "Variant",
@@ -188,6 +205,7 @@ impl Validate for Method {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bc {
+    /// Name in tables.
     pub display_name: String,
     /// Hidden layer widths of the action head.
     pub hidden: Vec<usize>,
@@ -198,6 +216,7 @@ pub struct Bc {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bct {
+    /// Name in tables.
     pub display_name: String,
     /// Observations and actions in the context (6 in the paper).
     pub context_steps: usize,
@@ -228,7 +247,9 @@ pub enum InferenceStrategy {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChunkInference {
+    /// How wheeled robots execute chunks.
     pub wheeled: InferenceStrategy,
+    /// How quadrupeds execute chunks.
     pub quadruped: InferenceStrategy,
     /// k of eq. 12 (0.0001 in the paper).
     pub temporal_ensemble_k: f64,
@@ -257,12 +278,15 @@ impl ChunkInference {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NavAct {
+    /// Name in tables.
     pub display_name: String,
     /// L_o: step embeddings in the decoder's memory (4 in the paper).
     pub observation_steps: usize,
     /// L_a: actions per chunk (6 in the paper).
     pub chunk_length: usize,
+    /// How a chunk is scored against the demonstration.
     pub loss: ChunkLoss,
+    /// How chunks become actions, per robot kind.
     pub inference: ChunkInference,
 }
 
@@ -279,7 +303,9 @@ pub enum EdmSolver {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EdmSchedule {
+    /// The smallest noise level σ_min.
     pub sigma_min: f64,
+    /// The largest noise level σ_max.
     pub sigma_max: f64,
     /// Standard deviation of the (normalized) actions.
     pub sigma_data: f64,
@@ -300,15 +326,21 @@ impl Validate for EdmSchedule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiffusionPolicy {
+    /// Name in tables.
     pub display_name: String,
+    /// L_o: observations in the denoiser's memory.
     pub observation_steps: usize,
+    /// L_a: actions per chunk.
     pub chunk_length: usize,
     /// Discrete noise levels used in training (80 in the paper).
     pub train_noise_levels: usize,
     /// Sampler steps at inference (10 in the paper).
     pub inference_steps: usize,
+    /// Euler or Heun.
     pub solver: EdmSolver,
+    /// The noise schedule.
     pub edm: EdmSchedule,
+    /// How chunks become actions, per robot kind.
     pub inference: ChunkInference,
 }
 
@@ -330,14 +362,19 @@ pub struct CtmConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConsistencyPolicy {
+    /// Name in tables.
     pub display_name: String,
     /// Method name of the Diffusion Policy teacher.
     pub teacher: String,
+    /// L_o, equal to the teacher's.
     pub observation_steps: usize,
+    /// L_a, equal to the teacher's.
     pub chunk_length: usize,
     /// Network evaluations per chunk at inference (1 in the paper).
     pub inference_steps: usize,
+    /// Distillation settings.
     pub ctm: CtmConfig,
+    /// How chunks become actions, per robot kind.
     pub inference: ChunkInference,
 }
 
@@ -347,6 +384,7 @@ pub struct ConsistencyPolicy {
 pub struct MethodVariant {
     /// The method this varies (a name in `experiments/methods/`).
     pub base: String,
+    /// Name in tables.
     pub display_name: String,
     /// Dotted field paths of the base method and their new values; enum values are written as
     /// strings (`"loss": "L1"`).

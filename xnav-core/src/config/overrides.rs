@@ -23,14 +23,18 @@ pub const ENV_PREFIX: &str = "XNAV_";
 /// One override: a dotted key path, a value and where it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
+    /// The dotted path (`experts.ppo.iterations`).
     pub key: String,
+    /// The value.
     pub value: Value,
+    /// Where it was written.
     pub origin: Origin,
     /// How the override is shown in a run's provenance (`--set eval.trials_per_robot=30`).
     pub written: String,
 }
 
 impl Override {
+    /// The key as a field path.
     pub fn path(&self) -> FieldPath {
         FieldPath::from_dotted(&self.key)
     }

@@ -19,21 +19,29 @@ use super::validate::{Issue, Validate, Validator};
 /// The folders of an xnav project.
 #[derive(Debug, Clone)]
 pub struct Project {
+    /// The folder holding robots/, environments/ and experiments/.
     pub root: PathBuf,
 }
 
 /// What a name refers to, and the folder it is looked up in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Catalog {
+    /// `robots/`.
     Robots,
+    /// `environments/`.
     Environments,
+    /// `experiments/methods/`.
     Methods,
+    /// `experiments/pipelines/`.
     Pipelines,
+    /// `experiments/profiles/`.
     Profiles,
+    /// `experiments/`.
     Experiments,
 }
 
 impl Catalog {
+    /// The catalog's folder, relative to the project root.
     pub fn folder(self) -> &'static str {
         match self {
             Catalog::Robots => "robots",
@@ -45,6 +53,7 @@ impl Catalog {
         }
     }
 
+    /// What a message calls one of its files.
     pub fn noun(self) -> &'static str {
         match self {
             Catalog::Robots => "robot",
@@ -81,11 +90,13 @@ impl Project {
         ))
     }
 
+    /// The project at `root`.
     pub fn at(root: impl Into<PathBuf>) -> Self {
         let root = root.into();
         Self { root: std::fs::canonicalize(&root).unwrap_or(root) }
     }
 
+    /// The folder of `catalog`.
     pub fn folder(&self, catalog: Catalog) -> PathBuf {
         self.root.join(catalog.folder())
     }
@@ -123,10 +134,12 @@ impl Project {
         }
     }
 
+    /// `path` as messages show it: relative to the root when inside it.
     pub fn display(&self, path: &Path) -> PathBuf {
         display_path(path, Some(&self.root))
     }
 
+    /// Reads a config file of the project.
     pub fn read(&self, path: &Path) -> ConfigResult<SourceFile> {
         SourceFile::read(path, self.display(path))
     }
@@ -193,6 +206,7 @@ pub struct ResolvedExperiment {
     pub profile: Option<String>,
     /// Every override applied, in order.
     pub overrides: Vec<String>,
+    /// The settings, every override applied.
     pub settings: Settings,
     /// Expert templates and evaluated robots, by the name the experiment uses.
     pub robots: BTreeMap<String, RobotFile>,

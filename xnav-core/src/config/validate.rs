@@ -6,7 +6,9 @@ use super::locate::{FieldPath, Segment};
 /// One broken rule: where, and how to fix it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Issue {
+    /// The field.
     pub path: FieldPath,
+    /// What is wrong, and how to fix it.
     pub message: String,
 }
 
@@ -18,6 +20,7 @@ pub struct Validator {
 }
 
 impl Validator {
+    /// A validator at the top level, with no issues.
     pub fn new() -> Self {
         Self::default()
     }
@@ -84,6 +87,7 @@ impl Validator {
         self.field(name, |v| v.ensure((0.0..=1.0).contains(&value), || format!("must lie in [0, 1], got {value}")));
     }
 
+    /// The issues found.
     pub fn into_issues(self) -> Vec<Issue> {
         self.issues
     }
@@ -91,6 +95,7 @@ impl Validator {
 
 /// A config value that can check its own cross-field rules.
 pub trait Validate {
+    /// Records every broken rule of this value in `v`, at paths relative to `v`'s.
     fn validate(&self, v: &mut Validator);
 
     /// All issues of this value, paths relative to it.

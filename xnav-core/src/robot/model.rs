@@ -11,17 +11,22 @@ use crate::config::robot::{BaseShape, DepthCamera, DriveModel, JointSpec, Quadru
 /// A rigid transform (f64).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
+    /// The origin of the frame [m].
     pub translation: DVec3,
+    /// Its orientation.
     pub rotation: DQuat,
 }
 
 impl Pose {
+    /// No translation, no rotation.
     pub const IDENTITY: Pose = Pose { translation: DVec3::ZERO, rotation: DQuat::IDENTITY };
 
+    /// A translation by `t`.
     pub fn from_translation(t: DVec3) -> Self {
         Self { translation: t, rotation: DQuat::IDENTITY }
     }
 
+    /// A translation by `t` after a rotation by `r`.
     pub fn new(t: DVec3, r: DQuat) -> Self {
         Self { translation: t, rotation: r }
     }
@@ -31,10 +36,12 @@ impl Pose {
         Pose { translation: self.translation + self.rotation * other.translation, rotation: self.rotation * other.rotation }
     }
 
+    /// The point `p` of this frame in the parent frame.
     pub fn transform_point(&self, p: DVec3) -> DVec3 {
         self.translation + self.rotation * p
     }
 
+    /// The pose of the parent frame in this one.
     pub fn inverse(&self) -> Pose {
         let r = self.rotation.inverse();
         Pose { translation: -(r * self.translation), rotation: r }
@@ -44,15 +51,38 @@ impl Pose {
 /// A collision shape in its link's frame. Capsules and cylinders run along their local z.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ShapeKind {
-    Box { half_extents: DVec3 },
-    Sphere { radius: f64 },
-    Capsule { half_length: f64, radius: f64 },
-    Cylinder { half_height: f64, radius: f64 },
+    /// A box.
+    Box {
+        /// Half its size along x, y, z [m].
+        half_extents: DVec3,
+    },
+    /// A sphere.
+    Sphere {
+        /// [m]
+        radius: f64,
+    },
+    /// A capsule along z.
+    Capsule {
+        /// Half the length of its cylindrical part [m].
+        half_length: f64,
+        /// [m]
+        radius: f64,
+    },
+    /// A cylinder along z.
+    Cylinder {
+        /// Half its height [m].
+        half_height: f64,
+        /// [m]
+        radius: f64,
+    },
 }
 
+/// A collision shape placed in its link's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
+    /// Its geometry.
     pub kind: ShapeKind,
+    /// Where it sits in the link's frame.
     pub pose: Pose,
     /// Coulomb friction against the ground and obstacles.
     pub friction: f64,
@@ -61,12 +91,16 @@ pub struct Shape {
 /// Mass, centre of mass and inertia about the centre of mass (link frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassProps {
+    /// [kg]
     pub mass: f64,
+    /// The centre of mass in the link's frame [m].
     pub com: DVec3,
+    /// The inertia tensor about the centre of mass [kg·m²].
     pub inertia: DMat3,
 }
 
 impl MassProps {
+    /// No mass.
     pub const ZERO: MassProps = MassProps { mass: 0.0, com: DVec3::ZERO, inertia: DMat3::ZERO };
 
     /// A solid primitive of `mass` placed at `pose`.
@@ -115,8 +149,11 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 /// One rigid link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
+    /// The link's name.
     pub name: String,
+    /// Its mass properties.
     pub mass: MassProps,
+    /// Its collision shapes.
     pub shapes: Vec<Shape>,
 }
 
@@ -124,10 +161,15 @@ pub struct Link {
 /// parent's frame; q rotates it about `axis` (child frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// The joint's name.
     pub name: String,
+    /// The parent link's index.
     pub parent: usize,
+    /// The child link's index.
     pub child: usize,
+    /// The child frame at q = 0, in the parent's frame.
     pub origin: Pose,
+    /// The rotation axis in the child's frame (unit).
     pub axis: DVec3,
     /// Position limits [rad]; `None` for a continuous joint.
     pub limits: Option<(f64, f64)>,
@@ -139,6 +181,7 @@ pub struct Joint {
 
 /// The canonical leg order of the 12-d quadruped action: FL, FR, RL, RR × hip, thigh, calf.
 pub const LEGS: [&str; 4] = ["FL", "FR", "RL", "RR"];
+/// The canonical order of a leg's joints.
 pub const LEG_JOINTS: [&str; 3] = ["hip", "thigh", "calf"];
 
 /// How a robot is driven.
@@ -154,45 +197,67 @@ pub enum Actuation {
         kd: f64,
         /// Target = standing + action_scale × action [rad].
         action_scale: f64,
+        /// The standing joint angles, in canonical order [rad].
         standing_pose: [f64; 12],
         /// The foot spheres: link index, centre in that link's frame, radius.
         feet: [(usize, DVec3, f64); 4],
     },
     /// A base driven by a target linear and angular velocity.
-    Drive { limits: VelocityLimits, model: DriveModel, wheel_radius: f64, track: f64 },
+    Drive {
+        /// Velocity and acceleration limits.
+        limits: VelocityLimits,
+        /// Differential or skid-steer.
+        model: DriveModel,
+        /// [m]
+        wheel_radius: f64,
+        /// Distance between the left and right wheels [m].
+        track: f64,
+    },
 }
 
 /// A concrete robot, ready to be simulated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotModel {
+    /// The robot's name.
     pub name: String,
+    /// Quadruped or wheeled.
     pub kind: RobotKind,
     /// `links[0]` is the base (trunk or chassis).
     pub links: Vec<Link>,
     /// For quadrupeds: the 12 leg joints in canonical order. Empty for wheeled robots, whose
     /// wheels are part of the base (see `crate::sim`).
     pub joints: Vec<Joint>,
+    /// How it is driven.
     pub actuation: Actuation,
+    /// The depth camera.
     pub camera: DepthCamera,
 }
 
 /// A summary for `robot inspect`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RobotSummary {
+    /// The robot's name.
     pub name: String,
+    /// Quadruped or wheeled.
     pub kind: RobotKind,
+    /// [kg]
     pub total_mass_kg: f64,
+    /// Rigid links.
     pub links: usize,
+    /// Joints driven by the policy (0 for wheeled robots).
     pub actuated_joints: usize,
     /// Size of the base link (trunk or chassis with its wheels) along x, y, z [m].
     pub base_length_m: f64,
+    /// Size of the base link along y [m].
     pub base_width_m: f64,
+    /// Size of the base link along z [m].
     pub base_height_m: f64,
     /// Height of the base origin above flat ground in the nominal pose [m].
     pub nominal_base_height_m: f64,
 }
 
 impl RobotModel {
+    /// The sum of the links' masses [kg].
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.mass.mass).sum()
     }
@@ -325,6 +390,7 @@ impl RobotModel {
         (lo, hi)
     }
 
+    /// What `robot inspect` prints.
     pub fn summary(&self) -> RobotSummary {
         let (lo, hi) = self.base_bounds();
         let size = (hi - lo).max(DVec3::ZERO);

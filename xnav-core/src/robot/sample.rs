@@ -52,19 +52,33 @@ use crate::rng::{Rng, derive};
 /// The Table I parameters of one sampled quadruped, and what eq. 2 made of them (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct QuadrupedSample {
+    /// The sample's index (the embodiment id).
     pub index: usize,
+    /// The seed it was drawn from.
     pub seed: u64,
+    /// [m]
     pub trunk_length: f64,
+    /// [m]
     pub trunk_width: f64,
+    /// [m]
     pub trunk_height: f64,
+    /// [kg]
     pub trunk_mass: f64,
+    /// [m]
     pub thigh_radius: f64,
+    /// [m]
     pub thigh_length: f64,
+    /// [kg]
     pub thigh_mass: f64,
+    /// [m]
     pub calf_radius: f64,
+    /// [m]
     pub calf_length: f64,
+    /// [kg]
     pub calf_mass: f64,
+    /// v of eq. 2 for kp.
     pub kp_factor: f64,
+    /// v of eq. 2 for kd.
     pub kd_factor: f64,
     /// m_new [kg].
     pub total_mass: f64,
@@ -79,12 +93,19 @@ pub struct QuadrupedSample {
 /// The Table I parameters of one sampled wheeled robot (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WheeledSample {
+    /// The sample's index (the embodiment id).
     pub index: usize,
+    /// The seed it was drawn from.
     pub seed: u64,
+    /// [m]
     pub base_length: f64,
+    /// [m]
     pub base_width: f64,
+    /// [m]
     pub base_height: f64,
+    /// [kg]
     pub base_mass: f64,
+    /// The robot's total mass [kg].
     pub total_mass: f64,
 }
 

@@ -17,6 +17,7 @@ use crate::config::robot::{MeshBox, RobotKind, UrdfModel, UrdfQuadruped, UrdfRob
 /// Why a URDF-backed robot could not be built.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfError {
+    /// What is wrong, naming the link, joint or file.
     pub message: String,
 }
 
@@ -39,7 +40,9 @@ fn pose_of(p: &urdf_rs::Pose) -> Pose {
 /// A model built from a URDF, with the warnings met on the way.
 #[derive(Debug, Clone)]
 pub struct UrdfImport {
+    /// The model.
     pub model: RobotModel,
+    /// What the import could not take over as written (meshes replaced by boxes, …).
     pub warnings: Vec<String>,
 }
 

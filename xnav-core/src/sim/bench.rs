@@ -19,21 +19,32 @@ use crate::robot::model::RobotModel;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BenchScene {
+    /// A plane.
     Plane,
+    /// The MuJoCo harness's rough terrain (±5 cm, [`harness_terrain_height`]).
     Rough,
 }
 
 /// One row of the benchmark.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimBenchRow {
+    /// The robot.
     pub robot: String,
+    /// The scene.
     pub scene: BenchScene,
+    /// Environments stepped together.
     pub envs: usize,
+    /// Threads they were stepped on.
     pub threads: usize,
+    /// Control steps over all environments.
     pub control_steps: u64,
+    /// CPU time of the process [s].
     pub cpu_s: f64,
+    /// Wall time [s].
     pub wall_s: f64,
+    /// Control steps per CPU second.
     pub control_steps_per_cpu_s: f64,
+    /// Control steps per wall second.
     pub control_steps_per_wall_s: f64,
     /// CPU time of one physics step [µs].
     pub physics_step_cpu_us: f64,
@@ -198,14 +209,20 @@ mod tests {
 /// One row of `bench sensors`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SensorBenchRow {
+    /// `rough` or the house's name.
     pub scene: String,
     /// `depth_64x48`, `lidar_128` (horizontal, 360°), or `unified_laser` (a depth image and its
     /// conversion to the 128-ray scan).
     pub sensor: String,
+    /// Rays cast per frame.
     pub rays_per_frame: usize,
+    /// Frames measured.
     pub frames: u64,
+    /// CPU time they took [s].
     pub cpu_s: f64,
+    /// Rays per CPU second.
     pub rays_per_cpu_s: f64,
+    /// Frames per CPU second.
     pub frames_per_cpu_s: f64,
 }
 

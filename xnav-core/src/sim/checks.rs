@@ -10,10 +10,13 @@ use crate::robot::model::{Actuation, RobotModel};
 /// What happened while a quadruped held its standing pose.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StandReport {
+    /// The robot.
     pub robot: String,
+    /// Simulated time held [s].
     pub seconds: f64,
     /// Trunk height above the ground at the start and the end [m].
     pub start_height_m: f64,
+    /// At the end.
     pub end_height_m: f64,
     /// Lowest trunk height during the check [m].
     pub min_height_m: f64,
@@ -84,18 +87,25 @@ pub fn stand(model: &RobotModel, settings: &Simulation, seconds: f64) -> StandRe
 /// How well a wheeled robot followed a constant velocity command.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DriveReport {
+    /// The robot.
     pub robot: String,
+    /// Simulated time driven [s].
     pub seconds: f64,
+    /// The commanded forward velocity [m/s].
     pub command_linear_mps: f64,
+    /// The commanded yaw rate [rad/s].
     pub command_angular_radps: f64,
     /// Mean measured velocities after the first second.
     pub mean_linear_mps: f64,
+    /// The yaw rate's.
     pub mean_angular_radps: f64,
     /// Mean absolute tracking error after the first second.
     pub linear_error_mps: f64,
+    /// The yaw rate's.
     pub angular_error_radps: f64,
     /// Tracking errors relative to the command (0.1 = 10%); 0 for a zero command.
     pub linear_error_ratio: f64,
+    /// The yaw rate's.
     pub angular_error_ratio: f64,
 }
 

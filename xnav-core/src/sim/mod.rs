@@ -25,11 +25,15 @@ use crate::robot::model::{Actuation, Pose as ModelPose, RobotModel, ShapeKind};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
 pub enum Role {
+    /// The terrain.
     Ground = 0,
+    /// An obstacle, a wall or furniture.
     Obstacle = 1,
     /// The trunk or chassis: its contacts with obstacles are the undesired collisions.
     Base = 2,
+    /// A hip, thigh or calf.
     Limb = 3,
+    /// A foot.
     Foot = 4,
 }
 
@@ -138,7 +142,9 @@ enum Actuators {
 
 /// One robot in one world.
 pub struct RobotSim {
+    /// The physics world: the robot, the ground and the obstacles.
     pub world: PhysicsWorld,
+    /// The robot it simulates.
     pub model: RobotModel,
     base: RigidBodyHandle,
     base_colliders: Vec<ColliderHandle>,
@@ -300,6 +306,7 @@ impl RobotSim {
         }
     }
 
+    /// Quadruped or wheeled.
     pub fn kind(&self) -> RobotKind {
         self.model.kind
     }
@@ -539,9 +546,19 @@ pub const MAX_JOINT_SPEED: f64 = 1000.0;
 /// How a simulation left physical behaviour.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Divergence {
+    /// rapier panicked during a step (its message).
     EnginePanicked(String),
+    /// A position or velocity became NaN or infinite.
     NonFinite,
-    TooFast { what: &'static str, speed: f64, bound: f64 },
+    /// Something moved faster than anything physical here.
+    TooFast {
+        /// What: `base`, `base rotation` or `joint`.
+        what: &'static str,
+        /// Its speed [m/s or rad/s].
+        speed: f64,
+        /// The bound it passed.
+        bound: f64,
+    },
 }
 
 impl std::fmt::Display for Divergence {

@@ -33,10 +33,25 @@ pub fn add_heightfield(world: &mut PhysicsWorld, center: (f64, f64), size: (f64,
 /// height), centred at (x, y, z) and turned `yaw` about z.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ObstacleShape {
-    Box { hx: f64, hy: f64, hz: f64 },
-    Cylinder { radius: f64, half_height: f64 },
+    /// A box.
+    Box {
+        /// Half its size along x [m].
+        hx: f64,
+        /// Half its size along y [m].
+        hy: f64,
+        /// Half its height [m].
+        hz: f64,
+    },
+    /// An upright cylinder.
+    Cylinder {
+        /// [m]
+        radius: f64,
+        /// Half its height [m].
+        half_height: f64,
+    },
 }
 
+/// Adds a fixed obstacle to `world` at `at`, turned `yaw` about z; its collider has the obstacle role.
 pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f64, f64), yaw: f64) -> ColliderHandle {
     let builder = match shape {
         ObstacleShape::Box { hx, hy, hz } => ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32),

@@ -22,7 +22,9 @@ use crate::config::robot::DepthCamera;
 /// One depth image: z-depth along the optical axis [m] and the world point each pixel hit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthImage {
+    /// Pixels across.
     pub width: usize,
+    /// Pixels down.
     pub height: usize,
     /// Row-major, `depth[v * width + u]`; the far limit where nothing was hit.
     pub depth: Vec<f32>,

@@ -14,11 +14,15 @@ pub struct DemoEpisode {
     pub episode_id: u64,
     /// Which expert acted: its group's snake-case name (`small_quad`).
     pub expert_id: String,
+    /// The expert's group.
     pub group: RobotGroup,
     /// The template sample the robot was (`NavEnv::embodiment_id`).
     pub embodiment_id: u64,
+    /// The curriculum level.
     pub level: u32,
+    /// Whether the episode ended at the goal.
     pub success: bool,
+    /// Distance to the goal at the end [m].
     pub final_goal_distance: f64,
     /// Steps × observation size, row after row.
     pub observations: Vec<f32>,
@@ -27,14 +31,17 @@ pub struct DemoEpisode {
 }
 
 impl DemoEpisode {
+    /// Quadruped or wheeled.
     pub fn kind(&self) -> RobotKind {
         self.group.kind()
     }
 
+    /// Steps recorded.
     pub fn steps(&self) -> usize {
         self.actions.len() / unified_action_layout().size()
     }
 
+    /// Which unified action dimensions the robot uses.
     pub fn action_mask(&self) -> Vec<bool> {
         action_mask(self.kind())
     }
@@ -43,15 +50,19 @@ impl DemoEpisode {
 /// Demonstrations of one or more experts, in one observation layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoSet {
+    /// The layout of every observation row.
     pub observation: Layout,
+    /// The episodes.
     pub episodes: Vec<DemoEpisode>,
 }
 
 impl DemoSet {
+    /// Width of an observation row.
     pub fn observation_size(&self) -> usize {
         self.observation.size()
     }
 
+    /// Steps over all episodes.
     pub fn steps(&self) -> usize {
         self.episodes.iter().map(DemoEpisode::steps).sum()
     }

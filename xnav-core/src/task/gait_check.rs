@@ -15,8 +15,11 @@ use crate::world::field::training_subfield;
 /// The trot's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrotReport {
+    /// The robot.
     pub robot: String,
+    /// The curriculum level of the terrain.
     pub level: u32,
+    /// The trial's seed.
     pub trial: u64,
     /// Simulated time walked [s] (less than asked when the robot fell).
     pub seconds: f64,
@@ -26,6 +29,7 @@ pub struct TrotReport {
     pub lateral_drift_m: f64,
     /// Mean trunk height above the terrain beneath it [m].
     pub mean_height_m: f64,
+    /// Whether it fell.
     pub fell: bool,
     /// Why the simulation left physical behaviour, if it did.
     pub diverged: bool,

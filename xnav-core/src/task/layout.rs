@@ -12,18 +12,23 @@ use crate::config::robot::RobotKind;
 /// One named part of a flat vector.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Slice {
+    /// The slice's name (`goal`, `laser`, …).
     pub name: &'static str,
+    /// Its first index.
     pub start: usize,
+    /// Its width.
     pub len: usize,
 }
 
 /// A flat vector's named parts, in order.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Layout {
+    /// The slices, in order and contiguous.
     pub slices: Vec<Slice>,
 }
 
 impl Layout {
+    /// Slices of the given names and widths, in order.
     pub fn from_terms(terms: &[(&'static str, usize)]) -> Self {
         let mut start = 0;
         let slices = terms
@@ -37,10 +42,12 @@ impl Layout {
         Self { slices }
     }
 
+    /// Width of the whole vector.
     pub fn size(&self) -> usize {
         self.slices.last().map_or(0, |s| s.start + s.len)
     }
 
+    /// The slice named `name`.
     pub fn slice(&self, name: &str) -> Option<&Slice> {
         self.slices.iter().find(|s| s.name == name)
     }
@@ -54,6 +61,7 @@ pub const WHEELED_PROPRIOCEPTION: [(&str, usize); 2] = [("linear_velocity", 1), 
 /// Embodiment parameters. Quadrupeds: trunk size (3) and mass, thigh and calf size (radius,
 /// length) and mass. Wheeled: base size (3) and mass.
 pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] = [("trunk_size", 3), ("trunk_mass", 1), ("thigh_size", 2), ("thigh_mass", 1), ("calf_size", 2), ("calf_mass", 1)];
+/// Wheeled embodiment parameters: base size (3) and mass.
 pub const WHEELED_EMBODIMENT: [(&str, usize); 2] = [("base_size", 3), ("base_mass", 1)];
 
 fn total(terms: &[(&str, usize)]) -> usize {
@@ -68,6 +76,7 @@ pub fn action_size(kind: RobotKind) -> usize {
     }
 }
 
+/// Width of a robot kind's own proprioception.
 pub fn proprioception_size(kind: RobotKind) -> usize {
     match kind {
         RobotKind::Quadruped => total(&QUADRUPED_PROPRIOCEPTION),

@@ -20,6 +20,7 @@ pub struct StepContext<'a> {
     /// Geodesic distance to the goal now and one step ago [m] (the progress potential; 0 where
     /// no term needs it).
     pub geodesic_distance: f64,
+    /// One step ago [m].
     pub previous_geodesic_distance: f64,
     /// The discount γ of the learner (for potential-based shaping).
     pub gamma: f64,
@@ -35,13 +36,17 @@ pub struct StepContext<'a> {
     pub collided: bool,
     /// This step's and the previous step's actions (the robot's own action space).
     pub action: &'a [f64],
+    /// The previous step's.
     pub previous_action: &'a [f64],
     /// Joint torques [N·m], joint velocities now and one step ago [rad/s] (quadrupeds).
     pub torques: &'a [f64],
+    /// Joint velocities now [rad/s].
     pub joint_velocity: &'a [f64],
+    /// Joint velocities one step ago [rad/s].
     pub previous_joint_velocity: &'a [f64],
     /// Per foot: whether it touched down this step, and how long it had been in the air [s].
     pub touchdown: &'a [bool],
+    /// Per foot: how long it had been in the air when it touched down [s].
     pub air_time: &'a [f64],
 }
 
@@ -131,6 +136,7 @@ pub fn flat_orientation_l2(ctx: &StepContext) -> f64 {
 }
 
 impl TaskTerm {
+    /// The term's name in logs and `metrics.csv` (`term_<name>`).
     pub fn name(&self) -> &'static str {
         match self {
             TaskTerm::PosSoft { .. } => "pos_soft",
@@ -158,6 +164,7 @@ impl TaskTerm {
 }
 
 impl RegularizerTerm {
+    /// The term's name in logs and `metrics.csv` (`term_<name>`).
     pub fn name(&self) -> &'static str {
         match self {
             RegularizerTerm::LinVelZL2 { .. } => "lin_vel_z_l2",

@@ -6,6 +6,7 @@ use crate::config::experiment::Termination;
 /// What a termination reads of the robot after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrunkState {
+    /// The trunk (the base link) touches the ground.
     pub touches_ground: bool,
     /// The z component of gravity's unit vector in the trunk's frame: −1 upright, 0 on its side.
     pub projected_gravity_z: f64,

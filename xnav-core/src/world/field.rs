@@ -9,9 +9,11 @@ use crate::rng::{Rng, derive};
 /// One placed obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Obstacle {
+    /// Box, pyramid or cylinder.
     pub shape: ObstacleShape,
     /// Centre of the footprint [m].
     pub x: f64,
+    /// [m]
     pub y: f64,
     /// Rotation about z [rad] (boxes and pyramids).
     pub yaw: f64,
@@ -69,14 +71,18 @@ impl Obstacle {
 pub struct Terrain {
     /// Distance between samples [m].
     pub cell: f64,
+    /// Samples along x.
     pub nx: usize,
+    /// Samples along y.
     pub ny: usize,
     /// Heights [m], row-major: `heights[iy * nx + ix]` at x = −size_x/2 + ix·cell, y = −size_y/2 + iy·cell.
     pub heights: Vec<f64>,
+    /// The field it covers [m].
     pub size: Extent2,
 }
 
 impl Terrain {
+    /// Flat ground over `size`, sampled every `cell` metres.
     pub fn flat(size: Extent2, cell: f64) -> Self {
         let nx = (size.x / cell).round() as usize + 1;
         let ny = (size.y / cell).round() as usize + 1;
@@ -95,6 +101,7 @@ impl Terrain {
         a * (1.0 - ty) + b * ty
     }
 
+    /// The largest |height| [m].
     pub fn max_deviation(&self) -> f64 {
         self.heights.iter().fold(0.0f64, |m, h| m.max(h.abs()))
     }
@@ -103,13 +110,19 @@ impl Terrain {
 /// One generated field: terrain, obstacles, and an episode's start and goal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
+    /// Its size [m].
     pub size: Extent2,
+    /// The curriculum level it was made for.
     pub level: u32,
     /// The obstacle generator that made it.
     pub generator: String,
+    /// The ground.
     pub terrain: Terrain,
+    /// The obstacles.
     pub obstacles: Vec<Obstacle>,
+    /// The start (x, y) [m].
     pub start: (f64, f64),
+    /// The goal (x, y) [m].
     pub goal: (f64, f64),
     /// The seed everything above was drawn from.
     pub seed: u64,

@@ -13,14 +13,20 @@ use crate::rng::{Rng, derive};
 /// An axis-aligned box: centre and half extents [m], z up, floor at z = 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HouseBox {
+    /// Centre [m].
     pub centre: [f64; 3],
+    /// Half extents [m].
     pub half: [f64; 3],
+    /// A wall or a piece of furniture.
     pub kind: BoxKind,
 }
 
+/// What a box of a house is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BoxKind {
+    /// A wall (doorways are gaps between walls).
     Wall,
+    /// A piece of furniture.
     Furniture,
 }
 
@@ -29,7 +35,9 @@ pub enum BoxKind {
 pub struct House {
     /// Outer size [m], the house spanning [0, x] × [0, y].
     pub size: (f64, f64),
+    /// Walls and furniture.
     pub boxes: Vec<HouseBox>,
+    /// Rooms laid out.
     pub rooms: usize,
 }
 

@@ -8,7 +8,9 @@ use crate::config::environment::UpAxis;
 /// A triangle mesh in metres, z up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions [m].
     pub vertices: Vec<[f64; 3]>,
+    /// Triangles, as indices into `vertices`.
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -37,6 +39,7 @@ pub fn read_obj(path: &Path, up: UpAxis, scale: f64) -> Result<TriMesh, String> 
     parse_obj(&text, up, scale).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// Parses OBJ `text` (vertices and faces; faces of more than three corners fanned), `up` turned to z, scaled to metres.
 pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> {
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();

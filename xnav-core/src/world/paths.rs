@@ -13,7 +13,9 @@ use super::field::Field;
 pub struct Occupancy {
     /// Cell side [m].
     pub cell: f64,
+    /// Cells along x.
     pub nx: usize,
+    /// Cells along y.
     pub ny: usize,
     /// World position of cell (0, 0)'s lower-left corner [m].
     pub origin: (f64, f64),
@@ -90,16 +92,19 @@ impl Occupancy {
         self.blocked.iter().filter(|b| !**b).count()
     }
 
+    /// The cell holding world point (x, y), if inside the grid.
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         let i = ((x - self.origin.0) / self.cell).floor();
         let j = ((y - self.origin.1) / self.cell).floor();
         (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny).then_some((i as usize, j as usize))
     }
 
+    /// The world position of a cell's centre [m].
     pub fn centre(&self, (i, j): (usize, usize)) -> (f64, f64) {
         (self.origin.0 + (i as f64 + 0.5) * self.cell, self.origin.1 + (j as f64 + 0.5) * self.cell)
     }
 
+    /// Whether a cell is blocked.
     pub fn is_blocked(&self, (i, j): (usize, usize)) -> bool {
         self.blocked[j * self.nx + i]
     }
@@ -123,12 +128,21 @@ impl Occupancy {
 #[derive(Debug, Clone, PartialEq)]
 pub enum PathResult {
     /// A path: its planar length [m] and its corner points from start to goal.
-    Found { length: f64, waypoints: Vec<(f64, f64)> },
+    Found {
+        /// [m]
+        length: f64,
+        /// Corner points from start to goal [m].
+        waypoints: Vec<(f64, f64)>,
+    },
     /// No path: why.
-    Unreachable { reason: String },
+    Unreachable {
+        /// Why there is none.
+        reason: String,
+    },
 }
 
 impl PathResult {
+    /// The path's length when one was found [m].
     pub fn length(&self) -> Option<f64> {
         match self {
             PathResult::Found { length, .. } => Some(*length),
@@ -258,6 +272,7 @@ pub const BLOCKED_COST: f64 = 10.0;
 const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
 
 impl DistanceField {
+    /// The distance of every cell to `goal` through free cells.
     pub fn to_goal(grid: &Occupancy, goal: (f64, f64)) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
         let n = nx * ny;

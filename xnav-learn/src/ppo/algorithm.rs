@@ -16,8 +16,10 @@ use super::storage::Rollout;
 
 /// The networks and their optimiser: what PPO's update changes.
 pub struct Learner {
+    /// The actor, the critic and the log-std, on the autodiff device.
     pub model: ActorCritic,
     pub(super) optim: ModuleOptimizer,
+    /// Adam's rate now (the KL schedule moves it).
     pub learning_rate: f64,
     /// The autodiff device.
     pub(super) device: Device,
@@ -143,6 +145,7 @@ impl Learner {
     }
 }
 
+/// One update's mean losses and diagnostics, over its minibatches.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct Losses {
     pub(super) surrogate: f64,

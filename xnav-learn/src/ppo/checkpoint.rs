@@ -24,10 +24,15 @@ use crate::error::LearnError;
 /// What fixes the shape of the networks and the meaning of their inputs and outputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyMeta {
+    /// The expert's group.
     pub group: RobotGroup,
+    /// Width of the (privileged) observation.
     pub observation_size: usize,
+    /// Width of the robot's own action.
     pub action_size: usize,
+    /// The actor's hidden layer widths.
     pub actor_hidden: Vec<usize>,
+    /// The critic's hidden layer widths.
     pub critic_hidden: Vec<usize>,
     /// The actions are residuals on the scripted controller's (`experts.ppo.residual_to_controller`):
     /// the environments that run this policy add the controller's action, as they did in training.
@@ -54,9 +59,12 @@ impl PolicyMeta {
     }
 }
 
+/// One training environment's place in the curriculum and in its episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EnvState {
+    /// Its curriculum level.
     pub level: u32,
+    /// Episodes it has started (the embodiment and subfield are drawn from this count).
     pub episode_count: u64,
     /// The episode in progress, replayed on resume. Absent in checkpoints written before
     /// episodes were replayed (they restarted every episode): such an environment starts anew.
@@ -64,13 +72,20 @@ pub struct EnvState {
     pub episode: Option<xnav_core::task::env::EpisodeProgress>,
 }
 
+/// Everything besides the weights that a resumed run needs to continue exactly.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainerState {
+    /// The networks' shape.
     pub meta: PolicyMeta,
+    /// Iterations done.
     pub iteration: usize,
+    /// Adam's rate at the checkpoint.
     pub learning_rate: f64,
+    /// Environment steps so far.
     pub env_steps: u64,
+    /// The observation statistics.
     pub normalizer: Normalizer,
+    /// Every training environment's state.
     pub envs: Vec<EnvState>,
     /// The window of finished episodes the episode metrics are computed over, so a resumed
     /// run's `metrics.csv` continues exactly.
@@ -78,8 +93,11 @@ pub struct TrainerState {
     pub recent_episodes: Vec<xnav_core::task::env::EpisodeReport>,
 }
 
+/// A checkpoint folder found on disk: where it is and what its state says.
 pub struct Checkpoint {
+    /// The checkpoint's folder.
     pub dir: PathBuf,
+    /// Its trainer state.
     pub state: TrainerState,
 }
 
@@ -160,6 +178,7 @@ pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl 
 }
 
 impl Checkpoint {
+    /// Writes a checkpoint of iteration `iteration` under `root` and points `latest.json` at it.
     pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, LearnError> {
         let folder = format!("iteration_{iteration:06}");
         let pointer = serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes");
@@ -184,11 +203,13 @@ impl Checkpoint {
         })
     }
 
+    /// The checkpoint's weights, loaded into `fresh` (a network of the checkpoint's shape).
     pub fn load_model(&self, fresh: ActorCritic) -> Result<ActorCritic, LearnError> {
         let path = self.dir.join("model.bpk");
         crate::device::load_module(fresh, &path)
     }
 
+    /// The checkpoint's optimiser state (Adam's moments), loaded into `fresh`.
     pub fn load_optimizer(&self, fresh: ModuleOptimizer) -> Result<ModuleOptimizer, LearnError> {
         let path = self.dir.join("optimizer.bpk");
         // Read into memory, not lazily from the file: the next checkpoint deletes this folder.
@@ -201,7 +222,9 @@ impl Checkpoint {
 /// The trained expert as demonstration collection and evaluation load it: the actor's mean
 /// action (no exploration noise) on normalised privileged observations.
 pub struct ExpertPolicy {
+    /// The networks' shape and the group.
     pub meta: PolicyMeta,
+    /// The observation statistics the policy normalises with.
     pub normalizer: Normalizer,
     model: ActorCritic,
     device: Device,
@@ -217,6 +240,7 @@ struct PolicyFile {
 const POLICY_FORMAT: &str = "xnav-expert-policy-1";
 
 impl ExpertPolicy {
+    /// The policy of a trained `model` (its actor only is used), moved to `device`.
     pub fn new(meta: PolicyMeta, normalizer: Normalizer, model: &ActorCritic, device: &Device) -> Self {
         Self { meta, normalizer, model: model.valid(), device: device.clone() }
     }
@@ -233,6 +257,7 @@ impl ExpertPolicy {
         write_atomic(&path, serde_json::to_string_pretty(&file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
     }
 
+    /// Reads `policy.json` and `model.bpk` from `dir`, checking the format and the sizes.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, LearnError> {
         let path = dir.join("policy.json");
         let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;

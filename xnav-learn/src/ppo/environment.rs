@@ -12,10 +12,13 @@ use super::train::ExpertSetup;
 pub trait VecEnvironment {
     /// How many environments step side by side.
     fn len(&self) -> usize;
+    /// Whether there are none.
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Width of one environment's observation.
     fn observation_size(&self) -> usize;
+    /// Width of one environment's action.
     fn action_size(&self) -> usize;
     /// The reward terms, in the order of [`EpisodeReport::term_sums`].
     fn term_names(&self) -> Vec<&'static str>;
@@ -43,11 +46,14 @@ pub trait VecEnvironment {
 
 /// One expert's training environments: navigation tasks of its group's sampled robots.
 pub struct ExpertEnvs {
+    /// What the environments are made from.
     pub setup: ExpertSetup,
+    /// The environments, stepped together.
     pub vec: VecEnv,
 }
 
 impl ExpertEnvs {
+    /// `count` environments of `setup`'s group, drawn from `seed`.
     pub fn new(setup: ExpertSetup, count: usize, seed: u64) -> Self {
         let envs = setup.make_envs(count, seed);
         let vec = VecEnv::new(envs, setup.threads);

@@ -9,26 +9,41 @@ use xnav_core::task::env::{Ending, EpisodeReport, VecEnv};
 use super::checkpoint::ExpertPolicy;
 use super::train::ExpertSetup;
 
+/// An expert's (or the privileged controller's) score over fixed levels.
 #[derive(Debug, Clone, Serialize)]
 pub struct ExpertScore {
+    /// The levels evaluated.
     pub levels: Vec<u32>,
+    /// Episodes over all levels.
     pub episodes: usize,
+    /// Share of episodes that ended at the goal.
     pub success_rate: f64,
+    /// Share of episodes that ended in a fall.
     pub fall_rate: f64,
+    /// Mean forward speed of the base over the episodes [m/s].
     pub mean_forward_speed_mps: f64,
     /// Speed toward the goal until it was first reached ([`EpisodeReport::speed_to_goal`]).
     pub mean_speed_to_goal_mps: f64,
+    /// Mean distance to the goal when the episodes ended [m].
     pub mean_final_goal_distance_m: f64,
+    /// The same numbers level by level.
     pub per_level: Vec<LevelScore>,
 }
 
+/// One level's share of an [`ExpertScore`].
 #[derive(Debug, Clone, Serialize)]
 pub struct LevelScore {
+    /// The curriculum level.
     pub level: u32,
+    /// Episodes at this level.
     pub episodes: usize,
+    /// Share that ended at the goal.
     pub success_rate: f64,
+    /// Share that ended in a fall.
     pub fall_rate: f64,
+    /// Mean forward speed [m/s].
     pub mean_forward_speed_mps: f64,
+    /// Mean speed toward the goal until it was first reached [m/s].
     pub mean_speed_to_goal_mps: f64,
 }
 

@@ -14,18 +14,21 @@ pub fn elu(x: Tensor<2>, alpha: f64) -> Tensor<2> {
     x.clamp_min(0.0) + negative.exp().sub_scalar(1.0).mul_scalar(alpha)
 }
 
+/// A multilayer perceptron with ELU between its layers.
 #[derive(Module, Debug)]
 pub struct Mlp {
     layers: Vec<Linear>,
 }
 
 impl Mlp {
+    /// Layers `input → hidden… → output`.
     pub fn new(input: usize, hidden: &[usize], output: usize, device: &Device) -> Self {
         let sizes: Vec<usize> = std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(output)).collect();
         let layers = sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect();
         Self { layers }
     }
 
+    /// The output for a batch of rows.
     pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
@@ -38,21 +41,29 @@ impl Mlp {
     }
 }
 
+/// PPO's networks: the actor (the action's mean), the critic (the value) and a state-independent log-std.
 #[derive(Module, Debug)]
 pub struct ActorCritic {
+    /// Observation → the action's mean.
     pub actor: Mlp,
+    /// Observation → the value.
     pub critic: Mlp,
+    /// The log of each action dimension's standard deviation.
     pub log_std: Param<Tensor<1>>,
 }
 
 /// What the networks say about a batch of observations.
 pub struct Outputs {
+    /// The action's mean, one row per observation.
     pub mean: Tensor<2>,
+    /// The log-std, shared by every row.
     pub log_std: Tensor<1>,
+    /// The value of each observation.
     pub value: Tensor<1>,
 }
 
 impl ActorCritic {
+    /// Fresh networks; the standard deviation starts at `init_noise_std`.
     pub fn new(observations: usize, actions: usize, actor_hidden: &[usize], critic_hidden: &[usize], init_noise_std: f64, device: &Device) -> Self {
         Self {
             actor: Mlp::new(observations, actor_hidden, actions, device),
@@ -61,10 +72,12 @@ impl ActorCritic {
         }
     }
 
+    /// Width of the action.
     pub fn actions(&self) -> usize {
         self.log_std.val().dims()[0]
     }
 
+    /// Mean, log-std and value for a batch of observations.
     pub fn forward(&self, observations: Tensor<2>) -> Outputs {
         let n = observations.dims()[0];
         let mean = self.actor.forward(observations.clone());

@@ -6,9 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::LearnError;
 
+/// Running mean and variance of each observation dimension, merged batch by batch (Chan et al.).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalizer {
+    /// Observations seen.
     pub count: f64,
+    /// The running mean of each dimension.
     pub mean: Vec<f64>,
     /// Sum of squared deviations from the mean (M2).
     pub m2: Vec<f64>,
@@ -20,10 +23,12 @@ pub struct Normalizer {
 }
 
 impl Normalizer {
+    /// Statistics of `size` dimensions, none seen yet.
     pub fn new(size: usize, enabled: bool) -> Self {
         Self { count: 0.0, mean: vec![0.0; size], m2: vec![0.0; size], clip: 10.0, enabled }
     }
 
+    /// Dimensions normalised.
     pub fn size(&self) -> usize {
         self.mean.len()
     }
@@ -61,6 +66,7 @@ impl Normalizer {
         self.count += n;
     }
 
+    /// Dimension `k`'s standard deviation (1 before two observations, at least 0.01).
     pub fn std(&self, k: usize) -> f64 {
         if self.count < 2.0 { 1.0 } else { (self.m2[k] / self.count).sqrt().max(1e-2) }
     }

@@ -34,6 +34,7 @@ pub struct PointMass {
 }
 
 impl PointMass {
+    /// `len` point masses with goals drawn from `seed`.
     pub fn new(len: usize, seed: u64) -> Self {
         let mut rng = Rng::new(derive(seed, &["point-mass"]));
         let episodes = (0..len).map(|_| Self::fresh_episode(&mut rng)).collect();

@@ -23,7 +23,9 @@ use super::train::{ExpertSetup, IterationMetrics, Trainer};
 
 use crate::error::LearnError;
 
+/// How [`train_expert`] runs: where, resumed or not, evaluated how.
 pub struct RunOptions {
+    /// `results/experts/<profile>/<group>/`.
     pub out_dir: PathBuf,
     /// Continue from the latest checkpoint (an error when there is none).
     pub resume: bool,
@@ -33,45 +35,63 @@ pub struct RunOptions {
     pub command: String,
     /// Levels and episodes per level of the final evaluation.
     pub eval_levels: Vec<u32>,
+    /// Episodes per evaluated level.
     pub eval_episodes_per_level: usize,
     /// Stop after this many iterations in this call (the run stays resumable); `None` runs to
     /// the configured count.
     pub stop_after: Option<usize>,
 }
 
+/// A finished expert's `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// The group (`wheeled`, `small_quad`, `large_quad`).
     pub group: String,
+    /// The command line that trained it.
     pub command: String,
+    /// Iterations trained.
     pub iterations: usize,
+    /// Environment steps trained on.
     pub env_steps: u64,
     /// Wall-clock minutes of training (evaluation excluded).
     pub train_minutes: f64,
     /// CPU minutes of the training process: on a dedicated machine of `threads` cores the
     /// training takes about this divided by the cores it kept busy.
     pub train_cpu_minutes: f64,
+    /// The final evaluation's success rate over `levels`.
     pub success_rate: f64,
+    /// The levels of the final evaluation.
     pub levels: Vec<u32>,
+    /// Its mean forward speed [m/s].
     pub mean_forward_speed_mps: f64,
+    /// Its mean speed toward the goal [m/s].
     pub mean_speed_to_goal_mps: f64,
+    /// Its share of falls.
     pub fall_rate: f64,
+    /// The final evaluation in full.
     pub evaluation: ExpertScore,
     /// The privileged scripted controller on the same episodes (`task rollout --policy
     /// goal_seeking`): what the task allows, to read the expert against.
     pub reference: ExpertScore,
     /// What the warm start from the scripted controller did, if the run had one.
     pub warm_start: Option<serde_json::Value>,
+    /// The success rate of the last iteration's training episodes.
     pub final_training_success_rate: f64,
+    /// The mean curriculum level of the training environments at the end.
     pub final_mean_level: f64,
+    /// Environment-stepping threads.
     pub threads: usize,
+    /// The burn backend.
     pub backend: String,
 }
 
 /// Outcome of [`train_expert`].
 pub enum Outcome {
+    /// Trained and evaluated: the summary written to `summary.json`.
     Finished(Box<Summary>),
     /// `stop_after` was reached first; `iteration` iterations are done and checkpointed.
     Paused {
+        /// Iterations done.
         iteration: usize,
     },
 }
@@ -250,11 +270,11 @@ pub fn save_curves(path: &Path, rows: &[IterationMetrics]) -> std::io::Result<()
         "samples_per_s",
     ]
     .iter()
-    .map(|name| Panel { title: name.to_string(), series: vec![series(name)] })
+    .map(|name| Panel::single(*name, "iteration", series(name)))
     .collect();
     if let Some(first) = rows.first() {
         for (name, _) in first.values.iter().filter(|(n, _)| n.starts_with("term_")) {
-            panels.push(Panel { title: name.clone(), series: vec![series(name)] });
+            panels.push(Panel::single(name.clone(), "iteration", series(name)));
         }
     }
     save_panels(&panels, 4, path)

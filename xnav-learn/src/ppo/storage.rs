@@ -5,15 +5,25 @@ use xnav_core::task::env::EpisodeReport;
 
 /// A rollout, step-major: `observations` and `actions` are rows of `[step][env]`.
 pub struct Rollout {
+    /// Observations, normalised, `[step][env][dimension]`.
     pub observations: Vec<f32>,
+    /// Sampled actions, `[step][env][dimension]`.
     pub actions: Vec<f32>,
+    /// Log-probability of each sampled action under the rollout's policy.
     pub log_probs: Vec<f64>,
+    /// The critic's value, `[step][env]`.
     pub values: Vec<Vec<f64>>,
+    /// The actor's mean, `[step][env][dimension]` (for the KL of the update).
     pub means: Vec<f32>,
+    /// Rewards, `[step][env]`.
     pub rewards: Vec<Vec<f64>>,
+    /// Whether the episode ended at that step, `[step][env]`.
     pub dones: Vec<Vec<bool>>,
+    /// The critic's value after the last step, per environment (GAE's bootstrap).
     pub last_values: Vec<f64>,
+    /// The log-std the actions were sampled with.
     pub log_std: Vec<f64>,
+    /// Episodes that finished during the rollout.
     pub episodes: Vec<EpisodeReport>,
     /// The scripted controller's action at every rollout state (rows like `actions`), when the
     /// update imitates it; empty otherwise.

@@ -31,13 +31,19 @@ use crate::error::LearnError;
 /// What one expert is trained on.
 #[derive(Clone)]
 pub struct ExpertSetup {
+    /// The experiment's settings.
     pub settings: Settings,
+    /// The expert's group.
     pub group: RobotGroup,
+    /// The template's name (its embodiments' names derive from it).
     pub template_name: String,
+    /// The template the embodiments are sampled from.
     pub template: RobotFile,
+    /// The curriculum grid.
     pub grid: TrainingGrid,
     /// Environment-stepping threads.
     pub threads: usize,
+    /// The burn device training runs on.
     pub device: Device,
 }
 
@@ -47,10 +53,12 @@ impl ExpertSetup {
         self.settings.experts.ppo.for_group(self.group)
     }
 
+    /// `count` environments, drawn from `seed`.
     pub fn make_envs(&self, count: usize, seed: u64) -> Vec<NavEnv> {
         (0..count).map(|i| NavEnv::new(&self.settings, &self.grid, self.group, &self.template_name, &self.template, i, seed)).collect()
     }
 
+    /// Width of the expert's observation (`experts.observations`).
     pub fn observation_size(&self) -> usize {
         expert_layout(self.group.kind(), &self.settings.experts.observations, &self.settings.experts.height_scan, self.action_prior().is_some()).size()
     }
@@ -60,6 +68,7 @@ impl ExpertSetup {
         self.settings.experts.action_prior(self.group)
     }
 
+    /// Width of the robot's own action.
     pub fn action_size(&self) -> usize {
         action_size(self.group.kind())
     }
@@ -72,10 +81,12 @@ impl ExpertSetup {
 /// One iteration's numbers, one row of `metrics.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IterationMetrics {
+    /// (name, value) pairs, in the order of the CSV's columns.
     pub values: Vec<(String, f64)>,
 }
 
 impl IterationMetrics {
+    /// The value named `name`, if this row has it.
     pub fn get(&self, name: &str) -> Option<f64> {
         self.values.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
     }
@@ -83,6 +94,7 @@ impl IterationMetrics {
 
 /// PPO on the environments `E`; an expert's trainer is `Trainer<ExpertEnvs>`.
 pub struct Trainer<E: VecEnvironment = ExpertEnvs> {
+    /// The environments PPO learns in.
     pub env: E,
     /// The PPO values the trainer runs with.
     pub ppo: Ppo,
@@ -90,10 +102,13 @@ pub struct Trainer<E: VecEnvironment = ExpertEnvs> {
     seed: u64,
     /// The device rollouts evaluate the policy on.
     device: Device,
+    /// The networks and their optimiser.
     pub learner: Learner,
+    /// The observation statistics, updated every rollout.
     pub normalizer: Normalizer,
     /// Iterations done.
     pub iteration: usize,
+    /// Environment steps so far.
     pub env_steps: u64,
     term_names: Vec<&'static str>,
     pub(super) raw: Vec<f32>,
@@ -126,10 +141,12 @@ impl<E: VecEnvironment> Trainer<E> {
         }
     }
 
+    /// The networks.
     pub fn model(&self) -> &ActorCritic {
         &self.learner.model
     }
 
+    /// The reward terms' names, in the order their sums are logged.
     pub fn term_names(&self) -> &[&'static str] {
         &self.term_names
     }
@@ -292,6 +309,7 @@ impl<E: VecEnvironment> Trainer<E> {
 }
 
 impl Trainer<ExpertEnvs> {
+    /// A fresh trainer for `setup`'s expert, with its seed, environments and networks.
     pub fn new(setup: ExpertSetup) -> Self {
         let ppo = setup.ppo();
         let (seed, device) = (setup.seed(), setup.device.clone());
@@ -300,6 +318,7 @@ impl Trainer<ExpertEnvs> {
         Self::assemble(env, ppo, seed, &device, learner)
     }
 
+    /// What the expert trains on.
     pub fn setup(&self) -> &ExpertSetup {
         &self.env.setup
     }
@@ -337,6 +356,7 @@ impl Trainer<ExpertEnvs> {
         Ok(trainer)
     }
 
+    /// The networks' shape, for the checkpoint and the policy file.
     pub fn meta(&self) -> PolicyMeta {
         let (ppo, setup) = (&self.ppo, &self.env.setup);
         PolicyMeta {

@@ -16,13 +16,16 @@ use super::train::Trainer;
 /// What the warm start did, for the log and `metrics.csv`'s first rows.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct WarmStartReport {
+    /// Controller steps collected.
     pub samples: usize,
     /// Episodes the controller finished, and the share of them that reached the goal.
     pub episodes: usize,
+    /// Of those episodes, the share that reached the goal.
     pub controller_success_rate: f64,
     /// Mean squared error of the actor's mean against the controller's actions, and of the
     /// critic against the returns, after the last epoch.
     pub actor_mse: f64,
+    /// The critic's mean squared error against the returns after the last epoch.
     pub critic_mse: f64,
 }
 

@@ -12,6 +12,7 @@ use xnav_core::config::method::InferenceStrategy;
 /// The per-episode state of a chunking policy's action selection.
 #[derive(Debug, Clone)]
 pub struct ChunkExecutor {
+    /// How chunks become actions (first action, execute a chunk, temporal ensemble).
     pub strategy: InferenceStrategy,
     chunk_length: usize,
     k: f64,
@@ -26,6 +27,7 @@ pub struct ChunkExecutor {
 }
 
 impl ChunkExecutor {
+    /// An executor for chunks of `chunk_length` actions: ensemble weight `k` (eq. 12), `executed_steps` per chunk when executing chunks.
     pub fn new(strategy: InferenceStrategy, chunk_length: usize, k: f64, executed_steps: usize) -> Self {
         Self { strategy, chunk_length, k, executed_steps: executed_steps.clamp(1, chunk_length), step: 0, chunks: VecDeque::new(), pending: VecDeque::new(), predictions: 0 }
     }

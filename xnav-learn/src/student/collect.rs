@@ -36,19 +36,28 @@ pub fn collection_level(level: DemoLevel, levels: u32) -> u32 {
 /// What one expert's collection did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Collected {
+    /// The episodes kept, replayed in the unified space.
     pub episodes: Vec<DemoEpisode>,
+    /// The curriculum level they were collected at.
     pub level: u32,
+    /// Episodes screened.
     pub episodes_run: usize,
+    /// Of those, successful.
     pub successes: usize,
 }
 
 /// Where collection stands, for a progress bar.
 #[derive(Debug, Clone, Copy)]
 pub struct CollectProgress {
+    /// Episodes screened so far.
     pub episodes_run: usize,
+    /// Of those, successful.
     pub successes: usize,
+    /// Episodes kept so far.
     pub kept: usize,
+    /// Episodes to keep (`demonstrations.per_expert`).
     pub target: usize,
+    /// The most episodes to screen (`demonstrations.max_episodes_per_expert`).
     pub max_episodes: usize,
 }
 

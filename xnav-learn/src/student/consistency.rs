@@ -41,8 +41,11 @@ use crate::error::LearnError;
 /// inference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConsistencySettings {
+    /// The teacher's settings: the student starts from the teacher's network.
     pub teacher: DiffusionSettings,
+    /// Consistency trajectory model training.
     pub ctm: CtmConfig,
+    /// Jumps per chunk at inference (1: one step).
     pub inference_steps: usize,
 }
 
@@ -85,6 +88,7 @@ impl JumpNet {
     }
 }
 
+/// Consistency Policy's network: the jump G(x_t, t, s), its EMA target and the teacher it is distilled from.
 #[derive(Module, Debug)]
 pub struct CpNet {
     student: JumpNet,
@@ -99,10 +103,12 @@ pub struct CpNet {
 }
 
 impl CpNet {
+    /// A network of `shape` on the teacher's architecture; the teacher is loaded for training.
     pub fn new(shape: &NavActShape, settings: &ConsistencySettings, device: &Device) -> Self {
         Self { student: JumpNet::new(shape, &settings.teacher, device), target: JumpNet::new(shape, &settings.teacher, device), teacher: None, settings: settings.clone(), shape: shape.clone() }
     }
 
+    /// Its settings.
     pub fn settings(&self) -> &ConsistencySettings {
         &self.settings
     }

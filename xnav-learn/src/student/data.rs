@@ -22,7 +22,9 @@ use crate::error::LearnError;
 /// Per-dimension mean and standard deviation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Standardizer {
+    /// Mean of each dimension.
     pub mean: Vec<f32>,
+    /// Standard deviation of each dimension (at least 0.01).
     pub std: Vec<f32>,
 }
 
@@ -62,10 +64,12 @@ impl Standardizer {
         Ok(())
     }
 
+    /// The standardisation that leaves `width` values as they are.
     pub fn identity(width: usize) -> Self {
         Self { mean: vec![0.0; width], std: vec![1.0; width] }
     }
 
+    /// Standardises `x` in place (its width a multiple of the dimensions).
     pub fn apply(&self, x: &mut [f32]) {
         for (i, v) in x.iter_mut().enumerate() {
             let k = i % self.mean.len();
@@ -73,6 +77,7 @@ impl Standardizer {
         }
     }
 
+    /// Undoes [`Self::apply`] in place.
     pub fn invert(&self, x: &mut [f32]) {
         for (i, v) in x.iter_mut().enumerate() {
             let k = i % self.mean.len();
@@ -84,11 +89,14 @@ impl Standardizer {
 /// Standardisation of observations and actions, fitted on training episodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
+    /// Of the unified observation.
     pub observation: Standardizer,
+    /// Of the unified action.
     pub action: Standardizer,
 }
 
 impl Normalization {
+    /// Fitted on the steps of `episodes` of `set` (the action only on the dimensions a robot uses).
     pub fn fit(set: &DemoSet, episodes: &[usize]) -> Self {
         let d = set.observation_size();
         let a = unified_action_layout().size();
@@ -116,15 +124,20 @@ pub fn split_episodes(episodes: usize, validation_fraction: f64, seed: u64) -> (
 /// Where each input of a student sits in the unified observation.
 #[derive(Debug, Clone)]
 pub struct InputSlices {
+    /// (start, length) of the laser scan.
     pub laser: (usize, usize),
+    /// (start, length) of the history.
     pub history: (usize, usize),
+    /// (start, length) of the proprioception.
     pub proprioception: (usize, usize),
+    /// (start, length) of the goal.
     pub goal: (usize, usize),
     /// The gait phase, when the unified space has one; it enters the proprioception encoder.
     pub gait_clock: Option<(usize, usize)>,
 }
 
 impl InputSlices {
+    /// The slices of `layout` (the unified observation's).
     pub fn of(layout: &Layout) -> Self {
         let find = |name: &str| layout.slice(name).map(|s| (s.start, s.len));
         let get = |name: &str| find(name).unwrap_or_else(|| panic!("the unified layout has a {name:?} slice"));
@@ -157,6 +170,7 @@ pub struct ChunkSamples {
 }
 
 impl ChunkSamples {
+    /// Every (episode, step) of `episodes` as a sample: windows of `observation_steps`, chunks of `chunk_length`.
     pub fn new(set: &DemoSet, episodes: &[usize], norm: &Normalization, observation_steps: usize, chunk_length: usize) -> Self {
         let mut data = Vec::new();
         let mut index = Vec::new();
@@ -172,10 +186,12 @@ impl ChunkSamples {
         Self { slices: InputSlices::of(&set.observation), observation_size: set.observation_size(), observation_steps, chunk_length, episodes: data, index }
     }
 
+    /// Samples.
     pub fn len(&self) -> usize {
         self.index.len()
     }
 
+    /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.index.is_empty()
     }

@@ -21,12 +21,17 @@ use super::nets::{StudentModel, batch_tensors};
 /// What a Diffusion Policy network needs beyond the shared shape.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiffusionSettings {
+    /// The EDM noise schedule (σ range, ρ, σ_data).
     pub edm: EdmSchedule,
+    /// Noise levels drawn per training sample.
     pub train_noise_levels: usize,
+    /// Solver steps per chunk at inference.
     pub inference_steps: usize,
+    /// Euler or Heun.
     pub solver: EdmSolver,
 }
 
+/// Diffusion Policy's network: the shared encoders as memory, noisy-chunk tokens with the noise level, EDM-preconditioned denoising.
 #[derive(Module, Debug)]
 pub struct DpNet {
     laser: Linear,
@@ -51,6 +56,7 @@ pub(crate) fn normals(rng: &mut Rng, n: usize) -> Vec<f32> {
 }
 
 impl DpNet {
+    /// A fresh network of `shape`.
     pub fn new(shape: &NavActShape, settings: &DiffusionSettings, device: &Device) -> Self {
         let d = shape.model_width();
         let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, 0.02), device));
@@ -68,6 +74,7 @@ impl DpNet {
         }
     }
 
+    /// Its settings.
     pub fn settings(&self) -> &DiffusionSettings {
         &self.settings
     }

@@ -10,12 +10,17 @@ use xnav_core::config::method::{EdmSchedule, EdmSolver};
 /// The preconditioning of EDM Table 1: D(x; σ) = c_skip x + c_out F(c_in x; c_noise).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Preconditioning {
+    /// Weight of the noisy input in the denoised output.
     pub c_skip: f64,
+    /// Weight of the network's output.
     pub c_out: f64,
+    /// Scale of the network's input.
     pub c_in: f64,
+    /// The noise level as the network sees it (ln σ / 4).
     pub c_noise: f64,
 }
 
+/// EDM's preconditioning at noise level `sigma` for data of standard deviation `sigma_data`.
 pub fn preconditioning(sigma: f64, sigma_data: f64) -> Preconditioning {
     let total = sigma * sigma + sigma_data * sigma_data;
     Preconditioning { c_skip: sigma_data * sigma_data / total, c_out: sigma * sigma_data / total.sqrt(), c_in: 1.0 / total.sqrt(), c_noise: 0.25 * sigma.ln() }

@@ -12,14 +12,22 @@ use super::policy::Policy;
 use crate::ppo::checkpoint::ExpertPolicy;
 use crate::ppo::train::ExpertSetup;
 
+/// A student's (or its expert's) score on held-out embodiments of one group.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Score {
+    /// The group.
     pub group: String,
+    /// The curriculum level of the subfields.
     pub level: u32,
+    /// Episodes, one embodiment each.
     pub episodes: usize,
+    /// Share that ended at the goal.
     pub success_rate: f64,
+    /// Share that ended in a fall.
     pub fall_rate: f64,
+    /// Mean distance to the goal at the end [m].
     pub mean_final_goal_distance_m: f64,
+    /// Mean forward speed [m/s].
     pub mean_forward_speed_mps: f64,
 }
 

@@ -19,19 +19,33 @@ use crate::error::LearnError;
 /// Sizes that fix the network's shape.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NavActShape {
+    /// Width of the laser input.
     pub laser: usize,
+    /// Width of the history input.
     pub history: usize,
+    /// Width of the proprioception input (with the gait clock, if any).
     pub proprioception: usize,
+    /// Width of the goal input.
     pub goal: usize,
+    /// The laser encoder's output width.
     pub laser_width: usize,
+    /// The history encoder's output width.
     pub history_width: usize,
+    /// The proprioception-and-goal encoder's output width.
     pub proprioception_width: usize,
+    /// Observations in the input window L_o.
     pub observation_steps: usize,
+    /// Actions per chunk L_a.
     pub chunk_length: usize,
+    /// Decoder layers.
     pub layers: usize,
+    /// Attention heads.
     pub heads: usize,
+    /// Width of the decoder's feed-forward layers.
     pub feedforward: usize,
+    /// Dropout in the decoder.
     pub dropout: f64,
+    /// Width of the unified action.
     pub actions: usize,
     /// [`Decoder::query_init_std`](xnav_core::config::experiment::Decoder); 0.02 in policies
     /// saved before it existed.
@@ -48,6 +62,7 @@ fn default_query_init_std() -> f64 {
 }
 
 impl NavActShape {
+    /// The shape for a method's window and chunk in the experiment's unified space and distillation settings.
     pub fn new(observation: &Layout, distillation: &Distillation, observation_steps: usize, chunk_length: usize) -> Self {
         let size = |name: &str| observation.slice(name).map_or(0, |s| s.len);
         Self {
@@ -111,6 +126,7 @@ impl NavActShape {
     }
 }
 
+/// The Nav-ACT network: three encoders, learned memory positions and queries, a transformer decoder and a linear head.
 #[derive(Module, Debug)]
 pub struct NavAct {
     laser: Linear,
@@ -125,6 +141,7 @@ pub struct NavAct {
 }
 
 impl NavAct {
+    /// A fresh network of `shape`.
     pub fn new(shape: &NavActShape, device: &Device) -> Self {
         let d = shape.model_width();
         let std = shape.query_init_std;

@@ -51,6 +51,7 @@ pub fn batch_tensors(batch: &ChunkBatch, device: &Device) -> [Tensor<3>; 5] {
     [t(&batch.laser, lo), t(&batch.history, lo), t(&batch.proprioception_goal, lo), t(&batch.target, la), t(&batch.mask, la)]
 }
 
+/// The masked loss of predicted chunks against demonstrated ones.
 pub fn chunk_loss(loss: ChunkLoss, prediction: Tensor<3>, target: Tensor<3>, mask: Tensor<3>) -> Tensor<1> {
     match loss {
         ChunkLoss::Mse => masked_mse(prediction, target, mask),
@@ -82,6 +83,7 @@ pub struct BcNet {
 }
 
 impl BcNet {
+    /// A fresh network: the encoders' outputs through `hidden` ReLU layers to one action.
     pub fn new(shape: &NavActShape, hidden: &[usize], device: &Device) -> Self {
         let mut width = shape.model_width();
         let layers = hidden

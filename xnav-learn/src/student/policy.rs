@@ -48,7 +48,10 @@ pub enum NetworkSpec {
     /// Nav-ACT, and BCT (the same network with one query).
     NavAct,
     /// BC: the MLP head's hidden widths.
-    Bc { hidden: Vec<usize> },
+    Bc {
+        /// The head's hidden layer widths.
+        hidden: Vec<usize>,
+    },
     /// Diffusion Policy: its EDM schedule and sampler.
     Diffusion(DiffusionSettings),
     /// Consistency Policy: its teacher's diffusion settings, CTM training and jumps.
@@ -56,6 +59,7 @@ pub enum NetworkSpec {
 }
 
 impl NetworkSpec {
+    /// The network's name, as policy files and errors write it.
     pub fn kind(&self) -> &'static str {
         match self {
             NetworkSpec::NavAct => "NavAct",
@@ -69,18 +73,26 @@ impl NetworkSpec {
 /// What the policy file of a student says about its network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudentFile {
+    /// [`STUDENT_FORMAT`].
     pub format: String,
+    /// The network and its settings.
     pub model: NetworkSpec,
+    /// The sizes that fix its shape.
     pub shape: NavActShape,
+    /// The standardisation it was trained with.
     pub normalization: Normalization,
+    /// How its chunks are executed.
     pub inference: ChunkInference,
 }
 
+/// The `format` of a student's `policy.json`; another is refused.
 pub const STUDENT_FORMAT: &str = "xnav-student-1";
 
 /// A student network with its per-slot observation windows and chunk executors.
 pub struct StudentPolicy<M: StudentModel> {
+    /// The method's name.
     pub method: String,
+    /// What its policy file says.
     pub file: StudentFile,
     model: M,
     device: Device,
@@ -100,9 +112,11 @@ fn strategy(inference: &ChunkInference, kind: RobotKind) -> InferenceStrategy {
     }
 }
 
+/// Nav-ACT's policy (X-Nav, its variants and BCT).
 pub type NavActPolicy = StudentPolicy<NavAct>;
 
 impl<M: StudentModel> StudentPolicy<M> {
+    /// The policy of a trained `model` on observations laid out as `observation`.
     pub fn new(method: &str, file: StudentFile, model: M, observation: &Layout, device: &Device) -> Self {
         Self {
             method: method.into(),
@@ -151,7 +165,9 @@ impl<M: StudentModel> StudentPolicy<M> {
 
 /// A network that can be built from its policy file's description.
 pub trait Buildable: StudentModel {
+    /// The network's name, as [`NetworkSpec::kind`] gives it.
     const KIND: &'static str;
+    /// Whether `spec` describes a network of this kind.
     fn describes(spec: &NetworkSpec) -> bool;
     /// A fresh network; `spec` describes this kind.
     fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self;
@@ -292,6 +308,7 @@ pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
     a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k])).collect::<Vec<_>>().join("; ")
 }
 
+/// Writes `policy.json` and `model.bpk` into `dir` (each written, then renamed).
 pub fn save_student<M: StudentModel>(dir: &Path, file: &StudentFile, model: &M) -> Result<(), LearnError> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let tmp = dir.join("model.bpk.tmp");

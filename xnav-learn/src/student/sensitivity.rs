@@ -18,11 +18,17 @@ use super::policy::Policy;
 /// dimensions the robot uses), and its error against the demonstrated action.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sensitivity {
+    /// The group of the demonstrations.
     pub group: String,
+    /// Windows sampled.
     pub windows: usize,
+    /// The executed action against the demonstrated one.
     pub error_to_demonstration: f64,
+    /// With the goal turned by 45° about the robot.
     pub goal_turned_45_deg: f64,
+    /// With the history taken from another demonstration.
     pub history_replaced: f64,
+    /// With the laser scan taken from another demonstration.
     pub laser_replaced: f64,
     /// With `unified.gait_clock`: the trot's phase taken from another demonstration.
     pub gait_clock_replaced: Option<f64>,

@@ -33,18 +33,29 @@ use crate::error::LearnError;
 /// Everything a student run needs besides the data.
 #[derive(Debug, Clone)]
 pub struct StudentRun {
+    /// The method's name (its folder under `results/policies/<profile>/`).
     pub method: String,
+    /// The network and its settings.
     pub network: NetworkSpec,
+    /// The sizes that fix its shape.
     pub shape: NavActShape,
+    /// How its chunks are executed.
     pub inference: ChunkInference,
+    /// How chunks are scored.
     pub loss: ChunkLoss,
+    /// Epochs, batch, learning rate and weight decay.
     pub training: PolicyTraining,
+    /// The seed of initialisation, shuffles and the validation split.
     pub seed: u64,
+    /// The run's folder.
     pub out_dir: PathBuf,
+    /// Continue from the latest checkpoint.
     pub resume: bool,
+    /// The resolved configuration, written beside the results.
     pub resolved_ron: String,
     /// Stop, checkpointed, after this many epochs in this call.
     pub stop_after: Option<usize>,
+    /// The burn device.
     pub device: Device,
     /// The teacher's policy folder, for a distilled student.
     pub teacher: Option<PathBuf>,
@@ -53,7 +64,9 @@ pub struct StudentRun {
 /// One epoch's numbers, one row of `metrics.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpochMetrics {
+    /// The epoch (from 0).
     pub epoch: usize,
+    /// Mean training loss over the epoch's batches.
     pub train_loss: f64,
     /// NaN without validation episodes.
     pub validation_loss: f64,
@@ -62,9 +75,13 @@ pub struct EpochMetrics {
     /// chunk's mean, or a denoising error), comparable across methods. NaN without validation
     /// episodes, and in metrics written before it existed.
     pub validation_next_action_mse: f64,
+    /// Adam's rate.
     pub learning_rate: f64,
+    /// Samples trained on in the epoch.
     pub samples: usize,
+    /// Training samples per second.
     pub samples_per_s: f64,
+    /// Wall time of the epoch [s].
     pub wall_s: f64,
 }
 
@@ -102,14 +119,20 @@ struct StudentState {
 /// How a call ended.
 #[derive(Debug)]
 pub enum StudentOutcome {
+    /// Trained: the policy written.
     Finished {
+        /// The final policy's folder.
         policy_dir: PathBuf,
+        /// Every epoch's numbers.
         metrics: Vec<EpochMetrics>,
+        /// The policy network's parameters.
         parameters: usize,
         /// The final network's next-action error on each group's validation episodes.
         next_action_mse_by_group: Vec<(RobotGroup, f64)>,
     },
+    /// `stop_after` was reached: `epoch` epochs are done and checkpointed.
     Paused {
+        /// Epochs done.
         epoch: usize,
     },
 }
@@ -117,10 +140,15 @@ pub enum StudentOutcome {
 /// Progress within an epoch.
 #[derive(Debug, Clone, Copy)]
 pub struct StudentProgress {
+    /// The epoch (from 0).
     pub epoch: usize,
+    /// Epochs in the run.
     pub epochs: usize,
+    /// The batch within the epoch (from 0).
     pub batch: usize,
+    /// Batches per epoch.
     pub batches: usize,
+    /// The last batch's loss.
     pub last_loss: f64,
 }
 
@@ -169,10 +197,14 @@ fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), LearnError
 fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<(), LearnError> {
     let series = |f: &dyn Fn(&EpochMetrics) -> f64| metrics.iter().map(|m| (m.epoch as f64, f(m))).filter(|(_, y)| y.is_finite()).collect::<Vec<_>>();
     let panels = vec![
-        Panel { title: format!("{method} training loss"), series: vec![series(&|m| m.train_loss)] },
-        Panel { title: format!("{method} validation loss"), series: vec![series(&|m| m.validation_loss)] },
-        Panel { title: "next-action MSE (validation)".into(), series: vec![series(&|m| m.validation_next_action_mse)] },
-        Panel { title: "samples per second".into(), series: vec![series(&|m| m.samples_per_s)] },
+        Panel {
+            title: format!("{method} loss"),
+            x_label: "epoch".into(),
+            series: vec![series(&|m| m.train_loss), series(&|m| m.validation_loss)],
+            names: vec!["training".into(), "validation".into()],
+        },
+        Panel::single("next-action MSE (validation)", "epoch", series(&|m| m.validation_next_action_mse)),
+        Panel::single("samples per second", "epoch", series(&|m| m.samples_per_s)),
     ];
     save_panels(&panels, 2, path).map_err(|e| io(path, e))
 }

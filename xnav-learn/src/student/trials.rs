@@ -51,11 +51,15 @@ pub enum TrialWorlds<'a> {
 /// geodesic lengths.
 #[derive(Debug, Clone)]
 pub struct HouseWorld {
+    /// The house's name.
     pub name: String,
+    /// Its mesh, centred.
     pub mesh: std::sync::Arc<TriMesh>,
     /// The walls and furniture in the robot's band, for pictures.
     pub walls: std::sync::Arc<Occupancy>,
+    /// An empty flat field of its footprint (the seed of the trial).
     pub field: Field,
+    /// Start/goal pairs with their geodesic lengths for the robot.
     pub pairs: Vec<xnav_core::world::house::Pair>,
 }
 
@@ -64,9 +68,13 @@ pub struct HouseWorld {
 /// a robot moves through (0.1–1.0 m above the floor) at 0.1 m cells.
 #[derive(Debug, Clone)]
 pub struct HouseFloor {
+    /// The house's name.
     pub name: String,
+    /// Its mesh, centred.
     pub mesh: std::sync::Arc<TriMesh>,
+    /// An empty flat field of its footprint.
     pub field: Field,
+    /// The walls and furniture in the robot's band.
     pub occupancy: Occupancy,
 }
 
@@ -120,14 +128,23 @@ pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pair
 
 /// What trials of one method on one robot need.
 pub struct TrialPlan<'a> {
+    /// The experiment's name (trial seeds derive from it).
     pub experiment: &'a str,
+    /// The method's name.
     pub method: &'a str,
+    /// The robot's name.
     pub robot: &'a str,
+    /// The robot's file.
     pub robot_file: &'a RobotFile,
+    /// Its model (with the trial's gains).
     pub model: &'a RobotModel,
+    /// The experiment's settings.
     pub settings: &'a Settings,
+    /// The grid the trial environments are made with.
     pub grid: &'a TrainingGrid,
+    /// The suite's obstacle fields, or the houses.
     pub worlds: TrialWorlds<'a>,
+    /// Threads the trials run on.
     pub threads: usize,
 }
 
@@ -151,8 +168,11 @@ pub fn footprint_radius(model: &RobotModel) -> f64 {
 /// A trial's path for a picture: its field, the base's planar path, and a house's walls.
 #[derive(Debug, Clone)]
 pub struct TrialPath {
+    /// The trial's field.
     pub field: Field,
+    /// The base's planar path [m].
     pub path: Vec<(f64, f64)>,
+    /// A house's walls, for a house trial.
     pub walls: Option<std::sync::Arc<Occupancy>>,
 }
 
@@ -375,21 +395,28 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
 /// trials ask for more than the robot's speed limit × the trial's duration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Feasibility {
+    /// The robot's name.
     pub robot: String,
     /// [m/s]
     pub speed_limit_m_s: f64,
     /// Where the speed limit comes from: a wheeled robot's drive limit, or for a quadruped
     /// (whose files declare none) the forward reward's v_max the experts are trained to.
     pub speed_limit_source: String,
+    /// Duration of a trial [s].
     pub trial_s: f64,
     /// Speed limit × trial duration [m].
     pub reach_m: f64,
+    /// Trials.
     pub trials: usize,
+    /// The shortest geodesic length [m].
     pub geodesic_min_m: f64,
+    /// The mean geodesic length [m].
     pub geodesic_mean_m: f64,
+    /// The longest geodesic length [m].
     pub geodesic_max_m: f64,
     /// Trials whose geodesic length exceeds `reach_m`: no robot of that speed could finish them.
     pub beyond_reach: usize,
+    /// `beyond_reach` as a share of the trials.
     pub beyond_reach_share: f64,
     /// Trials whose geodesic length exceeds 80% of `reach_m` (the suite's design margin).
     pub beyond_80_percent_share: f64,

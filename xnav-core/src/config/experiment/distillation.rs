@@ -7,6 +7,7 @@ use super::*;
 pub enum DemoLevel {
     /// The most difficult level (Section IV.B.2).
     Hardest,
+    /// A level by number.
     Level(u32),
 }
 
@@ -16,6 +17,7 @@ pub enum DemoLevel {
 pub struct Demonstrations {
     /// Successful episodes kept per expert (4096).
     pub per_expert: usize,
+    /// The curriculum level the experts collect at.
     pub level: DemoLevel,
     /// Episodes an expert may run before collection stops short of `per_expert` (not in the
     /// paper; a weak expert then yields fewer demonstrations and says so instead of running on).
@@ -54,10 +56,13 @@ impl Encoders {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Decoder {
+    /// Decoder layers (4).
     pub layers: usize,
+    /// Attention heads (4).
     pub heads: usize,
     /// Width of the position-wise feed-forward layer.
     pub feedforward: usize,
+    /// Dropout in the decoder (0.1).
     pub dropout: f64,
     /// Standard deviation of the learned query (and memory position) embeddings at
     /// initialisation. 0.02 (GPT-2's) when absent; ACT's queries are a PyTorch `nn.Embedding`,
@@ -101,8 +106,11 @@ fn is_default_query_init_std(x: &f64) -> bool {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyTraining {
+    /// Passes over the training episodes (100).
     pub epochs: usize,
+    /// Samples per batch (256).
     pub batch_size: usize,
+    /// Adam's learning rate (1e-4).
     pub learning_rate: f64,
     /// Adam's (coupled, L2) weight decay.
     pub weight_decay: f64,
@@ -114,8 +122,11 @@ pub struct PolicyTraining {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Distillation {
+    /// Output widths of the laser, history and proprioception encoders.
     pub encoders: Encoders,
+    /// The transformer decoder.
     pub decoder: Decoder,
+    /// The optimisation budget.
     pub training: PolicyTraining,
     /// Methods (by name) that train for another number of epochs than `training.epochs`. A
     /// profile uses it where one method's step costs several times the others' (CP solves its

@@ -6,6 +6,7 @@ use super::*;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpertSpec {
+    /// The robot group it drives.
     pub group: RobotGroup,
     /// A robot template name (`template_small_quadruped`).
     pub template: String,
@@ -131,14 +132,19 @@ impl ActionPrior {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Experts {
+    /// One expert per group.
     pub groups: Vec<ExpertSpec>,
     /// The training grid (an environment name).
     pub grid: String,
     /// Episode length T [s] (8).
     pub episode_length: f64,
+    /// PPO's hyperparameters, shared, with per-group changes.
     pub ppo: Ppo,
+    /// The reward terms (eq. 3–8).
     pub rewards: Rewards,
+    /// The game-inspired curriculum (eq. 9).
     pub curriculum: Curriculum,
+    /// The privileged height scan.
     pub height_scan: HeightScan,
     /// Episodes per level of an expert's final evaluation.
     pub eval_episodes_per_level: usize,
@@ -189,6 +195,7 @@ impl ObservationTerm {
     }
 }
 
+/// The paper's observation terms (Section IV.A.1), then the gait phase.
 pub fn default_observations() -> Vec<ObservationTerm> {
     use ObservationTerm::*;
     vec![LastAction, Proprioception, Goal, TimeLeft, Embodiment, HeightScan, GaitPhase]
@@ -205,9 +212,13 @@ pub enum Termination {
     /// The trunk (the base link) touches the ground.
     TrunkContact,
     /// The trunk's up axis leans more than `max_degrees` from the world's.
-    Tilt { max_degrees: f64 },
+    Tilt {
+        /// The largest lean that is not a fall [°].
+        max_degrees: f64,
+    },
 }
 
+/// The paper's fall rules: the trunk touches the ground, or tilts past 60°.
 pub fn default_terminations() -> Vec<Termination> {
     vec![Termination::TrunkContact, Termination::Tilt { max_degrees: 60.0 }]
 }
@@ -290,19 +301,27 @@ pub struct Ppo {
     pub num_envs: usize,
     /// Control steps per environment per iteration; the batch is `num_envs × steps_per_env`.
     pub steps_per_env: usize,
+    /// PPO iterations (4000).
     pub iterations: usize,
+    /// Adam's initial learning rate (1e-3).
     pub learning_rate: f64,
+    /// The actor's hidden layer widths.
     pub actor_hidden: Vec<usize>,
+    /// The critic's hidden layer widths.
     pub critic_hidden: Vec<usize>,
     /// Discount γ.
     pub gamma: f64,
     /// GAE λ.
     pub gae_lambda: f64,
+    /// PPO's clip range ε (0.2).
     pub clip_ratio: f64,
     /// Passes over each batch.
     pub learning_epochs: usize,
+    /// Minibatches per pass.
     pub minibatches: usize,
+    /// Weight of the value loss.
     pub value_loss_coef: f64,
+    /// Weight of the entropy bonus.
     pub entropy_coef: f64,
     /// Global gradient-norm clip.
     pub max_grad_norm: f64,
@@ -355,19 +374,25 @@ pub struct Ppo {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PpoGroup {
+    /// The group's `num_envs`.
     #[serde(default)]
     pub num_envs: Option<usize>,
+    /// The group's `steps_per_env`.
     #[serde(default)]
     pub steps_per_env: Option<usize>,
+    /// The group's `iterations`.
     #[serde(default)]
     pub iterations: Option<usize>,
+    /// The group's initial action noise (standard deviation).
     #[serde(default)]
     pub init_noise_std: Option<f64>,
     /// Train at this fixed rate, without the KL-adaptive schedule.
     #[serde(default)]
     pub fixed_learning_rate: Option<f64>,
+    /// A warm start from the privileged controller.
     #[serde(default)]
     pub warm_start: Option<WarmStart>,
+    /// The expert's action is a residual on the privileged controller's.
     #[serde(default)]
     pub residual_to_controller: Option<bool>,
 }
@@ -378,9 +403,13 @@ pub struct PpoGroup {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WarmStart {
+    /// Control steps per environment the controller drives.
     pub steps_per_env: usize,
+    /// Regression passes.
     pub epochs: usize,
+    /// Adam's learning rate of the regression.
     pub learning_rate: f64,
+    /// Samples per regression batch.
     pub batch_size: usize,
     /// During PPO, the actor's mean is also pulled toward the controller's action at the states
     /// the learner itself visits (DAgger's labels, Ross et al. 2011), with this weight on the
@@ -388,6 +417,7 @@ pub struct WarmStart {
     /// after the warm start.
     #[serde(default)]
     pub imitation_coef: f64,
+    /// Iterations over which `imitation_coef` decays to 0.
     #[serde(default)]
     pub imitation_iterations: usize,
 }

@@ -34,11 +34,17 @@ pub use task::*;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pipeline {
+    /// What the pipeline is for.
     pub description: String,
+    /// Physics and control rates.
     pub simulation: Simulation,
+    /// The unified observation and action space.
     pub unified: UnifiedSpace,
+    /// Stage 1.
     pub experts: Experts,
+    /// The demonstrations Stage 2 learns from.
     pub demonstrations: Demonstrations,
+    /// Stage 2.
     pub distillation: Distillation,
 }
 
@@ -106,6 +112,7 @@ pub struct Experiment {
     pub pipeline: String,
     /// Root seed; every other seed is derived from it.
     pub seed: u64,
+    /// What to evaluate and how.
     pub eval: Evaluation,
 }
 
@@ -120,14 +127,23 @@ impl Validate for Experiment {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Settings {
+    /// The experiment's caption.
     pub description: String,
+    /// The pipeline's name.
     pub pipeline: String,
+    /// The root seed.
     pub seed: u64,
+    /// The pipeline's simulation settings.
     pub simulation: Simulation,
+    /// The pipeline's unified space.
     pub unified: UnifiedSpace,
+    /// The pipeline's Stage 1.
     pub experts: Experts,
+    /// The pipeline's demonstrations.
     pub demonstrations: Demonstrations,
+    /// The pipeline's Stage 2.
     pub distillation: Distillation,
+    /// The experiment's evaluation.
     pub eval: Evaluation,
 }
 
@@ -135,6 +151,7 @@ pub struct Settings {
 pub const PIPELINE_FIELDS: [&str; 5] = ["simulation", "unified", "experts", "demonstrations", "distillation"];
 
 impl Settings {
+    /// The experiment with `pipeline` inlined.
     pub fn compose(experiment: Experiment, pipeline: Pipeline) -> Self {
         Self {
             description: experiment.description,

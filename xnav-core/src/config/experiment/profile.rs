@@ -6,6 +6,7 @@ use super::*;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Profile {
+    /// What the profile is for.
     pub description: String,
     /// Dotted [`Settings`] paths and their values; enum values are written as strings.
     pub set: BTreeMap<String, ron::Value>,
@@ -23,6 +24,7 @@ pub struct Cluster {
     pub partition: Option<String>,
     /// Partition for the training jobs (experts and policies), e.g. one of GPU nodes.
     pub training_partition: Option<String>,
+    /// The account jobs are charged to.
     pub account: Option<String>,
     /// GPUs per training job (`--gres=gpu:N`).
     pub gpus_per_training: Option<u32>,

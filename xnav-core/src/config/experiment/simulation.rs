@@ -23,6 +23,7 @@ pub struct Simulation {
     /// rapier's solver iterations per physics step; each is a substep of `physics_dt` (rapier's
     /// default is 4).
     pub solver_iterations: u32,
+    /// How articulated robots are simulated.
     pub joints: JointModel,
     /// How the legs' PD law is applied (docs/performance.md measures both).
     #[serde(default, skip_serializing_if = "is_default")]
@@ -106,6 +107,7 @@ pub struct LaserScan {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UnifiedSpace {
+    /// The unified laser scan.
     pub laser: LaserScan,
     /// Past unified actions and proprioceptions in the history (5 ⇒ 5 × (14 + 30) = 220).
     pub history_steps: usize,

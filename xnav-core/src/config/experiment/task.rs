@@ -7,16 +7,41 @@ use super::*;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TaskTerm {
     /// `c1 / (1 + (d_goal / c2)²)` in the last T_r (eq. 5, soft: dense).
-    PosSoft { c1: f64, c2: f64 },
+    PosSoft {
+        /// The weight c1.
+        c1: f64,
+        /// The distance scale c2 [m].
+        c2: f64,
+    },
     /// Same form with a small c2 (eq. 5, hard: precise).
-    PosHard { c1: f64, c2: f64 },
+    PosHard {
+        /// The weight c1.
+        c1: f64,
+        /// The distance scale c2 [m].
+        c2: f64,
+    },
     /// `c_fwd · max(ReLU(v_x / v_max) · 1(δ_goal < σ_direct), 1(d_goal < σ_hard))` (eq. 6);
     /// `v_max` [m/s], `sigma_direct` [rad].
-    Forward { c_fwd: f64, v_max: f64, sigma_direct: f64 },
+    Forward {
+        /// The weight c_fwd.
+        c_fwd: f64,
+        /// The speed that earns the full reward [m/s].
+        v_max: f64,
+        /// The largest heading error still rewarded [rad].
+        sigma_direct: f64,
+    },
     /// `c1 / (1 + (‖v‖ / c2)²)` in the last T_r within σ_hard of the goal (eq. 7); c2 [m/s].
-    Stand { c1: f64, c2: f64 },
+    Stand {
+        /// The weight c1.
+        c1: f64,
+        /// The speed scale c2 [m/s].
+        c2: f64,
+    },
     /// `c_collide · 1(trunk/base touches an obstacle)`.
-    Collide { c_collide: f64 },
+    Collide {
+        /// The weight (negative: a penalty).
+        c_collide: f64,
+    },
     /// Not in the paper: progress shaping, `weight · (γ Φ(s′) − Φ(s)) / dt` with Φ = −(geodesic
     /// distance to the goal on the field's grid inflated by the robot's footprint). With
     /// `discount` absent γ is the PPO discount and the term is potential-based (Ng, Harada and
@@ -25,14 +50,21 @@ pub enum TaskTerm {
     /// division by dt makes `weight` a reward per m/s of progress, so that with `scale_by_dt`
     /// an episode's sum is `weight` × metres gained.
     Progress {
+        /// Reward per m/s of progress.
         weight: f64,
+        /// γ of the potential; absent: PPO's discount.
         #[serde(default)]
         discount: Option<f64>,
     },
     /// Not in the paper: `weight` while the planar speed is below `min_speed` [m/s] and the goal
     /// is farther than σ_hard (Rudin et al. 2022's stall penalty: without it a discounted policy
     /// waits and then sprints). `weight` is negative.
-    Stall { weight: f64, min_speed: f64 },
+    Stall {
+        /// The weight (negative: a penalty).
+        weight: f64,
+        /// Below this planar speed the robot stalls [m/s].
+        min_speed: f64,
+    },
 }
 
 /// Regularisation reward terms (eq. 8 for quadrupeds, action rate for wheeled robots). Each
@@ -40,19 +72,42 @@ pub enum TaskTerm {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum RegularizerTerm {
     /// `v_z²` of the trunk.
-    LinVelZL2 { weight: f64 },
+    LinVelZL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
     /// `ω_x² + ω_y²` of the trunk.
-    AngVelXyL2 { weight: f64 },
+    AngVelXyL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
     /// `‖τ‖²` over the 12 joints.
-    TorquesL2 { weight: f64 },
+    TorquesL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
     /// `‖a_t − a_{t−1}‖²`.
-    ActionRateL2 { weight: f64 },
+    ActionRateL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
     /// `‖q̈‖²` over the 12 joints.
-    JointAccL2 { weight: f64 },
+    JointAccL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
     /// `Σ_f (t_air,f − target)` at each touchdown; `target` [s] (0.5).
-    FeetAirTime { weight: f64, target: f64 },
+    FeetAirTime {
+        /// The weight (positive: a reward for long steps).
+        weight: f64,
+        /// The air time that scores zero [s].
+        target: f64,
+    },
     /// `‖g_xy‖²` of the projected gravity.
-    FlatOrientationL2 { weight: f64 },
+    FlatOrientationL2 {
+        /// The weight (negative: a penalty).
+        weight: f64,
+    },
 }
 
 /// The reward function r = r_task + r_reg (eq. 3).
@@ -63,8 +118,11 @@ pub struct Rewards {
     pub goal_radius: f64,
     /// T_r: the position and stand terms act only in the last T_r of an episode [s] (1.5).
     pub activation_window: f64,
+    /// The task terms (eq. 4–7).
     pub task: Vec<TaskTerm>,
+    /// The quadrupeds' regularisation terms (eq. 8).
     pub quadruped_regularizers: Vec<RegularizerTerm>,
+    /// The wheeled robots' regularisation terms.
     pub wheeled_regularizers: Vec<RegularizerTerm>,
     /// Multiply every term by the control step. The paper does not say; legged_gym does.
     pub scale_by_dt: bool,

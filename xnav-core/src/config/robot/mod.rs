@@ -37,7 +37,9 @@ pub enum RobotFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RobotKind {
+    /// Legs driven by joint PD targets.
     Quadruped,
+    /// Wheels driven by velocity targets.
     Wheeled,
 }
 
@@ -48,12 +50,15 @@ pub enum RobotGroup {
     SmallQuad,
     /// Quadrupeds above 30 kg.
     LargeQuad,
+    /// Wheeled robots.
     Wheeled,
 }
 
 impl RobotGroup {
+    /// Every group, in table order.
     pub const ALL: [RobotGroup; 3] = [RobotGroup::SmallQuad, RobotGroup::LargeQuad, RobotGroup::Wheeled];
 
+    /// Quadruped or wheeled.
     pub fn kind(self) -> RobotKind {
         match self {
             RobotGroup::SmallQuad | RobotGroup::LargeQuad => RobotKind::Quadruped,
@@ -72,6 +77,7 @@ impl RobotGroup {
 }
 
 impl RobotFile {
+    /// Quadruped or wheeled.
     pub fn kind(&self) -> RobotKind {
         match self {
             RobotFile::QuadrupedTemplate(_) | RobotFile::Quadruped(_) => RobotKind::Quadruped,
@@ -83,6 +89,7 @@ impl RobotFile {
         }
     }
 
+    /// The name tables show.
     pub fn display_name(&self) -> &str {
         match self {
             RobotFile::QuadrupedTemplate(t) => &t.display_name,

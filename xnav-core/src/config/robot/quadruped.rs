@@ -7,9 +7,13 @@ use super::*;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxBody {
+    /// Along x [m].
     pub length: f64,
+    /// Along y [m].
     pub width: f64,
+    /// Along z [m].
     pub height: f64,
+    /// [kg]
     pub mass: f64,
 }
 
@@ -97,8 +101,11 @@ impl Validate for JointSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegJoints<T> {
+    /// The hip (abduction) joint's.
     pub hip: T,
+    /// The thigh (hip flexion) joint's.
     pub thigh: T,
+    /// The calf (knee) joint's.
     pub calf: T,
 }
 
@@ -107,7 +114,9 @@ pub struct LegJoints<T> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegPose {
+    /// The front legs' angles.
     pub front: LegJoints<f64>,
+    /// The rear legs' angles.
     pub rear: LegJoints<f64>,
 }
 
@@ -186,19 +195,27 @@ impl Validate for DepthCamera {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuadrupedBody {
+    /// The trunk box.
     pub trunk: BoxBody,
     /// Front-left hip (abduction) joint in the trunk frame; the other legs are mirrored [m].
     pub hip_position: Vec3,
+    /// The hip link between the abduction and flexion joints.
     pub hip: HipLink,
+    /// The thigh capsule.
     pub thigh: LimbSegment,
+    /// The calf capsule.
     pub calf: LimbSegment,
+    /// The spherical foot.
     pub foot: Foot,
+    /// Each joint's range and limits, by joint.
     pub joints: LegJoints<JointSpec>,
     /// Nominal standing joint angles, also the offset the policy's actions are added to [rad].
     pub standing_pose: LegPose,
+    /// The joints' PD gains.
     pub pd_gains: PdGains,
     /// Target angle = standing angle + action_scale × action.
     pub action_scale: f64,
+    /// The depth camera.
     pub camera: DepthCamera,
 }
 
@@ -252,6 +269,7 @@ pub struct FixedQuadruped {
     pub display_name: String,
     /// Where the numbers come from.
     pub source: String,
+    /// The robot.
     pub body: QuadrupedBody,
 }
 
@@ -259,15 +277,25 @@ pub struct FixedQuadruped {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuadrupedRandomization {
+    /// Trunk length [m].
     pub trunk_length: Range,
+    /// Trunk width [m].
     pub trunk_width: Range,
+    /// Trunk height [m].
     pub trunk_height: Range,
+    /// Trunk mass [kg].
     pub trunk_mass: Range,
+    /// Thigh radius [m].
     pub thigh_radius: Range,
+    /// Thigh length [m].
     pub thigh_length: Range,
+    /// Thigh mass [kg].
     pub thigh_mass: Range,
+    /// Calf radius [m].
     pub calf_radius: Range,
+    /// Calf length [m].
     pub calf_length: Range,
+    /// Calf mass [kg].
     pub calf_mass: Range,
     /// Factor v on the template's kp in eq. 2 (dimensionless).
     pub kp_factor: Range,
@@ -300,12 +328,15 @@ impl QuadrupedRandomization {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuadrupedTemplate {
+    /// Name in tables.
     pub display_name: String,
     /// `SmallQuad` or `LargeQuad`.
     pub group: RobotGroup,
+    /// Where the numbers come from.
     pub source: String,
     /// The template robot: v_temp and m_temp of eq. 2, and every part that is not randomized.
     pub template: QuadrupedBody,
+    /// Table I's ranges around the template.
     pub randomization: QuadrupedRandomization,
     /// How sampled robots stand: their proportions differ from the template's, so its joint
     /// angles do not carry over.

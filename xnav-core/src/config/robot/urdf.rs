@@ -7,10 +7,13 @@ use super::*;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UrdfRobot {
+    /// Name in tables.
     pub display_name: String,
+    /// Where the description comes from (repository, commit, licence).
     pub source: String,
     /// Path of the URDF file, relative to this RON file.
     pub urdf: String,
+    /// What the URDF describes and how its names map onto xnav's parts.
     pub model: UrdfModel,
     /// Boxes standing in for collision meshes that cannot be read (mesh file name → box in the
     /// link's frame). A mesh that can be read becomes the box fitted to its bounds; one that can
@@ -44,7 +47,9 @@ impl Validate for UrdfRobot {
 /// What the URDF describes and how its names map onto xnav's canonical parts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum UrdfModel {
+    /// A quadruped.
     Quadruped(UrdfQuadruped),
+    /// A wheeled robot.
     Wheeled(UrdfWheeled),
 }
 
@@ -52,9 +57,13 @@ pub enum UrdfModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegNames {
+    /// The front-left leg's name.
     pub front_left: String,
+    /// The front-right leg's name.
     pub front_right: String,
+    /// The rear-left leg's name.
     pub rear_left: String,
+    /// The rear-right leg's name.
     pub rear_right: String,
 }
 
@@ -64,6 +73,7 @@ pub struct LegNames {
 pub struct JointNaming {
     /// Joint name pattern with `{leg}` and `{joint}` placeholders, e.g. `"{leg}_{joint}_joint"`.
     pub pattern: String,
+    /// Names substituted for `{leg}`.
     pub legs: LegNames,
     /// Names substituted for `{joint}`.
     pub joints: LegJoints<String>,
@@ -77,10 +87,15 @@ pub struct JointNaming {
 pub struct UrdfQuadruped {
     /// The trunk link.
     pub base_link: String,
+    /// How the URDF names the leg joints.
     pub naming: JointNaming,
+    /// The joints' PD gains (URDF has none).
     pub pd_gains: PdGains,
+    /// Nominal standing joint angles, also the offset actions are added to [rad].
     pub standing_pose: LegPose,
+    /// Target angle = standing angle + action_scale × action.
     pub action_scale: f64,
+    /// The depth camera (URDF has none).
     pub camera: DepthCamera,
 }
 
@@ -110,8 +125,11 @@ pub struct UrdfWheeled {
     pub left_wheels: Vec<String>,
     /// Right drive-wheel joint names; `*` matches any run of characters.
     pub right_wheels: Vec<String>,
+    /// Differential or skid-steer drive.
     pub drive: DriveModel,
+    /// Velocity and acceleration limits of the base.
     pub limits: VelocityLimits,
+    /// The depth camera (URDF has none).
     pub camera: DepthCamera,
 }
 

@@ -16,6 +16,7 @@ pub enum BaseShape {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheeledBase {
+    /// Box or cylinder.
     pub shape: BaseShape,
     /// [m]
     pub length: f64,
@@ -68,7 +69,10 @@ pub enum DriveModel {
     Differential,
     /// Four driven wheels, turning by slipping; the kinematic track is `track_multiplier` × the
     /// geometric track (Clearpath uses 1.5 for the Jackal).
-    SkidSteer { track_multiplier: f64 },
+    SkidSteer {
+        /// Kinematic over geometric track.
+        track_multiplier: f64,
+    },
 }
 
 /// Velocity and acceleration limits of the base.
@@ -98,12 +102,18 @@ impl Validate for VelocityLimits {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheeledBody {
+    /// The chassis.
     pub base: WheeledBase,
+    /// The drive wheels.
     pub wheels: Wheels,
+    /// Passive casters, if any.
     #[serde(default)]
     pub casters: Vec<Caster>,
+    /// Differential or skid-steer drive.
     pub drive: DriveModel,
+    /// Velocity and acceleration limits of the base.
     pub limits: VelocityLimits,
+    /// The depth camera.
     pub camera: DepthCamera,
 }
 
@@ -161,8 +171,11 @@ impl Validate for WheeledBody {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FixedWheeled {
+    /// Name in tables.
     pub display_name: String,
+    /// Where the numbers come from.
     pub source: String,
+    /// The robot.
     pub body: WheeledBody,
 }
 
@@ -170,9 +183,13 @@ pub struct FixedWheeled {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheeledRandomization {
+    /// Base length [m].
     pub base_length: Range,
+    /// Base width [m].
     pub base_width: Range,
+    /// Base height [m].
     pub base_height: Range,
+    /// Base mass [kg].
     pub base_mass: Range,
 }
 
@@ -180,9 +197,13 @@ pub struct WheeledRandomization {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheeledTemplate {
+    /// Name in tables.
     pub display_name: String,
+    /// Where the numbers come from.
     pub source: String,
+    /// The template robot, every part not randomized included.
     pub template: WheeledBody,
+    /// Table I's ranges around the template.
     pub randomization: WheeledRandomization,
 }
 

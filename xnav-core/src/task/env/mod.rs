@@ -58,12 +58,19 @@ impl Ending {
 /// A finished episode.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeReport {
+    /// The environment's index in its `VecEnv`.
     pub env: usize,
+    /// The curriculum level it ran at.
     pub level: u32,
+    /// Why it ended.
     pub ending: Ending,
+    /// Whether it ended within the success radius.
     pub success: bool,
+    /// Distance to the goal at the end [m].
     pub final_goal_distance: f64,
+    /// Control steps.
     pub steps: usize,
+    /// The sum of its rewards.
     pub total_return: f64,
     /// Per reward term, its sum over the episode, in the order of [`NavEnv::term_names`].
     pub term_sums: Vec<f64>,
@@ -73,6 +80,7 @@ pub struct EpisodeReport {
     /// the time it took (equal to `progress_speed` when the goal was never reached). A robot
     /// that arrives early and then stands still keeps the speed it travelled at.
     pub speed_to_goal: f64,
+    /// Steps on which the trunk or base touched an obstacle.
     pub collisions: usize,
     /// Planar distance the base travelled [m] (SPL's ρ).
     pub path_length: f64,
@@ -83,10 +91,15 @@ pub struct EpisodeReport {
 /// `success_radius` of the goal.
 #[derive(Debug, Clone)]
 pub struct TrialSetup {
+    /// The robot's name.
     pub robot: String,
+    /// The robot, with its trial gains.
     pub model: RobotModel,
+    /// The trial's field, start and goal.
     pub field: Field,
+    /// The trial's step limit.
     pub max_steps: usize,
+    /// Within this distance of the goal the trial succeeds [m].
     pub success_radius: f64,
     /// A house's walls and furniture in the field's coordinates (Table IV); `None` in an
     /// obstacle field.
@@ -100,6 +113,7 @@ pub struct TrialSetup {
 
 /// One environment.
 pub struct NavEnv {
+    /// Its index in its `VecEnv`.
     pub index: usize,
     group: RobotGroup,
     template_name: String,
@@ -108,6 +122,7 @@ pub struct NavEnv {
     settings: Settings,
     seed: u64,
     episode: u64,
+    /// The curriculum level of the current episode.
     pub level: u32,
     sim: RobotSim,
     field: Field,
@@ -159,11 +174,14 @@ pub struct NavEnv {
 /// Where an environment stands inside its episode, enough to rebuild it exactly.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeProgress {
+    /// The episode's first step (see [`NavEnv::start_late`]).
     pub start_step: usize,
+    /// The commands applied since, one per step.
     pub commands: Vec<Vec<f64>>,
 }
 
 impl NavEnv {
+    /// Environment `index` of `group`'s expert: an embodiment of `template` in a subfield of `grid`, drawn from `seed`.
     pub fn new(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, template_name: &str, template: &RobotFile, index: usize, seed: u64) -> Self {
         Self::with_trial(settings, grid, group, template_name, template, index, seed, None)
     }
@@ -250,10 +268,12 @@ impl NavEnv {
         self.settings.experts.rewards.task.iter().map(|t| t.name()).chain(self.regularizers.iter().map(|r| r.name())).collect()
     }
 
+    /// Quadruped or wheeled.
     pub fn kind(&self) -> RobotKind {
         self.group.kind()
     }
 
+    /// The current episode's field.
     pub fn field(&self) -> &Field {
         &self.field
     }
@@ -279,6 +299,7 @@ impl NavEnv {
         self.prior = if on { self.settings.experts.action_prior(self.group) } else { None };
     }
 
+    /// The gait prior actions are added to, if the group declares one and it is in use.
     pub fn gait_prior(&self) -> Option<ActionPrior> {
         self.prior
     }
@@ -381,6 +402,7 @@ impl NavEnv {
         self.hold_height_scan_if_due();
     }
 
+    /// Planar distance from the base to the goal [m].
     pub fn goal_distance(&self) -> f64 {
         let p = self.sim.base_position();
         (self.field.goal.0 - p.x).hypot(self.field.goal.1 - p.y)
@@ -553,10 +575,12 @@ impl NavEnv {
         self.sim.step();
     }
 
+    /// The current robot.
     pub fn model(&self) -> &RobotModel {
         &self.sim.model
     }
 
+    /// Gravity's direction in the base frame.
     pub fn projected_gravity(&self) -> DVec3 {
         self.sim.projected_gravity()
     }
@@ -576,10 +600,12 @@ impl NavEnv {
         &self.embodiment
     }
 
+    /// The base's position [m].
     pub fn base_position(&self) -> DVec3 {
         self.sim.base_position()
     }
 
+    /// The base's orientation.
     pub fn base_rotation(&self) -> DQuat {
         self.sim.base_rotation()
     }

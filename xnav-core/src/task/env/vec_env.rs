@@ -6,22 +6,26 @@ use super::*;
 /// environment is independent and owns its random streams, and results are gathered in
 /// environment order, so they do not depend on the thread count.
 pub struct VecEnv {
+    /// The environments, in order.
     pub envs: Vec<NavEnv>,
     pool: rayon::ThreadPool,
     observation_buffers: Vec<Vec<f32>>,
 }
 
 impl VecEnv {
+    /// `envs`, stepped on `threads` threads.
     pub fn new(envs: Vec<NavEnv>, threads: usize) -> Self {
         let pool = crate::numerics::thread_pool(threads).expect("a thread pool");
         let observation_buffers = vec![Vec::new(); envs.len()];
         Self { envs, pool, observation_buffers }
     }
 
+    /// Environments.
     pub fn len(&self) -> usize {
         self.envs.len()
     }
 
+    /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
