@@ -9,6 +9,7 @@ mod error;
 mod inspect;
 mod physics_bench;
 mod pipeline;
+mod requests;
 
 use std::process::ExitCode;
 
