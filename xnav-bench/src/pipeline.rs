@@ -39,9 +39,11 @@ pub fn run(project: &Project, args: &RunArgs) -> Result<ExitCode, CliError> {
     Ok(print_run(project, xnav_run::runner::run(project, &args.request())?))
 }
 
+/// One job of a planned run: it prints nothing but its progress (the report job writes the
+/// tables).
 pub fn run_job(args: &RunJobArgs) -> Result<ExitCode, CliError> {
-    let outcome = xnav_run::runner::run_job(&args.run_dir, &args.job, args.threads)?;
-    Ok(print_run(&Project::at(&args.run_dir), outcome))
+    xnav_run::runner::run_job(&args.run_dir, &args.job, args.threads)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 pub fn status(args: &StatusArgs) -> Result<ExitCode, CliError> {

@@ -23,7 +23,7 @@ use crate::jobs::{Decision, INVOCATION, Invocation, Job, JobKind};
 use crate::plan::{Plan, plan, write_run_files};
 use crate::report::report_run;
 use crate::request::{Executor, ExperimentRequest, RunRequest, TrainingRequest};
-use crate::setup::{all_cores, command_line, resolve};
+use crate::setup::{all_cores, command_line, profile_name, resolve};
 use crate::students::{PolicyRequest, PolicyTraining};
 use xnav_learn::ppo::run::Outcome;
 
@@ -31,7 +31,7 @@ use xnav_learn::ppo::run::Outcome;
 const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 
 fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
-    let run = TrainingRequest { resume, results: Some(ctx.results.clone()), threads: Some(ctx.threads), backend: "flex".into(), stop_after: None };
+    let run = TrainingRequest { resume, results: Some(ctx.results.clone()), threads: Some(ctx.threads), ..TrainingRequest::default() };
     match &job.kind {
         JobKind::Expert(group) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
@@ -140,7 +140,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
     }
     let started = Instant::now();
     let resolved = resolve(project, &args.experiment)?;
-    let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
+    let profile = profile_name(&resolved);
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
     let results = if results.is_absolute() { results } else { std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results) };
     let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
@@ -451,7 +451,7 @@ pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
     let path = run_dir.join("resolved.ron");
     let text = std::fs::read_to_string(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
     let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
-    let profile = resolved.profile.clone().unwrap_or_else(|| "paper".into());
+    let profile = profile_name(&resolved);
     let results = run_dir.parent().and_then(Path::parent).ok_or_else(|| RunError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>/)", run_dir.display())))?;
     let Plan { jobs, .. } = plan(&resolved, results, &profile)?;
     let slurm = crate::slurm::submitted(run_dir);
