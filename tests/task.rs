@@ -266,6 +266,49 @@ fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
     assert_eq!(&obs[clock.start..clock.start + 2], &[0.0, 0.0]);
 }
 
+/// A demonstration's unified action, replayed by a student in a trial, moves the robot as the
+/// expert's command did: with `unified.actions_on_gait_prior` the action is the command itself
+/// and the student's trial adds the gait prior under it; without, the action is the whole joint
+/// target (the prior folded in) and the trial adds nothing.
+#[test]
+fn a_replayed_unified_action_moves_a_student_as_the_expert_moved_with_or_without_the_prior_under_it() {
+    use xnav_core::task::env::TrialSetup;
+    for on_prior in [false, true] {
+        let mut r = resolved();
+        r.settings.unified.actions_on_gait_prior = on_prior;
+        let spec = r.settings.experts.groups.iter().find(|g| g.group == RobotGroup::SmallQuad).unwrap();
+        let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
+        let template = &r.robots[&spec.template];
+        let source = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
+        let setup =
+            TrialSetup { robot: "replay".into(), model: source.model().clone(), field: source.field().clone(), max_steps: 1000, success_radius: 0.1, mesh: None, walls: None, embodiment: Vec::new() };
+        let mut expert = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup.clone(), 0);
+        expert.drive_as_expert(template, false);
+        let mut student = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup, 0);
+        assert_eq!(student.gait_prior().is_some(), on_prior, "a student's trial has the prior under its actions only when asked");
+        let mut prior_folded_in = false;
+        let start = expert.base_position();
+        for step in 0..50 {
+            // Multiples of 1/8 are exact in f32, the dataset's type.
+            let command: Vec<f64> = (0..12).map(|k| ((step + k) % 5) as f64 * 0.125 - 0.25).collect();
+            let unified = expert.unified_action(&command);
+            let joints = &unified[action_size(RobotKind::Wheeled)..];
+            let same = joints.iter().zip(&command).all(|(u, c)| f64::from(*u) == *c);
+            if on_prior {
+                assert!(same, "step {step}: the unified action is the command");
+            }
+            prior_folded_in |= !same;
+            expert.step(&command);
+            student.step(&joints.iter().map(|x| f64::from(*x)).collect::<Vec<_>>());
+        }
+        assert_eq!(prior_folded_in, !on_prior, "without the option the prior is folded into the unified action");
+        let gap = (expert.base_position() - student.base_position()).length();
+        assert!(gap < 1e-2, "on_prior {on_prior}: the student ended {gap} m from the expert");
+        let moved = (expert.base_position() - start).length();
+        assert!(moved > 0.01, "the trot moved the base ({moved} m), so the comparison means something");
+    }
+}
+
 /// The steerable trot: a positive (counter-clockwise) turn shortens the left legs' strides and
 /// lengthens the right legs'; no stride leaves only the knee lift; and knees bend their own way,
 /// so the rear legs of an "X" configuration lift their feet instead of pushing them down.

@@ -64,10 +64,11 @@ pub fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, V
     }
 }
 
-/// The unified space as an expert's key sees it: the gait clock is a student's input only, so
-/// turning it on retrains no expert and re-runs no reference row.
+/// The unified space as an expert's key sees it: the gait clock and the students' actions on
+/// the gait prior concern students only, so turning them on retrains no expert and re-runs no
+/// reference row.
 fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) -> Value {
-    to_value(&xnav_core::config::experiment::UnifiedSpace { gait_clock: false, ..*unified })
+    to_value(&xnav_core::config::experiment::UnifiedSpace { gait_clock: false, actions_on_gait_prior: false, ..*unified })
 }
 
 /// A run's job graph and its folder.

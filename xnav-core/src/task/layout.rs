@@ -159,7 +159,12 @@ mod tests {
     use crate::config::experiment::LaserScan;
 
     fn space() -> UnifiedSpace {
-        UnifiedSpace { laser: LaserScan { rays: 128, fov: std::f64::consts::FRAC_PI_2, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 }, history_steps: 5, gait_clock: false }
+        UnifiedSpace {
+            laser: LaserScan { rays: 128, fov: std::f64::consts::FRAC_PI_2, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 },
+            history_steps: 5,
+            gait_clock: false,
+            actions_on_gait_prior: false,
+        }
     }
 
     #[test]

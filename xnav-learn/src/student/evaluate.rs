@@ -75,7 +75,7 @@ fn first_episodes(venv: &mut VecEnv, mut actions: impl FnMut(&mut VecEnv) -> Vec
 
 /// The student on `count` episodes; also returns its network evaluations per action.
 pub fn evaluate_student(setup: &ExpertSetup, policy: &mut dyn Policy, level: u32, count: usize, seed: u64, on_step: impl FnMut(usize, usize)) -> (Score, f64) {
-    let mut venv = envs(setup, level, count, seed, false);
+    let mut venv = envs(setup, level, count, seed, setup.settings.unified.actions_on_gait_prior);
     let kind = setup.group.kind();
     policy.start(&vec![kind; count]);
     let mut actions_taken = 0usize;

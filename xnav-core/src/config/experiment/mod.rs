@@ -58,6 +58,11 @@ impl Validate for Pipeline {
                     v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "is the phase of an expert's action_prior, and no expert group declares one".into())
                 });
             }
+            if self.unified.actions_on_gait_prior {
+                v.field("actions_on_gait_prior", |v| {
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "puts the students' actions on an expert's action_prior, and no expert group declares one".into())
+                });
+            }
         });
         v.field("experts", |v| {
             self.experts.validate(v);

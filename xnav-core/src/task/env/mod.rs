@@ -226,7 +226,7 @@ impl NavEnv {
             step_terms: Vec::new(),
             held_height_scan: Vec::new(),
             fixed_level: None,
-            prior: if trial.is_some() { None } else { settings.experts.action_prior(group) },
+            prior: if trial.is_some() && !settings.unified.actions_on_gait_prior { None } else { settings.experts.action_prior(group) },
             trial,
             path_length: 0.0,
             last_planar: (0.0, 0.0),
@@ -244,7 +244,8 @@ impl NavEnv {
     }
 
     /// An environment whose every episode is `trial`; `group` gives the robot's kind (a
-    /// student needs nothing else of it) and the actions are a student's (no gait prior).
+    /// student needs nothing else of it) and the actions are a student's (the group's gait
+    /// prior under them only with `unified.actions_on_gait_prior`).
     pub fn for_trial(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, robot_file: &RobotFile, trial: TrialSetup, index: usize) -> Self {
         let name = trial.robot.clone();
         Self::with_trial(settings, grid, group, &name, robot_file, index, 0, Some(Box::new(trial)))

@@ -55,13 +55,16 @@ impl NavEnv {
     /// It is the action that sets the final targets without a prior: with a gait prior, the
     /// prior's current offsets (in action units) are added, so a student learns the whole
     /// joint target.
+    /// With `unified.actions_on_gait_prior` a quadruped's is the offset on top of the gait prior,
+    /// the prior not folded in.
     pub fn unified_action(&self, action: &[f64]) -> Vec<f32> {
         let mut a = vec![0.0f32; crate::task::layout::unified_action_layout().size()];
         let offset = match self.kind() {
             RobotKind::Wheeled => 0,
             RobotKind::Quadruped => crate::task::layout::action_size(RobotKind::Wheeled),
         };
-        for (k, x) in self.effective_action(action).iter().enumerate() {
+        let action = if self.settings.unified.actions_on_gait_prior { action.to_vec() } else { self.effective_action(action) };
+        for (k, x) in action.iter().enumerate() {
             a[offset + k] = *x as f32;
         }
         a
