@@ -321,13 +321,17 @@ fn absurd_sizes_are_positioned_errors() {
 }
 
 #[test]
-fn a_gait_clock_without_a_gait_prior_is_an_error() {
-    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#], &[]);
-    assert_eq!(lines.len(), 1, "{lines:#?}");
+fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
+    let wheeled_only = r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#;
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", wheeled_only], &[]);
+    assert_eq!(lines.len(), 2, "{lines:#?}");
+    assert!(lines[0].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[0]);
     assert!(lines[0].ends_with("unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"), "{}", lines[0]);
-    let out = xnav(
-        &["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#],
-        &[],
-    );
+    assert!(lines[1].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[1]);
+    assert!(lines[1].ends_with("unified.actions_on_gait_prior: puts the students' actions on an expert's action_prior, and no expert group declares one"), "{}", lines[1]);
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", wheeled_only], &[]);
+    assert_eq!(lines.len(), 1, "{lines:#?}");
+    assert!(lines[0].contains("unified.actions_on_gait_prior"), "{}", lines[0]);
+    let out = xnav(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", "unified.actions_on_gait_prior=false", "--set", wheeled_only], &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
