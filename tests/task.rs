@@ -203,12 +203,24 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
     r.settings.unified.gait_clock = false;
     assert_eq!(xnav_core::task::layout::unified_layout(&r.settings.unified).size(), 380, "eq. 10 without the clock");
     r.settings.unified.gait_clock = true;
-    for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
+    assert!(r.settings.unified.actions_on_gait_prior, "the pipeline puts the students' actions on the gait prior");
+    for (group, on_prior) in [(RobotGroup::Wheeled, true), (RobotGroup::SmallQuad, true), (RobotGroup::SmallQuad, false)] {
+        r.settings.unified.actions_on_gait_prior = on_prior;
         let mut e = envs(&r, group, 1).remove(0);
         e.set_level(5);
         let action = vec![0.1; action_size(group.kind())];
         // The unified action of a step is read before it is taken (a gait prior depends on time).
         let unified = e.unified_action(&action);
+        // The history holds the joint targets the step applied: with the actions on the gait
+        // prior, the prior is added under the unified action, as it is under a student's.
+        let mut applied = unified.clone();
+        if group.kind() == RobotKind::Quadruped {
+            let offset = action_size(RobotKind::Wheeled);
+            for (k, x) in e.effective_action(&action).iter().enumerate() {
+                applied[offset + k] = *x as f32;
+            }
+            assert_eq!(on_prior, applied != unified, "the prior is in the unified action exactly when the actions are not on it");
+        }
         e.step(&action);
         let obs = e.unified_observation();
         assert_eq!(obs.len(), layout.size(), "{group:?}");
@@ -219,10 +231,9 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
             let mask = xnav_core::task::layout::action_mask(RobotKind::Wheeled);
             assert!(a.iter().zip(&mask).all(|(x, m)| *m || *x == 0.0));
         }
-        // The newest history entry holds this step's unified action.
         let hist = layout.slice("history").unwrap();
         let newest = &obs[hist.start + hist.len - 44..hist.start + hist.len];
-        assert_eq!(&newest[..14], unified.as_slice());
+        assert_eq!(&newest[..14], applied.as_slice(), "{group:?}, actions on the prior: {on_prior}");
         let laser = layout.slice("laser").unwrap();
         assert!(obs[laser.start..].iter().all(|r| (0.2..=8.0).contains(r)));
     }

@@ -5,7 +5,9 @@ use super::*;
 use crate::config::experiment::ObservationTerm;
 
 impl NavEnv {
-    /// Pushes this step's unified action and proprioception into the history, reusing the oldest
+    /// Pushes this step's applied action (the gait prior folded in, also where
+    /// `unified.actions_on_gait_prior` keeps it out of the recorded unified action: the history
+    /// says what the joints were told) and proprioception into the history, reusing the oldest
     /// entry's buffer.
     pub(super) fn record_history(&mut self, action: &[f64]) {
         let Some(mut entry) = self.history.pop_front() else { return };
