@@ -247,6 +247,38 @@ fn epochs_for_one_method_replan_only_that_method() {
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
 }
 
+/// `distillation.student_seed` trains a replicate of the students beside the first: it reuses
+/// the experts and demonstrations, writes its policy and table under `smoke.student_seed_1/`,
+/// leaves the first replicate's files as they were, and trains a student of its own.
+#[test]
+fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
+    let (base_results, base) = baseline();
+    let results = scratch("replicate");
+    copy_dir(base_results, &results);
+    let first_weights = std::fs::read(results.join("policies/smoke/bc/policy/model.bpk")).unwrap();
+    let only_bc_on_jackal = ["--set", "distillation.student_seed=1", "--set", r#"eval.methods=["bc"]"#, "--set", r#"eval.robots=["jackal"]"#];
+    let out = run(&root(), "table3", &results, &only_bc_on_jackal);
+    let log = String::from_utf8_lossy(&out.stderr);
+    // 3 experts and the demonstrations are reused; BC's policy, its cell and the report run.
+    assert!(log.contains("7 jobs: 3 to run, 0 to resume, 4 finished earlier"), "{log}");
+    let replicate_weights = std::fs::read(results.join("policies/smoke.student_seed_1/bc/policy/model.bpk")).unwrap();
+    assert_ne!(replicate_weights, first_weights, "the replicate trains from its own seed");
+    assert_eq!(std::fs::read(results.join("policies/smoke/bc/policy/model.bpk")).unwrap(), first_weights);
+    assert_eq!(&digest(&results, "table3"), base, "the first replicate's table is untouched");
+    let replicate_run = results.join("table3/smoke.student_seed_1");
+    let table = std::fs::read_to_string(replicate_run.join("tables/table3.csv")).unwrap();
+    assert!(table.lines().any(|l| l.contains("bc") && l.contains("jackal")), "{table}");
+    let own = xnav_data::trials::read(&replicate_run.join("trials/bc/jackal.parquet")).unwrap();
+    let first = xnav_data::trials::read(&results.join("table3/smoke/trials/bc/jackal.parquet")).unwrap();
+    assert_eq!(own.len(), first.len());
+    assert_ne!(own.iter().map(|r| r.path_m).collect::<Vec<_>>(), first.iter().map(|r| r.path_m).collect::<Vec<_>>());
+    // The same replicate again reruns nothing.
+    let again = run(&root(), "table3", &results, &[&only_bc_on_jackal[..], &["--dry-run"]].concat());
+    let log = String::from_utf8_lossy(&again.stdout).to_string() + &String::from_utf8_lossy(&again.stderr);
+    assert!(log.contains("7 jobs: 0 to run, 0 to resume, 7 finished earlier"), "{log}");
+    let _ = std::fs::remove_dir_all(results);
+}
+
 /// A PPO override for one group replans that group's expert (and what depends on it), not the
 /// other experts.
 #[test]

@@ -66,7 +66,7 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
         _ => {
             let layout = unified_layout(&settings.unified);
             let trained = resolved.shared_policies.get(method).map_or(method, String::as_str);
-            let policy_dir = ctx.results.join("policies").join(&ctx.profile).join(trained).join("policy");
+            let policy_dir = ctx.results.join("policies").join(settings.distillation.students_folder(&ctx.profile)).join(trained).join("policy");
             let file = xnav_learn::student::policy::read_student_file(&policy_dir, None)?;
             let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
             let inference = resolved.shared_policies.contains_key(method).then(|| resolved.methods[method].inference().copied()).flatten();

@@ -84,7 +84,8 @@ pub struct Plan {
 /// the jobs the report needs are kept.
 pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Result<Plan, RunError> {
     let s = &resolved.settings;
-    let run_dir = results.join(&resolved.experiment).join(profile);
+    let students = s.distillation.students_folder(profile);
+    let run_dir = results.join(&resolved.experiment).join(&students);
     let mut jobs: Vec<Job> = Vec::new();
     let mut experts = Vec::new();
     for spec in &s.experts.groups {
@@ -147,7 +148,7 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             "teacher": teacher_key,
         }));
         policy_jobs.insert(m.clone(), jobs.len());
-        jobs.push(Job { id: format!("policy/{m}"), kind: JobKind::Policy(m.clone()), key, deps, status_path: results.join("policies").join(profile).join(m).join("job.json") });
+        jobs.push(Job { id: format!("policy/{m}"), kind: JobKind::Policy(m.clone()), key, deps, status_path: results.join("policies").join(&students).join(m).join("job.json") });
     }
 
     let (_, _, suite_key) = suite_of(resolved)?;

@@ -224,10 +224,11 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         xnav_data::demos::read(&data_path, &layout).map_err(|e| RunError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment)))?;
     let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
     let device = xnav_learn::device::device(&args.run.backend)?;
-    let out_dir = results.join("policies").join(&profile).join(&args.method);
+    let students = settings.distillation.students_folder(&profile);
+    let out_dir = results.join("policies").join(&students).join(&args.method);
     let teacher_dir = match &plan.teacher {
         Some(teacher) => {
-            let dir = results.join("policies").join(&profile).join(teacher).join("policy");
+            let dir = results.join("policies").join(&students).join(teacher).join("policy");
             if !dir.join("policy.json").exists() {
                 return Err(RunError::Usage(format!(
                     "{} distils its teacher {teacher:?}, which is not trained for profile {profile}: {} is missing (run `xnav-bench train policy {} --profile {profile} --method {teacher}` first)",
@@ -247,7 +248,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         inference: plan.inference,
         loss: plan.loss,
         training: settings.distillation.for_method(&args.method).training,
-        seed: derive(settings.seed, &["student", &args.method]),
+        seed: settings.distillation.student_training_seed(settings.seed, &args.method),
         out_dir: out_dir.clone(),
         resume: args.run.resume,
         resolved_ron: to_ron_string(&resolved),

@@ -220,6 +220,7 @@ mod tests {
             decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1, query_init_std: 0.02, style: DecoderStyle::PreNorm },
             training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
             epochs_by_method: Default::default(),
+            student_seed: 0,
         };
         NavActShape::new(&layout, &distillation, 4, 6)
     }

@@ -135,9 +135,39 @@ pub struct Distillation {
     /// methods is not an error there: it is not used.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub epochs_by_method: BTreeMap<String, usize>,
+    /// Which replicate of the students this is. 0 (the default) trains each student from a seed
+    /// derived from the experiment's seed; k > 0 trains every student again from a seed derived
+    /// from both, on the same experts and demonstrations. A replicate's policies and tables go to
+    /// their own folders ([`Distillation::students_folder`]), so replicates sit side by side in
+    /// one results folder and a student's spread over seeds can be measured.
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub student_seed: u64,
+}
+
+fn is_zero_u64(x: &u64) -> bool {
+    *x == 0
 }
 
 impl Distillation {
+    /// The folder under `policies/` and `<experiment>/` that holds this replicate's students
+    /// and tables: the profile's name for replicate 0, `<profile>.student_seed_<k>` for k > 0.
+    /// Experts and demonstrations stay under the profile's name: replicates share them.
+    pub fn students_folder(&self, profile: &str) -> String {
+        match self.student_seed {
+            0 => profile.to_string(),
+            k => format!("{profile}.student_seed_{k}"),
+        }
+    }
+
+    /// The seed of `method`'s training under the experiment's `seed`. Replicate 0 derives it as
+    /// every earlier run did, so its students are unchanged.
+    pub fn student_training_seed(&self, seed: u64, method: &str) -> u64 {
+        match self.student_seed {
+            0 => crate::rng::derive(seed, &["student", method]),
+            k => crate::rng::derive(seed, &["student", method, &format!("student_seed_{k}")]),
+        }
+    }
+
     /// What the method named `method` trains with: `epochs_by_method` folded into `training`.
     /// A method without an entry gets exactly the shared section, so adding an entry for one
     /// method changes no other method's run.
@@ -189,5 +219,42 @@ impl Validate for Distillation {
             v.non_negative("weight_decay", self.training.weight_decay, "(coefficient)");
             v.field("validation_fraction", |v| v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)));
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn distillation(student_seed: u64) -> Distillation {
+        Distillation {
+            encoders: Encoders { laser: 64, history: 32, proprioception: 32 },
+            decoder: Decoder { layers: 2, heads: 4, feedforward: 256, dropout: 0.1, query_init_std: 0.02, style: DecoderStyle::PreNorm },
+            training: PolicyTraining { epochs: 20, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
+            epochs_by_method: BTreeMap::new(),
+            student_seed,
+        }
+    }
+
+    #[test]
+    fn replicate_zero_keeps_the_profile_s_folder_and_the_earlier_seed() {
+        let base = distillation(0);
+        assert_eq!(base.students_folder("cpu"), "cpu");
+        assert_eq!(base.student_training_seed(1, "xnav"), crate::rng::derive(1, &["student", "xnav"]));
+        // Not written out, so every earlier job key and resolved file stays as it was.
+        assert!(!crate::config::to_ron_string(&base).contains("student_seed"));
+    }
+
+    #[test]
+    fn each_replicate_has_its_own_folder_and_seed_for_each_method() {
+        let (first, second) = (distillation(1), distillation(2));
+        assert_eq!(first.students_folder("cpu"), "cpu.student_seed_1");
+        assert_eq!(second.students_folder("cpu"), "cpu.student_seed_2");
+        let seeds: Vec<u64> = [0, 1, 2].iter().flat_map(|&k| ["xnav", "bct"].map(|m| distillation(k).student_training_seed(1, m))).collect();
+        let mut unique = seeds.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), seeds.len(), "{seeds:?}");
+        assert!(crate::config::to_ron_string(&first).contains("student_seed: 1"));
     }
 }
