@@ -272,6 +272,16 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     let first = xnav_data::trials::read(&results.join("table3/smoke/trials/bc/jackal.parquet")).unwrap();
     assert_eq!(own.len(), first.len());
     assert_ne!(own.iter().map(|r| r.path_m).collect::<Vec<_>>(), first.iter().map(|r| r.path_m).collect::<Vec<_>>());
+    // `replicates` sets the two side by side: BC on Jackal, the only cell both evaluated.
+    let dirs = [results.join("table3/smoke"), replicate_run.clone()];
+    let out = xnav(&root(), &["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cells = report["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 1, "{report}");
+    assert_eq!((cells[0]["method"].as_str(), cells[0]["robot"].as_str()), (Some("bc"), Some("jackal")));
+    assert_eq!(cells[0]["sr_by_replicate"].as_array().map(Vec::len), Some(2));
+    assert_eq!(cells[0]["trials"].as_u64(), Some(2 * own.len() as u64));
     // The same replicate again reruns nothing.
     let again = run(&root(), "table3", &results, &[&only_bc_on_jackal[..], &["--dry-run"]].concat());
     let log = String::from_utf8_lossy(&again.stdout).to_string() + &String::from_utf8_lossy(&again.stderr);

@@ -22,6 +22,9 @@ pub enum Command {
     Run(RunArgs),
     /// Rebuild a run's tables (Markdown, CSV, LaTeX) from its trial records
     Report(ReportArgs),
+    /// One table's cells over replicates of its students (`distillation.student_seed`): each
+    /// replicate's SR, mean ± standard deviation, pooled SR, and each robot's ranking by mean
+    Replicates(ReplicatesArgs),
     /// Check that every finished job's files under a results folder are as the job wrote them
     Verify(VerifyArgs),
     /// Show each job of a run: queued, running (where, since when), done or failed (and its log)
@@ -608,6 +611,16 @@ pub struct ReportArgs {
     /// experiments/published/table3.csv): writes tables/<table>_vs_paper.md
     #[arg(long, value_name = "CSV")]
     pub paper: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ReplicatesArgs {
+    /// The runs' folders, replicate 0 first: results/table3/cpu results/table3/cpu.student_seed_1 …
+    #[arg(required = true)]
+    pub run_dirs: Vec<PathBuf>,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -21,6 +21,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Config { command: ConfigCommand::Show(args) } => inspect::config_show(&project()?, args),
         Command::Run(args) => pipeline::run(&project()?, args),
         Command::Report(args) => pipeline::report(args),
+        Command::Replicates(args) => pipeline::replicates(args),
         Command::Verify(args) => pipeline::verify(args),
         Command::Status(args) => pipeline::status(args),
         Command::RunJob(args) => pipeline::run_job(args),

@@ -1,6 +1,7 @@
-//! The pipeline's commands: `run`, `run-job`, `status`, `report`, `verify`, `train expert`,
+//! The pipeline's commands: `run`, `run-job`, `status`, `report`, `replicates`, `verify`, `train expert`,
 //! `collect` and `train policy`. Each calls `xnav-run` and prints what it returns.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use xnav_core::config::Project;
@@ -8,7 +9,7 @@ use xnav_learn::ppo::run::Outcome;
 use xnav_run::runner::RunOutcome;
 use xnav_run::students::{PolicyRequest, PolicyTraining};
 
-use crate::cli::{CollectArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs, VerifyArgs};
+use crate::cli::{CollectArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs, VerifyArgs};
 use crate::error::CliError;
 
 fn print_run(project: &Project, outcome: RunOutcome) -> ExitCode {
@@ -65,6 +66,24 @@ pub fn report(args: &ReportArgs) -> Result<ExitCode, CliError> {
     println!("{markdown}");
     if let Some(comparison) = comparison {
         println!("{comparison}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints a table's cells over replicates of its students; writes nothing.
+pub fn replicates(args: &ReplicatesArgs) -> Result<ExitCode, CliError> {
+    let (layout, cells) = xnav_run::report::replicates(&args.run_dirs)?;
+    if args.json {
+        #[derive(serde::Serialize)]
+        struct Report<'a> {
+            table: &'a str,
+            runs: &'a [PathBuf],
+            cells: &'a [xnav_data::replicates::ReplicateCell],
+        }
+        println!("{}", serde_json::to_string(&Report { table: &layout.table, runs: &args.run_dirs, cells: &cells }).expect("serializes"));
+    } else {
+        let names: Vec<String> = args.run_dirs.iter().map(|d| d.file_name().map_or_else(|| d.display().to_string(), |n| n.to_string_lossy().into_owned())).collect();
+        println!("{}", xnav_data::replicates::replicates_markdown(&layout, &names, &cells));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,9 +1,10 @@
 //! Data on disk through polars: demonstration datasets (Parquet + JSON metadata), trial records
-//! (Parquet) and the SR/SPL tables (CSV, Markdown, LaTeX).
+//! (Parquet), the SR/SPL tables (CSV, Markdown, LaTeX) and their cells over replicates.
 
 #![warn(missing_docs)]
 
 pub mod demos;
 pub mod paper;
+pub mod replicates;
 pub mod tables;
 pub mod trials;

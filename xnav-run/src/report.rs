@@ -87,3 +87,26 @@ fn compare_with_paper(run_dir: &Path, partial: bool, paper: &Path) -> Result<Str
     write_atomic(&path, markdown.as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
     Ok(markdown)
 }
+
+/// The cells of several runs of one table, each a replicate of its students
+/// (`distillation.student_seed`: `results/<experiment>/<profile>/`,
+/// `…/<profile>.student_seed_1/`, …), over the replicates: see [`xnav_data::replicates`]. The
+/// first run's layout gives the rows and columns; a cell is kept where every run evaluated it.
+/// Writes nothing.
+pub fn replicates(run_dirs: &[std::path::PathBuf]) -> Result<(TableLayout, Vec<xnav_data::replicates::ReplicateCell>), RunError> {
+    let Some(first) = run_dirs.first() else { return Err(RunError::Usage("replicates: name at least one run folder".into())) };
+    let (layout, first_records) = run_cells(first, false)?;
+    let mut all = vec![first_records];
+    for dir in &run_dirs[1..] {
+        let (other, records) = run_cells(dir, false)?;
+        if other.table != layout.table {
+            return Err(RunError::Usage(format!("{}: a run of {}, not of {} like {}", dir.display(), other.table, layout.table, first.display())));
+        }
+        all.push(records);
+    }
+    let cells = xnav_data::replicates::replicate_cells(&layout, &all);
+    if cells.is_empty() {
+        return Err(RunError::Usage(format!("no cell was evaluated in all {} runs", run_dirs.len())));
+    }
+    Ok((layout, cells))
+}
