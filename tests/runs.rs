@@ -286,6 +286,17 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     let again = run(&root(), "table3", &results, &[&only_bc_on_jackal[..], &["--dry-run"]].concat());
     let log = String::from_utf8_lossy(&again.stdout).to_string() + &String::from_utf8_lossy(&again.stderr);
     assert!(log.contains("7 jobs: 0 to run, 0 to resume, 7 finished earlier"), "{log}");
+    // A cell still to come stops `replicates`; `--partial` leaves it out and names it.
+    std::fs::remove_file(results.join("table3/smoke/trials/dp/go2.parquet")).unwrap();
+    let replicates = |extra: &[&str]| xnav(&root(), &[&["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"], extra].concat()).output().unwrap();
+    let out = replicates(&[]);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && log.contains("the evaluation of dp on go2 has not run"), "{log}");
+    let out = replicates(&["--partial"]);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && log.contains("dp on go2: not evaluated yet"), "{log}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["cells"].as_array().map(Vec::len), Some(1), "{report}");
     let _ = std::fs::remove_dir_all(results);
 }
 

@@ -618,6 +618,10 @@ pub struct ReplicatesArgs {
     /// The runs' folders, replicate 0 first: results/table3/cpu results/table3/cpu.student_seed_1 …
     #[arg(required = true)]
     pub run_dirs: Vec<PathBuf>,
+    /// Leave out the cells some run has not evaluated yet (each named on stderr) instead of
+    /// stopping at the first
+    #[arg(long)]
+    pub partial: bool,
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,

@@ -72,7 +72,7 @@ pub fn report(args: &ReportArgs) -> Result<ExitCode, CliError> {
 
 /// Prints a table's cells over replicates of its students; writes nothing.
 pub fn replicates(args: &ReplicatesArgs) -> Result<ExitCode, CliError> {
-    let (layout, cells) = xnav_run::report::replicates(&args.run_dirs)?;
+    let (layout, cells) = xnav_run::report::replicates(&args.run_dirs, args.partial)?;
     if args.json {
         #[derive(serde::Serialize)]
         struct Report<'a> {

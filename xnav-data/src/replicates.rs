@@ -57,8 +57,7 @@ pub fn mean_and_sample_std(values: &[f64]) -> (f64, f64) {
 /// replicate k's trial records.
 pub fn replicate_cells(layout: &TableLayout, replicates: &[Vec<TrialRecord>]) -> Vec<ReplicateCell> {
     let mut cells = Vec::new();
-    let rows = layout.methods.iter().map(|(m, _)| (m, false)).chain(layout.references.iter().map(|(m, _)| (m, true)));
-    for (method, reference) in rows {
+    for (method, _, reference) in layout.all_rows() {
         for (robot, _) in &layout.robots {
             let per: Vec<Vec<TrialRecord>> = replicates.iter().map(|records| records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect()).collect();
             if per.is_empty() || per.iter().any(Vec::is_empty) {

@@ -61,7 +61,7 @@ pub struct TableLayout {
 
 impl TableLayout {
     /// Every row, methods first: (method name, display name, is a reference).
-    fn all_rows(&self) -> impl Iterator<Item = (&String, &String, bool)> {
+    pub(crate) fn all_rows(&self) -> impl Iterator<Item = (&String, &String, bool)> {
         self.methods.iter().map(|(m, d)| (m, d, false)).chain(self.references.iter().map(|(m, d)| (m, d, true)))
     }
 }

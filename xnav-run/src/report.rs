@@ -30,7 +30,7 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
             let path = run_dir.join("trials").join(file_stem(method)).join(format!("{}.parquet", file_stem(robot)));
             if !path.is_file() {
                 if partial {
-                    say!("{method} on {robot}: not evaluated yet");
+                    say!("{}: {method} on {robot}: not evaluated yet", run_dir.display());
                     continue;
                 }
                 return Err(RunError::Usage(format!("{}: missing; the evaluation of {method} on {robot} has not run (run the experiment again)", path.display())));
@@ -45,7 +45,7 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
                         found.as_deref().unwrap_or("none")
                     );
                     if partial {
-                        say!("{method} on {robot}: left out, {why}");
+                        say!("{}: {method} on {robot}: left out, {why}", run_dir.display());
                         continue;
                     }
                     return Err(RunError::Usage(why));
@@ -92,13 +92,14 @@ fn compare_with_paper(run_dir: &Path, partial: bool, paper: &Path) -> Result<Str
 /// (`distillation.student_seed`: `results/<experiment>/<profile>/`,
 /// `…/<profile>.student_seed_1/`, …), over the replicates: see [`xnav_data::replicates`]. The
 /// first run's layout gives the rows and columns; a cell is kept where every run evaluated it.
-/// Writes nothing.
-pub fn replicates(run_dirs: &[std::path::PathBuf]) -> Result<(TableLayout, Vec<xnav_data::replicates::ReplicateCell>), RunError> {
+/// A cell that a run's layout plans but has no finished trials for is an error, or with
+/// `partial` left out (named on stderr). Writes nothing.
+pub fn replicates(run_dirs: &[std::path::PathBuf], partial: bool) -> Result<(TableLayout, Vec<xnav_data::replicates::ReplicateCell>), RunError> {
     let Some(first) = run_dirs.first() else { return Err(RunError::Usage("replicates: name at least one run folder".into())) };
-    let (layout, first_records) = run_cells(first, false)?;
+    let (layout, first_records) = run_cells(first, partial)?;
     let mut all = vec![first_records];
     for dir in &run_dirs[1..] {
-        let (other, records) = run_cells(dir, false)?;
+        let (other, records) = run_cells(dir, partial)?;
         if other.table != layout.table {
             return Err(RunError::Usage(format!("{}: a run of {}, not of {} like {}", dir.display(), other.table, layout.table, first.display())));
         }
