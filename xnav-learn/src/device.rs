@@ -26,13 +26,29 @@ pub fn device(name: &str) -> Result<Device, LearnError> {
     }
 }
 
+/// The device's random stream, held by one thread until the guard drops.
+///
+/// burn draws random tensors (initial weights, dropout masks) from one stream per backend,
+/// shared by the whole process. Another thread that seeds it or draws from it in between would
+/// change what this one draws, and the weights would depend on timing: a test that trained two
+/// runs side by side saw exactly this, and a runner that loads a policy for an evaluation while a
+/// student trains would do the same. Every seeding of the stream in xnav goes through here.
+#[must_use = "the stream is held only while the guard lives"]
+pub struct StreamGuard(#[allow(dead_code)] std::sync::MutexGuard<'static, ()>);
+
+/// Takes the device's random stream and seeds it to `seed`; it stays this thread's until the
+/// guard drops. Not reentrant: code holding the stream must not call [`seeded`].
+pub fn hold_stream(device: &Device, seed: u64) -> StreamGuard {
+    static STREAM: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let guard = STREAM.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    device.seed(seed);
+    StreamGuard(guard)
+}
+
 /// Creates a module with the device's random stream seeded to `seed`, every parameter drawn.
 ///
-/// burn draws initial weights from one random stream per device, shared by the whole process,
-/// and draws them lazily, at a parameter's first use. Two models used at the same time on two
-/// threads would interleave their draws, and the weights would depend on timing (a test that
-/// trains two runs side by side saw exactly this). The lock makes seeding and drawing every
-/// parameter one step; every creation of parameters in xnav goes through it.
+/// burn draws a parameter lazily, at its first use: the module's parameters are all drawn here,
+/// while this thread holds the stream (see [`hold_stream`]).
 pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl FnOnce() -> M) -> M {
     struct Draw;
     impl burn::module::ModuleVisitor for Draw {
@@ -40,9 +56,7 @@ pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl Fn
             let _ = param.val();
         }
     }
-    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-    device.seed(seed);
+    let _stream = hold_stream(device, seed);
     let module = init();
     module.visit(&mut Draw);
     module
@@ -71,4 +85,36 @@ pub fn load_module<M: burn::module::Module>(fresh: M, path: &std::path::Path) ->
     let bytes = std::fs::read(path).map_err(|e| LearnError::file(path, e))?;
     let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| LearnError::file(path, e))?;
     fresh.try_load_record(record).map_err(|e| LearnError::file(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::LinearConfig;
+    use burn::tensor::{Distribution, Tensor};
+
+    fn weights(layer: &burn::nn::Linear) -> Vec<f32> {
+        layer.weight.val().into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn a_seeded_module_is_the_same_while_another_thread_seeds_and_draws() {
+        let device = Device::flex();
+        let make = || weights(&seeded(&device, 7, || LinearConfig::new(64, 64).init(&device)));
+        let alone = make();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let mut k = 0;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    let _stream = hold_stream(&device, k);
+                    let _ = Tensor::<2>::random([8, 8], Distribution::Default, &device).into_data();
+                    k += 1;
+                }
+            });
+            let same = (0..200).all(|_| make() == alone);
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            assert!(same, "another thread's seeding changed a seeded module's weights");
+        });
+    }
 }

@@ -235,7 +235,10 @@ pub(crate) mod tests {
         let model = crate::device::seeded(&device, 1, || DpNet::new(&shape(3, 14), &settings(EdmSolver::Euler), &device));
         let zeros = |w: usize| Tensor::<3>::zeros([2, 2, w], &device);
         let memory = model.memory(zeros(4), zeros(3), zeros(3));
-        let x = Tensor::<3>::random([2, 3, 14], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
+        let x = {
+            let _stream = crate::device::hold_stream(&device, 2);
+            Tensor::<3>::random([2, 3, 14], burn::tensor::Distribution::Normal(0.0, 1.0), &device)
+        };
         let d = model.denoise(memory, x.clone(), &[1e-4, 1e-4]);
         let diff: f32 = (d - x).abs().max().into_scalar::<f32>();
         assert!(diff < 1e-3, "{diff}");

@@ -251,7 +251,10 @@ mod tests {
         // Loaded into memory: the file may go.
         let _ = std::fs::remove_file(&path);
         let input = |w: usize| Tensor::<3>::random([2, 4, w], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
-        let (l, h, p) = (input(128), input(220), input(32));
+        let (l, h, p) = {
+            let _stream = crate::device::hold_stream(&device, 5);
+            (input(128), input(220), input(32))
+        };
         let a = net.forward(l.clone(), h.clone(), p.clone()).into_data().try_to_vec::<f32>().unwrap();
         let b = loaded.forward(l, h, p).into_data().try_to_vec::<f32>().unwrap();
         assert_eq!(a, b);

@@ -301,8 +301,10 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
         }
         let started = Instant::now();
         // Dropout draws from the device's stream: seeding it per epoch makes a resumed run draw
-        // what an uninterrupted one would.
-        device.seed(derive(run.seed, &["dropout", &epoch.to_string()]));
+        // what an uninterrupted one would, and holding it for the epoch's batches keeps other
+        // threads (a policy loaded for an evaluation, another test) from seeding or drawing in
+        // between. They wait for the batches to end.
+        let stream = crate::device::hold_stream(&device, derive(run.seed, &["dropout", &epoch.to_string()]));
         let order = train.epoch_order(run.seed, epoch);
         let mut rng = Rng::new(derive(run.seed, &["sampling", &epoch.to_string()]));
         let (mut sum, mut count) = (0.0, 0.0);
@@ -314,6 +316,7 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
             count += which.len() as f64;
             progress(StudentProgress { epoch, epochs, batch: k + 1, batches, last_loss: loss });
         }
+        drop(stream);
         let (validation_loss, validation_next_action_mse) = if val.is_empty() {
             (f64::NAN, f64::NAN)
         } else {
