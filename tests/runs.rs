@@ -232,6 +232,27 @@ fn a_damaged_artifact_reruns_exactly_its_job_and_gives_the_same_table() {
     let _ = std::fs::remove_dir_all(results);
 }
 
+/// A clone has no demonstration dataset (it is not committed): `verify` says so without calling
+/// it damage, and the folder verifies.
+#[test]
+fn a_results_folder_without_its_uncommitted_dataset_verifies() {
+    let gitignore = std::fs::read_to_string(root().join(".gitignore")).unwrap();
+    assert!(gitignore.lines().any(|l| l == "results/demos/*/*.parquet"), "the dataset `verify` expects to be absent is the one .gitignore leaves out");
+    let (base_results, _) = baseline();
+    let results = scratch("uncommitted");
+    copy_dir(base_results, &results);
+    std::fs::remove_file(results.join("demos/smoke/demonstrations.parquet")).unwrap();
+    let out = xnav(&root(), &["verify", results.to_str().unwrap(), "--json"]).output().unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(out.status.success(), "{report}");
+    assert_eq!((report["problems"].as_u64(), report["files_not_committed"].as_u64()), (Some(0), Some(1)), "{report}");
+    let absent: Vec<&str> = report["checked"].as_array().unwrap().iter().flat_map(|j| j["not_committed"].as_array().unwrap().iter().filter_map(|f| f.as_str())).collect();
+    assert!(absent.len() == 1 && absent[0].ends_with("demos/smoke/demonstrations.parquet"), "{absent:?}");
+    let text = xnav(&root(), &["verify", results.to_str().unwrap()]).output().unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("demonstrations.parquet: not in this copy, and not committed by design"));
+    let _ = std::fs::remove_dir_all(results);
+}
+
 /// A profile that gives one method its own number of epochs plans to rerun that method's jobs
 /// alone: every other method keeps the key of the shared training budget.
 #[test]

@@ -98,12 +98,16 @@ pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
             for p in &job.problems {
                 println!("{}: {}", p.file.display(), p.problem);
             }
+            for file in &job.not_committed {
+                println!("{}: not in this copy, and not committed by design (a large dataset); `run` rebuilds it", file.display());
+            }
         }
         println!(
-            "{} job statuses, {} files checked, {} problems{}",
+            "{} job statuses, {} files checked, {} problems{}{}",
             report.jobs,
             report.files_checked,
             report.problems,
+            if report.files_not_committed > 0 { format!("; {} not committed by design", report.files_not_committed) } else { String::new() },
             if report.jobs_unrecorded > 0 {
                 format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded)
             } else {

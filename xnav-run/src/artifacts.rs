@@ -153,6 +153,12 @@ pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) ->
     hash.hex()
 }
 
+/// Recorded files a clone of the repository does not hold by design: the demonstration dataset
+/// is tens of megabytes and is not committed (`.gitignore`, `results/demos/*/*.parquet`), only its
+/// metadata. `run` rebuilds it deterministically, and the input digests its dependants recorded
+/// check the rebuilt bytes, so its absence is not damage.
+pub const NOT_COMMITTED: &[&str] = &["demonstrations.parquet"];
+
 /// One status file's check, for `verify`.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerifiedJob {
@@ -166,6 +172,9 @@ pub struct VerifiedJob {
     pub files: usize,
     /// No file was recorded: written before artifacts were, or not finished.
     pub unrecorded: bool,
+    /// Recorded files that are absent and are not committed by design ([`NOT_COMMITTED`]): not
+    /// problems; `run` rebuilds them.
+    pub not_committed: Vec<PathBuf>,
     /// Each recorded file that is not as written.
     pub problems: Vec<VerifiedProblem>,
 }
@@ -212,13 +221,24 @@ pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
                 finished: false,
                 files: 0,
                 unrecorded: true,
+                not_committed: Vec::new(),
                 problems: vec![VerifiedProblem { file: path, problem: "is not a readable job status".into() }],
             });
             continue;
         };
         let dir = path.parent().unwrap_or(Path::new("."));
-        let problems = check(dir, &status.artifacts).into_iter().map(|(file, p)| VerifiedProblem { file: dir.join(file), problem: p.to_string() }).collect();
-        jobs.push(VerifiedJob { status: path.clone(), key: status.key.clone(), finished: status.finished, files: status.artifacts.len(), unrecorded: status.artifacts.is_empty(), problems });
+        let (absent, problems): (Vec<_>, Vec<_>) = check(dir, &status.artifacts).into_iter().partition(|(file, p)| *p == Problem::Missing && NOT_COMMITTED.contains(&file.as_str()));
+        let not_committed = absent.into_iter().map(|(file, _)| dir.join(file)).collect();
+        let problems = problems.into_iter().map(|(file, p)| VerifiedProblem { file: dir.join(file), problem: p.to_string() }).collect();
+        jobs.push(VerifiedJob {
+            status: path.clone(),
+            key: status.key.clone(),
+            finished: status.finished,
+            files: status.artifacts.len(),
+            unrecorded: status.artifacts.is_empty(),
+            not_committed,
+            problems,
+        });
     }
     Ok(jobs)
 }
@@ -236,6 +256,8 @@ pub struct VerifyReport {
     pub files_checked: usize,
     /// Files that are not as written.
     pub problems: usize,
+    /// Recorded files absent by design (not committed, rebuilt by `run`): not problems.
+    pub files_not_committed: usize,
     /// No problems.
     pub ok: bool,
     /// Each status and what was found.
@@ -252,6 +274,7 @@ pub fn verify(results: &Path) -> Result<VerifyReport, RunError> {
         jobs_unrecorded: jobs.iter().filter(|j| j.unrecorded).count(),
         files_checked: jobs.iter().map(|j| j.files).sum(),
         problems,
+        files_not_committed: jobs.iter().map(|j| j.not_committed.len()).sum(),
         ok: problems == 0,
         checked: jobs,
     })
