@@ -31,6 +31,9 @@ use xnav_core::task::layout::{Layout, unified_action_layout};
 /// The `format` a dataset's metadata names; another is refused.
 pub const FORMAT: &str = "xnav-demonstrations-1";
 
+/// The dataset's file name in its folder; `run`, `collect`, `train policy` and `verify` all use it.
+pub const DATASET_FILE: &str = "demonstrations.parquet";
+
 /// A problem with a dataset file, naming the file.
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: {message}")]

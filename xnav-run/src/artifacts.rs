@@ -157,7 +157,7 @@ pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) ->
 /// is tens of megabytes and is not committed (`.gitignore`, `results/demos/*/*.parquet`), only its
 /// metadata. `run` rebuilds it deterministically, and the input digests its dependants recorded
 /// check the rebuilt bytes, so its absence is not damage.
-pub const NOT_COMMITTED: &[&str] = &["demonstrations.parquet"];
+pub const NOT_COMMITTED: &[&str] = &[xnav_data::demos::DATASET_FILE];
 
 /// One status file's check, for `verify`.
 #[derive(Debug, Clone, Serialize)]

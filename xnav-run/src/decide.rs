@@ -8,6 +8,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use xnav_core::config::ResolvedExperiment;
+use xnav_data::demos::DATASET_FILE;
 
 use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
 use crate::error::RunError;
@@ -20,7 +21,7 @@ fn artifact_config(job: &Job) -> Option<ResolvedExperiment> {
     let dir = job.status_path.parent()?;
     let text = match &job.kind {
         JobKind::Expert(_) | JobKind::Policy(_) if dir.join("policy").join("policy.json").is_file() => std::fs::read_to_string(dir.join("resolved.ron")).ok()?,
-        JobKind::Demonstrations if dir.join("demonstrations.parquet").is_file() => {
+        JobKind::Demonstrations if dir.join(DATASET_FILE).is_file() => {
             let meta: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("demonstrations.json")).ok()?).ok()?;
             meta.get("resolved_config")?.as_str()?.to_string()
         }
@@ -80,7 +81,7 @@ fn job_files(job: &Job) -> Vec<String> {
 fn consumed_outputs(job: &Job) -> Vec<String> {
     match &job.kind {
         JobKind::Expert(_) | JobKind::Policy(_) => vec!["policy/model.bpk".into(), "policy/policy.json".into()],
-        JobKind::Demonstrations => vec!["demonstrations.parquet".into()],
+        JobKind::Demonstrations => vec![DATASET_FILE.into()],
         JobKind::Evaluate { robot, .. } => vec![format!("{}.parquet", file_stem(robot))],
         JobKind::Report => Vec::new(),
     }

@@ -36,7 +36,7 @@ pub fn expert_policy_dir(results: &Path, profile: &str, group: &str) -> PathBuf 
 
 /// Where `collect` writes and `train policy` reads the demonstrations.
 pub fn dataset_path(results: &Path, profile: &str) -> PathBuf {
-    results.join("demos").join(profile).join("demonstrations.parquet")
+    results.join("demos").join(profile).join(xnav_data::demos::DATASET_FILE)
 }
 
 /// What [`collect_demonstrations`] wrote.

@@ -267,9 +267,10 @@ impl ExpertPolicy {
         }
         let m = &file.meta;
         m.check().and_then(|_| file.normalizer.check(m.observation_size)).map_err(|e| io(&path, e))?;
-        // The fresh weights are overwritten; creating them under the lock keeps their draws out
-        // of another thread's seeded initialisation.
-        let fresh = crate::device::seeded(device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device));
+        // Built outside `seeded`: every random layer initialises lazily and the file fills it
+        // before any use, so nothing is drawn and a training that holds the stream is not
+        // waited for.
+        let fresh = ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, device);
         let model_path = dir.join("model.bpk");
         let model = crate::device::load_module(fresh, &model_path)?;
         Ok(Self { meta: file.meta, normalizer: file.normalizer, model, device: device.clone() })
@@ -306,5 +307,27 @@ mod tests {
         let x: Vec<f32> = (0..15).map(|i| (i as f32 * 0.37).sin() * 2.0).collect();
         assert_eq!(policy.act(&x), loaded.act(&x));
         assert_eq!(policy.normalizer, loaded.normalizer);
+    }
+
+    /// The Expert row's evaluations and the demonstrations load experts beside student
+    /// trainings, which hold the device's random stream for a whole epoch: loading must not wait.
+    #[test]
+    fn an_expert_loads_while_a_training_holds_the_stream() {
+        let device = Device::flex();
+        let meta = PolicyMeta { group: RobotGroup::SmallQuad, observation_size: 4, action_size: 3, actor_hidden: vec![8], critic_hidden: vec![8], residual_to_controller: false };
+        let model = crate::device::seeded(&device, 5, || ActorCritic::new(4, 3, &[8], &[8], 1.0, &device));
+        let policy = ExpertPolicy::new(meta, Normalizer::new(4, true), &model, &device);
+        let dir = std::env::temp_dir().join(format!("xnav-policy-held-{}", std::process::id()));
+        policy.save(&dir).unwrap();
+        let held = crate::device::hold_stream(&device, 3);
+        let (sent, loaded) = std::sync::mpsc::channel();
+        let from = dir.clone();
+        std::thread::spawn(move || {
+            let _ = sent.send(ExpertPolicy::load(&from, &Device::flex()).map(|p| p.act(&[0.5, -0.5, 0.25, 1.0])).map_err(|e| e.to_string()));
+        });
+        let got = loaded.recv_timeout(std::time::Duration::from_secs(60));
+        drop(held);
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(got, Ok(Ok(policy.act(&[0.5, -0.5, 0.25, 1.0]))));
     }
 }

@@ -32,7 +32,7 @@ use super::diffusion::{DiffusionSettings, DpNet, column, normals};
 use super::edm::{karras_sigmas, loss_weight, sample};
 use super::fit::ChunkBatch;
 use super::navact::NavActShape;
-use super::nets::{StudentModel, batch_tensors};
+use super::nets::{ParameterStart, StudentModel, batch_tensors};
 
 use crate::error::LearnError;
 
@@ -59,11 +59,11 @@ pub struct JumpNet {
 }
 
 impl JumpNet {
-    fn new(shape: &NavActShape, settings: &DiffusionSettings, device: &Device) -> Self {
+    fn new(shape: &NavActShape, settings: &DiffusionSettings, device: &Device, start: ParameterStart) -> Self {
         let d = shape.model_width();
         // Zero through the initializer, not by overwriting the weights, so they train.
         let target_level = LinearConfig::new(d, d).with_initializer(burn::nn::Initializer::Zeros).init(device);
-        Self { denoiser: DpNet::new(shape, settings, device), level_hidden: LinearConfig::new(1, d).init(device), target_level }
+        Self { denoiser: DpNet::build(shape, settings, device, start), level_hidden: LinearConfig::new(1, d).init(device), target_level }
     }
 
     fn memory(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
@@ -105,7 +105,22 @@ pub struct CpNet {
 impl CpNet {
     /// A network of `shape` on the teacher's architecture; the teacher is loaded for training.
     pub fn new(shape: &NavActShape, settings: &ConsistencySettings, device: &Device) -> Self {
-        Self { student: JumpNet::new(shape, &settings.teacher, device), target: JumpNet::new(shape, &settings.teacher, device), teacher: None, settings: settings.clone(), shape: shape.clone() }
+        Self::build(shape, settings, device, ParameterStart::Drawn)
+    }
+
+    /// A network of `shape` for a saved file to fill; nothing is drawn.
+    pub fn unloaded(shape: &NavActShape, settings: &ConsistencySettings, device: &Device) -> Self {
+        Self::build(shape, settings, device, ParameterStart::Unloaded)
+    }
+
+    fn build(shape: &NavActShape, settings: &ConsistencySettings, device: &Device, start: ParameterStart) -> Self {
+        Self {
+            student: JumpNet::new(shape, &settings.teacher, device, start),
+            target: JumpNet::new(shape, &settings.teacher, device, start),
+            teacher: None,
+            settings: settings.clone(),
+            shape: shape.clone(),
+        }
     }
 
     /// Its settings.

@@ -16,7 +16,7 @@ use xnav_core::rng::Rng;
 use super::edm::{evaluations, karras_sigmas, loss_weight, preconditioning, sample};
 use super::fit::ChunkBatch;
 use super::navact::NavActShape;
-use super::nets::{StudentModel, batch_tensors};
+use super::nets::{ParameterStart, StudentModel, batch_tensors, normal_rows};
 
 /// What a Diffusion Policy network needs beyond the shared shape.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,8 +58,17 @@ pub(crate) fn normals(rng: &mut Rng, n: usize) -> Vec<f32> {
 impl DpNet {
     /// A fresh network of `shape`.
     pub fn new(shape: &NavActShape, settings: &DiffusionSettings, device: &Device) -> Self {
+        Self::build(shape, settings, device, ParameterStart::Drawn)
+    }
+
+    /// A network of `shape` for a saved file to fill; nothing is drawn.
+    pub fn unloaded(shape: &NavActShape, settings: &DiffusionSettings, device: &Device) -> Self {
+        Self::build(shape, settings, device, ParameterStart::Unloaded)
+    }
+
+    pub(crate) fn build(shape: &NavActShape, settings: &DiffusionSettings, device: &Device, start: ParameterStart) -> Self {
         let d = shape.model_width();
-        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, 0.02), device));
+        let init = |rows: usize| normal_rows(rows, d, 0.02, start, device);
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),

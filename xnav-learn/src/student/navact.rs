@@ -14,6 +14,8 @@ use burn::prelude::*;
 use xnav_core::config::experiment::{DecoderStyle, Distillation};
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
+use super::nets::{ParameterStart, normal_rows};
+
 use crate::error::LearnError;
 
 /// Sizes that fix the network's shape.
@@ -143,9 +145,17 @@ pub struct NavAct {
 impl NavAct {
     /// A fresh network of `shape`.
     pub fn new(shape: &NavActShape, device: &Device) -> Self {
+        Self::build(shape, device, ParameterStart::Drawn)
+    }
+
+    /// A network of `shape` for a saved file to fill; nothing is drawn.
+    pub fn unloaded(shape: &NavActShape, device: &Device) -> Self {
+        Self::build(shape, device, ParameterStart::Unloaded)
+    }
+
+    fn build(shape: &NavActShape, device: &Device, start: ParameterStart) -> Self {
         let d = shape.model_width();
-        let std = shape.query_init_std;
-        let init = |rows: usize| Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, std), device));
+        let init = |rows: usize| normal_rows(rows, d, shape.query_init_std, start, device);
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),

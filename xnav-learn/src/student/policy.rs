@@ -157,7 +157,7 @@ impl<M: StudentModel> StudentPolicy<M> {
     where
         M: Buildable,
     {
-        let model = fresh::<M>(&file.model, &file.shape, device, 0).map_err(|e| LearnError::file(&dir.join("policy.json"), e))?;
+        let model = unloaded::<M>(&file.model, &file.shape, device).map_err(|e| LearnError::file(&dir.join("policy.json"), e))?;
         let model = crate::device::load_module(model, &dir.join("model.bpk"))?;
         Ok(Self::new(method, file, model, observation, device))
     }
@@ -171,6 +171,9 @@ pub trait Buildable: StudentModel {
     fn describes(spec: &NetworkSpec) -> bool;
     /// A fresh network; `spec` describes this kind.
     fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self;
+    /// The network's structure for a saved file to fill, with nothing drawn; `spec` describes
+    /// this kind.
+    fn unloaded(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self;
     /// Ready to take training steps without a trained teacher, for timing only (a distilled
     /// student gets an untrained one of its teacher's size).
     fn with_stand_in_teacher(self, _shape: &NavActShape, _device: &Device) -> Self {
@@ -186,6 +189,16 @@ pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Dev
     Ok(crate::device::seeded(device, seed, || M::build(spec, shape, device)))
 }
 
+/// A network of kind `M` to load a saved file into ([`crate::device::load_module`]), or why
+/// `spec` is not one. It draws nothing from the device's random stream, so it neither waits
+/// for a training that holds the stream (a whole epoch) nor changes what that training draws.
+pub fn unloaded<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Result<M, LearnError> {
+    if !M::describes(spec) {
+        return Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)));
+    }
+    Ok(M::unloaded(spec, shape, device))
+}
+
 impl Buildable for NavAct {
     const KIND: &'static str = "NavAct";
     fn describes(spec: &NetworkSpec) -> bool {
@@ -193,6 +206,9 @@ impl Buildable for NavAct {
     }
     fn build(_: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
         NavAct::new(shape, device)
+    }
+    fn unloaded(_: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        NavAct::unloaded(shape, device)
     }
 }
 
@@ -205,6 +221,10 @@ impl Buildable for BcNet {
         let NetworkSpec::Bc { hidden } = spec else { unreachable!("checked by describes") };
         BcNet::new(shape, hidden, device)
     }
+    fn unloaded(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        // Every parameter of BC's layers is initialised lazily: building it draws nothing.
+        Self::build(spec, shape, device)
+    }
 }
 
 impl Buildable for DpNet {
@@ -216,6 +236,10 @@ impl Buildable for DpNet {
         let NetworkSpec::Diffusion(settings) = spec else { unreachable!("checked by describes") };
         DpNet::new(shape, settings, device)
     }
+    fn unloaded(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Diffusion(settings) = spec else { unreachable!("checked by describes") };
+        DpNet::unloaded(shape, settings, device)
+    }
 }
 
 impl Buildable for CpNet {
@@ -226,6 +250,10 @@ impl Buildable for CpNet {
     fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
         let NetworkSpec::Consistency(settings) = spec else { unreachable!("checked by describes") };
         CpNet::new(shape, settings, device)
+    }
+    fn unloaded(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Consistency(settings) = spec else { unreachable!("checked by describes") };
+        CpNet::unloaded(shape, settings, device)
     }
     fn with_stand_in_teacher(self, shape: &NavActShape, device: &Device) -> Self {
         let teacher = crate::device::seeded(device, 2, || DpNet::new(shape, &self.settings().teacher, device));
@@ -243,7 +271,7 @@ pub fn load_teacher(dir: &Path, settings: &DiffusionSettings, shape: &NavActShap
         NetworkSpec::Diffusion(have) => return Err(LearnError::file(&path, format!("the teacher's diffusion settings {have:?} differ from the student's {settings:?}"))),
         other => return Err(LearnError::file(&path, format!("the teacher is a {} network, not a DiffusionPolicy", other.kind()))),
     }
-    let model = fresh::<DpNet>(&file.model, shape, device, 0)?;
+    let model = unloaded::<DpNet>(&file.model, shape, device)?;
     crate::device::load_module(model, &dir.join("model.bpk"))
 }
 
@@ -399,6 +427,7 @@ impl<M: StudentModel> Policy for StudentPolicy<M> {
 mod tests {
     use super::*;
     use crate::student::data::Standardizer;
+    use std::path::PathBuf;
 
     fn shape() -> NavActShape {
         NavActShape {
@@ -460,13 +489,10 @@ mod tests {
         assert!(x[1][..2].iter().all(|v| *v == 0.0));
     }
 
-    /// Every network kind saved and opened again through `load_policy` acts as in memory (the
-    /// diffusion policy too: its sampler's noise restarts from the same seed at `start`).
-    #[test]
-    fn every_kind_of_student_round_trips_through_its_policy_file() {
+    /// A policy file of every network kind: Nav-ACT, BC, DP (Heun, 3 steps), CP (2 jumps).
+    fn every_kind_of_student_file() -> Vec<StudentFile> {
         use crate::student::diffusion::DiffusionSettings;
         use xnav_core::config::method::{EdmSchedule, EdmSolver};
-        let device = Device::flex();
         let base = policy(inference(InferenceStrategy::TemporalEnsemble)).file;
         let diffusion = DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 3, solver: EdmSolver::Heun };
         let consistency = ConsistencySettings {
@@ -474,19 +500,40 @@ mod tests {
             ctm: xnav_core::config::method::CtmConfig { discretization_steps: 18, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay: 0.999 },
             inference_steps: 2,
         };
-        for (k, spec) in [NetworkSpec::NavAct, NetworkSpec::Bc { hidden: vec![8] }, NetworkSpec::Diffusion(diffusion), NetworkSpec::Consistency(consistency)].into_iter().enumerate() {
-            let mut file = StudentFile { model: spec.clone(), ..base.clone() };
-            if let NetworkSpec::Bc { .. } = spec {
-                // BC predicts one action from one observation.
-                (file.shape.observation_steps, file.shape.chunk_length) = (1, 1);
-            }
+        [NetworkSpec::NavAct, NetworkSpec::Bc { hidden: vec![8] }, NetworkSpec::Diffusion(diffusion), NetworkSpec::Consistency(consistency)]
+            .into_iter()
+            .map(|spec| {
+                let mut file = StudentFile { model: spec.clone(), ..base.clone() };
+                if let NetworkSpec::Bc { .. } = spec {
+                    // BC predicts one action from one observation.
+                    (file.shape.observation_steps, file.shape.chunk_length) = (1, 1);
+                }
+                file
+            })
+            .collect()
+    }
+
+    /// A fresh network of `file`'s kind saved into `dir`, and the same network as a policy in
+    /// memory.
+    fn save_any_kind(file: &StudentFile, dir: &Path) -> Box<dyn Policy> {
+        let spec = &file.model;
+        match spec {
+            NetworkSpec::NavAct => saved_and_in_memory::<NavAct>(spec, file, dir),
+            NetworkSpec::Bc { .. } => saved_and_in_memory::<BcNet>(spec, file, dir),
+            NetworkSpec::Diffusion(_) => saved_and_in_memory::<DpNet>(spec, file, dir),
+            NetworkSpec::Consistency(_) => saved_and_in_memory::<CpNet>(spec, file, dir),
+        }
+    }
+
+    /// Every network kind saved and opened again through `load_policy` acts as in memory (the
+    /// diffusion policy too: its sampler's noise restarts from the same seed at `start`).
+    #[test]
+    fn every_kind_of_student_round_trips_through_its_policy_file() {
+        let device = Device::flex();
+        for (k, file) in every_kind_of_student_file().into_iter().enumerate() {
+            let spec = file.model.clone();
             let dir = std::env::temp_dir().join(format!("xnav-student-kind-{k}-{}", std::process::id()));
-            let mut a: Box<dyn Policy> = match &spec {
-                NetworkSpec::NavAct => saved_and_in_memory::<NavAct>(&spec, &file, &dir),
-                NetworkSpec::Bc { .. } => saved_and_in_memory::<BcNet>(&spec, &file, &dir),
-                NetworkSpec::Diffusion(_) => saved_and_in_memory::<DpNet>(&spec, &file, &dir),
-                NetworkSpec::Consistency(_) => saved_and_in_memory::<CpNet>(&spec, &file, &dir),
-            };
+            let mut a = save_any_kind(&file, &dir);
             let mut b = load_policy("b", &dir, &layout(), Some(&file.shape), &device).unwrap();
             let _ = std::fs::remove_dir_all(&dir);
             let obs = |t: usize| vec![(0..11).map(|i| (i + t) as f32 * 0.1).collect::<Vec<f32>>(), (0..11).map(|i| (i * t) as f32 * -0.05).collect()];
@@ -503,6 +550,54 @@ mod tests {
                 _ => 1,
             };
             assert_eq!(b.network_evaluations(), 4 * 2 * per_chunk, "{}", spec.kind());
+        }
+    }
+
+    /// A training holds the device's random stream for a whole epoch (`student::train`), and an
+    /// evaluation beside it opens policies: opening one must neither wait for the stream nor
+    /// draw from it. Every kind opens here while this thread holds the stream, and the network
+    /// it is built on has no parameter drawn before the file fills it.
+    #[test]
+    fn every_kind_of_student_opens_while_a_training_holds_the_stream() {
+        struct CountDrawn(usize);
+        impl burn::module::ModuleVisitor for CountDrawn {
+            fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
+                self.0 += usize::from(param.is_initialized());
+            }
+        }
+        fn drawn<M: Buildable>(file: &StudentFile) -> usize {
+            let mut count = CountDrawn(0);
+            unloaded::<M>(&file.model, &file.shape, &Device::flex()).unwrap().visit(&mut count);
+            count.0
+        }
+        let files = every_kind_of_student_file();
+        let dirs: Vec<PathBuf> = (0..files.len()).map(|k| std::env::temp_dir().join(format!("xnav-student-open-{k}-{}", std::process::id()))).collect();
+        for (file, dir) in files.iter().zip(&dirs) {
+            save_any_kind(file, dir);
+            let spec = &file.model;
+            let count = match spec {
+                NetworkSpec::NavAct => drawn::<NavAct>(file),
+                NetworkSpec::Bc { .. } => drawn::<BcNet>(file),
+                NetworkSpec::Diffusion(_) => drawn::<DpNet>(file),
+                NetworkSpec::Consistency(_) => drawn::<CpNet>(file),
+            };
+            assert_eq!(count, 0, "{} draws {count} parameters before its file is loaded", spec.kind());
+        }
+        let held = crate::device::hold_stream(&Device::flex(), 17);
+        let (sent, opened) = std::sync::mpsc::channel();
+        let (to_open, shapes): (Vec<PathBuf>, Vec<NavActShape>) = (dirs.clone(), files.iter().map(|f| f.shape.clone()).collect());
+        std::thread::spawn(move || {
+            for (dir, shape) in to_open.iter().zip(&shapes) {
+                let _ = sent.send(load_policy("b", dir, &layout(), Some(shape), &Device::flex()).map(|p| p.method().to_string()).map_err(|e| e.to_string()));
+            }
+        });
+        for file in &files {
+            let got = opened.recv_timeout(std::time::Duration::from_secs(120));
+            assert!(matches!(got, Ok(Ok(ref m)) if m == "b"), "{} did not open while the stream was held: {got:?}", file.model.kind());
+        }
+        drop(held);
+        for dir in dirs {
+            let _ = std::fs::remove_dir_all(dir);
         }
     }
 

@@ -23,7 +23,7 @@ use super::data::{ChunkSamples, Normalization, split_episodes};
 use super::fit::{optimizer, step};
 use super::navact::NavActShape;
 use super::nets::{StudentModel, batch_tensors};
-use super::policy::{Buildable, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, save_student};
+use super::policy::{Buildable, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, save_student, unloaded};
 use crate::ppo::checkpoint::{io, write_checkpoint_folder};
 use xnav_core::config::robot::RobotGroup;
 use xnav_core::rng::Rng;
@@ -267,7 +267,7 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
             if state.shape != run.shape {
                 return Err(LearnError::file(&dir, format!("the checkpoint's network differs from this experiment's: {}", super::policy::shape_difference(&state.shape, &run.shape))));
             }
-            let model = crate::device::load_module(fresh::<M>(&run.network, &run.shape, &device, 0)?, &dir.join("model.bpk"))?;
+            let model = crate::device::load_module(unloaded::<M>(&run.network, &run.shape, &device)?, &dir.join("model.bpk"))?;
             let model = model.prepare_training(run.teacher.as_deref(), false, &device)?;
             let optim_path = dir.join("optimizer.bpk");
             let bytes = std::fs::read(&optim_path).map_err(|e| io(&optim_path, e))?;
