@@ -302,8 +302,8 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
         let started = Instant::now();
         // Dropout draws from the device's stream: seeding it per epoch makes a resumed run draw
         // what an uninterrupted one would, and holding it for the epoch's batches keeps other
-        // threads (a policy loaded for an evaluation, another test) from seeding or drawing in
-        // between. They wait for the batches to end.
+        // threads (another training, a test) from seeding or drawing in between; they wait for
+        // the batches to end. Opening a policy draws nothing (`policy::unloaded`) and never waits.
         let stream = crate::device::hold_stream(&device, derive(run.seed, &["dropout", &epoch.to_string()]));
         let order = train.epoch_order(run.seed, epoch);
         let mut rng = Rng::new(derive(run.seed, &["sampling", &epoch.to_string()]));
