@@ -183,9 +183,7 @@ pub trait Buildable: StudentModel {
 
 /// A fresh network of kind `M` with parameters drawn from `seed`, or why `spec` is not one.
 pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device, seed: u64) -> Result<M, LearnError> {
-    if !M::describes(spec) {
-        return Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)));
-    }
+    of_kind::<M>(spec)?;
     Ok(crate::device::seeded(device, seed, || M::build(spec, shape, device)))
 }
 
@@ -193,10 +191,16 @@ pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Dev
 /// `spec` is not one. It draws nothing from the device's random stream, so it neither waits
 /// for a training that holds the stream (a whole epoch) nor changes what that training draws.
 pub fn unloaded<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Result<M, LearnError> {
-    if !M::describes(spec) {
-        return Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)));
-    }
+    of_kind::<M>(spec)?;
     Ok(M::unloaded(spec, shape, device))
+}
+
+fn of_kind<M: Buildable>(spec: &NetworkSpec) -> Result<(), LearnError> {
+    if M::describes(spec) {
+        Ok(())
+    } else {
+        Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)))
+    }
 }
 
 impl Buildable for NavAct {
@@ -598,6 +602,27 @@ mod tests {
         drop(held);
         for dir in dirs {
             let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+
+    /// The runner prints a student's parameter count from an unloaded network, so it must count
+    /// what a fresh one holds.
+    #[test]
+    fn an_unloaded_network_counts_the_parameters_of_a_fresh_one() {
+        fn both<M: Buildable>(file: &StudentFile) -> (usize, usize) {
+            let device = Device::flex();
+            let fresh = fresh::<M>(&file.model, &file.shape, &device, 5).unwrap().num_params();
+            (fresh, unloaded::<M>(&file.model, &file.shape, &device).unwrap().num_params())
+        }
+        for file in every_kind_of_student_file() {
+            let (fresh, unloaded) = match &file.model {
+                NetworkSpec::NavAct => both::<NavAct>(&file),
+                NetworkSpec::Bc { .. } => both::<BcNet>(&file),
+                NetworkSpec::Diffusion(_) => both::<DpNet>(&file),
+                NetworkSpec::Consistency(_) => both::<CpNet>(&file),
+            };
+            assert!(fresh > 0);
+            assert_eq!(unloaded, fresh, "{}", file.model.kind());
         }
     }
 
