@@ -196,11 +196,7 @@ pub fn unloaded<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &
 }
 
 fn of_kind<M: Buildable>(spec: &NetworkSpec) -> Result<(), LearnError> {
-    if M::describes(spec) {
-        Ok(())
-    } else {
-        Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)))
-    }
+    if M::describes(spec) { Ok(()) } else { Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND))) }
 }
 
 impl Buildable for NavAct {
