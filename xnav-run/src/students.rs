@@ -21,7 +21,7 @@ use xnav_learn::student::diffusion::{DiffusionSettings, DpNet};
 use xnav_learn::student::navact::{NavAct, NavActShape};
 use xnav_learn::student::nets::BcNet;
 use xnav_learn::student::nets::StudentModel;
-use xnav_learn::student::policy::{NetworkSpec, load_policy, unloaded};
+use xnav_learn::student::policy::{NetworkSpec, fresh, load_policy};
 use xnav_learn::student::train::{StudentOutcome, StudentRun, train_student};
 
 use crate::error::RunError;
@@ -256,11 +256,14 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         device: device.clone(),
         teacher: teacher_dir,
     };
+    // `fresh` seeds the device's random stream with 0 and draws: the trainings that follow start
+    // from that state, and the committed students were trained after it, so counting on an
+    // unloaded network (which draws nothing) would change every student trained from here on.
     let parameters = match &plan.network {
-        NetworkSpec::NavAct => unloaded::<NavAct>(&plan.network, &shape, &device).map(|m| m.num_params()),
-        NetworkSpec::Bc { .. } => unloaded::<BcNet>(&plan.network, &shape, &device).map(|m| m.num_params()),
-        NetworkSpec::Diffusion(_) => unloaded::<DpNet>(&plan.network, &shape, &device).map(|m| m.num_params()),
-        NetworkSpec::Consistency(_) => unloaded::<CpNet>(&plan.network, &shape, &device).map(|m| m.policy_parameters()),
+        NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Diffusion(_) => fresh::<DpNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
+        NetworkSpec::Consistency(_) => fresh::<CpNet>(&plan.network, &shape, &device, 0).map(|m| m.policy_parameters()),
     }?;
     say!(
         "training {} ({}): {parameters} parameters (d = {}), {} episodes / {} steps, {} epochs of batch {}, into {}",
