@@ -256,9 +256,9 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         device: device.clone(),
         teacher: teacher_dir,
     };
-    // `fresh` seeds the device's random stream with 0 and draws: the trainings that follow start
-    // from that state, and the committed students were trained after it, so counting on an
-    // unloaded network (which draws nothing) would change every student trained from here on.
+    // This stays on `fresh`, which seeds the device's random stream with 0 and draws: counting
+    // on an unloaded network instead changed the smoke students' trials (tests/runs.rs
+    // snapshots), so this draw is part of how every committed student was trained.
     let parameters = match &plan.network {
         NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
         NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
