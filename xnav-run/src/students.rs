@@ -256,9 +256,6 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         device: device.clone(),
         teacher: teacher_dir,
     };
-    // This stays on `fresh`, which seeds the device's random stream with 0 and draws: counting
-    // on an unloaded network instead changed the smoke students' trials (tests/runs.rs
-    // snapshots), so this draw is part of how every committed student was trained.
     let parameters = match &plan.network {
         NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
         NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
