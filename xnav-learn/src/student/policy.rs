@@ -601,8 +601,8 @@ mod tests {
         }
     }
 
-    /// The runner prints a student's parameter count from an unloaded network, so it must count
-    /// what a fresh one holds.
+    /// An unloaded network has the structure of a fresh one, parameter for parameter, so a saved
+    /// file fills all of it.
     #[test]
     fn an_unloaded_network_counts_the_parameters_of_a_fresh_one() {
         fn both<M: Buildable>(file: &StudentFile) -> (usize, usize) {
