@@ -117,4 +117,27 @@ mod tests {
             assert!(same, "another thread's seeding changed a seeded module's weights");
         });
     }
+
+    /// A matrix product larger than 64 × 64 (below that gemm's k block is a fixed 512) with an
+    /// inner dimension of several k blocks, and a long sum, with the bits the patched kernels give
+    /// (vendor/README.md): the same on every x86-64 CPU with AVX2 and FMA, whatever its caches or
+    /// AVX-512. With the caches pinned to a 48 KiB 12-way L1 instead, the product's bits differ
+    /// (measured). A failure here means the smoke snapshots and the tables will not reproduce on
+    /// this machine either.
+    #[test]
+    fn the_flex_kernels_round_the_same_on_every_x86_64_cpu() {
+        if !cfg!(target_arch = "x86_64") || !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+            eprintln!("skipped: the pinned bits are those of x86-64 with AVX2 and FMA");
+            return;
+        }
+        let device = Device::flex();
+        let (m, k, n) = (128, 1500, 72);
+        let values = |len: usize, phase: f32| (0..len).map(|i| (i as f32 * 0.37 + phase).sin()).collect::<Vec<f32>>();
+        let lhs = Tensor::<2>::from_data(burn::tensor::TensorData::new(values(m * k, 0.0), [m, k]), &device);
+        let rhs = Tensor::<2>::from_data(burn::tensor::TensorData::new(values(k * n, 1.0), [k, n]), &device);
+        let product = lhs.clone().matmul(rhs).into_data().try_to_vec::<f32>().unwrap();
+        let sum = lhs.sum().into_data().try_to_vec::<f32>().unwrap();
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        assert_eq!((bits(&product[..4]), bits(&sum)), (vec![3206823718, 3210239067, 3211818772, 3211068537], vec![1082334589]), "product {:?}, sum {:?}", &product[..4], sum);
+    }
 }
