@@ -124,9 +124,10 @@ mod tests {
     /// AVX-512. With the caches pinned to a 48 KiB 12-way L1 instead, the product's bits differ
     /// (measured). A failure here means the smoke snapshots and the tables will not reproduce on
     /// this machine either.
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_flex_kernels_round_the_same_on_every_x86_64_cpu() {
-        if !cfg!(target_arch = "x86_64") || !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+        if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
             eprintln!("skipped: the pinned bits are those of x86-64 with AVX2 and FMA");
             return;
         }
