@@ -102,7 +102,7 @@ fn mistyped_profile_key_is_located_in_the_profile() {
         fixture_error("unknown_profile_key"),
         "tests/fixtures/bad/unknown_profile_key.ron:6:5: eval.trial_per_robot: unknown field `trial_per_robot` in \
          `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
-         `allow_infeasible_trials`, `quadruped_gains`"
+         `allow_infeasible_trials`, `quadruped_gains`, `stuck`"
     );
 }
 
@@ -113,7 +113,7 @@ fn mistyped_set_key_is_an_error_not_a_no_op() {
         lines,
         ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
           one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, `allow_infeasible_trials`, \
-          `quadruped_gains`"]
+          `quadruped_gains`, `stuck`"]
     );
 }
 
@@ -247,11 +247,15 @@ fn a_method_given_no_epochs_is_named() {
 #[test]
 fn the_feasibility_check_rejects_the_old_suite_for_create3_and_accepts_the_new_one() {
     let lines = errors(&["validate", "tests/fixtures/feasibility/boundary_suite_experiment.ron"], &[]);
-    assert_eq!(lines.len(), 1, "{lines:#?}");
-    let line = &lines[0];
+    assert_eq!(lines.len(), 2, "{lines:#?}");
+    // Jackal is fast enough, but 2 of its own pairs (drawn for its half width) are too narrow
+    // for it to turn in.
+    assert!(lines[0].starts_with("tests/fixtures/feasibility/boundary_suite_experiment.ron:9:14: eval.robots[0]: jackal's footprint (circumscribed radius 0.309 m) cannot pass"), "{}", lines[0]);
+    assert!(lines[0].contains("drawn for its half width (0.208 m)"), "{}", lines[0]);
+    let line = &lines[1];
     assert!(line.starts_with("tests/fixtures/feasibility/boundary_suite_experiment.ron:9:24: eval.robots[1]: create3 cannot finish 20 of 20 trials (100.0%)"), "{line}");
     assert!(line.contains("exceeds its speed limit 0.306 m/s × the trial's 15.0 s (eval.max_steps 750 × 0.02 s) = 4.59 m"), "{line}");
-    assert!(!line.contains("jackal"), "Jackal (2 m/s) can finish them: {line}");
+    assert!(!lines.iter().any(|l| l.contains("jackal cannot finish")), "Jackal (2 m/s) can finish them: {lines:?}");
 
     for fixture in ["new_suite_experiment", "allowed_boundary_suite_experiment"] {
         let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);

@@ -320,6 +320,7 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
             collisions: 1,
             final_distance_m: 0.4,
             termination: "timeout".into(),
+            failure: "timeout".into(),
             wall_s: 1.0,
         })
         .collect();

@@ -480,3 +480,101 @@ fn the_declared_terminations_decide_when_a_quadruped_has_fallen() {
     let none = episode(Vec::new());
     assert_eq!((none.ending, none.steps), (Ending::Timeout, 400), "{none:?}");
 }
+
+/// A 10 × 10 m flat field with the given obstacles, start and goal.
+fn hand_built_field(obstacles: Vec<xnav_core::world::field::Obstacle>, start: (f64, f64), goal: (f64, f64)) -> xnav_core::world::field::Field {
+    use xnav_core::config::common::Extent2;
+    use xnav_core::world::field::{Field, Terrain};
+    let size = Extent2 { x: 10.0, y: 10.0 };
+    Field { size, level: 0, generator: "hand-built".into(), terrain: Terrain::flat(size, 0.1), obstacles, start, goal, seed: 0 }
+}
+
+fn wall_box(x: f64, y: f64, size: f64) -> xnav_core::world::field::Obstacle {
+    use xnav_core::config::environment::ObstacleShape;
+    xnav_core::world::field::Obstacle { shape: ObstacleShape::Box, x, y, yaw: 0.0, size, height: 1.0 }
+}
+
+fn robot_model(r: &ResolvedExperiment, name: &str) -> xnav_core::robot::model::RobotModel {
+    let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    xnav_core::robot::model_of(name, &r.robots[name], &project.folder(Catalog::Robots)).unwrap().0
+}
+
+/// A trial whose robot drives straight into a wall and keeps pushing is recorded as `stuck`; the
+/// same trial standing still in the open is a `timeout`.
+#[test]
+fn a_trial_that_drives_into_a_wall_and_stays_there_is_stuck() {
+    use xnav_core::task::env::TrialSetup;
+    use xnav_core::task::failure::Failure;
+    let r = resolved();
+    let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
+    let model = robot_model(&r, "jackal");
+    let outcome = |obstacles: Vec<xnav_core::world::field::Obstacle>, speed: f64| {
+        let setup = TrialSetup {
+            robot: "jackal".into(),
+            model: model.clone(),
+            field: hand_built_field(obstacles, (-2.0, 0.0), (2.0, 0.0)),
+            max_steps: 400,
+            success_radius: 0.5,
+            mesh: None,
+            walls: None,
+            embodiment: Vec::new(),
+        };
+        let mut env = NavEnv::for_trial(&r.settings, grid, RobotGroup::Wheeled, &r.robots["jackal"], setup, 0);
+        loop {
+            if let (_, Some(report)) = env.step(&[speed, 0.0]) {
+                return report;
+            }
+        }
+    };
+    // A 1 m wide wall across the straight line, 1 m ahead: the robot reaches it in under a second.
+    let pinned = outcome(vec![wall_box(0.0, 0.0, 1.0)], 0.5);
+    assert!(pinned.collisions > 100, "it pressed into the wall: {pinned:?}");
+    assert_eq!((pinned.success, pinned.failure), (false, Failure::Stuck), "{pinned:?}");
+    let waiting = outcome(vec![wall_box(0.0, 0.0, 1.0)], 0.0);
+    assert_eq!((waiting.collisions, waiting.failure), (0, Failure::Timeout), "{waiting:?}");
+    // Without the wall it drives through the goal and beyond: a timeout, not stuck.
+    let open = outcome(Vec::new(), 1.0);
+    assert_eq!((open.collisions, open.failure), (0, Failure::Timeout), "{open:?}");
+}
+
+/// The geometric feasibility check: a gap between two walls that Create3 (circumscribed radius
+/// 0.16 m) passes and Dingo (0.38 m) cannot.
+#[test]
+fn the_feasibility_check_rejects_a_pair_a_wide_robot_cannot_pass_and_accepts_it_for_a_narrow_one() {
+    use xnav_learn::student::trials::passable;
+    let r = resolved();
+    let (dingo, create3) = (robot_model(&r, "dingo"), robot_model(&r, "create3"));
+    assert!((dingo.footprint_circumradius() - 0.378).abs() < 1e-3, "{}", dingo.footprint_circumradius());
+    assert!((create3.footprint_circumradius() - 0.164).abs() < 1e-3, "a round base is its circle: {}", create3.footprint_circumradius());
+    // A wall across the whole field at x = 0, 0.6 m thick, with a 0.6 m gap at y = 0: blocks of
+    // 0.6 m side centred every 0.6 m, the one at y = 0 left out.
+    let wall: Vec<_> = (-9..=9).filter(|k| *k != 0).map(|k| wall_box(0.0, 0.6 * f64::from(k), 0.6)).collect();
+    let field = hand_built_field(wall, (-2.0, 0.0), (2.0, 0.0));
+    assert!(passable(&field, None, create3.footprint_circumradius()), "0.33 m of width passes a 0.6 m gap");
+    assert!(!passable(&field, None, dingo.footprint_circumradius()), "0.76 m of circle does not");
+    // Dingo aligned with the gap would fit by width (0.52 m): the check is the turning circle's.
+    assert!(dingo.footprint_half_width() < 0.3);
+}
+
+/// The Planner row (regulated pure pursuit on the circumscribed-footprint path) reaches its
+/// goal in at least 95% of a seeded set of the suite's trials on each wheeled test robot.
+#[test]
+fn the_planner_reaches_95_percent_of_seeded_trials_on_wheeled_robots() {
+    use xnav_learn::student::trials::{Driver, TrialPlan, TrialWorlds, run_trials};
+    let r = resolved();
+    let EnvironmentFile::EvalSuite(suite) = &r.environments[&r.settings.eval.suite] else { panic!() };
+    let EnvironmentFile::TrainingGrid(grid) = &r.environments[&suite.grid] else { panic!() };
+    let indices: Vec<u32> = (0..20).collect();
+    let xnav_core::config::method::Method::Planner(planner) = &r.methods["planner"] else { panic!("planner is a Planner") };
+    let tracker = planner.path_tracker;
+    assert!(tracker.is_some(), "the shipped Planner tracks its path");
+    for robot in ["jackal", "dingo", "create3"] {
+        let model = robot_model(&r, robot);
+        let plan =
+            TrialPlan { experiment: &r.experiment, method: "planner", robot, robot_file: &r.robots[robot], model: &model, settings: &r.settings, grid, worlds: TrialWorlds::Fields(suite), threads: 2 };
+        let (records, _) = run_trials(&plan, &mut Driver::Planner(tracker), &indices, 0, |_| {}).unwrap();
+        let successes = records.iter().filter(|t| t.success).count();
+        let failures: Vec<String> = records.iter().filter(|t| !t.success).map(|t| format!("trial {} {} at {:.2} m", t.trial, t.failure, t.final_distance_m)).collect();
+        assert!(successes * 100 >= 95 * records.len(), "{robot}: {successes} of {} ({failures:?})", records.len());
+    }
+}

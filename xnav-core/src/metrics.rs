@@ -37,6 +37,9 @@ pub struct TrialRecord {
     pub final_distance_m: f64,
     /// `timeout` (the trial ran its steps), `fell`, or `diverged` (the simulation blew up).
     pub termination: String,
+    /// Why it failed: `none` (a success), `timeout`, `stuck`, `fell` or `diverged`
+    /// (`crate::task::failure`); `unrecorded` in records written before the field existed.
+    pub failure: String,
     /// The trial's share of its batch's wall time [s]; not part of any table.
     pub wall_s: f64,
 }
@@ -103,6 +106,7 @@ mod tests {
             collisions: 0,
             final_distance_m: 0.0,
             termination: "timeout".into(),
+            failure: if success { "none" } else { "timeout" }.into(),
             wall_s: 0.0,
         }
     }

@@ -151,6 +151,7 @@ mod tests {
             collisions: 0,
             final_distance_m: if success { 0.3 } else { 2.0 },
             termination: "timeout".into(),
+            failure: if success { "none" } else { "timeout" }.into(),
             wall_s: 0.0,
         }
     }

@@ -61,7 +61,7 @@ pub struct TableLayout {
 
 impl TableLayout {
     /// Every row, methods first: (method name, display name, is a reference).
-    pub(crate) fn all_rows(&self) -> impl Iterator<Item = (&String, &String, bool)> {
+    pub fn all_rows(&self) -> impl Iterator<Item = (&String, &String, bool)> {
         self.methods.iter().map(|(m, d)| (m, d, false)).chain(self.references.iter().map(|(m, d)| (m, d, true)))
     }
 }
@@ -191,38 +191,6 @@ pub fn latex(layout: &TableLayout, rows: &[TableRow]) -> String {
     out
 }
 
-/// What the trials of each cell did beyond SR and SPL: how far from the goal they ended, how far
-/// they went, how often they fell, diverged (the simulation blew up) and touched an obstacle. For reading a table whose SR is low.
-pub fn diagnostics_markdown(layout: &TableLayout, records: &[TrialRecord]) -> String {
-    let mut out = format!(
-        "## {}: what the trials did
-
-| Method | Robot | n | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | falls (%) | diverged (%) | steps touching an obstacle per trial |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
-        layout.title
-    );
-    for (method, method_name, _) in layout.all_rows() {
-        for (robot, robot_name) in &layout.robots {
-            let cell: Vec<&TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).collect();
-            if cell.is_empty() {
-                continue;
-            }
-            let n = cell.len() as f64;
-            let mean = |f: &dyn Fn(&TrialRecord) -> f64| cell.iter().map(|r| f(r)).sum::<f64>() / n;
-            out.push_str(&format!(
-                "| {method_name} | {robot_name} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} |\n",
-                cell.len(),
-                mean(&|r| r.geodesic_m),
-                mean(&|r| r.final_distance_m),
-                mean(&|r| r.path_m),
-                100.0 * mean(&|r| f64::from(u8::from(r.termination == "fell"))),
-                100.0 * mean(&|r| f64::from(u8::from(r.termination == "diverged"))),
-                mean(&|r| f64::from(r.collisions)),
-            ));
-        }
-    }
-    out
-}
-
 /// Writes `<dir>/<table>.md`, `.csv` and `.tex`, each atomically.
 pub fn write_tables(dir: &Path, layout: &TableLayout, rows: &[TableRow]) -> Result<(), DataError> {
     std::fs::create_dir_all(dir).map_err(|e| DataError { path: dir.to_path_buf(), message: e.to_string() })?;
@@ -254,6 +222,7 @@ mod tests {
             collisions: 0,
             final_distance_m: 0.1,
             termination: "timeout".into(),
+            failure: if success { "none" } else { "timeout" }.into(),
             wall_s: 0.0,
         }
     }

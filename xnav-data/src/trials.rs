@@ -15,6 +15,9 @@ fn error(path: &Path, message: impl std::fmt::Display) -> DataError {
     DataError { path: path.to_path_buf(), message: message.to_string() }
 }
 
+/// The `failure` of a record read from a file written before the column existed.
+pub const UNRECORDED: &str = "unrecorded";
+
 /// Writes `records` to a Parquet file, atomically.
 pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
     let n = records.len();
@@ -34,6 +37,7 @@ pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
         Column::new("collisions".into(), records.iter().map(|r| r.collisions).collect::<Vec<u32>>()),
         Column::new("final_distance_m".into(), records.iter().map(|r| r.final_distance_m).collect::<Vec<f64>>()),
         Column::new("termination".into(), text(|r| &r.termination)),
+        Column::new("failure".into(), text(|r| &r.failure)),
         Column::new("wall_s".into(), records.iter().map(|r| r.wall_s).collect::<Vec<f64>>()),
     ];
     let mut df = DataFrame::new(n, columns).map_err(|e| error(path, e))?;
@@ -51,6 +55,9 @@ pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
     let u32s = |name: &str| -> Result<Vec<u32>, DataError> { Ok(col(name)?.u32().map_err(|_| typed(name, "u32"))?.iter().map(|v| v.unwrap_or(0)).collect()) };
     let f64s = |name: &str| -> Result<Vec<f64>, DataError> { Ok(col(name)?.f64().map_err(|_| typed(name, "f64"))?.iter().map(|v| v.unwrap_or(f64::NAN)).collect()) };
     let (experiment, method, robot, termination) = (strings("experiment")?, strings("method")?, strings("robot")?, strings("termination")?);
+    // Records written before `failure` existed read as `unrecorded`: reports show their failure
+    // columns as unknown rather than guessing.
+    let failure = if df.column("failure").is_ok() { strings("failure")? } else { vec![UNRECORDED.to_string(); df.height()] };
     let (trial, environment, level, steps, collisions) = (u32s("trial")?, u32s("environment")?, u32s("level")?, u32s("steps")?, u32s("collisions")?);
     let (geodesic, path_m, distance, wall) = (f64s("geodesic_m")?, f64s("path_m")?, f64s("final_distance_m")?, f64s("wall_s")?);
     let seed: Vec<u64> = col("seed")?.u64().map_err(|_| typed("seed", "u64"))?.iter().map(|v| v.unwrap_or(0)).collect();
@@ -71,6 +78,7 @@ pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
             collisions: collisions[i],
             final_distance_m: distance[i],
             termination: termination[i].clone(),
+            failure: failure[i].clone(),
             wall_s: wall[i],
         })
         .collect())
@@ -98,13 +106,25 @@ mod tests {
                 collisions: i * 2,
                 final_distance_m: 0.25 * f64::from(i),
                 termination: if i == 3 { "fell" } else { "timeout" }.into(),
+                failure: ["none", "stuck", "none", "fell", "timeout"][i as usize].into(),
                 wall_s: 0.5,
             })
             .collect();
         let path = std::env::temp_dir().join(format!("xnav-trials-{}.parquet", std::process::id()));
         write(&path, &records).unwrap();
         let back = read(&path).unwrap();
-        let _ = std::fs::remove_file(&path);
         assert_eq!(back, records);
+        // A file from before the `failure` column: its records read as `unrecorded`.
+        let mut old = crate::demos::read_parquet(&path).unwrap().drop("failure").unwrap();
+        let mut bytes = Cursor::new(Vec::new());
+        ParquetWriter::new(&mut bytes).finish(&mut old).unwrap();
+        std::fs::write(&path, bytes.get_ref()).unwrap();
+        let back = read(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        assert!(back.iter().all(|r| r.failure == UNRECORDED), "{back:?}");
+        assert_eq!(
+            back.iter().map(|r| TrialRecord { failure: String::new(), ..r.clone() }).collect::<Vec<_>>(),
+            records.iter().map(|r| TrialRecord { failure: String::new(), ..r.clone() }).collect::<Vec<_>>()
+        );
     }
 }

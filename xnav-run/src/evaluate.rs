@@ -56,7 +56,7 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
     let mut bar = Progress::new(format!("evaluate {method} on {robot}"), trials);
     let device = xnav_learn::device::device("flex")?;
     let (records, paths) = match &resolved.methods[method] {
-        Method::Planner(_) => run_trials(&plan, &mut Driver::Planner, &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
+        Method::Planner(planner) => run_trials(&plan, &mut Driver::Planner(planner.path_tracker), &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
         Method::Expert(_) => {
             let group = group_of_model(&model);
             let dir = crate::students::expert_policy_dir(&ctx.results, &ctx.profile, group.snake_name());

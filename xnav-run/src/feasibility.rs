@@ -6,15 +6,16 @@ use std::path::Path;
 use xnav_core::config::robot::RobotKind;
 use xnav_core::config::{Project, ResolvedExperiment};
 use xnav_core::robot::model::Actuation;
-use xnav_learn::student::trials::{Feasibility, TrialPlan, TrialWorlds, feasibility, shared_pair_lengths, trial_lengths};
+use xnav_learn::student::trials::{Feasibility, TrialPlan, TrialWorlds, feasibility, impassable_trials, shared_pair_lengths, trial_lengths};
 
 use crate::error::RunError;
 use crate::evaluate::{trial_model, trial_robot};
 use crate::plan::{Suite, suite_of};
 
 /// Every evaluated robot's [`Feasibility`] on the trials `resolved` runs. Unless
-/// `eval.allow_infeasible_trials`, a robot with a trial no robot of its speed could finish is an
-/// error, positioned at the robot's name in the experiment file and naming the numbers.
+/// `eval.allow_infeasible_trials`, a robot with a trial no robot of its speed could finish, or
+/// one whose circumscribed footprint cannot pass between its start and goal, is an error,
+/// positioned at the robot's name in the experiment file and naming the numbers and trials.
 pub fn check_feasibility(project: &Project, experiment_file: &Path, resolved: &ResolvedExperiment) -> Result<Vec<Feasibility>, RunError> {
     use xnav_core::config::locate::{FieldPath, Segment};
     let settings = &resolved.settings;
@@ -30,6 +31,7 @@ pub fn check_feasibility(project: &Project, experiment_file: &Path, resolved: &R
             Suite::Fields(s) => TrialWorlds::Fields(s),
             Suite::Houses(_) => TrialWorlds::Houses(&houses),
         };
+        let plan = TrialPlan { experiment: &resolved.experiment, method: "feasibility", robot, robot_file, model: &model, settings, grid: &grid, worlds, threads: 1 };
         let lengths = match &suite {
             // The suite's pairs and their lengths for its footprint, an upper bound of each
             // narrower robot's own (computed once: they are every robot's).
@@ -39,12 +41,35 @@ pub fn check_feasibility(project: &Project, experiment_file: &Path, resolved: &R
                 }
                 shared.clone().expect("just computed")
             }
-            _ => {
-                let plan = TrialPlan { experiment: &resolved.experiment, method: "feasibility", robot, robot_file, model: &model, settings, grid: &grid, worlds, threads: 1 };
-                trial_lengths(&plan).map_err(|e| RunError::Usage(format!("robot {robot}: {e}")))?
-            }
+            _ => trial_lengths(&plan).map_err(|e| RunError::Usage(format!("robot {robot}: {e}")))?,
         };
-        let f = feasibility(robot, &model, settings, &lengths);
+        let impassable = impassable_trials(&plan).map_err(|e| RunError::Usage(format!("robot {robot}: {e}")))?;
+        let f = feasibility(robot, &model, settings, &lengths, impassable);
+        if !f.impassable_trials.is_empty() && !settings.eval.allow_infeasible_trials {
+            let path = FieldPath(vec![Segment::Field("eval".into()), Segment::Field("robots".into()), Segment::Index(index)]);
+            let shown: Vec<String> = f.impassable_trials.iter().take(10).map(u32::to_string).collect();
+            diagnostics.push(xnav_core::config::Diagnostic {
+                origin: source.origin_of(&path),
+                path: Some(path),
+                message: format!(
+                    "{robot}'s footprint (circumscribed radius {:.3} m) cannot pass between start and goal in {} of {} trials ({:.1}%) of suite {:?} \
+                     (trials {}{}); their pairs were drawn for {}. Raise the suite's pairs.footprint_radius to at least {:.3}, \
+                     or set eval.allow_infeasible_trials: true",
+                    f.circumscribed_radius_m,
+                    f.impassable_trials.len(),
+                    f.trials,
+                    100.0 * f.impassable_share,
+                    settings.eval.suite,
+                    shown.join(", "),
+                    if f.impassable_trials.len() > shown.len() { ", …" } else { "" },
+                    match pair_radius(&suite) {
+                        Some(r) => format!("a {r:.3} m footprint"),
+                        None => format!("its half width ({:.3} m), each robot its own (the suite draws no shared pairs)", model.footprint_half_width()),
+                    },
+                    f.circumscribed_radius_m,
+                ),
+            });
+        }
         if f.beyond_reach > 0 && !settings.eval.allow_infeasible_trials {
             let path = FieldPath(vec![Segment::Field("eval".into()), Segment::Field("robots".into()), Segment::Index(index)]);
             diagnostics.push(xnav_core::config::Diagnostic {
@@ -75,6 +100,14 @@ pub fn check_feasibility(project: &Project, experiment_file: &Path, resolved: &R
         return Err(RunError::Config(xnav_core::config::ConfigError { diagnostics }));
     }
     Ok(report)
+}
+
+/// The footprint radius a suite's shared pairs are drawn for, if it draws shared pairs.
+fn pair_radius(suite: &Suite) -> Option<f64> {
+    match suite {
+        Suite::Fields(s) => s.pairs.map(|p| p.footprint_radius),
+        Suite::Houses(h) => h.pairs.map(|p| p.footprint_radius),
+    }
 }
 
 /// One line per quadruped whose trial gains `eval.quadruped_gains` sets, for the terminal.
@@ -109,7 +142,7 @@ pub fn print_trial_gains(project: &Project, experiment_file: &Path, resolved: &R
 pub fn print_feasibility(report: &[Feasibility]) {
     for f in report {
         say!(
-            "feasible  {:<12} {} trials, geodesic {:.2}–{:.2} m (mean {:.2}), reach {:.2} m at {:.3} m/s: {:.1}% beyond reach, {:.1}% beyond 80% of it; straight line blocked in {:.1}%",
+            "feasible  {:<12} {} trials, geodesic {:.2}–{:.2} m (mean {:.2}), reach {:.2} m at {:.3} m/s: {:.1}% beyond reach, {:.1}% beyond 80% of it; straight line blocked in {:.1}%; {:.1}% impassable for its {:.3} m circumscribed footprint",
             f.robot,
             f.trials,
             f.geodesic_min_m,
@@ -119,7 +152,9 @@ pub fn print_feasibility(report: &[Feasibility]) {
             f.speed_limit_m_s,
             100.0 * f.beyond_reach_share,
             100.0 * f.beyond_80_percent_share,
-            100.0 * f.straight_line_blocked_share
+            100.0 * f.straight_line_blocked_share,
+            100.0 * f.impassable_share,
+            f.circumscribed_radius_m
         );
     }
 }

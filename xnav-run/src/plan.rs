@@ -175,6 +175,7 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
                 "trials": s.eval.trials_per_robot,
                 "max_steps": s.eval.max_steps,
                 "success_radius": s.eval.success_radius,
+                "stuck": to_value(&s.eval.stuck),
                 "worlds": suite_key,
                 "simulation": to_value(&s.simulation),
                 "unified": if method.is_reference() { unified_for_experts(&s.unified) } else { to_value(&s.unified) },

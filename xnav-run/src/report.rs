@@ -62,9 +62,7 @@ fn report_cells(run_dir: &Path, partial: bool) -> Result<String, RunError> {
     let (table, records) = run_cells(run_dir, partial)?;
     let rows = table_rows(&table, &records);
     write_tables(&run_dir.join("tables"), &table, &rows)?;
-    let diagnostics = xnav_data::tables::diagnostics_markdown(&table, &records);
-    let path = run_dir.join("tables").join(format!("{}_trials.md", table.table));
-    write_atomic(&path, diagnostics.as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
+    let diagnostics = xnav_data::diagnostics::write_diagnostics(&run_dir.join("tables"), &table, &records)?;
     Ok(format!("{}\n{diagnostics}", xnav_data::tables::markdown(&table, &rows)))
 }
 

@@ -24,7 +24,7 @@ pub enum MethodFile {
     /// Nav-ACT (X-Nav's student).
     NavAct(NavAct),
     /// A reference row: the privileged shortest-path controller.
-    Planner(Reference),
+    Planner(PlannerRow),
     /// A reference row: the robot group's Stage-1 expert on privileged observations.
     Expert(Reference),
     /// Another method with some fields changed.
@@ -46,7 +46,7 @@ pub enum Method {
     /// Nav-ACT (X-Nav's student).
     NavAct(NavAct),
     /// The privileged shortest-path controller (a reference row).
-    Planner(Reference),
+    Planner(PlannerRow),
     /// The group's Stage-1 expert (a reference row).
     Expert(Reference),
 }
@@ -58,6 +58,19 @@ pub enum Method {
 pub struct Reference {
     /// Name in tables.
     pub display_name: String,
+}
+
+/// The Planner reference row: the privileged controller on the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerRow {
+    /// Name in tables.
+    pub display_name: String,
+    /// How a wheeled robot tracks its shortest path (`crate::task::pursuit`). Absent: the
+    /// wheeled experts' own privileged controller (their group's `path_tracker`, else the corner
+    /// chaser). Quadrupeds steer their gait prior either way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_tracker: Option<super::experiment::PathTracker>,
 }
 
 impl Method {
@@ -77,7 +90,8 @@ impl Method {
             Method::DiffusionPolicy(m) => &m.display_name,
             Method::ConsistencyPolicy(m) => &m.display_name,
             Method::NavAct(m) => &m.display_name,
-            Method::Planner(m) | Method::Expert(m) => &m.display_name,
+            Method::Planner(m) => &m.display_name,
+            Method::Expert(m) => &m.display_name,
         }
     }
 
@@ -195,7 +209,13 @@ impl Validate for Method {
                 v.at_least_one("chunk_length", m.chunk_length as u64);
                 v.field("inference", |v| m.inference.check(v, m.chunk_length));
             }
-            Method::Planner(m) | Method::Expert(m) => v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into())),
+            Method::Planner(m) => {
+                v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into()));
+                if let Some(tracker) = &m.path_tracker {
+                    v.field("path_tracker", |v| tracker.validate(v));
+                }
+            }
+            Method::Expert(m) => v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into())),
         }
     }
 }

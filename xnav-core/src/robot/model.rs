@@ -390,6 +390,43 @@ impl RobotModel {
         (lo, hi)
     }
 
+    /// Half the base's width across its y axis, wheels included [m]: the narrowest gap it fits
+    /// through, aligned with it, is twice this.
+    pub fn footprint_half_width(&self) -> f64 {
+        let (lo, hi) = self.base_bounds();
+        0.5 * (hi.y - lo.y)
+    }
+
+    /// The radius of the smallest circle about the base's origin that holds its footprint, wheels
+    /// included [m]: what turning in place sweeps. A vertical cylinder counts as its circle, not
+    /// its bounding square.
+    pub fn footprint_circumradius(&self) -> f64 {
+        let mut radius = 0.0f64;
+        for shape in &self.links[0].shapes {
+            let axis = shape.pose.rotation * DVec3::Z;
+            if let ShapeKind::Cylinder { radius: r, .. } = shape.kind
+                && axis.z.abs() > 1.0 - 1e-9
+            {
+                radius = radius.max(shape.pose.translation.truncate().length() + r);
+                continue;
+            }
+            let half = match shape.kind {
+                ShapeKind::Box { half_extents } => half_extents,
+                ShapeKind::Sphere { radius } => DVec3::splat(radius),
+                ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
+                ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
+            };
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        radius = radius.max(shape.pose.transform_point(half * DVec3::new(sx, sy, sz)).truncate().length());
+                    }
+                }
+            }
+        }
+        radius
+    }
+
     /// What `robot inspect` prints.
     pub fn summary(&self) -> RobotSummary {
         let (lo, hi) = self.base_bounds();

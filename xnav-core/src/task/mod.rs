@@ -4,7 +4,9 @@
 pub mod curriculum;
 pub mod demos;
 pub mod env;
+pub mod failure;
 pub mod gait_check;
 pub mod layout;
+pub mod pursuit;
 pub mod rewards;
 pub mod terminations;

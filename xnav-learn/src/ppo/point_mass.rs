@@ -106,6 +106,7 @@ impl VecEnvironment for PointMass {
                     speed_to_goal: speed,
                     collisions: 0,
                     path_length: e.path_m,
+                    failure: if after < SUCCESS_RADIUS_M { xnav_core::task::failure::Failure::None } else { xnav_core::task::failure::Failure::Timeout },
                 });
                 *e = Self::fresh_episode(&mut self.rng);
             }

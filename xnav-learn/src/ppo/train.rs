@@ -272,6 +272,8 @@ impl<E: VecEnvironment> Trainer<E> {
             ("mean_return".into(), mean_of(&|e| e.total_return)),
             ("success_rate".into(), mean_of(&|e| f64::from(u8::from(e.success)))),
             ("fall_rate".into(), mean_of(&|e| f64::from(u8::from(e.ending == Ending::Fell)))),
+            // Episodes that ended pinned against an obstacle (`xnav_core::task::failure`).
+            ("stuck_rate".into(), mean_of(&|e| f64::from(u8::from(e.failure == xnav_core::task::failure::Failure::Stuck)))),
             ("mean_forward_speed_mps".into(), mean_of(&|e| e.progress_speed)),
             ("mean_speed_to_goal_mps".into(), mean_of(&|e| e.speed_to_goal)),
             ("mean_episode_steps".into(), mean_of(&|e| e.steps as f64)),

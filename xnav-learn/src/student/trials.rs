@@ -161,8 +161,7 @@ pub fn group_of_model(model: &RobotModel) -> RobotGroup {
 /// The footprint radius the geodesic path is planned for: half the base's width, so ℓ is the
 /// shortest a robot of that width could drive (a lower bound, which keeps SPL conservative).
 pub fn footprint_radius(model: &RobotModel) -> f64 {
-    let (lo, hi) = model.base_bounds();
-    0.5 * (hi.y - lo.y)
+    model.footprint_half_width()
 }
 
 /// A trial's path for a picture: its field, the base's planar path, and a house's walls.
@@ -268,9 +267,10 @@ pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid:
 pub enum Driver<'a> {
     /// A student on the unified observation, setting whole joint targets.
     Student(&'a mut dyn Policy),
-    /// The privileged shortest-path controller (`NavEnv::goal_seeking_action`) steering the
-    /// group's gait prior: the Planner reference row.
-    Planner,
+    /// The privileged shortest-path controller (`NavEnv::goal_seeking_action`): a wheeled robot
+    /// tracking its path with the given tracker (absent: its group's controller), a quadruped
+    /// steering its group's gait prior. The Planner reference row.
+    Planner(Option<xnav_core::config::experiment::PathTracker>),
     /// The group's Stage-1 expert on privileged observations with the group's gait prior (and
     /// the controller under it, if it was trained as a residual): the Expert reference row.
     Expert(&'a ExpertPolicy),
@@ -308,7 +308,12 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
             let mut env = NavEnv::for_trial(plan.settings, plan.grid, group, plan.robot_file, setup, slot);
             match driver {
                 Driver::Student(_) => {}
-                Driver::Planner => env.drive_as_expert(plan.robot_file, false),
+                Driver::Planner(tracker) => {
+                    env.drive_as_expert(plan.robot_file, false);
+                    if tracker.is_some() {
+                        env.set_path_tracker(*tracker);
+                    }
+                }
                 Driver::Expert(expert) => {
                     if expert.meta.group != group {
                         return Err(LearnError::Trials(format!("the {} expert cannot drive {} (a {} robot)", expert.meta.group.snake_name(), plan.robot, group.snake_name())));
@@ -335,7 +340,7 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                     let obs = venv.unified_observations();
                     policy.act(&obs).iter().map(|a| robot_action(kind, a)).collect()
                 }
-                Driver::Planner => {
+                Driver::Planner(_) => {
                     let raw = venv.goal_seeking_raw_actions();
                     venv.expert_commands(&raw)
                 }
@@ -376,6 +381,7 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                 collisions: report.collisions as u32,
                 final_distance_m: report.final_goal_distance,
                 termination: report.ending.name().into(),
+                failure: report.failure.name().into(),
                 wall_s: wall,
             });
         }
@@ -423,6 +429,12 @@ pub struct Feasibility {
     /// Trials whose straight start-goal line is blocked for the footprint their lengths were
     /// planned for: the robot's own ([`trial_lengths`]) or the suite's shared one.
     pub straight_line_blocked_share: f64,
+    /// The robot's circumscribed footprint radius [m] ([`RobotModel::footprint_circumradius`]).
+    pub circumscribed_radius_m: f64,
+    /// The trials whose start and goal that footprint cannot connect ([`impassable_trials`]).
+    pub impassable_trials: Vec<u32>,
+    /// Their share of the trials.
+    pub impassable_share: f64,
 }
 
 /// The robot's speed limit [m/s] and where it comes from.
@@ -457,9 +469,46 @@ pub fn trial_lengths(plan: &TrialPlan) -> Result<Vec<(f64, bool)>, LearnError> {
         .collect()
 }
 
+/// Whether a footprint of `radius` can go from `field`'s start to its goal among its obstacles
+/// (or `walls`, a house's, when given), on a 5 cm grid.
+pub fn passable(field: &Field, walls: Option<&Occupancy>, radius: f64) -> bool {
+    let occupancy = match walls {
+        Some(w) => w.inflated(radius),
+        None => Occupancy::of_field(field, radius, 0.05),
+    };
+    xnav_core::world::paths::shortest_path(&occupancy, field.start, field.goal).length().is_some()
+}
+
+/// The trials of `plan` whose start and goal its robot's circumscribed footprint
+/// ([`RobotModel::footprint_circumradius`]: what turning in place sweeps) cannot connect.
+/// Pairs drawn for a footprint at least that wide are passable by construction and not
+/// searched again.
+pub fn impassable_trials(plan: &TrialPlan) -> Result<Vec<u32>, LearnError> {
+    let radius = plan.model.footprint_circumradius();
+    let drawn_for = match plan.worlds {
+        TrialWorlds::Fields(suite) => suite.pairs.map(|p| p.footprint_radius),
+        TrialWorlds::Houses(_) => None,
+    };
+    if drawn_for.is_some_and(|r| r >= radius) {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for index in 0..plan.settings.eval.trials_per_robot {
+        let (field, environment, _, _) = trial_world(plan, index)?;
+        let walls = match plan.worlds {
+            TrialWorlds::Houses(houses) => Some(houses[environment as usize].walls.clone()),
+            TrialWorlds::Fields(_) => None,
+        };
+        if !passable(&field, walls.as_deref(), radius) {
+            out.push(index);
+        }
+    }
+    Ok(out)
+}
+
 /// [`Feasibility`] of a robot on trials of geodesic lengths `lengths` (with whether each
-/// straight line is blocked).
-pub fn feasibility(robot: &str, model: &RobotModel, settings: &Settings, lengths: &[(f64, bool)]) -> Feasibility {
+/// straight line is blocked) and the trials its circumscribed footprint cannot pass.
+pub fn feasibility(robot: &str, model: &RobotModel, settings: &Settings, lengths: &[(f64, bool)], impassable: Vec<u32>) -> Feasibility {
     let (speed, source) = speed_limit(model, settings);
     let trial_s = settings.eval.max_steps as f64 * settings.simulation.control_dt();
     let reach = speed * trial_s;
@@ -481,5 +530,8 @@ pub fn feasibility(robot: &str, model: &RobotModel, settings: &Settings, lengths
         beyond_reach_share: beyond as f64 / n,
         beyond_80_percent_share: beyond_80 as f64 / n,
         straight_line_blocked_share: blocked as f64 / n,
+        circumscribed_radius_m: model.footprint_circumradius(),
+        impassable_share: impassable.len() as f64 / n,
+        impassable_trials: impassable,
     }
 }

@@ -25,6 +25,10 @@ pub struct Evaluation {
     /// Where an evaluated quadruped's joint PD gains come from.
     #[serde(default)]
     pub quadruped_gains: TrialGains,
+    /// When a timed-out trial (or training episode) counts as `stuck` rather than `timeout`
+    /// (default: contact in the last 3 s and under 0.1 m of progress toward the goal over them).
+    #[serde(default)]
+    pub stuck: crate::task::failure::StuckRule,
 }
 
 /// The joint PD gains of a quadruped in a trial.
@@ -54,5 +58,9 @@ impl Validate for Evaluation {
         v.count("trials_per_robot", u64::from(self.trials_per_robot), 10_000_000, "trials per method and robot (the paper runs 3000)");
         v.count("max_steps", u64::from(self.max_steps), 10_000_000, "steps of one trial (the paper stops at 750)");
         v.positive("success_radius", self.success_radius, "m");
+        v.field("stuck", |v| {
+            v.positive("window", self.stuck.window, "s");
+            v.non_negative("min_progress", self.stuck.min_progress, "m");
+        });
     }
 }

@@ -16,6 +16,129 @@ pub struct ExpertSpec {
     /// absent: the actions alone set the targets).
     #[serde(default)]
     pub action_prior: Option<ActionPrior>,
+    /// How the privileged controller follows its shortest path (wheeled robots only): it drives
+    /// the Planner row and is what a warm start and the imitation term copy. Absent: the
+    /// original corner chaser, which drives at `min(0.8 × distance to the next corner, limit)`
+    /// and stops to turn past 0.6 rad (kept for the experts trained with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_tracker: Option<PathTracker>,
+    /// Not in the paper: a share of the training episodes whose start and goal follow the
+    /// evaluation's rule instead of the grid's `start_goal` (anywhere in the field, a geodesic
+    /// length in a range, the straight line blocked in a share of them), so that the expert
+    /// meets during training the pairs it is tested on. Absent: every episode takes the grid's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trial_pairs: Option<TrainingPairs>,
+}
+
+/// The evaluation's start/goal rule, mixed into an expert's training episodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingPairs {
+    /// The share of episodes drawn by this rule; the others keep the grid's pairs.
+    pub share: f64,
+    /// The shortest path's length [m], planned for the episode's embodiment's circumscribed
+    /// footprint (so that it can turn anywhere on the path).
+    pub geodesic: Range,
+    /// Where start and goal lie.
+    pub placement: crate::config::environment::PairPlacement,
+    /// The share of these episodes whose straight start-goal line is blocked.
+    pub blocked_share: f64,
+}
+
+/// A path tracker for the privileged controller of wheeled robots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum PathTracker {
+    /// Regulated pure pursuit (Macenski et al. 2023; ROS 2 Nav2's
+    /// `nav2_regulated_pure_pursuit_controller`) at the robot's own speed and acceleration
+    /// limits, on a shortest path planned for its circumscribed radius plus a margin, replanned
+    /// after backing up when it makes no progress (`crate::task::pursuit`).
+    RegulatedPurePursuit(RegulatedPurePursuit),
+}
+
+/// Regulated pure pursuit's parameters; a field left out takes its default, in brackets: Nav2's
+/// (`parameter_handler.cpp`) unless marked ours.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RegulatedPurePursuit {
+    /// The lookahead distance is the speed × this, clamped to the two below [s] (1.5).
+    pub lookahead_time: f64,
+    /// [m] (0.3)
+    pub min_lookahead: f64,
+    /// [m] (0.9)
+    pub max_lookahead: f64,
+    /// Beyond this bearing of the lookahead point the robot turns in place [rad] (0.785).
+    pub rotate_to_heading_min_angle: f64,
+    /// Below this turning radius the speed scales with the radius [m] (0.9).
+    pub regulated_min_radius: f64,
+    /// The regulated speed never drops below this [m/s] (0.25); capped at the robot's limit.
+    pub regulated_min_speed: f64,
+    /// Closer than this to an obstacle (from the footprint's edge) the speed scales with the
+    /// distance [m] (0.6).
+    pub cost_scaling_dist: f64,
+    /// The proximity scaling's gain (1.0).
+    pub cost_scaling_gain: f64,
+    /// Within this path length of the goal the speed scales with it [m] (0.6).
+    pub approach_dist: f64,
+    /// The approach never slows below this [m/s] (0.05).
+    pub min_approach_speed: f64,
+    /// The robot stops this close to the goal [m] (ours: 0.25, Nav2's goal checker's default).
+    pub goal_tolerance: f64,
+    /// The path keeps this much more than the circumscribed radius from obstacles where it can
+    /// [m] (ours: 0.1; Nav2 plans on an inflated costmap).
+    pub footprint_margin: f64,
+    /// Less than 0.1 m of progress along the path over this long starts a recovery [s] (ours: 3).
+    pub no_progress_time: f64,
+    /// The recovery backs up for this long, then replans [s] (ours: 1; Nav2's backup behaviour).
+    pub backup_time: f64,
+}
+
+impl Validate for PathTracker {
+    fn validate(&self, v: &mut Validator) {
+        let PathTracker::RegulatedPurePursuit(p) = self;
+        for (name, value, unit) in [
+            ("lookahead_time", p.lookahead_time, "s"),
+            ("min_lookahead", p.min_lookahead, "m"),
+            ("rotate_to_heading_min_angle", p.rotate_to_heading_min_angle, "rad"),
+            ("regulated_min_radius", p.regulated_min_radius, "m"),
+            ("cost_scaling_dist", p.cost_scaling_dist, "m"),
+            ("approach_dist", p.approach_dist, "m"),
+            ("goal_tolerance", p.goal_tolerance, "m"),
+            ("no_progress_time", p.no_progress_time, "s"),
+        ] {
+            v.positive(name, value, unit);
+        }
+        for (name, value, unit) in [
+            ("regulated_min_speed", p.regulated_min_speed, "m/s"),
+            ("cost_scaling_gain", p.cost_scaling_gain, ""),
+            ("min_approach_speed", p.min_approach_speed, "m/s"),
+            ("footprint_margin", p.footprint_margin, "m"),
+            ("backup_time", p.backup_time, "s"),
+        ] {
+            v.non_negative(name, value, unit);
+        }
+        v.field("max_lookahead", |v| v.ensure(p.max_lookahead >= p.min_lookahead, || format!("must be at least min_lookahead ({} m), got {} m", p.min_lookahead, p.max_lookahead)));
+    }
+}
+
+impl Default for RegulatedPurePursuit {
+    fn default() -> Self {
+        Self {
+            lookahead_time: 1.5,
+            min_lookahead: 0.3,
+            max_lookahead: 0.9,
+            rotate_to_heading_min_angle: 0.785,
+            regulated_min_radius: 0.9,
+            regulated_min_speed: 0.25,
+            cost_scaling_dist: 0.6,
+            cost_scaling_gain: 1.0,
+            approach_dist: 0.6,
+            min_approach_speed: 0.05,
+            goal_tolerance: 0.25,
+            footprint_margin: 0.1,
+            no_progress_time: 3.0,
+            backup_time: 1.0,
+        }
+    }
 }
 
 /// An open-loop gait under the quadruped expert's actions (in the spirit of policies modulating
@@ -232,6 +355,16 @@ impl Experts {
     pub fn action_prior(&self, group: RobotGroup) -> Option<ActionPrior> {
         self.groups.iter().find(|g| g.group == group).and_then(|g| g.action_prior)
     }
+
+    /// The evaluation-rule pairs `group`'s expert trains on, if it declares them.
+    pub fn trial_pairs(&self, group: RobotGroup) -> Option<TrainingPairs> {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.trial_pairs)
+    }
+
+    /// The path tracker `group`'s privileged controller uses, if it declares one.
+    pub fn path_tracker(&self, group: RobotGroup) -> Option<PathTracker> {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.path_tracker)
+    }
 }
 
 impl Validate for Experts {
@@ -252,6 +385,19 @@ impl Validate for Experts {
                                 v.non_negative("stride", stride, "m");
                                 v.non_negative("clearance", clearance, "m");
                             }
+                        });
+                    }
+                    if let Some(pairs) = g.trial_pairs {
+                        v.field("trial_pairs", |v| {
+                            v.field("share", |v| v.ensure((0.0..=1.0).contains(&pairs.share), || format!("a share lies in [0, 1], got {}", pairs.share)));
+                            v.field("blocked_share", |v| v.ensure((0.0..=1.0).contains(&pairs.blocked_share), || format!("a share lies in [0, 1], got {}", pairs.blocked_share)));
+                            v.field("geodesic", |v| pairs.geodesic.check(v, "m", true));
+                        });
+                    }
+                    if let Some(tracker) = g.path_tracker {
+                        v.field("path_tracker", |v| {
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || "only wheeled robots take a path tracker (quadrupeds steer their gait)".into());
+                            tracker.validate(v);
                         });
                     }
                 });

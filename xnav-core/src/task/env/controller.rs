@@ -2,6 +2,39 @@
 //! quadrupeds), and the gait prior an expert's action is added to.
 
 use super::*;
+use crate::config::experiment::{PathTracker, RegulatedPurePursuit};
+use crate::config::robot::VelocityLimits;
+use crate::task::pursuit::{PursuitInput, regulated_pure_pursuit};
+use crate::world::clearance::Clearance;
+
+/// Progress along the path [m] below which the tracker's watchdog starts a recovery.
+const MIN_PROGRESS_M: f64 = 0.1;
+
+/// The wheeled path tracker's state within one episode: its path, where on it the robot is,
+/// the clearance map, and the watchdog that backs up and replans when no progress is made.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Tracking {
+    path: Vec<(f64, f64)>,
+    segment: usize,
+    clearance: Option<Clearance>,
+    /// The path length left at each of the last steps, oldest first.
+    remaining: std::collections::VecDeque<f64>,
+    /// Control steps of backing up left.
+    backing_up: usize,
+    /// Stopped at the goal.
+    arrived: bool,
+    /// Recoveries so far.
+    pub(super) recoveries: usize,
+}
+
+/// The footprint radii a tracker plans with, widest first: the circumscribed radius plus the
+/// margin, the circumscribed radius, then half the width plus 5 cm and half the width (a long
+/// robot passes a gap narrower than its circle when it is aligned with it).
+fn planning_radii(model: &RobotModel, margin: f64) -> [f64; 4] {
+    let circumscribed = model.footprint_circumradius();
+    let half_width = model.footprint_half_width();
+    [circumscribed + margin, circumscribed, half_width + 0.05, half_width]
+}
 
 /// Gains of the privileged controller's quadruped layer ([`NavEnv::goal_seeking_action`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,6 +175,10 @@ impl NavEnv {
     /// the goal), its action being the steered gait's offset from the plain one; without a prior
     /// it holds its stance (walking needs a learned policy).
     pub fn goal_seeking_action(&mut self) -> Vec<f64> {
+        if let (Some(PathTracker::RegulatedPurePursuit(tracker)), Actuation::Drive { limits, .. }) = (self.path_tracker, &self.sim.model.actuation) {
+            let limits = *limits;
+            return self.pursuit_command(&tracker, limits);
+        }
         let (bearing, distance) = self.bearing_to_next_corner();
         match self.sim.model.actuation.clone() {
             Actuation::Drive { limits, .. } => {
@@ -177,6 +214,71 @@ impl NavEnv {
                 steered.iter().zip(plain).map(|(s, p)| (s - p) / action_scale).collect()
             }
         }
+    }
+
+    /// The shortest path from `from` to the goal for the widest of [`planning_radii`] that has
+    /// one, or `None`.
+    fn tracker_path(&self, from: (f64, f64), margin: f64) -> Option<Vec<(f64, f64)>> {
+        planning_radii(&self.sim.model, margin).into_iter().find_map(|radius| match crate::world::paths::shortest_path(&self.planning_occupancy(radius), from, self.field.goal) {
+            crate::world::paths::PathResult::Found { waypoints, .. } => Some(waypoints),
+            crate::world::paths::PathResult::Unreachable { .. } => None,
+        })
+    }
+
+    /// Regulated pure pursuit along the tracker's path ([`crate::task::pursuit`]), with Nav2's
+    /// recovery: after `no_progress_time` without 0.1 m of progress along the path, back up for
+    /// `backup_time` at half the speed limit (at most 0.3 m/s), then replan from where the robot
+    /// is. Stops within `goal_tolerance` of the goal and holds there.
+    fn pursuit_command(&mut self, tracker: &RegulatedPurePursuit, limits: VelocityLimits) -> Vec<f64> {
+        let p = self.sim.base_position();
+        let position = (p.x, p.y);
+        if self.tracking.path.is_empty() {
+            self.tracking.path = self.tracker_path(position, tracker.footprint_margin).unwrap_or_else(|| vec![position, self.field.goal]);
+            self.tracking.segment = 0;
+        }
+        if self.tracking.clearance.is_none() {
+            self.tracking.clearance = Some(Clearance::of(&self.planning_occupancy(0.0)));
+        }
+        let dt = self.settings.simulation.control_dt();
+        if self.tracking.backing_up > 0 {
+            self.tracking.backing_up -= 1;
+            if self.tracking.backing_up == 0 {
+                if let Some(path) = self.tracker_path(position, tracker.footprint_margin) {
+                    self.tracking.path = path;
+                    self.tracking.segment = 0;
+                }
+                self.tracking.remaining.clear();
+            }
+            return vec![-(0.5 * limits.linear).min(0.3), 0.0];
+        }
+        let to_goal = self.goal_distance();
+        if self.tracking.arrived && to_goal < 2.0 * tracker.goal_tolerance {
+            return vec![0.0, 0.0];
+        }
+        self.tracking.arrived = false;
+        let clearance = self.tracking.clearance.as_ref().map_or(f64::INFINITY, |c| c.at(p.x, p.y)) - self.sim.model.footprint_half_width();
+        let input = PursuitInput { position, heading: self.heading(), speed: self.sim.base_linear_velocity().x, path: &self.tracking.path, segment: self.tracking.segment, clearance, limits };
+        let command = regulated_pure_pursuit(tracker, &input);
+        self.tracking.segment = command.segment;
+        if to_goal < tracker.goal_tolerance {
+            self.tracking.arrived = true;
+            return vec![0.0, 0.0];
+        }
+        let window = (tracker.no_progress_time / dt).round().max(1.0) as usize;
+        self.tracking.remaining.push_back(command.remaining);
+        if self.tracking.remaining.len() > window + 1 {
+            self.tracking.remaining.pop_front();
+        }
+        let progress = self.tracking.remaining.front().copied().unwrap_or(0.0) - command.remaining;
+        if self.tracking.remaining.len() > window && progress < MIN_PROGRESS_M {
+            self.tracking.backing_up = (tracker.backup_time / dt).round() as usize;
+            self.tracking.remaining.clear();
+            self.tracking.recoveries += 1;
+            if self.tracking.backing_up > 0 {
+                return vec![-(0.5 * limits.linear).min(0.3), 0.0];
+            }
+        }
+        vec![command.linear, command.angular]
     }
 
     /// The bearing [rad] and distance [m] from the robot to the first corner of its shortest

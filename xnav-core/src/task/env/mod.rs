@@ -84,6 +84,8 @@ pub struct EpisodeReport {
     pub collisions: usize,
     /// Planar distance the base travelled [m] (SPL's ρ).
     pub path_length: f64,
+    /// Why it failed (`Failure::None` for a success): see [`crate::task::failure`].
+    pub failure: crate::task::failure::Failure,
 }
 
 /// One evaluation trial (Section VI.A): a fixed robot, not a template sample, in a given field
@@ -169,6 +171,13 @@ pub struct NavEnv {
     /// The expert's raw action is a residual on the scripted controller's
     /// (`experts.ppo.residual_to_controller`; never for a trial's student).
     residual_to_controller: bool,
+    /// The episode's last steps, for telling `stuck` from `timeout`.
+    motion: crate::task::failure::MotionWindow,
+    /// How the privileged controller tracks its path (wheeled robots): the group's
+    /// `path_tracker`, or the Planner row's ([`Self::set_path_tracker`]).
+    path_tracker: Option<crate::config::experiment::PathTracker>,
+    /// The privileged controller's path-tracking state (wheeled robots with a path tracker).
+    tracking: controller::Tracking,
 }
 
 /// Where an environment stands inside its episode, enough to rebuild it exactly.
@@ -237,6 +246,9 @@ impl NavEnv {
             arrival: None,
             gains: GoalSeekingGains::default(),
             residual_to_controller: false,
+            motion: crate::task::failure::MotionWindow::new(&settings.eval.stuck, settings.simulation.control_dt()),
+            path_tracker: settings.experts.path_tracker(group),
+            tracking: controller::Tracking::default(),
         };
         env.residual_to_controller = env.trial.is_none() && settings.experts.ppo.for_group(group).residual_to_controller;
         env.reset();
@@ -261,6 +273,13 @@ impl NavEnv {
         if let Some(trial) = self.trial.as_mut() {
             trial.embodiment = params;
         }
+        self.reset();
+    }
+
+    /// Makes the privileged controller of a wheeled robot track its path with `tracker` (the
+    /// Planner row's); `None` restores the corner chaser. Starts the episode anew.
+    pub fn set_path_tracker(&mut self, tracker: Option<crate::config::experiment::PathTracker>) {
+        self.path_tracker = tracker;
         self.reset();
     }
 
@@ -324,7 +343,13 @@ impl NavEnv {
         // `restore` begins the episode after the count; this one is the count's own.
         self.restore(level, episode_count.saturating_sub(1));
         self.start_late(progress.start_step);
+        // A path tracker's state follows from the controller being asked once before every
+        // step, as a warm start and the imitation term ask it.
+        let tracked = self.kind() == RobotKind::Wheeled && self.path_tracker.is_some();
         for command in &progress.commands {
+            if tracked {
+                self.goal_seeking_action();
+            }
             let (_, ended) = self.step(command);
             debug_assert!(ended.is_none(), "a replayed episode ended early");
         }
@@ -369,6 +394,10 @@ impl NavEnv {
             let episode_seed = derive(self.seed, &["field", &self.index.to_string(), &self.episode.to_string()]);
             self.field = training_subfield(&self.grid, self.level, column, episode_seed, rough);
             let (model, params, id) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
+            if let Some(rule) = self.settings.experts.trial_pairs(self.group) {
+                let mut rng = Rng::new(derive(self.seed, &["trial-pair", &self.index.to_string(), &self.episode.to_string()]));
+                draw_training_pair(&mut self.field, &self.grid, &rule, model.footprint_circumradius(), &mut rng);
+            }
             self.embodiment = params;
             self.embodiment_id = id;
             self.sim = build(&self.settings, &self.field, model);
@@ -389,8 +418,11 @@ impl NavEnv {
         self.episode_start_step = 0;
         self.episode_commands.clear();
         self.arrival = None;
+        self.motion.clear();
+        self.tracking = controller::Tracking::default();
+        // A trial computes the potential too: its record's `stuck` is judged by geodesic progress.
         let shaped = self.settings.experts.rewards.task.iter().any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
-        self.potential = (shaped && self.trial.is_none()).then(|| {
+        self.potential = (shaped || self.trial.is_some()).then(|| {
             // Half the width, not half the length as the controller's plan takes: a robot fits
             // through a gap wider than its width, and the potential should lead it there.
             let (lo, hi) = self.sim.model.base_bounds();
@@ -482,6 +514,8 @@ impl NavEnv {
         let collided = self.sim.base_touches_obstacle();
         self.collisions += usize::from(collided);
         let geodesic = self.geodesic_distance();
+        let to_goal = if self.potential.is_some() { geodesic } else { self.goal_distance() };
+        self.motion.push(to_goal, collided);
         let ctx = StepContext {
             time: self.step as f64 * dt,
             episode_length: self.settings.experts.episode_length,
@@ -558,6 +592,7 @@ impl NavEnv {
             speed_to_goal: (self.start_distance - arrival_distance) / (arrival_steps.max(1) as f64 * dt),
             collisions: self.collisions,
             path_length: self.path_length,
+            failure: crate::task::failure::classify(success, ending, &self.motion, &self.settings.eval.stuck),
         };
         self.level = match self.fixed_level {
             Some(level) => level,
@@ -609,6 +644,24 @@ impl NavEnv {
     /// The base's orientation.
     pub fn base_rotation(&self) -> DQuat {
         self.sim.base_rotation()
+    }
+}
+
+/// Start/goal draws per episode before the grid's own pair is kept.
+const TRAINING_PAIR_DRAWS: usize = 50;
+
+/// With probability `rule.share`, replaces `field`'s start and goal by a pair of the evaluation's
+/// rule for a footprint of `radius` (kept as it was when none is found in
+/// [`TRAINING_PAIR_DRAWS`] draws).
+fn draw_training_pair(field: &mut Field, grid: &TrainingGrid, rule: &crate::config::experiment::TrainingPairs, radius: f64, rng: &mut Rng) {
+    if rng.uniform(0.0, 1.0) >= rule.share {
+        return;
+    }
+    let blocked = rng.uniform(0.0, 1.0) < rule.blocked_share;
+    let occupancy = crate::world::paths::Occupancy::of_field(field, radius, 0.1);
+    let grid_pair = (field.start, field.goal);
+    if crate::world::field::draw_pair_by_geodesic(field, &occupancy, &grid.start_goal, rule.geodesic, rule.placement, blocked, rng, TRAINING_PAIR_DRAWS).is_none() {
+        (field.start, field.goal) = grid_pair;
     }
 }
 
