@@ -134,6 +134,26 @@ pub fn run_job(run_dir: &Path, job: &str, threads: Option<usize>) -> Result<RunO
 }
 
 /// The run, or with `only` one job of it whose dependencies have finished.
+/// The demonstrations job when it finished under these settings and only its dataset is gone
+/// (a clone lacks it by design), while every job in scope that reads it is reused: running it
+/// would recollect data nothing reads. Its recorded status stands for it (the digest its
+/// readers ran on).
+fn unneeded_reruns(jobs: &[Job], scope: &[bool], decisions: &[Decision]) -> Vec<usize> {
+    (0..jobs.len())
+        .filter(|&i| {
+            let job = &jobs[i];
+            let readers: Vec<usize> = (0..jobs.len()).filter(|&j| scope[j] && jobs[j].deps.contains(&i)).collect();
+            scope[i]
+                && job.kind == JobKind::Demonstrations
+                && decisions[i] == Decision::Run
+                && read_status(&job.status_path).is_some_and(|s| s.finished && s.key == job.key && !s.artifacts.is_empty())
+                && !job.status_path.with_file_name(xnav_data::demos::DATASET_FILE).exists()
+                && !readers.is_empty()
+                && readers.iter().all(|&j| decisions[j] == Decision::Reuse)
+        })
+        .collect()
+}
+
 fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result<RunOutcome, RunError> {
     if args.jobs == Some(0) || args.threads == Some(0) {
         return Err(RunError::Usage("--jobs and --threads must be at least 1".into()));
@@ -177,7 +197,11 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
         print_trial_gains(project, &experiment_file, &resolved)?;
     }
-    let (decisions, reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
+    let (mut decisions, mut reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
+    for i in unneeded_reruns(&jobs, &scope, &decisions) {
+        decisions[i] = Decision::Reuse;
+        reasons[i] = Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
+    }
     if let Some(id) = only {
         let unfinished: Vec<&str> = jobs.iter().zip(&scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
         if !unfinished.is_empty() {
@@ -478,4 +502,30 @@ pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
     }
     let count = |state: &str| rows.iter().filter(|r| r.state == state).count();
     Ok(RunStatus { run_dir: run_dir.to_path_buf(), queued: count("queued"), running: count("running"), done: count("done"), failed: count("failed"), jobs: rows })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::artifacts::ArtifactRecord;
+
+    #[test]
+    fn a_missing_dataset_that_only_finished_jobs_read_is_not_collected_again() {
+        let dir = std::env::temp_dir().join(format!("xnav-unneeded-{}", std::process::id()));
+        let demos_dir = dir.join("demos");
+        std::fs::create_dir_all(&demos_dir).unwrap();
+        let dataset = ArtifactRecord { path: xnav_data::demos::DATASET_FILE.into(), bytes: 4, hash: "0".into() };
+        write_status(&demos_dir.join("job.json"), &JobStatus { finished: true, artifacts: vec![dataset], ..JobStatus::started("k") }).unwrap();
+        let jobs = vec![
+            Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: demos_dir.join("job.json") },
+            Job { id: "policy/bc".into(), kind: JobKind::Policy("bc".into()), key: "p".into(), deps: vec![0], status_path: dir.join("bc.json") },
+        ];
+        let scope = [true, true];
+        assert_eq!(unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Reuse]), [0], "every reader finished: not collected again");
+        assert!(unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Run]).is_empty(), "a policy to train needs the dataset");
+        assert!(unneeded_reruns(&jobs[..1], &scope[..1], &[Decision::Run]).is_empty(), "a dataset nothing reads in this run is collected when asked for");
+        let other_key = Job { key: "other".into(), ..jobs[0].clone() };
+        assert!(unneeded_reruns(&[other_key, jobs[1].clone()], &scope, &[Decision::Run, Decision::Reuse]).is_empty(), "other settings: collected anew");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
