@@ -200,7 +200,8 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
     let (mut decisions, mut reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
     for i in unneeded_reruns(&jobs, &scope, &decisions) {
         decisions[i] = Decision::Reuse;
-        reasons[i] = Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
+        reasons[i] =
+            Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
     }
     if let Some(id) = only {
         let unfinished: Vec<&str> = jobs.iter().zip(&scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
