@@ -371,20 +371,9 @@ impl RobotModel {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         for shape in &self.links[0].shapes {
-            let half = match shape.kind {
-                ShapeKind::Box { half_extents } => half_extents,
-                ShapeKind::Sphere { radius } => DVec3::splat(radius),
-                ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
-                ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
-            };
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let p = shape.pose.transform_point(half * DVec3::new(sx, sy, sz));
-                        lo = lo.min(p);
-                        hi = hi.max(p);
-                    }
-                }
+            for p in box_corners(shape) {
+                lo = lo.min(p);
+                hi = hi.max(p);
             }
         }
         (lo, hi)
@@ -410,18 +399,8 @@ impl RobotModel {
                 radius = radius.max(shape.pose.translation.truncate().length() + r);
                 continue;
             }
-            let half = match shape.kind {
-                ShapeKind::Box { half_extents } => half_extents,
-                ShapeKind::Sphere { radius } => DVec3::splat(radius),
-                ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
-                ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
-            };
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        radius = radius.max(shape.pose.transform_point(half * DVec3::new(sx, sy, sz)).truncate().length());
-                    }
-                }
+            for p in box_corners(shape) {
+                radius = radius.max(p.truncate().length());
             }
         }
         radius
@@ -570,6 +549,17 @@ pub fn wheeled_from_body(name: &str, body: &WheeledBody) -> RobotModel {
         actuation: Actuation::Drive { limits: body.limits, model: body.drive, wheel_radius: w.radius, track: w.track },
         camera: body.camera.clone(),
     }
+}
+
+/// The eight corners of a shape's local bounding box, in its link's frame.
+fn box_corners(shape: &Shape) -> impl Iterator<Item = DVec3> + '_ {
+    let half = match shape.kind {
+        ShapeKind::Box { half_extents } => half_extents,
+        ShapeKind::Sphere { radius } => DVec3::splat(radius),
+        ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
+        ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
+    };
+    [-1.0, 1.0].into_iter().flat_map(move |sx| [-1.0, 1.0].into_iter().flat_map(move |sy| [-1.0, 1.0].into_iter().map(move |sz| shape.pose.transform_point(half * DVec3::new(sx, sy, sz)))))
 }
 
 #[cfg(test)]
