@@ -324,6 +324,18 @@ fn absurd_sizes_are_positioned_errors() {
     }
 }
 
+/// A group's own settings are checked as the shared ones are: velocity outputs on a quadruped
+/// and a group episode shorter than the reward window are errors naming the group's field.
+#[test]
+fn a_group_s_own_episode_length_and_wheeled_actions_are_checked() {
+    let groups = r#"experts.groups=[{"group":"SmallQuad","template":"template_small_quadruped","eval_levels":[0],"action_prior":{"FootTrot":{"frequency":2.5,"stride":0.15,"clearance":0.06,"lead":-0.1}},"wheeled_actions":"Velocity"},{"group":"Wheeled","template":"template_wheeled","eval_levels":[0],"episode_length":1.0,"observations":["Goal","Goal"]}]"#;
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", groups], &[]);
+    assert_eq!(lines.len(), 3, "{lines:#?}");
+    assert!(lines[0].ends_with("experts.groups[0].wheeled_actions: only wheeled experts output velocities; remove it"), "{}", lines[0]);
+    assert!(lines[1].ends_with("experts.groups[1].episode_length: T_r (1.5 s) must not exceed the episode length T (1 s)"), "{}", lines[1]);
+    assert!(lines[2].ends_with("experts.groups[1].observations[1]: Goal is listed twice; keep one"), "{}", lines[2]);
+}
+
 #[test]
 fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
     let wheeled_only = r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#;

@@ -111,6 +111,40 @@ fn a_thousand_samples_per_template_lie_in_table_i_follow_eq_2_and_repeat_per_see
     }
 }
 
+/// A template that randomizes its limits draws them log-uniformly inside their ranges, keeps the
+/// bases it drew without them, and gives them to the robot it builds.
+#[test]
+fn a_wheeled_template_with_limit_ranges_draws_limits_and_keeps_its_bases() {
+    use xnav_core::config::common::Range;
+    use xnav_core::config::robot::LimitRanges;
+    let RobotFile::WheeledTemplate(mut fixed) = shipped("template_wheeled").0 else { panic!("a wheeled template") };
+    fixed.randomization.limits = None;
+    let mut t = fixed.clone();
+    let ranges = LimitRanges {
+        linear: Range { min: 0.25, max: 2.5 },
+        angular: Range { min: 1.0, max: 5.0 },
+        linear_acceleration: Range { min: 0.5, max: 25.0 },
+        angular_acceleration: Range { min: 1.5, max: 30.0 },
+    };
+    t.randomization.limits = Some(ranges);
+    let mut below_template_speed = 0;
+    for k in 0..1000 {
+        let (s, body) = sample_wheeled("template_wheeled", &t, 42, k);
+        let (without, _) = sample_wheeled("template_wheeled", &fixed, 42, k);
+        assert_eq!((s.base_length, s.base_width, s.base_height, s.base_mass), (without.base_length, without.base_width, without.base_height, without.base_mass));
+        assert_eq!(without.limits, fixed.template.limits, "no ranges: the template's limits");
+        let l = s.limits;
+        for (value, range) in [(l.linear, ranges.linear), (l.angular, ranges.angular), (l.linear_acceleration, ranges.linear_acceleration), (l.angular_acceleration, ranges.angular_acceleration)] {
+            assert!(range.contains(value), "#{k}: {value} outside [{}, {}]", range.min, range.max);
+        }
+        assert_eq!(body.limits, l);
+        below_template_speed += usize::from(l.linear < 0.25f64.sqrt() * 2.5f64.sqrt());
+    }
+    // Log-uniform: half the draws below the ranges' geometric mean (0.79 m/s), not a third as a
+    // uniform draw over [0.25, 2.5] would give.
+    assert!((450..550).contains(&below_template_speed), "{below_template_speed} of 1000 below the geometric mean");
+}
+
 #[test]
 fn samples_cover_their_ranges() {
     let RobotFile::QuadrupedTemplate(t) = shipped("template_small_quadruped").0 else { panic!() };
@@ -172,11 +206,14 @@ fn two_hundred_samples_of_each_quadruped_template_stand_for_five_seconds() {
     assert!(failures.is_empty(), "{} of 400 sampled quadrupeds fell:\n{}", failures.len(), failures.join("\n"));
 }
 
+/// 0.3 m/s and 0.5 rad/s, or 80% of a slower robot's limits.
 fn assert_tracks(model: &RobotModel) {
-    let r = checks::drive(model, &settings(), 0.3, 0.5, 4.0);
+    let xnav_core::robot::model::Actuation::Drive { limits, .. } = &model.actuation else { panic!("{} is wheeled", model.name) };
+    let (linear, angular) = (0.3f64.min(0.8 * limits.linear), 0.5f64.min(0.8 * limits.angular));
+    let r = checks::drive(model, &settings(), linear, angular, 4.0);
     assert!(
         r.linear_error_ratio < 0.1 && r.angular_error_ratio < 0.1,
-        "{}: measured {:.3} m/s and {:.3} rad/s for 0.3 and 0.5 (errors {:.1}%, {:.1}%)",
+        "{}: measured {:.3} m/s and {:.3} rad/s for {linear:.3} and {angular:.3} (errors {:.1}%, {:.1}%)",
         r.robot,
         r.mean_linear_mps,
         r.mean_angular_radps,

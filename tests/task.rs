@@ -73,7 +73,7 @@ fn expert_observations_have_their_layouts_size() {
     let r = resolved();
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
         let mut e = envs(&r, group, 1).remove(0);
-        let layout = expert_layout(group.kind(), &r.settings.experts.observations, &r.settings.experts.height_scan, e.gait_prior().is_some());
+        let layout = expert_layout(group.kind(), r.settings.experts.observations_of(group), &r.settings.experts.height_scan, e.gait_prior().is_some());
         let first = e.expert_observation();
         assert_eq!(first.len(), layout.size(), "{group:?}");
         let t = layout.slice("time_left").unwrap().start;
@@ -93,8 +93,16 @@ fn expert_observations_have_their_layouts_size() {
 #[test]
 fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
     use xnav_core::config::experiment::ObservationTerm;
-    let full = resolved();
-    let mut short = resolved();
+    // Every group on the shared list (the shipped wheeled group declares its own).
+    let shared = || {
+        let mut r = resolved();
+        for g in &mut r.settings.experts.groups {
+            g.observations = None;
+        }
+        r
+    };
+    let full = shared();
+    let mut short = shared();
     short.settings.experts.observations = vec![ObservationTerm::Goal, ObservationTerm::LastAction, ObservationTerm::TimeLeft, ObservationTerm::GaitPhase];
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
         let (mut a, mut b) = (envs(&full, group, 1).remove(0), envs(&short, group, 1).remove(0));
@@ -123,14 +131,59 @@ fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
     assert!(issues.iter().any(|i| i.path.to_string() == "observations[1]" && i.message.contains("listed twice")), "{issues:?}");
 }
 
+/// A group's own observation list replaces `experts.observations` for it alone: the wheeled
+/// expert's drive limits are its robot's, its path points lie along the way to the goal, and
+/// the quadrupeds keep the shared list.
+#[test]
+fn a_group_s_own_observation_terms_hold_its_limits_and_the_path_ahead() {
+    use xnav_core::config::experiment::ObservationTerm;
+    use xnav_core::robot::model::Actuation;
+    let mut r = resolved();
+    let own = vec![ObservationTerm::Goal, ObservationTerm::DriveLimits, ObservationTerm::PathAhead, ObservationTerm::HeightScan, ObservationTerm::HeightScanAboveGround];
+    r.settings.experts.groups.iter_mut().find(|g| g.group == RobotGroup::Wheeled).unwrap().observations = Some(own.clone());
+    let layout = expert_layout(RobotKind::Wheeled, &own, &r.settings.experts.height_scan, false);
+    let points = r.settings.experts.height_scan.points();
+    let points = points.0 * points.1;
+    assert_eq!(layout.slices.iter().map(|s| (s.name, s.len)).collect::<Vec<_>>(), [("goal", 2), ("drive_limits", 4), ("path_ahead", 4), ("height_scan", points), ("height_scan_above_ground", points)]);
+    for mut e in envs(&r, RobotGroup::Wheeled, 3) {
+        e.step(&[0.2, 0.0]);
+        let o = e.expert_observation();
+        assert_eq!(o.len(), layout.size());
+        let Actuation::Drive { limits, .. } = &e.model().actuation else { panic!("a wheeled robot") };
+        assert_eq!(&o[2..6], &[limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32));
+        let goal = f64::from(o[0]).hypot(f64::from(o[1]));
+        let (near, far) = ((f64::from(o[6]), f64::from(o[7])), (f64::from(o[8]), f64::from(o[9])));
+        // A point lies no farther than the path to it, and the nearer one about 0.5 m away
+        // (training goals lie farther than that).
+        assert!(goal > 1.0, "goal {goal}");
+        assert!((near.0.hypot(near.1) - 0.5).abs() < 0.1, "{near:?}");
+        let far_distance = far.0.hypot(far.1);
+        assert!(far_distance <= 1.55 && far_distance > 0.6, "{far:?}");
+        // Measured up from the flat floor: the floor reads 0 whatever the base's height, and
+        // every point is the base's height less the scan from the base.
+        let (below, above) = (&o[10..10 + points], &o[10 + points..]);
+        let base = e.base_position().z as f32;
+        for (b, a) in below.iter().zip(above) {
+            assert!((a - (base - b)).abs() < 1e-5, "{a} vs {base} − {b}");
+        }
+        let floor = above.iter().filter(|h| h.abs() < 1e-3).count();
+        assert!(floor * 2 > points, "{floor} of {points} points on the floor");
+        assert!(above.iter().all(|h| *h > -1e-3), "nothing lies below the floor");
+    }
+    let quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
+    let shared = expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, quad.gait_prior().is_some());
+    assert_eq!(quad.expert_observation().len(), shared.size());
+    assert_eq!(expert_layout(RobotKind::Quadruped, &own, &r.settings.experts.height_scan, false).size(), 2 + 4 + 2 * points, "quadrupeds have no drive limits");
+}
+
 #[test]
 fn a_height_scan_every_4_steps_is_the_live_scan_at_those_steps_and_held_between() {
     let live = resolved();
     let mut held = resolved();
     held.settings.experts.height_scan.every = 4;
     let group = RobotGroup::Wheeled;
-    let layout = expert_layout(group.kind(), &live.settings.experts.observations, &live.settings.experts.height_scan, false);
-    let scan = layout.slice("height_scan").unwrap();
+    let layout = expert_layout(group.kind(), live.settings.experts.observations_of(group), &live.settings.experts.height_scan, false);
+    let scan = layout.slice("height_scan").or_else(|| layout.slice("height_scan_above_ground")).unwrap();
     let part = |o: &[f32]| o[scan.start..scan.start + scan.len].to_vec();
     let (mut a, mut b) = (envs(&live, group, 1).remove(0), envs(&held, group, 1).remove(0));
     let mut last_scan = Vec::new();

@@ -180,6 +180,15 @@ pub enum Mark {
     Square,
 }
 
+/// `text` in the top-left corner of `canvas`, on a white box.
+pub fn caption(canvas: &mut Canvas, text: &str) {
+    draw_on(canvas, |area| {
+        let width = 8 + 7 * text.chars().count() as i32;
+        let _ = area.draw(&Rectangle::new([(2, 2), (2 + width, 20)], WHITE.filled()));
+        let _ = area.draw(&Text::new(text.to_string(), (6, 4), (FONT, 13).into_font().color(&BLACK)));
+    });
+}
+
 /// `picture` (a top view at `pixels_per_metre`) with a strip below it: a scale bar of a round
 /// length in metres, then `entries` as a legend.
 pub fn with_key(picture: &Canvas, pixels_per_metre: f64, entries: &[(&str, Rgb, Mark)]) -> Canvas {

@@ -69,9 +69,14 @@ fn job_files(job: &Job) -> Vec<String> {
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     match &job.kind {
         JobKind::Expert(_) | JobKind::Policy(_) | JobKind::Demonstrations => files_under(dir),
-        JobKind::Evaluate { method, robot } => {
-            [format!("{}.parquet", file_stem(robot)), format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot))].into_iter().filter(|f| dir.join(f).is_file()).collect()
-        }
+        JobKind::Evaluate { method, robot } => [
+            format!("{}.parquet", file_stem(robot)),
+            format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot)),
+            format!("../../trajectories/{}_{}_failures.png", file_stem(method), file_stem(robot)),
+        ]
+        .into_iter()
+        .filter(|f| dir.join(f).is_file())
+        .collect(),
         // `report --paper` adds its comparison later; it is not the run's.
         JobKind::Report => files_under(dir).into_iter().filter(|f| !f.ends_with("_vs_paper.md")).collect(),
     }

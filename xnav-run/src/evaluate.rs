@@ -77,7 +77,18 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
     let dir = ctx.run_dir.join("trials").join(file_stem(method));
     std::fs::create_dir_all(&dir).map_err(|error| RunError::Io { path: dir.clone(), error })?;
     xnav_data::trials::write(&dir.join(format!("{}.parquet", file_stem(robot))), &records)?;
-    draw_trajectories(&ctx.run_dir.join("trajectories").join(format!("{}_{}.png", file_stem(method), file_stem(robot))), &paths)
+    let (first, failures): (Vec<TrialPath>, Vec<TrialPath>) = paths.into_iter().partition(|p| (p.trial as usize) < PICTURED_TRIALS);
+    let pictures = ctx.run_dir.join("trajectories");
+    draw_trajectories(&pictures.join(format!("{}_{}.png", file_stem(method), file_stem(robot))), &first)?;
+    let failures_picture = pictures.join(format!("{}_{}_failures.png", file_stem(method), file_stem(robot)));
+    if failures.is_empty() {
+        // An earlier run's picture of failures this run does not have would pass for its own.
+        return match std::fs::remove_file(&failures_picture) {
+            Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(RunError::Io { path: failures_picture, error }),
+            _ => Ok(()),
+        };
+    }
+    draw_trajectories(&failures_picture, &failures)
 }
 
 /// Robot `robot`'s model and, in a house suite, the houses with their start/goal pairs and the
@@ -182,6 +193,7 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
             for pair in trial.path.windows(2) {
                 canvas.line(view.pixel(pair[0].0, pair[0].1), view.pixel(pair[1].0, pair[1].1), 3.0, PATH);
             }
+            xnav_core::plot::caption(&mut canvas, &format!("trial {}: {}", trial.trial, if trial.failure == "none" { "success" } else { trial.failure }));
             let marker = (0.25 * ppm).max(4.0);
             let (sx, sy) = view.pixel(trial.field.start.0, trial.field.start.1);
             canvas.disc(sx, sy, marker, START);

@@ -15,7 +15,8 @@
 //!   angles would put the feet of a long-thighed, short-calfed sample far behind its hips and
 //!   lift its rear feet; a short trunk on long legs with feet under its hips tips over.);
 //! - a wheeled robot's track keeps the template's wheel-to-side clearance, its casters and camera
-//!   move with the base's length and height; it keeps the template's wheels and velocity limits.
+//!   move with the base's length and height; it keeps the template's wheels, and its velocity limits
+//!   unless the template randomizes them.
 
 use serde::Serialize;
 
@@ -46,7 +47,7 @@ mod tests {
     }
 }
 
-use crate::config::robot::{QuadrupedBody, QuadrupedTemplate, WheeledBody, WheeledTemplate};
+use crate::config::robot::{QuadrupedBody, QuadrupedTemplate, VelocityLimits, WheeledBody, WheeledTemplate};
 use crate::rng::{Rng, derive};
 
 /// The Table I parameters of one sampled quadruped, and what eq. 2 made of them (SI units).
@@ -107,6 +108,8 @@ pub struct WheeledSample {
     pub base_mass: f64,
     /// The robot's total mass [kg].
     pub total_mass: f64,
+    /// The base's limits (the template's unless the template randomizes them).
+    pub limits: VelocityLimits,
 }
 
 /// The seed of sample `index` of a template: independent of how many are drawn.
@@ -250,6 +253,16 @@ pub fn sample_wheeled(name: &str, t: &WheeledTemplate, seed: u64, index: usize) 
     }
     body.camera.position.x = tb.camera.position.x * length_ratio;
     body.camera.position.z = tb.camera.position.z - 0.5 * tb.base.height + 0.5 * base_height;
-    let sample = WheeledSample { index, seed: sample_seed, base_length, base_width, base_height, base_mass, total_mass: body.total_mass() };
+    // Drawn after the base, so that a template without limit ranges samples the bases it did.
+    if let Some(ranges) = &r.limits {
+        let mut log_uniform = |range: &crate::config::common::Range| rng.uniform(range.min.ln(), range.max.ln()).exp();
+        body.limits = VelocityLimits {
+            linear: log_uniform(&ranges.linear),
+            angular: log_uniform(&ranges.angular),
+            linear_acceleration: log_uniform(&ranges.linear_acceleration),
+            angular_acceleration: log_uniform(&ranges.angular_acceleration),
+        };
+    }
+    let sample = WheeledSample { index, seed: sample_seed, base_length, base_width, base_height, base_mass, total_mass: body.total_mass(), limits: body.limits };
     (sample, body)
 }

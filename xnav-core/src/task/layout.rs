@@ -64,6 +64,9 @@ pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] = [("trunk_size", 3), ("trunk
 /// Wheeled embodiment parameters: base size (3) and mass.
 pub const WHEELED_EMBODIMENT: [(&str, usize); 2] = [("base_size", 3), ("base_mass", 1)];
 
+/// How far along the shortest path the points of [`ObservationTerm::PathAhead`] lie [m].
+pub const PATH_AHEAD_DISTANCES: [f64; 2] = [0.5, 1.5];
+
 fn total(terms: &[(&str, usize)]) -> usize {
     terms.iter().map(|(_, n)| n).sum()
 }
@@ -97,8 +100,10 @@ pub fn expert_term_size(term: ObservationTerm, kind: RobotKind, scan: &HeightSca
             RobotKind::Quadruped => total(&QUADRUPED_EMBODIMENT),
             RobotKind::Wheeled => total(&WHEELED_EMBODIMENT),
         }),
-        ObservationTerm::HeightScan => Some(nx * ny),
+        ObservationTerm::HeightScan | ObservationTerm::HeightScanAboveGround => Some(nx * ny),
         ObservationTerm::GaitPhase => gait_prior.then_some(2),
+        ObservationTerm::DriveLimits => (kind == RobotKind::Wheeled).then_some(4),
+        ObservationTerm::PathAhead => Some(2 * PATH_AHEAD_DISTANCES.len()),
     }
 }
 

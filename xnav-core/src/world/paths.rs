@@ -342,6 +342,41 @@ impl DistanceField {
     }
 }
 
+/// The directions a descent step tries: 32 around the circle.
+const DESCENT_DIRECTIONS: usize = 32;
+
+impl DistanceField {
+    /// Points `distances` (ascending, [m]) along the way down the field from `from`: steps of
+    /// one cell to the lowest of [`DESCENT_DIRECTIONS`] neighbours, stopping at the goal (the
+    /// field's minimum, where no step goes lower) so later points repeat it.
+    pub fn points_along_descent(&self, from: (f64, f64), distances: &[f64]) -> Vec<(f64, f64)> {
+        let step = self.grid_cell;
+        let mut points = Vec::with_capacity(distances.len());
+        let (mut here, mut value, mut walked) = (from, self.at(from.0, from.1), 0.0);
+        let mut stalled = false;
+        for &target in distances {
+            while walked + 0.5 * step < target && !stalled {
+                let best = (0..DESCENT_DIRECTIONS)
+                    .map(|k| {
+                        let (s, c) = (std::f64::consts::TAU * k as f64 / DESCENT_DIRECTIONS as f64).sin_cos();
+                        let next = (here.0 + step * c, here.1 + step * s);
+                        (self.at(next.0, next.1), next)
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .expect("directions are not empty");
+                if best.0 >= value {
+                    stalled = true;
+                } else {
+                    (value, here) = best;
+                    walked += step;
+                }
+            }
+            points.push(here);
+        }
+        points
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,6 +448,25 @@ mod tests {
         assert!(d > 0.97 * around && d < 1.05 * around, "{d} vs {around}");
         // Inside the wall the potential is finite and falls toward its free side.
         assert!(field.at(0.0, 0.0).is_finite());
+    }
+
+    #[test]
+    fn the_descent_follows_the_detour_and_stops_at_the_goal() {
+        // The wall of the test above: from (−2, 0) to (2, 0) the way round passes (−0.4, 3).
+        let walled = grid(|x, y| x.abs() < 0.4 && y < 3.0);
+        let field = DistanceField::to_goal(&walled, (2.0, 0.0));
+        let points = field.points_along_descent((-2.0, 0.0), &[1.0, 2.0, 20.0]);
+        let towards_corner = ((-0.4f64 + 2.0), 3.0f64);
+        let unit = (towards_corner.0 / towards_corner.0.hypot(towards_corner.1), towards_corner.1 / towards_corner.0.hypot(towards_corner.1));
+        for (point, along) in points[..2].iter().zip([1.0, 2.0]) {
+            let (dx, dy) = (point.0 + 2.0, point.1);
+            // Up and to the right, about `along` from the start, near the line to the corner.
+            assert!(dy > 0.5 * along, "{point:?}");
+            assert!((dx.hypot(dy) - along).abs() < 0.15 * along + 0.1, "{point:?}");
+            assert!((dx * unit.1 - dy * unit.0).abs() < 0.25, "{point:?}");
+        }
+        let last = points[2];
+        assert!((last.0 - 2.0).hypot(last.1) < 0.1, "{last:?}");
     }
 
     /// Dijkstra evaluated the plain way, every step's cost and every bound checked in the loop:

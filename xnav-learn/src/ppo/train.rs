@@ -60,7 +60,7 @@ impl ExpertSetup {
 
     /// Width of the expert's observation (`experts.observations`).
     pub fn observation_size(&self) -> usize {
-        expert_layout(self.group.kind(), &self.settings.experts.observations, &self.settings.experts.height_scan, self.action_prior().is_some()).size()
+        expert_layout(self.group.kind(), self.settings.experts.observations_of(self.group), &self.settings.experts.height_scan, self.action_prior().is_some()).size()
     }
 
     /// The group's declared gait prior.

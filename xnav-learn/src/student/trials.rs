@@ -173,6 +173,10 @@ pub struct TrialPath {
     pub path: Vec<(f64, f64)>,
     /// A house's walls, for a house trial.
     pub walls: Option<std::sync::Arc<Occupancy>>,
+    /// The trial's index.
+    pub trial: u32,
+    /// Why it failed (`none` for a success; `xnav_core::task::failure::Failure::name`).
+    pub failure: &'static str,
 }
 
 /// A trial's world: its field, its environment index, the geodesic length and the house mesh.
@@ -277,8 +281,8 @@ pub enum Driver<'a> {
 }
 
 /// Runs trials `indices` of `plan` with `driver`; `on_trial(done)` after each batch. Returns the
-/// records in trial order and, for the first `keep_paths` trials, the planar path of the base
-/// and the trial's field.
+/// records in trial order and, for the first `keep_paths` trials and the first `keep_paths`
+/// failed trials after them, the planar path of the base and the trial's field.
 pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), LearnError> {
     let group = group_of_model(plan.model);
     let kind = group.kind();
@@ -331,8 +335,8 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
             policy.reseed(seed);
         }
         let mut expert_obs = Vec::new();
-        let tracked = batch.iter().filter(|&&i| (i as usize) < keep_paths).count();
-        let mut traces: Vec<Vec<(f64, f64)>> = fields.iter().take(tracked).map(|(f, _, _)| vec![f.start]).collect();
+        // Every trial's path is traced, so that the first failures can be pictured too.
+        let mut traces: Vec<Vec<(f64, f64)>> = fields.iter().map(|(f, _, _)| vec![f.start]).collect();
         let mut finished = vec![None; batch.len()];
         while finished.iter().any(Option::is_none) {
             let actions: Vec<Vec<f64>> = match driver {
@@ -365,7 +369,9 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
             }
         }
         let wall = started.elapsed().as_secs_f64() / batch.len() as f64;
+        let mut failures = Vec::with_capacity(batch.len());
         for ((report, &index), (field, environment, geodesic)) in finished.into_iter().flatten().zip(batch).zip(&fields) {
+            failures.push((index, report.failure.name()));
             records.push(TrialRecord {
                 experiment: plan.experiment.into(),
                 method: plan.method.into(),
@@ -385,12 +391,17 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut Driver, indices: &[u32], keep_p
                 wall_s: wall,
             });
         }
-        for (trace, (field, environment, _)) in traces.into_iter().zip(fields) {
+        for ((trace, (field, environment, _)), (trial, failure)) in traces.into_iter().zip(fields).zip(failures) {
+            let first = (trial as usize) < keep_paths;
+            let failures_kept = paths.iter().filter(|p: &&TrialPath| p.failure != "none" && p.trial as usize >= keep_paths).count();
+            if !(first || (failure != "none" && failures_kept < keep_paths)) {
+                continue;
+            }
             let walls = match plan.worlds {
                 TrialWorlds::Houses(houses) => Some(houses[environment as usize].walls.clone()),
                 TrialWorlds::Fields(_) => None,
             };
-            paths.push(TrialPath { field, path: trace, walls });
+            paths.push(TrialPath { field, path: trace, walls, trial, failure });
         }
         on_trial(records.len());
     }

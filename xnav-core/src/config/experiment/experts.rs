@@ -28,6 +28,36 @@ pub struct ExpertSpec {
     /// meets during training the pairs it is tested on. Absent: every episode takes the grid's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trial_pairs: Option<TrainingPairs>,
+    /// This group's observation terms in place of `experts.observations` (absent: those).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observations: Option<Vec<ObservationTerm>>,
+    /// This group's training episode length T [s] in place of `experts.episode_length` (absent:
+    /// that one). Not in the paper: a base drawn with a low speed limit needs longer than the
+    /// paper's 8 s for the trials' longest paths.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episode_length: Option<f64>,
+    /// What a wheeled expert's two outputs mean (wheeled groups only).
+    #[serde(default, skip_serializing_if = "WheeledActions::is_share_of_limits")]
+    pub wheeled_actions: WheeledActions,
+}
+
+/// What a wheeled expert's network outputs: the forward and yaw command as a share of the
+/// robot's limits, or in m/s and rad/s as the paper writes the wheeled action ("the target linear
+/// and angular velocity"), clipped by the robot's own limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum WheeledActions {
+    /// ±1 is the robot's full range (the experts trained until 2026-12-23): the same output
+    /// drives a robot of twice the speed limit twice as fast.
+    #[default]
+    ShareOfLimits,
+    /// The command itself [m/s, rad/s]; the base's limits clip it.
+    Velocity,
+}
+
+impl WheeledActions {
+    fn is_share_of_limits(&self) -> bool {
+        *self == WheeledActions::ShareOfLimits
+    }
 }
 
 /// The evaluation's start/goal rule, mixed into an expert's training episodes.
@@ -301,6 +331,19 @@ pub enum ObservationTerm {
     HeightScan,
     /// The gait prior's phase (sin, cos); only a group with an `action_prior` has it.
     GaitPhase,
+    /// Not in the paper: the height scan's points as heights above the ground beneath the base
+    /// (`HeightScan` measures them down from the base, so a base twice as low reads every point
+    /// differently): the same numbers for robots of every height.
+    HeightScanAboveGround,
+    /// Not in the paper: a wheeled base's speed and acceleration limits (linear, angular,
+    /// linear acceleration, angular acceleration) [m/s, rad/s, m/s², rad/s²]; quadrupeds have
+    /// none.
+    DriveLimits,
+    /// Not in the paper: two points of the shortest path to the goal, 0.5 m and 1.5 m along it
+    /// from the robot, in its heading frame (x, y each) [m], on a path planned for the robot's
+    /// circumscribed footprint plus 0.1 m: the simulator's route, as privileged as the height
+    /// scan, so that the expert need not find its way out of a dead end by itself.
+    PathAhead,
 }
 
 impl ObservationTerm {
@@ -314,6 +357,9 @@ impl ObservationTerm {
             ObservationTerm::Embodiment => "embodiment",
             ObservationTerm::HeightScan => "height_scan",
             ObservationTerm::GaitPhase => "gait_phase",
+            ObservationTerm::HeightScanAboveGround => "height_scan_above_ground",
+            ObservationTerm::DriveLimits => "drive_limits",
+            ObservationTerm::PathAhead => "path_ahead",
         }
     }
 }
@@ -326,6 +372,15 @@ pub fn default_observations() -> Vec<ObservationTerm> {
 
 fn is_default_observations(terms: &Vec<ObservationTerm>) -> bool {
     *terms == default_observations()
+}
+
+fn check_observation_terms(v: &mut Validator, terms: &[ObservationTerm]) {
+    v.ensure(!terms.is_empty(), || "name at least one term".into());
+    for (i, term) in terms.iter().enumerate() {
+        if terms[..i].contains(term) {
+            v.index(i, |v| v.error(format!("{term:?} is listed twice; keep one")));
+        }
+    }
 }
 
 /// One condition that ends a quadruped's episode as a fall (`xnav_core::task::terminations`).
@@ -361,6 +416,21 @@ impl Experts {
         self.groups.iter().find(|g| g.group == group).and_then(|g| g.trial_pairs)
     }
 
+    /// `group`'s observation terms: its own list, or `observations`.
+    pub fn observations_of(&self, group: RobotGroup) -> &[ObservationTerm] {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.observations.as_deref()).unwrap_or(&self.observations)
+    }
+
+    /// `group`'s training episode length T [s]: its own, or `episode_length`.
+    pub fn episode_length_of(&self, group: RobotGroup) -> f64 {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.episode_length).unwrap_or(self.episode_length)
+    }
+
+    /// What `group`'s expert outputs mean for a wheeled robot.
+    pub fn wheeled_actions_of(&self, group: RobotGroup) -> WheeledActions {
+        self.groups.iter().find(|g| g.group == group).map_or(WheeledActions::default(), |g| g.wheeled_actions)
+    }
+
     /// The path tracker `group`'s privileged controller uses, if it declares one.
     pub fn path_tracker(&self, group: RobotGroup) -> Option<PathTracker> {
         self.groups.iter().find(|g| g.group == group).and_then(|g| g.path_tracker)
@@ -394,6 +464,19 @@ impl Validate for Experts {
                             v.field("geodesic", |v| pairs.geodesic.check(v, "m", true));
                         });
                     }
+                    if let Some(length) = g.episode_length {
+                        v.positive("episode_length", length, "s");
+                        v.field("episode_length", |v| {
+                            v.ensure(length <= 3600.0, || format!("must be at most 3600 s, got {length}"));
+                            v.ensure(self.rewards.activation_window <= length, || format!("T_r ({} s) must not exceed the episode length T ({length} s)", self.rewards.activation_window));
+                        });
+                    }
+                    if g.wheeled_actions != WheeledActions::ShareOfLimits {
+                        v.field("wheeled_actions", |v| v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || "only wheeled experts output velocities; remove it".into()));
+                    }
+                    if let Some(terms) = &g.observations {
+                        v.field("observations", |v| check_observation_terms(v, terms));
+                    }
                     if let Some(tracker) = g.path_tracker {
                         v.field("path_tracker", |v| {
                             v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || "only wheeled robots take a path tracker (quadrupeds steer their gait)".into());
@@ -419,14 +502,7 @@ impl Validate for Experts {
         v.field("curriculum", |v| self.curriculum.validate(v));
         v.field("height_scan", |v| self.height_scan.validate(v));
         v.at_least_one("eval_episodes_per_level", self.eval_episodes_per_level as u64);
-        v.field("observations", |v| {
-            v.ensure(!self.observations.is_empty(), || "name at least one term".into());
-            for (i, term) in self.observations.iter().enumerate() {
-                if self.observations[..i].contains(term) {
-                    v.index(i, |v| v.error(format!("{term:?} is listed twice; keep one")));
-                }
-            }
-        });
+        v.field("observations", |v| check_observation_terms(v, &self.observations));
         v.field("terminations", |v| {
             for (i, t) in self.terminations.iter().enumerate() {
                 if let Termination::Tilt { max_degrees } = *t {

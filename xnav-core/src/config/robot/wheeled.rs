@@ -191,6 +191,25 @@ pub struct WheeledRandomization {
     pub base_height: Range,
     /// Base mass [kg].
     pub base_mass: Range,
+    /// Not in Table I, which randomizes no limits: the base's speed and acceleration limits,
+    /// each drawn log-uniformly (a robot twice as fast is as likely as one half as fast). Absent:
+    /// every sample keeps the template's limits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitRanges>,
+}
+
+/// Ranges of a wheeled base's velocity and acceleration limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitRanges {
+    /// [m/s]
+    pub linear: Range,
+    /// [rad/s]
+    pub angular: Range,
+    /// [m/s²]
+    pub linear_acceleration: Range,
+    /// [rad/s²]
+    pub angular_acceleration: Range,
 }
 
 /// Randomized wheeled robots: Table I ranges around a template robot.
@@ -228,6 +247,24 @@ impl Validate for WheeledTemplate {
                             range.min, range.max
                         )
                     });
+                });
+            }
+            if let Some(limits) = &r.limits {
+                let t = &self.template.limits;
+                v.field("limits", |v| {
+                    for (name, range, unit, value) in [
+                        ("linear", &limits.linear, "m/s", t.linear),
+                        ("angular", &limits.angular, "rad/s", t.angular),
+                        ("linear_acceleration", &limits.linear_acceleration, "m/s²", t.linear_acceleration),
+                        ("angular_acceleration", &limits.angular_acceleration, "rad/s²", t.angular_acceleration),
+                    ] {
+                        v.field(name, |v| {
+                            range.check(v, unit, true);
+                            v.ensure(range.min > range.max || range.contains(value), || {
+                                format!("the template's value {value} lies outside [{}, {}]; the template robot must be one of the robots it randomizes", range.min, range.max)
+                            });
+                        });
+                    }
                 });
             }
         });

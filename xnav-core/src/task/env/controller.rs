@@ -2,7 +2,7 @@
 //! quadrupeds), and the gait prior an expert's action is added to.
 
 use super::*;
-use crate::config::experiment::{PathTracker, RegulatedPurePursuit};
+use crate::config::experiment::{PathTracker, RegulatedPurePursuit, WheeledActions};
 use crate::config::robot::VelocityLimits;
 use crate::task::pursuit::{PursuitInput, regulated_pure_pursuit};
 use crate::world::clearance::Clearance;
@@ -103,8 +103,9 @@ impl NavEnv {
     }
 
     /// The command an expert's raw network output stands for: quadruped joint offsets clipped to
-    /// ±`action_clip`; for wheeled robots, forward and yaw commands normalised by this robot's
-    /// limits (clipped to ±1, then scaled), so every embodiment's full range is the same ±1.
+    /// ±`action_clip`; for wheeled robots, forward and yaw commands as the group's
+    /// `wheeled_actions` says: normalised by this robot's limits (clipped to ±1, then scaled), or
+    /// velocities clipped to the limits.
     /// A residual expert's output is first added to the scripted controller's raw action.
     pub fn expert_command(&mut self, raw: &[f64]) -> Vec<f64> {
         let residual_sum;
@@ -115,9 +116,10 @@ impl NavEnv {
             raw
         };
         match &self.sim.model.actuation {
-            Actuation::Drive { limits, .. } => {
-                vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular]
-            }
+            Actuation::Drive { limits, .. } => match self.settings.experts.wheeled_actions_of(self.group) {
+                WheeledActions::ShareOfLimits => vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular],
+                WheeledActions::Velocity => vec![raw[0].clamp(-limits.linear, limits.linear), raw[1].clamp(-limits.angular, limits.angular)],
+            },
             Actuation::Legs { .. } => {
                 let clip = self.settings.experts.ppo.action_clip;
                 raw.iter().map(|a| a.clamp(-clip, clip)).collect()
@@ -292,12 +294,15 @@ impl NavEnv {
     }
 
     /// [`Self::goal_seeking_action`] in the expert network's own units (the inverse of
-    /// [`Self::expert_command`]): a wheeled robot's commands divided by its limits, a
-    /// quadruped's joint offsets as they are.
+    /// [`Self::expert_command`]): a wheeled robot's commands (divided by its limits where the
+    /// expert's outputs are shares of them), a quadruped's joint offsets as they are.
     pub fn goal_seeking_raw_action(&mut self) -> Vec<f64> {
         let command = self.goal_seeking_action();
         match &self.sim.model.actuation {
-            Actuation::Drive { limits, .. } => vec![command[0] / limits.linear, command[1] / limits.angular],
+            Actuation::Drive { limits, .. } => match self.settings.experts.wheeled_actions_of(self.group) {
+                WheeledActions::ShareOfLimits => vec![command[0] / limits.linear, command[1] / limits.angular],
+                WheeledActions::Velocity => command,
+            },
             Actuation::Legs { .. } => command,
         }
     }

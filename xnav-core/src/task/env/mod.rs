@@ -10,7 +10,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::config::environment::TrainingGrid;
-use crate::config::experiment::{ActionPrior, RegularizerTerm, Settings};
+use crate::config::experiment::{ActionPrior, ObservationTerm, RegularizerTerm, Settings};
 use crate::config::robot::{RobotFile, RobotGroup, RobotKind};
 use crate::rng::{Rng, derive};
 use crate::robot::model::{Actuation, RobotModel};
@@ -147,6 +147,8 @@ pub struct NavEnv {
     step_terms: Vec<f64>,
     /// The last height scan, where `height_scan.every` > 1 (see [`Self::hold_height_scan_if_due`]).
     held_height_scan: Vec<f32>,
+    /// The base's height above the ground beneath it when the held scan was taken [m].
+    held_base_above_ground: f32,
     /// Set for an evaluation trial: every episode is that trial.
     trial: Option<Box<TrialSetup>>,
     path_length: f64,
@@ -157,6 +159,9 @@ pub struct NavEnv {
     prior: Option<ActionPrior>,
     /// Geodesic distance to the goal over the episode's field, when a reward term needs it.
     potential: Option<crate::world::paths::DistanceField>,
+    /// The distance field [`ObservationTerm::PathAhead`] descends, planned for the circumscribed
+    /// footprint plus [`ROUTE_MARGIN`] (a path the robot can turn anywhere on), when observed.
+    route: Option<crate::world::paths::DistanceField>,
     /// The geodesic distance at the previous step [m].
     geodesic: f64,
     /// The step this episode's clock started at (see [`Self::start_late`]) and every command
@@ -234,12 +239,14 @@ impl NavEnv {
             history: std::collections::VecDeque::new(),
             step_terms: Vec::new(),
             held_height_scan: Vec::new(),
+            held_base_above_ground: 0.0,
             fixed_level: None,
             prior: if trial.is_some() && !settings.unified.actions_on_gait_prior { None } else { settings.experts.action_prior(group) },
             trial,
             path_length: 0.0,
             last_planar: (0.0, 0.0),
             potential: None,
+            route: None,
             geodesic: 0.0,
             episode_start_step: 0,
             episode_commands: Vec::new(),
@@ -422,11 +429,16 @@ impl NavEnv {
         self.tracking = controller::Tracking::default();
         // A trial computes the potential too: its record's `stuck` is judged by geodesic progress.
         let shaped = self.settings.experts.rewards.task.iter().any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
+        let routed = self.settings.experts.observations_of(self.group).contains(&ObservationTerm::PathAhead);
         self.potential = (shaped || self.trial.is_some()).then(|| {
             // Half the width, not half the length as the controller's plan takes: a robot fits
             // through a gap wider than its width, and the potential should lead it there.
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).min(hi.x - lo.x).min(1.0) + 0.05;
+            crate::world::paths::DistanceField::to_goal(&self.planning_occupancy(radius), self.field.goal)
+        });
+        self.route = routed.then(|| {
+            let radius = self.sim.model.footprint_circumradius() + ROUTE_MARGIN;
             crate::world::paths::DistanceField::to_goal(&self.planning_occupancy(radius), self.field.goal)
         });
         self.geodesic = self.geodesic_distance();
@@ -450,7 +462,7 @@ impl NavEnv {
     fn episode_steps(&self) -> usize {
         match &self.trial {
             Some(t) => t.max_steps.max(1),
-            None => (self.settings.experts.episode_length / self.settings.simulation.control_dt()).round().max(1.0) as usize,
+            None => (self.settings.experts.episode_length_of(self.group) / self.settings.simulation.control_dt()).round().max(1.0) as usize,
         }
     }
 
@@ -518,7 +530,7 @@ impl NavEnv {
         self.motion.push(to_goal, collided);
         let ctx = StepContext {
             time: self.step as f64 * dt,
-            episode_length: self.settings.experts.episode_length,
+            episode_length: self.settings.experts.episode_length_of(self.group),
             dt,
             goal_distance: self.goal_distance(),
             geodesic_distance: geodesic,
@@ -646,6 +658,10 @@ impl NavEnv {
         self.sim.base_rotation()
     }
 }
+
+/// How far the route of [`ObservationTerm::PathAhead`] keeps the robot's turning circle from
+/// obstacles [m] (the regulated pure pursuit's default `footprint_margin`).
+pub const ROUTE_MARGIN: f64 = 0.1;
 
 /// Start/goal draws per episode before the grid's own pair is kept.
 const TRAINING_PAIR_DRAWS: usize = 50;

@@ -119,13 +119,14 @@ impl NavEnv {
     }
 
     /// [`Self::expert_observation`] written into `obs` (cleared first), reusing its allocation:
-    /// `experts.observations`, term by term.
+    /// the group's observation terms (`experts.observations` unless it lists its own), term by term.
     pub fn expert_observation_into(&self, obs: &mut Vec<f32>) {
         obs.clear();
-        for &term in &self.settings.experts.observations {
+        let terms = self.settings.experts.observations_of(self.group);
+        for &term in terms {
             self.write_expert_term(term, obs);
         }
-        debug_assert_eq!(obs.len(), expert_layout(self.kind(), &self.settings.experts.observations, &self.settings.experts.height_scan, self.prior.is_some()).size());
+        debug_assert_eq!(obs.len(), expert_layout(self.kind(), terms, &self.settings.experts.height_scan, self.prior.is_some()).size());
     }
 
     /// One term of the expert's observation, appended: as many values as
@@ -153,11 +154,13 @@ impl NavEnv {
             }
             ObservationTerm::TimeLeft => obs.push((1.0 - self.step as f64 / self.episode_steps() as f64) as f32),
             ObservationTerm::Embodiment => obs.extend(self.embodiment.iter().map(|x| *x as f32)),
-            ObservationTerm::HeightScan => {
-                if self.settings.experts.height_scan.every > 1 {
-                    obs.extend_from_slice(&self.held_height_scan);
-                } else {
-                    height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
+            ObservationTerm::HeightScan => self.height_scan_into(obs),
+            ObservationTerm::HeightScanAboveGround => {
+                let start = obs.len();
+                self.height_scan_into(obs);
+                let base_above_ground = if self.settings.experts.height_scan.every > 1 { self.held_base_above_ground } else { self.base_above_ground() };
+                for h in &mut obs[start..] {
+                    *h = base_above_ground - *h;
                 }
             }
             ObservationTerm::GaitPhase => {
@@ -165,6 +168,34 @@ impl NavEnv {
                     obs.extend(prior.phase_features(self.time()).map(|x| x as f32));
                 }
             }
+            ObservationTerm::DriveLimits => {
+                if let Actuation::Drive { limits, .. } = &self.sim.model.actuation {
+                    obs.extend([limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32));
+                }
+            }
+            ObservationTerm::PathAhead => {
+                let p = self.sim.base_position();
+                let route = self.route.as_ref().expect("a path_ahead observation plans the episode's route");
+                for point in route.points_along_descent((p.x, p.y), &crate::task::layout::PATH_AHEAD_DISTANCES) {
+                    let (x, y) = self.in_robot_frame(point);
+                    obs.extend([x as f32, y as f32]);
+                }
+            }
+        }
+    }
+
+    /// The base's height above the ground beneath it [m].
+    fn base_above_ground(&self) -> f32 {
+        let p = self.sim.base_position();
+        (p.z - self.field.terrain.height(p.x, p.y)) as f32
+    }
+
+    /// The height scan below the base (held between scans with `height_scan.every` > 1), appended.
+    fn height_scan_into(&self, obs: &mut Vec<f32>) {
+        if self.settings.experts.height_scan.every > 1 {
+            obs.extend_from_slice(&self.held_height_scan);
+        } else {
+            height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
         }
     }
 
@@ -172,9 +203,11 @@ impl NavEnv {
     /// scan that observations read until the next.
     pub(super) fn hold_height_scan_if_due(&mut self) {
         let every = self.settings.experts.height_scan.every as usize;
-        let observed = self.settings.experts.observations.contains(&ObservationTerm::HeightScan);
+        let terms = self.settings.experts.observations_of(self.group);
+        let observed = terms.contains(&ObservationTerm::HeightScan) || terms.contains(&ObservationTerm::HeightScanAboveGround);
         if observed && every > 1 && self.step.is_multiple_of(every) {
             self.held_height_scan.clear();
+            self.held_base_above_ground = self.base_above_ground();
             height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, &mut self.held_height_scan);
         }
     }
