@@ -2,7 +2,7 @@
 //! this run's 95% intervals, and how the methods rank on each robot in both.
 //!
 //! Published numbers are long-form CSV, `table,method,robot,sr,spl` (SR in percent), one line per
-//! cell, with the method and robot names of the experiment (`experiments/paper/table3.csv`).
+//! cell, with the method and robot names of the experiment (`experiments/published/table3.csv`).
 
 use std::cmp::Ordering;
 

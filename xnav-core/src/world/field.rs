@@ -128,14 +128,6 @@ pub struct Field {
     pub seed: u64,
 }
 
-impl Field {
-    /// Ground-and-obstacle height at (x, y) [m].
-    pub fn surface_height(&self, x: f64, y: f64) -> f64 {
-        let ground = self.terrain.height(x, y);
-        ground + self.obstacles.iter().map(|o| o.height_at(x, y)).fold(0.0, f64::max)
-    }
-}
-
 /// Rough terrain: uniform heights in [−r, r] on a lattice twice the cell size, bilinearly
 /// interpolated onto the cells, so slopes stay walkable; r is the level's roughness, and the
 /// ground within `flat_radius` of `keep_flat` points is levelled.
