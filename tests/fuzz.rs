@@ -228,7 +228,9 @@ fn mutated_urdf_and_obj_files_load_or_fail_with_an_error() {
         });
     }
     let obj = std::fs::read(root().join("environments/houses/house_a.obj")).unwrap();
-    fuzz(&mut tally, "house_a.obj", &obj, true, &mut rng, &|bytes| xnav_core::world::mesh::parse_obj(&String::from_utf8_lossy(bytes), xnav_core::config::environment::UpAxis::Z, 1.0).map(|_| ()));
+    fuzz(&mut tally, "house_a.obj", &obj, true, &mut rng, &|bytes| {
+        xnav_core::world::mesh::parse_obj(&String::from_utf8_lossy(bytes), xnav_core::config::environment::UpAxis::Z, 1.0).map(|_| ()).map_err(|e| e.to_string())
+    });
     report("URDF and OBJ", &tally);
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -387,11 +387,10 @@ fn a_user_mesh_loads_and_bad_meshes_are_clear_errors() {
     assert_eq!((lo[2], hi[2]), (0.0, 2.5), "y-up centimetres become z-up metres");
     assert!((hi[1] - 2.0).abs() < 1e-12, "the wall at z = −200 cm is at y = +2 m");
     std::fs::write(dir.join("bad.obj"), "v 1 2\nf 1 1 1\n").unwrap();
-    assert_eq!(
-        xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err(),
-        format!("{}: line 1: a vertex needs x, y and z", dir.join("bad.obj").display())
-    );
+    let bad = xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err();
+    assert_eq!(bad.to_string(), format!("{}: line 1: a vertex needs x, y and z", dir.join("bad.obj").display()));
+    assert_eq!((bad.path.as_deref(), bad.line), (Some(dir.join("bad.obj").as_path()), Some(1)), "the file and the line, typed");
     std::fs::write(dir.join("empty.obj"), "# nothing here\n").unwrap();
-    assert!(xnav_core::world::mesh::read_obj(&dir.join("empty.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err().ends_with("the mesh has no faces"));
+    assert!(xnav_core::world::mesh::read_obj(&dir.join("empty.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err().to_string().ends_with("the mesh has no faces"));
     std::fs::remove_dir_all(dir).unwrap();
 }

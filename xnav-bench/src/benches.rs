@@ -94,9 +94,9 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
     rows.extend(sensor_rates(&sim.world, "rough", position, &model.camera, &laser, &xnav_core::sim::bench::harness_terrain_height, seconds));
     // A house: the camera at the same height above the floor, at a free start point.
     let (env, dir) = environment_file(project, house)?;
-    let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir).map_err(CliError::Model)?;
+    let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir)?;
     let mut world = xnav_core::sim::new_world(&parsed.simulation);
-    xnav_core::sim::scene::add_trimesh(&mut world, &mesh).map_err(CliError::Model)?;
+    xnav_core::sim::scene::add_trimesh(&mut world, &mesh)?;
     world.step();
     let (lo, hi) = mesh.bounds();
     let size = (((hi[0] - lo[0]) / 0.05).ceil() as usize, ((hi[1] - lo[1]) / 0.05).ceil() as usize);

@@ -21,6 +21,9 @@ pub enum CliError {
     /// A robot, a house or a simulation could not be built from its files.
     #[error("{0}")]
     Model(String),
+    /// A house's mesh could not be read or put in a world.
+    #[error("{0}")]
+    Mesh(#[from] xnav_core::world::mesh::MeshError),
     #[error("{}: {error}", path.display())]
     Io { path: PathBuf, error: std::io::Error },
     /// The command cannot do what was asked, and says what to do instead.

@@ -300,11 +300,11 @@ pub fn env_house(project: &Project, house: &str, out: &Path) -> Result<ExitCode,
 fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) -> Result<ExitCode, CliError> {
     use xnav_core::render::{Canvas, GOAL, PATH, START, TopView};
     let (env, dir) = environment_file(project, &args.env)?;
-    let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir).map_err(CliError::Model)?;
+    let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir)?;
     let (lo, hi) = mesh.bounds();
     let settings = simulation_of(project, "xnav", &[])?;
     let mut world = xnav_core::sim::new_world(&settings);
-    xnav_core::sim::scene::add_trimesh(&mut world, &mesh).map_err(CliError::Model)?;
+    xnav_core::sim::scene::add_trimesh(&mut world, &mesh)?;
     world.step();
     let cell = 0.05;
     let size = (((hi[0] - lo[0]) / cell).ceil() as usize, ((hi[1] - lo[1]) / cell).ceil() as usize);

@@ -1,7 +1,7 @@
 //! File writing that never leaves a half-written file behind.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` through a temporary file in the same folder, then renames it over
 /// `path`: readers see the old file or the new one, never a partial one.
@@ -79,24 +79,42 @@ pub fn write_folder_manifest(dir: &Path) -> std::io::Result<()> {
     write_atomic(&dir.join(FOLDER_MANIFEST), serde_json::json!({ "files": files }).to_string().as_bytes())
 }
 
+/// Why a folder does not match its `files.json`: the file at fault and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ManifestError {
+    /// The manifest, or the listed file that differs.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl std::fmt::Display for ManifestError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for ManifestError {}
+
 /// Checks `dir` against its `files.json`: `Ok(false)` when there is none (a folder written
 /// before manifests were), `Ok(true)` when every listed file is as listed, else why not.
-pub fn check_folder_manifest(dir: &Path) -> Result<bool, String> {
+pub fn check_folder_manifest(dir: &Path) -> Result<bool, ManifestError> {
     let path = dir.join(FOLDER_MANIFEST);
     let Ok(text) = std::fs::read_to_string(&path) else { return Ok(false) };
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let files = value["files"].as_array().ok_or_else(|| format!("{}: no \"files\" list", path.display()))?;
+    let wrong = |path: &Path, message: String| ManifestError { path: path.to_path_buf(), message };
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| wrong(&path, e.to_string()))?;
+    let files = value["files"].as_array().ok_or_else(|| wrong(&path, "no \"files\" list".into()))?;
     for f in files {
         let (Some(name), Some(bytes), Some(hash)) = (f["name"].as_str(), f["bytes"].as_u64(), f["hash"].as_str()) else {
-            return Err(format!("{}: an entry lacks name, bytes or hash", path.display()));
+            return Err(wrong(&path, "an entry lacks name, bytes or hash".into()));
         };
         let file = dir.join(name);
-        let (found, digest) = file_digest(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        let (found, digest) = file_digest(&file).map_err(|e| wrong(&file, e.to_string()))?;
         if found != bytes {
-            return Err(format!("{}: {found} bytes, {bytes} when it was written", file.display()));
+            return Err(wrong(&file, format!("{found} bytes, {bytes} when it was written")));
         }
         if digest != hash {
-            return Err(format!("{}: changed since it was written", file.display()));
+            return Err(wrong(&file, "changed since it was written".into()));
         }
     }
     Ok(true)
@@ -160,12 +178,12 @@ mod tests {
         write_folder_manifest(&dir).unwrap();
         assert_eq!(check_folder_manifest(&dir), Ok(true));
         std::fs::write(dir.join("model.bpk"), b"weighs").unwrap();
-        assert!(check_folder_manifest(&dir).unwrap_err().contains("6 bytes, 7 when it was written"));
+        assert!(check_folder_manifest(&dir).unwrap_err().to_string().contains("6 bytes, 7 when it was written"));
         std::fs::write(dir.join("model.bpk"), b"weightz").unwrap();
-        assert!(check_folder_manifest(&dir).unwrap_err().contains("changed since it was written"));
+        assert!(check_folder_manifest(&dir).unwrap_err().to_string().contains("changed since it was written"));
         std::fs::remove_file(dir.join("state.json")).unwrap();
         std::fs::write(dir.join("model.bpk"), b"weights").unwrap();
-        assert!(check_folder_manifest(&dir).unwrap_err().contains("state.json"));
+        assert!(check_folder_manifest(&dir).unwrap_err().to_string().contains("state.json"));
         std::fs::remove_dir_all(dir).unwrap();
     }
 

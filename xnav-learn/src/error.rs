@@ -19,6 +19,9 @@ pub enum LearnError {
     /// resume, or a run already there.
     #[error("{0}")]
     Checkpoint(String),
+    /// A saved folder's files differ from its `files.json`.
+    #[error("{0}")]
+    Manifest(#[from] xnav_core::fsutil::ManifestError),
     /// Settings, shapes or data that a network or trainer cannot work with.
     #[error("{0}")]
     Invalid(String),

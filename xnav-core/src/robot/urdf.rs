@@ -13,6 +13,7 @@ use glam::{DMat3, DQuat, DVec3, EulerRot};
 
 use super::model::{Actuation, Joint, LEGS, Link, MassProps, Pose, RobotModel, Shape, ShapeKind};
 use crate::config::robot::{MeshBox, RobotKind, UrdfModel, UrdfQuadruped, UrdfRobot, UrdfWheeled};
+use crate::world::mesh::MeshError;
 
 /// Why a URDF-backed robot could not be built.
 #[derive(Debug, Clone, PartialEq)]
@@ -458,32 +459,32 @@ fn resolve_mesh_path(filename: &str, urdf_dir: &Path) -> PathBuf {
 }
 
 /// Axis-aligned bounds of an STL (binary or ASCII) or OBJ mesh.
-pub fn mesh_bounds(path: &Path) -> Result<(DVec3, DVec3), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn mesh_bounds(path: &Path) -> Result<(DVec3, DVec3), MeshError> {
+    let bytes = std::fs::read(path).map_err(|e| MeshError::new(e.to_string()).in_file(path))?;
     let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let points: Vec<DVec3> = match extension.as_str() {
-        "stl" => stl_points(&bytes)?,
+        "stl" => stl_points(&bytes).map_err(|e| e.in_file(path))?,
         "obj" => {
             let text = String::from_utf8_lossy(&bytes);
             text.lines()
                 .filter_map(|l| l.strip_prefix("v "))
                 .map(|l| {
                     let v: Vec<f64> = l.split_whitespace().take(3).filter_map(|x| x.parse().ok()).collect();
-                    (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2])).ok_or("malformed vertex")
+                    (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2])).ok_or_else(|| MeshError::new("malformed vertex").in_file(path))
                 })
                 .collect::<Result<_, _>>()?
         }
-        other => return Err(format!("unsupported mesh format {other:?} (STL and OBJ are read)")),
+        other => return Err(MeshError::new(format!("unsupported mesh format {other:?} (STL and OBJ are read)")).in_file(path)),
     };
     if points.is_empty() {
-        return Err("the mesh has no vertices".into());
+        return Err(MeshError::new("the mesh has no vertices").in_file(path));
     }
     let lo = points.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
     let hi = points.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
     Ok((lo, hi))
 }
 
-fn stl_points(bytes: &[u8]) -> Result<Vec<DVec3>, String> {
+fn stl_points(bytes: &[u8]) -> Result<Vec<DVec3>, MeshError> {
     let ascii = bytes.starts_with(b"solid") && String::from_utf8_lossy(&bytes[..bytes.len().min(512)]).contains("facet");
     if ascii {
         let text = String::from_utf8_lossy(bytes);
@@ -492,16 +493,16 @@ fn stl_points(bytes: &[u8]) -> Result<Vec<DVec3>, String> {
             .filter_map(|l| l.trim().strip_prefix("vertex "))
             .map(|l| {
                 let v: Vec<f64> = l.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-                (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2])).ok_or_else(|| "malformed vertex".to_string())
+                (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2])).ok_or_else(|| MeshError::new("malformed vertex"))
             })
             .collect();
     }
     if bytes.len() < 84 {
-        return Err("truncated STL".into());
+        return Err(MeshError::new("truncated STL"));
     }
     let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
     if bytes.len() < 84 + 50 * count {
-        return Err("truncated STL".into());
+        return Err(MeshError::new("truncated STL"));
     }
     let f = |at: usize| f64::from(f32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]));
     let mut points = Vec::with_capacity(3 * count);

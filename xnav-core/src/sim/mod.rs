@@ -369,7 +369,7 @@ impl RobotSim {
     /// zero) and a non-finite or impossibly fast state are both a [`Divergence`]; after one the
     /// simulation is not to be stepped again (episodes rebuild it).
     pub fn try_step(&mut self) -> Result<(), Divergence> {
-        quiet_panics(|| self.step()).map_err(Divergence::EnginePanicked)?;
+        quiet_panics(|| self.step()).map_err(|PanicMessage(why)| Divergence::EnginePanicked(why))?;
         self.divergence().map_or(Ok(()), Err)
     }
 
@@ -575,9 +575,12 @@ thread_local! {
     static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
+/// The message of a panic caught by [`quiet_panics`].
+struct PanicMessage(String);
+
 /// Runs `f`, returning a panic inside it as its message, unprinted: a diverged episode is an
 /// outcome, not a crash report. Other panics print through the hook that was there before.
-fn quiet_panics<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+fn quiet_panics<T>(f: impl FnOnce() -> T) -> Result<T, PanicMessage> {
     static HOOK: std::sync::Once = std::sync::Once::new();
     HOOK.call_once(|| {
         let previous = std::panic::take_hook();
@@ -590,7 +593,7 @@ fn quiet_panics<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     QUIET.with(|q| q.set(true));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     QUIET.with(|q| q.set(false));
-    result.map_err(|e| e.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| e.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into()))
+    result.map_err(|e| PanicMessage(e.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| e.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into())))
 }
 
 pub mod bench;

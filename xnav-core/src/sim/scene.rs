@@ -114,7 +114,7 @@ pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
 /// height) is ground, as the terrain is; every other surface (walls, furniture) is an obstacle
 /// to the robot's base. Counted as one obstacle, the floor made a wheeled robot "touch an
 /// obstacle" in every step of every house trial.
-pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<(), String> {
+pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<(), crate::world::mesh::MeshError> {
     let vertices: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
     let (lo, _) = mesh.bounds();
     let (floor, rest): (Vec<[u32; 3]>, Vec<[u32; 3]>) = mesh.triangles.iter().partition(|t| is_floor(mesh, t, lo[2]));
@@ -124,7 +124,7 @@ pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh)
             continue;
         }
         let collider = ColliderBuilder::trimesh_with_flags(vertices.clone(), triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
-            .map_err(|e| format!("the mesh is not a valid triangle mesh: {e:?}"))?
+            .map_err(|e| crate::world::mesh::MeshError::new(format!("the mesh is not a valid triangle mesh: {e:?}")))?
             .friction(1.0)
             .collision_groups(world_groups())
             .user_data(role as u128);

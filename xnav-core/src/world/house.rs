@@ -180,7 +180,7 @@ pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, ge
 
 /// The triangle mesh of a house environment file (generated, or read relative to `ron_dir`) and
 /// the height of its walkable floor.
-pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &std::path::Path) -> Result<(crate::world::mesh::TriMesh, f64), String> {
+pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &std::path::Path) -> Result<(crate::world::mesh::TriMesh, f64), crate::world::mesh::MeshError> {
     use crate::config::environment::{EnvironmentFile, UpAxis};
     match env {
         EnvironmentFile::ProceduralHouse(config) => {
@@ -188,7 +188,7 @@ pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &s
             Ok((crate::world::mesh::parse_obj(&obj, UpAxis::Z, 1.0)?, 0.0))
         }
         EnvironmentFile::MeshHouse(m) => Ok((crate::world::mesh::read_obj(&ron_dir.join(&m.mesh), m.up_axis, m.scale)?, m.floor_height)),
-        other => Err(format!("a {} is not a house", other.variant_name())),
+        other => Err(crate::world::mesh::MeshError::new(format!("a {} is not a house", other.variant_name()))),
     }
 }
 

@@ -29,18 +29,64 @@ impl TriMesh {
     }
 }
 
+/// Why a mesh could not be read or used: its file where there is one, the line where its text
+/// is at fault, and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MeshError {
+    /// The mesh file.
+    pub path: Option<std::path::PathBuf>,
+    /// The 1-based line of the file or text.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl MeshError {
+    /// An error of the mesh as a whole.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self { path: None, line: None, message: message.into() }
+    }
+
+    /// An error at `line` of the text.
+    pub fn at_line(line: usize, message: impl Into<String>) -> Self {
+        Self { path: None, line: Some(line), message: message.into() }
+    }
+
+    /// The same error, in the file `path`.
+    pub fn in_file(self, path: &Path) -> Self {
+        Self { path: Some(path.to_path_buf()), ..self }
+    }
+}
+
+impl std::fmt::Display for MeshError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(path) = &self.path {
+            write!(f, "{}: ", path.display())?;
+        }
+        if let Some(line) = self.line {
+            write!(f, "line {line}: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for MeshError {}
+
 /// Reads an OBJ: `v x y z` vertices and `f` faces (polygons are fanned into triangles; `v/vt/vn`
 /// and negative indices are understood; other statements are ignored).
-pub fn read_obj(path: &Path, up: UpAxis, scale: f64) -> Result<TriMesh, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => format!("{}: no such mesh file", path.display()),
-        _ => format!("{}: {e}", path.display()),
+pub fn read_obj(path: &Path, up: UpAxis, scale: f64) -> Result<TriMesh, MeshError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        MeshError::new(match e.kind() {
+            std::io::ErrorKind::NotFound => "no such mesh file".to_string(),
+            _ => e.to_string(),
+        })
+        .in_file(path)
     })?;
-    parse_obj(&text, up, scale).map_err(|e| format!("{}: {e}", path.display()))
+    parse_obj(&text, up, scale).map_err(|e| e.in_file(path))
 }
 
 /// Parses OBJ `text` (vertices and faces; faces of more than three corners fanned), `up` turned to z, scaled to metres.
-pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> {
+pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, MeshError> {
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for (number, line) in text.lines().enumerate() {
@@ -48,8 +94,8 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> 
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                let coords: Vec<f64> = words.take(3).map(|w| w.parse::<f64>().map_err(|_| format!("line {line_no}: {w:?} is not a number"))).collect::<Result<_, _>>()?;
-                let [x, y, z] = <[f64; 3]>::try_from(coords).map_err(|_| format!("line {line_no}: a vertex needs x, y and z"))?;
+                let coords: Vec<f64> = words.take(3).map(|w| w.parse::<f64>().map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a number")))).collect::<Result<_, _>>()?;
+                let [x, y, z] = <[f64; 3]>::try_from(coords).map_err(|_| MeshError::at_line(line_no, "a vertex needs x, y and z"))?;
                 let (x, y, z) = match up {
                     UpAxis::Z => (x, y, z),
                     // y up → z up: (x, y, z) ↦ (x, −z, y).
@@ -61,16 +107,16 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> 
                 let indices: Vec<u32> = words
                     .map(|w| {
                         let first = w.split('/').next().unwrap_or("");
-                        let i: i64 = first.parse().map_err(|_| format!("line {line_no}: {w:?} is not a vertex index"))?;
+                        let i: i64 = first.parse().map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a vertex index")))?;
                         let resolved = if i < 0 { vertices.len() as i64 + i } else { i - 1 };
                         if resolved < 0 || resolved >= vertices.len() as i64 {
-                            return Err(format!("line {line_no}: vertex {i} does not exist ({} so far)", vertices.len()));
+                            return Err(MeshError::at_line(line_no, format!("vertex {i} does not exist ({} so far)", vertices.len())));
                         }
                         Ok(resolved as u32)
                     })
                     .collect::<Result<_, _>>()?;
                 if indices.len() < 3 {
-                    return Err(format!("line {line_no}: a face needs at least 3 vertices"));
+                    return Err(MeshError::at_line(line_no, "a face needs at least 3 vertices"));
                 }
                 for k in 1..indices.len() - 1 {
                     triangles.push([indices[0], indices[k], indices[k + 1]]);
@@ -80,7 +126,7 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, String> 
         }
     }
     if triangles.is_empty() {
-        return Err("the mesh has no faces".into());
+        return Err(MeshError::new("the mesh has no faces"));
     }
     Ok(TriMesh { vertices, triangles })
 }
@@ -101,10 +147,11 @@ mod tests {
 
     #[test]
     fn malformed_and_empty_meshes_are_clear_errors() {
-        assert_eq!(parse_obj("v 0 0 zero\n", UpAxis::Z, 1.0).unwrap_err(), "line 1: \"zero\" is not a number");
-        assert_eq!(parse_obj("v 0 0 0\nf 1 2 3\n", UpAxis::Z, 1.0).unwrap_err(), "line 2: vertex 2 does not exist (1 so far)");
-        assert_eq!(parse_obj("# nothing\nv 0 0 0\n", UpAxis::Z, 1.0).unwrap_err(), "the mesh has no faces");
+        assert_eq!(parse_obj("v 0 0 zero\n", UpAxis::Z, 1.0).unwrap_err().to_string(), "line 1: \"zero\" is not a number");
+        assert_eq!(parse_obj("v 0 0 0\nf 1 2 3\n", UpAxis::Z, 1.0).unwrap_err(), MeshError::at_line(2, "vertex 2 does not exist (1 so far)"));
+        assert_eq!(parse_obj("# nothing\nv 0 0 0\n", UpAxis::Z, 1.0).unwrap_err().to_string(), "the mesh has no faces");
         let missing = read_obj(Path::new("/nonexistent/house.obj"), UpAxis::Z, 1.0).unwrap_err();
-        assert_eq!(missing, "/nonexistent/house.obj: no such mesh file");
+        assert_eq!(missing.to_string(), "/nonexistent/house.obj: no such mesh file");
+        assert_eq!(missing.path.as_deref(), Some(Path::new("/nonexistent/house.obj")));
     }
 }

@@ -161,7 +161,7 @@ pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl 
     let mut damaged = Vec::new();
     for name in candidates {
         let dir = root.join(&name);
-        match xnav_core::fsutil::check_folder_manifest(&dir).map_err(LearnError::Checkpoint).and_then(|_| open(&dir)) {
+        match xnav_core::fsutil::check_folder_manifest(&dir).map_err(LearnError::from).and_then(|_| open(&dir)) {
             Ok(t) => {
                 if !damaged.is_empty() {
                     eprintln!("warning: using checkpoint {} instead", dir.display());
