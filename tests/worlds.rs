@@ -141,7 +141,7 @@ fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
     let s = suite();
     for index in 0..30 {
         for radius in [0.25, 0.45] {
-            let (f, length) = xnav_core::world::field::reachable_eval_environment(&s, &g, index, false, radius).unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
+            let (f, length) = xnav_core::world::pairs::reachable_eval_environment(&s, &g, index, false, radius).unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
             let occupancy = Occupancy::of_field(&f, radius, 0.05);
             assert_eq!(shortest_path(&occupancy, f.start, f.goal).length(), Some(length));
             assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= s.start_goal.min_distance);

@@ -11,7 +11,28 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::env::Ending;
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Ending {
+    /// Ran the full episode length (bootstrapping continues through it).
+    Timeout,
+    /// The robot fell.
+    Fell,
+    /// The simulation left physical behaviour (a non-finite state, an impossible speed, or a
+    /// failure inside the physics engine): a failure, and the episode starts anew.
+    Diverged,
+}
+
+impl Ending {
+    /// The name trial records and reports use (`termination`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Timeout => "timeout",
+            Ending::Fell => "fell",
+            Ending::Diverged => "diverged",
+        }
+    }
+}
 
 /// Why an episode ended without success, or `None` for a success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -5,4 +5,5 @@ pub mod clearance;
 pub mod field;
 pub mod house;
 pub mod mesh;
+pub mod pairs;
 pub mod paths;

@@ -5,7 +5,7 @@ use xnav_core::rng::{Rng, derive};
 use xnav_core::task::env::{EpisodeReport, VecEnv};
 use xnav_core::task::layout::expert_layout;
 
-use super::train::ExpertSetup;
+use super::setup::ExpertSetup;
 
 /// A batch of environments stepped together. Actions are the policy's raw outputs, one row per
 /// environment; an environment that ends an episode resets itself and reports the episode.

@@ -7,7 +7,7 @@ use xnav_core::rng::derive;
 use xnav_core::task::env::{Ending, EpisodeReport, VecEnv};
 
 use super::checkpoint::ExpertPolicy;
-use super::train::ExpertSetup;
+use super::setup::ExpertSetup;
 
 /// An expert's (or the privileged controller's) score over fixed levels.
 #[derive(Debug, Clone, Serialize)]

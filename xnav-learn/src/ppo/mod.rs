@@ -10,6 +10,7 @@ pub mod model;
 pub mod normalizer;
 pub mod point_mass;
 pub mod run;
+pub mod setup;
 pub mod storage;
 pub mod train;
 pub mod warm_start;

@@ -26,8 +26,9 @@ use xnav_core::rng::{Rng, derive};
 use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::env::{NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
-use xnav_core::world::field::{Field, connect_start_goal, draw_pair_by_geodesic, eval_environment};
+use xnav_core::world::field::{Field, eval_environment};
 use xnav_core::world::mesh::TriMesh;
+use xnav_core::world::pairs::{connect_start_goal, draw_pair_by_geodesic};
 use xnav_core::world::paths::Occupancy;
 
 use super::policy::Policy;

@@ -32,28 +32,7 @@ pub use embodiment::fixed_embodiment;
 use embodiment::{build, build_with, embodiment};
 pub use vec_env::VecEnv;
 
-/// How an episode ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Ending {
-    /// Ran the full episode length (bootstrapping continues through it).
-    Timeout,
-    /// The robot fell.
-    Fell,
-    /// The simulation left physical behaviour (a non-finite state, an impossible speed, or a
-    /// failure inside the physics engine): a failure, and the episode starts anew.
-    Diverged,
-}
-
-impl Ending {
-    /// The name trial records and reports use (`termination`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Ending::Timeout => "timeout",
-            Ending::Fell => "fell",
-            Ending::Diverged => "diverged",
-        }
-    }
-}
+pub use crate::task::failure::Ending;
 
 /// A finished episode.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -676,7 +655,7 @@ fn draw_training_pair(field: &mut Field, grid: &TrainingGrid, rule: &crate::conf
     let blocked = rng.uniform(0.0, 1.0) < rule.blocked_share;
     let occupancy = crate::world::paths::Occupancy::of_field(field, radius, 0.1);
     let grid_pair = (field.start, field.goal);
-    if crate::world::field::draw_pair_by_geodesic(field, &occupancy, &grid.start_goal, rule.geodesic, rule.placement, blocked, rng, TRAINING_PAIR_DRAWS).is_none() {
+    if crate::world::pairs::draw_pair_by_geodesic(field, &occupancy, &grid.start_goal, rule.geodesic, rule.placement, blocked, rng, TRAINING_PAIR_DRAWS).is_none() {
         (field.start, field.goal) = grid_pair;
     }
 }
