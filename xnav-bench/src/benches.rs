@@ -348,7 +348,7 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
     let mut optim = xnav_learn::student::fit::optimizer(weight_decay);
     let mut rng = xnav_core::rng::Rng::new(0);
     let b = training_batch;
-    let chunk = xnav_learn::student::fit::ChunkBatch {
+    let chunk = xnav_learn::student::batch::ChunkBatch {
         batch: b,
         observation_steps: lo,
         chunk_length: la,

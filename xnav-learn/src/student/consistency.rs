@@ -28,11 +28,12 @@ use serde::{Deserialize, Serialize};
 use xnav_core::config::method::{ChunkLoss, CtmConfig, EdmSolver};
 use xnav_core::rng::Rng;
 
+use super::batch::ChunkBatch;
 use super::diffusion::{DiffusionSettings, DpNet, column, normals};
 use super::edm::{karras_sigmas, loss_weight, sample};
-use super::fit::ChunkBatch;
+use super::init::ParameterStart;
 use super::navact::NavActShape;
-use super::nets::{ParameterStart, StudentModel, batch_tensors};
+use super::nets::{StudentModel, batch_tensors};
 
 use crate::error::LearnError;
 

@@ -15,7 +15,7 @@ use xnav_core::rng::{Rng, derive};
 use xnav_core::task::demos::DemoSet;
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
-use super::fit::ChunkBatch;
+use super::batch::ChunkBatch;
 
 use crate::error::LearnError;
 

@@ -13,10 +13,11 @@ use serde::{Deserialize, Serialize};
 use xnav_core::config::method::{ChunkLoss, EdmSchedule, EdmSolver};
 use xnav_core::rng::Rng;
 
+use super::batch::ChunkBatch;
 use super::edm::{evaluations, karras_sigmas, loss_weight, preconditioning, sample};
-use super::fit::ChunkBatch;
+use super::init::{ParameterStart, normal_rows};
 use super::navact::NavActShape;
-use super::nets::{ParameterStart, StudentModel, batch_tensors, normal_rows};
+use super::nets::{StudentModel, batch_tensors};
 
 /// What a Diffusion Policy network needs beyond the shared shape.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,5 +1,6 @@
 //! Stage 2: students in the unified observation/action space (Section IV.B).
 
+pub mod batch;
 pub mod chunks;
 pub mod collect;
 pub mod consistency;
@@ -8,6 +9,7 @@ pub mod diffusion;
 pub mod edm;
 pub mod evaluate;
 pub mod fit;
+pub mod init;
 pub mod navact;
 pub mod nets;
 pub mod policy;

@@ -14,7 +14,7 @@ use burn::prelude::*;
 use xnav_core::config::experiment::{DecoderStyle, Distillation};
 use xnav_core::task::layout::{Layout, unified_action_layout};
 
-use super::nets::{ParameterStart, normal_rows};
+use super::init::{ParameterStart, normal_rows};
 
 use crate::error::LearnError;
 
