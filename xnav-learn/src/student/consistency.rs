@@ -23,32 +23,20 @@ use std::path::Path;
 use burn::module::{ModuleMapper, ModuleVisitor, Param};
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use xnav_core::config::method::{ChunkLoss, CtmConfig, EdmSolver};
+use xnav_core::config::method::{ChunkLoss, EdmSolver};
 use xnav_core::rng::Rng;
 
 use super::batch::ChunkBatch;
 use super::diffusion::{DiffusionSettings, DpNet, column, normals};
 use super::edm::{karras_sigmas, loss_weight, sample};
+pub use super::file::ConsistencySettings;
+use super::file::{Buildable, NetworkSpec};
 use super::init::ParameterStart;
 use super::navact::NavActShape;
 use super::nets::{StudentModel, batch_tensors};
 
 use crate::error::LearnError;
-
-/// What a consistency student needs beyond the shared shape: its teacher's diffusion settings
-/// (the student's network is the teacher's), the CTM training settings and the jumps at
-/// inference.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConsistencySettings {
-    /// The teacher's settings: the student starts from the teacher's network.
-    pub teacher: DiffusionSettings,
-    /// Consistency trajectory model training.
-    pub ctm: CtmConfig,
-    /// Jumps per chunk at inference (1: one step).
-    pub inference_steps: usize,
-}
 
 /// g_θ(x_t, t, s).
 #[derive(Module, Debug)]
@@ -255,7 +243,7 @@ impl StudentModel for CpNet {
     fn prepare_training(self, teacher: Option<&Path>, fresh: bool, device: &Device) -> Result<Self, LearnError> {
         let dir = teacher.ok_or_else(|| LearnError::Invalid("a consistency policy is distilled from a teacher: name its policy folder".into()))?;
         let plain = device.clone().inner();
-        let teacher = super::policy::load_teacher(dir, &self.settings.teacher, &self.shape, &plain)?;
+        let teacher = super::file::load_teacher(dir, &self.settings.teacher, &self.shape, &plain)?;
         if fresh { Ok(self.distilling(teacher)) } else { Ok(Self { teacher: Some(teacher), ..self }) }
     }
 
@@ -269,11 +257,31 @@ impl StudentModel for CpNet {
     }
 }
 
+impl Buildable for CpNet {
+    const KIND: &'static str = "ConsistencyPolicy";
+    fn describes(spec: &NetworkSpec) -> bool {
+        matches!(spec, NetworkSpec::Consistency(_))
+    }
+    fn build(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Consistency(settings) = spec else { unreachable!("checked by describes") };
+        CpNet::new(shape, settings, device)
+    }
+    fn unloaded(spec: &NetworkSpec, shape: &NavActShape, device: &Device) -> Self {
+        let NetworkSpec::Consistency(settings) = spec else { unreachable!("checked by describes") };
+        CpNet::unloaded(shape, settings, device)
+    }
+    fn with_stand_in_teacher(self, shape: &NavActShape, device: &Device) -> Self {
+        let teacher = crate::device::seeded(device, 2, || DpNet::new(shape, &self.settings().teacher, device));
+        self.distilling(teacher)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::student::diffusion::tests::{bimodal, bimodal_inputs, settings, shape, trained_bimodal_teacher};
     use crate::student::fit::{optimizer, step};
+    use xnav_core::config::method::CtmConfig;
     use xnav_core::config::method::EdmSolver;
 
     fn ctm(ema_decay: f64) -> ConsistencySettings {

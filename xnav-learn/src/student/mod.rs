@@ -8,6 +8,7 @@ pub mod data;
 pub mod diffusion;
 pub mod edm;
 pub mod evaluate;
+pub mod file;
 pub mod fit;
 pub mod init;
 pub mod navact;
