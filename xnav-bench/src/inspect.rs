@@ -437,6 +437,7 @@ pub fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline:
 pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::task::env::{Ending, NavEnv, VecEnv};
+    use xnav_core::task::rollout;
     let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, &experiment.request())?;
     let group: xnav_core::config::robot::RobotGroup = (*group).into();
@@ -447,43 +448,19 @@ pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliErr
     };
     let count = envs.unwrap_or((*episodes).clamp(1, 8));
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let mut list: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed)).collect();
-    if let Some(l) = level {
-        for e in &mut list {
-            e.set_level(*l);
-        }
-    }
+    let list: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed)).collect();
     let names: Vec<&str> = list[0].term_names();
     let mut vec = VecEnv::new(list, threads);
-    let mut rng = xnav_core::rng::Rng::new(xnav_core::rng::derive(resolved.settings.seed, &["rollout-policy"]));
-    let mut done = Vec::new();
-    let mut observation_size = 0;
-    while done.len() < *episodes {
-        for e in &vec.envs {
-            observation_size = match observation {
-                ObservationKind::Expert => e.expert_observation().len(),
-                ObservationKind::Unified => e.unified_observation().len(),
-            };
-        }
-        let actions: Vec<Vec<f64>> = vec
-            .envs
-            .iter_mut()
-            .map(|e| match policy {
-                ScriptedPolicy::GoalSeeking => e.goal_seeking_action(),
-                ScriptedPolicy::Zero => vec![0.0; xnav_core::task::layout::action_size(e.kind())],
-                ScriptedPolicy::Random => (0..xnav_core::task::layout::action_size(e.kind())).map(|_| rng.uniform(-1.0, 1.0)).collect(),
-            })
-            .collect();
-        let (_, finished) = vec.step(&actions);
-        for report in finished {
-            if done.len() < *episodes {
-                done.push(report);
-            }
-            if let Some(l) = level {
-                vec.envs[done.last().map_or(0, |r| r.env)].set_level(*l);
-            }
-        }
-    }
+    let scripted = match policy {
+        ScriptedPolicy::GoalSeeking => rollout::ScriptedPolicy::GoalSeeking,
+        ScriptedPolicy::Zero => rollout::ScriptedPolicy::Zero,
+        ScriptedPolicy::Random => rollout::ScriptedPolicy::Random,
+    };
+    let kind = match observation {
+        ObservationKind::Expert => rollout::ObservationKind::Expert,
+        ObservationKind::Unified => rollout::ObservationKind::Unified,
+    };
+    let (done, observation_size) = rollout::scripted_episodes(&mut vec, scripted, kind, *episodes, *level, resolved.settings.seed);
     let n = done.len() as f64;
     #[derive(serde::Serialize)]
     struct EpisodeOut<'a> {

@@ -9,4 +9,5 @@ pub mod gait_check;
 pub mod layout;
 pub mod pursuit;
 pub mod rewards;
+pub mod rollout;
 pub mod terminations;
