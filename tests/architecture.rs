@@ -16,23 +16,9 @@ fn imports_of(source: &str) -> BTreeSet<String> {
         rest = &rest[at + "crate::".len()..];
         if let Some(group) = rest.strip_prefix('{') {
             // `crate::{a::X, b, c::{Y, Z}}`: the first segment of every top-level item.
-            let (mut depth, mut item_start, mut end) = (0usize, 0usize, group.len());
-            for (i, c) in group.char_indices() {
-                match c {
-                    '{' => depth += 1,
-                    '}' if depth == 0 => {
-                        end = i;
-                        break;
-                    }
-                    '}' => depth -= 1,
-                    ',' if depth == 0 => {
-                        names.insert(first_segment(&group[item_start..i]));
-                        item_start = i + 1;
-                    }
-                    _ => {}
-                }
-            }
-            names.insert(first_segment(&group[item_start..end]));
+            expand_group("", group, &mut |path| {
+                names.insert(first_segment(path));
+            });
         } else {
             names.insert(first_segment(rest));
         }
