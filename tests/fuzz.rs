@@ -334,7 +334,7 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
     });
 
     // A demonstration dataset of two short episodes, and a BC student trained on it.
-    let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
+    let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     let steps = 12;
     let episode = |group: RobotGroup, k: usize| xnav_core::task::demos::DemoEpisode {
         episode_id: k as u64,

@@ -7,7 +7,8 @@ use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::robot::{RobotGroup, RobotKind};
 use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, resolve_experiment};
 use xnav_core::task::env::{Ending, NavEnv, VecEnv};
-use xnav_core::task::layout::{action_size, expert_layout};
+use xnav_core::task::env::terms::expert_layout;
+use xnav_core::task::layout::action_size;
 
 fn resolved() -> ResolvedExperiment {
     let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
@@ -131,6 +132,43 @@ fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
     assert!(issues.iter().any(|i| i.path.to_string() == "observations[1]" && i.message.contains("listed twice")), "{issues:?}");
 }
 
+/// Each term's writer appends exactly the width its definition declares, for every term of every
+/// group (those a robot lacks write nothing), and each unified term fills its slice.
+#[test]
+fn every_term_writes_its_declared_width_for_every_group() {
+    use xnav_core::config::experiment::ObservationTerm;
+    use xnav_core::task::env::terms::{expert_term_size, unified_layout, unified_terms};
+    for gait_clock in [false, true] {
+        let mut r = resolved();
+        r.settings.unified.gait_clock = gait_clock;
+        for spec in &mut r.settings.experts.groups {
+            spec.observations = Some(ObservationTerm::ALL.to_vec());
+        }
+        for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
+            for mut e in envs(&r, group, 2) {
+                e.step(&vec![0.1; action_size(group.kind())]);
+                for term in ObservationTerm::ALL {
+                    let mut written = vec![7.0f32; 3];
+                    e.write_expert_term(term, &mut written);
+                    let width = expert_term_size(term, group.kind(), &r.settings.experts.height_scan, e.gait_prior().is_some()).unwrap_or(0);
+                    assert_eq!(written.len() - 3, width, "{group:?} {term:?}");
+                    assert_eq!(written[..3], [7.0; 3], "{group:?} {term:?} appends");
+                }
+                let layout = unified_layout(&r.settings.unified);
+                let terms = unified_terms(&r.settings.unified);
+                assert_eq!(terms.len(), layout.slices.len());
+                let whole = e.unified_observation();
+                assert_eq!(whole.len(), layout.size());
+                for (term, slice) in terms.into_iter().zip(&layout.slices) {
+                    let mut part = vec![f32::NAN; slice.len];
+                    e.write_unified_term(term, &mut part);
+                    assert_eq!(part, whole[slice.start..slice.start + slice.len], "{group:?} {term:?} is its slice");
+                }
+            }
+        }
+    }
+}
+
 /// A group's own observation list replaces `experts.observations` for it alone: the wheeled
 /// expert's drive limits are its robot's, its path points lie along the way to the goal, and
 /// the quadrupeds keep the shared list.
@@ -251,10 +289,10 @@ fn task_rollout_prints_the_promised_json() {
 fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheeled_robots_and_see_obstacles() {
     let mut r = resolved();
     assert!(r.settings.unified.gait_clock, "the pipeline adds the gait clock");
-    let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
+    let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     assert_eq!(layout.size(), 382);
     r.settings.unified.gait_clock = false;
-    assert_eq!(xnav_core::task::layout::unified_layout(&r.settings.unified).size(), 380, "eq. 10 without the clock");
+    assert_eq!(xnav_core::task::env::terms::unified_layout(&r.settings.unified).size(), 380, "eq. 10 without the clock");
     r.settings.unified.gait_clock = true;
     assert!(r.settings.unified.actions_on_gait_prior, "the pipeline puts the students' actions on the gait prior");
     for (group, on_prior) in [(RobotGroup::Wheeled, true), (RobotGroup::SmallQuad, true), (RobotGroup::SmallQuad, false)] {
@@ -299,7 +337,7 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
 fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
     let mut r = resolved();
     r.settings.unified.gait_clock = true;
-    let layout = xnav_core::task::layout::unified_layout(&r.settings.unified);
+    let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     let clock = layout.slice("gait_clock").expect("a gait_clock slice").clone();
     let mut quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
     let expert = expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, true);

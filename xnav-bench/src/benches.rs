@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use xnav_core::config::experiment::Pipeline;
 use xnav_core::config::{Catalog, Project};
-use xnav_core::task::layout::unified_layout;
+use xnav_core::task::env::terms::unified_layout;
 use xnav_learn::student::consistency::CpNet;
 use xnav_learn::student::diffusion::DpNet;
 use xnav_learn::student::navact::{NavAct, NavActShape};

@@ -10,7 +10,7 @@ use xnav_core::config::method::Method;
 use xnav_core::config::robot::RobotFile;
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::robot::model::{Actuation, RobotModel};
-use xnav_core::task::layout::unified_layout;
+use xnav_core::task::env::terms::unified_layout;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy_with_inference;

@@ -12,7 +12,7 @@ use xnav_core::config::{Project, ResolvedExperiment, to_ron_string};
 use xnav_core::fsutil::{content_hash, write_atomic};
 use xnav_core::rng::derive;
 use xnav_core::task::demos::DemoSet;
-use xnav_core::task::layout::unified_layout;
+use xnav_core::task::env::terms::unified_layout;
 use xnav_data::demos::{DatasetMeta, ExpertContribution, FORMAT};
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::collect::{collect, collection_level};

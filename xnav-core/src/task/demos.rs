@@ -1,6 +1,6 @@
 //! Demonstrations in the unified space (Section IV.B.2): what collection produces, what the
 //! dataset file holds and what students train on. Observations are laid out as
-//! [`super::layout::unified_layout`] says; actions are the 14-d unified action, and which of its
+//! [`super::env::terms::unified_layout`] says; actions are the 14-d unified action, and which of its
 //! dimensions an episode's robot uses is its kind's [`super::layout::action_mask`].
 
 use crate::config::robot::{RobotGroup, RobotKind};

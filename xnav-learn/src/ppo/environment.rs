@@ -3,7 +3,7 @@
 
 use xnav_core::rng::{Rng, derive};
 use xnav_core::task::env::{EpisodeReport, VecEnv};
-use xnav_core::task::layout::expert_layout;
+use xnav_core::task::env::terms::expert_layout;
 
 use super::setup::ExpertSetup;
 

@@ -8,7 +8,8 @@ use xnav_core::config::experiment::{ActionPrior, Ppo, Settings};
 use xnav_core::config::robot::{RobotFile, RobotGroup};
 use xnav_core::rng::derive;
 use xnav_core::task::env::NavEnv;
-use xnav_core::task::layout::{action_size, expert_layout};
+use xnav_core::task::env::terms::expert_layout;
+use xnav_core::task::layout::action_size;
 
 /// What one expert is trained on.
 #[derive(Clone)]

@@ -307,7 +307,7 @@ pub struct Experts {
     #[serde(default = "default_terminations", skip_serializing_if = "is_default_terminations")]
     pub terminations: Vec<Termination>,
     /// The expert's privileged observation, term by term in this order; one list gives both
-    /// the layout (`task::layout::expert_layout`) and what the environment writes. When
+    /// the layout (`task::env::terms::expert_layout`) and what the environment writes. When
     /// absent: Section IV.A.1's `[a, o_prio, l_g, λ, o_embod, o_scan]`, then the gait phase.
     #[serde(default = "default_observations", skip_serializing_if = "is_default_observations")]
     pub observations: Vec<ObservationTerm>,
@@ -347,6 +347,12 @@ pub enum ObservationTerm {
 }
 
 impl ObservationTerm {
+    /// Every term, in declaration order.
+    pub const ALL: [ObservationTerm; 10] = {
+        use ObservationTerm::*;
+        [LastAction, Proprioception, Goal, TimeLeft, Embodiment, HeightScan, GaitPhase, HeightScanAboveGround, DriveLimits, PathAhead]
+    };
+
     /// The term's slice name in layouts and datasets.
     pub fn name(self) -> &'static str {
         match self {

@@ -18,13 +18,13 @@ use crate::robot::sample::{sample_quadruped, sample_wheeled};
 use crate::sim::sensors::height_scan_into;
 use crate::sim::{RobotSim, new_world, scene::add_field};
 use crate::task::curriculum::next_level;
-use crate::task::layout::expert_layout;
 use crate::task::rewards::{StepContext, step_rewards_into};
 use crate::world::field::{Field, training_subfield};
 
 mod controller;
 mod embodiment;
 mod observations;
+pub mod terms;
 mod vec_env;
 
 pub use controller::GoalSeekingGains;

@@ -1,8 +1,10 @@
 //! What an environment shows its policy: the expert's privileged observation and the
 //! student's unified one, with the history both are built from.
 
+use super::terms::expert_layout;
 use super::*;
 use crate::config::experiment::ObservationTerm;
+use crate::task::layout::WHEELED_IN_UNIFIED_PROPRIOCEPTION;
 
 impl NavEnv {
     /// Pushes this step's applied action (the gait prior folded in, also where
@@ -24,22 +26,43 @@ impl NavEnv {
         self.history.push_back(entry);
     }
 
-    /// Writes the unified proprioception into `p` (30 slots).
-    pub(super) fn write_unified_proprioception(&self, p: &mut [f32]) {
-        p.iter_mut().for_each(|x| *x = 0.0);
+    /// The robot's own proprioception (the expert's `Proprioception` term) in the first `len`
+    /// values: a quadruped's trunk velocity, projected gravity, joint positions from standing and
+    /// joint velocities (30); a wheeled base's forward velocity and yaw rate (2).
+    pub(super) fn proprioception(&self) -> ([f32; 30], usize) {
+        let mut p = [0.0f32; 30];
         let v = self.sim.base_linear_velocity();
         match self.kind() {
             RobotKind::Quadruped => {
                 let g = self.sim.projected_gravity();
                 let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
                 let values = [v.x, v.y, v.z, g.x, g.y, g.z].into_iter().chain(q.iter().zip(self.standing()).map(|(a, b)| a - b)).chain(qd);
+                let mut len = 0;
                 for (slot, x) in p.iter_mut().zip(values) {
                     *slot = x as f32;
+                    len += 1;
                 }
+                (p, len)
             }
             RobotKind::Wheeled => {
                 p[0] = v.x as f32;
-                p[2] = self.sim.base_angular_velocity().z as f32;
+                p[1] = self.sim.base_angular_velocity().z as f32;
+                (p, 2)
+            }
+        }
+    }
+
+    /// Writes the unified proprioception into `p` (30 slots): [`Self::proprioception`], a
+    /// wheeled robot's placed in its [`WHEELED_IN_UNIFIED_PROPRIOCEPTION`] slots.
+    pub(super) fn write_unified_proprioception(&self, p: &mut [f32]) {
+        p.iter_mut().for_each(|x| *x = 0.0);
+        let (own, len) = self.proprioception();
+        match self.kind() {
+            RobotKind::Quadruped => p[..len].copy_from_slice(&own[..len]),
+            RobotKind::Wheeled => {
+                for (&slot, &x) in WHEELED_IN_UNIFIED_PROPRIOCEPTION.iter().zip(&own[..len]) {
+                    p[slot] = x;
+                }
             }
         }
     }
@@ -72,30 +95,15 @@ impl NavEnv {
         a
     }
 
-    /// The student's unified observation (eq. 10): goal, unified proprioception, the history of
-    /// the last unified actions and proprioceptions, and the 128-ray laser derived from this
-    /// robot's depth camera. Laid out as [`crate::task::layout::unified_layout`] says.
-    pub fn unified_observation(&self) -> Vec<f32> {
+    /// The 128-ray laser scan (`unified.laser`) derived from this robot's depth camera.
+    pub(super) fn laser_scan(&self) -> Vec<f32> {
         use crate::sim::sensors::{camera_pose, depth_image, depth_to_laser};
-        let (gx, gy) = self.goal_in_robot_frame();
-        let mut obs = vec![gx as f32, gy as f32];
-        obs.extend(self.unified_proprioception());
-        if self.settings.unified.gait_clock {
-            // The group's clock whether or not the prior drives this robot: a student in a trial
-            // sets whole joint targets, and its teacher's targets followed this phase.
-            let clock = self.settings.experts.action_prior(self.group).map_or([0.0; 2], |p| p.phase_features(self.time()));
-            obs.extend(clock.map(|x| x as f32));
-        }
-        for entry in &self.history {
-            obs.extend(entry);
-        }
         let camera = &self.sim.model.camera;
         let (position, rotation) = camera_pose(self.sim.base_position(), self.sim.base_rotation(), camera);
         let image = depth_image(&self.sim.world, position, rotation, camera);
         let laser = self.settings.unified.laser;
         let field = &self.field;
-        obs.extend(depth_to_laser(&image, position, self.heading(), camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y)));
-        obs
+        depth_to_laser(&image, position, self.heading(), camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y))
     }
 
     /// The goal in the robot's heading frame [m].
@@ -129,69 +137,14 @@ impl NavEnv {
         debug_assert_eq!(obs.len(), expert_layout(self.kind(), terms, &self.settings.experts.height_scan, self.prior.is_some()).size());
     }
 
-    /// One term of the expert's observation, appended: as many values as
-    /// [`expert_term_size`](crate::task::layout::expert_term_size) says.
-    pub fn write_expert_term(&self, term: ObservationTerm, obs: &mut Vec<f32>) {
-        match term {
-            ObservationTerm::LastAction => obs.extend(self.last_action.iter().map(|a| *a as f32)),
-            ObservationTerm::Proprioception => {
-                let v = self.sim.base_linear_velocity();
-                match self.kind() {
-                    RobotKind::Quadruped => {
-                        let g = self.sim.projected_gravity();
-                        let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
-                        obs.extend([v.x, v.y, v.z, g.x, g.y, g.z].map(|x| x as f32));
-                        let standing = self.standing();
-                        obs.extend(q.iter().zip(&standing).map(|(a, b)| (a - b) as f32));
-                        obs.extend(qd.iter().map(|x| *x as f32));
-                    }
-                    RobotKind::Wheeled => obs.extend([v.x as f32, self.sim.base_angular_velocity().z as f32]),
-                }
-            }
-            ObservationTerm::Goal => {
-                let (gx, gy) = self.goal_in_robot_frame();
-                obs.extend([gx as f32, gy as f32]);
-            }
-            ObservationTerm::TimeLeft => obs.push((1.0 - self.step as f64 / self.episode_steps() as f64) as f32),
-            ObservationTerm::Embodiment => obs.extend(self.embodiment.iter().map(|x| *x as f32)),
-            ObservationTerm::HeightScan => self.height_scan_into(obs),
-            ObservationTerm::HeightScanAboveGround => {
-                let start = obs.len();
-                self.height_scan_into(obs);
-                let base_above_ground = if self.settings.experts.height_scan.every > 1 { self.held_base_above_ground } else { self.base_above_ground() };
-                for h in &mut obs[start..] {
-                    *h = base_above_ground - *h;
-                }
-            }
-            ObservationTerm::GaitPhase => {
-                if let Some(prior) = &self.prior {
-                    obs.extend(prior.phase_features(self.time()).map(|x| x as f32));
-                }
-            }
-            ObservationTerm::DriveLimits => {
-                if let Actuation::Drive { limits, .. } = &self.sim.model.actuation {
-                    obs.extend([limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32));
-                }
-            }
-            ObservationTerm::PathAhead => {
-                let p = self.sim.base_position();
-                let route = self.route.as_ref().expect("a path_ahead observation plans the episode's route");
-                for point in route.points_along_descent((p.x, p.y), &crate::task::layout::PATH_AHEAD_DISTANCES) {
-                    let (x, y) = self.in_robot_frame(point);
-                    obs.extend([x as f32, y as f32]);
-                }
-            }
-        }
-    }
-
     /// The base's height above the ground beneath it [m].
-    fn base_above_ground(&self) -> f32 {
+    pub(super) fn base_above_ground(&self) -> f32 {
         let p = self.sim.base_position();
         (p.z - self.field.terrain.height(p.x, p.y)) as f32
     }
 
     /// The height scan below the base (held between scans with `height_scan.every` > 1), appended.
-    fn height_scan_into(&self, obs: &mut Vec<f32>) {
+    pub(super) fn height_scan_into(&self, obs: &mut Vec<f32>) {
         if self.settings.experts.height_scan.every > 1 {
             obs.extend_from_slice(&self.held_height_scan);
         } else {
