@@ -6,8 +6,8 @@ use std::path::Path;
 use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::robot::{RobotGroup, RobotKind};
 use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, resolve_experiment};
-use xnav_core::task::env::{Ending, NavEnv, VecEnv};
 use xnav_core::task::env::terms::expert_layout;
+use xnav_core::task::env::{Ending, NavEnv, VecEnv};
 use xnav_core::task::layout::action_size;
 
 fn resolved() -> ResolvedExperiment {
@@ -632,7 +632,7 @@ fn a_trial_that_drives_into_a_wall_and_stays_there_is_stuck() {
 /// 0.16 m) passes and Dingo (0.38 m) cannot.
 #[test]
 fn the_feasibility_check_rejects_a_pair_a_wide_robot_cannot_pass_and_accepts_it_for_a_narrow_one() {
-    use xnav_learn::student::trials::passable;
+    use xnav_learn::trials::passable;
     let r = resolved();
     let (dingo, create3) = (robot_model(&r, "dingo"), robot_model(&r, "create3"));
     assert!((dingo.footprint_circumradius() - 0.378).abs() < 1e-3, "{}", dingo.footprint_circumradius());
@@ -651,7 +651,7 @@ fn the_feasibility_check_rejects_a_pair_a_wide_robot_cannot_pass_and_accepts_it_
 /// goal in at least 95% of a seeded set of the suite's trials on each wheeled test robot.
 #[test]
 fn the_planner_reaches_95_percent_of_seeded_trials_on_wheeled_robots() {
-    use xnav_learn::student::trials::{Driver, TrialPlan, TrialWorlds, run_trials};
+    use xnav_learn::trials::{PlannerDriver, TrialPlan, TrialWorlds, run_trials};
     let r = resolved();
     let EnvironmentFile::EvalSuite(suite) = &r.environments[&r.settings.eval.suite] else { panic!() };
     let EnvironmentFile::TrainingGrid(grid) = &r.environments[&suite.grid] else { panic!() };
@@ -663,7 +663,7 @@ fn the_planner_reaches_95_percent_of_seeded_trials_on_wheeled_robots() {
         let model = robot_model(&r, robot);
         let plan =
             TrialPlan { experiment: &r.experiment, method: "planner", robot, robot_file: &r.robots[robot], model: &model, settings: &r.settings, grid, worlds: TrialWorlds::Fields(suite), threads: 2 };
-        let (records, _) = run_trials(&plan, &mut Driver::Planner(tracker), &indices, 0, |_| {}).unwrap();
+        let (records, _) = run_trials(&plan, &mut PlannerDriver(tracker), &indices, 0, |_| {}).unwrap();
         let successes = records.iter().filter(|t| t.success).count();
         let failures: Vec<String> = records.iter().filter(|t| !t.success).map(|t| format!("trial {} {} at {:.2} m", t.trial, t.failure, t.final_distance_m)).collect();
         assert!(successes * 100 >= 95 * records.len(), "{robot}: {successes} of {} ({failures:?})", records.len());

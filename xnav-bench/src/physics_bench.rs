@@ -100,7 +100,7 @@ pub fn bench_physics(project: &Project, sweep_path: &Path, only: &[String], json
             if model.kind != xnav_core::config::robot::RobotKind::Quadruped {
                 return Err(CliError::Usage(format!("{}: robots: {reference} is wheeled; the sweep stands and walks quadrupeds", sweep_path.display())));
             }
-            let group = xnav_learn::student::trials::group_of_model(&model);
+            let group = xnav_learn::trials::group_of_model(&model);
             let standing = stand(&model, &settings.simulation, sweep.stand_seconds);
             let walks = sweep
                 .trot_levels

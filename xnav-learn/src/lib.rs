@@ -9,3 +9,4 @@ pub mod device;
 pub mod error;
 pub mod ppo;
 pub mod student;
+pub mod trials;

@@ -14,7 +14,9 @@ use xnav_core::task::env::terms::unified_layout;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy_with_inference;
-use xnav_learn::student::trials::{Driver, HouseFloor, HouseWorld, TrialPath, TrialPlan, TrialWorlds, footprint_radius, group_of_model, house_floor, house_world, run_trials};
+use xnav_learn::trials::{
+    ExpertDriver, HouseFloor, HouseWorld, PlannerDriver, StudentDriver, TrialPath, TrialPlan, TrialWorlds, footprint_radius, group_of_model, house_floor, house_world, run_trials,
+};
 
 use crate::error::RunError;
 use crate::plan::{Suite, file_stem, robot_dir, suite_of};
@@ -56,12 +58,12 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
     let mut bar = Progress::new(format!("evaluate {method} on {robot}"), trials);
     let device = xnav_learn::device::device("flex")?;
     let (records, paths) = match &resolved.methods[method] {
-        Method::Planner(planner) => run_trials(&plan, &mut Driver::Planner(planner.path_tracker), &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
+        Method::Planner(planner) => run_trials(&plan, &mut PlannerDriver(planner.path_tracker), &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
         Method::Expert(_) => {
             let group = group_of_model(&model);
             let dir = crate::students::expert_policy_dir(&ctx.results, &ctx.profile, group.snake_name());
             let expert = ExpertPolicy::load(&dir, &device).map_err(|e| RunError::Usage(format!("the Expert row on {robot} needs the {} expert: {e}", group.snake_name())))?;
-            run_trials(&plan, &mut Driver::Expert(&expert), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+            run_trials(&plan, &mut ExpertDriver::new(&expert), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
         }
         _ => {
             let layout = unified_layout(&settings.unified);
@@ -71,7 +73,7 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
             let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
             let inference = resolved.shared_policies.contains_key(method).then(|| resolved.methods[method].inference().copied()).flatten();
             let mut policy = load_policy_with_inference(method, &policy_dir, &layout, Some(&expected), inference, &device)?;
-            run_trials(&plan, &mut Driver::Student(policy.as_mut()), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+            run_trials(&plan, &mut StudentDriver(policy.as_mut()), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
         }
     }?;
     let dir = ctx.run_dir.join("trials").join(file_stem(method));

@@ -6,7 +6,7 @@ use std::path::Path;
 use xnav_core::config::robot::RobotKind;
 use xnav_core::config::{Project, ResolvedExperiment};
 use xnav_core::robot::model::Actuation;
-use xnav_learn::student::trials::{Feasibility, TrialPlan, TrialWorlds, feasibility, impassable_trials, shared_pair_lengths, trial_lengths};
+use xnav_learn::trials::{Feasibility, TrialPlan, TrialWorlds, feasibility, impassable_trials, shared_pair_lengths, trial_lengths};
 
 use crate::error::RunError;
 use crate::evaluate::{trial_model, trial_robot};

@@ -2,8 +2,8 @@
 //! experts' environments behind it: a [`VecEnv`] of navigation tasks for one robot group.
 
 use xnav_core::rng::{Rng, derive};
-use xnav_core::task::env::{EpisodeReport, VecEnv};
 use xnav_core::task::env::terms::expert_layout;
+use xnav_core::task::env::{EpisodeReport, VecEnv};
 
 use super::setup::ExpertSetup;
 

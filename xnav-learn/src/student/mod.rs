@@ -16,4 +16,3 @@ pub mod nets;
 pub mod policy;
 pub mod sensitivity;
 pub mod train;
-pub mod trials;

@@ -4,8 +4,9 @@
 //! and compares its length with its width.
 //!
 //! Expert (privileged, Section IV.A.1): `[a, o_prio, l_g, λ, o_embod, o_scan]` and the terms not
-//! in the paper. Student (unified, eq. 10): `[l_g, o_prio^uni, o_hist^uni, o_ray]` = 2 + 30 + 220
-//! + 128 = 380 with the paper's settings; the goal is 2-d (x, y in the robot's heading frame).
+//! in the paper. Student (unified, eq. 10): `[l_g, o_prio^uni, o_hist^uni, o_ray]`, of 2, 30, 220
+//! and 128 values (380) with the paper's settings; the goal is 2-d (x, y in the robot's heading
+//! frame).
 //! `unified.gait_clock` adds the experts' gait phase (2) after the proprioception.
 
 use super::NavEnv;
@@ -182,7 +183,7 @@ pub fn unified_terms(space: &UnifiedSpace) -> Vec<UnifiedTerm> {
 
 /// The student's unified observation, laid out as [`unified_terms`] lists it.
 pub fn unified_layout(space: &UnifiedSpace) -> Layout {
-    let terms: Vec<(&'static str, usize)> = unified_terms(space).into_iter().map(|t| unified_term(t)).map(|d| (d.name, (d.width)(space))).collect();
+    let terms: Vec<(&'static str, usize)> = unified_terms(space).into_iter().map(unified_term).map(|d| (d.name, (d.width)(space))).collect();
     Layout::from_terms(&terms)
 }
 
