@@ -164,51 +164,16 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
     let results = if results.is_absolute() { results } else { std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results) };
     let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
-    // With `only`, the job and what it needs; the rest of the graph is left alone.
-    let scope: Vec<bool> = match only {
-        None => vec![true; jobs.len()],
-        Some(id) => {
-            let target = jobs
-                .iter()
-                .position(|j| j.id == id)
-                .ok_or_else(|| RunError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", "))))?;
-            let mut scope = vec![false; jobs.len()];
-            let mut stack = vec![target];
-            while let Some(i) = stack.pop() {
-                if !scope[i] {
-                    scope[i] = true;
-                    stack.extend(jobs[i].deps.iter().copied());
-                }
-            }
-            scope
-        }
-    };
-    let mut adopted: Vec<&str> = if args.dry_run { Vec::new() } else { jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt(&results, &profile, j)).map(|(j, _)| j.id.as_str()).collect() };
-    if !args.dry_run
-        && let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations)
-    {
-        adopted.extend(jobs.iter().zip(&scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(&results, &profile, j, demos)).map(|(j, _)| j.id.as_str()));
-    }
-    if !adopted.is_empty() {
-        say!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
+    let scope = scope_of(&jobs, only)?;
+    if !args.dry_run {
+        adopt_finished(&results, &profile, &jobs, &scope);
     }
     let experiment_file = crate::setup::experiment_path(project, &args.experiment.experiment)?;
     if only.is_none() {
         print_feasibility(&check_feasibility(project, &experiment_file, &resolved)?);
         print_trial_gains(project, &experiment_file, &resolved)?;
     }
-    let (mut decisions, mut reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
-    for i in unneeded_reruns(&jobs, &scope, &decisions) {
-        decisions[i] = Decision::Reuse;
-        reasons[i] =
-            Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
-    }
-    if let Some(id) = only {
-        let unfinished: Vec<&str> = jobs.iter().zip(&scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
-        if !unfinished.is_empty() {
-            return Err(RunError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
-        }
-    }
+    let (decisions, reasons) = decide_all(&jobs, &scope, only)?;
     say!("experiment {} (profile {profile}): {}", resolved.experiment, resolved.settings.description);
     for (reason, _) in reasons.iter().zip(&scope).filter(|(_, s)| **s) {
         if let Some(reason) = reason {
@@ -225,17 +190,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
             set: args.experiment.set.clone(),
             results: results.clone(),
         };
-        let submission = crate::slurm::Submission { resolved: &resolved, jobs: &jobs, decisions: &decisions, run_dir: &run_dir, invocation: &invocation, cluster: &args.cluster };
-        if !args.dry_run {
-            write_run_files(&resolved, &jobs, &run_dir)?;
-        }
-        let scripts = crate::slurm::submit(&submission, args.dry_run)?;
-        let mut markdown = None;
-        if args.wait && !args.dry_run {
-            crate::slurm::wait(&submission)?;
-            markdown = Some(std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default());
-        }
-        return Ok(RunOutcome::Submitted { scripts, markdown });
+        return submit_to_slurm(args, &invocation, &resolved, &jobs, &decisions, &run_dir);
     }
     if args.dry_run {
         let planned = jobs
@@ -263,11 +218,92 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         threads,
         training: Mutex::new(()),
     };
+    let (seconds, decisions, me) = schedule(&ctx, &jobs, &scope, &decisions, workers)?;
+    write_manifest(&RunRecord { project, resolved: &resolved, profile: &profile, jobs: &jobs, decisions: &decisions, seconds: &seconds, workers, threads, started, me: &me, run_dir: &run_dir }, only)?;
+    if only.is_some() {
+        return Ok(RunOutcome::JobFinished);
+    }
+    let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
+    Ok(RunOutcome::Finished { markdown, run_dir, wall_s: started.elapsed().as_secs_f64() })
+}
+
+/// The run's jobs submitted to Slurm (`--executor slurm`), waited for with `--wait`.
+fn submit_to_slurm(args: &RunRequest, invocation: &Invocation, resolved: &ResolvedExperiment, jobs: &[Job], decisions: &[Decision], run_dir: &Path) -> Result<RunOutcome, RunError> {
+    let submission = crate::slurm::Submission { resolved, jobs, decisions, run_dir, invocation, cluster: &args.cluster };
+    if !args.dry_run {
+        write_run_files(resolved, jobs, run_dir)?;
+    }
+    let scripts = crate::slurm::submit(&submission, args.dry_run)?;
+    let mut markdown = None;
+    if args.wait && !args.dry_run {
+        crate::slurm::wait(&submission)?;
+        markdown = Some(std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default());
+    }
+    Ok(RunOutcome::Submitted { scripts, markdown })
+}
+
+/// Which jobs this run takes on: all of them, or with `only` the job and what it needs (the
+/// rest of the graph is left alone).
+fn scope_of(jobs: &[Job], only: Option<&str>) -> Result<Vec<bool>, RunError> {
+    Ok(match only {
+        None => vec![true; jobs.len()],
+        Some(id) => {
+            let target = jobs
+                .iter()
+                .position(|j| j.id == id)
+                .ok_or_else(|| RunError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", "))))?;
+            let mut scope = vec![false; jobs.len()];
+            let mut stack = vec![target];
+            while let Some(i) = stack.pop() {
+                if !scope[i] {
+                    scope[i] = true;
+                    stack.extend(jobs[i].deps.iter().copied());
+                }
+            }
+            scope
+        }
+    })
+}
+
+/// Finished artifacts made under the same settings that this run's status files do not know
+/// yet, adopted (each job's status written), so that they are reused.
+fn adopt_finished(results: &Path, profile: &str, jobs: &[Job], scope: &[bool]) {
+    let mut adopted: Vec<&str> = jobs.iter().zip(scope).filter(|(j, s)| **s && adopt(results, profile, j)).map(|(j, _)| j.id.as_str()).collect();
+    if let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations) {
+        adopted.extend(jobs.iter().zip(scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(results, profile, j, demos)).map(|(j, _)| j.id.as_str()));
+    }
+    if !adopted.is_empty() {
+        say!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
+    }
+}
+
+/// Each job's decision (run, resume or reuse) and why, where a reason is worth saying; with
+/// `only`, an error unless everything the job needs is finished.
+fn decide_all(jobs: &[Job], scope: &[bool], only: Option<&str>) -> Result<(Vec<Decision>, Vec<Option<String>>), RunError> {
+    let (mut decisions, mut reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
+    for i in unneeded_reruns(jobs, scope, &decisions) {
+        decisions[i] = Decision::Reuse;
+        reasons[i] =
+            Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
+    }
+    if let Some(id) = only {
+        let unfinished: Vec<&str> = jobs.iter().zip(scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
+        if !unfinished.is_empty() {
+            return Err(RunError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
+        }
+    }
+    Ok((decisions, reasons))
+}
+
+/// The jobs in `scope` run by `workers` workers in dependency order (training jobs one at a
+/// time), each claimed first so that several runners can share one results folder. Returns each
+/// job's seconds this run, the decision each ran under, and this runner's name.
+fn schedule(ctx: &Context, jobs: &[Job], scope: &[bool], decisions: &[Decision], workers: usize) -> Result<(Vec<f64>, Vec<Decision>, String), RunError> {
     let claims = Claims::new();
     let me = claims.me().name();
     // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first
     // error; each done job's outputs digest; the decision each job was run under.
-    let state = Mutex::new((scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(), vec![0.0f64; jobs.len()], None::<RunError>, vec![String::new(); jobs.len()], decisions.clone()));
+    let state = Mutex::new((scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(), vec![0.0f64; jobs.len()], None::<RunError>, vec![String::new(); jobs.len()], decisions.to_vec()));
     let wake = std::sync::Condvar::new();
     let total = jobs.len();
     // Jobs whose holder was announced, so that waiting on another runner is said once per job.
@@ -314,62 +350,27 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
                         let guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                         job.deps.iter().map(|&d| (jobs[d].id.clone(), guard.3[d].clone())).collect()
                     };
-                    let mut decision = decisions[i];
-                    // A job finished before this run started is read, not claimed; any other
-                    // is claimed first, and decided again under the claim: another runner may
-                    // have finished or begun it since.
-                    let mut claimed = false;
-                    if decision != Decision::Reuse {
-                        match claims.try_claim(&job.status_path) {
-                            Ok(Attempt::Taken { took_over_from }) => {
-                                claimed = true;
-                                if let Some(gone) = took_over_from {
-                                    say!("{}: its runner {} is gone; taking it over", job.id, gone.name());
-                                }
-                                let (now, reason) = decide(job);
-                                if let Some(reason) = reason.filter(|_| now != decision) {
-                                    say!("{reason}");
-                                }
-                                decision = now;
+                    let (decision, claimed) = match claim(&claims, job, decisions[i]) {
+                        Ok(Claim::Go { decision, claimed }) => (decision, claimed),
+                        Ok(Claim::Held(holder)) => {
+                            if announced.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(i) {
+                                say!("{}: running in {}; waiting for it", job.id, holder.name());
                             }
-                            Ok(Attempt::Held(holder)) => {
-                                if announced.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(i) {
-                                    say!("{}: running in {}; waiting for it", job.id, holder.name());
-                                }
-                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                                guard.0[i] = 3;
-                                drop(guard);
-                                wake.notify_all();
-                                continue;
-                            }
-                            Err(error) => {
-                                let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                                guard.2.get_or_insert(RunError::Io { path: crate::claims::claim_path(&job.status_path), error });
-                                drop(guard);
-                                wake.notify_all();
-                                continue;
-                            }
+                            let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                            guard.0[i] = 3;
+                            drop(guard);
+                            wake.notify_all();
+                            continue;
                         }
-                    }
-                    // A finished job, or a training to resume, made from other inputs than
-                    // those there now starts over.
-                    if decision != Decision::Run
-                        && let Some(changed) = changed_input(job, &inputs)
-                    {
-                        say!("{}: the output of {changed} changed since it ran; rerunning", job.id);
-                        decision = Decision::Run;
-                    }
-                    let runner = Some(match std::env::var("SLURM_JOB_ID") {
-                        Ok(slurm) => format!("{me} (slurm job {slurm})"),
-                        Err(_) => me.clone(),
-                    });
-                    let outcome = match decision {
-                        Decision::Reuse => reuse(job, &inputs),
-                        _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
-                            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) }))
-                            .and_then(|_| execute(&ctx, job, decision == Decision::Resume))
-                            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
+                        Err(error) => {
+                            let mut guard = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                            guard.2.get_or_insert(error);
+                            drop(guard);
+                            wake.notify_all();
+                            continue;
+                        }
                     };
+                    let (decision, outcome) = run_decided(ctx, job, decision, inputs, &me, began);
                     if claimed {
                         claims.release(&job.status_path);
                     }
@@ -398,9 +399,84 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         }
     });
     let (_, seconds, error, _, decisions) = state.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-    if let Some(e) = error {
-        return Err(e);
+    match error {
+        Some(e) => Err(e),
+        None => Ok((seconds, decisions, me)),
     }
+}
+
+/// What claiming a job gave.
+enum Claim {
+    /// Run it under this decision (`claimed`: this runner holds its claim and releases it).
+    Go { decision: Decision, claimed: bool },
+    /// A live runner holds it.
+    Held(crate::claims::Holder),
+}
+
+/// A job finished before this run started is read, not claimed; any other is claimed first, and
+/// decided again under the claim: another runner may have finished or begun it since.
+fn claim(claims: &Claims, job: &Job, decision: Decision) -> Result<Claim, RunError> {
+    if decision == Decision::Reuse {
+        return Ok(Claim::Go { decision, claimed: false });
+    }
+    match claims.try_claim(&job.status_path).map_err(|error| RunError::Io { path: crate::claims::claim_path(&job.status_path), error })? {
+        Attempt::Taken { took_over_from } => {
+            if let Some(gone) = took_over_from {
+                say!("{}: its runner {} is gone; taking it over", job.id, gone.name());
+            }
+            let (now, reason) = decide(job);
+            if let Some(reason) = reason.filter(|_| now != decision) {
+                say!("{reason}");
+            }
+            Ok(Claim::Go { decision: now, claimed: true })
+        }
+        Attempt::Held(holder) => Ok(Claim::Held(holder)),
+    }
+}
+
+/// A claimed (or finished) job run under `decision`, or reused: a job whose inputs changed
+/// since it ran starts over. Returns the decision it ran under and its outputs' digest.
+fn run_decided(ctx: &Context, job: &Job, mut decision: Decision, inputs: BTreeMap<String, String>, me: &str, began: Instant) -> (Decision, Result<String, RunError>) {
+    // A finished job, or a training to resume, made from other inputs than
+    // those there now starts over.
+    if decision != Decision::Run
+        && let Some(changed) = changed_input(job, &inputs)
+    {
+        say!("{}: the output of {changed} changed since it ran; rerunning", job.id);
+        decision = Decision::Run;
+    }
+    let runner = Some(match std::env::var("SLURM_JOB_ID") {
+        Ok(slurm) => format!("{me} (slurm job {slurm})"),
+        Err(_) => me.to_string(),
+    });
+    let outcome = match decision {
+        Decision::Reuse => reuse(job, &inputs),
+        _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
+            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) }))
+            .and_then(|_| execute(ctx, job, decision == Decision::Resume))
+            .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
+    };
+    (decision, outcome)
+}
+
+/// What one run did, for `manifest.json`: each runner's own record, and the run's manifest,
+/// which the last runner to finish writes.
+struct RunRecord<'a> {
+    project: &'a Project,
+    resolved: &'a ResolvedExperiment,
+    profile: &'a str,
+    jobs: &'a [Job],
+    decisions: &'a [Decision],
+    seconds: &'a [f64],
+    workers: usize,
+    threads: usize,
+    started: Instant,
+    me: &'a str,
+    run_dir: &'a Path,
+}
+
+fn write_manifest(record: &RunRecord, only: Option<&str>) -> Result<(), RunError> {
+    let RunRecord { project, resolved, profile, jobs, decisions, seconds, workers, threads, started, me, run_dir } = record;
     let manifest = json!({
         "experiment": resolved.experiment,
         "profile": profile,
@@ -413,7 +489,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         "threads_per_job": threads,
         "wall_s": started.elapsed().as_secs_f64(),
         "runner": me,
-        "jobs": jobs.iter().zip(&decisions).zip(&seconds).map(|((j, d), s)| {
+        "jobs": jobs.iter().zip(*decisions).zip(*seconds).map(|((j, d), s)| {
             let status = read_status(&j.status_path);
             json!({ "id": j.id, "key": j.key, "decision": d, "seconds_this_run": s, "seconds_when_run": status.as_ref().map(|s| s.seconds), "ran_by": status.and_then(|s| s.runner) })
         }).collect::<Vec<_>>(),
@@ -426,11 +502,7 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         let manifest_path = run_dir.join("manifest.json");
         write_atomic(&manifest_path, text.as_bytes()).map_err(|error| RunError::Io { path: manifest_path.clone(), error })?;
     }
-    if only.is_some() {
-        return Ok(RunOutcome::JobFinished);
-    }
-    let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
-    Ok(RunOutcome::Finished { markdown, run_dir, wall_s: started.elapsed().as_secs_f64() })
+    Ok(())
 }
 
 /// Each job of a run, as [`status`] found it.

@@ -363,25 +363,15 @@ pub fn outranked_overrides(resolved: &ResolvedExperiment, request: &OverrideRequ
     warnings
 }
 
-/// Loads, overrides, checks and resolves an experiment. `experiment` is a path to its file.
-pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &OverrideRequest) -> ConfigResult<ResolvedExperiment> {
-    let experiment_file = project.read(experiment_path)?;
-    let experiment: Experiment = experiment_file.parse_validated()?;
-    let experiment_dir = experiment_path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let name = experiment_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+/// The overrides of a run, in the order they apply, with the profile's name and cluster.
+struct OverrideLayers {
+    layers: Vec<Override>,
+    profile_name: Option<String>,
+    cluster: Option<super::experiment::Cluster>,
+}
 
-    let pipeline_path = project.path_of(Catalog::Pipelines, &experiment.pipeline, &experiment_dir);
-    if !pipeline_path.is_file() {
-        return Err(ConfigError::single(
-            experiment_file.origin_of(&FieldPath::from_dotted("pipeline")),
-            Some(FieldPath::from_dotted("pipeline")),
-            project.unknown(Catalog::Pipelines, &experiment.pipeline, &pipeline_path),
-        ));
-    }
-    let pipeline_file = project.read(&pipeline_path)?;
-    let pipeline: Pipeline = pipeline_file.parse_validated()?;
-
-    // Overrides, in order: profile, environment, command line.
+/// The overrides, in order: profile, environment, command line.
+fn override_layers(project: &Project, request: &OverrideRequest) -> ConfigResult<OverrideLayers> {
     let mut layers: Vec<Override> = Vec::new();
     let mut profile_name = None;
     let mut cluster = None;
@@ -400,6 +390,29 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
     for argument in &request.set {
         layers.push(overrides::from_set_argument(argument)?);
     }
+
+    Ok(OverrideLayers { layers, profile_name, cluster })
+}
+
+/// Loads, overrides, checks and resolves an experiment. `experiment` is a path to its file.
+pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &OverrideRequest) -> ConfigResult<ResolvedExperiment> {
+    let experiment_file = project.read(experiment_path)?;
+    let experiment: Experiment = experiment_file.parse_validated()?;
+    let experiment_dir = experiment_path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let name = experiment_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+
+    let pipeline_path = project.path_of(Catalog::Pipelines, &experiment.pipeline, &experiment_dir);
+    if !pipeline_path.is_file() {
+        return Err(ConfigError::single(
+            experiment_file.origin_of(&FieldPath::from_dotted("pipeline")),
+            Some(FieldPath::from_dotted("pipeline")),
+            project.unknown(Catalog::Pipelines, &experiment.pipeline, &pipeline_path),
+        ));
+    }
+    let pipeline_file = project.read(&pipeline_path)?;
+    let pipeline: Pipeline = pipeline_file.parse_validated()?;
+
+    let OverrideLayers { layers, profile_name, cluster } = override_layers(project, request)?;
 
     let composed = Settings::compose(experiment, pipeline);
     let settings = overrides::apply(&composed, &layers, "")?;
@@ -424,197 +437,17 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
     // Follow references. Problems in referenced files are located there; unknown names are
     // located where they were written.
     let mut references = Validator::new();
-    let mut broken: Vec<ConfigError> = Vec::new();
-    let mut robots = BTreeMap::new();
-    let mut environments = BTreeMap::new();
-    let mut methods = BTreeMap::new();
-
+    let mut found = Referenced { project, robots: BTreeMap::new(), environments: BTreeMap::new(), methods: BTreeMap::new(), broken: Vec::new() };
     let pipeline_dir = pipeline_path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let load = |catalog: Catalog, reference: &str, dir: &Path, v: &mut Validator, broken: &mut Vec<ConfigError>| {
-        let path = project.path_of(catalog, reference, dir);
-        if !path.is_file() {
-            v.error(project.unknown(catalog, reference, &path));
-            return None;
-        }
-        match project.read(&path) {
-            Ok(file) => Some(file),
-            Err(e) => {
-                broken.push(e);
-                None
-            }
-        }
-    };
-
-    references.field("experts", |v| {
-        v.field("groups", |v| {
-            for (i, spec) in settings.experts.groups.iter().enumerate() {
-                v.index(i, |v| {
-                    v.field("template", |v| {
-                        let Some(file) = load(Catalog::Robots, &spec.template, &pipeline_dir, v, &mut broken) else { return };
-                        match file.parse_validated::<RobotFile>() {
-                            Ok(robot) => {
-                                match robot.template_group() {
-                                    Some(group) if group == spec.group => {}
-                                    Some(group) => v.error(format!("{:?} is a template of group {group:?}, but this expert trains {:?}", spec.template, spec.group)),
-                                    None => v.error(format!(
-                                        "{:?} is a single {} robot, not a template; experts train on \
-                                         randomized embodiments, so name a QuadrupedTemplate or WheeledTemplate",
-                                        spec.template,
-                                        robot.variant_name()
-                                    )),
-                                }
-                                robots.insert(spec.template.clone(), robot);
-                            }
-                            Err(e) => broken.push(e),
-                        }
-                    })
-                });
-            }
-        });
-        v.field("grid", |v| {
-            let Some(file) = load(Catalog::Environments, &settings.experts.grid, &pipeline_dir, v, &mut broken) else { return };
-            match file.parse_validated::<EnvironmentFile>() {
-                Ok(env @ EnvironmentFile::TrainingGrid(_)) => {
-                    environments.insert(settings.experts.grid.clone(), env);
-                }
-                Ok(other) => v.error(format!("{:?} is a {}, not a TrainingGrid", settings.experts.grid, other.variant_name())),
-                Err(e) => broken.push(e),
-            }
-        });
-    });
-
+    references.field("experts", |v| found.experts(v, &settings, &pipeline_dir));
     references.field("eval", |v| {
-        v.field("suite", |v| {
-            let suite_name = &settings.eval.suite;
-            let Some(file) = load(Catalog::Environments, suite_name, &experiment_dir, v, &mut broken) else { return };
-            let suite = match file.parse_validated::<EnvironmentFile>() {
-                Ok(s) => s,
-                Err(e) => {
-                    broken.push(e);
-                    return;
-                }
-            };
-            if !suite.is_evaluation_suite() {
-                v.error(format!("{suite_name:?} is a {}, not an EvalSuite or HouseSuite", suite.variant_name()));
-                return;
-            }
-            // What the suite itself refers to is located in the suite's file.
-            let suite_dir = project.path_of(Catalog::Environments, suite_name, &experiment_dir);
-            let suite_dir = suite_dir.parent().unwrap_or(Path::new(".")).to_path_buf();
-            let mut inner = Validator::new();
-            match &suite {
-                EnvironmentFile::EvalSuite(s) => inner.field("grid", |iv| {
-                    let path = project.path_of(Catalog::Environments, &s.grid, &suite_dir);
-                    match project.read(&path).and_then(|f| f.parse_validated::<EnvironmentFile>()) {
-                        Ok(grid @ EnvironmentFile::TrainingGrid(_)) => {
-                            if let EnvironmentFile::TrainingGrid(g) = &grid
-                                && s.levels.max >= g.levels
-                            {
-                                let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
-                                broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
-                            }
-                            environments.insert(s.grid.clone(), grid);
-                        }
-                        Ok(other) => iv.error(format!("{:?} is a {}, not a TrainingGrid", s.grid, other.variant_name())),
-                        Err(_) if !path.is_file() => iv.error(project.unknown(Catalog::Environments, &s.grid, &path)),
-                        Err(e) => broken.push(e),
-                    }
-                }),
-                EnvironmentFile::HouseSuite(s) => inner.field("houses", |iv| {
-                    for (i, house) in s.houses.iter().enumerate() {
-                        iv.index(i, |iv| {
-                            let path = project.path_of(Catalog::Environments, house, &suite_dir);
-                            match project.read(&path).and_then(|f| f.parse_validated::<EnvironmentFile>()) {
-                                Ok(h) if h.is_house() => {
-                                    environments.insert(house.clone(), h);
-                                }
-                                Ok(other) => iv.error(format!("{house:?} is a {}, not a ProceduralHouse or MeshHouse", other.variant_name())),
-                                Err(_) if !path.is_file() => iv.error(project.unknown(Catalog::Environments, house, &path)),
-                                Err(e) => broken.push(e),
-                            }
-                        });
-                    }
-                }),
-                _ => {}
-            }
-            if let Some(e) = file.locate_issues(inner.into_issues()) {
-                broken.push(e);
-            }
-            environments.insert(suite_name.clone(), suite);
-        });
-        v.field("robots", |v| {
-            for (i, reference) in settings.eval.robots.iter().enumerate() {
-                v.index(i, |v| {
-                    let Some(file) = load(Catalog::Robots, reference, &experiment_dir, v, &mut broken) else { return };
-                    match file.parse_validated::<RobotFile>() {
-                        Ok(robot) if robot.template_group().is_some() => v.error(format!("{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)")),
-                        Ok(robot) => {
-                            robots.insert(reference.clone(), robot);
-                        }
-                        Err(e) => broken.push(e),
-                    }
-                });
-            }
-        });
-        v.field("methods", |v| {
-            for (i, reference) in settings.eval.methods.iter().enumerate() {
-                v.index(i, |v| match resolve_method(project, reference, &experiment_dir) {
-                    Ok(method) => {
-                        methods.insert(reference.clone(), method);
-                    }
-                    Err(MethodProblem::Unknown(message)) => v.error(message),
-                    Err(MethodProblem::Broken(e)) => broken.push(e),
-                });
-            }
-        });
+        v.field("suite", |v| found.eval_suite(v, &settings.eval.suite, &experiment_dir));
+        v.field("robots", |v| found.eval_robots(v, &settings.eval.robots, &experiment_dir));
+        v.field("methods", |v| found.eval_methods(v, &settings.eval.methods, &experiment_dir));
     });
-
-    // An inference variant acts with its base's weights: the base is trained (once) for it.
-    let mut shared_policies = BTreeMap::new();
-    for m in &settings.eval.methods {
-        if let Some(base) = shared_policy_of(project, m, &experiment_dir) {
-            if !methods.contains_key(&base) {
-                match resolve_method(project, &base, &experiment_dir) {
-                    Ok(method) => {
-                        methods.insert(base.clone(), method);
-                    }
-                    Err(MethodProblem::Broken(e)) => broken.push(e),
-                    Err(MethodProblem::Unknown(_)) => continue,
-                }
-            }
-            shared_policies.insert(m.clone(), base);
-        }
-    }
-
-    // Teachers are trained too; check what a student needs of its teacher.
-    let students: Vec<(String, Method)> = methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
-    for (student, method) in students {
-        let teacher = method.teacher().unwrap_or_default().to_string();
-        let path = project.path_of(Catalog::Methods, &teacher, &experiment_dir);
-        let student_path = project.path_of(Catalog::Methods, &student, &experiment_dir);
-        let student_file = project.read(&student_path).ok();
-        let at_teacher = |message: String| match &student_file {
-            Some(f) => ConfigError::single(f.origin_of(&FieldPath::from_dotted("teacher")), None, message),
-            None => ConfigError::single(Origin::File { path: project.display(&student_path), position: None }, None, message),
-        };
-        match resolve_method(project, &teacher, &experiment_dir) {
-            Ok(Method::DiffusionPolicy(dp)) => {
-                if let Method::ConsistencyPolicy(cp) = &method
-                    && (cp.chunk_length != dp.chunk_length || cp.observation_steps != dp.observation_steps)
-                {
-                    broken.push(at_teacher(format!(
-                        "the student predicts {} actions from {} steps but its teacher {teacher:?} predicts {} \
-                         from {}; make chunk_length and observation_steps match",
-                        cp.chunk_length, cp.observation_steps, dp.chunk_length, dp.observation_steps
-                    )));
-                }
-                methods.insert(teacher, Method::DiffusionPolicy(dp));
-            }
-            Ok(other) => broken.push(at_teacher(format!("the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy", other.variant_name()))),
-            Err(MethodProblem::Unknown(_)) => broken.push(at_teacher(project.unknown(Catalog::Methods, &teacher, &path))),
-            Err(MethodProblem::Broken(e)) => broken.push(e),
-        }
-    }
+    let shared_policies = found.shared_policies(&settings.eval.methods, &experiment_dir);
+    found.teachers(&experiment_dir);
+    let Referenced { robots, environments, methods, broken, .. } = found;
 
     let reference_errors = references.into_issues().into_iter().map(blame).collect::<Vec<_>>();
     if let Some(e) = ConfigError::merge(std::iter::once(ConfigError { diagnostics: reference_errors }).chain(broken)) {
@@ -622,6 +455,215 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
     }
 
     Ok(ResolvedExperiment { experiment: name, profile: profile_name, overrides: layers.iter().map(|o| o.written.clone()).collect(), settings, robots, environments, methods, shared_policies, cluster })
+}
+
+/// What an experiment's references resolve to (robots, environments, methods), and the problems
+/// found in the files they name, each located in its own file.
+struct Referenced<'a> {
+    project: &'a Project,
+    robots: BTreeMap<String, RobotFile>,
+    environments: BTreeMap<String, EnvironmentFile>,
+    methods: BTreeMap<String, Method>,
+    broken: Vec<ConfigError>,
+}
+
+impl Referenced<'_> {
+    /// The file `reference` names in `catalog`, or `None` with the problem recorded: an unknown
+    /// name in `v`, where it was written; an unreadable file in `broken`.
+    fn load(&mut self, catalog: Catalog, reference: &str, dir: &Path, v: &mut Validator) -> Option<SourceFile> {
+        let path = self.project.path_of(catalog, reference, dir);
+        if !path.is_file() {
+            v.error(self.project.unknown(catalog, reference, &path));
+            return None;
+        }
+        match self.project.read(&path) {
+            Ok(file) => Some(file),
+            Err(e) => {
+                self.broken.push(e);
+                None
+            }
+        }
+    }
+
+    /// `experts.groups[*].template` (each a template of its group) and `experts.grid`.
+    fn experts(&mut self, v: &mut Validator, settings: &Settings, pipeline_dir: &Path) {
+        v.field("groups", |v| {
+            for (i, spec) in settings.experts.groups.iter().enumerate() {
+                v.index(i, |v| {
+                    v.field("template", |v| {
+                        let Some(file) = self.load(Catalog::Robots, &spec.template, pipeline_dir, v) else { return };
+                        match file.parse_validated::<RobotFile>() {
+                            Ok(robot) => {
+                                match robot.template_group() {
+                                    Some(group) if group == spec.group => {}
+                                    Some(group) => v.error(format!("{:?} is a template of group {group:?}, but this expert trains {:?}", spec.template, spec.group)),
+                                    None => v.error(format!(
+                                        "{:?} is a single {} robot, not a template; experts train on \
+                                     randomized embodiments, so name a QuadrupedTemplate or WheeledTemplate",
+                                        spec.template,
+                                        robot.variant_name()
+                                    )),
+                                }
+                                self.robots.insert(spec.template.clone(), robot);
+                            }
+                            Err(e) => self.broken.push(e),
+                        }
+                    })
+                });
+            }
+        });
+        v.field("grid", |v| {
+            let Some(file) = self.load(Catalog::Environments, &settings.experts.grid, pipeline_dir, v) else { return };
+            match file.parse_validated::<EnvironmentFile>() {
+                Ok(env @ EnvironmentFile::TrainingGrid(_)) => {
+                    self.environments.insert(settings.experts.grid.clone(), env);
+                }
+                Ok(other) => v.error(format!("{:?} is a {}, not a TrainingGrid", settings.experts.grid, other.variant_name())),
+                Err(e) => self.broken.push(e),
+            }
+        });
+    }
+
+    /// `eval.suite`: an evaluation suite, with the grid or houses it names (located in its file).
+    fn eval_suite(&mut self, v: &mut Validator, suite_name: &str, experiment_dir: &Path) {
+        let Some(file) = self.load(Catalog::Environments, suite_name, experiment_dir, v) else { return };
+        let suite = match file.parse_validated::<EnvironmentFile>() {
+            Ok(s) => s,
+            Err(e) => {
+                self.broken.push(e);
+                return;
+            }
+        };
+        if !suite.is_evaluation_suite() {
+            v.error(format!("{suite_name:?} is a {}, not an EvalSuite or HouseSuite", suite.variant_name()));
+            return;
+        }
+        // What the suite itself refers to is located in the suite's file.
+        let suite_dir = self.project.path_of(Catalog::Environments, suite_name, experiment_dir);
+        let suite_dir = suite_dir.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let mut inner = Validator::new();
+        match &suite {
+            EnvironmentFile::EvalSuite(s) => inner.field("grid", |iv| {
+                let path = self.project.path_of(Catalog::Environments, &s.grid, &suite_dir);
+                match self.project.read(&path).and_then(|f| f.parse_validated::<EnvironmentFile>()) {
+                    Ok(grid @ EnvironmentFile::TrainingGrid(_)) => {
+                        if let EnvironmentFile::TrainingGrid(g) = &grid
+                            && s.levels.max >= g.levels
+                        {
+                            let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
+                            self.broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
+                        }
+                        self.environments.insert(s.grid.clone(), grid);
+                    }
+                    Ok(other) => iv.error(format!("{:?} is a {}, not a TrainingGrid", s.grid, other.variant_name())),
+                    Err(_) if !path.is_file() => iv.error(self.project.unknown(Catalog::Environments, &s.grid, &path)),
+                    Err(e) => self.broken.push(e),
+                }
+            }),
+            EnvironmentFile::HouseSuite(s) => inner.field("houses", |iv| {
+                for (i, house) in s.houses.iter().enumerate() {
+                    iv.index(i, |iv| {
+                        let path = self.project.path_of(Catalog::Environments, house, &suite_dir);
+                        match self.project.read(&path).and_then(|f| f.parse_validated::<EnvironmentFile>()) {
+                            Ok(h) if h.is_house() => {
+                                self.environments.insert(house.clone(), h);
+                            }
+                            Ok(other) => iv.error(format!("{house:?} is a {}, not a ProceduralHouse or MeshHouse", other.variant_name())),
+                            Err(_) if !path.is_file() => iv.error(self.project.unknown(Catalog::Environments, house, &path)),
+                            Err(e) => self.broken.push(e),
+                        }
+                    });
+                }
+            }),
+            _ => {}
+        }
+        if let Some(e) = file.locate_issues(inner.into_issues()) {
+            self.broken.push(e);
+        }
+        self.environments.insert(suite_name.to_string(), suite);
+    }
+
+    /// `eval.robots`: concrete robots, never templates.
+    fn eval_robots(&mut self, v: &mut Validator, references: &[String], experiment_dir: &Path) {
+        for (i, reference) in references.iter().enumerate() {
+            v.index(i, |v| {
+                let Some(file) = self.load(Catalog::Robots, reference, experiment_dir, v) else { return };
+                match file.parse_validated::<RobotFile>() {
+                    Ok(robot) if robot.template_group().is_some() => v.error(format!("{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)")),
+                    Ok(robot) => {
+                        self.robots.insert(reference.clone(), robot);
+                    }
+                    Err(e) => self.broken.push(e),
+                }
+            });
+        }
+    }
+
+    /// `eval.methods`.
+    fn eval_methods(&mut self, v: &mut Validator, references: &[String], experiment_dir: &Path) {
+        for (i, reference) in references.iter().enumerate() {
+            v.index(i, |v| match resolve_method(self.project, reference, experiment_dir) {
+                Ok(method) => {
+                    self.methods.insert(reference.clone(), method);
+                }
+                Err(MethodProblem::Unknown(message)) => v.error(message),
+                Err(MethodProblem::Broken(e)) => self.broken.push(e),
+            });
+        }
+    }
+
+    /// An inference variant acts with its base's weights: the base is trained (once) for it.
+    /// Returns each variant's base.
+    fn shared_policies(&mut self, methods: &[String], experiment_dir: &Path) -> BTreeMap<String, String> {
+        let mut shared_policies = BTreeMap::new();
+        for m in methods {
+            if let Some(base) = shared_policy_of(self.project, m, experiment_dir) {
+                if !self.methods.contains_key(&base) {
+                    match resolve_method(self.project, &base, experiment_dir) {
+                        Ok(method) => {
+                            self.methods.insert(base.clone(), method);
+                        }
+                        Err(MethodProblem::Broken(e)) => self.broken.push(e),
+                        Err(MethodProblem::Unknown(_)) => continue,
+                    }
+                }
+                shared_policies.insert(m.clone(), base);
+            }
+        }
+        shared_policies
+    }
+
+    /// Teachers are trained too; checks what a student needs of its teacher.
+    fn teachers(&mut self, experiment_dir: &Path) {
+        let students: Vec<(String, Method)> = self.methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
+        for (student, method) in students {
+            let teacher = method.teacher().unwrap_or_default().to_string();
+            let path = self.project.path_of(Catalog::Methods, &teacher, experiment_dir);
+            let student_path = self.project.path_of(Catalog::Methods, &student, experiment_dir);
+            let student_file = self.project.read(&student_path).ok();
+            let at_teacher = |message: String| match &student_file {
+                Some(f) => ConfigError::single(f.origin_of(&FieldPath::from_dotted("teacher")), None, message),
+                None => ConfigError::single(Origin::File { path: self.project.display(&student_path), position: None }, None, message),
+            };
+            match resolve_method(self.project, &teacher, experiment_dir) {
+                Ok(Method::DiffusionPolicy(dp)) => {
+                    if let Method::ConsistencyPolicy(cp) = &method
+                        && (cp.chunk_length != dp.chunk_length || cp.observation_steps != dp.observation_steps)
+                    {
+                        self.broken.push(at_teacher(format!(
+                            "the student predicts {} actions from {} steps but its teacher {teacher:?} predicts {} \
+                             from {}; make chunk_length and observation_steps match",
+                            cp.chunk_length, cp.observation_steps, dp.chunk_length, dp.observation_steps
+                        )));
+                    }
+                    self.methods.insert(teacher, Method::DiffusionPolicy(dp));
+                }
+                Ok(other) => self.broken.push(at_teacher(format!("the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy", other.variant_name()))),
+                Err(MethodProblem::Unknown(_)) => self.broken.push(at_teacher(self.project.unknown(Catalog::Methods, &teacher, &path))),
+                Err(MethodProblem::Broken(e)) => self.broken.push(e),
+            }
+        }
+    }
 }
 
 #[cfg(test)]
