@@ -50,7 +50,12 @@ fn module_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
 
 /// A cycle of `graph`, as the modules along it with the first repeated at the end.
 fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
-    fn visit(node: &str, graph: &BTreeMap<String, BTreeSet<String>>, path: &mut Vec<String>, done: &mut BTreeSet<String>) -> Option<Vec<String>> {
+    fn visit(
+        node: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
         if let Some(at) = path.iter().position(|n| n == node) {
             let mut cycle = path[at..].to_vec();
             cycle.push(node.to_string());
@@ -132,7 +137,9 @@ fn paths_named(code: &str, me: &str) -> Vec<String> {
         let tail: String = rest.chars().take_while(|c| path_chars(*c)).collect();
         let tail = tail.trim_end_matches(':');
         let after_tail = &rest[tail.len()..];
-        if let Some(group) = after_tail.strip_prefix("::{").or_else(|| if tail.is_empty() { rest.strip_prefix('{') } else { None }) {
+        if let Some(group) =
+            after_tail.strip_prefix("::{").or_else(|| if tail.is_empty() { rest.strip_prefix('{') } else { None })
+        {
             expand_group(tail, group, &mut |full| paths.push(join(full)));
         } else {
             paths.push(join(tail));
@@ -211,9 +218,20 @@ fn file_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
 
 #[test]
 fn a_file_s_imports_are_the_files_its_crate_super_and_self_paths_name() {
-    let code = "use super::batch::ChunkBatch;\nuse crate::{error::LearnError, ppo::{a, b}};\nuse self::inner::X;\nlet y = super::super::world::paths::shortest_path(p);\n";
+    let code = "use super::batch::ChunkBatch;\nuse crate::{error::LearnError, ppo::{a, b}};\n\
+        use self::inner::X;\nlet y = super::super::world::paths::shortest_path(p);\n";
     let named = paths_named(code, "student::nets");
-    assert_eq!(named, ["student::batch::ChunkBatch", "error::LearnError", "ppo::a", "ppo::b", "student::nets::inner::X", "world::paths::shortest_path"]);
+    assert_eq!(
+        named,
+        [
+            "student::batch::ChunkBatch",
+            "error::LearnError",
+            "ppo::a",
+            "ppo::b",
+            "student::nets::inner::X",
+            "world::paths::shortest_path"
+        ]
+    );
 }
 
 fn assert_files_layered(krate: &str, at_least: usize) {
@@ -227,24 +245,28 @@ fn assert_files_layered(krate: &str, at_least: usize) {
 
 #[test]
 fn no_file_of_any_crate_imports_a_file_that_imports_it() {
-    for (krate, at_least) in [("xnav-core", 50), ("xnav-learn", 30), ("xnav-data", 5), ("xnav-run", 14), ("xnav-bench", 8)] {
+    for (krate, at_least) in
+        [("xnav-core", 50), ("xnav-learn", 30), ("xnav-data", 5), ("xnav-run", 14), ("xnav-bench", 8)]
+    {
         assert_files_layered(krate, at_least);
     }
 }
 
 #[test]
 fn the_imports_of_a_source_file_are_the_first_segments_after_crate() {
-    let source = "use crate::cli::{A, B};\nuse crate::{error::CliError, setup::{x, y}};\n// crate::commented\nlet z = crate::runner::run(crate::jobs::trains(j));\n";
+    let source = "use crate::cli::{A, B};\nuse crate::{error::CliError, setup::{x, y}};\n// crate::commented\n\
+        let z = crate::runner::run(crate::jobs::trains(j));\n";
     let names: Vec<String> = imports_of(source).into_iter().collect();
     assert_eq!(names, ["cli", "error", "jobs", "runner", "setup"]);
 }
 
 #[test]
 fn a_cycle_is_found_and_named() {
-    let graph: BTreeMap<String, BTreeSet<String>> = [("runner", vec!["slurm", "cli"]), ("slurm", vec!["jobs", "runner"]), ("jobs", vec![]), ("cli", vec![])]
-        .into_iter()
-        .map(|(m, deps)| (m.to_string(), deps.into_iter().map(String::from).collect()))
-        .collect();
+    let graph: BTreeMap<String, BTreeSet<String>> =
+        [("runner", vec!["slurm", "cli"]), ("slurm", vec!["jobs", "runner"]), ("jobs", vec![]), ("cli", vec![])]
+            .into_iter()
+            .map(|(m, deps)| (m.to_string(), deps.into_iter().map(String::from).collect()))
+            .collect();
     assert_eq!(find_cycle(&graph), Some(vec!["runner".to_string(), "slurm".into(), "runner".into()]));
     let mut acyclic = graph.clone();
     acyclic.get_mut("slurm").unwrap().remove("runner");
@@ -273,5 +295,8 @@ fn the_runner_library_s_modules_import_each_other_without_a_cycle() {
 fn the_runner_library_does_not_know_the_command_line() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../xnav-run");
     let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).expect("xnav-run/Cargo.toml");
-    assert!(!manifest.lines().any(|l| l.trim_start().starts_with("clap")), "xnav-run depends on clap: argv belongs to xnav-bench");
+    assert!(
+        !manifest.lines().any(|l| l.trim_start().starts_with("clap")),
+        "xnav-run depends on clap: argv belongs to xnav-bench"
+    );
 }

@@ -71,7 +71,10 @@ fn range_with_min_above_max_says_how_to_fix_it() {
 
 #[test]
 fn negative_mass() {
-    assert_eq!(fixture_error("negative_mass"), "tests/fixtures/bad/negative_mass.ron:7:68: body.base.mass: must be a positive number of kg, got -10");
+    assert_eq!(
+        fixture_error("negative_mass"),
+        "tests/fixtures/bad/negative_mass.ron:7:68: body.base.mass: must be a positive number of kg, got -10"
+    );
 }
 
 #[test]
@@ -112,7 +115,8 @@ fn mistyped_set_key_is_an_error_not_a_no_op() {
     assert_eq!(
         lines,
         ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
-          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, `allow_infeasible_trials`, \
+          one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
+          `allow_infeasible_trials`, \
           `quadruped_gains`, `stuck`"]
     );
 }
@@ -187,7 +191,13 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     // Every job with its decision, key and what it waits for; Table V's variants share Nav-ACT's
     // experts and demonstrations.
-    let line = |id: &str| stdout.lines().find(|l| l.split_whitespace().nth(1) == Some(id)).unwrap_or_else(|| panic!("no job {id} in:\n{stdout}")).to_string();
+    let line = |id: &str| {
+        stdout
+            .lines()
+            .find(|l| l.split_whitespace().nth(1) == Some(id))
+            .unwrap_or_else(|| panic!("no job {id} in:\n{stdout}"))
+            .to_string()
+    };
     // The three inference variants act with X-Nav's weights: one training for four rows.
     // X-Nav w L1 changes the loss and is trained on its own.
     for variant in ["xnav_ec", "xnav_wo_te", "xnav_fte"] {
@@ -195,16 +205,35 @@ fn dry_run_lists_every_job_and_writes_nothing() {
             let eval = line(&format!("evaluate/{variant}/{robot}"));
             assert!(eval.starts_with("run ") && eval.ends_with("after [policy/xnav]"), "{eval}");
         }
-        assert!(!stdout.lines().any(|l| l.split_whitespace().nth(1) == Some(&format!("policy/{variant}"))), "no training job for {variant}:\n{stdout}");
+        assert!(
+            !stdout.lines().any(|l| l.split_whitespace().nth(1) == Some(&format!("policy/{variant}"))),
+            "no training job for {variant}:\n{stdout}"
+        );
     }
-    assert_ne!(line("evaluate/xnav_ec/go2").split_whitespace().nth(3), line("evaluate/xnav/go2").split_whitespace().nth(3), "a variant's key is its own");
+    assert_ne!(
+        line("evaluate/xnav_ec/go2").split_whitespace().nth(3),
+        line("evaluate/xnav/go2").split_whitespace().nth(3),
+        "a variant's key is its own"
+    );
     assert!(line("policy/xnav_l1").ends_with("after [demonstrations]"));
     assert!(line("report").contains("evaluate/xnav_wo_te/go2"));
-    assert_eq!(stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(), 14, "5 methods and 2 reference rows × Go2 and Jackal");
+    assert_eq!(
+        stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(),
+        14,
+        "5 methods and 2 reference rows × Go2 and Jackal"
+    );
     // The reference rows train nothing: the Expert row waits for the experts, the Planner for nothing.
-    assert!(line("evaluate/expert/go2").ends_with("after [expert/small_quad, expert/large_quad, expert/wheeled]"), "{}", line("evaluate/expert/go2"));
+    assert!(
+        line("evaluate/expert/go2").ends_with("after [expert/small_quad, expert/large_quad, expert/wheeled]"),
+        "{}",
+        line("evaluate/expert/go2")
+    );
     assert!(line("evaluate/planner/jackal").ends_with("after []"));
-    assert!(!stdout.lines().any(|l| l.split_whitespace().nth(1).is_some_and(|id| id == "policy/planner" || id == "policy/expert")));
+    assert!(
+        !stdout
+            .lines()
+            .any(|l| l.split_whitespace().nth(1).is_some_and(|id| id == "policy/planner" || id == "policy/expert"))
+    );
     assert!(!results.exists(), "a dry run writes nothing");
 }
 
@@ -222,23 +251,38 @@ fn stage_two_commands_name_what_is_missing() {
     let scratch = std::env::temp_dir().join(format!("xnav-bad-stage2-{}", std::process::id()));
     let results = scratch.to_string_lossy().to_string();
     // No dataset yet: the message names the file and the command that makes it.
-    let lines = errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnav", "--results", &results], &[]);
+    let lines =
+        errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnav", "--results", &results], &[]);
     assert!(lines.iter().any(|l| l.contains("demos/smoke/demonstrations.json")), "{lines:#?}");
     assert!(lines.iter().any(|l| l.contains("xnav-bench collect table3 --profile smoke")), "{lines:#?}");
     // No experts yet.
     let lines = errors(&["collect", "table3", "--profile", "smoke", "--results", &results], &[]);
-    assert!(lines.iter().any(|l| l.contains("run `xnav-bench train expert table3 --profile smoke --group")), "{lines:#?}");
+    assert!(
+        lines.iter().any(|l| l.contains("run `xnav-bench train expert table3 --profile smoke --group")),
+        "{lines:#?}"
+    );
     // An unknown method lists the known ones; a method without a trainer says so.
-    let lines = errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnva", "--results", &results], &[]);
+    let lines =
+        errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnva", "--results", &results], &[]);
     assert!(lines[0].contains("unknown method \"xnva\"") && lines[0].contains("xnav, xnav_ec"), "{lines:#?}");
     let lines = errors(&["dataset", "info", "no/such/demonstrations.parquet"], &[]);
-    assert_eq!(lines[0], "no/such/demonstrations.json: No such file or directory (os error 2) (every dataset has its metadata file beside it)");
+    assert_eq!(
+        lines[0],
+        "no/such/demonstrations.json: No such file or directory (os error 2) (every dataset has its metadata file \
+            beside it)"
+    );
 }
 
 #[test]
 fn a_method_given_no_epochs_is_named() {
     let lines = errors(&["config", "show", "table3", "--set", r#"distillation.epochs_by_method={"cp": 0}"#], &[]);
-    assert_eq!(lines, [r#"--set distillation.epochs_by_method={"cp": 0}: distillation.epochs_by_method.cp: must be at least 1, got 0"#]);
+    assert_eq!(
+        lines,
+        [concat!(
+            r#"--set distillation.epochs_by_method={"cp": 0}: "#,
+            "distillation.epochs_by_method.cp: must be at least 1, got 0"
+        )]
+    );
 }
 
 /// The suite of before 2026-12-15 (start and goal on the boundary, at least 6 m apart) asks
@@ -250,18 +294,37 @@ fn the_feasibility_check_rejects_the_old_suite_for_create3_and_accepts_the_new_o
     assert_eq!(lines.len(), 2, "{lines:#?}");
     // Jackal is fast enough, but 2 of its own pairs (drawn for its half width) are too narrow
     // for it to turn in.
-    assert!(lines[0].starts_with("tests/fixtures/feasibility/boundary_suite_experiment.ron:9:14: eval.robots[0]: jackal's footprint (circumscribed radius 0.309 m) cannot pass"), "{}", lines[0]);
+    assert!(
+        lines[0].starts_with(
+            "tests/fixtures/feasibility/boundary_suite_experiment.ron:9:14: eval.robots[0]: \
+        jackal's footprint (circumscribed radius 0.309 m) cannot pass"
+        ),
+        "{}",
+        lines[0]
+    );
     assert!(lines[0].contains("drawn for its half width (0.208 m)"), "{}", lines[0]);
     let line = &lines[1];
-    assert!(line.starts_with("tests/fixtures/feasibility/boundary_suite_experiment.ron:9:24: eval.robots[1]: create3 cannot finish 20 of 20 trials (100.0%)"), "{line}");
-    assert!(line.contains("exceeds its speed limit 0.306 m/s × the trial's 15.0 s (eval.max_steps 750 × 0.02 s) = 4.59 m"), "{line}");
+    assert!(
+        line.starts_with(
+            "tests/fixtures/feasibility/boundary_suite_experiment.ron:9:24: eval.robots[1]: create3 \
+        cannot finish 20 of 20 trials (100.0%)"
+        ),
+        "{line}"
+    );
+    assert!(
+        line.contains("exceeds its speed limit 0.306 m/s × the trial's 15.0 s (eval.max_steps 750 × 0.02 s) = 4.59 m"),
+        "{line}"
+    );
     assert!(!lines.iter().any(|l| l.contains("jackal cannot finish")), "Jackal (2 m/s) can finish them: {lines:?}");
 
     for fixture in ["new_suite_experiment", "allowed_boundary_suite_experiment"] {
         let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{fixture}: {stderr}");
-        let create3 = stderr.lines().find(|l| l.starts_with("feasible  create3")).unwrap_or_else(|| panic!("{fixture}: no report for create3:\n{stderr}"));
+        let create3 = stderr
+            .lines()
+            .find(|l| l.starts_with("feasible  create3"))
+            .unwrap_or_else(|| panic!("{fixture}: no report for create3:\n{stderr}"));
         let expected = if fixture.starts_with("new") { "0.0% beyond reach" } else { "100.0% beyond reach" };
         assert!(create3.contains(expected), "{fixture}: {create3}");
     }
@@ -280,12 +343,27 @@ fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
     };
     let eq2 = gains("quadruped_gains_experiment");
     assert_eq!(eq2.len(), 2, "{eq2:#?}");
-    assert!(eq2[0].contains("go2") && eq2[0].contains("kp 77.8 N·m/rad, kd 1.95 N·m·s/rad: eq. 2 from template_small_quadruped at 16.09 kg"), "{}", eq2[0]);
+    assert!(
+        eq2[0].contains("go2")
+            && eq2[0].contains("kp 77.8 N·m/rad, kd 1.95 N·m·s/rad: eq. 2 from template_small_quadruped at 16.09 kg"),
+        "{}",
+        eq2[0]
+    );
     assert!(eq2[0].contains("the file's kp 20, kd 0.5"), "{}", eq2[0]);
-    assert!(eq2[1].contains("anymal_b") && eq2[1].contains("kp 161.3") && eq2[1].contains("eq. 2 from template_large_quadruped"), "{}", eq2[1]);
+    assert!(
+        eq2[1].contains("anymal_b")
+            && eq2[1].contains("kp 161.3")
+            && eq2[1].contains("eq. 2 from template_large_quadruped"),
+        "{}",
+        eq2[1]
+    );
     let file = gains("file_gains_experiment");
     assert_eq!(file.len(), 2, "{file:#?}");
-    assert!(file[0].contains("go2") && file[0].contains("kp 20 N·m/rad, kd 0.5 N·m·s/rad: the robot file's"), "{}", file[0]);
+    assert!(
+        file[0].contains("go2") && file[0].contains("kp 20 N·m/rad, kd 0.5 N·m·s/rad: the robot file's"),
+        "{}",
+        file[0]
+    );
     assert!(file[1].contains("anymal_b") && file[1].contains("kp 80 N·m/rad, kd 2 N·m·s/rad"), "{}", file[1]);
 }
 
@@ -293,25 +371,51 @@ fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
 /// silent: a warning names what wins and the `--set` that would change it.
 #[test]
 fn an_outranked_set_is_named_with_what_wins_and_how_to_change_it() {
-    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "experts.ppo.iterations=150"], &[]);
+    let out = xnav(
+        &["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "experts.ppo.iterations=150"],
+        &[],
+    );
     assert!(out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    let warning = stderr.lines().find(|l| l.starts_with("warning: --set experts.ppo.iterations=150 is outranked")).unwrap_or_else(|| panic!("no warning:\n{stderr}"));
+    let warning = stderr
+        .lines()
+        .find(|l| l.starts_with("warning: --set experts.ppo.iterations=150 is outranked"))
+        .unwrap_or_else(|| panic!("no warning:\n{stderr}"));
     assert!(warning.contains("experts.ppo.groups.Wheeled.iterations = 200"), "{warning}");
     assert!(warning.contains("--set experts.ppo.groups.Wheeled.iterations=150"), "{warning}");
-    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu"], &[("XNAV_DISTILLATION__TRAINING__EPOCHS", "3")]);
+    let out = xnav(
+        &["config", "show", "experiments/table3.ron", "--profile", "cpu"],
+        &[("XNAV_DISTILLATION__TRAINING__EPOCHS", "3")],
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("warning: XNAV_DISTILLATION__TRAINING__EPOCHS=3 is outranked where a more specific setting applies: distillation.epochs_by_method.cp = 4"), "{stderr}");
+    assert!(
+        stderr.contains(
+            "warning: XNAV_DISTILLATION__TRAINING__EPOCHS=3 is outranked where a more specific setting \
+        applies: distillation.epochs_by_method.cp = 4"
+        ),
+        "{stderr}"
+    );
     // A value nothing outranks says nothing.
-    let out = xnav(&["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "eval.trials_per_robot=7"], &[]);
+    let out = xnav(
+        &["config", "show", "experiments/table3.ron", "--profile", "cpu", "--set", "eval.trials_per_robot=7"],
+        &[],
+    );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"));
 }
 
 /// Absurd sizes are positioned errors, not a run that allocates gigabytes or never ends.
 #[test]
 fn absurd_sizes_are_positioned_errors() {
-    assert_eq!(fixture_error("huge_subfield"), "tests/fixtures/bad/huge_subfield.ron:12:14: subfield.x: must be at most 1000 m, got 1000000: worlds are planned on 5–10 cm occupancy grids");
-    assert_eq!(fixture_error("huge_camera"), "tests/fixtures/bad/huge_camera.ron:38:7: body.camera.width: must be at most 4096, got 100000: depth pixels are ray-cast every step");
+    assert_eq!(
+        fixture_error("huge_subfield"),
+        "tests/fixtures/bad/huge_subfield.ron:12:14: subfield.x: must be at most 1000 m, got 1000000: worlds are \
+            planned on 5–10 cm occupancy grids"
+    );
+    assert_eq!(
+        fixture_error("huge_camera"),
+        "tests/fixtures/bad/huge_camera.ron:38:7: body.camera.width: must be at most 4096, got 100000: depth pixels \
+            are ray-cast every step"
+    );
     for (set, message) in [
         ("unified.laser.rays=1000000000", "unified.laser.rays: must be at most 65536, got 1000000000"),
         ("eval.max_steps=1000000000", "eval.max_steps: must be at most 10000000, got 1000000000"),
@@ -328,11 +432,25 @@ fn absurd_sizes_are_positioned_errors() {
 /// and a group episode shorter than the reward window are errors naming the group's field.
 #[test]
 fn a_group_s_own_episode_length_and_wheeled_actions_are_checked() {
-    let groups = r#"experts.groups=[{"group":"SmallQuad","template":"template_small_quadruped","eval_levels":[0],"action_prior":{"FootTrot":{"frequency":2.5,"stride":0.15,"clearance":0.06,"lead":-0.1}},"wheeled_actions":"Velocity"},{"group":"Wheeled","template":"template_wheeled","eval_levels":[0],"episode_length":1.0,"observations":["Goal","Goal"]}]"#;
+    let groups = concat!(
+        r#"experts.groups=[{"group":"SmallQuad","template":"template_small_quadruped","eval_levels":[0],"#,
+        r#""action_prior":{"FootTrot":{"frequency":2.5,"stride":0.15,"clearance":0.06,"lead":-0.1}},"#,
+        r#""wheeled_actions":"Velocity"},"#,
+        r#"{"group":"Wheeled","template":"template_wheeled","eval_levels":[0],"episode_length":1.0,"#,
+        r#""observations":["Goal","Goal"]}]"#
+    );
     let lines = errors(&["config", "show", "experiments/table3.ron", "--set", groups], &[]);
     assert_eq!(lines.len(), 3, "{lines:#?}");
-    assert!(lines[0].ends_with("experts.groups[0].wheeled_actions: only wheeled experts output velocities; remove it"), "{}", lines[0]);
-    assert!(lines[1].ends_with("experts.groups[1].episode_length: T_r (1.5 s) must not exceed the episode length T (1 s)"), "{}", lines[1]);
+    assert!(
+        lines[0].ends_with("experts.groups[0].wheeled_actions: only wheeled experts output velocities; remove it"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[1].ends_with("experts.groups[1].episode_length: T_r (1.5 s) must not exceed the episode length T (1 s)"),
+        "{}",
+        lines[1]
+    );
     assert!(lines[2].ends_with("experts.groups[1].observations[1]: Goal is listed twice; keep one"), "{}", lines[2]);
 }
 
@@ -342,12 +460,41 @@ fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
     let lines = errors(&["config", "show", "experiments/table3.ron", "--set", wheeled_only], &[]);
     assert_eq!(lines.len(), 2, "{lines:#?}");
     assert!(lines[0].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[0]);
-    assert!(lines[0].ends_with("unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"), "{}", lines[0]);
+    assert!(
+        lines[0].ends_with(
+            "unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"
+        ),
+        "{}",
+        lines[0]
+    );
     assert!(lines[1].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[1]);
-    assert!(lines[1].ends_with("unified.actions_on_gait_prior: puts the students' actions on an expert's action_prior, and no expert group declares one"), "{}", lines[1]);
-    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", wheeled_only], &[]);
+    assert!(
+        lines[1].ends_with(
+            "unified.actions_on_gait_prior: puts the students' actions on an expert's action_prior, \
+        and no expert group declares one"
+        ),
+        "{}",
+        lines[1]
+    );
+    let lines = errors(
+        &["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", wheeled_only],
+        &[],
+    );
     assert_eq!(lines.len(), 1, "{lines:#?}");
     assert!(lines[0].contains("unified.actions_on_gait_prior"), "{}", lines[0]);
-    let out = xnav(&["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", "unified.actions_on_gait_prior=false", "--set", wheeled_only], &[]);
+    let out = xnav(
+        &[
+            "config",
+            "show",
+            "experiments/table3.ron",
+            "--set",
+            "unified.gait_clock=false",
+            "--set",
+            "unified.actions_on_gait_prior=false",
+            "--set",
+            wheeled_only,
+        ],
+        &[],
+    );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

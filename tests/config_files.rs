@@ -4,7 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-use xnav_core::config::{AnyConfig, Catalog, FileKind, OverrideRequest, Project, ResolvedExperiment, SourceFile, resolve_experiment, ron_options, to_ron_string};
+use xnav_core::config::{
+    AnyConfig, Catalog, FileKind, OverrideRequest, Project, ResolvedExperiment, SourceFile, resolve_experiment,
+    ron_options, to_ron_string,
+};
 
 fn project() -> Project {
     Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
@@ -51,7 +54,17 @@ fn every_shipped_file_parses_and_validates() {
 #[test]
 fn the_six_test_robots_and_three_templates_are_shipped() {
     let names = project().list(Catalog::Robots);
-    for robot in ["go2", "a1", "anymal_b", "jackal", "dingo", "create3", "template_small_quadruped", "template_large_quadruped", "template_wheeled"] {
+    for robot in [
+        "go2",
+        "a1",
+        "anymal_b",
+        "jackal",
+        "dingo",
+        "create3",
+        "template_small_quadruped",
+        "template_large_quadruped",
+        "template_wheeled",
+    ] {
         assert!(names.iter().any(|n| n == robot), "missing robots/{robot}.ron in {names:?}");
     }
 }
@@ -62,7 +75,14 @@ fn fixed_robots_weigh_what_their_sources_publish() {
     // (legged_gym) 30.621, Jackal 18.432, Dingo-D 10.323, Create 3 3.05.
     let project = project();
     let resolved = resolve(&project, "table3", None);
-    let expected = [("go2", 16.087), ("a1", 12.454), ("anymal_b", 30.621), ("jackal", 18.432), ("dingo", 10.323), ("create3", 3.05)];
+    let expected = [
+        ("go2", 16.087),
+        ("a1", 12.454),
+        ("anymal_b", 30.621),
+        ("jackal", 18.432),
+        ("dingo", 10.323),
+        ("create3", 3.05),
+    ];
     for (name, published) in expected {
         let mass = match &resolved.robots[name] {
             xnav_core::config::robot::RobotFile::Quadruped(q) => q.body.total_mass(),

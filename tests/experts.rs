@@ -16,11 +16,23 @@ use xnav_learn::ppo::train::ExpertSetup;
 fn setup(group: RobotGroup, iterations: usize) -> ExpertSetup {
     let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
     let path = project.folder(Catalog::Experiments).join("table3.ron");
-    let request = OverrideRequest { profile: Some("smoke".into()), set: vec![format!("experts.ppo.iterations={iterations}"), "experts.eval_episodes_per_level=2".into()], ..Default::default() };
+    let request = OverrideRequest {
+        profile: Some("smoke".into()),
+        set: vec![format!("experts.ppo.iterations={iterations}"), "experts.eval_episodes_per_level=2".into()],
+        ..Default::default()
+    };
     let r = resolve_experiment(&project, &path, &request).unwrap();
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup { settings: r.settings.clone(), group, template: r.robots[&spec.template].clone(), template_name: spec.template, grid, threads: 2, device: xnav_learn::device::device("flex").unwrap() }
+    ExpertSetup {
+        settings: r.settings.clone(),
+        group,
+        template: r.robots[&spec.template].clone(),
+        template_name: spec.template,
+        grid,
+        threads: 2,
+        device: xnav_learn::device::device("flex").unwrap(),
+    }
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -30,7 +42,15 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn options(out: &Path, resume: bool, stop_after: Option<usize>) -> RunOptions {
-    RunOptions { out_dir: out.to_path_buf(), resume, resolved_ron: "test".into(), command: "test".into(), eval_levels: vec![0], eval_episodes_per_level: 2, stop_after }
+    RunOptions {
+        out_dir: out.to_path_buf(),
+        resume,
+        resolved_ron: "test".into(),
+        command: "test".into(),
+        eval_levels: vec![0],
+        eval_episodes_per_level: 2,
+        stop_after,
+    }
 }
 
 /// Observations to probe a policy with: a fixed pseudo-random batch.
@@ -41,7 +61,10 @@ fn probe(size: usize) -> Vec<f32> {
 fn trains_and_round_trips(group: RobotGroup) {
     let out = scratch(group.snake_name());
     let s = setup(group, 2);
-    let Outcome::Finished(summary) = train_expert(s.clone(), &options(&out, false, None), &mut |_, _| {}).unwrap() else { panic!("paused") };
+    let Outcome::Finished(summary) = train_expert(s.clone(), &options(&out, false, None), &mut |_, _| {}).unwrap()
+    else {
+        panic!("paused")
+    };
     assert_eq!(summary.iterations, 2);
     assert!(summary.env_steps > 0);
     for row in read_metrics(&out.join("metrics.csv"), usize::MAX).unwrap() {
@@ -57,8 +80,15 @@ fn trains_and_round_trips(group: RobotGroup) {
     let a = ExpertPolicy::load(&out.join("policy"), &device).unwrap();
     let checkpoint = Checkpoint::latest(&out.join("checkpoints")).unwrap().unwrap();
     let m = &checkpoint.state.meta;
-    let fresh = xnav_learn::device::seeded(&device, 0, || ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, &device));
-    let b = ExpertPolicy::new(m.clone(), checkpoint.state.normalizer.clone(), &checkpoint.load_model(fresh).unwrap(), &device);
+    let fresh = xnav_learn::device::seeded(&device, 0, || {
+        ActorCritic::new(m.observation_size, m.action_size, &m.actor_hidden, &m.critic_hidden, 1.0, &device)
+    });
+    let b = ExpertPolicy::new(
+        m.clone(),
+        checkpoint.state.normalizer.clone(),
+        &checkpoint.load_model(fresh).unwrap(),
+        &device,
+    );
     let x = probe(a.meta.observation_size);
     assert_eq!(a.act(&x), b.act(&x));
     assert_eq!(a.meta.observation_size, s.observation_size());
@@ -89,17 +119,33 @@ fn resumes_exactly(group: RobotGroup) {
     train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
 
     let split = scratch(&format!("split-{}", group.snake_name()));
-    let Outcome::Paused { iteration } = train_expert(setup(group, 3), &options(&split, false, Some(1)), &mut |_, _| {}).unwrap() else { panic!("should pause") };
+    let Outcome::Paused { iteration } =
+        train_expert(setup(group, 3), &options(&split, false, Some(1)), &mut |_, _| {}).unwrap()
+    else {
+        panic!("should pause")
+    };
     assert_eq!(iteration, 1);
     let mut seen = Vec::new();
-    let Outcome::Finished(summary) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else { panic!("paused") };
+    let Outcome::Finished(summary) =
+        train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap()))
+            .unwrap()
+    else {
+        panic!("paused")
+    };
     assert_eq!(summary.iterations, 3);
     assert_eq!(seen, vec![2.0, 3.0], "resume continues the iteration count");
-    let (a_rows, b_rows) = (read_metrics(&whole.join("metrics.csv"), usize::MAX).unwrap(), read_metrics(&split.join("metrics.csv"), usize::MAX).unwrap());
+    let (a_rows, b_rows) = (
+        read_metrics(&whole.join("metrics.csv"), usize::MAX).unwrap(),
+        read_metrics(&split.join("metrics.csv"), usize::MAX).unwrap(),
+    );
     assert_eq!(b_rows.len(), 3);
     // The resumed iterations saw the same episodes: the same returns and losses.
     for name in ["mean_return", "value_loss", "surrogate_loss"] {
-        assert_eq!(a_rows[2].get(name).map(f64::to_bits), b_rows[2].get(name).map(f64::to_bits), "{name} after resuming");
+        assert_eq!(
+            a_rows[2].get(name).map(f64::to_bits),
+            b_rows[2].get(name).map(f64::to_bits),
+            "{name} after resuming"
+        );
     }
 
     let device = xnav_learn::device::device("flex").unwrap();
@@ -119,10 +165,19 @@ fn a_damaged_checkpoint_is_skipped_for_the_one_before() {
     let whole = scratch("whole-damaged");
     train_expert(setup(group, 3), &options(&whole, false, None), &mut |_, _| {}).unwrap();
     let split = scratch("split-damaged");
-    let Outcome::Paused { iteration: 2 } = train_expert(setup(group, 3), &options(&split, false, Some(2)), &mut |_, _| {}).unwrap() else { panic!("should pause after two iterations") };
+    let Outcome::Paused { iteration: 2 } =
+        train_expert(setup(group, 3), &options(&split, false, Some(2)), &mut |_, _| {}).unwrap()
+    else {
+        panic!("should pause after two iterations")
+    };
     let checkpoints = split.join("checkpoints");
     let kept: Vec<String> = {
-        let mut names: Vec<String> = std::fs::read_dir(&checkpoints).unwrap().flatten().filter(|e| e.path().is_dir()).map(|e| e.file_name().to_string_lossy().to_string()).collect();
+        let mut names: Vec<String> = std::fs::read_dir(&checkpoints)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.path().is_dir())
+            .map(|e| e.file_name().to_string_lossy().to_string())
+            .collect();
         names.sort();
         names
     };
@@ -132,12 +187,26 @@ fn a_damaged_checkpoint_is_skipped_for_the_one_before() {
     let middle = bytes.len() / 2;
     bytes[middle] ^= 0x10;
     std::fs::write(&model, bytes).unwrap();
-    assert_eq!(Checkpoint::latest(&checkpoints).unwrap().map(|c| c.state.iteration), Some(1), "the damaged newest is skipped");
+    assert_eq!(
+        Checkpoint::latest(&checkpoints).unwrap().map(|c| c.state.iteration),
+        Some(1),
+        "the damaged newest is skipped"
+    );
     let mut seen = Vec::new();
-    let Outcome::Finished(_) = train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap())).unwrap() else { panic!("paused") };
+    let Outcome::Finished(_) =
+        train_expert(setup(group, 3), &options(&split, true, None), &mut |m, _| seen.push(m.get("iteration").unwrap()))
+            .unwrap()
+    else {
+        panic!("paused")
+    };
     assert_eq!(seen, vec![2.0, 3.0], "iteration 2 runs again");
     for file in ["policy/model.bpk", "policy/policy.json"] {
-        assert!(std::fs::read(whole.join(file)).unwrap() == std::fs::read(split.join(file)).unwrap(), "{file}: the resumed run wrote other bytes ({} and {})", whole.display(), split.display());
+        assert!(
+            std::fs::read(whole.join(file)).unwrap() == std::fs::read(split.join(file)).unwrap(),
+            "{file}: the resumed run wrote other bytes ({} and {})",
+            whole.display(),
+            split.display()
+        );
     }
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&split);
@@ -168,7 +237,10 @@ fn checkpoints_do_not_disturb_training() {
     let mut rarely = setup(group, 3);
     rarely.settings.experts.ppo.checkpoint_every = 100;
     train_expert(rarely, &options(&once, false, None), &mut |_, _| {}).unwrap();
-    let (a, b) = (read_metrics(&every.join("metrics.csv"), usize::MAX).unwrap(), read_metrics(&once.join("metrics.csv"), usize::MAX).unwrap());
+    let (a, b) = (
+        read_metrics(&every.join("metrics.csv"), usize::MAX).unwrap(),
+        read_metrics(&once.join("metrics.csv"), usize::MAX).unwrap(),
+    );
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.get("mean_return").map(f64::to_bits), y.get("mean_return").map(f64::to_bits));
         assert_eq!(x.get("value_loss").map(f64::to_bits), y.get("value_loss").map(f64::to_bits));
@@ -190,7 +262,14 @@ fn a_warm_start_clones_the_privileged_controller() {
     use xnav_core::config::experiment::WarmStart;
     let group = RobotGroup::Wheeled;
     let mut s = setup(group, 1);
-    let ws = WarmStart { steps_per_env: 100, epochs: 60, learning_rate: 3e-3, batch_size: 64, imitation_coef: 2.0, imitation_iterations: 4 };
+    let ws = WarmStart {
+        steps_per_env: 100,
+        epochs: 60,
+        learning_rate: 3e-3,
+        batch_size: 64,
+        imitation_coef: 2.0,
+        imitation_iterations: 4,
+    };
     assert_eq!(ws.imitation_coef_at(0), 2.0);
     assert_eq!(ws.imitation_coef_at(2), 1.0);
     assert_eq!(ws.imitation_coef_at(9), 0.0);
@@ -200,7 +279,9 @@ fn a_warm_start_clones_the_privileged_controller() {
     assert_eq!(report.samples, 100 * s.ppo().num_envs);
     assert!(report.actor_mse < 0.02, "actor MSE {} after cloning", report.actor_mse);
     let out = scratch("warm-start");
-    let Outcome::Finished(summary) = train_expert(s, &options(&out, false, None), &mut |_, _| {}).unwrap() else { panic!("paused") };
+    let Outcome::Finished(summary) = train_expert(s, &options(&out, false, None), &mut |_, _| {}).unwrap() else {
+        panic!("paused")
+    };
     assert!(summary.warm_start.is_some() && out.join("warm_start.json").is_file());
     assert_eq!(summary.env_steps as usize, 100 * 4 + 16 * 4, "the warm start's samples are counted");
     let rows = read_metrics(&out.join("metrics.csv"), usize::MAX).unwrap();

@@ -66,8 +66,28 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const REPLACEMENTS: &[&str] =
-    &["1e308", "-1e308", "1e999", "NaN", "inf", "-inf", "-1", "0", "-0.0", "1e-320", "18446744073709551616", "4294967296", "1000000000", "\"x\"", "[]", "()", "{}", "true", "Some(1)", "None"];
+const REPLACEMENTS: &[&str] = &[
+    "1e308",
+    "-1e308",
+    "1e999",
+    "NaN",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "-0.0",
+    "1e-320",
+    "18446744073709551616",
+    "4294967296",
+    "1000000000",
+    "\"x\"",
+    "[]",
+    "()",
+    "{}",
+    "true",
+    "Some(1)",
+    "None",
+];
 
 /// One mutation of `input`; text mutations replace number-like tokens and insert nesting.
 fn mutate(input: &[u8], text: bool, rng: &mut Rng) -> (String, Vec<u8>) {
@@ -108,7 +128,9 @@ fn mutate(input: &[u8], text: bool, rng: &mut Rng) -> (String, Vec<u8>) {
         4 | 5 => {
             // The number nearest after `at`, replaced.
             let start = (at..bytes.len()).find(|&i| bytes[i].is_ascii_digit()).unwrap_or(bytes.len());
-            let end = (start..bytes.len()).find(|&i| !(bytes[i].is_ascii_digit() || bytes[i] == b'.' || bytes[i] == b'e')).unwrap_or(bytes.len());
+            let end = (start..bytes.len())
+                .find(|&i| !(bytes[i].is_ascii_digit() || bytes[i] == b'.' || bytes[i] == b'e'))
+                .unwrap_or(bytes.len());
             let replacement = REPLACEMENTS[rng.below(REPLACEMENTS.len() as u64) as usize];
             bytes.splice(start..end, replacement.bytes());
             format!("number at {start} replaced by {replacement}")
@@ -133,7 +155,14 @@ struct Tally {
 }
 
 /// Loads `cases()` mutations of `input` with `load`, counting outcomes.
-fn fuzz(tally: &mut Tally, label: &str, input: &[u8], text: bool, rng: &mut Rng, load: &dyn Fn(&[u8]) -> Result<(), String>) {
+fn fuzz(
+    tally: &mut Tally,
+    label: &str,
+    input: &[u8],
+    text: bool,
+    rng: &mut Rng,
+    load: &dyn Fn(&[u8]) -> Result<(), String>,
+) {
     for case in 0..cases() {
         let (what, bytes) = mutate(input, text, rng);
         LARGEST_REQUEST.store(0, Ordering::Relaxed);
@@ -146,7 +175,11 @@ fn fuzz(tally: &mut Tally, label: &str, input: &[u8], text: bool, rng: &mut Rng,
             Ok(Ok(())) => tally.ok += 1,
             Ok(Err(_)) => tally.errors += 1,
             Err(p) => {
-                let message = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+                let message = p
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| p.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
                 tally.failures.push(format!("{case}: panicked: {message}"));
             }
         }
@@ -163,8 +196,21 @@ fn report(name: &str, tally: &Tally) {
     // Written to stderr directly, not through `println!`, so the counts show in the test output
     // without `--nocapture`.
     use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "fuzz {name}: {} cases, {} loaded, {} rejected with an error, {} failures", tally.cases, tally.ok, tally.errors, tally.failures.len());
-    assert!(tally.failures.is_empty(), "{name}: {} of {} cases failed:\n{}", tally.failures.len(), tally.cases, tally.failures.iter().take(20).cloned().collect::<Vec<_>>().join("\n"));
+    let _ = writeln!(
+        std::io::stderr(),
+        "fuzz {name}: {} cases, {} loaded, {} rejected with an error, {} failures",
+        tally.cases,
+        tally.ok,
+        tally.errors,
+        tally.failures.len()
+    );
+    assert!(
+        tally.failures.is_empty(),
+        "{name}: {} of {} cases failed:\n{}",
+        tally.failures.len(),
+        tally.cases,
+        tally.failures.iter().take(20).cloned().collect::<Vec<_>>().join("\n")
+    );
 }
 
 fn ron_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -214,7 +260,9 @@ fn mutated_urdf_and_obj_files_load_or_fail_with_an_error() {
     for name in ["go2", "a1", "jackal"] {
         let ron = root().join("robots/urdf").join(format!("{name}.ron"));
         let file = SourceFile::read(&ron, ron.clone()).unwrap();
-        let AnyConfig::Robot(RobotFile::Urdf(mut robot)) = AnyConfig::parse(&file, FileKind::Robot).unwrap() else { panic!("{name} is a URDF robot") };
+        let AnyConfig::Robot(RobotFile::Urdf(mut robot)) = AnyConfig::parse(&file, FileKind::Robot).unwrap() else {
+            panic!("{name} is a URDF robot")
+        };
         let original = std::fs::read(root().join("robots/urdf").join(&robot.urdf)).unwrap();
         // The mutated URDF sits where the original does, relative to the robot file, so its
         // mesh paths still resolve.
@@ -229,7 +277,13 @@ fn mutated_urdf_and_obj_files_load_or_fail_with_an_error() {
     }
     let obj = std::fs::read(root().join("environments/houses/house_a.obj")).unwrap();
     fuzz(&mut tally, "house_a.obj", &obj, true, &mut rng, &|bytes| {
-        xnav_core::world::mesh::parse_obj(&String::from_utf8_lossy(bytes), xnav_core::config::environment::UpAxis::Z, 1.0).map(|_| ()).map_err(|e| e.to_string())
+        xnav_core::world::mesh::parse_obj(
+            &String::from_utf8_lossy(bytes),
+            xnav_core::config::environment::UpAxis::Z,
+            1.0,
+        )
+        .map(|_| ())
+        .map_err(|e| e.to_string())
     });
     report("URDF and OBJ", &tally);
     let _ = std::fs::remove_dir_all(dir);
@@ -242,7 +296,11 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
     use xnav_learn::ppo::checkpoint::{Checkpoint, ExpertPolicy};
 
     let project = Project::at(root());
-    let request = OverrideRequest { profile: Some("smoke".into()), set: vec!["experts.ppo.iterations=1".into()], ..Default::default() };
+    let request = OverrideRequest {
+        profile: Some("smoke".into()),
+        set: vec!["experts.ppo.iterations=1".into()],
+        ..Default::default()
+    };
     let r = resolve_experiment(&project, &project.folder(Catalog::Experiments).join("table3.ron"), &request).unwrap();
     let device = xnav_learn::device::device("flex").unwrap();
     let dir = scratch("binary");
@@ -251,7 +309,11 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
 
     // An expert of one iteration: its policy files and checkpoint.
     let spec = r.settings.experts.groups.iter().find(|g| g.group == RobotGroup::Wheeled).unwrap().clone();
-    let xnav_core::config::environment::EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
+    let xnav_core::config::environment::EnvironmentFile::TrainingGrid(grid) =
+        r.environments[&r.settings.experts.grid].clone()
+    else {
+        panic!()
+    };
     let setup = xnav_learn::ppo::train::ExpertSetup {
         settings: r.settings.clone(),
         group: RobotGroup::Wheeled,
@@ -273,17 +335,25 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
     };
     xnav_learn::ppo::run::train_expert(setup, &options, &mut |_, _| {}).unwrap();
     let checkpoint = Checkpoint::latest(&expert_dir.join("checkpoints")).unwrap().unwrap();
-    let mut expert_files: Vec<PathBuf> = ["policy/policy.json", "policy/model.bpk", "checkpoints/latest.json"].iter().map(|f| expert_dir.join(f)).collect();
-    expert_files.extend(["state.json", "model.bpk", "optimizer.bpk", "files.json"].iter().map(|f| checkpoint.dir.join(f)));
+    let mut expert_files: Vec<PathBuf> = ["policy/policy.json", "policy/model.bpk", "checkpoints/latest.json"]
+        .iter()
+        .map(|f| expert_dir.join(f))
+        .collect();
+    expert_files
+        .extend(["state.json", "model.bpk", "optimizer.bpk", "files.json"].iter().map(|f| checkpoint.dir.join(f)));
     // The checkpoint's own files once more without its files.json (as written before there was
     // one), so that their readers, not the hash check, see the damage.
     let manifest = checkpoint.dir.join("files.json");
     let manifest_bytes = std::fs::read(&manifest).unwrap();
-    let unlisted: Vec<PathBuf> = ["state.json", "model.bpk", "latest.json"].iter().map(|f| if *f == "latest.json" { expert_dir.join("checkpoints").join(f) } else { checkpoint.dir.join(f) }).collect();
+    let unlisted: Vec<PathBuf> = ["state.json", "model.bpk", "latest.json"]
+        .iter()
+        .map(|f| if *f == "latest.json" { expert_dir.join("checkpoints").join(f) } else { checkpoint.dir.join(f) })
+        .collect();
     for (file, listed) in expert_files.iter().map(|f| (f, true)).chain(unlisted.iter().map(|f| (f, false))) {
         let original = std::fs::read(file).unwrap();
         let text = file.extension().is_some_and(|e| e == "json");
-        let label = format!("{}{}", file.strip_prefix(&dir).unwrap().display(), if listed { "" } else { " (no files.json)" });
+        let label =
+            format!("{}{}", file.strip_prefix(&dir).unwrap().display(), if listed { "" } else { " (no files.json)" });
         if !listed {
             let _ = std::fs::remove_file(&manifest);
         }
@@ -293,8 +363,17 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
                 let policy = ExpertPolicy::load(&expert_dir.join("policy"), &device).map_err(|e| e.to_string())?;
                 let observation = vec![0.25f32; policy.meta.observation_size];
                 let _ = policy.act(&observation);
-                let c = Checkpoint::latest(&expert_dir.join("checkpoints")).map_err(|e| e.to_string())?.ok_or("no checkpoint")?;
-                let fresh = xnav_learn::ppo::model::ActorCritic::new(c.state.meta.observation_size, c.state.meta.action_size, &c.state.meta.actor_hidden, &c.state.meta.critic_hidden, 1.0, &device);
+                let c = Checkpoint::latest(&expert_dir.join("checkpoints"))
+                    .map_err(|e| e.to_string())?
+                    .ok_or("no checkpoint")?;
+                let fresh = xnav_learn::ppo::model::ActorCritic::new(
+                    c.state.meta.observation_size,
+                    c.state.meta.action_size,
+                    &c.state.meta.actor_hidden,
+                    &c.state.meta.critic_hidden,
+                    1.0,
+                    &device,
+                );
                 c.load_model(fresh).map_err(|e| e.to_string())?;
                 Ok::<(), String>(())
             })();
@@ -347,7 +426,10 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         observations: (0..steps * layout.size()).map(|i| ((i * 37 + k) % 101) as f32 / 101.0).collect(),
         actions: (0..steps * 14).map(|i| ((i * 13 + k) % 29) as f32 / 29.0 - 0.5).collect(),
     };
-    let set = xnav_core::task::demos::DemoSet { observation: layout.clone(), episodes: vec![episode(RobotGroup::Wheeled, 0), episode(RobotGroup::SmallQuad, 1)] };
+    let set = xnav_core::task::demos::DemoSet {
+        observation: layout.clone(),
+        episodes: vec![episode(RobotGroup::Wheeled, 0), episode(RobotGroup::SmallQuad, 1)],
+    };
     let meta = xnav_data::demos::DatasetMeta {
         format: xnav_data::demos::FORMAT.into(),
         observation_slices: xnav_data::demos::DatasetMeta::slices_of(&layout),
@@ -363,12 +445,22 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
     for file in [demos.clone(), xnav_data::demos::meta_path(&demos)] {
         let original = std::fs::read(&file).unwrap();
         let text = file.extension().is_some_and(|e| e == "json");
-        fuzz(&mut tally, &file.strip_prefix(&dir).unwrap().display().to_string(), &original, text, &mut rng, &|bytes| {
-            std::fs::write(&file, bytes).unwrap();
-            let result = xnav_data::demos::read(&demos, &layout).map(|_| ()).and_then(|_| xnav_data::demos::info(&demos).map(|_| ())).map_err(|e| e.to_string());
-            std::fs::write(&file, &original).unwrap();
-            result
-        });
+        fuzz(
+            &mut tally,
+            &file.strip_prefix(&dir).unwrap().display().to_string(),
+            &original,
+            text,
+            &mut rng,
+            &|bytes| {
+                std::fs::write(&file, bytes).unwrap();
+                let result = xnav_data::demos::read(&demos, &layout)
+                    .map(|_| ())
+                    .and_then(|_| xnav_data::demos::info(&demos).map(|_| ()))
+                    .map_err(|e| e.to_string());
+                std::fs::write(&file, &original).unwrap();
+                result
+            },
+        );
     }
 
     let student_dir = dir.join("bc");
@@ -395,12 +487,13 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         let original = std::fs::read(&file).unwrap();
         fuzz(&mut tally, &format!("bc/policy/{name}"), &original, name.ends_with(".json"), &mut rng, &|bytes| {
             std::fs::write(&file, bytes).unwrap();
-            let result = xnav_learn::student::policy::load_policy("bc", &student_dir.join("policy"), &layout, None, &device)
-                .map(|mut policy| {
-                    policy.start(&[xnav_core::config::robot::RobotKind::Wheeled]);
-                    let _ = policy.act(&[vec![0.5f32; layout.size()]]);
-                })
-                .map_err(|e| e.to_string());
+            let result =
+                xnav_learn::student::policy::load_policy("bc", &student_dir.join("policy"), &layout, None, &device)
+                    .map(|mut policy| {
+                        policy.start(&[xnav_core::config::robot::RobotKind::Wheeled]);
+                        let _ = policy.act(&[vec![0.5f32; layout.size()]]);
+                    })
+                    .map_err(|e| e.to_string());
             std::fs::write(&file, &original).unwrap();
             result
         });

@@ -103,10 +103,18 @@ fn a_thousand_samples_per_template_lie_in_table_i_follow_eq_2_and_repeat_per_see
     let r = &t.randomization;
     for k in 0..1000 {
         let (s, body) = sample_wheeled("template_wheeled", &t, 42, k);
-        for (value, range) in [(s.base_length, r.base_length), (s.base_width, r.base_width), (s.base_height, r.base_height), (s.base_mass, r.base_mass)] {
+        for (value, range) in [
+            (s.base_length, r.base_length),
+            (s.base_width, r.base_width),
+            (s.base_height, r.base_height),
+            (s.base_mass, r.base_mass),
+        ] {
             assert!(range.contains(value), "template_wheeled#{k}: {value} outside [{}, {}]", range.min, range.max);
         }
-        assert_eq!((body.base.length, body.base.width, body.base.height, body.base.mass), (s.base_length, s.base_width, s.base_height, s.base_mass));
+        assert_eq!(
+            (body.base.length, body.base.width, body.base.height, body.base.mass),
+            (s.base_length, s.base_width, s.base_height, s.base_mass)
+        );
         assert_eq!(sample_wheeled("template_wheeled", &t, 42, k).0, s);
     }
 }
@@ -131,10 +139,18 @@ fn a_wheeled_template_with_limit_ranges_draws_limits_and_keeps_its_bases() {
     for k in 0..1000 {
         let (s, body) = sample_wheeled("template_wheeled", &t, 42, k);
         let (without, _) = sample_wheeled("template_wheeled", &fixed, 42, k);
-        assert_eq!((s.base_length, s.base_width, s.base_height, s.base_mass), (without.base_length, without.base_width, without.base_height, without.base_mass));
+        assert_eq!(
+            (s.base_length, s.base_width, s.base_height, s.base_mass),
+            (without.base_length, without.base_width, without.base_height, without.base_mass)
+        );
         assert_eq!(without.limits, fixed.template.limits, "no ranges: the template's limits");
         let l = s.limits;
-        for (value, range) in [(l.linear, ranges.linear), (l.angular, ranges.angular), (l.linear_acceleration, ranges.linear_acceleration), (l.angular_acceleration, ranges.angular_acceleration)] {
+        for (value, range) in [
+            (l.linear, ranges.linear),
+            (l.angular, ranges.angular),
+            (l.linear_acceleration, ranges.linear_acceleration),
+            (l.angular_acceleration, ranges.angular_acceleration),
+        ] {
             assert!(range.contains(value), "#{k}: {value} outside [{}, {}]", range.min, range.max);
         }
         assert_eq!(body.limits, l);
@@ -152,7 +168,12 @@ fn samples_cover_their_ranges() {
     let (lo, hi) = masses.iter().fold((f64::MAX, f64::MIN), |(a, b), &m| (a.min(m), b.max(m)));
     let r = t.randomization.trunk_mass;
     let span = r.max - r.min;
-    assert!(lo < r.min + 0.02 * span && hi > r.max - 0.02 * span, "samples span [{lo}, {hi}] of [{}, {}]", r.min, r.max);
+    assert!(
+        lo < r.min + 0.02 * span && hi > r.max - 0.02 * span,
+        "samples span [{lo}, {hi}] of [{}, {}]",
+        r.min,
+        r.max
+    );
 }
 
 fn assert_stands(model: &RobotModel) {
@@ -195,7 +216,12 @@ fn two_hundred_samples_of_each_quadruped_template_stand_for_five_seconds() {
                         .iter()
                         .filter_map(|m| {
                             let r = checks::stand(m, &settings(), 5.0);
-                            r.fell.then(|| format!("{}: {:.3} → {:.3} m, ground contact {}", r.robot, r.start_height_m, r.min_height_m, r.trunk_touched_ground))
+                            r.fell.then(|| {
+                                format!(
+                                    "{}: {:.3} → {:.3} m, ground contact {}",
+                                    r.robot, r.start_height_m, r.min_height_m, r.trunk_touched_ground
+                                )
+                            })
                         })
                         .collect::<Vec<_>>()
                 })
@@ -208,7 +234,9 @@ fn two_hundred_samples_of_each_quadruped_template_stand_for_five_seconds() {
 
 /// 0.3 m/s and 0.5 rad/s, or 80% of a slower robot's limits.
 fn assert_tracks(model: &RobotModel) {
-    let xnav_core::robot::model::Actuation::Drive { limits, .. } = &model.actuation else { panic!("{} is wheeled", model.name) };
+    let xnav_core::robot::model::Actuation::Drive { limits, .. } = &model.actuation else {
+        panic!("{} is wheeled", model.name)
+    };
     let (linear, angular) = (0.3f64.min(0.8 * limits.linear), 0.5f64.min(0.8 * limits.angular));
     let r = checks::drive(model, &settings(), linear, angular, 4.0);
     assert!(
@@ -343,15 +371,26 @@ fn bad_urdf_input_gives_clear_errors() {
     assert_eq!(e, "joint \"caster_joint\" names a child link \"castor\" that the URDF does not define");
     let (name, file, dir) = fixture("unmatched_pattern");
     let e = model_of(&name, &file, &dir).unwrap_err().to_string();
-    assert!(e.starts_with("the joint pattern \"{leg}_{joint}_jnt\" gives \"FL_hip_jnt\", which matches no joint of the URDF; its joints are: FL_hip_joint,"), "{e}");
-    let out = Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(["validate", "tests/fixtures/urdf/missing_link.ron"]).current_dir(&project().root).output().unwrap();
+    assert!(
+        e.starts_with(
+            "the joint pattern \"{leg}_{joint}_jnt\" gives \"FL_hip_jnt\", which matches no joint of the \
+        URDF; its joints are: FL_hip_joint,"
+        ),
+        "{e}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_xnav-bench"))
+        .args(["validate", "tests/fixtures/urdf/missing_link.ron"])
+        .current_dir(&project().root)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("tests/fixtures/urdf/missing_link.ron:5:3: urdf: joint \"caster_joint\""), "{stderr}");
 }
 
 /// The published total masses (ROBOT_SPECS.md) of the real robots' URDFs.
-const PUBLISHED_MASSES: [(&str, f64); 6] = [("a1", 13.741), ("go2", 16.087), ("anymal_b", 30.621), ("jackal", 18.432), ("dingo", 10.323), ("create3", 3.05)];
+const PUBLISHED_MASSES: [(&str, f64); 6] =
+    [("a1", 13.741), ("go2", 16.087), ("anymal_b", 30.621), ("jackal", 18.432), ("dingo", 10.323), ("create3", 3.05)];
 
 #[test]
 fn real_urdfs_load_through_robot_files_with_their_published_masses() {
@@ -371,7 +410,8 @@ fn real_urdfs_load_through_robot_files_with_their_published_masses() {
 #[test]
 fn robot_commands_print_json_with_snake_case_si_fields() {
     let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(args).current_dir(&project().root).output().unwrap();
+        let out =
+            Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(args).current_dir(&project().root).output().unwrap();
         assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
@@ -433,7 +473,12 @@ fn place_foot_reaches_targets_around_the_standing_foot_keeping_the_knee_directio
                 let miss = (reached.x - target.x).hypot(reached.z - target.z);
                 assert!(miss < 1e-4, "{} leg {leg}: ({dx}, {dz}) missed by {miss:.5} m", m.name);
                 assert_eq!(q[3 * leg], standing_pose[3 * leg], "the hip stays");
-                assert_eq!(q[3 * leg + 2].signum(), standing_pose[3 * leg + 2].signum(), "{} leg {leg}: the knee flipped", m.name);
+                assert_eq!(
+                    q[3 * leg + 2].signum(),
+                    standing_pose[3 * leg + 2].signum(),
+                    "{} leg {leg}: the knee flipped",
+                    m.name
+                );
             }
         }
     }
@@ -459,13 +504,18 @@ fn a_fresh_clone_without_shared_loads_all_six_urdf_robots() {
     let _ = std::fs::remove_dir_all(&scratch);
     let clone = scratch.join("xnav");
     copy_tree(&project().root.join("robots"), &clone.join("robots"));
-    assert!(clone.ancestors().all(|dir| !dir.join("shared").join("robots-urdf").exists()), "a shared/robots-urdf is reachable from {}", clone.display());
+    assert!(
+        clone.ancestors().all(|dir| !dir.join("shared").join("robots-urdf").exists()),
+        "a shared/robots-urdf is reachable from {}",
+        clone.display()
+    );
     for (name, published) in PUBLISHED_MASSES {
         let path = clone.join("robots/urdf").join(format!("{name}.ron"));
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(!text.contains("../"), "{name}: its URDF path leaves the robot folder");
         let file = robot_file(&path);
-        let (m, _) = model_of(name, &file, path.parent().unwrap()).unwrap_or_else(|e| panic!("{name} in a fresh clone: {e}"));
+        let (m, _) =
+            model_of(name, &file, path.parent().unwrap()).unwrap_or_else(|e| panic!("{name} in a fresh clone: {e}"));
         assert!((m.total_mass() - published).abs() / published < 0.02, "{name}: {} kg", m.total_mass());
     }
     let _ = std::fs::remove_dir_all(scratch);

@@ -56,13 +56,19 @@ fn digest(results: &Path, experiment: &str) -> String {
     }
     records.sort_by(|a, b| (&a.method, &a.robot, a.trial).cmp(&(&b.method, &b.robot, b.trial)));
     for r in records {
-        text.push_str(&format!("{},{},{},{},{},{:.4},{:.4},{},{}\n", r.method, r.robot, r.trial, r.environment, r.success, r.final_distance_m, r.path_m, r.steps, r.termination));
+        text.push_str(&format!(
+            "{},{},{},{},{},{:.4},{:.4},{},{}\n",
+            r.method, r.robot, r.trial, r.environment, r.success, r.final_distance_m, r.path_m, r.steps, r.termination
+        ));
     }
     text
 }
 
 fn rows_of<'a>(digest: &'a str, method: &str) -> Vec<&'a str> {
-    digest.lines().filter(|l| l.starts_with(&format!("{method},")) || l.starts_with(&format!("table3,{method},"))).collect()
+    digest
+        .lines()
+        .filter(|l| l.starts_with(&format!("{method},")) || l.starts_with(&format!("table3,{method},")))
+        .collect()
 }
 
 /// One uninterrupted smoke run of table3 on one thread, shared by the tests that compare with it.
@@ -77,7 +83,9 @@ fn baseline() -> &'static (PathBuf, String) {
         let written = std::fs::read_to_string(results.join("table3/smoke/resolved.ron")).unwrap();
         let back: xnav_core::config::ResolvedExperiment = xnav_core::config::ron_options().from_str(&written).unwrap();
         assert_eq!((back.profile.as_deref(), back.settings.eval.trials_per_robot), (Some("smoke"), 4));
-        let manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap())
+                .unwrap();
         // 3 experts, demonstrations, 5 policies, (5 methods + 2 reference rows) × 6 robots, report.
         assert_eq!(manifest["jobs"].as_array().map(Vec::len), Some(52));
         assert!(results.join("table3/smoke/trajectories/xnav_jackal.png").is_file());
@@ -216,17 +224,34 @@ fn a_damaged_artifact_reruns_exactly_its_job_and_gives_the_same_table() {
         .as_array()
         .unwrap()
         .iter()
-        .flat_map(|j| j["problems"].as_array().unwrap().iter().map(|p| format!("{} {}", p["file"].as_str().unwrap(), p["problem"].as_str().unwrap())))
+        .flat_map(|j| {
+            j["problems"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| format!("{} {}", p["file"].as_str().unwrap(), p["problem"].as_str().unwrap()))
+        })
         .collect();
     assert!(problems.iter().any(|p| p.contains("wheeled/policy/model.bpk is truncated (100 of its")), "{problems:?}");
-    assert!(problems.iter().any(|p| p.ends_with("demonstrations.parquet changed since it was written")), "{problems:?}");
+    assert!(
+        problems.iter().any(|p| p.ends_with("demonstrations.parquet changed since it was written")),
+        "{problems:?}"
+    );
 
     let out = run(&root(), "table3", &results, &["--jobs", "1", "--threads", "1"]);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(log.contains("expert/wheeled: policy/model.bpk is truncated"), "{log}");
-    let mut rerun: Vec<&str> = log.lines().filter(|l| l.starts_with('[') && !l.ends_with(" reused")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    let mut rerun: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with('[') && !l.ends_with(" reused"))
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .collect();
     rerun.sort();
-    assert_eq!(rerun, ["demonstrations", "evaluate/dp/go2", "evaluate/xnav/jackal", "expert/wheeled", "policy/bc", "report"], "{log}");
+    assert_eq!(
+        rerun,
+        ["demonstrations", "evaluate/dp/go2", "evaluate/xnav/jackal", "expert/wheeled", "policy/bc", "report"],
+        "{log}"
+    );
     assert_eq!(&digest(&results, "table3"), base);
     assert!(verify(&results).status.success());
     let _ = std::fs::remove_dir_all(results);
@@ -237,7 +262,10 @@ fn a_damaged_artifact_reruns_exactly_its_job_and_gives_the_same_table() {
 #[test]
 fn a_results_folder_without_its_uncommitted_dataset_verifies() {
     let gitignore = std::fs::read_to_string(root().join(".gitignore")).unwrap();
-    assert!(gitignore.lines().any(|l| l == "results/demos/*/*.parquet"), "the dataset `verify` expects to be absent is the one .gitignore leaves out");
+    assert!(
+        gitignore.lines().any(|l| l == "results/demos/*/*.parquet"),
+        "the dataset `verify` expects to be absent is the one .gitignore leaves out"
+    );
     let (base_results, _) = baseline();
     let results = scratch("uncommitted");
     copy_dir(base_results, &results);
@@ -246,10 +274,18 @@ fn a_results_folder_without_its_uncommitted_dataset_verifies() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(out.status.success(), "{report}");
     assert_eq!((report["problems"].as_u64(), report["files_not_committed"].as_u64()), (Some(0), Some(1)), "{report}");
-    let absent: Vec<&str> = report["checked"].as_array().unwrap().iter().flat_map(|j| j["not_committed"].as_array().unwrap().iter().filter_map(|f| f.as_str())).collect();
+    let absent: Vec<&str> = report["checked"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|j| j["not_committed"].as_array().unwrap().iter().filter_map(|f| f.as_str()))
+        .collect();
     assert!(absent.len() == 1 && absent[0].ends_with("demos/smoke/demonstrations.parquet"), "{absent:?}");
     let text = xnav(&root(), &["verify", results.to_str().unwrap()]).output().unwrap();
-    assert!(String::from_utf8_lossy(&text.stdout).contains("demonstrations.parquet: not in this copy, and not committed by design"));
+    assert!(
+        String::from_utf8_lossy(&text.stdout)
+            .contains("demonstrations.parquet: not in this copy, and not committed by design")
+    );
     let _ = std::fs::remove_dir_all(results);
 }
 
@@ -259,12 +295,23 @@ fn a_results_folder_without_its_uncommitted_dataset_verifies() {
 fn epochs_for_one_method_replan_only_that_method() {
     let (base_results, _) = baseline();
     let results = base_results.to_str().unwrap();
-    let args = ["run", "table3", "--profile", "smoke", "--results", results, "--dry-run", "--set", r#"distillation.epochs_by_method={"bct": 3}"#];
+    let args = [
+        "run",
+        "table3",
+        "--profile",
+        "smoke",
+        "--results",
+        results,
+        "--dry-run",
+        "--set",
+        r#"distillation.epochs_by_method={"bct": 3}"#,
+    ];
     let out = xnav(&root(), &args).output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
     assert!(log.contains("52 jobs: 8 to run, 0 to resume, 44 finished earlier"), "{log}");
-    let rerun: Vec<&str> = log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    let rerun: Vec<&str> =
+        log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
 }
 
@@ -277,7 +324,14 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     let results = scratch("replicate");
     copy_dir(base_results, &results);
     let first_weights = std::fs::read(results.join("policies/smoke/bc/policy/model.bpk")).unwrap();
-    let only_bc_on_jackal = ["--set", "distillation.student_seed=1", "--set", r#"eval.methods=["bc"]"#, "--set", r#"eval.robots=["jackal"]"#];
+    let only_bc_on_jackal = [
+        "--set",
+        "distillation.student_seed=1",
+        "--set",
+        r#"eval.methods=["bc"]"#,
+        "--set",
+        r#"eval.robots=["jackal"]"#,
+    ];
     let out = run(&root(), "table3", &results, &only_bc_on_jackal);
     let log = String::from_utf8_lossy(&out.stderr);
     // 3 experts and the demonstrations are reused; BC's policy, its cell and the report run.
@@ -295,7 +349,9 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     assert_ne!(own.iter().map(|r| r.path_m).collect::<Vec<_>>(), first.iter().map(|r| r.path_m).collect::<Vec<_>>());
     // `replicates` sets the two side by side: BC on Jackal, the only cell both evaluated.
     let dirs = [results.join("table3/smoke"), replicate_run.clone()];
-    let out = xnav(&root(), &["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"]).output().unwrap();
+    let out = xnav(&root(), &["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let cells = report["cells"].as_array().unwrap();
@@ -309,7 +365,14 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     assert!(log.contains("7 jobs: 0 to run, 0 to resume, 7 finished earlier"), "{log}");
     // A cell still to come stops `replicates`; `--partial` leaves it out and names it.
     std::fs::remove_file(results.join("table3/smoke/trials/dp/go2.parquet")).unwrap();
-    let replicates = |extra: &[&str]| xnav(&root(), &[&["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"], extra].concat()).output().unwrap();
+    let replicates = |extra: &[&str]| {
+        xnav(
+            &root(),
+            &[&["replicates", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--json"], extra].concat(),
+        )
+        .output()
+        .unwrap()
+    };
     let out = replicates(&[]);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && log.contains("the evaluation of dp on go2 has not run"), "{log}");
@@ -327,11 +390,22 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
 fn a_ppo_override_for_one_group_replans_only_that_expert() {
     let (base_results, _) = baseline();
     let results = base_results.to_str().unwrap();
-    let args = ["run", "table3", "--profile", "smoke", "--results", results, "--dry-run", "--set", r#"experts.ppo.groups={"SmallQuad": {"iterations": 3}}"#];
+    let args = [
+        "run",
+        "table3",
+        "--profile",
+        "smoke",
+        "--results",
+        results,
+        "--dry-run",
+        "--set",
+        r#"experts.ppo.groups={"SmallQuad": {"iterations": 3}}"#,
+    ];
     let out = xnav(&root(), &args).output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
-    let rerun: Vec<&str> = log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    let rerun: Vec<&str> =
+        log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
     assert!(rerun.contains(&"expert/small_quad"), "{log}");
     assert!(!rerun.iter().any(|job| *job == "expert/wheeled" || *job == "expert/large_quad"), "{rerun:?}");
 }
@@ -345,13 +419,27 @@ fn an_experiment_outside_the_project_runs_its_own_urdf_robot() {
     std::fs::create_dir_all(&outside).unwrap();
     let go2 = std::fs::read_to_string(root().join("robots/urdf/go2.ron")).unwrap();
     assert!(go2.contains("descriptions/unitree_go2/go2_description.urdf"));
-    std::fs::write(outside.join("my_robot.ron"), go2.replace("descriptions/unitree_go2/go2_description.urdf", "my_robot.urdf")).unwrap();
-    std::fs::copy(root().join("robots/urdf/descriptions/unitree_go2/go2_description.urdf"), outside.join("my_robot.urdf")).unwrap();
+    std::fs::write(
+        outside.join("my_robot.ron"),
+        go2.replace("descriptions/unitree_go2/go2_description.urdf", "my_robot.urdf"),
+    )
+    .unwrap();
+    std::fs::copy(
+        root().join("robots/urdf/descriptions/unitree_go2/go2_description.urdf"),
+        outside.join("my_robot.urdf"),
+    )
+    .unwrap();
     let table3 = std::fs::read_to_string(root().join("experiments/table3.ron")).unwrap();
     let robots = r#"robots: ["go2", "a1", "anymal_b", "jackal", "dingo", "create3"]"#;
     assert!(table3.contains(robots));
     let experiment = outside.join("mine.ron");
-    std::fs::write(&experiment, table3.replace(robots, r#"robots: ["my_robot.ron"]"#).replace(r#"methods: ["bc", "bct", "dp", "cp", "xnav"]"#, r#"methods: ["bc"]"#)).unwrap();
+    std::fs::write(
+        &experiment,
+        table3
+            .replace(robots, r#"robots: ["my_robot.ron"]"#)
+            .replace(r#"methods: ["bc", "bct", "dp", "cp", "xnav"]"#, r#"methods: ["bc"]"#),
+    )
+    .unwrap();
     // The experts, demonstrations and BC policy of the baseline are reused: only the
     // evaluation and the report run.
     let results = scratch("outside-results");
@@ -377,14 +465,21 @@ fn an_unstable_robot_s_trials_end_as_diverged_and_the_run_completes() {
     let methods = r#"methods: ["bc", "bct", "dp", "cp", "xnav", "planner", "expert"]"#;
     assert!(table3.contains(robots) && table3.contains(methods));
     let experiment = outside.join("unstable_run.ron");
-    std::fs::write(&experiment, table3.replace(robots, r#"robots: ["unstable.ron"]"#).replace(methods, r#"methods: ["planner"]"#)).unwrap();
+    std::fs::write(
+        &experiment,
+        table3.replace(robots, r#"robots: ["unstable.ron"]"#).replace(methods, r#"methods: ["planner"]"#),
+    )
+    .unwrap();
     let results = scratch("unstable-results");
     let out = run(&root(), experiment.to_str().unwrap(), &results, &["--jobs", "1", "--threads", "1"]);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(!log.contains("panicked"), "a diverged trial is an outcome, not a crash report:\n{log}");
     let records = xnav_data::trials::read(&results.join("unstable_run/smoke/trials/planner/unstable.parquet")).unwrap();
     assert_eq!(records.len(), 4);
-    assert!(records.iter().all(|r| r.termination == "diverged" && !r.success && r.final_distance_m.is_finite()), "{records:?}");
+    assert!(
+        records.iter().all(|r| r.termination == "diverged" && !r.success && r.final_distance_m.is_finite()),
+        "{records:?}"
+    );
     let trials = std::fs::read_to_string(results.join("unstable_run/smoke/tables/unstable_run_trials.md")).unwrap();
     assert!(trials.contains("diverged (%)") && trials.contains("| 100.0 |"), "{trials}");
     for dir in [outside, results] {
@@ -398,8 +493,20 @@ fn an_unstable_robot_s_trials_end_as_diverged_and_the_run_completes() {
 fn a_killed_run_continues_and_gives_the_uninterrupted_table() {
     let (_, base) = baseline();
     let results = scratch("killed");
-    let args = ["run", "table3", "--profile", "smoke", "--results", results.to_str().unwrap(), "--jobs", "1", "--threads", "1"];
-    let mut child = xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let args = [
+        "run",
+        "table3",
+        "--profile",
+        "smoke",
+        "--results",
+        results.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--threads",
+        "1",
+    ];
+    let mut child =
+        xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
     let finished = |path: PathBuf| std::fs::read_to_string(path).is_ok_and(|t| t.contains("\"finished\": true"));
     let marker = results.join("policies/smoke/bc/job.json");
     let started = std::time::Instant::now();
@@ -424,10 +531,13 @@ fn a_killed_run_continues_and_gives_the_uninterrupted_table() {
 fn runs_per_job(results: &Path, experiment: &str) -> std::collections::BTreeMap<String, Vec<String>> {
     let mut ran = std::collections::BTreeMap::<String, Vec<String>>::new();
     for entry in std::fs::read_dir(results.join(experiment).join("smoke").join("runners")).unwrap() {
-        let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(entry.unwrap().path()).unwrap()).unwrap();
+        let record: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(entry.unwrap().path()).unwrap()).unwrap();
         for job in record["jobs"].as_array().unwrap() {
             if job["decision"] != "reuse" {
-                ran.entry(job["id"].as_str().unwrap().to_string()).or_default().push(record["runner"].as_str().unwrap().to_string());
+                ran.entry(job["id"].as_str().unwrap().to_string())
+                    .or_default()
+                    .push(record["runner"].as_str().unwrap().to_string());
             }
         }
     }
@@ -437,11 +547,35 @@ fn runs_per_job(results: &Path, experiment: &str) -> std::collections::BTreeMap<
 #[test]
 fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_tables() {
     let (base_dir, base) = baseline();
-    let tables = |results: &Path| -> Vec<Vec<u8>> { ["csv", "md", "tex"].iter().map(|ext| std::fs::read(results.join(format!("table3/smoke/tables/table3.{ext}"))).unwrap()).collect() };
+    let tables = |results: &Path| -> Vec<Vec<u8>> {
+        ["csv", "md", "tex"]
+            .iter()
+            .map(|ext| std::fs::read(results.join(format!("table3/smoke/tables/table3.{ext}"))).unwrap())
+            .collect()
+    };
     for runners in [2, 3] {
         let results = scratch(&format!("{runners}-runners"));
-        let args = ["run", "table3", "--profile", "smoke", "--results", results.to_str().unwrap(), "--jobs", "1", "--threads", "1"];
-        let children: Vec<_> = (0..runners).map(|_| xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap()).collect();
+        let args = [
+            "run",
+            "table3",
+            "--profile",
+            "smoke",
+            "--results",
+            results.to_str().unwrap(),
+            "--jobs",
+            "1",
+            "--threads",
+            "1",
+        ];
+        let children: Vec<_> = (0..runners)
+            .map(|_| {
+                xnav(&root(), &args)
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
         for child in children {
             let out = child.wait_with_output().unwrap();
             assert!(out.status.success(), "a runner failed:\n{}", String::from_utf8_lossy(&out.stderr));
@@ -454,9 +588,14 @@ fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_table
         assert_eq!(by.len(), runners, "each of the {runners} runners ran jobs: {by:?}");
         assert_eq!(&digest(&results, "table3"), base);
         assert_eq!(tables(&results), tables(base_dir), "{runners} runners: the tables' bytes");
-        let status = xnav(&root(), &["status", results.join("table3/smoke").to_str().unwrap(), "--json"]).output().unwrap();
+        let status =
+            xnav(&root(), &["status", results.join("table3/smoke").to_str().unwrap(), "--json"]).output().unwrap();
         let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
-        assert_eq!((status["done"].as_u64(), status["running"].as_u64(), status["queued"].as_u64()), (Some(52), Some(0), Some(0)), "{status}");
+        assert_eq!(
+            (status["done"].as_u64(), status["running"].as_u64(), status["queued"].as_u64()),
+            (Some(52), Some(0), Some(0)),
+            "{status}"
+        );
         let leftover: Vec<_> = walk(&results).into_iter().filter(|p| p.to_string_lossy().contains(".claim")).collect();
         assert!(leftover.is_empty(), "claims left behind: {leftover:?}");
         let _ = std::fs::remove_dir_all(results);
@@ -480,8 +619,20 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkpoint() {
     let (_, base) = baseline();
     let results = scratch("killed-claim");
-    let args = ["run", "table3", "--profile", "smoke", "--results", results.to_str().unwrap(), "--jobs", "1", "--threads", "1"];
-    let mut child = xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let args = [
+        "run",
+        "table3",
+        "--profile",
+        "smoke",
+        "--results",
+        results.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--threads",
+        "1",
+    ];
+    let mut child =
+        xnav(&root(), &args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
     // The first expert has written its last checkpoint and is evaluating, its claim held.
     let expert = results.join("experts/smoke/small_quad");
     let started = std::time::Instant::now();
@@ -505,7 +656,8 @@ fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkp
     );
     let ran = runs_per_job(&results, "table3");
     assert_eq!(ran.len(), 52);
-    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
     let expert_record = record["jobs"].as_array().unwrap().iter().find(|j| j["id"] == "expert/small_quad").unwrap();
     assert_eq!(expert_record["decision"], "resume", "continued from its checkpoint: {expert_record}");
     assert_eq!(&digest(&results, "table3"), base);

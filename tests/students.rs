@@ -25,20 +25,39 @@ use xnav_learn::student::train::{StudentOutcome, StudentRun, read_student_metric
 fn resolved(set: &[&str]) -> ResolvedExperiment {
     let project = Project::at(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
     let path = project.folder(Catalog::Experiments).join("table3.ron");
-    let request = OverrideRequest { profile: Some("smoke".into()), set: set.iter().map(|s| s.to_string()).collect(), ..Default::default() };
+    let request = OverrideRequest {
+        profile: Some("smoke".into()),
+        set: set.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
     resolve_experiment(&project, &path, &request).unwrap()
 }
 
 fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup { settings: r.settings.clone(), group, template: r.robots[&spec.template].clone(), template_name: spec.template, grid, threads: 2, device: xnav_learn::device::device("flex").unwrap() }
+    ExpertSetup {
+        settings: r.settings.clone(),
+        group,
+        template: r.robots[&spec.template].clone(),
+        template_name: spec.template,
+        grid,
+        threads: 2,
+        device: xnav_learn::device::device("flex").unwrap(),
+    }
 }
 
 /// An untrained expert: collection and evaluation do not care how good it is.
 fn expert(s: &ExpertSetup) -> ExpertPolicy {
     let (obs, act) = (s.observation_size(), s.action_size());
-    let meta = PolicyMeta { group: s.group, observation_size: obs, action_size: act, actor_hidden: vec![16], critic_hidden: vec![16], residual_to_controller: false };
+    let meta = PolicyMeta {
+        group: s.group,
+        observation_size: obs,
+        action_size: act,
+        actor_hidden: vec![16],
+        critic_hidden: vec![16],
+        residual_to_controller: false,
+    };
     let model = xnav_learn::device::seeded(&s.device, 11, || ActorCritic::new(obs, act, &[16], &[16], 1.0, &s.device));
     ExpertPolicy::new(meta, Normalizer::new(obs, false), &model, &s.device)
 }
@@ -95,7 +114,11 @@ fn executed_and_recorded(r: &ResolvedExperiment, e: &xnav_core::task::demos::Dem
     let layout = unified_layout(&r.settings.unified);
     let history = layout.slice("history").unwrap();
     let newest = history.start + history.len - history.len / r.settings.unified.history_steps;
-    (1..e.steps()).map(|t| (e.observations[t * layout.size() + newest..][..14].to_vec(), e.actions[(t - 1) * 14..t * 14].to_vec())).collect()
+    (1..e.steps())
+        .map(|t| {
+            (e.observations[t * layout.size() + newest..][..14].to_vec(), e.actions[(t - 1) * 14..t * 14].to_vec())
+        })
+        .collect()
 }
 
 #[test]
@@ -104,7 +127,10 @@ fn with_action_noise_the_expert_drives_noisily_and_the_noiseless_action_is_recor
     let s = setup(&clean, RobotGroup::Wheeled);
     let c = collect(&s, &expert(&s), &clean.settings.demonstrations, 0, &mut |_| {}).unwrap();
     let pairs: Vec<_> = c.episodes.iter().flat_map(|e| executed_and_recorded(&clean, e)).collect();
-    assert!(!pairs.is_empty() && pairs.iter().all(|(executed, recorded)| executed == recorded), "without noise the recorded action is the executed one");
+    assert!(
+        !pairs.is_empty() && pairs.iter().all(|(executed, recorded)| executed == recorded),
+        "without noise the recorded action is the executed one"
+    );
 
     let noisy = resolved(&["demonstrations.action_noise=0.3"]);
     let s = setup(&noisy, RobotGroup::Wheeled);
@@ -112,7 +138,11 @@ fn with_action_noise_the_expert_drives_noisily_and_the_noiseless_action_is_recor
     let c = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
     let pairs: Vec<_> = c.episodes.iter().flat_map(|e| executed_and_recorded(&noisy, e)).collect();
     let differing = pairs.iter().filter(|(executed, recorded)| executed != recorded).count();
-    assert!(differing * 10 >= pairs.len() * 9, "{differing} of {} steps executed something other than what was recorded", pairs.len());
+    assert!(
+        differing * 10 >= pairs.len() * 9,
+        "{differing} of {} steps executed something other than what was recorded",
+        pairs.len()
+    );
     let again = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
     assert_eq!(again.episodes, c.episodes, "the noise is seeded");
 }
@@ -152,11 +182,20 @@ fn a_collected_dataset_round_trips_through_parquet() {
     }
     let info = xnav_data::demos::info(&path).unwrap();
     assert_eq!(info.rows, set.steps());
-    assert_eq!(info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["goal", "proprioception", "gait_clock", "history", "laser", "action (masked)"]);
+    assert_eq!(
+        info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
+        ["goal", "proprioception", "gait_clock", "history", "laser", "action (masked)"]
+    );
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }
 
-fn student_run(r: &ResolvedExperiment, out: &Path, epochs: usize, resume: bool, stop_after: Option<usize>) -> StudentRun {
+fn student_run(
+    r: &ResolvedExperiment,
+    out: &Path,
+    epochs: usize,
+    resume: bool,
+    stop_after: Option<usize>,
+) -> StudentRun {
     let layout = unified_layout(&r.settings.unified);
     let mut training = r.settings.distillation.training;
     training.epochs = epochs;
@@ -164,7 +203,12 @@ fn student_run(r: &ResolvedExperiment, out: &Path, epochs: usize, resume: bool, 
         method: "xnav".into(),
         network: NetworkSpec::NavAct,
         shape: NavActShape::new(&layout, &r.settings.distillation, 4, 6),
-        inference: ChunkInference { wheeled: InferenceStrategy::TemporalEnsemble, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 6 },
+        inference: ChunkInference {
+            wheeled: InferenceStrategy::TemporalEnsemble,
+            quadruped: InferenceStrategy::FirstAction,
+            temporal_ensemble_k: 1e-4,
+            executed_steps: 6,
+        },
         loss: ChunkLoss::Mse,
         training,
         seed: 5,
@@ -184,7 +228,11 @@ fn probe_actions(policy: &mut NavActPolicy, set: &DemoSet) -> Vec<Vec<f32>> {
     policy.start(&kinds);
     let mut out = Vec::new();
     for t in 0..8 {
-        let obs: Vec<Vec<f32>> = set.episodes.iter().map(|e| e.observations[(t % e.steps()) * d..(t % e.steps() + 1) * d].to_vec()).collect();
+        let obs: Vec<Vec<f32>> = set
+            .episodes
+            .iter()
+            .map(|e| e.observations[(t % e.steps()) * d..(t % e.steps() + 1) * d].to_vec())
+            .collect();
         out.extend(policy.act(&obs));
     }
     out
@@ -196,18 +244,37 @@ fn navact_trains_and_a_resumed_run_matches_an_uninterrupted_one() {
     let set = demos(&r);
     let layout = set.observation.clone();
     let (whole, split) = (scratch("whole"), scratch("split"));
-    let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student::<NavAct>(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Finished { policy_dir: a, metrics, .. } =
+        train_student::<NavAct>(&set, &student_run(&r, &whole, 3, false, None), &mut |_| {}).unwrap()
+    else {
+        panic!("paused")
+    };
     assert_eq!(metrics.len(), 3);
-    assert!(metrics.iter().all(|m| m.train_loss.is_finite() && m.validation_loss.is_finite() && m.validation_next_action_mse.is_finite()), "{metrics:?}");
+    assert!(
+        metrics.iter().all(|m| m.train_loss.is_finite()
+            && m.validation_loss.is_finite()
+            && m.validation_next_action_mse.is_finite()),
+        "{metrics:?}"
+    );
     assert!(whole.join("curves.png").is_file());
-    let StudentOutcome::Paused { epoch } = train_student::<NavAct>(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
+    let StudentOutcome::Paused { epoch } =
+        train_student::<NavAct>(&set, &student_run(&r, &split, 3, false, Some(1)), &mut |_| {}).unwrap()
+    else {
+        panic!("finished")
+    };
     assert_eq!(epoch, 1);
-    let StudentOutcome::Finished { policy_dir: b, .. } = train_student::<NavAct>(&set, &student_run(&r, &split, 3, true, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Finished { policy_dir: b, .. } =
+        train_student::<NavAct>(&set, &student_run(&r, &split, 3, true, None), &mut |_| {}).unwrap()
+    else {
+        panic!("paused")
+    };
     let device = xnav_learn::device::device("flex").unwrap();
     let mut pa = NavActPolicy::load("xnav", &a, &layout, None, &device).unwrap();
     let mut pb = NavActPolicy::load("xnav", &b, &layout, None, &device).unwrap();
     assert_eq!(probe_actions(&mut pa, &set), probe_actions(&mut pb, &set));
-    let losses = |m: &[xnav_learn::student::train::EpochMetrics]| m.iter().map(|m| (m.epoch, m.train_loss, m.validation_loss)).collect::<Vec<_>>();
+    let losses = |m: &[xnav_learn::student::train::EpochMetrics]| {
+        m.iter().map(|m| (m.epoch, m.train_loss, m.validation_loss)).collect::<Vec<_>>()
+    };
     assert_eq!(losses(&metrics), losses(&read_student_metrics(&split.join("metrics.csv"))));
     for dir in [whole, split] {
         let _ = std::fs::remove_dir_all(dir);
@@ -230,7 +297,8 @@ fn the_next_action_error_is_the_error_of_the_first_predicted_action() {
     let one = NavActShape::new(&set.observation, &r.settings.distillation, 1, 1);
     let bc: BcNet = fresh(&NetworkSpec::Bc { hidden: vec![16] }, &one, &device, 3).unwrap();
     let samples = ChunkSamples::new(&set, &all, &norm, 1, 1);
-    let (next, loss) = (next_action_mse(&bc, &samples, 7, &device), evaluate_loss(&bc, &samples, ChunkLoss::Mse, 7, &device));
+    let (next, loss) =
+        (next_action_mse(&bc, &samples, 7, &device), evaluate_loss(&bc, &samples, ChunkLoss::Mse, 7, &device));
     assert!(next > 0.0 && (next - loss).abs() < 1e-5 * loss, "{next} vs {loss}");
     // A chunk of six is judged on its first action: windows whose targets hold only that action
     // give the same error as windows holding all six.
@@ -240,7 +308,10 @@ fn the_next_action_error_is_the_error_of_the_first_predicted_action() {
     let firsts = ChunkSamples::new(&set, &all, &norm, 4, 1);
     let (next, first) = (next_action_mse(&navact, &chunks, 5, &device), next_action_mse(&navact, &firsts, 5, &device));
     assert!(next > 0.0 && (next - first).abs() < 1e-9 * next, "{next} vs {first}");
-    assert!((next - evaluate_loss(&navact, &chunks, ChunkLoss::Mse, 5, &device)).abs() > 1e-6, "the chunk's loss is not the first action's");
+    assert!(
+        (next - evaluate_loss(&navact, &chunks, ChunkLoss::Mse, 5, &device)).abs() > 1e-6,
+        "the chunk's loss is not the first action's"
+    );
 }
 
 /// CP distils a trained DP: the run loads the teacher from its policy folder, and a paused and
@@ -254,11 +325,28 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     let r = resolved(&[]);
     let set = demos(&r);
     let layout = set.observation.clone();
-    let diffusion = DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 2, solver: EdmSolver::Heun };
+    let diffusion = DiffusionSettings {
+        edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 },
+        train_noise_levels: 80,
+        inference_steps: 2,
+        solver: EdmSolver::Heun,
+    };
     let (teacher_out, whole, split) = (scratch("dp-teacher"), scratch("cp-whole"), scratch("cp-split"));
-    let teacher_run = StudentRun { method: "dp".into(), network: NetworkSpec::Diffusion(diffusion.clone()), ..student_run(&r, &teacher_out, 1, false, None) };
-    let StudentOutcome::Finished { policy_dir: teacher, .. } = train_student::<DpNet>(&set, &teacher_run, &mut |_| {}).unwrap() else { panic!("paused") };
-    let consistency = ConsistencySettings { teacher: diffusion, ctm: CtmConfig { discretization_steps: 6, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay: 0.9 }, inference_steps: 1 };
+    let teacher_run = StudentRun {
+        method: "dp".into(),
+        network: NetworkSpec::Diffusion(diffusion.clone()),
+        ..student_run(&r, &teacher_out, 1, false, None)
+    };
+    let StudentOutcome::Finished { policy_dir: teacher, .. } =
+        train_student::<DpNet>(&set, &teacher_run, &mut |_| {}).unwrap()
+    else {
+        panic!("paused")
+    };
+    let consistency = ConsistencySettings {
+        teacher: diffusion,
+        ctm: CtmConfig { discretization_steps: 6, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay: 0.9 },
+        inference_steps: 1,
+    };
     let cp = |out: &Path, resume: bool, stop_after: Option<usize>| StudentRun {
         method: "cp".into(),
         network: NetworkSpec::Consistency(consistency.clone()),
@@ -268,12 +356,26 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     let no_teacher = StudentRun { teacher: None, ..cp(&whole, false, None) };
     let error = train_student::<CpNet>(&set, &no_teacher, &mut |_| {}).unwrap_err();
     assert!(matches!(&error, LearnError::Invalid(m) if m.contains("teacher")), "{error:?}");
-    let StudentOutcome::Finished { policy_dir: a, metrics, .. } = train_student::<CpNet>(&set, &cp(&whole, false, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Finished { policy_dir: a, metrics, .. } =
+        train_student::<CpNet>(&set, &cp(&whole, false, None), &mut |_| {}).unwrap()
+    else {
+        panic!("paused")
+    };
     assert!(metrics.iter().all(|m| m.train_loss.is_finite()), "{metrics:?}");
-    let StudentOutcome::Paused { .. } = train_student::<CpNet>(&set, &cp(&split, false, Some(1)), &mut |_| {}).unwrap() else { panic!("finished") };
-    let StudentOutcome::Finished { policy_dir: b, .. } = train_student::<CpNet>(&set, &cp(&split, true, None), &mut |_| {}).unwrap() else { panic!("paused") };
+    let StudentOutcome::Paused { .. } = train_student::<CpNet>(&set, &cp(&split, false, Some(1)), &mut |_| {}).unwrap()
+    else {
+        panic!("finished")
+    };
+    let StudentOutcome::Finished { policy_dir: b, .. } =
+        train_student::<CpNet>(&set, &cp(&split, true, None), &mut |_| {}).unwrap()
+    else {
+        panic!("paused")
+    };
     let device = xnav_learn::device::device("flex").unwrap();
-    let (mut pa, mut pb) = (load_policy("cp", &a, &layout, None, &device).unwrap(), load_policy("cp", &b, &layout, None, &device).unwrap());
+    let (mut pa, mut pb) = (
+        load_policy("cp", &a, &layout, None, &device).unwrap(),
+        load_policy("cp", &b, &layout, None, &device).unwrap(),
+    );
     let kinds: Vec<RobotKind> = set.episodes.iter().map(|e| e.kind()).collect();
     let d = set.observation_size();
     let observations: Vec<Vec<f32>> = set.episodes.iter().map(|e| e.observations[..d].to_vec()).collect();
@@ -282,7 +384,8 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     assert_eq!(pa.act(&observations), pb.act(&observations));
     // One network evaluation per chunk, a chunk per robot at the first step.
     assert_eq!(pa.network_evaluations(), kinds.len());
-    let losses = |m: &[xnav_learn::student::train::EpochMetrics]| m.iter().map(|m| (m.epoch, m.train_loss)).collect::<Vec<_>>();
+    let losses =
+        |m: &[xnav_learn::student::train::EpochMetrics]| m.iter().map(|m| (m.epoch, m.train_loss)).collect::<Vec<_>>();
     assert_eq!(losses(&metrics), losses(&read_student_metrics(&split.join("metrics.csv"))));
     for dir in [teacher_out, whole, split] {
         let _ = std::fs::remove_dir_all(dir);
@@ -294,7 +397,11 @@ fn a_student_is_scored_on_the_environments_its_expert_is_scored_on() {
     let r = resolved(&[]);
     let set = demos(&r);
     let out = scratch("score");
-    let StudentOutcome::Finished { policy_dir, .. } = train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let StudentOutcome::Finished { policy_dir, .. } =
+        train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap()
+    else {
+        panic!()
+    };
     let s = setup(&r, RobotGroup::Wheeled);
     let device = xnav_learn::device::device("flex").unwrap();
     let mut policy = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
@@ -312,18 +419,30 @@ fn a_checkpoint_of_another_model_or_shape_is_rejected() {
     let r = resolved(&[]);
     let set = demos(&r);
     let out = scratch("reject");
-    let StudentOutcome::Finished { policy_dir, .. } = train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap() else { panic!() };
+    let StudentOutcome::Finished { policy_dir, .. } =
+        train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap()
+    else {
+        panic!()
+    };
     let device = xnav_learn::device::device("flex").unwrap();
     let mut other = student_run(&r, &out, 1, false, None).shape;
     other.laser_width *= 2;
     let e = NavActPolicy::load("xnav", &policy_dir, &set.observation, Some(&other), &device).err().unwrap();
-    assert!(matches!(&e, LearnError::File { path, message } if path.ends_with("policy.json") && message.contains("laser_width: 16 in the checkpoint, 32 here")), "{e:?}");
+    assert!(
+        matches!(&e, LearnError::File { path, message }
+            if path.ends_with("policy.json") && message.contains("laser_width: 16 in the checkpoint, 32 here")),
+        "{e:?}"
+    );
     // An expert's policy folder is not a student.
     let s = setup(&r, RobotGroup::Wheeled);
     let expert_dir = out.join("expert");
     expert(&s).save(&expert_dir).unwrap();
     let e = NavActPolicy::load("xnav", &expert_dir, &set.observation, None, &device).err().unwrap();
-    assert!(matches!(&e, LearnError::File { path, message } if path.ends_with("policy.json") && message.contains("not a student policy")), "{e:?}");
+    assert!(
+        matches!(&e, LearnError::File { path, message } if path.ends_with("policy.json") && message.contains("not a \
+            student policy")),
+        "{e:?}"
+    );
     // Resuming with another network shape names the difference instead of loading garbage.
     let mut run = student_run(&r, &out, 2, true, None);
     run.shape = other;

@@ -19,7 +19,9 @@ fn resolved() -> ResolvedExperiment {
 fn envs(r: &ResolvedExperiment, group: RobotGroup, count: usize) -> Vec<NavEnv> {
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap();
     let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
-    (0..count).map(|i| NavEnv::new(&r.settings, grid, group, &spec.template, &r.robots[&spec.template], i, r.settings.seed)).collect()
+    (0..count)
+        .map(|i| NavEnv::new(&r.settings, grid, group, &spec.template, &r.robots[&spec.template], i, r.settings.seed))
+        .collect()
 }
 
 #[test]
@@ -74,7 +76,12 @@ fn expert_observations_have_their_layouts_size() {
     let r = resolved();
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad, RobotGroup::LargeQuad] {
         let mut e = envs(&r, group, 1).remove(0);
-        let layout = expert_layout(group.kind(), r.settings.experts.observations_of(group), &r.settings.experts.height_scan, e.gait_prior().is_some());
+        let layout = expert_layout(
+            group.kind(),
+            r.settings.experts.observations_of(group),
+            &r.settings.experts.height_scan,
+            e.gait_prior().is_some(),
+        );
         let first = e.expert_observation();
         assert_eq!(first.len(), layout.size(), "{group:?}");
         let t = layout.slice("time_left").unwrap().start;
@@ -84,7 +91,10 @@ fn expert_observations_have_their_layouts_size() {
         assert!(next[t] < 1.0);
         if group.kind() == RobotKind::Quadruped {
             let scan = layout.slice("height_scan").unwrap();
-            assert!(next[scan.start..scan.start + scan.len].iter().any(|h| *h > 0.2), "the base stands above the ground");
+            assert!(
+                next[scan.start..scan.start + scan.len].iter().any(|h| *h > 0.2),
+                "the base stands above the ground"
+            );
         }
     }
 }
@@ -104,7 +114,8 @@ fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
     };
     let full = shared();
     let mut short = shared();
-    short.settings.experts.observations = vec![ObservationTerm::Goal, ObservationTerm::LastAction, ObservationTerm::TimeLeft, ObservationTerm::GaitPhase];
+    short.settings.experts.observations =
+        vec![ObservationTerm::Goal, ObservationTerm::LastAction, ObservationTerm::TimeLeft, ObservationTerm::GaitPhase];
     for group in [RobotGroup::Wheeled, RobotGroup::SmallQuad] {
         let (mut a, mut b) = (envs(&full, group, 1).remove(0), envs(&short, group, 1).remove(0));
         let action = vec![0.1; action_size(group.kind())];
@@ -113,10 +124,20 @@ fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
             b.step(&action);
         }
         let prior = a.gait_prior().is_some();
-        let long = expert_layout(group.kind(), &full.settings.experts.observations, &full.settings.experts.height_scan, prior);
-        let cut = expert_layout(group.kind(), &short.settings.experts.observations, &short.settings.experts.height_scan, prior);
+        let long =
+            expert_layout(group.kind(), &full.settings.experts.observations, &full.settings.experts.height_scan, prior);
+        let cut = expert_layout(
+            group.kind(),
+            &short.settings.experts.observations,
+            &short.settings.experts.height_scan,
+            prior,
+        );
         let names: Vec<&str> = cut.slices.iter().map(|s| s.name).collect();
-        let expected: &[&str] = if prior { &["goal", "last_action", "time_left", "gait_phase"] } else { &["goal", "last_action", "time_left"] };
+        let expected: &[&str] = if prior {
+            &["goal", "last_action", "time_left", "gait_phase"]
+        } else {
+            &["goal", "last_action", "time_left"]
+        };
         assert_eq!(names, expected, "{group:?}");
         let (fa, sb) = (a.expert_observation(), b.expert_observation());
         assert_eq!(sb.len(), cut.size(), "{group:?}");
@@ -129,7 +150,10 @@ fn the_declared_observation_terms_give_both_the_layout_and_the_values() {
     let mut twice = resolved();
     twice.settings.experts.observations = vec![ObservationTerm::Goal, ObservationTerm::Goal];
     let issues = xnav_core::config::Validate::issues(&twice.settings.experts);
-    assert!(issues.iter().any(|i| i.path.to_string() == "observations[1]" && i.message.contains("listed twice")), "{issues:?}");
+    assert!(
+        issues.iter().any(|i| i.path.to_string() == "observations[1]" && i.message.contains("listed twice")),
+        "{issues:?}"
+    );
 }
 
 /// Each term's writer appends exactly the width its definition declares, for every term of every
@@ -150,7 +174,9 @@ fn every_term_writes_its_declared_width_for_every_group() {
                 for term in ObservationTerm::ALL {
                     let mut written = vec![7.0f32; 3];
                     e.write_expert_term(term, &mut written);
-                    let width = expert_term_size(term, group.kind(), &r.settings.experts.height_scan, e.gait_prior().is_some()).unwrap_or(0);
+                    let width =
+                        expert_term_size(term, group.kind(), &r.settings.experts.height_scan, e.gait_prior().is_some())
+                            .unwrap_or(0);
                     assert_eq!(written.len() - 3, width, "{group:?} {term:?}");
                     assert_eq!(written[..3], [7.0; 3], "{group:?} {term:?} appends");
                 }
@@ -177,18 +203,37 @@ fn a_group_s_own_observation_terms_hold_its_limits_and_the_path_ahead() {
     use xnav_core::config::experiment::ObservationTerm;
     use xnav_core::robot::model::Actuation;
     let mut r = resolved();
-    let own = vec![ObservationTerm::Goal, ObservationTerm::DriveLimits, ObservationTerm::PathAhead, ObservationTerm::HeightScan, ObservationTerm::HeightScanAboveGround];
-    r.settings.experts.groups.iter_mut().find(|g| g.group == RobotGroup::Wheeled).unwrap().observations = Some(own.clone());
+    let own = vec![
+        ObservationTerm::Goal,
+        ObservationTerm::DriveLimits,
+        ObservationTerm::PathAhead,
+        ObservationTerm::HeightScan,
+        ObservationTerm::HeightScanAboveGround,
+    ];
+    r.settings.experts.groups.iter_mut().find(|g| g.group == RobotGroup::Wheeled).unwrap().observations =
+        Some(own.clone());
     let layout = expert_layout(RobotKind::Wheeled, &own, &r.settings.experts.height_scan, false);
     let points = r.settings.experts.height_scan.points();
     let points = points.0 * points.1;
-    assert_eq!(layout.slices.iter().map(|s| (s.name, s.len)).collect::<Vec<_>>(), [("goal", 2), ("drive_limits", 4), ("path_ahead", 4), ("height_scan", points), ("height_scan_above_ground", points)]);
+    assert_eq!(
+        layout.slices.iter().map(|s| (s.name, s.len)).collect::<Vec<_>>(),
+        [
+            ("goal", 2),
+            ("drive_limits", 4),
+            ("path_ahead", 4),
+            ("height_scan", points),
+            ("height_scan_above_ground", points)
+        ]
+    );
     for mut e in envs(&r, RobotGroup::Wheeled, 3) {
         e.step(&[0.2, 0.0]);
         let o = e.expert_observation();
         assert_eq!(o.len(), layout.size());
         let Actuation::Drive { limits, .. } = &e.model().actuation else { panic!("a wheeled robot") };
-        assert_eq!(&o[2..6], &[limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32));
+        assert_eq!(
+            &o[2..6],
+            &[limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32)
+        );
         let goal = f64::from(o[0]).hypot(f64::from(o[1]));
         let (near, far) = ((f64::from(o[6]), f64::from(o[7])), (f64::from(o[8]), f64::from(o[9])));
         // A point lies no farther than the path to it, and the nearer one about 0.5 m away
@@ -209,9 +254,18 @@ fn a_group_s_own_observation_terms_hold_its_limits_and_the_path_ahead() {
         assert!(above.iter().all(|h| *h > -1e-3), "nothing lies below the floor");
     }
     let quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
-    let shared = expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, quad.gait_prior().is_some());
+    let shared = expert_layout(
+        RobotKind::Quadruped,
+        &r.settings.experts.observations,
+        &r.settings.experts.height_scan,
+        quad.gait_prior().is_some(),
+    );
     assert_eq!(quad.expert_observation().len(), shared.size());
-    assert_eq!(expert_layout(RobotKind::Quadruped, &own, &r.settings.experts.height_scan, false).size(), 2 + 4 + 2 * points, "quadrupeds have no drive limits");
+    assert_eq!(
+        expert_layout(RobotKind::Quadruped, &own, &r.settings.experts.height_scan, false).size(),
+        2 + 4 + 2 * points,
+        "quadrupeds have no drive limits"
+    );
 }
 
 #[test]
@@ -220,7 +274,12 @@ fn a_height_scan_every_4_steps_is_the_live_scan_at_those_steps_and_held_between(
     let mut held = resolved();
     held.settings.experts.height_scan.every = 4;
     let group = RobotGroup::Wheeled;
-    let layout = expert_layout(group.kind(), live.settings.experts.observations_of(group), &live.settings.experts.height_scan, false);
+    let layout = expert_layout(
+        group.kind(),
+        live.settings.experts.observations_of(group),
+        &live.settings.experts.height_scan,
+        false,
+    );
     let scan = layout.slice("height_scan").or_else(|| layout.slice("height_scan_above_ground")).unwrap();
     let part = |o: &[f32]| o[scan.start..scan.start + scan.len].to_vec();
     let (mut a, mut b) = (envs(&live, group, 1).remove(0), envs(&held, group, 1).remove(0));
@@ -272,7 +331,20 @@ fn one_and_two_threads_give_identical_trajectories() {
 #[test]
 fn task_rollout_prints_the_promised_json() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_xnav-bench"))
-        .args(["task", "rollout", "table3", "--group", "wheeled", "--policy", "goal_seeking", "--episodes", "2", "--level", "0", "--json"])
+        .args([
+            "task",
+            "rollout",
+            "table3",
+            "--group",
+            "wheeled",
+            "--policy",
+            "goal_seeking",
+            "--episodes",
+            "2",
+            "--level",
+            "0",
+            "--json",
+        ])
         .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
         .output()
         .unwrap();
@@ -292,10 +364,16 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
     let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     assert_eq!(layout.size(), 382);
     r.settings.unified.gait_clock = false;
-    assert_eq!(xnav_core::task::env::terms::unified_layout(&r.settings.unified).size(), 380, "eq. 10 without the clock");
+    assert_eq!(
+        xnav_core::task::env::terms::unified_layout(&r.settings.unified).size(),
+        380,
+        "eq. 10 without the clock"
+    );
     r.settings.unified.gait_clock = true;
     assert!(r.settings.unified.actions_on_gait_prior, "the pipeline puts the students' actions on the gait prior");
-    for (group, on_prior) in [(RobotGroup::Wheeled, true), (RobotGroup::SmallQuad, true), (RobotGroup::SmallQuad, false)] {
+    for (group, on_prior) in
+        [(RobotGroup::Wheeled, true), (RobotGroup::SmallQuad, true), (RobotGroup::SmallQuad, false)]
+    {
         r.settings.unified.actions_on_gait_prior = on_prior;
         let mut e = envs(&r, group, 1).remove(0);
         e.set_level(5);
@@ -310,7 +388,11 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
             for (k, x) in e.effective_action(&action).iter().enumerate() {
                 applied[offset + k] = *x as f32;
             }
-            assert_eq!(on_prior, applied != unified, "the prior is in the unified action exactly when the actions are not on it");
+            assert_eq!(
+                on_prior,
+                applied != unified,
+                "the prior is in the unified action exactly when the actions are not on it"
+            );
         }
         e.step(&action);
         let obs = e.unified_observation();
@@ -340,7 +422,8 @@ fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
     let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     let clock = layout.slice("gait_clock").expect("a gait_clock slice").clone();
     let mut quad = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
-    let expert = expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, true);
+    let expert =
+        expert_layout(RobotKind::Quadruped, &r.settings.experts.observations, &r.settings.experts.height_scan, true);
     let phase = expert.slice("gait_phase").unwrap().clone();
     let prior = r.settings.experts.action_prior(RobotGroup::SmallQuad).expect("the small quadrupeds have a gait prior");
     let dt = r.settings.simulation.control_dt();
@@ -382,12 +465,24 @@ fn a_replayed_unified_action_moves_a_student_as_the_expert_moved_with_or_without
         let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
         let template = &r.robots[&spec.template];
         let source = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
-        let setup =
-            TrialSetup { robot: "replay".into(), model: source.model().clone(), field: source.field().clone(), max_steps: 1000, success_radius: 0.1, mesh: None, walls: None, embodiment: Vec::new() };
+        let setup = TrialSetup {
+            robot: "replay".into(),
+            model: source.model().clone(),
+            field: source.field().clone(),
+            max_steps: 1000,
+            success_radius: 0.1,
+            mesh: None,
+            walls: None,
+            embodiment: Vec::new(),
+        };
         let mut expert = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup.clone(), 0);
         expert.drive_as_expert(template, false);
         let mut student = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup, 0);
-        assert_eq!(student.gait_prior().is_some(), on_prior, "a student's trial has the prior under its actions only when asked");
+        assert_eq!(
+            student.gait_prior().is_some(),
+            on_prior,
+            "a student's trial has the prior under its actions only when asked"
+        );
         let mut prior_folded_in = false;
         let start = expert.base_position();
         for step in 0..50 {
@@ -478,7 +573,11 @@ fn the_foot_space_trot_lifts_swinging_feet_and_steers_by_stride() {
     // At the start of swing the lagged lift has not begun.
     assert_eq!(lagged.foot_displacements(0.01, 1.0, 0.0).unwrap()[0].1, 0.0);
     assert!(prior.foot_displacements(0.01, 1.0, 0.0).unwrap()[0].1 > 0.0);
-    assert!(ActionPrior::Trot { frequency: 2.0, thigh_amplitude: 0.3, calf_amplitude: 0.8 }.foot_displacements(0.0, 1.0, 0.0).is_none());
+    assert!(
+        ActionPrior::Trot { frequency: 2.0, thigh_amplitude: 0.3, calf_amplitude: 0.8 }
+            .foot_displacements(0.0, 1.0, 0.0)
+            .is_none()
+    );
 }
 
 /// The privileged controller steers a quadruped's gait: on level 0 it walks toward its goals
@@ -495,7 +594,8 @@ fn a_goal_seeking_quadruped_walks_toward_its_goal() {
         let mut done = Vec::new();
         let mut ended = [false; 6];
         while ended.iter().any(|e| !e) {
-            let actions: Vec<Vec<f64>> = vec.envs.iter_mut().map(|e| if steer { e.goal_seeking_action() } else { vec![0.0; 12] }).collect();
+            let actions: Vec<Vec<f64>> =
+                vec.envs.iter_mut().map(|e| if steer { e.goal_seeking_action() } else { vec![0.0; 12] }).collect();
             let (_, finished) = vec.step(&actions);
             for report in finished {
                 if !ended[report.env] {
@@ -573,11 +673,24 @@ fn the_declared_terminations_decide_when_a_quadruped_has_fallen() {
 }
 
 /// A 10 × 10 m flat field with the given obstacles, start and goal.
-fn hand_built_field(obstacles: Vec<xnav_core::world::field::Obstacle>, start: (f64, f64), goal: (f64, f64)) -> xnav_core::world::field::Field {
+fn hand_built_field(
+    obstacles: Vec<xnav_core::world::field::Obstacle>,
+    start: (f64, f64),
+    goal: (f64, f64),
+) -> xnav_core::world::field::Field {
     use xnav_core::config::common::Extent2;
     use xnav_core::world::field::{Field, Terrain};
     let size = Extent2 { x: 10.0, y: 10.0 };
-    Field { size, level: 0, generator: "hand-built".into(), terrain: Terrain::flat(size, 0.1), obstacles, start, goal, seed: 0 }
+    Field {
+        size,
+        level: 0,
+        generator: "hand-built".into(),
+        terrain: Terrain::flat(size, 0.1),
+        obstacles,
+        start,
+        goal,
+        seed: 0,
+    }
 }
 
 fn wall_box(x: f64, y: f64, size: f64) -> xnav_core::world::field::Obstacle {
@@ -636,7 +749,11 @@ fn the_feasibility_check_rejects_a_pair_a_wide_robot_cannot_pass_and_accepts_it_
     let r = resolved();
     let (dingo, create3) = (robot_model(&r, "dingo"), robot_model(&r, "create3"));
     assert!((dingo.footprint_circumradius() - 0.378).abs() < 1e-3, "{}", dingo.footprint_circumradius());
-    assert!((create3.footprint_circumradius() - 0.164).abs() < 1e-3, "a round base is its circle: {}", create3.footprint_circumradius());
+    assert!(
+        (create3.footprint_circumradius() - 0.164).abs() < 1e-3,
+        "a round base is its circle: {}",
+        create3.footprint_circumradius()
+    );
     // A wall across the whole field at x = 0, 0.6 m thick, with a 0.6 m gap at y = 0: blocks of
     // 0.6 m side centred every 0.6 m, the one at y = 0 left out.
     let wall: Vec<_> = (-9..=9).filter(|k| *k != 0).map(|k| wall_box(0.0, 0.6 * f64::from(k), 0.6)).collect();
@@ -656,16 +773,31 @@ fn the_planner_reaches_95_percent_of_seeded_trials_on_wheeled_robots() {
     let EnvironmentFile::EvalSuite(suite) = &r.environments[&r.settings.eval.suite] else { panic!() };
     let EnvironmentFile::TrainingGrid(grid) = &r.environments[&suite.grid] else { panic!() };
     let indices: Vec<u32> = (0..20).collect();
-    let xnav_core::config::method::Method::Planner(planner) = &r.methods["planner"] else { panic!("planner is a Planner") };
+    let xnav_core::config::method::Method::Planner(planner) = &r.methods["planner"] else {
+        panic!("planner is a Planner")
+    };
     let tracker = planner.path_tracker;
     assert!(tracker.is_some(), "the shipped Planner tracks its path");
     for robot in ["jackal", "dingo", "create3"] {
         let model = robot_model(&r, robot);
-        let plan =
-            TrialPlan { experiment: &r.experiment, method: "planner", robot, robot_file: &r.robots[robot], model: &model, settings: &r.settings, grid, worlds: TrialWorlds::Fields(suite), threads: 2 };
+        let plan = TrialPlan {
+            experiment: &r.experiment,
+            method: "planner",
+            robot,
+            robot_file: &r.robots[robot],
+            model: &model,
+            settings: &r.settings,
+            grid,
+            worlds: TrialWorlds::Fields(suite),
+            threads: 2,
+        };
         let (records, _) = run_trials(&plan, &mut PlannerDriver(tracker), &indices, 0, |_| {}).unwrap();
         let successes = records.iter().filter(|t| t.success).count();
-        let failures: Vec<String> = records.iter().filter(|t| !t.success).map(|t| format!("trial {} {} at {:.2} m", t.trial, t.failure, t.final_distance_m)).collect();
+        let failures: Vec<String> = records
+            .iter()
+            .filter(|t| !t.success)
+            .map(|t| format!("trial {} {} at {:.2} m", t.trial, t.failure, t.final_distance_m))
+            .collect();
         assert!(successes * 100 >= 95 * records.len(), "{robot}: {successes} of {} ({failures:?})", records.len());
     }
 }

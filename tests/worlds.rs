@@ -67,7 +67,9 @@ fn obstacle_count_and_size_rise_with_their_level_and_roughness_stays_in_bound() 
         assert!(last.0 > first.0 || last.1 > first.1, "{} must get harder", generator.name);
     }
     // Placed obstacles (after keeping start and goal clear) rise too, on average over episodes.
-    let mean_count = |level: u32, column: u32| -> f64 { (0..20).map(|e| training_subfield(&g, level, column, e, false).obstacles.len() as f64).sum::<f64>() / 20.0 };
+    let mean_count = |level: u32, column: u32| -> f64 {
+        (0..20).map(|e| training_subfield(&g, level, column, e, false).obstacles.len() as f64).sum::<f64>() / 20.0
+    };
     assert!(mean_count(5, 0) > mean_count(0, 0) + 5.0);
     for level in 0..g.levels {
         let bound = g.terrain.roughness.at(level, g.levels);
@@ -127,7 +129,9 @@ fn the_occupancy_of_a_field_is_every_cell_some_obstacle_covers() {
         for (radius, cell) in [(0.0, 0.1), (0.3, 0.1), (0.27, 0.05), (1.1, 0.1)] {
             let fast = Occupancy::of_field(&field, radius, cell);
             let (nx, ny) = ((field.size.x / cell).ceil() as usize, (field.size.y / cell).ceil() as usize);
-            let every = Occupancy::from_fn((-0.5 * field.size.x, -0.5 * field.size.y), nx, ny, cell, |x, y| field.obstacles.iter().any(|o| o.covers(x, y, radius)));
+            let every = Occupancy::from_fn((-0.5 * field.size.x, -0.5 * field.size.y), nx, ny, cell, |x, y| {
+                field.obstacles.iter().any(|o| o.covers(x, y, radius))
+            });
             assert_eq!(fast, every, "level {level} column {column}, radius {radius} m, cell {cell} m");
             blocked += nx * ny - every.free_cells();
         }
@@ -141,7 +145,8 @@ fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
     let s = suite();
     for index in 0..30 {
         for radius in [0.25, 0.45] {
-            let (f, length) = xnav_core::world::pairs::reachable_eval_environment(&s, &g, index, false, radius).unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
+            let (f, length) = xnav_core::world::pairs::reachable_eval_environment(&s, &g, index, false, radius)
+                .unwrap_or_else(|| panic!("environment {index}: no reachable pair for radius {radius}"));
             let occupancy = Occupancy::of_field(&f, radius, 0.05);
             assert_eq!(shortest_path(&occupancy, f.start, f.goal).length(), Some(length));
             assert!((f.goal.0 - f.start.0).hypot(f.goal.1 - f.start.1) >= s.start_goal.min_distance);
@@ -151,7 +156,17 @@ fn every_evaluation_environment_has_a_pair_reachable_for_the_footprint() {
 }
 
 fn camera(pitch_down: f64) -> DepthCamera {
-    DepthCamera { position: Vec3 { x: 0.0, y: 0.0, z: 0.0 }, pitch_down, horizontal_fov: 1.5184, vertical_fov: 1.0123, width: 64, height: 42, near: 0.105, far: 8.0, source: "test".into() }
+    DepthCamera {
+        position: Vec3 { x: 0.0, y: 0.0, z: 0.0 },
+        pitch_down,
+        horizontal_fov: 1.5184,
+        vertical_fov: 1.0123,
+        width: 64,
+        height: 42,
+        near: 0.105,
+        far: 8.0,
+        source: "test".into(),
+    }
 }
 
 fn laser() -> LaserScan {
@@ -220,7 +235,12 @@ fn a_cylinder_shows_up_at_its_bearing_and_only_there() {
     let bearing = 20f64.to_radians();
     let rays = scan(
         |w| {
-            add_obstacle(w, ObstacleShape::Cylinder { radius: 0.3, half_height: 1.0 }, (3.0 * bearing.cos(), 3.0 * bearing.sin(), 1.0), 0.0);
+            add_obstacle(
+                w,
+                ObstacleShape::Cylinder { radius: 0.3, half_height: 1.0 },
+                (3.0 * bearing.cos(), 3.0 * bearing.sin(), 1.0),
+                0.0,
+            );
         },
         0.0,
     );
@@ -268,7 +288,8 @@ fn the_height_scan_reads_the_base_height_and_obstacles() {
     add_ground_plane(&mut world, 30.0);
     add_obstacle(&mut world, ObstacleShape::Box { hx: 0.5, hy: 0.5, hz: 0.25 }, (2.0, 0.0, 0.25), 0.0);
     world.step();
-    let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.5, every: 1 };
+    let scan =
+        HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.5, every: 1 };
     let (nx, ny) = scan.points();
     assert_eq!((nx, ny), (9, 5));
     let values = height_scan(&world, DVec3::new(0.0, 0.0, 0.4), 0.0, &scan);
@@ -292,7 +313,8 @@ fn the_height_scan_matches_the_bvh_cast_to_the_bit() {
     // Generated fields at several levels and obstacle columns, read at positions and
     // headings across the field (edges included, where part of the grid leaves the terrain).
     let g = grid();
-    let scan = HeightScan { x: Range { min: -1.0, max: 1.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.1, every: 1 };
+    let scan =
+        HeightScan { x: Range { min: -1.0, max: 1.0 }, y: Range { min: -1.0, max: 1.0 }, spacing: 0.1, every: 1 };
     let mut compared = 0;
     for (level, column, episode) in [(0, 0, 0), (3, 20, 4), (5, 40, 8), (5, 63, 2)] {
         let field = training_subfield(&g, level, column, episode, true);
@@ -320,7 +342,11 @@ fn env_and_sensor_render_write_pictures() {
     let dir = std::env::temp_dir().join(format!("xnav-render-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let run = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_xnav-bench")).args(args).current_dir(&project().root).output().unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_xnav-bench"))
+            .args(args)
+            .current_dir(&project().root)
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
         String::from_utf8_lossy(&out.stdout).to_string()
     };
@@ -343,9 +369,15 @@ fn the_committed_house_meshes_are_what_their_files_generate() {
     for name in ["house_a", "house_b", "house_c", "house_d"] {
         let EnvironmentFile::ProceduralHouse(config) = environment(&format!("houses/{name}")) else { panic!("{name}") };
         let house = xnav_core::world::house::generate(&config);
-        let committed = std::fs::read_to_string(project().root.join(format!("environments/houses/{name}.obj"))).unwrap();
-        let regenerated = house.to_obj(&format!("generated by `xnav-bench env house houses/{name}` from its RON file; do not edit"));
-        assert!(committed == regenerated, "environments/houses/{name}.obj is stale: rerun `xnav-bench env house houses/{name} --out environments/houses/{name}.obj`");
+        let committed =
+            std::fs::read_to_string(project().root.join(format!("environments/houses/{name}.obj"))).unwrap();
+        let regenerated =
+            house.to_obj(&format!("generated by `xnav-bench env house houses/{name}` from its RON file; do not edit"));
+        assert!(
+            committed == regenerated,
+            "environments/houses/{name}.obj is stale: rerun `xnav-bench env house houses/{name} --out \
+                environments/houses/{name}.obj`"
+        );
         sizes.0 += house.size.0 / 4.0;
         sizes.1 += house.size.1 / 4.0;
     }
@@ -357,7 +389,8 @@ fn every_house_of_the_suite_has_twenty_pairs_five_metres_apart_along_the_path() 
     let EnvironmentFile::HouseSuite(suite) = environment("house_suite") else { panic!() };
     for house in &suite.houses {
         let env = environment(house);
-        let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &project().folder(Catalog::Environments).join("houses")).unwrap();
+        let (mesh, floor) =
+            xnav_core::world::house::house_mesh(&env, &project().folder(Catalog::Environments).join("houses")).unwrap();
         let mut world = new_world(&settings());
         xnav_core::sim::scene::add_trimesh(&mut world, &mesh).unwrap();
         world.step();
@@ -367,7 +400,8 @@ fn every_house_of_the_suite_has_twenty_pairs_five_metres_apart_along_the_path() 
         let raw = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, cell, floor, (0.1, 1.0));
         assert!(raw.free_cells() < size.0 * size.1, "{house}: walls are seen");
         let occupancy = raw.inflated(0.3);
-        let pairs = xnav_core::world::house::sample_pairs(&occupancy, suite.pairs_per_house as usize, suite.geodesic(), 7);
+        let pairs =
+            xnav_core::world::house::sample_pairs(&occupancy, suite.pairs_per_house as usize, suite.geodesic(), 7);
         assert_eq!(pairs.len(), suite.pairs_per_house as usize, "{house}");
         for (a, b, length) in pairs {
             assert!(suite.geodesic().contains(length) && length >= (a.0 - b.0).hypot(a.1 - b.1));
@@ -380,17 +414,29 @@ fn a_user_mesh_loads_and_bad_meshes_are_clear_errors() {
     let dir = std::env::temp_dir().join(format!("xnav-mesh-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // A 4 × 4 m room, y up, in centimetres.
-    let room = "v -200 0 -200\nv 200 0 -200\nv 200 0 200\nv -200 0 200\nf 1 2 3 4\nv -200 0 -200\nv 200 0 -200\nv 200 250 -200\nv -200 250 -200\nf 5 6 7 8\n";
+    let room = "v -200 0 -200\nv 200 0 -200\nv 200 0 200\nv -200 0 200\nf 1 2 3 4\nv -200 0 -200\nv 200 0 -200\nv 200 \
+        250 -200\nv -200 250 -200\nf 5 6 7 8\n";
     std::fs::write(dir.join("room.obj"), room).unwrap();
-    let mesh = xnav_core::world::mesh::read_obj(&dir.join("room.obj"), xnav_core::config::environment::UpAxis::Y, 0.01).unwrap();
+    let mesh = xnav_core::world::mesh::read_obj(&dir.join("room.obj"), xnav_core::config::environment::UpAxis::Y, 0.01)
+        .unwrap();
     let (lo, hi) = mesh.bounds();
     assert_eq!((lo[2], hi[2]), (0.0, 2.5), "y-up centimetres become z-up metres");
     assert!((hi[1] - 2.0).abs() < 1e-12, "the wall at z = −200 cm is at y = +2 m");
     std::fs::write(dir.join("bad.obj"), "v 1 2\nf 1 1 1\n").unwrap();
-    let bad = xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err();
+    let bad = xnav_core::world::mesh::read_obj(&dir.join("bad.obj"), xnav_core::config::environment::UpAxis::Z, 1.0)
+        .unwrap_err();
     assert_eq!(bad.to_string(), format!("{}: line 1: a vertex needs x, y and z", dir.join("bad.obj").display()));
-    assert_eq!((bad.path.as_deref(), bad.line), (Some(dir.join("bad.obj").as_path()), Some(1)), "the file and the line, typed");
+    assert_eq!(
+        (bad.path.as_deref(), bad.line),
+        (Some(dir.join("bad.obj").as_path()), Some(1)),
+        "the file and the line, typed"
+    );
     std::fs::write(dir.join("empty.obj"), "# nothing here\n").unwrap();
-    assert!(xnav_core::world::mesh::read_obj(&dir.join("empty.obj"), xnav_core::config::environment::UpAxis::Z, 1.0).unwrap_err().to_string().ends_with("the mesh has no faces"));
+    assert!(
+        xnav_core::world::mesh::read_obj(&dir.join("empty.obj"), xnav_core::config::environment::UpAxis::Z, 1.0)
+            .unwrap_err()
+            .to_string()
+            .ends_with("the mesh has no faces")
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }

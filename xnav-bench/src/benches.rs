@@ -23,23 +23,43 @@ use crate::inspect::{environment_file, robot_model};
 pub fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliError> {
     use xnav_core::sim::bench::{BenchScene, run};
     let (robots, envs, scenes, seconds, threads, pipeline, json) = match command {
-        BenchCommand::Sensors { robot, house, seconds, json } => return bench_sensors(project, robot, house, *seconds, *json),
+        BenchCommand::Sensors { robot, house, seconds, json } => {
+            return bench_sensors(project, robot, house, *seconds, *json);
+        }
         BenchCommand::Policy(args) => return bench_policy(project, args),
         BenchCommand::Env { experiment, profile, set, envs, seconds, groups, json } => {
-            return bench_env(project, &ExperimentArgs { experiment: experiment.clone(), profile: profile.clone(), set: set.clone() }, *envs, *seconds, groups, *json);
+            return bench_env(
+                project,
+                &ExperimentArgs { experiment: experiment.clone(), profile: profile.clone(), set: set.clone() },
+                *envs,
+                *seconds,
+                groups,
+                *json,
+            );
         }
-        BenchCommand::Physics { sweep, only, json } => return crate::physics_bench::bench_physics(project, sweep, only, *json),
+        BenchCommand::Physics { sweep, only, json } => {
+            return crate::physics_bench::bench_physics(project, sweep, only, *json);
+        }
         BenchCommand::Learn { experiment, group, envs, iterations, epochs, threads, json } => {
             return bench_learn(project, experiment, *group, *envs, *iterations, *epochs, *threads, *json);
         }
-        BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, set, json } => (robots, envs, scenes, seconds, threads, (pipeline, set), json),
+        BenchCommand::Sim { robots, envs, scenes, seconds, threads, pipeline, set, json } => {
+            (robots, envs, scenes, seconds, threads, (pipeline, set), json)
+        }
     };
     let settings = simulation_of(project, pipeline.0, pipeline.1)?;
     let pipeline = pipeline.0;
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut rows = Vec::new();
     for reference in robots {
-        let args = RobotArgs { robot: reference.clone(), sample: None, seed: 0, pipeline: pipeline.clone(), set: Vec::new(), json: false };
+        let args = RobotArgs {
+            robot: reference.clone(),
+            sample: None,
+            seed: 0,
+            pipeline: pipeline.clone(),
+            set: Vec::new(),
+            json: false,
+        };
         let model = robot_model(project, &args)?;
         for scene in scenes {
             let scene = match scene.as_str() {
@@ -51,7 +71,8 @@ pub fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliE
                 let row = run(&model, &settings, scene, n, if n == 1 { 1 } else { threads }, *seconds);
                 if !json {
                     println!(
-                        "{:<24} {:<6} envs {:>3} threads {}: {:>8.0} control steps per CPU-s ({:.0} per wall-s, {:.1} µs CPU per physics step)",
+                        "{:<24} {:<6} envs {:>3} threads {}: {:>8.0} control steps per CPU-s ({:.0} per wall-s, {:.1} \
+                            µs CPU per physics step)",
                         row.robot,
                         format!("{:?}", row.scene).to_lowercase(),
                         row.envs,
@@ -72,14 +93,32 @@ pub fn bench(project: &Project, command: &BenchCommand) -> Result<ExitCode, CliE
             physics_dt_s: f64,
             decimation: u32,
         }
-        println!("{}", serde_json::to_string(&Report { rows: &rows, physics_dt_s: settings.physics_dt, decimation: settings.decimation }).expect("serializes"));
+        println!(
+            "{}",
+            serde_json::to_string(&Report {
+                rows: &rows,
+                physics_dt_s: settings.physics_dt,
+                decimation: settings.decimation
+            })
+            .expect("serializes")
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json: bool) -> Result<ExitCode, CliError> {
     use xnav_core::sim::bench::{BenchScene, bench_env, sensor_rates};
-    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: "xnav".into(), set: Vec::new(), json: false })?;
+    let model = robot_model(
+        project,
+        &RobotArgs {
+            robot: robot.into(),
+            sample: None,
+            seed: 0,
+            pipeline: "xnav".into(),
+            set: Vec::new(),
+            json: false,
+        },
+    )?;
     let pipeline_path = project.path_of(Catalog::Pipelines, "xnav", Path::new(""));
     let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
     let laser = parsed.unified.laser;
@@ -91,7 +130,15 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
         sim.step();
     }
     let (position, _) = xnav_core::sim::sensors::camera_pose(sim.base_position(), sim.base_rotation(), &model.camera);
-    rows.extend(sensor_rates(&sim.world, "rough", position, &model.camera, &laser, &xnav_core::sim::bench::harness_terrain_height, seconds));
+    rows.extend(sensor_rates(
+        &sim.world,
+        "rough",
+        position,
+        &model.camera,
+        &laser,
+        &xnav_core::sim::bench::harness_terrain_height,
+        seconds,
+    ));
     // A house: the camera at the same height above the floor, at a free start point.
     let (env, dir) = environment_file(project, house)?;
     let (mesh, floor) = xnav_core::world::house::house_mesh(&env, &dir)?;
@@ -100,11 +147,17 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
     world.step();
     let (lo, hi) = mesh.bounds();
     let size = (((hi[0] - lo[0]) / 0.05).ceil() as usize, ((hi[1] - lo[1]) / 0.05).ceil() as usize);
-    let occupancy = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, 0.05, floor, (0.1, 1.0)).inflated(0.3);
-    let start = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, 0)
-        .first()
-        .map(|p| p.0)
-        .unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
+    let occupancy =
+        xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, 0.05, floor, (0.1, 1.0)).inflated(0.3);
+    let start = xnav_core::world::house::sample_pairs(
+        &occupancy,
+        1,
+        xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY },
+        0,
+    )
+    .first()
+    .map(|p| p.0)
+    .unwrap_or((0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])));
     let at = glam::DVec3::new(start.0, start.1, floor + position.z);
     rows.extend(sensor_rates(&world, house, at, &model.camera, &laser, &|_, _| floor, seconds));
     if json {
@@ -115,13 +168,23 @@ fn bench_sensors(project: &Project, robot: &str, house: &str, seconds: f64, json
         println!("{}", serde_json::to_string(&Report { rows: &rows }).expect("serializes"));
     } else {
         for r in &rows {
-            println!("{:<16} {:<14} {:>6} rays/frame: {:>10.0} rays per CPU-s ({:.0} frames per CPU-s)", r.scene, r.sensor, r.rays_per_frame, r.rays_per_cpu_s, r.frames_per_cpu_s);
+            println!(
+                "{:<16} {:<14} {:>6} rays/frame: {:>10.0} rays per CPU-s ({:.0} frames per CPU-s)",
+                r.scene, r.sensor, r.rays_per_frame, r.rays_per_cpu_s, r.frames_per_cpu_s
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, seconds: f64, groups: &[String], json: bool) -> Result<ExitCode, CliError> {
+fn bench_env(
+    project: &Project,
+    experiment: &ExperimentArgs,
+    count: usize,
+    seconds: f64,
+    groups: &[String],
+    json: bool,
+) -> Result<ExitCode, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::sim::bench::process_cpu_seconds;
     use xnav_core::task::env::NavEnv;
@@ -140,7 +203,10 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
     }
     let known: Vec<&str> = resolved.settings.experts.groups.iter().map(|g| g.group.snake_name()).collect();
     if let Some(unknown) = groups.iter().find(|g| !known.contains(&g.as_str())) {
-        return Err(CliError::Usage(format!("--group {unknown}: the experiment's expert groups are {}", known.join(", "))));
+        return Err(CliError::Usage(format!(
+            "--group {unknown}: the experiment's expert groups are {}",
+            known.join(", ")
+        )));
     }
     // Physics alone and the full step alternate in short rounds, so that a change in the
     // machine's speed during the run weighs on both alike.
@@ -189,7 +255,11 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
             continue;
         }
         let template = &resolved.robots[&spec.template];
-        let mut envs: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed)).collect();
+        let mut envs: Vec<NavEnv> = (0..count)
+            .map(|i| {
+                NavEnv::new(&resolved.settings, grid, spec.group, &spec.template, template, i, resolved.settings.seed)
+            })
+            .collect();
         let (mut physics_steps, mut physics_cpu, mut full_steps, mut full_cpu) = (0.0, 0.0, 0.0, 0.0);
         for _ in 0..ROUNDS {
             let (steps, cpu) = time(&mut envs, false);
@@ -198,10 +268,17 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
             (full_steps, full_cpu) = (full_steps + steps, full_cpu + cpu);
         }
         let (physics, full) = (physics_steps / physics_cpu, full_steps / full_cpu);
-        let row = Row { group: spec.group.snake_name(), envs: count, physics_steps_per_cpu_s: physics, env_steps_per_cpu_s: full, task_overhead: physics / full - 1.0 };
+        let row = Row {
+            group: spec.group.snake_name(),
+            envs: count,
+            physics_steps_per_cpu_s: physics,
+            env_steps_per_cpu_s: full,
+            task_overhead: physics / full - 1.0,
+        };
         if !json {
             println!(
-                "{:<11} {} envs: {:>8.0} env steps per CPU-s with observations and rewards, {:>8.0} physics alone ({:+.0}% for the task layer)",
+                "{:<11} {} envs: {:>8.0} env steps per CPU-s with observations and rewards, {:>8.0} physics alone \
+                    ({:+.0}% for the task layer)",
                 row.group,
                 row.envs,
                 row.env_steps_per_cpu_s,
@@ -222,7 +299,16 @@ fn bench_env(project: &Project, experiment: &ExperimentArgs, count: usize, secon
 }
 
 #[allow(clippy::too_many_arguments)]
-fn bench_learn(project: &Project, experiment: &ExperimentArgs, group: Group, envs: usize, iterations: usize, epochs: Option<usize>, threads: Option<usize>, json: bool) -> Result<ExitCode, CliError> {
+fn bench_learn(
+    project: &Project,
+    experiment: &ExperimentArgs,
+    group: Group,
+    envs: usize,
+    iterations: usize,
+    epochs: Option<usize>,
+    threads: Option<usize>,
+    json: bool,
+) -> Result<ExitCode, CliError> {
     use xnav_learn::ppo::train::{Learner, Rollout, Trainer};
     let resolved = resolve(project, &experiment.request())?;
     let threads = threads.unwrap_or_else(all_cores);
@@ -272,7 +358,8 @@ fn bench_learn(project: &Project, experiment: &ExperimentArgs, group: Group, env
         println!("{report}");
     } else {
         println!(
-            "{}: rollout {:.0} samples/s ({envs} envs, {threads} threads); update {:.0} samples/s (batch {batch_size}, {} minibatches, {} epochs, {:.2} s, networks {:?} / {:?})",
+            "{}: rollout {:.0} samples/s ({envs} envs, {threads} threads); update {:.0} samples/s (batch {batch_size}, \
+                {} minibatches, {} epochs, {:.2} s, networks {:?} / {:?})",
             setup.group.snake_name(),
             samples / rollout_s.max(1e-9),
             batch_size as f64 / update_s,
@@ -283,7 +370,8 @@ fn bench_learn(project: &Project, experiment: &ExperimentArgs, group: Group, env
             ppo.critic_hidden
         );
         println!(
-            "compare: python3 bench/ppo_update.py --observations {obs} --actions {act} --hidden {} --batch {batch_size} --minibatches {} --epochs {} --threads {threads}",
+            "compare: python3 bench/ppo_update.py --observations {obs} --actions {act} --hidden {} --batch \
+                {batch_size} --minibatches {} --epochs {} --threads {threads}",
             ppo.actor_hidden.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(" "),
             ppo.minibatches,
             update_ppo.learning_epochs
@@ -330,7 +418,12 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
     let mut rng = xnav_core::rng::Rng::new(0);
     let mut evaluations_per_chunk = 0;
     let mut forward = |n: usize| {
-        let (out, evaluations) = model.predict(input(n, shape.laser), input(n, shape.history), input(n, shape.proprioception + shape.goal), &mut rng);
+        let (out, evaluations) = model.predict(
+            input(n, shape.laser),
+            input(n, shape.history),
+            input(n, shape.proprioception + shape.goal),
+            &mut rng,
+        );
         evaluations_per_chunk = evaluations;
         out.into_data().try_to_vec::<f32>().expect("f32").len()
     };
@@ -363,13 +456,23 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
         let (m, _) = xnav_learn::student::fit::step(m, &mut optim, &chunk, plan.loss, 1e-4, &mut rng, &ad);
         train_model = Some(m);
     });
-    Ok(NetworkTimings { latency_s, batched_s, train_step_s, evaluations_per_chunk, parameters: model.policy_parameters() })
+    Ok(NetworkTimings {
+        latency_s,
+        batched_s,
+        train_step_s,
+        evaluations_per_chunk,
+        parameters: model.policy_parameters(),
+    })
 }
 
 /// Per method and robot kind: latency of one action at batch 1 on one core, batched actions/s,
 /// network evaluations per action and training samples/s.
 fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
-    let experiment = xnav_run::ExperimentRequest { experiment: args.experiment.clone(), profile: args.profile.clone(), set: Vec::new() };
+    let experiment = xnav_run::ExperimentRequest {
+        experiment: args.experiment.clone(),
+        profile: args.profile.clone(),
+        set: Vec::new(),
+    };
     let resolved = resolve(project, &experiment)?;
     let settings = &resolved.settings;
     let layout = unified_layout(&settings.unified);
@@ -380,14 +483,47 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
         let plan = plan_of(project, &resolved, &method, name)?;
         let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
         let timings = match &plan.network {
-            NetworkSpec::NavAct => time_network::<NavAct>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
-            NetworkSpec::Bc { .. } => time_network::<BcNet>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
-            NetworkSpec::Diffusion(_) => time_network::<DpNet>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
-            NetworkSpec::Consistency(_) => time_network::<CpNet>(&plan, &shape, training.batch_size, training.weight_decay, args.batch, args.seconds)?,
+            NetworkSpec::NavAct => time_network::<NavAct>(
+                &plan,
+                &shape,
+                training.batch_size,
+                training.weight_decay,
+                args.batch,
+                args.seconds,
+            )?,
+            NetworkSpec::Bc { .. } => time_network::<BcNet>(
+                &plan,
+                &shape,
+                training.batch_size,
+                training.weight_decay,
+                args.batch,
+                args.seconds,
+            )?,
+            NetworkSpec::Diffusion(_) => time_network::<DpNet>(
+                &plan,
+                &shape,
+                training.batch_size,
+                training.weight_decay,
+                args.batch,
+                args.seconds,
+            )?,
+            NetworkSpec::Consistency(_) => time_network::<CpNet>(
+                &plan,
+                &shape,
+                training.batch_size,
+                training.weight_decay,
+                args.batch,
+                args.seconds,
+            )?,
         };
         for (kind, strategy) in [("wheeled", plan.inference.wheeled), ("quadruped", plan.inference.quadruped)] {
             // Chunks predicted per action, counted by the executor itself over 60 steps.
-            let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(strategy, plan.chunk_length, plan.inference.temporal_ensemble_k, plan.inference.executed_steps);
+            let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(
+                strategy,
+                plan.chunk_length,
+                plan.inference.temporal_ensemble_k,
+                plan.inference.executed_steps,
+            );
             let steps = 60;
             for _ in 0..steps {
                 if executor.needs_prediction() {
@@ -410,13 +546,19 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
             }));
         }
     }
-    let report = serde_json::json!({ "rows": rows, "threads_batched": all_cores(), "training_batch": training.batch_size, "model_width": settings.distillation.encoders.model_width() });
+    let report = serde_json::json!({
+        "rows": rows,
+        "threads_batched": all_cores(),
+        "training_batch": training.batch_size,
+        "model_width": settings.distillation.encoders.model_width(),
+    });
     if args.json {
         println!("{report}");
     } else {
         for r in &rows {
             println!(
-                "{:<10} {:<9} {:<16} {:>9} params  {:>8.3} ms/action at batch 1 (1 core)  {:>8.0} actions/s at batch {}  {:>5.2} network evals/action  {:>6.0} training samples/s",
+                "{:<10} {:<9} {:<16} {:>9} params  {:>8.3} ms/action at batch 1 (1 core)  {:>8.0} actions/s at batch \
+                    {}  {:>5.2} network evals/action  {:>6.0} training samples/s",
                 r["method"].as_str().unwrap_or(""),
                 r["robot_kind"].as_str().unwrap_or(""),
                 r["inference"].as_str().unwrap_or(""),
@@ -431,7 +573,8 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
         let e = settings.distillation.encoders;
         let d = settings.distillation.decoder;
         println!(
-            "compare Nav-ACT: python3 bench/policy_latency.py --laser-width {} --history-width {} --proprioception-width {} --layers {} --heads {} --feedforward {} --batch {} --train-batch {}",
+            "compare Nav-ACT: python3 bench/policy_latency.py --laser-width {} --history-width {} \
+                --proprioception-width {} --layers {} --heads {} --feedforward {} --batch {} --train-batch {}",
             e.laser, e.history, e.proprioception, d.layers, d.heads, d.feedforward, args.batch, training.batch_size
         );
     }

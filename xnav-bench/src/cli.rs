@@ -96,7 +96,8 @@ pub enum ScriptedPolicy {
     Random,
     /// All-zero actions (quadrupeds hold their stance, wheeled robots stand still)
     Zero,
-    /// Privileged: follow the shortest path, driving at its next corner (wheeled) or steering the gait prior toward it (quadrupeds)
+    /// Privileged: follow the shortest path, driving at its next corner (wheeled) or steering the
+    /// gait prior toward it (quadrupeds)
     GoalSeeking,
 }
 

@@ -32,8 +32,12 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Train { command: TrainCommand::Policy(args) } => pipeline::train_policy(&project()?, args),
         Command::Collect(args) => pipeline::collect(&project()?, args),
         Command::Dataset { command } => dataset::dataset(command),
-        Command::Env { command: EnvCommand::Render { field, radius, out } } => inspect::env_render(&project()?, field, *radius, out),
+        Command::Env { command: EnvCommand::Render { field, radius, out } } => {
+            inspect::env_render(&project()?, field, *radius, out)
+        }
         Command::Env { command: EnvCommand::House { house, out } } => inspect::env_house(&project()?, house, out),
-        Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => inspect::sensor_render(&project()?, robot, field, pipeline, out),
+        Command::Sensor { command: SensorCommand::Render { robot, field, pipeline, out } } => {
+            inspect::sensor_render(&project()?, robot, field, pipeline, out)
+        }
     }
 }

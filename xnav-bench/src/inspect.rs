@@ -6,13 +6,18 @@ use std::process::ExitCode;
 
 use xnav_core::config::experiment::Pipeline;
 use xnav_core::config::robot::RobotFile;
-use xnav_core::config::{AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, resolve_experiment, to_ron_string};
+use xnav_core::config::{
+    AnyConfig, Catalog, ConfigError, FileKind, OverrideRequest, Project, resolve_experiment, to_ron_string,
+};
 use xnav_core::fsutil::write_atomic;
 use xnav_core::robot::{RobotModel, model_of, sample, sampled_model};
 use xnav_core::sim::checks;
 use xnav_run::setup::{load_robot, load_robot_model, resolve, simulation_of};
 
-use crate::cli::{ExperimentArgs, FieldArgs, ListWhat, ObservationKind, RobotArgs, RobotCommand, ScriptedPolicy, TaskCommand, ValidateArgs};
+use crate::cli::{
+    ExperimentArgs, FieldArgs, ListWhat, ObservationKind, RobotArgs, RobotCommand, ScriptedPolicy, TaskCommand,
+    ValidateArgs,
+};
 use crate::error::CliError;
 
 /// Prints `value` as one JSON object, or each line of `text`.
@@ -27,7 +32,9 @@ fn emit<T: serde::Serialize>(json: bool, value: &T, text: impl FnOnce() -> Strin
 pub fn robot_model(project: &Project, args: &RobotArgs) -> Result<RobotModel, CliError> {
     if let Some(k) = args.sample {
         let (name, file, _) = load_robot(project, &args.robot)?;
-        return sampled_model(&name, &file, args.seed, k).ok_or_else(|| CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate")));
+        return sampled_model(&name, &file, args.seed, k).ok_or_else(|| {
+            CliError::Usage(format!("{name} is not a template: --sample needs a QuadrupedTemplate or WheeledTemplate"))
+        });
     }
     Ok(load_robot_model(project, &args.robot)?.1)
 }
@@ -39,9 +46,13 @@ pub fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliE
             let summary = model.summary();
             emit(args.json, &summary, || {
                 format!(
-                    "{} ({}): {:.3} kg, {} links, {} actuated joints, base {:.3} × {:.3} × {:.3} m, base origin {:.3} m above ground when standing",
+                    "{} ({}): {:.3} kg, {} links, {} actuated joints, base {:.3} × {:.3} × {:.3} m, base origin {:.3} \
+                        m above ground when standing",
                     summary.name,
-                    serde_json::to_value(summary.kind).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+                    serde_json::to_value(summary.kind)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_string))
+                        .unwrap_or_default(),
                     summary.total_mass_kg,
                     summary.links,
                     summary.actuated_joints,
@@ -64,29 +75,44 @@ pub fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliE
                 RobotFile::QuadrupedTemplate(t) => {
                     let samples: Vec<_> = (0..*count).map(|k| sample::sample_quadruped(&name, t, *seed, k).0).collect();
                     emit(*json, &Samples { template: name.clone(), seed: *seed, samples: samples.clone() }, || {
-                        samples.iter().map(|s| serde_json::to_string(s).unwrap_or_default()).collect::<Vec<_>>().join("\n")
+                        samples
+                            .iter()
+                            .map(|s| serde_json::to_string(s).unwrap_or_default())
+                            .collect::<Vec<_>>()
+                            .join("\n")
                     });
                 }
                 RobotFile::WheeledTemplate(t) => {
                     let samples: Vec<_> = (0..*count).map(|k| sample::sample_wheeled(&name, t, *seed, k).0).collect();
                     emit(*json, &Samples { template: name.clone(), seed: *seed, samples: samples.clone() }, || {
-                        samples.iter().map(|s| serde_json::to_string(s).unwrap_or_default()).collect::<Vec<_>>().join("\n")
+                        samples
+                            .iter()
+                            .map(|s| serde_json::to_string(s).unwrap_or_default())
+                            .collect::<Vec<_>>()
+                            .join("\n")
                     });
                 }
                 other => {
-                    return Err(CliError::Usage(format!("{template} is a {} robot, not a template (QuadrupedTemplate or WheeledTemplate)", other.variant_name())));
+                    return Err(CliError::Usage(format!(
+                        "{template} is a {} robot, not a template (QuadrupedTemplate or WheeledTemplate)",
+                        other.variant_name()
+                    )));
                 }
             }
         }
         RobotCommand::Stand { robot, seconds } => {
             let model = robot_model(project, robot)?;
             if model.kind != xnav_core::config::robot::RobotKind::Quadruped {
-                return Err(CliError::Usage(format!("{} is wheeled: `robot stand` is for quadrupeds; try `robot drive`", model.name)));
+                return Err(CliError::Usage(format!(
+                    "{} is wheeled: `robot stand` is for quadrupeds; try `robot drive`",
+                    model.name
+                )));
             }
             let report = checks::stand(&model, &simulation_of(project, &robot.pipeline, &robot.set)?, *seconds);
             emit(robot.json, &report, || {
                 format!(
-                    "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, joint error {:.3} rad, joint speed {:.3} rad/s, {}",
+                    "{}: trunk {:.3} m → {:.3} m (lowest {:.3} m) over {} s, max tilt {:.1}°, joint error {:.3} rad, \
+                        joint speed {:.3} rad/s, {}",
                     report.robot,
                     report.start_height_m,
                     report.end_height_m,
@@ -106,12 +132,22 @@ pub fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliE
         RobotCommand::Drive { robot, linear, angular, seconds } => {
             let model = robot_model(project, robot)?;
             if model.kind != xnav_core::config::robot::RobotKind::Wheeled {
-                return Err(CliError::Usage(format!("{} is a quadruped: `robot drive` is for wheeled robots", model.name)));
+                return Err(CliError::Usage(format!(
+                    "{} is a quadruped: `robot drive` is for wheeled robots",
+                    model.name
+                )));
             }
-            let report = checks::drive(&model, &simulation_of(project, &robot.pipeline, &robot.set)?, *linear, *angular, *seconds);
+            let report = checks::drive(
+                &model,
+                &simulation_of(project, &robot.pipeline, &robot.set)?,
+                *linear,
+                *angular,
+                *seconds,
+            );
             emit(robot.json, &report, || {
                 format!(
-                    "{}: commanded {:.3} m/s, {:.3} rad/s; after 1 s measured {:.3} m/s, {:.3} rad/s (mean error {:.1}%, {:.1}%)",
+                    "{}: commanded {:.3} m/s, {:.3} rad/s; after 1 s measured {:.3} m/s, {:.3} rad/s (mean error \
+                        {:.1}%, {:.1}%)",
                     report.robot,
                     report.command_linear_mps,
                     report.command_angular_radps,
@@ -170,10 +206,11 @@ fn validate_one(path: &Path, root: Option<&Path>) -> Result<String, ConfigError>
             AnyConfig::Experiment(_) => {
                 let resolved = resolve_experiment(project, path, &OverrideRequest::default())?;
                 summary.push_str(", references resolved");
-                let report = xnav_run::feasibility::check_feasibility(project, path, &resolved).map_err(|e| match e {
-                    xnav_run::RunError::Config(e) => e,
-                    other => ConfigError::in_file(display.clone(), None, other.to_string()),
-                })?;
+                let report =
+                    xnav_run::feasibility::check_feasibility(project, path, &resolved).map_err(|e| match e {
+                        xnav_run::RunError::Config(e) => e,
+                        other => ConfigError::in_file(display.clone(), None, other.to_string()),
+                    })?;
                 xnav_run::feasibility::print_feasibility(&report);
                 xnav_run::feasibility::print_trial_gains(project, path, &resolved).map_err(|e| match e {
                     xnav_run::RunError::Config(e) => e,
@@ -183,7 +220,10 @@ fn validate_one(path: &Path, root: Option<&Path>) -> Result<String, ConfigError>
                 summary.push_str(&if short == 0 {
                     format!(", trials feasible for {} robot(s)", report.len())
                 } else {
-                    format!(", trials beyond the reach of {short} of {} robot(s), allowed by eval.allow_infeasible_trials", report.len())
+                    format!(
+                        ", trials beyond the reach of {short} of {} robot(s), allowed by eval.allow_infeasible_trials",
+                        report.len()
+                    )
                 });
             }
             AnyConfig::Robot(robot @ RobotFile::Urdf(_)) => {
@@ -252,32 +292,58 @@ pub fn config_show(project: &Project, args: &ExperimentArgs) -> Result<ExitCode,
 fn field_of(project: &Project, args: &FieldArgs) -> Result<xnav_core::world::field::Field, CliError> {
     use xnav_core::config::environment::EnvironmentFile;
     use xnav_core::world::field::{eval_environment, training_subfield};
-    let path = if Path::new(&args.env).is_file() { PathBuf::from(&args.env) } else { project.path_of(Catalog::Environments, &args.env, Path::new("")) };
+    let path = if Path::new(&args.env).is_file() {
+        PathBuf::from(&args.env)
+    } else {
+        project.path_of(Catalog::Environments, &args.env, Path::new(""))
+    };
     let env: EnvironmentFile = project.read(&path)?.parse_validated()?;
     match env {
         EnvironmentFile::TrainingGrid(grid) => {
             if args.level >= grid.levels || args.column >= grid.columns {
-                return Err(CliError::Usage(format!("the grid has levels 0..{} and columns 0..{}", grid.levels - 1, grid.columns - 1)));
+                return Err(CliError::Usage(format!(
+                    "the grid has levels 0..{} and columns 0..{}",
+                    grid.levels - 1,
+                    grid.columns - 1
+                )));
             }
             Ok(training_subfield(&grid, args.level, args.column, args.seed, args.rough))
         }
         EnvironmentFile::EvalSuite(suite) => {
-            let grid_path = project.path_of(Catalog::Environments, &suite.grid, path.parent().unwrap_or(Path::new(".")));
+            let grid_path =
+                project.path_of(Catalog::Environments, &suite.grid, path.parent().unwrap_or(Path::new(".")));
             let grid = match project.read(&grid_path)?.parse_validated::<EnvironmentFile>()? {
                 EnvironmentFile::TrainingGrid(g) => g,
-                other => return Err(CliError::Usage(format!("{} is a {}, not a TrainingGrid", suite.grid, other.variant_name()))),
+                other => {
+                    return Err(CliError::Usage(format!(
+                        "{} is a {}, not a TrainingGrid",
+                        suite.grid,
+                        other.variant_name()
+                    )));
+                }
             };
             if args.seed >= u64::from(suite.environments) {
                 return Err(CliError::Usage(format!("the suite has environments 0..{}", suite.environments - 1)));
             }
             Ok(eval_environment(&suite, &grid, args.seed as u32, args.rough))
         }
-        other => Err(CliError::Usage(format!("{} is a {}: rendering draws TrainingGrid subfields and EvalSuite environments", args.env, other.variant_name()))),
+        other => Err(CliError::Usage(format!(
+            "{} is a {}: rendering draws TrainingGrid subfields and EvalSuite environments",
+            args.env,
+            other.variant_name()
+        ))),
     }
 }
 
-pub fn environment_file(project: &Project, reference: &str) -> Result<(xnav_core::config::environment::EnvironmentFile, PathBuf), CliError> {
-    let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Environments, reference, Path::new("")) };
+pub fn environment_file(
+    project: &Project,
+    reference: &str,
+) -> Result<(xnav_core::config::environment::EnvironmentFile, PathBuf), CliError> {
+    let path = if Path::new(reference).is_file() {
+        PathBuf::from(reference)
+    } else {
+        project.path_of(Catalog::Environments, reference, Path::new(""))
+    };
     let env = project.read(&path)?.parse_validated()?;
     Ok((env, path.parent().unwrap_or(Path::new(".")).to_path_buf()))
 }
@@ -291,7 +357,14 @@ pub fn env_house(project: &Project, house: &str, out: &Path) -> Result<ExitCode,
     let generated = xnav_core::world::house::generate(config);
     let obj = generated.to_obj(&format!("generated by `xnav-bench env house {house}` from its RON file; do not edit"));
     write_atomic(out, obj.as_bytes()).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
-    println!("{}: {} × {} m, {} rooms, {} walls and furniture boxes", out.display(), generated.size.0, generated.size.1, generated.rooms, generated.boxes.len());
+    println!(
+        "{}: {} × {} m, {} rooms, {} walls and furniture boxes",
+        out.display(),
+        generated.size.0,
+        generated.size.1,
+        generated.rooms,
+        generated.boxes.len()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -310,7 +383,12 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
     let size = (((hi[0] - lo[0]) / cell).ceil() as usize, ((hi[1] - lo[1]) / cell).ceil() as usize);
     let raw = xnav_core::sim::scene::occupancy_of_world(&world, (lo[0], lo[1]), size, cell, floor, (0.1, 1.0));
     let occupancy = raw.inflated(radius);
-    let pairs = xnav_core::world::house::sample_pairs(&occupancy, 1, xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY }, args.seed);
+    let pairs = xnav_core::world::house::sample_pairs(
+        &occupancy,
+        1,
+        xnav_core::config::common::Range { min: 5.0, max: f64::INFINITY },
+        args.seed,
+    );
     let ppm = 25.0;
     let (w, h) = ((size.0 as f64 * cell * ppm) as usize, (size.1 as f64 * cell * ppm) as usize);
     let mut canvas = Canvas::new(w, h, [245, 245, 250]);
@@ -334,7 +412,9 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
     }
     match pairs.first() {
         Some((start, goal, length)) => {
-            if let xnav_core::world::paths::PathResult::Found { waypoints, .. } = xnav_core::world::paths::shortest_path(&occupancy, *start, *goal) {
+            if let xnav_core::world::paths::PathResult::Found { waypoints, .. } =
+                xnav_core::world::paths::shortest_path(&occupancy, *start, *goal)
+            {
                 for pair in waypoints.windows(2) {
                     canvas.line(px(pair[0].0, pair[0].1), px(pair[1].0, pair[1].1), 3.0, PATH);
                 }
@@ -344,7 +424,12 @@ fn house_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) ->
             let (gx, gy) = px(goal.0, goal.1);
             canvas.disc(gx, gy, 6.0, GOAL);
             canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
-            println!("{}: {:.1} × {:.1} m, shortest path {length:.2} m for a {radius} m footprint", out.display(), hi[0] - lo[0], hi[1] - lo[1]);
+            println!(
+                "{}: {:.1} × {:.1} m, shortest path {length:.2} m for a {radius} m footprint",
+                out.display(),
+                hi[0] - lo[0],
+                hi[1] - lo[1]
+            );
         }
         None => {
             canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
@@ -371,12 +456,23 @@ pub fn env_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) 
     let canvas = with_key(
         &xnav_core::render::render_field(&field, 60.0, waypoints),
         60.0,
-        &[("start", START, Mark::Disc), ("goal", GOAL, Mark::Disc), ("shortest path", PATH, Mark::Line), ("obstacle", [180, 110, 55], Mark::Square)],
+        &[
+            ("start", START, Mark::Disc),
+            ("goal", GOAL, Mark::Disc),
+            ("shortest path", PATH, Mark::Line),
+            ("obstacle", [180, 110, 55], Mark::Square),
+        ],
     );
     canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
     match path {
         PathResult::Found { length, .. } => {
-            println!("{}: level {}, {} ({} obstacles), shortest path {length:.2} m for a {radius} m footprint", out.display(), field.level, field.generator, field.obstacles.len())
+            println!(
+                "{}: level {}, {} ({} obstacles), shortest path {length:.2} m for a {radius} m footprint",
+                out.display(),
+                field.level,
+                field.generator,
+                field.obstacles.len()
+            )
         }
         PathResult::Unreachable { reason } => {
             println!("{}: level {}, {}: goal unreachable ({reason})", out.display(), field.level, field.generator)
@@ -385,23 +481,45 @@ pub fn env_render(project: &Project, args: &FieldArgs, radius: f64, out: &Path) 
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline: &str, out: &Path) -> Result<ExitCode, CliError> {
+pub fn sensor_render(
+    project: &Project,
+    robot: &str,
+    args: &FieldArgs,
+    pipeline: &str,
+    out: &Path,
+) -> Result<ExitCode, CliError> {
     use glam::{DQuat, DVec3};
     use xnav_core::render::{Canvas, GOAL, PATH, START, mix};
     use xnav_core::sim::sensors::{camera_pose, depth_image, depth_to_laser};
     let field = field_of(project, args)?;
-    let model = robot_model(project, &RobotArgs { robot: robot.into(), sample: None, seed: 0, pipeline: pipeline.into(), set: Vec::new(), json: false })?;
+    let model = robot_model(
+        project,
+        &RobotArgs {
+            robot: robot.into(),
+            sample: None,
+            seed: 0,
+            pipeline: pipeline.into(),
+            set: Vec::new(),
+            json: false,
+        },
+    )?;
     let pipeline_path = project.path_of(Catalog::Pipelines, pipeline, Path::new(""));
     let parsed: Pipeline = project.read(&pipeline_path)?.parse_validated()?;
     let mut world = xnav_core::sim::new_world(&parsed.simulation);
     xnav_core::sim::scene::add_field(&mut world, &field);
     world.step();
     let heading = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
-    let base = DVec3::new(field.start.0, field.start.1, field.terrain.height(field.start.0, field.start.1) + model.nominal_base_height());
+    let base = DVec3::new(
+        field.start.0,
+        field.start.1,
+        field.terrain.height(field.start.0, field.start.1) + model.nominal_base_height(),
+    );
     let (position, rotation) = camera_pose(base, DQuat::from_rotation_z(heading), &model.camera);
     let image = depth_image(&world, position, rotation, &model.camera);
     let laser = parsed.unified.laser;
-    let rays = depth_to_laser(&image, position, heading, &model.camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y));
+    let rays = depth_to_laser(&image, position, heading, &model.camera, &laser, laser.obstacle_min_height, &|x, y| {
+        field.terrain.height(x, y)
+    });
 
     // Left: the depth image, near light and far dark, 4 pixels per pixel. Right: the laser
     // scan from above, the robot at the bottom centre, 40 pixels per metre.
@@ -414,7 +532,13 @@ pub fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline:
         for u in 0..image.width {
             let d = f64::from(image.depth[v * image.width + u]);
             let shade = mix([250, 250, 250], [20, 20, 60], d / model.camera.far);
-            canvas.fill_rect((u * zoom) as i64, (v * zoom) as i64, ((u + 1) * zoom - 1) as i64, ((v + 1) * zoom - 1) as i64, shade);
+            canvas.fill_rect(
+                (u * zoom) as i64,
+                (v * zoom) as i64,
+                ((u + 1) * zoom - 1) as i64,
+                ((v + 1) * zoom - 1) as i64,
+                shade,
+            );
         }
     }
     let origin = ((dw + 20) as f64 + 0.5 * sw as f64, sh as f64 - 10.0);
@@ -430,7 +554,14 @@ pub fn sensor_render(project: &Project, robot: &str, args: &FieldArgs, pipeline:
     canvas.disc(origin.0, origin.1, 5.0, START);
     canvas.save_png(out).map_err(|error| CliError::Io { path: out.to_path_buf(), error })?;
     let seen = rays.iter().filter(|r| f64::from(**r) < laser.max_range).count();
-    println!("{}: {} at the start of {} (level {}), {seen} of {} laser rays hit an obstacle", out.display(), model.name, field.generator, field.level, laser.rays);
+    println!(
+        "{}: {} at the start of {} (level {}), {seen} of {} laser rays hit an obstacle",
+        out.display(),
+        model.name,
+        field.generator,
+        field.level,
+        laser.rays
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -441,14 +572,22 @@ pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliErr
     let TaskCommand::Rollout { experiment, group, policy, episodes, level, envs, threads, observation, json } = command;
     let resolved = resolve(project, &experiment.request())?;
     let group: xnav_core::config::robot::RobotGroup = (*group).into();
-    let spec = resolved.settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| CliError::Usage(format!("the experiment trains no {} expert", group.snake_name())))?;
+    let spec = resolved
+        .settings
+        .experts
+        .groups
+        .iter()
+        .find(|g| g.group == group)
+        .ok_or_else(|| CliError::Usage(format!("the experiment trains no {} expert", group.snake_name())))?;
     let template = &resolved.robots[&spec.template];
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&resolved.settings.experts.grid] else {
         return Err(CliError::Usage("the experts' grid is not a TrainingGrid".into()));
     };
     let count = envs.unwrap_or((*episodes).clamp(1, 8));
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let list: Vec<NavEnv> = (0..count).map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed)).collect();
+    let list: Vec<NavEnv> = (0..count)
+        .map(|i| NavEnv::new(&resolved.settings, grid, group, &spec.template, template, i, resolved.settings.seed))
+        .collect();
     let names: Vec<&str> = list[0].term_names();
     let mut vec = VecEnv::new(list, threads);
     let scripted = match policy {
@@ -460,7 +599,8 @@ pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliErr
         ObservationKind::Expert => rollout::ObservationKind::Expert,
         ObservationKind::Unified => rollout::ObservationKind::Unified,
     };
-    let (done, observation_size) = rollout::scripted_episodes(&mut vec, scripted, kind, *episodes, *level, resolved.settings.seed);
+    let (done, observation_size) =
+        rollout::scripted_episodes(&mut vec, scripted, kind, *episodes, *level, resolved.settings.seed);
     let n = done.len() as f64;
     #[derive(serde::Serialize)]
     struct EpisodeOut<'a> {
@@ -524,7 +664,8 @@ pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliErr
     };
     emit(*json, &report, || {
         let mut lines = vec![format!(
-            "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, progress {:.2} m/s ({:.2} m/s until the goal)",
+            "{} / {} ({} observation, {} values): {} episodes, success {:.0}%, falls {:.0}%, mean return {:.2}, \
+                progress {:.2} m/s ({:.2} m/s until the goal)",
             report.group,
             report.policy,
             report.observation,

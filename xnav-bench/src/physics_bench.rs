@@ -98,7 +98,10 @@ pub fn bench_physics(project: &Project, sweep_path: &Path, only: &[String], json
         for reference in &sweep.robots {
             let (file, model) = load_robot_model(project, reference)?;
             if model.kind != xnav_core::config::robot::RobotKind::Quadruped {
-                return Err(CliError::Usage(format!("{}: robots: {reference} is wheeled; the sweep stands and walks quadrupeds", sweep_path.display())));
+                return Err(CliError::Usage(format!(
+                    "{}: robots: {reference} is wheeled; the sweep stands and walks quadrupeds",
+                    sweep_path.display()
+                )));
             }
             let group = xnav_learn::trials::group_of_model(&model);
             let standing = stand(&model, &settings.simulation, sweep.stand_seconds);
@@ -132,7 +135,15 @@ pub fn bench_physics(project: &Project, sweep_path: &Path, only: &[String], json
             description: &'a str,
             variants: &'a [VariantRow],
         }
-        println!("{}", serde_json::to_string(&Report { sweep: sweep_path.display().to_string(), description: &sweep.description, variants: &rows }).expect("serializes"));
+        println!(
+            "{}",
+            serde_json::to_string(&Report {
+                sweep: sweep_path.display().to_string(),
+                description: &sweep.description,
+                variants: &rows
+            })
+            .expect("serializes")
+        );
     } else {
         println!("{}: {}\n", sweep_path.display(), sweep.description);
         print!("{}", markdown(&rows, &sweep.trot_levels, sweep.trot_seconds, sweep.trot_trials));
@@ -141,7 +152,9 @@ pub fn bench_physics(project: &Project, sweep_path: &Path, only: &[String], json
 }
 
 fn markdown(rows: &[VariantRow], levels: &[u32], trot_seconds: f64, trials: u64) -> String {
-    let mut out = String::from("| variant | µs per control step | robot | trunk start → end (m) | \\|q − q*\\| (rad) | \\|q̇\\| (rad/s) |");
+    let mut out = String::from(
+        "| variant | µs per control step | robot | trunk start → end (m) | \\|q − q*\\| (rad) | \\|q̇\\| (rad/s) |",
+    );
     for level in levels {
         out += &format!(" trot level {level}: m/s, falls of {trials} ({trot_seconds} s) |");
     }
@@ -150,10 +163,21 @@ fn markdown(rows: &[VariantRow], levels: &[u32], trot_seconds: f64, trials: u64)
     out += "\n";
     for row in rows {
         for (i, r) in row.robots.iter().enumerate() {
-            let (name, cost) = if i == 0 { (row.variant.as_str(), format!("{:.0}", row.control_step_cpu_us)) } else { ("", String::new()) };
+            let (name, cost) = if i == 0 {
+                (row.variant.as_str(), format!("{:.0}", row.control_step_cpu_us))
+            } else {
+                ("", String::new())
+            };
             let s = &r.stand;
-            let standing = if s.fell { format!("{:.3} → {:.3}, falls", s.start_height_m, s.end_height_m) } else { format!("{:.3} → {:.3}", s.start_height_m, s.end_height_m) };
-            out += &format!("| {name} | {cost} | {} | {standing} | {:.3} | {:.3} |", r.robot, s.mean_joint_error_rad, s.mean_joint_speed_radps);
+            let standing = if s.fell {
+                format!("{:.3} → {:.3}, falls", s.start_height_m, s.end_height_m)
+            } else {
+                format!("{:.3} → {:.3}", s.start_height_m, s.end_height_m)
+            };
+            out += &format!(
+                "| {name} | {cost} | {} | {standing} | {:.3} | {:.3} |",
+                r.robot, s.mean_joint_error_rad, s.mean_joint_speed_radps
+            );
             for level in levels {
                 let walks: Vec<&TrotReport> = r.trot.iter().filter(|t| t.level == *level).collect();
                 let speed = walks.iter().map(|t| t.forward_speed_mps).sum::<f64>() / walks.len().max(1) as f64;

@@ -9,19 +9,31 @@ use xnav_learn::ppo::run::Outcome;
 use xnav_run::runner::RunOutcome;
 use xnav_run::students::{PolicyRequest, PolicyTraining};
 
-use crate::cli::{CollectArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs, VerifyArgs};
+use crate::cli::{
+    CollectArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs,
+    VerifyArgs,
+};
 use crate::error::CliError;
 
 fn print_run(project: &Project, outcome: RunOutcome) -> ExitCode {
     match outcome {
         RunOutcome::Finished { markdown, run_dir, wall_s } => {
             println!("{markdown}");
-            eprintln!("tables, trials, trajectories and manifest in {} ({wall_s:.1} s)", project.display(&run_dir).display());
+            eprintln!(
+                "tables, trials, trajectories and manifest in {} ({wall_s:.1} s)",
+                project.display(&run_dir).display()
+            );
         }
         RunOutcome::JobFinished => {}
         RunOutcome::Planned(jobs) => {
             for job in jobs {
-                println!("{:<8} {:<36} key {}  after [{}]", format!("{:?}", job.decision).to_lowercase(), job.id, job.key, job.after.join(", "));
+                println!(
+                    "{:<8} {:<36} key {}  after [{}]",
+                    format!("{:?}", job.decision).to_lowercase(),
+                    job.id,
+                    job.key,
+                    job.after.join(", ")
+                );
             }
         }
         RunOutcome::Submitted { scripts, markdown } => {
@@ -54,7 +66,11 @@ pub fn status(args: &StatusArgs) -> Result<ExitCode, CliError> {
     } else {
         for r in &status.jobs {
             let slurm = r.slurm_job.as_ref().map(|id| format!(" [slurm {id}]")).unwrap_or_default();
-            let log = if r.state == "failed" { r.log.as_ref().map(|l| format!(" (log {})", l.display())).unwrap_or_default() } else { String::new() };
+            let log = if r.state == "failed" {
+                r.log.as_ref().map(|l| format!(" (log {})", l.display())).unwrap_or_default()
+            } else {
+                String::new()
+            };
             println!("{:<8} {:<36} {}{slurm}{log}", r.state, r.job, r.detail);
         }
     }
@@ -80,9 +96,17 @@ pub fn replicates(args: &ReplicatesArgs) -> Result<ExitCode, CliError> {
             runs: &'a [PathBuf],
             cells: &'a [xnav_data::replicates::ReplicateCell],
         }
-        println!("{}", serde_json::to_string(&Report { table: &layout.table, runs: &args.run_dirs, cells: &cells }).expect("serializes"));
+        println!(
+            "{}",
+            serde_json::to_string(&Report { table: &layout.table, runs: &args.run_dirs, cells: &cells })
+                .expect("serializes")
+        );
     } else {
-        let names: Vec<String> = args.run_dirs.iter().map(|d| d.file_name().map_or_else(|| d.display().to_string(), |n| n.to_string_lossy().into_owned())).collect();
+        let names: Vec<String> = args
+            .run_dirs
+            .iter()
+            .map(|d| d.file_name().map_or_else(|| d.display().to_string(), |n| n.to_string_lossy().into_owned()))
+            .collect();
         println!("{}", xnav_data::replicates::replicates_markdown(&layout, &names, &cells));
     }
     Ok(ExitCode::SUCCESS)
@@ -99,7 +123,10 @@ pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
                 println!("{}: {}", p.file.display(), p.problem);
             }
             for file in &job.not_committed {
-                println!("{}: not in this copy, and not committed by design (a large dataset); `run` rebuilds it", file.display());
+                println!(
+                    "{}: not in this copy, and not committed by design (a large dataset); `run` rebuilds it",
+                    file.display()
+                );
             }
         }
         println!(
@@ -107,9 +134,17 @@ pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
             report.jobs,
             report.files_checked,
             report.problems,
-            if report.files_not_committed > 0 { format!("; {} not committed by design", report.files_not_committed) } else { String::new() },
+            if report.files_not_committed > 0 {
+                format!("; {} not committed by design", report.files_not_committed)
+            } else {
+                String::new()
+            },
             if report.jobs_unrecorded > 0 {
-                format!("; {} statuses record no files (unfinished, or written before files were recorded: the next `run` records them)", report.jobs_unrecorded)
+                format!(
+                    "; {} statuses record no files (unfinished, or written before files were recorded: the next `run` \
+                        records them)",
+                    report.jobs_unrecorded
+                )
             } else {
                 String::new()
             }
@@ -119,7 +154,8 @@ pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
 }
 
 pub fn train_expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliError> {
-    let training = xnav_run::experts::train(project, &args.experiment.request(), args.group.into(), &args.run.request())?;
+    let training =
+        xnav_run::experts::train(project, &args.experiment.request(), args.group.into(), &args.run.request())?;
     match training.outcome {
         Outcome::Paused { iteration } => {
             eprintln!("paused at iteration {iteration}; continue with --resume");
@@ -142,17 +178,34 @@ pub fn train_expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCod
 }
 
 pub fn collect(project: &Project, args: &CollectArgs) -> Result<ExitCode, CliError> {
-    let c = xnav_run::students::collect_demonstrations(project, &args.experiment.request(), args.results.as_deref(), args.threads)?;
+    let c = xnav_run::students::collect_demonstrations(
+        project,
+        &args.experiment.request(),
+        args.results.as_deref(),
+        args.threads,
+    )?;
     if args.json {
         println!("{}", serde_json::to_string(&c).expect("serializes"));
     } else {
-        println!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, project.display(&c.dataset).display());
+        println!(
+            "{} episodes, {} steps in {:.1} min → {}",
+            c.episodes,
+            c.steps,
+            c.wall_minutes,
+            project.display(&c.dataset).display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCode, CliError> {
-    let request = PolicyRequest { experiment: args.experiment.request(), method: args.method.clone(), dataset: args.dataset.clone(), eval_episodes: args.eval_episodes, run: args.run.request() };
+    let request = PolicyRequest {
+        experiment: args.experiment.request(),
+        method: args.method.clone(),
+        dataset: args.dataset.clone(),
+        eval_episodes: args.eval_episodes,
+        run: args.run.request(),
+    };
     match xnav_run::students::train_policy(project, &request)? {
         PolicyTraining::Paused { epoch } => {
             eprintln!("paused after epoch {epoch}; continue with --resume");

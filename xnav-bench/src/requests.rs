@@ -14,13 +14,23 @@ impl From<Group> for xnav_core::config::robot::RobotGroup {
 
 impl ExperimentArgs {
     pub fn request(&self) -> xnav_run::ExperimentRequest {
-        xnav_run::ExperimentRequest { experiment: self.experiment.clone(), profile: self.profile.clone(), set: self.set.clone() }
+        xnav_run::ExperimentRequest {
+            experiment: self.experiment.clone(),
+            profile: self.profile.clone(),
+            set: self.set.clone(),
+        }
     }
 }
 
 impl TrainingRunArgs {
     pub fn request(&self) -> xnav_run::TrainingRequest {
-        xnav_run::TrainingRequest { resume: self.resume, results: self.results.clone(), threads: self.threads, backend: self.backend.clone(), stop_after: self.stop_after }
+        xnav_run::TrainingRequest {
+            resume: self.resume,
+            results: self.results.clone(),
+            threads: self.threads,
+            backend: self.backend.clone(),
+            stop_after: self.stop_after,
+        }
     }
 }
 

@@ -12,7 +12,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     // Unique across threads, processes and hosts sharing the folder: two writers of one file
     // each rename their own complete copy into place.
     static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let tmp = dir.join(format!(".{name}.tmp{}-{}-{}", std::process::id(), WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed), host_name()));
+    let tmp = dir.join(format!(
+        ".{name}.tmp{}-{}-{}",
+        std::process::id(),
+        WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+        host_name()
+    ));
     {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
@@ -105,7 +110,8 @@ pub fn check_folder_manifest(dir: &Path) -> Result<bool, ManifestError> {
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| wrong(&path, e.to_string()))?;
     let files = value["files"].as_array().ok_or_else(|| wrong(&path, "no \"files\" list".into()))?;
     for f in files {
-        let (Some(name), Some(bytes), Some(hash)) = (f["name"].as_str(), f["bytes"].as_u64(), f["hash"].as_str()) else {
+        let (Some(name), Some(bytes), Some(hash)) = (f["name"].as_str(), f["bytes"].as_u64(), f["hash"].as_str())
+        else {
             return Err(wrong(&path, "an entry lacks name, bytes or hash".into()));
         };
         let file = dir.join(name);

@@ -56,7 +56,11 @@ pub fn success_rate(records: &[TrialRecord]) -> f64 {
 
 /// SPL = (1/N) Σ S_i ℓ_i / max(ρ_i, ℓ_i).
 pub fn spl(records: &[TrialRecord]) -> f64 {
-    if records.is_empty() { 0.0 } else { records.iter().map(|r| spl_term(r.success, r.geodesic_m, r.path_m)).sum::<f64>() / records.len() as f64 }
+    if records.is_empty() {
+        0.0
+    } else {
+        records.iter().map(|r| spl_term(r.success, r.geodesic_m, r.path_m)).sum::<f64>() / records.len() as f64
+    }
 }
 
 /// The 95% Wilson score interval of `successes` in `n` trials.
@@ -80,7 +84,8 @@ pub fn bootstrap_mean_interval(values: &[f64], resamples: usize, seed: u64) -> (
     }
     let mut rng = Rng::new(seed);
     let n = values.len();
-    let mut means: Vec<f64> = (0..resamples).map(|_| (0..n).map(|_| values[rng.below(n as u64) as usize]).sum::<f64>() / n as f64).collect();
+    let mut means: Vec<f64> =
+        (0..resamples).map(|_| (0..n).map(|_| values[rng.below(n as u64) as usize]).sum::<f64>() / n as f64).collect();
     means.sort_by(f64::total_cmp);
     let at = |q: f64| means[((q * (resamples - 1) as f64).round() as usize).min(resamples - 1)];
     (at(0.025), at(0.975))

@@ -39,7 +39,8 @@ const FONT: &str = "sans-serif";
 fn register_font() {
     static FONT_ONCE: Once = Once::new();
     FONT_ONCE.call_once(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, include_bytes!("../assets/fonts/DejaVuSans.ttf")).unwrap_or_else(|_| panic!("the bundled DejaVu Sans is a valid font"));
+        plotters::style::register_font(FONT, FontStyle::Normal, include_bytes!("../assets/fonts/DejaVuSans.ttf"))
+            .unwrap_or_else(|_| panic!("the bundled DejaVu Sans is a valid font"));
     });
 }
 
@@ -85,7 +86,8 @@ pub fn panels_canvas(panels: &[Panel], columns: usize) -> Canvas {
 }
 
 fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, panel: &Panel) -> Result<(), Box<dyn std::error::Error>> {
-    let points: Vec<(f64, f64)> = panel.series.iter().flatten().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let points: Vec<(f64, f64)> =
+        panel.series.iter().flatten().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
     if points.is_empty() {
         area.draw(&Text::new(format!("{}: no data", panel.title), (12, 12), (FONT, 14).into_font().color(&BLACK)))?;
         return Ok(());
@@ -99,7 +101,12 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, panel: &Panel) -> Re
     let pad = if y1 - y0 < 1e-12 { if y0 == 0.0 { 1e-3 } else { y0.abs() * 0.1 } } else { 0.05 * (y1 - y0) };
     y0 -= pad;
     y1 += pad;
-    let mut chart = ChartBuilder::on(area).caption(&panel.title, (FONT, 15)).margin(8).x_label_area_size(34).y_label_area_size(56).build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT, 15))
+        .margin(8)
+        .x_label_area_size(34)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
@@ -124,7 +131,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, panel: &Panel) -> Re
                 chart.draw_series(LineSeries::new(run.iter().copied(), colour.stroke_width(2)))?
             };
             if first && let Some(name) = panel.names.get(s).filter(|n| !n.is_empty()) {
-                drawn.label(name.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                drawn
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
                 named = true;
             }
             first = false;
@@ -242,7 +251,10 @@ mod tests {
     }
 
     fn dark(c: &Canvas) -> usize {
-        (0..c.height).flat_map(|y| (0..c.width).map(move |x| (x, y))).filter(|&(x, y)| c.get(x, y).iter().all(|&v| v < 100)).count()
+        (0..c.height)
+            .flat_map(|y| (0..c.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| c.get(x, y).iter().all(|&v| v < 100))
+            .count()
     }
 
     #[test]
@@ -251,16 +263,38 @@ mod tests {
         let c = panels_canvas(&[panel], 1);
         assert!(count(&c, COLOURS[0]) > 100, "{} curve pixels", count(&c, COLOURS[0]));
         let blank = panels_canvas(&[Panel::single("mean_return", "iteration", Vec::new())], 1);
-        assert!(dark(&c) > dark(&blank) + 200, "axes, ticks and tick labels are drawn: {} dark pixels, {} without data", dark(&c), dark(&blank));
+        assert!(
+            dark(&c) > dark(&blank) + 200,
+            "axes, ticks and tick labels are drawn: {} dark pixels, {} without data",
+            dark(&c),
+            dark(&blank)
+        );
     }
 
     #[test]
     fn named_series_get_a_legend_and_lower_case_is_its_own() {
-        let series = vec![(0..20).map(|i| (i as f64, i as f64)).collect::<Vec<_>>(), (0..20).map(|i| (i as f64, 0.5 * i as f64)).collect()];
-        let plain = panels_canvas(&[Panel { title: "loss".into(), x_label: "epoch".into(), series: series.clone(), names: Vec::new() }], 1);
-        let named = panels_canvas(&[Panel { title: "loss".into(), x_label: "epoch".into(), series: series.clone(), names: vec!["train".into(), "validation".into()] }], 1);
+        let series = vec![
+            (0..20).map(|i| (i as f64, i as f64)).collect::<Vec<_>>(),
+            (0..20).map(|i| (i as f64, 0.5 * i as f64)).collect(),
+        ];
+        let plain = panels_canvas(
+            &[Panel { title: "loss".into(), x_label: "epoch".into(), series: series.clone(), names: Vec::new() }],
+            1,
+        );
+        let named = panels_canvas(
+            &[Panel {
+                title: "loss".into(),
+                x_label: "epoch".into(),
+                series: series.clone(),
+                names: vec!["train".into(), "validation".into()],
+            }],
+            1,
+        );
         assert!(count(&named, COLOURS[1]) > 0 && dark(&named) > dark(&plain), "a legend adds its entries");
-        let upper = panels_canvas(&[Panel { title: "LOSS".into(), x_label: "epoch".into(), series: series.clone(), names: Vec::new() }], 1);
+        let upper = panels_canvas(
+            &[Panel { title: "LOSS".into(), x_label: "epoch".into(), series: series.clone(), names: Vec::new() }],
+            1,
+        );
         assert_ne!(plain, upper, "a lower-case title is not drawn as capitals");
     }
 
@@ -270,7 +304,8 @@ mod tests {
         assert_eq!(scale_bar_metres(24.0, 120.0), 5.0);
         assert_eq!(scale_bar_metres(100.0, 30.0), 0.2);
         let picture = Canvas::new(240, 240, [200, 200, 200]);
-        let keyed = with_key(&picture, 24.0, &[("start", [30, 160, 60], Mark::Disc), ("path", [40, 90, 220], Mark::Line)]);
+        let keyed =
+            with_key(&picture, 24.0, &[("start", [30, 160, 60], Mark::Disc), ("path", [40, 90, 220], Mark::Line)]);
         assert_eq!((keyed.width, keyed.height), (240, 270));
         assert_eq!(keyed.get(5, 5), [200, 200, 200], "the picture is kept");
         assert!(count(&keyed, [30, 160, 60]) > 20 && count(&keyed, [40, 90, 220]) > 20);

@@ -128,7 +128,8 @@ impl TopView {
 /// their height in warm tones, the start (green), the goal (red) and, if given, the path (blue).
 pub fn render_field(field: &Field, pixels_per_metre: f64, path: Option<&[(f64, f64)]>) -> Canvas {
     let view = TopView { scale: pixels_per_metre, size: (field.size.x, field.size.y) };
-    let (w, h) = ((field.size.x * pixels_per_metre).round() as usize, (field.size.y * pixels_per_metre).round() as usize);
+    let (w, h) =
+        ((field.size.x * pixels_per_metre).round() as usize, (field.size.y * pixels_per_metre).round() as usize);
     let mut canvas = Canvas::new(w, h, [255, 255, 255]);
     let rough = field.terrain.max_deviation().max(1e-9);
     let tallest = field.obstacles.iter().map(|o| o.height).fold(1e-9, f64::max);
@@ -138,7 +139,11 @@ pub fn render_field(field: &Field, pixels_per_metre: f64, path: Option<&[(f64, f
             let y = 0.5 * field.size.y - (py as f64 + 0.5) / pixels_per_metre;
             let ground = field.terrain.height(x, y);
             let above = field.obstacles.iter().map(|o| o.height_at(x, y)).fold(0.0, f64::max);
-            let colour = if above > 0.0 { mix([240, 170, 90], [120, 50, 20], above / tallest) } else { mix([200, 200, 205], [245, 245, 250], 0.5 + 0.5 * ground / rough) };
+            let colour = if above > 0.0 {
+                mix([240, 170, 90], [120, 50, 20], above / tallest)
+            } else {
+                mix([200, 200, 205], [245, 245, 250], 0.5 + 0.5 * ground / rough)
+            };
             canvas.set(px as i64, py as i64, colour);
         }
     }

@@ -13,9 +13,12 @@
 //! | `embodiment_id` | u64 | the template sample the robot was |
 //! | `level` | u32 | curriculum level of the subfield |
 //! | `success` | bool | whether the episode ended at the goal |
-//! | one list column per observation slice | list<f32> | `goal` (2), `proprioception` (30), `history` (220), `laser` (128) with the paper's sizes |
+//! | one list column per observation slice | list<f32> | `goal` (2), `proprioception` (30), … |
 //! | `action` | list<f32> | the unified 14-d action taken at this step |
 //! | `action_mask` | list<bool> | which of the 14 dimensions this robot uses |
+//!
+//! With the paper's sizes the observation slices are `goal` (2), `proprioception` (30),
+//! `history` (220) and `laser` (128).
 
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -121,7 +124,8 @@ fn list_f32(name: &str, rows: usize, width: usize, values: impl Fn(usize) -> Vec
 pub fn write(path: &Path, set: &DemoSet, meta: &DatasetMeta) -> Result<(), DataError> {
     let d = set.observation_size();
     let a = unified_action_layout().size();
-    let rows: Vec<(usize, usize)> = set.episodes.iter().enumerate().flat_map(|(e, ep)| (0..ep.steps()).map(move |t| (e, t))).collect();
+    let rows: Vec<(usize, usize)> =
+        set.episodes.iter().enumerate().flat_map(|(e, ep)| (0..ep.steps()).map(move |t| (e, t))).collect();
     let n = rows.len();
     let ep = |r: usize| &set.episodes[rows[r].0];
     let mut columns = vec![
@@ -155,13 +159,15 @@ pub fn write(path: &Path, set: &DemoSet, meta: &DatasetMeta) -> Result<(), DataE
     ParquetWriter::new(&mut bytes).finish(&mut df).map_err(|e| error(path, e))?;
     write_atomic(path, bytes.get_ref()).map_err(|e| error(path, e))?;
     let meta_file = meta_path(path);
-    write_atomic(&meta_file, serde_json::to_string_pretty(meta).expect("serializes").as_bytes()).map_err(|e| error(&meta_file, e))
+    write_atomic(&meta_file, serde_json::to_string_pretty(meta).expect("serializes").as_bytes())
+        .map_err(|e| error(&meta_file, e))
 }
 
 /// The metadata beside dataset `path`, its format checked.
 pub fn read_meta(path: &Path) -> Result<DatasetMeta, DataError> {
     let meta_file = meta_path(path);
-    let text = std::fs::read_to_string(&meta_file).map_err(|e| error(&meta_file, format!("{e} (every dataset has its metadata file beside it)")))?;
+    let text = std::fs::read_to_string(&meta_file)
+        .map_err(|e| error(&meta_file, format!("{e} (every dataset has its metadata file beside it)")))?;
     let meta: DatasetMeta = serde_json::from_str(&text).map_err(|e| error(&meta_file, e))?;
     if meta.format != FORMAT {
         return Err(error(&meta_file, format!("format {:?} is not a demonstration dataset ({FORMAT})", meta.format)));
@@ -181,7 +187,11 @@ pub(crate) fn read_parquet(path: &Path) -> Result<DataFrame, DataError> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ParquetReader::new(file).finish())) {
         Ok(result) => result.map_err(|e| error(path, format!("not a readable Parquet file: {e}"))),
         Err(panic) => {
-            let why = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_default();
+            let why = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
             Err(error(path, format!("not a readable Parquet file (the reader failed: {why})")))
         }
     }
@@ -194,21 +204,31 @@ fn column<'a>(df: &'a DataFrame, path: &Path, name: &str) -> Result<&'a Column, 
 /// A list<f32> column as one flat vector, checking that every row holds `width` values.
 fn flat_f32(df: &DataFrame, path: &Path, name: &str, width: usize) -> Result<Vec<f32>, DataError> {
     let col = column(df, path, name)?;
-    let list = col.list().map_err(|_| error(path, format!("column {name:?} is {}, expected a list of f32", col.dtype())))?;
+    let list =
+        col.list().map_err(|_| error(path, format!("column {name:?} is {}, expected a list of f32", col.dtype())))?;
     let mut out = Vec::with_capacity(df.height() * width);
     for (row, item) in list.amortized_iter().enumerate() {
         let Some(item) = item else { return Err(error(path, format!("column {name:?} is empty in row {row}"))) };
         let series = item.as_ref();
         if series.len() != width {
-            return Err(error(path, format!("column {name:?} holds {} values in row {row}, expected {width}", series.len())));
+            return Err(error(
+                path,
+                format!("column {name:?} holds {} values in row {row}, expected {width}", series.len()),
+            ));
         }
-        let values = series.f32().map_err(|_| error(path, format!("column {name:?} holds {}, expected f32", series.dtype())))?;
+        let values =
+            series.f32().map_err(|_| error(path, format!("column {name:?} holds {}, expected f32", series.dtype())))?;
         out.extend(values.iter().map(|v| v.unwrap_or(f32::NAN)));
     }
     Ok(out)
 }
 
-fn values<'a, T: PolarsDataType>(df: &'a DataFrame, path: &Path, name: &str, get: impl Fn(&'a Series) -> PolarsResult<&'a ChunkedArray<T>>) -> Result<&'a ChunkedArray<T>, DataError> {
+fn values<'a, T: PolarsDataType>(
+    df: &'a DataFrame,
+    path: &Path,
+    name: &str,
+    get: impl Fn(&'a Series) -> PolarsResult<&'a ChunkedArray<T>>,
+) -> Result<&'a ChunkedArray<T>, DataError> {
     let col = column(df, path, name)?;
     get(col.as_materialized_series()).map_err(|_| error(path, format!("column {name:?} has type {}", col.dtype())))
 }
@@ -227,9 +247,26 @@ pub fn read(path: &Path, expected: &Layout) -> Result<(DemoSet, DatasetMeta), Da
             .iter()
             .zip(&meta.observation_slices)
             .find(|(w, h)| w != h)
-            .map(|(w, h)| format!("slice {:?} has {} values in the dataset where this experiment's unified space has {:?} with {}", h.name, h.len, w.name, w.len))
-            .unwrap_or_else(|| format!("{} observation slices in the dataset, {} in this experiment", meta.observation_slices.len(), want.len()));
-        return Err(error(path, format!("the dataset's observations do not match the experiment: {detail}; collect the demonstrations again for this experiment")));
+            .map(|(w, h)| {
+                format!(
+                    "slice {:?} has {} values in the dataset where this experiment's unified space has {:?} with {}",
+                    h.name, h.len, w.name, w.len
+                )
+            })
+            .unwrap_or_else(|| {
+                format!(
+                    "{} observation slices in the dataset, {} in this experiment",
+                    meta.observation_slices.len(),
+                    want.len()
+                )
+            });
+        return Err(error(
+            path,
+            format!(
+                "the dataset's observations do not match the experiment: {detail}; collect the demonstrations again \
+                    for this experiment"
+            ),
+        ));
     }
     let a = unified_action_layout().size();
     if meta.action_size != a {
@@ -237,7 +274,8 @@ pub fn read(path: &Path, expected: &Layout) -> Result<(DemoSet, DatasetMeta), Da
     }
     let df = read_frame(path)?;
     let n = df.height();
-    let slices: Vec<Vec<f32>> = expected.slices.iter().map(|s| flat_f32(&df, path, s.name, s.len)).collect::<Result<_, _>>()?;
+    let slices: Vec<Vec<f32>> =
+        expected.slices.iter().map(|s| flat_f32(&df, path, s.name, s.len)).collect::<Result<_, _>>()?;
     let actions = flat_f32(&df, path, "action", a)?;
     let episode_id = values(&df, path, "episode_id", |s| s.u64())?;
     let step = values(&df, path, "step", |s| s.u32())?;
@@ -253,7 +291,9 @@ pub fn read(path: &Path, expected: &Layout) -> Result<(DemoSet, DatasetMeta), Da
         let t = step.get(r).unwrap_or_default() as usize;
         if t == 0 {
             let name = group.get(r).unwrap_or_default();
-            let g = group_named(name).ok_or_else(|| error(path, format!("row {r}: unknown robot_group {name:?} (known: SmallQuad, LargeQuad, Wheeled)")))?;
+            let g = group_named(name).ok_or_else(|| {
+                error(path, format!("row {r}: unknown robot_group {name:?} (known: SmallQuad, LargeQuad, Wheeled)"))
+            })?;
             episodes.push(DemoEpisode {
                 episode_id: id,
                 expert_id: expert_id.get(r).unwrap_or_default().to_string(),
@@ -267,7 +307,12 @@ pub fn read(path: &Path, expected: &Layout) -> Result<(DemoSet, DatasetMeta), Da
             });
         }
         let Some(episode) = episodes.last_mut().filter(|e| e.episode_id == id && e.steps() == t) else {
-            return Err(error(path, format!("row {r}: episode {id} step {t} is out of order (rows must run step 0, 1, … within each episode)")));
+            return Err(error(
+                path,
+                format!(
+                    "row {r}: episode {id} step {t} is out of order (rows must run step 0, 1, … within each episode)"
+                ),
+            ));
         };
         for (slice, values) in expected.slices.iter().zip(&slices) {
             episode.observations.extend_from_slice(&values[r * slice.len..(r + 1) * slice.len]);
@@ -317,7 +362,14 @@ fn stats(name: &str, len: usize, values: &[f32]) -> SliceStats {
     let n = finite.len().max(1) as f64;
     let mean = finite.iter().sum::<f64>() / n;
     let var = finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-    SliceStats { name: name.into(), len, mean, std: var.sqrt(), min: finite.iter().copied().fold(f64::INFINITY, f64::min), max: finite.iter().copied().fold(f64::NEG_INFINITY, f64::max) }
+    SliceStats {
+        name: name.into(),
+        len,
+        mean,
+        std: var.sqrt(),
+        min: finite.iter().copied().fold(f64::INFINITY, f64::min),
+        max: finite.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    }
 }
 
 /// Counts and per-slice statistics, from the file and its metadata alone.
@@ -402,13 +454,19 @@ mod tests {
     #[test]
     fn a_written_dataset_reads_back_unchanged() {
         let path = temp("roundtrip");
-        let set = DemoSet { observation: layout(), episodes: vec![episode(0, RobotGroup::Wheeled, 3), episode(1, RobotGroup::SmallQuad, 4)] };
+        let set = DemoSet {
+            observation: layout(),
+            episodes: vec![episode(0, RobotGroup::Wheeled, 3), episode(1, RobotGroup::SmallQuad, 4)],
+        };
         write(&path, &set, &meta(&layout())).unwrap();
         let (back, m) = read(&path, &layout()).unwrap();
         assert_eq!(m, meta(&layout()));
         assert_eq!(back.episodes.len(), 2);
         for (a, b) in set.episodes.iter().zip(&back.episodes) {
-            assert_eq!((a.episode_id, &a.expert_id, a.group, a.embodiment_id, a.level, a.success), (b.episode_id, &b.expert_id, b.group, b.embodiment_id, b.level, b.success));
+            assert_eq!(
+                (a.episode_id, &a.expert_id, a.group, a.embodiment_id, a.level, a.success),
+                (b.episode_id, &b.expert_id, b.group, b.embodiment_id, b.level, b.success)
+            );
             assert_eq!(a.observations, b.observations);
             assert_eq!(a.actions, b.actions);
         }
@@ -417,7 +475,11 @@ mod tests {
         let goal = &info.slices[0];
         assert_eq!((goal.name.as_str(), goal.len), ("goal", 2));
         // The masked action statistics see 2 values per wheeled step and 12 per quadruped step.
-        let expected: Vec<f32> = (0..3 * 14).filter(|i| i % 14 < 2).chain((0..4 * 14).filter(|i| i % 14 >= 2)).map(|i| (i as f32).sin()).collect();
+        let expected: Vec<f32> = (0..3 * 14)
+            .filter(|i| i % 14 < 2)
+            .chain((0..4 * 14).filter(|i| i % 14 >= 2))
+            .map(|i| (i as f32).sin())
+            .collect();
         let max = expected.iter().copied().fold(f32::MIN, f32::max);
         assert_eq!(info.slices.last().unwrap().max, f64::from(max));
         let _ = std::fs::remove_dir_all(path.parent().unwrap());
@@ -430,7 +492,10 @@ mod tests {
         write(&path, &set, &meta(&layout())).unwrap();
         let other = Layout::from_terms(&[("goal", 2), ("laser", 128)]);
         let e = read(&path, &other).unwrap_err().to_string();
-        assert!(e.contains("demonstrations.parquet") && e.contains("\"laser\" has 3 values") && e.contains("with 128"), "{e}");
+        assert!(
+            e.contains("demonstrations.parquet") && e.contains("\"laser\" has 3 values") && e.contains("with 128"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(path.parent().unwrap());
     }
 

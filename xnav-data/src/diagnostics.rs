@@ -103,7 +103,8 @@ pub fn trials_markdown(layout: &TableLayout, summaries: &[TrialSummary]) -> Stri
     let mut out = format!(
         "## {}: what the trials did
 
-| Method | Robot | n | SR (%) | collision-free SR (%) | timeout (%) | stuck (%) | fell (%) | diverged (%) | geodesic ℓ (m) | final distance to goal (m) | path ρ (m) | steps touching an obstacle per trial |
+| Method | Robot | n | SR (%) | collision-free SR (%) | timeout (%) | stuck (%) | fell (%) | diverged (%) | geodesic ℓ \
+(m) | final distance to goal (m) | path ρ (m) | steps touching an obstacle per trial |
 |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|
 ",
         layout.title
@@ -128,8 +129,10 @@ pub fn trials_markdown(layout: &TableLayout, summaries: &[TrialSummary]) -> Stri
         ));
     }
     out.push_str(&format!(
-        "\nA failed trial is `stuck` when its base touched an obstacle in its last seconds and it came less than the rule's distance closer to the goal over them (`eval.stuck`), else `timeout`; \
-         collision-free SR counts successes that never touched an obstacle. A dash: records written before the failure field existed ({UNRECORDED}).\n"
+        "\nA failed trial is `stuck` when its base touched an obstacle in its last seconds and it came less than the \
+            rule's distance closer to the goal over them (`eval.stuck`), else `timeout`; \
+         collision-free SR counts successes that never touched an obstacle. A dash: records written before the failure \
+         field existed ({UNRECORDED}).\n"
     ));
     out
 }
@@ -139,8 +142,11 @@ pub fn trials_markdown(layout: &TableLayout, summaries: &[TrialSummary]) -> Stri
 /// empty field where the records predate `failure`).
 pub fn trials_csv(table: &str, summaries: &[TrialSummary]) -> Result<String, PolarsError> {
     let text = |f: fn(&TrialSummary) -> &str| summaries.iter().map(f).collect::<Vec<&str>>();
-    let number = |f: fn(&TrialSummary) -> f64| summaries.iter().map(|s| (f(s) * 1e4).round() / 1e4).collect::<Vec<f64>>();
-    let optional = |f: fn(&TrialSummary) -> Option<f64>| summaries.iter().map(|s| f(s).map(|v| (v * 1e4).round() / 1e4)).collect::<Vec<Option<f64>>>();
+    let number =
+        |f: fn(&TrialSummary) -> f64| summaries.iter().map(|s| (f(s) * 1e4).round() / 1e4).collect::<Vec<f64>>();
+    let optional = |f: fn(&TrialSummary) -> Option<f64>| {
+        summaries.iter().map(|s| f(s).map(|v| (v * 1e4).round() / 1e4)).collect::<Vec<Option<f64>>>()
+    };
     let mut df = DataFrame::new(
         summaries.len(),
         vec![
@@ -199,9 +205,17 @@ pub fn sr_by_band(layout: &TableLayout, records: &[TrialRecord], bands: &[(f64, 
                 continue;
             }
             for (k, &(lo, hi)) in bands.iter().enumerate() {
-                let inside: Vec<&TrialRecord> = cell.iter().copied().filter(|r| band_of(r.geodesic_m, bands) == Some(k)).collect();
+                let inside: Vec<&TrialRecord> =
+                    cell.iter().copied().filter(|r| band_of(r.geodesic_m, bands) == Some(k)).collect();
                 let sr = if inside.is_empty() { f64::NAN } else { percent(&inside, |r| r.success) };
-                out.push(BandCell { method: method.clone(), robot: robot.clone(), band_min_m: lo, band_max_m: hi, trials: inside.len(), sr });
+                out.push(BandCell {
+                    method: method.clone(),
+                    robot: robot.clone(),
+                    band_min_m: lo,
+                    band_max_m: hi,
+                    trials: inside.len(),
+                    sr,
+                });
             }
         }
     }
@@ -219,7 +233,11 @@ pub fn bands_markdown(layout: &TableLayout, cells: &[BandCell], bands: &[(f64, f
     out.push('\n');
     for chunk in cells.chunks(bands.len().max(1)) {
         let Some(first) = chunk.first() else { continue };
-        out.push_str(&format!("| {} | {} |", method_display(layout, &first.method), display(&layout.robots, &first.robot)));
+        out.push_str(&format!(
+            "| {} | {} |",
+            method_display(layout, &first.method),
+            display(&layout.robots, &first.robot)
+        ));
         for c in chunk {
             if c.trials == 0 {
                 out.push_str(" – (0) |");
@@ -229,7 +247,9 @@ pub fn bands_markdown(layout: &TableLayout, cells: &[BandCell], bands: &[(f64, f
         }
         out.push('\n');
     }
-    out.push_str("\nEach cell: SR over the trials whose shortest path lies in the band (their number in parentheses).\n");
+    out.push_str(
+        "\nEach cell: SR over the trials whose shortest path lies in the band (their number in parentheses).\n",
+    );
     out
 }
 
@@ -245,7 +265,13 @@ pub fn bands_csv(table: &str, cells: &[BandCell]) -> Result<String, PolarsError>
             Column::new("band_min_m".into(), cells.iter().map(|c| c.band_min_m).collect::<Vec<f64>>()),
             Column::new("band_max_m".into(), cells.iter().map(|c| c.band_max_m).collect::<Vec<f64>>()),
             Column::new("trials".into(), cells.iter().map(|c| c.trials as u32).collect::<Vec<u32>>()),
-            Column::new("sr".into(), cells.iter().map(|c| (!c.sr.is_nan()).then(|| (c.sr * 100.0).round() / 100.0)).collect::<Vec<Option<f64>>>()),
+            Column::new(
+                "sr".into(),
+                cells
+                    .iter()
+                    .map(|c| (!c.sr.is_nan()).then(|| (c.sr * 100.0).round() / 100.0))
+                    .collect::<Vec<Option<f64>>>(),
+            ),
         ],
     )?;
     let mut out = Cursor::new(Vec::new());
@@ -255,7 +281,11 @@ pub fn bands_csv(table: &str, cells: &[BandCell]) -> Result<String, PolarsError>
 
 /// Writes `<dir>/<table>_trials.{md,csv}` and `<dir>/<table>_bands.{md,csv}`, each atomically;
 /// returns the two Markdown tables.
-pub fn write_diagnostics(dir: &std::path::Path, layout: &TableLayout, records: &[TrialRecord]) -> Result<String, DataError> {
+pub fn write_diagnostics(
+    dir: &std::path::Path,
+    layout: &TableLayout,
+    records: &[TrialRecord],
+) -> Result<String, DataError> {
     let summaries = trial_summaries(layout, records);
     let bands = sr_by_band(layout, records, &GEODESIC_BANDS);
     let (trials_md, bands_md) = (trials_markdown(layout, &summaries), bands_markdown(layout, &bands, &GEODESIC_BANDS));
@@ -326,9 +356,13 @@ mod tests {
         let md = trials_markdown(&layout(), &s);
         assert!(md.contains("| X-Nav | Jackal | 4 | 50.0 | 25.0 | 25.0 | 25.0 | 0.0 |"), "{md}");
         let csv = trials_csv("t", &s).unwrap();
-        assert!(csv.starts_with("table,method,robot,trials,sr,collision_free_sr,timeout,stuck,fell,diverged,"), "{csv}");
+        assert!(
+            csv.starts_with("table,method,robot,trials,sr,collision_free_sr,timeout,stuck,fell,diverged,"),
+            "{csv}"
+        );
         // Records from before the field: the failure columns are unknown, not zero.
-        let old: Vec<TrialRecord> = records.iter().map(|r| TrialRecord { failure: UNRECORDED.into(), ..r.clone() }).collect();
+        let old: Vec<TrialRecord> =
+            records.iter().map(|r| TrialRecord { failure: UNRECORDED.into(), ..r.clone() }).collect();
         let s = trial_summaries(&layout(), &old);
         assert_eq!((s[0].timeout, s[0].stuck, s[1].fell), (None, None, 100.0));
         assert!(trials_markdown(&layout(), &s).contains("| 50.0 | 25.0 | – | – |"));
@@ -340,7 +374,11 @@ mod tests {
         assert_eq!(band_of(2.5, &GEODESIC_BANDS), Some(1), "a band includes its lower end");
         assert_eq!(band_of(3.7, &GEODESIC_BANDS), Some(2), "the last band includes its upper end");
         assert_eq!((band_of(1.9, &GEODESIC_BANDS), band_of(3.71, &GEODESIC_BANDS)), (None, None));
-        let records = vec![trial("jackal", true, 2.1, "none", 0), trial("jackal", false, 2.4, "stuck", 9), trial("jackal", true, 3.6, "none", 0)];
+        let records = vec![
+            trial("jackal", true, 2.1, "none", 0),
+            trial("jackal", false, 2.4, "stuck", 9),
+            trial("jackal", true, 3.6, "none", 0),
+        ];
         let cells = sr_by_band(&layout(), &records, &GEODESIC_BANDS);
         assert_eq!(cells.iter().map(|c| c.trials).collect::<Vec<_>>(), [2, 0, 1]);
         assert_eq!((cells[0].sr, cells[2].sr), (50.0, 100.0));

@@ -45,15 +45,23 @@ impl std::error::Error for PaperCsvError {}
 /// names the line and what is wrong with it.
 pub fn read_paper_csv(text: &str) -> Result<Vec<PaperCell>, PaperCsvError> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let Some((_, header)) = lines.next() else { return Err(PaperCsvError { line: 0, message: "empty: expected the header table,method,robot,sr,spl".into() }) };
+    let Some((_, header)) = lines.next() else {
+        return Err(PaperCsvError { line: 0, message: "empty: expected the header table,method,robot,sr,spl".into() });
+    };
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    let at = |name: &str| columns.iter().position(|c| *c == name).ok_or_else(|| PaperCsvError { line: 1, message: format!("no column {name:?} in the header {header:?}") });
+    let at = |name: &str| {
+        columns
+            .iter()
+            .position(|c| *c == name)
+            .ok_or_else(|| PaperCsvError { line: 1, message: format!("no column {name:?} in the header {header:?}") })
+    };
     let (method, robot, sr, spl) = (at("method")?, at("robot")?, at("sr")?, at("spl")?);
     let mut cells = Vec::new();
     for (index, line) in lines {
         let error = |message: String| PaperCsvError { line: index + 1, message };
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let field = |i: usize, name: &str| fields.get(i).copied().ok_or_else(|| error(format!("no {name} field in {line:?}")));
+        let field =
+            |i: usize, name: &str| fields.get(i).copied().ok_or_else(|| error(format!("no {name} field in {line:?}")));
         let number = |i: usize, name: &str, max: f64| -> Result<f64, PaperCsvError> {
             let text = field(i, name)?;
             let value: f64 = text.parse().map_err(|_| error(format!("{name} {text:?} is not a number")))?;
@@ -62,7 +70,12 @@ pub fn read_paper_csv(text: &str) -> Result<Vec<PaperCell>, PaperCsvError> {
             }
             Ok(value)
         };
-        cells.push(PaperCell { method: field(method, "method")?.into(), robot: field(robot, "robot")?.into(), sr: number(sr, "sr", 100.0)?, spl: number(spl, "spl", 1.0)? });
+        cells.push(PaperCell {
+            method: field(method, "method")?.into(),
+            robot: field(robot, "robot")?.into(),
+            sr: number(sr, "sr", 100.0)?,
+            spl: number(spl, "spl", 1.0)?,
+        });
     }
     Ok(cells)
 }
@@ -87,13 +100,19 @@ pub fn comparison_markdown(layout: &TableLayout, rows: &[TableRow], paper: &[Pap
     let find = |m: &str, r: &str| rows.iter().find(|x| x.method == m && x.robot == r);
     let published = |m: &str, r: &str| paper.iter().find(|x| x.method == m && x.robot == r);
     let mut out = format!(
-        "## {} against the paper\n\n| robot | method | SR (%) [95%] | paper SR | in interval | SPL [95%] | paper SPL | in interval | rank by SR | paper rank |\n|---|---|---:|---:|:-:|---:|---:|:-:|---:|---:|\n",
+        "## {} against the paper\n\n| robot | method | SR (%) [95%] | paper SR | in interval | SPL [95%] | paper SPL | \
+            in interval | rank by SR | paper rank |\n|---|---|---:|---:|:-:|---:|---:|:-:|---:|---:|\n",
         layout.title
     );
     let mut summary = Vec::new();
     let (mut focus_first, mut focus_first_paper, mut compared_robots, mut inside, mut cells) = (0, 0, 0, 0, 0);
     for (robot, robot_name) in &layout.robots {
-        let methods: Vec<(String, String)> = layout.methods.iter().filter(|(m, _)| find(m, robot).is_some() && published(m, robot).is_some()).cloned().collect();
+        let methods: Vec<(String, String)> = layout
+            .methods
+            .iter()
+            .filter(|(m, _)| find(m, robot).is_some() && published(m, robot).is_some())
+            .cloned()
+            .collect();
         if methods.is_empty() {
             continue;
         }
@@ -109,7 +128,8 @@ pub fn comparison_markdown(layout: &TableLayout, rows: &[TableRow], paper: &[Pap
             cells += 1;
             let mark = |b: bool| if b { "yes" } else { "no" };
             out.push_str(&format!(
-                "| {robot_name} | {display} | {:.1} [{:.1}, {:.1}] | {:.1} | {} | {:.3} [{:.3}, {:.3}] | {:.2} | {} | {} | {} |\n",
+                "| {robot_name} | {display} | {:.1} [{:.1}, {:.1}] | {:.1} | {} | {:.3} [{:.3}, {:.3}] | {:.2} | {} | \
+                    {} | {} |\n",
                 r.sr,
                 r.sr_ci_low,
                 r.sr_ci_high,
@@ -129,14 +149,16 @@ pub fn comparison_markdown(layout: &TableLayout, rows: &[TableRow], paper: &[Pap
                 focus_first_paper += usize::from(paper_ranks[i] == 1 && theirs[i] > 0.0);
             }
         }
-        let here = if ours.iter().all(|&v| v == 0.0) { "no method succeeds".to_string() } else { ranking(&methods, &ours) };
+        let here =
+            if ours.iter().all(|&v| v == 0.0) { "no method succeeds".to_string() } else { ranking(&methods, &ours) };
         summary.push(format!("- **{robot_name}**: here {here}; paper {}.", ranking(&methods, &theirs)));
     }
     out.push('\n');
     out.push_str(&summary.join("\n"));
     let focus_name = layout.methods.iter().find(|(m, _)| m == focus).map_or(focus, |(_, d)| d.as_str());
     out.push_str(&format!(
-        "\n\n{focus_name} is first in SR (ties included; not where every method is at 0%) on {focus_first} of {compared_robots} robots here, on {focus_first_paper} in the paper. \
+        "\n\n{focus_name} is first in SR (ties included; not where every method is at 0%) on {focus_first} of \
+            {compared_robots} robots here, on {focus_first_paper} in the paper. \
          The paper's SR lies in this run's 95% interval in {inside} of {cells} cells.\n"
     ));
     out
@@ -168,7 +190,10 @@ mod tests {
         assert_eq!(cells, [PaperCell { method: "xnav".into(), robot: "go2".into(), sr: 69.1, spl: 0.6 }]);
         let error = read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,abc,0.5\n").unwrap_err();
         assert_eq!((error.line, error.to_string()), (2, "line 2: sr \"abc\" is not a number".to_string()));
-        assert_eq!(read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,120,0.5\n").unwrap_err().to_string(), "line 2: sr 120 outside [0, 100]");
+        assert_eq!(
+            read_paper_csv("table,method,robot,sr,spl\nt,bc,go2,120,0.5\n").unwrap_err().to_string(),
+            "line 2: sr 120 outside [0, 100]"
+        );
         let error = read_paper_csv("method,robot,sr\n").unwrap_err();
         assert!(error.line == 1 && error.to_string().contains("no column \"spl\""), "{error}");
     }
@@ -187,7 +212,12 @@ mod tests {
             references: vec![("expert".into(), "Expert".into())],
             robots: vec![("go2".into(), "Go2".into()), ("jackal".into(), "Jackal".into())],
         };
-        let rows = [row("bc", "go2", 14.0, 8.5, 22.1), row("xnav", "go2", 10.0, 5.0, 17.0), row("bc", "jackal", 80.0, 71.0, 87.0), row("xnav", "jackal", 80.0, 71.0, 87.0)];
+        let rows = [
+            row("bc", "go2", 14.0, 8.5, 22.1),
+            row("xnav", "go2", 10.0, 5.0, 17.0),
+            row("bc", "jackal", 80.0, 71.0, 87.0),
+            row("xnav", "jackal", 80.0, 71.0, 87.0),
+        ];
         let paper = [
             PaperCell { method: "bc".into(), robot: "go2".into(), sr: 63.6, spl: 0.55 },
             PaperCell { method: "xnav".into(), robot: "go2".into(), sr: 69.1, spl: 0.60 },
@@ -198,7 +228,13 @@ mod tests {
         assert!(md.contains("| Go2 | BC | 14.0 [8.5, 22.1] | 63.6 | no |"), "{md}");
         assert!(md.contains("| Jackal | X-Nav | 80.0 [71.0, 87.0] | 85.0 | yes |"), "{md}");
         assert!(md.contains("- **Go2**: here BC 14.0 > X-Nav 10.0; paper X-Nav 69.1 > BC 63.6."), "{md}");
-        assert!(md.contains("X-Nav is first in SR (ties included; not where every method is at 0%) on 1 of 2 robots here, on 2 in the paper."), "{md}");
+        assert!(
+            md.contains(
+                "X-Nav is first in SR (ties included; not where every method is at 0%) on 1 of 2 robots \
+            here, on 2 in the paper."
+            ),
+            "{md}"
+        );
         assert!(md.contains("in 1 of 4 cells"), "{md}");
         assert!(!md.contains("Expert"), "reference rows are not compared: {md}");
         let zeros = [row("bc", "go2", 0.0, 0.0, 3.7), row("xnav", "go2", 0.0, 0.0, 3.7)];

@@ -59,7 +59,10 @@ pub fn replicate_cells(layout: &TableLayout, replicates: &[Vec<TrialRecord>]) ->
     let mut cells = Vec::new();
     for (method, _, reference) in layout.all_rows() {
         for (robot, _) in &layout.robots {
-            let per: Vec<Vec<TrialRecord>> = replicates.iter().map(|records| records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect()).collect();
+            let per: Vec<Vec<TrialRecord>> = replicates
+                .iter()
+                .map(|records| records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect())
+                .collect();
             if per.is_empty() || per.iter().any(Vec::is_empty) {
                 continue;
             }
@@ -94,7 +97,11 @@ pub fn ranking_by_mean(layout: &TableLayout, cells: &[ReplicateCell]) -> Vec<(St
         .robots
         .iter()
         .map(|(robot, _)| {
-            let mut ranked: Vec<(String, f64)> = cells.iter().filter(|c| &c.robot == robot && !c.reference).map(|c| (c.method.clone(), c.sr_mean)).collect();
+            let mut ranked: Vec<(String, f64)> = cells
+                .iter()
+                .filter(|c| &c.robot == robot && !c.reference)
+                .map(|c| (c.method.clone(), c.sr_mean))
+                .collect();
             ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
             (robot.clone(), ranked)
         })
@@ -105,7 +112,9 @@ pub fn ranking_by_mean(layout: &TableLayout, cells: &[ReplicateCell]) -> Vec<(St
 /// The cells as Markdown: one row per cell, one SR column per replicate (headed by `names`),
 /// then mean ± standard deviation, pooled SR with its interval, and each robot's ranking.
 pub fn replicates_markdown(layout: &TableLayout, names: &[String], cells: &[ReplicateCell]) -> String {
-    let display = |list: &[(String, String)], name: &str| list.iter().find(|(n, _)| n == name).map_or_else(|| name.to_string(), |(_, d)| d.clone());
+    let display = |list: &[(String, String)], name: &str| {
+        list.iter().find(|(n, _)| n == name).map_or_else(|| name.to_string(), |(_, d)| d.clone())
+    };
     let mut out = format!("## {}: {} replicates of the students\n\n| Method | Robot |", layout.title, names.len());
     for name in names {
         out.push_str(&format!(" {name} SR (%) |"));
@@ -121,11 +130,18 @@ pub fn replicates_markdown(layout: &TableLayout, names: &[String], cells: &[Repl
         for sr in &c.sr_by_replicate {
             out.push_str(&format!(" {sr:.1} |"));
         }
-        out.push_str(&format!(" {:.1} ± {:.1} | {:.1} [{:.1}, {:.1}] | {:.3} |\n", c.sr_mean, c.sr_std, c.pooled_sr, c.pooled_sr_ci_low, c.pooled_sr_ci_high, c.spl_mean));
+        out.push_str(&format!(
+            " {:.1} ± {:.1} | {:.1} [{:.1}, {:.1}] | {:.3} |\n",
+            c.sr_mean, c.sr_std, c.pooled_sr, c.pooled_sr_ci_low, c.pooled_sr_ci_high, c.spl_mean
+        ));
     }
-    out.push_str("\nstd: sample standard deviation over the replicates (training seeds); the pooled interval is Wilson's over all their trials and measures trial noise only.\n\n");
+    out.push_str(
+        "\nstd: sample standard deviation over the replicates (training seeds); the pooled interval is \
+        Wilson's over all their trials and measures trial noise only.\n\n",
+    );
     for (robot, ranked) in ranking_by_mean(layout, cells) {
-        let order: Vec<String> = ranked.iter().map(|(m, sr)| format!("{} {sr:.1}", display(&layout.methods, m))).collect();
+        let order: Vec<String> =
+            ranked.iter().map(|(m, sr)| format!("{} {sr:.1}", display(&layout.methods, m))).collect();
         out.push_str(&format!("- **{}** by mean SR: {}\n", display(&layout.robots, &robot), order.join(" > ")));
     }
     out
@@ -182,9 +198,16 @@ mod tests {
 
     #[test]
     fn cells_pool_every_replicate_and_keep_only_cells_all_of_them_evaluated() {
-        let first = [cell("bct", "jackal", 8, 10), cell("xnav", "jackal", 6, 10), cell("xnav", "create3", 5, 10), cell("expert", "jackal", 7, 10)].concat();
+        let first = [
+            cell("bct", "jackal", 8, 10),
+            cell("xnav", "jackal", 6, 10),
+            cell("xnav", "create3", 5, 10),
+            cell("expert", "jackal", 7, 10),
+        ]
+        .concat();
         // The second replicate did not evaluate X-Nav on Create3.
-        let second = [cell("bct", "jackal", 6, 10), cell("xnav", "jackal", 9, 10), cell("expert", "jackal", 7, 10)].concat();
+        let second =
+            [cell("bct", "jackal", 6, 10), cell("xnav", "jackal", 9, 10), cell("expert", "jackal", 7, 10)].concat();
         let cells = replicate_cells(&layout(), &[first, second]);
         let names: Vec<(&str, &str)> = cells.iter().map(|c| (c.method.as_str(), c.robot.as_str())).collect();
         assert_eq!(names, [("bct", "jackal"), ("xnav", "jackal"), ("expert", "jackal")]);
@@ -203,8 +226,10 @@ mod tests {
 
     #[test]
     fn the_ranking_is_by_mean_sr_and_leaves_the_reference_rows_out() {
-        let first = [cell("bct", "jackal", 8, 10), cell("xnav", "jackal", 6, 10), cell("expert", "jackal", 10, 10)].concat();
-        let second = [cell("bct", "jackal", 6, 10), cell("xnav", "jackal", 9, 10), cell("expert", "jackal", 10, 10)].concat();
+        let first =
+            [cell("bct", "jackal", 8, 10), cell("xnav", "jackal", 6, 10), cell("expert", "jackal", 10, 10)].concat();
+        let second =
+            [cell("bct", "jackal", 6, 10), cell("xnav", "jackal", 9, 10), cell("expert", "jackal", 10, 10)].concat();
         let cells = replicate_cells(&layout(), &[first, second]);
         let ranking = ranking_by_mean(&layout(), &cells);
         assert_eq!(ranking.len(), 1, "Create3 has no cell");

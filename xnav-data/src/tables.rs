@@ -72,14 +72,19 @@ pub fn table_rows(layout: &TableLayout, records: &[TrialRecord]) -> Vec<TableRow
     let mut rows = Vec::new();
     for (method, _, reference) in layout.all_rows() {
         for (robot, _) in &layout.robots {
-            let cell: Vec<TrialRecord> = records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect();
+            let cell: Vec<TrialRecord> =
+                records.iter().filter(|r| &r.method == method && &r.robot == robot).cloned().collect();
             if cell.is_empty() {
                 continue;
             }
             let successes = cell.iter().filter(|r| r.success).count();
             let (lo, hi) = wilson_interval(successes, cell.len());
             let terms: Vec<f64> = cell.iter().map(|r| spl_term(r.success, r.geodesic_m, r.path_m)).collect();
-            let (spl_lo, spl_hi) = bootstrap_mean_interval(&terms, BOOTSTRAP_RESAMPLES, derive(0, &["spl-bootstrap", &layout.table, method, robot]));
+            let (spl_lo, spl_hi) = bootstrap_mean_interval(
+                &terms,
+                BOOTSTRAP_RESAMPLES,
+                derive(0, &["spl-bootstrap", &layout.table, method, robot]),
+            );
             rows.push(TableRow {
                 table: layout.table.clone(),
                 method: method.clone(),
@@ -101,7 +106,9 @@ pub fn table_rows(layout: &TableLayout, records: &[TrialRecord]) -> Vec<TableRow
 /// The long-form CSV: `table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high,reference`.
 pub fn csv(rows: &[TableRow]) -> Result<String, PolarsError> {
     let text = |f: fn(&TableRow) -> &str| rows.iter().map(f).collect::<Vec<&str>>();
-    let number = |f: fn(&TableRow) -> f64, digits: i32| rows.iter().map(|r| (f(r) * 10f64.powi(digits)).round() / 10f64.powi(digits)).collect::<Vec<f64>>();
+    let number = |f: fn(&TableRow) -> f64, digits: i32| {
+        rows.iter().map(|r| (f(r) * 10f64.powi(digits)).round() / 10f64.powi(digits)).collect::<Vec<f64>>()
+    };
     let mut df = DataFrame::new(
         rows.len(),
         vec![
@@ -153,20 +160,32 @@ pub fn markdown(layout: &TableLayout, rows: &[TableRow]) -> String {
         out.push_str(&format!("| {display} |"));
         for (robot, _) in &layout.robots {
             match cell(rows, method, robot) {
-                Some(r) => out.push_str(&format!(" {:.1} [{:.1}, {:.1}] | {:.3} [{:.3}, {:.3}] |", r.sr, r.sr_ci_low, r.sr_ci_high, r.spl, r.spl_ci_low, r.spl_ci_high)),
+                Some(r) => out.push_str(&format!(
+                    " {:.1} [{:.1}, {:.1}] | {:.3} [{:.3}, {:.3}] |",
+                    r.sr, r.sr_ci_low, r.sr_ci_high, r.spl, r.spl_ci_low, r.spl_ci_high
+                )),
                 None => out.push_str(" – | – |"),
             }
         }
         out.push('\n');
     }
-    out.push_str(&format!("\n{}; 95% intervals in brackets (Wilson for SR, percentile bootstrap of {BOOTSTRAP_RESAMPLES} resamples for SPL).\n", trial_counts(rows)));
+    out.push_str(&format!(
+        "\n{}; 95% intervals in brackets (Wilson for SR, percentile bootstrap of \
+        {BOOTSTRAP_RESAMPLES} resamples for SPL).\n",
+        trial_counts(rows)
+    ));
     out
 }
 
 /// The same table as a LaTeX `tabular` (booktabs).
 pub fn latex(layout: &TableLayout, rows: &[TableRow]) -> String {
     let escape = |s: &str| s.replace('&', "\\&").replace('_', "\\_").replace('%', "\\%");
-    let mut out = format!("% {}; {}\n\\begin{{tabular}}{{l{}}}\n\\toprule\n", escape(&layout.title), trial_counts(rows), "rr".repeat(layout.robots.len()));
+    let mut out = format!(
+        "% {}; {}\n\\begin{{tabular}}{{l{}}}\n\\toprule\n",
+        escape(&layout.title),
+        trial_counts(rows),
+        "rr".repeat(layout.robots.len())
+    );
     out.push_str("Method");
     for (_, robot) in &layout.robots {
         out.push_str(&format!(" & \\multicolumn{{2}}{{c}}{{{}}}", escape(robot)));
@@ -239,7 +258,13 @@ mod tests {
 
     #[test]
     fn cells_aggregate_their_own_trials() {
-        let records = vec![trial("xnav", "go2", true, 5.0), trial("xnav", "go2", true, 10.0), trial("xnav", "go2", false, 3.0), trial("xnav", "go2", false, 1.0), trial("bc", "jackal", true, 5.0)];
+        let records = vec![
+            trial("xnav", "go2", true, 5.0),
+            trial("xnav", "go2", true, 10.0),
+            trial("xnav", "go2", false, 3.0),
+            trial("xnav", "go2", false, 1.0),
+            trial("bc", "jackal", true, 5.0),
+        ];
         let rows = table_rows(&layout(), &records);
         assert_eq!(rows.len(), 2, "two cells have trials");
         let x = rows.iter().find(|r| r.method == "xnav" && r.robot == "go2").unwrap();
@@ -258,7 +283,10 @@ mod tests {
         let rows = table_rows(&layout(), &[trial("xnav", "go2", true, 5.0)]);
         let text = csv(&rows).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next(), Some("table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high,reference"));
+        assert_eq!(
+            lines.next(),
+            Some("table,method,robot,trials,sr,spl,sr_ci_low,sr_ci_high,spl_ci_low,spl_ci_high,reference")
+        );
         assert_eq!(lines.count(), 1);
         let md = markdown(&layout(), &rows);
         assert!(md.contains("| X-Nav | 100.0 [") && md.contains("Go2 SR (%)"), "{md}");
@@ -267,15 +295,31 @@ mod tests {
 
     #[test]
     fn reference_rows_sit_below_a_rule_after_the_methods() {
-        let layout = TableLayout { references: vec![("planner".into(), "Planner".into()), ("expert".into(), "Expert".into())], ..layout() };
-        let rows = table_rows(&layout, &[trial("planner", "go2", true, 5.0), trial("xnav", "go2", false, 5.0), trial("expert", "go2", true, 5.0)]);
-        assert_eq!(rows.iter().map(|r| (r.method.as_str(), r.reference)).collect::<Vec<_>>(), [("xnav", false), ("planner", true), ("expert", true)]);
+        let layout = TableLayout {
+            references: vec![("planner".into(), "Planner".into()), ("expert".into(), "Expert".into())],
+            ..layout()
+        };
+        let rows = table_rows(
+            &layout,
+            &[trial("planner", "go2", true, 5.0), trial("xnav", "go2", false, 5.0), trial("expert", "go2", true, 5.0)],
+        );
+        assert_eq!(
+            rows.iter().map(|r| (r.method.as_str(), r.reference)).collect::<Vec<_>>(),
+            [("xnav", false), ("planner", true), ("expert", true)]
+        );
         let md = markdown(&layout, &rows);
-        let (xnav, rule, planner) = (md.find("| X-Nav |").unwrap(), md.find("*reference rows, not ranked*").unwrap(), md.find("| Planner |").unwrap());
+        let (xnav, rule, planner) = (
+            md.find("| X-Nav |").unwrap(),
+            md.find("*reference rows, not ranked*").unwrap(),
+            md.find("| Planner |").unwrap(),
+        );
         assert!(xnav < rule && rule < planner && planner < md.find("| Expert |").unwrap(), "{md}");
         let tex = latex(&layout, &rows);
         assert_eq!(tex.matches("\\midrule").count(), 2, "{tex}");
-        assert!(tex.find("X-Nav &").unwrap() < tex.rfind("\\midrule").unwrap() && tex.rfind("\\midrule").unwrap() < tex.find("Planner &").unwrap());
+        assert!(
+            tex.find("X-Nav &").unwrap() < tex.rfind("\\midrule").unwrap()
+                && tex.rfind("\\midrule").unwrap() < tex.find("Planner &").unwrap()
+        );
         assert!(csv(&rows).unwrap().lines().nth(2).unwrap().ends_with(",true"));
     }
 }

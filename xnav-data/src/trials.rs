@@ -49,19 +49,34 @@ pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
 /// Reads the records [`write`] wrote; a file of another shape is an error naming it.
 pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
     let df = crate::demos::read_parquet(path)?;
-    let col = |name: &str| df.column(name).map(|c| c.as_materialized_series().clone()).map_err(|_| error(path, format!("has no column {name:?}; columns: {:?}", df.get_column_names())));
+    let col = |name: &str| {
+        df.column(name)
+            .map(|c| c.as_materialized_series().clone())
+            .map_err(|_| error(path, format!("has no column {name:?}; columns: {:?}", df.get_column_names())))
+    };
     let typed = |name: &str, what: &str| error(path, format!("column {name:?} is not {what}"));
-    let strings = |name: &str| -> Result<Vec<String>, DataError> { Ok(col(name)?.str().map_err(|_| typed(name, "text"))?.iter().map(|v| v.unwrap_or("").to_string()).collect()) };
-    let u32s = |name: &str| -> Result<Vec<u32>, DataError> { Ok(col(name)?.u32().map_err(|_| typed(name, "u32"))?.iter().map(|v| v.unwrap_or(0)).collect()) };
-    let f64s = |name: &str| -> Result<Vec<f64>, DataError> { Ok(col(name)?.f64().map_err(|_| typed(name, "f64"))?.iter().map(|v| v.unwrap_or(f64::NAN)).collect()) };
-    let (experiment, method, robot, termination) = (strings("experiment")?, strings("method")?, strings("robot")?, strings("termination")?);
+    let strings = |name: &str| -> Result<Vec<String>, DataError> {
+        Ok(col(name)?.str().map_err(|_| typed(name, "text"))?.iter().map(|v| v.unwrap_or("").to_string()).collect())
+    };
+    let u32s = |name: &str| -> Result<Vec<u32>, DataError> {
+        Ok(col(name)?.u32().map_err(|_| typed(name, "u32"))?.iter().map(|v| v.unwrap_or(0)).collect())
+    };
+    let f64s = |name: &str| -> Result<Vec<f64>, DataError> {
+        Ok(col(name)?.f64().map_err(|_| typed(name, "f64"))?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+    };
+    let (experiment, method, robot, termination) =
+        (strings("experiment")?, strings("method")?, strings("robot")?, strings("termination")?);
     // Records written before `failure` existed read as `unrecorded`: reports show their failure
     // columns as unknown rather than guessing.
-    let failure = if df.column("failure").is_ok() { strings("failure")? } else { vec![UNRECORDED.to_string(); df.height()] };
-    let (trial, environment, level, steps, collisions) = (u32s("trial")?, u32s("environment")?, u32s("level")?, u32s("steps")?, u32s("collisions")?);
-    let (geodesic, path_m, distance, wall) = (f64s("geodesic_m")?, f64s("path_m")?, f64s("final_distance_m")?, f64s("wall_s")?);
+    let failure =
+        if df.column("failure").is_ok() { strings("failure")? } else { vec![UNRECORDED.to_string(); df.height()] };
+    let (trial, environment, level, steps, collisions) =
+        (u32s("trial")?, u32s("environment")?, u32s("level")?, u32s("steps")?, u32s("collisions")?);
+    let (geodesic, path_m, distance, wall) =
+        (f64s("geodesic_m")?, f64s("path_m")?, f64s("final_distance_m")?, f64s("wall_s")?);
     let seed: Vec<u64> = col("seed")?.u64().map_err(|_| typed("seed", "u64"))?.iter().map(|v| v.unwrap_or(0)).collect();
-    let success: Vec<bool> = col("success")?.bool().map_err(|_| typed("success", "bool"))?.iter().map(|v| v.unwrap_or(false)).collect();
+    let success: Vec<bool> =
+        col("success")?.bool().map_err(|_| typed("success", "bool"))?.iter().map(|v| v.unwrap_or(false)).collect();
     Ok((0..df.height())
         .map(|i| TrialRecord {
             experiment: experiment[i].clone(),

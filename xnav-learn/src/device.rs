@@ -22,7 +22,11 @@ pub fn device(name: &str) -> Result<Device, LearnError> {
         "cuda" => Ok(Device::cuda(0)),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::prelude::DeviceKind::default())),
-        other => Err(LearnError::Backend(format!("backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or `--features wgpu`", COMPILED.join(", ")))),
+        other => Err(LearnError::Backend(format!(
+            "backend {other:?} is not compiled into this build (compiled: {}); GPU backends need `--features cuda` or \
+                `--features wgpu`",
+            COMPILED.join(", ")
+        ))),
     }
 }
 
@@ -69,7 +73,10 @@ pub fn seeded<M: burn::module::Module>(device: &Device, seed: u64, init: impl Fn
 pub fn with_stable_ids<M: burn::module::Module>(module: M) -> M {
     struct Renumber(u64);
     impl burn::module::ModuleMapper for Renumber {
-        fn map_float<const D: usize>(&mut self, param: burn::module::Param<burn::tensor::Tensor<D>>) -> burn::module::Param<burn::tensor::Tensor<D>> {
+        fn map_float<const D: usize>(
+            &mut self,
+            param: burn::module::Param<burn::tensor::Tensor<D>>,
+        ) -> burn::module::Param<burn::tensor::Tensor<D>> {
             self.0 += 1;
             let (_, value, _) = param.consume();
             burn::module::Param::initialized(burn::module::ParamId::from(self.0), value)
@@ -83,7 +90,8 @@ pub fn with_stable_ids<M: burn::module::Module>(module: M) -> M {
 /// is removed or replaced afterwards (seen in a test here).
 pub fn load_module<M: burn::module::Module>(fresh: M, path: &std::path::Path) -> Result<M, LearnError> {
     let bytes = std::fs::read(path).map_err(|e| LearnError::file(path, e))?;
-    let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| LearnError::file(path, e))?;
+    let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+        .map_err(|e| LearnError::file(path, e))?;
     fresh.try_load_record(record).map_err(|e| LearnError::file(path, e))
 }
 
@@ -139,6 +147,12 @@ mod tests {
         let product = lhs.clone().matmul(rhs).into_data().try_to_vec::<f32>().unwrap();
         let sum = lhs.sum().into_data().try_to_vec::<f32>().unwrap();
         let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
-        assert_eq!((bits(&product[..4]), bits(&sum)), (vec![3206823718, 3210239067, 3211818772, 3211068537], vec![1082334589]), "product {:?}, sum {:?}", &product[..4], sum);
+        assert_eq!(
+            (bits(&product[..4]), bits(&sum)),
+            (vec![3206823718, 3210239067, 3211818772, 3211068537], vec![1082334589]),
+            "product {:?}, sum {:?}",
+            &product[..4],
+            sum
+        );
     }
 }

@@ -47,7 +47,15 @@ pub(crate) struct JobStatus {
 
 impl JobStatus {
     pub fn started(key: &str) -> Self {
-        Self { key: key.to_string(), finished: false, seconds: 0.0, artifacts: Vec::new(), inputs: BTreeMap::new(), runner: None, error: None }
+        Self {
+            key: key.to_string(),
+            finished: false,
+            seconds: 0.0,
+            artifacts: Vec::new(),
+            inputs: BTreeMap::new(),
+            runner: None,
+            error: None,
+        }
     }
 }
 
@@ -59,7 +67,8 @@ pub(crate) fn write_status(path: &Path, status: &JobStatus) -> Result<(), RunErr
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|error| RunError::Io { path: dir.to_path_buf(), error })?;
     }
-    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.to_path_buf(), error })
+    write_atomic(path, serde_json::to_string_pretty(status).expect("serializes").as_bytes())
+        .map_err(|error| RunError::Io { path: path.to_path_buf(), error })
 }
 
 /// Records `files` (paths relative to `dir`).
@@ -82,7 +91,11 @@ pub(crate) fn files_under(dir: &Path) -> Vec<String> {
         for entry in entries.flatten() {
             let path = entry.path();
             let name = entry.file_name().to_string_lossy().to_string();
-            if name.starts_with('.') || name == "checkpoints" || (dir == root && name == "job.json") || crate::claims::is_claim_file(&name) {
+            if name.starts_with('.')
+                || name == "checkpoints"
+                || (dir == root && name == "job.json")
+                || crate::claims::is_claim_file(&name)
+            {
                 continue;
             }
             if path.is_dir() {
@@ -192,7 +205,10 @@ pub struct VerifiedProblem {
 /// checked against the files it recorded, in path order.
 pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
     if !root.is_dir() {
-        return Err(RunError::Usage(format!("{}: not a folder (verify takes a results folder, e.g. results/ or results/table3/cpu/)", root.display())));
+        return Err(RunError::Usage(format!(
+            "{}: not a folder (verify takes a results folder, e.g. results/ or results/table3/cpu/)",
+            root.display()
+        )));
     }
     fn statuses(dir: &Path, out: &mut Vec<PathBuf>) {
         let Ok(entries) = std::fs::read_dir(dir) else { return };
@@ -205,7 +221,10 @@ pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
             }
             if path.is_dir() {
                 statuses(&path, out);
-            } else if name == "job.json" || (path.extension().is_some_and(|e| e == "json") && path.parent().and_then(Path::parent).and_then(Path::file_name).is_some_and(|n| n == "trials")) {
+            } else if name == "job.json"
+                || (path.extension().is_some_and(|e| e == "json")
+                    && path.parent().and_then(Path::parent).and_then(Path::file_name).is_some_and(|n| n == "trials"))
+            {
                 out.push(path);
             }
         }
@@ -227,9 +246,14 @@ pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
             continue;
         };
         let dir = path.parent().unwrap_or(Path::new("."));
-        let (absent, problems): (Vec<_>, Vec<_>) = check(dir, &status.artifacts).into_iter().partition(|(file, p)| *p == Problem::Missing && NOT_COMMITTED.contains(&file.as_str()));
+        let (absent, problems): (Vec<_>, Vec<_>) = check(dir, &status.artifacts)
+            .into_iter()
+            .partition(|(file, p)| *p == Problem::Missing && NOT_COMMITTED.contains(&file.as_str()));
         let not_committed = absent.into_iter().map(|(file, _)| dir.join(file)).collect();
-        let problems = problems.into_iter().map(|(file, p)| VerifiedProblem { file: dir.join(file), problem: p.to_string() }).collect();
+        let problems = problems
+            .into_iter()
+            .map(|(file, p)| VerifiedProblem { file: dir.join(file), problem: p.to_string() })
+            .collect();
         jobs.push(VerifiedJob {
             status: path.clone(),
             key: status.key.clone(),
@@ -289,7 +313,13 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("xnav-artifacts-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(dir.join("policy/checkpoints")).unwrap();
-        for (name, text) in [("policy/model.bpk", "0123456789"), ("policy/policy.json", "{}"), ("metrics.csv", "a,b\n"), ("job.json", "{}"), ("policy/checkpoints/x", "y")] {
+        for (name, text) in [
+            ("policy/model.bpk", "0123456789"),
+            ("policy/policy.json", "{}"),
+            ("metrics.csv", "a,b\n"),
+            ("job.json", "{}"),
+            ("policy/checkpoints/x", "y"),
+        ] {
             std::fs::write(dir.join(name), text).unwrap();
         }
         let files = files_under(&dir);
@@ -301,7 +331,10 @@ mod tests {
         let digest = outputs_digest(&records, &consumed);
 
         std::fs::write(dir.join("policy/model.bpk"), "01234").unwrap();
-        assert_eq!(check(&dir, &records), [("policy/model.bpk".to_string(), Problem::Truncated { bytes: 5, recorded: 10 })]);
+        assert_eq!(
+            check(&dir, &records),
+            [("policy/model.bpk".to_string(), Problem::Truncated { bytes: 5, recorded: 10 })]
+        );
         std::fs::write(dir.join("policy/model.bpk"), "0123456788").unwrap();
         assert_eq!(check(&dir, &records), [("policy/model.bpk".to_string(), Problem::Changed)]);
         assert_ne!(outputs_digest(&record(&dir, &files).unwrap(), &consumed), digest);
@@ -312,7 +345,10 @@ mod tests {
         std::fs::remove_file(dir.join("policy/policy.json")).unwrap();
         assert_eq!(
             check(&dir, &records).iter().map(|(f, p)| (f.as_str(), p.to_string())).collect::<Vec<_>>(),
-            [("metrics.csv", "changed since it was written".to_string()), ("policy/policy.json", "is missing".to_string())]
+            [
+                ("metrics.csv", "changed since it was written".to_string()),
+                ("policy/policy.json", "is missing".to_string())
+            ]
         );
         std::fs::remove_dir_all(dir).unwrap();
     }

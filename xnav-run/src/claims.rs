@@ -30,7 +30,11 @@ pub const HEARTBEAT: Duration = Duration::from_secs(15);
 /// A claim whose heartbeat is older than this, from another host, is stale: 8 missed
 /// heartbeats, or the value of `XNAV_CLAIM_STALE_S`.
 pub fn stale_after() -> Duration {
-    std::env::var("XNAV_CLAIM_STALE_S").ok().and_then(|s| s.parse::<f64>().ok()).filter(|s| s.is_finite() && *s > 0.0).map_or(HEARTBEAT * 8, Duration::from_secs_f64)
+    std::env::var("XNAV_CLAIM_STALE_S")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .map_or(HEARTBEAT * 8, Duration::from_secs_f64)
 }
 
 /// Who holds a claim.
@@ -50,7 +54,12 @@ impl Holder {
     /// This process.
     pub fn this_process() -> Self {
         let pid = std::process::id();
-        Self { host: host_name().to_string(), pid, process_start_ticks: process_start_ticks(pid).unwrap_or(0), since_unix_s: unix_seconds(SystemTime::now()) }
+        Self {
+            host: host_name().to_string(),
+            pid,
+            process_start_ticks: process_start_ticks(pid).unwrap_or(0),
+            since_unix_s: unix_seconds(SystemTime::now()),
+        }
     }
 
     /// A claim that exists but cannot be read (another runner's, being replaced).
@@ -160,7 +169,10 @@ impl Claims {
                 let paths = held.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
                 drop(held);
                 for path in paths {
-                    let _ = std::fs::File::options().append(true).open(&path).and_then(|f| f.set_modified(SystemTime::now()));
+                    let _ = std::fs::File::options()
+                        .append(true)
+                        .open(&path)
+                        .and_then(|f| f.set_modified(SystemTime::now()));
                 }
                 std::thread::sleep(HEARTBEAT);
             }

@@ -20,9 +20,12 @@ use crate::plan::{file_stem, plan};
 fn artifact_config(job: &Job) -> Option<ResolvedExperiment> {
     let dir = job.status_path.parent()?;
     let text = match &job.kind {
-        JobKind::Expert(_) | JobKind::Policy(_) if dir.join("policy").join("policy.json").is_file() => std::fs::read_to_string(dir.join("resolved.ron")).ok()?,
+        JobKind::Expert(_) | JobKind::Policy(_) if dir.join("policy").join("policy.json").is_file() => {
+            std::fs::read_to_string(dir.join("resolved.ron")).ok()?
+        }
         JobKind::Demonstrations if dir.join(DATASET_FILE).is_file() => {
-            let meta: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("demonstrations.json")).ok()?).ok()?;
+            let meta: Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("demonstrations.json")).ok()?).ok()?;
             meta.get("resolved_config")?.as_str()?.to_string()
         }
         _ => return None,
@@ -53,13 +56,17 @@ pub(crate) fn adopt_expert_through_demonstrations(results: &Path, profile: &str,
     let Some(dir) = demos.status_path.parent() else { return false };
     let Ok(text) = std::fs::read_to_string(dir.join("demonstrations.json")) else { return false };
     let Ok(meta) = serde_json::from_str::<xnav_data::demos::DatasetMeta>(&text) else { return false };
-    let Ok(theirs) = xnav_core::config::ron_options().from_str::<ResolvedExperiment>(&meta.resolved_config) else { return false };
+    let Ok(theirs) = xnav_core::config::ron_options().from_str::<ResolvedExperiment>(&meta.resolved_config) else {
+        return false;
+    };
     let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
     if !their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key) {
         return false;
     }
     let policy = job.status_path.with_file_name("policy");
-    let Ok(hash) = xnav_core::fsutil::content_hash(&[&policy.join("policy.json"), &policy.join("model.bpk")]) else { return false };
+    let Ok(hash) = xnav_core::fsutil::content_hash(&[&policy.join("policy.json"), &policy.join("model.bpk")]) else {
+        return false;
+    };
     let recorded = meta.experts.iter().any(|e| e.expert_id == group.snake_name() && e.checkpoint_hash == hash);
     recorded && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
 }
@@ -100,7 +107,11 @@ pub fn decide(job: &Job) -> (Decision, Option<String>) {
             let dir = job.status_path.parent().unwrap_or(Path::new("."));
             // A status written before files were recorded is trusted once, but not for an
             // output it cannot have: a fresh clone lacks the git-ignored datasets.
-            let missing = if s.artifacts.is_empty() { consumed_outputs(job).into_iter().find(|file| !dir.join(file).is_file()) } else { None };
+            let missing = if s.artifacts.is_empty() {
+                consumed_outputs(job).into_iter().find(|file| !dir.join(file).is_file())
+            } else {
+                None
+            };
             if let Some(file) = missing {
                 return (Decision::Run, Some(format!("{}: {file} is missing; rerunning", job.id)));
             }
@@ -129,18 +140,27 @@ pub(crate) fn clear_for_rerun(job: &Job) -> Result<(), RunError> {
 }
 
 /// The status of finished `job`, its files recorded, and the digest of the outputs others read.
-pub(crate) fn finish(job: &Job, seconds: f64, inputs: BTreeMap<String, String>, runner: Option<String>) -> Result<String, RunError> {
+pub(crate) fn finish(
+    job: &Job,
+    seconds: f64,
+    inputs: BTreeMap<String, String>,
+    runner: Option<String>,
+) -> Result<String, RunError> {
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     let artifacts = record(dir, &job_files(job))?;
     let digest = outputs_digest(&artifacts, &consumed_outputs(job));
-    write_status(&job.status_path, &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs, runner, error: None })?;
+    write_status(
+        &job.status_path,
+        &JobStatus { key: job.key.clone(), finished: true, seconds, artifacts, inputs, runner, error: None },
+    )?;
     Ok(digest)
 }
 
 /// The digest of a reused job's outputs; a status written before files were recorded gets them
 /// (and its inputs) recorded now.
 pub(crate) fn reuse(job: &Job, inputs: &BTreeMap<String, String>) -> Result<String, RunError> {
-    let status = read_status(&job.status_path).ok_or_else(|| RunError::RunFile { path: job.status_path.clone(), message: "unreadable".into() })?;
+    let status = read_status(&job.status_path)
+        .ok_or_else(|| RunError::RunFile { path: job.status_path.clone(), message: "unreadable".into() })?;
     if status.artifacts.is_empty() {
         return finish(job, status.seconds, inputs.clone(), status.runner);
     }
@@ -150,7 +170,10 @@ pub(crate) fn reuse(job: &Job, inputs: &BTreeMap<String, String>) -> Result<Stri
 /// The first dependency whose outputs are not those `job` ran on.
 pub(crate) fn changed_input(job: &Job, inputs: &BTreeMap<String, String>) -> Option<String> {
     let status = read_status(&job.status_path)?;
-    inputs.iter().find(|(id, digest)| status.inputs.get(*id).is_some_and(|then| then != *digest)).map(|(id, _)| id.clone())
+    inputs
+        .iter()
+        .find(|(id, digest)| status.inputs.get(*id).is_some_and(|then| then != *digest))
+        .map(|(id, _)| id.clone())
 }
 
 #[cfg(test)]
@@ -160,7 +183,13 @@ mod tests {
     use super::*;
 
     fn demonstrations_job(dir: &Path) -> Job {
-        Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: dir.join("job.json") }
+        Job {
+            id: "demonstrations".into(),
+            kind: JobKind::Demonstrations,
+            key: "k".into(),
+            deps: Vec::new(),
+            status_path: dir.join("job.json"),
+        }
     }
 
     #[test]

@@ -15,7 +15,8 @@ use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy_with_inference;
 use xnav_learn::trials::{
-    ExpertDriver, HouseFloor, HouseWorld, PlannerDriver, StudentDriver, TrialPath, TrialPlan, TrialWorlds, footprint_radius, group_of_model, house_floor, house_world, run_trials,
+    ExpertDriver, HouseFloor, HouseWorld, PlannerDriver, StudentDriver, TrialPath, TrialPlan, TrialWorlds,
+    footprint_radius, group_of_model, house_floor, house_world, run_trials,
 };
 
 use crate::error::RunError;
@@ -52,41 +53,77 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
         Suite::Fields(s) => TrialWorlds::Fields(s),
         Suite::Houses(_) => TrialWorlds::Houses(&houses),
     };
-    let plan = TrialPlan { experiment: &resolved.experiment, method, robot, robot_file, model: &model, settings, grid: &grid, worlds, threads: ctx.threads };
+    let plan = TrialPlan {
+        experiment: &resolved.experiment,
+        method,
+        robot,
+        robot_file,
+        model: &model,
+        settings,
+        grid: &grid,
+        worlds,
+        threads: ctx.threads,
+    };
     let trials = settings.eval.trials_per_robot as usize;
     let indices: Vec<u32> = (0..settings.eval.trials_per_robot).collect();
     let mut bar = Progress::new(format!("evaluate {method} on {robot}"), trials);
     let device = xnav_learn::device::device("flex")?;
     let (records, paths) = match &resolved.methods[method] {
-        Method::Planner(planner) => run_trials(&plan, &mut PlannerDriver(planner.path_tracker), &indices, PICTURED_TRIALS, |done| bar.update(done, "")),
+        Method::Planner(planner) => {
+            run_trials(&plan, &mut PlannerDriver(planner.path_tracker), &indices, PICTURED_TRIALS, |done| {
+                bar.update(done, "")
+            })
+        }
         Method::Expert(_) => {
             let group = group_of_model(&model);
             let dir = crate::students::expert_policy_dir(&ctx.results, &ctx.profile, group.snake_name());
-            let expert = ExpertPolicy::load(&dir, &device).map_err(|e| RunError::Usage(format!("the Expert row on {robot} needs the {} expert: {e}", group.snake_name())))?;
+            let expert = ExpertPolicy::load(&dir, &device).map_err(|e| {
+                RunError::Usage(format!("the Expert row on {robot} needs the {} expert: {e}", group.snake_name()))
+            })?;
             run_trials(&plan, &mut ExpertDriver::new(&expert), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
         }
         _ => {
             let layout = unified_layout(&settings.unified);
             let trained = resolved.shared_policies.get(method).map_or(method, String::as_str);
-            let policy_dir = ctx.results.join("policies").join(settings.distillation.students_folder(&ctx.profile)).join(trained).join("policy");
+            let policy_dir = ctx
+                .results
+                .join("policies")
+                .join(settings.distillation.students_folder(&ctx.profile))
+                .join(trained)
+                .join("policy");
             let file = xnav_learn::student::policy::read_student_file(&policy_dir, None)?;
-            let expected = NavActShape::new(&layout, &settings.distillation, file.shape.observation_steps, file.shape.chunk_length);
-            let inference = resolved.shared_policies.contains_key(method).then(|| resolved.methods[method].inference().copied()).flatten();
-            let mut policy = load_policy_with_inference(method, &policy_dir, &layout, Some(&expected), inference, &device)?;
-            run_trials(&plan, &mut StudentDriver(policy.as_mut()), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+            let expected = NavActShape::new(
+                &layout,
+                &settings.distillation,
+                file.shape.observation_steps,
+                file.shape.chunk_length,
+            );
+            let inference = resolved
+                .shared_policies
+                .contains_key(method)
+                .then(|| resolved.methods[method].inference().copied())
+                .flatten();
+            let mut policy =
+                load_policy_with_inference(method, &policy_dir, &layout, Some(&expected), inference, &device)?;
+            run_trials(&plan, &mut StudentDriver(policy.as_mut()), &indices, PICTURED_TRIALS, |done| {
+                bar.update(done, "")
+            })
         }
     }?;
     let dir = ctx.run_dir.join("trials").join(file_stem(method));
     std::fs::create_dir_all(&dir).map_err(|error| RunError::Io { path: dir.clone(), error })?;
     xnav_data::trials::write(&dir.join(format!("{}.parquet", file_stem(robot))), &records)?;
-    let (first, failures): (Vec<TrialPath>, Vec<TrialPath>) = paths.into_iter().partition(|p| (p.trial as usize) < PICTURED_TRIALS);
+    let (first, failures): (Vec<TrialPath>, Vec<TrialPath>) =
+        paths.into_iter().partition(|p| (p.trial as usize) < PICTURED_TRIALS);
     let pictures = ctx.run_dir.join("trajectories");
     draw_trajectories(&pictures.join(format!("{}_{}.png", file_stem(method), file_stem(robot))), &first)?;
     let failures_picture = pictures.join(format!("{}_{}_failures.png", file_stem(method), file_stem(robot)));
     if failures.is_empty() {
         // An earlier run's picture of failures this run does not have would pass for its own.
         return match std::fs::remove_file(&failures_picture) {
-            Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(RunError::Io { path: failures_picture, error }),
+            Err(error) if error.kind() != std::io::ErrorKind::NotFound => {
+                Err(RunError::Io { path: failures_picture, error })
+            }
             _ => Ok(()),
         };
     }
@@ -95,7 +132,13 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
 
 /// Robot `robot`'s model and, in a house suite, the houses with their start/goal pairs and the
 /// robot's geodesic lengths.
-pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, suite: &Suite, robot: &str) -> Result<(RobotModel, Vec<HouseWorld>), RunError> {
+pub(crate) fn trial_robot(
+    project: &Project,
+    experiment_dir: &Path,
+    resolved: &ResolvedExperiment,
+    suite: &Suite,
+    robot: &str,
+) -> Result<(RobotModel, Vec<HouseWorld>), RunError> {
     let settings = &resolved.settings;
     let (model, _) = trial_model(project, experiment_dir, resolved, robot)?;
     let Suite::Houses(h) = suite else { return Ok((model, Vec::new())) };
@@ -112,22 +155,32 @@ pub(crate) fn trial_robot(project: &Project, experiment_dir: &Path, resolved: &R
             let mut floors = FLOORS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             let cache_key = format!("{}:{name}", dir.display());
             if !floors.contains_key(&cache_key) {
-                let (mesh, floor) = xnav_core::world::house::house_mesh(env, &dir).map_err(|e| RunError::Model(format!("{name}: {e}")))?;
+                let (mesh, floor) = xnav_core::world::house::house_mesh(env, &dir)
+                    .map_err(|e| RunError::Model(format!("{name}: {e}")))?;
                 floors.insert(cache_key.clone(), house_floor(name, &mesh, floor, &settings.simulation)?);
             }
             floors[&cache_key].clone()
         };
         let seed = xnav_core::rng::derive(h.seed, &["house-pairs", name, &draw_radius.to_bits().to_string()]);
-        houses.push(house_world(&floor, draw_radius, robot_radius, h.pairs_per_house as usize, h.geodesic(), seed).map_err(|e| RunError::Usage(format!("robot {robot}: {e}")))?);
+        houses.push(
+            house_world(&floor, draw_radius, robot_radius, h.pairs_per_house as usize, h.geodesic(), seed)
+                .map_err(|e| RunError::Usage(format!("robot {robot}: {e}")))?,
+        );
     }
     Ok((model, houses))
 }
 
 /// Robot `robot` as its trials simulate it: its file's model with the gains of
 /// `eval.quadruped_gains`, and those gains where they replace the file's.
-pub(crate) fn trial_model(project: &Project, experiment_dir: &Path, resolved: &ResolvedExperiment, robot: &str) -> Result<(RobotModel, Option<TrialPdGains>), RunError> {
+pub(crate) fn trial_model(
+    project: &Project,
+    experiment_dir: &Path,
+    resolved: &ResolvedExperiment,
+    robot: &str,
+) -> Result<(RobotModel, Option<TrialPdGains>), RunError> {
     let robot_file = &resolved.robots[robot];
-    let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot)).map_err(|e| RunError::Model(format!("robot {robot}: {e}")))?;
+    let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot))
+        .map_err(|e| RunError::Model(format!("robot {robot}: {e}")))?;
     let gains = trial_gains(resolved, &model);
     if let (Some(g), Actuation::Legs { kp, kd, .. }) = (&gains, &mut model.actuation) {
         (*kp, *kd) = (g.kp, g.kd);
@@ -187,7 +240,13 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
                             let (x, y) = walls.centre((i, j));
                             let (a, b) = view.pixel(x - half, y + half);
                             let (c, d) = view.pixel(x + half, y - half);
-                            canvas.fill_rect(a.floor() as i64, b.floor() as i64, c.ceil() as i64, d.ceil() as i64, WALL);
+                            canvas.fill_rect(
+                                a.floor() as i64,
+                                b.floor() as i64,
+                                c.ceil() as i64,
+                                d.ceil() as i64,
+                                WALL,
+                            );
                         }
                     }
                 }
@@ -195,7 +254,10 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
             for pair in trial.path.windows(2) {
                 canvas.line(view.pixel(pair[0].0, pair[0].1), view.pixel(pair[1].0, pair[1].1), 3.0, PATH);
             }
-            xnav_core::plot::caption(&mut canvas, &format!("trial {}: {}", trial.trial, if trial.failure == "none" { "success" } else { trial.failure }));
+            xnav_core::plot::caption(
+                &mut canvas,
+                &format!("trial {}: {}", trial.trial, if trial.failure == "none" { "success" } else { trial.failure }),
+            );
             let marker = (0.25 * ppm).max(4.0);
             let (sx, sy) = view.pixel(trial.field.start.0, trial.field.start.1);
             canvas.disc(sx, sy, marker, START);
@@ -217,7 +279,12 @@ fn draw_trajectories(path: &Path, paths: &[TrialPath]) -> Result<(), RunError> {
             }
         }
     }
-    let mut key = vec![("start", START, Mark::Disc), ("goal", GOAL, Mark::Disc), ("path", PATH, Mark::Line), ("obstacle", [180, 110, 55], Mark::Square)];
+    let mut key = vec![
+        ("start", START, Mark::Disc),
+        ("goal", GOAL, Mark::Disc),
+        ("path", PATH, Mark::Line),
+        ("obstacle", [180, 110, 55], Mark::Square),
+    ];
     if paths.iter().any(|p| p.walls.is_some()) {
         key.push(("wall", WALL, Mark::Square));
     }

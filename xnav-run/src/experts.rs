@@ -22,7 +22,12 @@ pub struct ExpertTraining {
 
 /// Trains (or with `run.resume` continues) `group`'s expert into
 /// `results/experts/<profile>/<group>/`, with a progress bar on stderr.
-pub fn train(project: &Project, experiment: &ExperimentRequest, group: RobotGroup, run: &TrainingRequest) -> Result<ExpertTraining, RunError> {
+pub fn train(
+    project: &Project,
+    experiment: &ExperimentRequest,
+    group: RobotGroup,
+    run: &TrainingRequest,
+) -> Result<ExpertTraining, RunError> {
     let resolved = resolve(project, experiment)?;
     let settings = &resolved.settings;
     let threads = run.threads.unwrap_or_else(all_cores);
@@ -88,7 +93,8 @@ pub fn summary_lines(summary: &ExpertSummary) -> Vec<String> {
     )];
     for (expert, reference) in summary.evaluation.per_level.iter().zip(&summary.reference.per_level) {
         lines.push(format!(
-            "  level {}: expert {:.1}% (falls {:.1}%, {:.2} m/s to the goal), privileged controller {:.1}% (falls {:.1}%, {:.2} m/s)",
+            "  level {}: expert {:.1}% (falls {:.1}%, {:.2} m/s to the goal), privileged controller {:.1}% (falls \
+                {:.1}%, {:.2} m/s)",
             expert.level,
             100.0 * expert.success_rate,
             100.0 * expert.fall_rate,

@@ -68,7 +68,11 @@ pub fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, V
 /// the gait prior concern students only, so turning them on retrains no expert and re-runs no
 /// reference row.
 fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) -> Value {
-    to_value(&xnav_core::config::experiment::UnifiedSpace { gait_clock: false, actions_on_gait_prior: false, ..*unified })
+    to_value(&xnav_core::config::experiment::UnifiedSpace {
+        gait_clock: false,
+        actions_on_gait_prior: false,
+        ..*unified
+    })
 }
 
 /// A run's job graph and its folder.
@@ -104,7 +108,13 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         }));
         let name = spec.group.snake_name();
         experts.push(jobs.len());
-        jobs.push(Job { id: format!("expert/{name}"), kind: JobKind::Expert(spec.group), key, deps: Vec::new(), status_path: results.join("experts").join(profile).join(name).join("job.json") });
+        jobs.push(Job {
+            id: format!("expert/{name}"),
+            kind: JobKind::Expert(spec.group),
+            key,
+            deps: Vec::new(),
+            status_path: results.join("experts").join(profile).join(name).join("job.json"),
+        });
     }
     let demos_key = key_of(json!({
         "stage": "demonstrations",
@@ -113,7 +123,13 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         "unified": to_value(&s.unified),
     }));
     let demos = jobs.len();
-    jobs.push(Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: demos_key, deps: experts.clone(), status_path: results.join("demos").join(profile).join("job.json") });
+    jobs.push(Job {
+        id: "demonstrations".into(),
+        kind: JobKind::Demonstrations,
+        key: demos_key,
+        deps: experts.clone(),
+        status_path: results.join("demos").join(profile).join("job.json"),
+    });
 
     // Policies: the evaluated methods and their teachers, teachers first.
     let mut policy_jobs: std::collections::BTreeMap<String, usize> = Default::default();
@@ -148,7 +164,13 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             "teacher": teacher_key,
         }));
         policy_jobs.insert(m.clone(), jobs.len());
-        jobs.push(Job { id: format!("policy/{m}"), kind: JobKind::Policy(m.clone()), key, deps, status_path: results.join("policies").join(&students).join(m).join("job.json") });
+        jobs.push(Job {
+            id: format!("policy/{m}"),
+            kind: JobKind::Policy(m.clone()),
+            key,
+            deps,
+            status_path: results.join("policies").join(&students).join(m).join("job.json"),
+        });
     }
 
     let (_, _, suite_key) = suite_of(resolved)?;
@@ -159,10 +181,19 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         // also through their policies (any group's: a robot's group is known once it is built).
         let (policy_key, deps) = match method {
             Method::Planner(_) => (json!({ "planner": to_value(method), "experts": to_value(&s.experts) }), Vec::new()),
-            Method::Expert(_) => (json!({ "expert": to_value(method), "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>() }), experts.clone()),
+            Method::Expert(_) => (
+                json!({
+                    "expert": to_value(method),
+                    "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(),
+                }),
+                experts.clone(),
+            ),
             _ => match resolved.shared_policies.get(m) {
                 // Another method's weights with this method's inference.
-                Some(base) => (json!({ "policy": jobs[policy_jobs[base]].key, "method": to_value(method) }), vec![policy_jobs[base]]),
+                Some(base) => (
+                    json!({ "policy": jobs[policy_jobs[base]].key, "method": to_value(method) }),
+                    vec![policy_jobs[base]],
+                ),
                 None => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
             },
         };
@@ -185,7 +216,8 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             // A quadruped's trial gains may come from the templates (eq. 2); a wheeled robot's
             // key stays as it was before the rule existed.
             if resolved.robots[r].kind() == RobotKind::Quadruped {
-                let templates: Vec<Value> = s.experts.groups.iter().map(|g| to_value(&resolved.robots[&g.template])).collect();
+                let templates: Vec<Value> =
+                    s.experts.groups.iter().map(|g| to_value(&resolved.robots[&g.template])).collect();
                 parts["quadruped_gains"] = json!({ "rule": to_value(&s.eval.quadruped_gains), "templates": templates });
             }
             let key = key_of(parts);
@@ -199,8 +231,18 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             });
         }
     }
-    let report_key = key_of(json!({ "stage": "report", "evaluations": evals.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(), "description": s.description }));
-    jobs.push(Job { id: "report".into(), kind: JobKind::Report, key: report_key, deps: evals, status_path: run_dir.join("tables").join("job.json") });
+    let report_key = key_of(json!({
+        "stage": "report",
+        "evaluations": evals.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(),
+        "description": s.description,
+    }));
+    jobs.push(Job {
+        id: "report".into(),
+        kind: JobKind::Report,
+        key: report_key,
+        deps: evals,
+        status_path: run_dir.join("tables").join("job.json"),
+    });
     Ok(Plan { jobs: needed_by_report(jobs), run_dir })
 }
 
@@ -262,12 +304,35 @@ pub(crate) struct RunLayout {
 
 fn run_layout(resolved: &ResolvedExperiment, jobs: &[Job]) -> RunLayout {
     RunLayout {
-        cell_keys: jobs.iter().filter_map(|j| j.id.strip_prefix("evaluate/").map(|cell| (cell.to_string(), j.key.clone()))).collect(),
+        cell_keys: jobs
+            .iter()
+            .filter_map(|j| j.id.strip_prefix("evaluate/").map(|cell| (cell.to_string(), j.key.clone())))
+            .collect(),
         table: resolved.experiment.clone(),
         title: resolved.settings.description.clone(),
-        methods: resolved.settings.eval.methods.iter().filter(|m| !resolved.methods[*m].is_reference()).map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
-        references: resolved.settings.eval.methods.iter().filter(|m| resolved.methods[*m].is_reference()).map(|m| (m.clone(), resolved.methods[m].display_name().to_string())).collect(),
-        robots: resolved.settings.eval.robots.iter().map(|r| (r.clone(), resolved.robots[r].display_name().to_string())).collect(),
+        methods: resolved
+            .settings
+            .eval
+            .methods
+            .iter()
+            .filter(|m| !resolved.methods[*m].is_reference())
+            .map(|m| (m.clone(), resolved.methods[m].display_name().to_string()))
+            .collect(),
+        references: resolved
+            .settings
+            .eval
+            .methods
+            .iter()
+            .filter(|m| resolved.methods[*m].is_reference())
+            .map(|m| (m.clone(), resolved.methods[m].display_name().to_string()))
+            .collect(),
+        robots: resolved
+            .settings
+            .eval
+            .robots
+            .iter()
+            .map(|r| (r.clone(), resolved.robots[r].display_name().to_string()))
+            .collect(),
     }
 }
 
@@ -275,9 +340,14 @@ fn run_layout(resolved: &ResolvedExperiment, jobs: &[Job]) -> RunLayout {
 pub(crate) fn write_run_files(resolved: &ResolvedExperiment, jobs: &[Job], run_dir: &Path) -> Result<(), RunError> {
     std::fs::create_dir_all(run_dir).map_err(|error| RunError::Io { path: run_dir.to_path_buf(), error })?;
     let resolved_path = run_dir.join("resolved.ron");
-    write_atomic(&resolved_path, xnav_core::config::to_ron_string(resolved).as_bytes()).map_err(|error| RunError::Io { path: resolved_path.clone(), error })?;
+    write_atomic(&resolved_path, xnav_core::config::to_ron_string(resolved).as_bytes())
+        .map_err(|error| RunError::Io { path: resolved_path.clone(), error })?;
     let layout_path = run_dir.join("layout.json");
-    write_atomic(&layout_path, serde_json::to_string_pretty(&run_layout(resolved, jobs)).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: layout_path.clone(), error })
+    write_atomic(
+        &layout_path,
+        serde_json::to_string_pretty(&run_layout(resolved, jobs)).expect("serializes").as_bytes(),
+    )
+    .map_err(|error| RunError::Io { path: layout_path.clone(), error })
 }
 
 #[cfg(test)]

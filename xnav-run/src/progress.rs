@@ -45,7 +45,11 @@ impl Progress {
         let total = total.max(1);
         let bar = on_terminal().then(|| {
             let bar = bars().add(ProgressBar::new(total as u64));
-            bar.set_style(ProgressStyle::with_template("{prefix} [{bar:24}] {pos}/{len} {elapsed_precise} eta {eta} {wide_msg}").expect("a valid template").progress_chars("#>-"));
+            bar.set_style(
+                ProgressStyle::with_template("{prefix} [{bar:24}] {pos}/{len} {elapsed_precise} eta {eta} {wide_msg}")
+                    .expect("a valid template")
+                    .progress_chars("#>-"),
+            );
             bar.set_prefix(label.clone());
             bar
         });
@@ -60,7 +64,15 @@ impl Progress {
             let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { f64::NAN };
             let width = 24;
             let filled = (fraction * width as f64).round() as usize;
-            format!("{} [{}{}] {done}/{} {} eta {} {detail}", self.label, "#".repeat(filled), " ".repeat(width - filled), self.total, clock(elapsed), clock(eta))
+            format!(
+                "{} [{}{}] {done}/{} {} eta {} {detail}",
+                self.label,
+                "#".repeat(filled),
+                " ".repeat(width - filled),
+                self.total,
+                clock(elapsed),
+                clock(eta)
+            )
         };
         if let Some(bar) = &self.bar {
             bar.set_position(done as u64);
@@ -70,7 +82,9 @@ impl Progress {
                 bar.finish_and_clear();
                 let _ = bars().println(last);
             }
-        } else if done > self.last_logged && (done >= self.total || done * 20 / self.total > self.last_logged * 20 / self.total || done == 1) {
+        } else if done > self.last_logged
+            && (done >= self.total || done * 20 / self.total > self.last_logged * 20 / self.total || done == 1)
+        {
             let mut err = std::io::stderr().lock();
             let _ = writeln!(err, "{}", line());
             let _ = err.flush();
@@ -95,5 +109,9 @@ fn clock(seconds: f64) -> String {
         return "--:--".into();
     }
     let s = seconds.round() as u64;
-    if s >= 3600 { format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60) } else { format!("{:02}:{:02}", s / 60, s % 60) }
+    if s >= 3600 {
+        format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    } else {
+        format!("{:02}:{:02}", s / 60, s % 60)
+    }
 }

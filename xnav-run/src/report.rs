@@ -22,8 +22,10 @@ pub fn report_run(run_dir: &Path) -> Result<String, RunError> {
 /// so far).
 fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRecord>), RunError> {
     let layout_path = run_dir.join("layout.json");
-    let text = std::fs::read_to_string(&layout_path).map_err(|error| RunError::Io { path: layout_path.clone(), error })?;
-    let layout: RunLayout = serde_json::from_str(&text).map_err(|e| RunError::RunFile { path: layout_path.clone(), message: e.to_string() })?;
+    let text =
+        std::fs::read_to_string(&layout_path).map_err(|error| RunError::Io { path: layout_path.clone(), error })?;
+    let layout: RunLayout = serde_json::from_str(&text)
+        .map_err(|e| RunError::RunFile { path: layout_path.clone(), message: e.to_string() })?;
     let mut records: Vec<TrialRecord> = Vec::new();
     for (method, _) in layout.methods.iter().chain(&layout.references) {
         for (robot, _) in &layout.robots {
@@ -33,14 +35,18 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
                     say!("{}: {method} on {robot}: not evaluated yet", run_dir.display());
                     continue;
                 }
-                return Err(RunError::Usage(format!("{}: missing; the evaluation of {method} on {robot} has not run (run the experiment again)", path.display())));
+                return Err(RunError::Usage(format!(
+                    "{}: missing; the evaluation of {method} on {robot} has not run (run the experiment again)",
+                    path.display()
+                )));
             }
             if let Some(expected) = layout.cell_keys.get(&format!("{method}/{robot}")) {
                 let status_path = path.with_extension("json");
                 let found = read_status(&status_path).filter(|s| s.finished).map(|s| s.key);
                 if found.as_ref() != Some(expected) {
                     let why = format!(
-                        "{}: the trials of {method} on {robot} were made under other settings (key {}, this run's is {expected}); run the experiment again",
+                        "{}: the trials of {method} on {robot} were made under other settings (key {}, this run's is \
+                            {expected}); run the experiment again",
                         status_path.display(),
                         found.as_deref().unwrap_or("none")
                     );
@@ -54,7 +60,13 @@ fn run_cells(run_dir: &Path, partial: bool) -> Result<(TableLayout, Vec<TrialRec
             records.extend(xnav_data::trials::read(&path)?);
         }
     }
-    let table = TableLayout { table: layout.table.clone(), title: layout.title.clone(), methods: layout.methods.clone(), references: layout.references.clone(), robots: layout.robots.clone() };
+    let table = TableLayout {
+        table: layout.table.clone(),
+        title: layout.title.clone(),
+        methods: layout.methods.clone(),
+        references: layout.references.clone(),
+        robots: layout.robots.clone(),
+    };
     Ok((table, records))
 }
 
@@ -78,7 +90,8 @@ pub fn report(run_dir: &Path, partial: bool, paper: Option<&Path>) -> Result<(St
 /// published ones.
 fn compare_with_paper(run_dir: &Path, partial: bool, paper: &Path) -> Result<String, RunError> {
     let text = std::fs::read_to_string(paper).map_err(|error| RunError::Io { path: paper.to_path_buf(), error })?;
-    let cells = xnav_data::paper::read_paper_csv(&text).map_err(|e| RunError::Usage(format!("{}: {e}", paper.display())))?;
+    let cells =
+        xnav_data::paper::read_paper_csv(&text).map_err(|e| RunError::Usage(format!("{}: {e}", paper.display())))?;
     let (table, records) = run_cells(run_dir, partial)?;
     let markdown = xnav_data::paper::comparison_markdown(&table, &table_rows(&table, &records), &cells, "xnav");
     let path = run_dir.join("tables").join(format!("{}_vs_paper.md", table.table));
@@ -92,14 +105,25 @@ fn compare_with_paper(run_dir: &Path, partial: bool, paper: &Path) -> Result<Str
 /// first run's layout gives the rows and columns; a cell is kept where every run evaluated it.
 /// A cell that a run's layout plans but has no finished trials for is an error, or with
 /// `partial` left out (named on stderr). Writes nothing.
-pub fn replicates(run_dirs: &[std::path::PathBuf], partial: bool) -> Result<(TableLayout, Vec<xnav_data::replicates::ReplicateCell>), RunError> {
-    let Some(first) = run_dirs.first() else { return Err(RunError::Usage("replicates: name at least one run folder".into())) };
+pub fn replicates(
+    run_dirs: &[std::path::PathBuf],
+    partial: bool,
+) -> Result<(TableLayout, Vec<xnav_data::replicates::ReplicateCell>), RunError> {
+    let Some(first) = run_dirs.first() else {
+        return Err(RunError::Usage("replicates: name at least one run folder".into()));
+    };
     let (layout, first_records) = run_cells(first, partial)?;
     let mut all = vec![first_records];
     for dir in &run_dirs[1..] {
         let (other, records) = run_cells(dir, partial)?;
         if other.table != layout.table {
-            return Err(RunError::Usage(format!("{}: a run of {}, not of {} like {}", dir.display(), other.table, layout.table, first.display())));
+            return Err(RunError::Usage(format!(
+                "{}: a run of {}, not of {} like {}",
+                dir.display(),
+                other.table,
+                layout.table,
+                first.display()
+            )));
         }
         all.push(records);
     }

@@ -15,7 +15,9 @@ use xnav_core::fsutil::write_atomic;
 
 use crate::artifacts::{JobStatus, read_status, write_status};
 use crate::claims::{Attempt, Claims};
-use crate::decide::{adopt, adopt_expert_through_demonstrations, changed_input, clear_for_rerun, decide, finish, reuse};
+use crate::decide::{
+    adopt, adopt_expert_through_demonstrations, changed_input, clear_for_rerun, decide, finish, reuse,
+};
 use crate::error::RunError;
 use crate::evaluate::{Context, evaluate};
 use crate::feasibility::{check_feasibility, print_feasibility, print_trial_gains};
@@ -31,27 +33,55 @@ use xnav_learn::ppo::run::Outcome;
 const CLAIM_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 
 fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
-    let run = TrainingRequest { resume, results: Some(ctx.results.clone()), threads: Some(ctx.threads), ..TrainingRequest::default() };
+    let run = TrainingRequest {
+        resume,
+        results: Some(ctx.results.clone()),
+        threads: Some(ctx.threads),
+        ..TrainingRequest::default()
+    };
     match &job.kind {
         JobKind::Expert(group) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             match crate::experts::train(ctx.project, ctx.experiment, *group, &run)?.outcome {
-                Outcome::Finished(summary) => crate::experts::summary_lines(&summary).iter().for_each(|line| say!("{line}")),
-                Outcome::Paused { iteration } => return Err(RunError::Usage(format!("job {}: paused at iteration {iteration}", job.id))),
+                Outcome::Finished(summary) => {
+                    crate::experts::summary_lines(&summary).iter().for_each(|line| say!("{line}"))
+                }
+                Outcome::Paused { iteration } => {
+                    return Err(RunError::Usage(format!("job {}: paused at iteration {iteration}", job.id)));
+                }
             }
             Ok(())
         }
         JobKind::Demonstrations => {
-            let c = crate::students::collect_demonstrations(ctx.project, ctx.experiment, Some(&ctx.results), Some(ctx.threads))?;
-            say!("{} episodes, {} steps in {:.1} min → {}", c.episodes, c.steps, c.wall_minutes, ctx.project.display(&c.dataset).display());
+            let c = crate::students::collect_demonstrations(
+                ctx.project,
+                ctx.experiment,
+                Some(&ctx.results),
+                Some(ctx.threads),
+            )?;
+            say!(
+                "{} episodes, {} steps in {:.1} min → {}",
+                c.episodes,
+                c.steps,
+                c.wall_minutes,
+                ctx.project.display(&c.dataset).display()
+            );
             Ok(())
         }
         JobKind::Policy(method) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            let request = PolicyRequest { experiment: ctx.experiment.clone(), method: method.clone(), dataset: None, eval_episodes: Some(0), run };
+            let request = PolicyRequest {
+                experiment: ctx.experiment.clone(),
+                method: method.clone(),
+                dataset: None,
+                eval_episodes: Some(0),
+                run,
+            };
             match crate::students::train_policy(ctx.project, &request)? {
                 PolicyTraining::Finished { .. } => Ok(()),
-                PolicyTraining::Paused { epoch } => Err(RunError::Usage(format!("job {}: paused after epoch {epoch}", job.id))),
+                PolicyTraining::Paused { epoch } => {
+                    Err(RunError::Usage(format!("job {}: paused after epoch {epoch}", job.id)))
+                }
             }
         }
         JobKind::Evaluate { method, robot } => evaluate(ctx, method, robot),
@@ -120,11 +150,16 @@ pub fn run(project: &Project, request: &RunRequest) -> Result<RunOutcome, RunErr
 pub fn run_job(run_dir: &Path, job: &str, threads: Option<usize>) -> Result<RunOutcome, RunError> {
     let path = run_dir.join(INVOCATION);
     let text = std::fs::read_to_string(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
-    let invocation: Invocation = serde_json::from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
+    let invocation: Invocation =
+        serde_json::from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
     let project = Project::at(&invocation.project_root);
     let threads = threads.or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|s| s.parse().ok()));
     let request = RunRequest {
-        experiment: ExperimentRequest { experiment: invocation.experiment, profile: invocation.profile, set: invocation.set },
+        experiment: ExperimentRequest {
+            experiment: invocation.experiment,
+            profile: invocation.profile,
+            set: invocation.set,
+        },
         jobs: Some(1),
         threads,
         results: Some(invocation.results),
@@ -146,7 +181,8 @@ fn unneeded_reruns(jobs: &[Job], scope: &[bool], decisions: &[Decision]) -> Vec<
             scope[i]
                 && job.kind == JobKind::Demonstrations
                 && decisions[i] == Decision::Run
-                && read_status(&job.status_path).is_some_and(|s| s.finished && s.key == job.key && !s.artifacts.is_empty())
+                && read_status(&job.status_path)
+                    .is_some_and(|s| s.finished && s.key == job.key && !s.artifacts.is_empty())
                 && !job.status_path.with_file_name(xnav_data::demos::DATASET_FILE).exists()
                 && !readers.is_empty()
                 && readers.iter().all(|&j| decisions[j] == Decision::Reuse)
@@ -162,7 +198,11 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
     let resolved = resolve(project, &args.experiment)?;
     let profile = profile_name(&resolved);
     let results = args.results.clone().unwrap_or_else(|| project.root.join("results"));
-    let results = if results.is_absolute() { results } else { std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results) };
+    let results = if results.is_absolute() {
+        results
+    } else {
+        std::env::current_dir().map(|d| d.join(&results)).unwrap_or(results)
+    };
     let Plan { jobs, run_dir } = plan(&resolved, &results, &profile)?;
     let scope = scope_of(&jobs, only)?;
     if !args.dry_run {
@@ -181,11 +221,21 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         }
     }
     let count = |d: Decision| decisions.iter().zip(&scope).filter(|&(&x, &s)| s && x == d).count();
-    say!("{} jobs: {} to run, {} to resume, {} finished earlier", scope.iter().filter(|&&s| s).count(), count(Decision::Run), count(Decision::Resume), count(Decision::Reuse));
+    say!(
+        "{} jobs: {} to run, {} to resume, {} finished earlier",
+        scope.iter().filter(|&&s| s).count(),
+        count(Decision::Run),
+        count(Decision::Resume),
+        count(Decision::Reuse)
+    );
     if args.executor == Executor::Slurm {
         let invocation = Invocation {
             project_root: project.root.canonicalize().unwrap_or_else(|_| project.root.clone()),
-            experiment: experiment_file.canonicalize().unwrap_or_else(|_| experiment_file.clone()).to_string_lossy().to_string(),
+            experiment: experiment_file
+                .canonicalize()
+                .unwrap_or_else(|_| experiment_file.clone())
+                .to_string_lossy()
+                .to_string(),
             profile: args.experiment.profile.clone(),
             set: args.experiment.set.clone(),
             results: results.clone(),
@@ -196,7 +246,12 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         let planned = jobs
             .iter()
             .zip(&decisions)
-            .map(|(job, decision)| PlannedJob { decision: *decision, id: job.id.clone(), key: job.key.clone(), after: job.deps.iter().map(|&d| jobs[d].id.clone()).collect() })
+            .map(|(job, decision)| PlannedJob {
+                decision: *decision,
+                id: job.id.clone(),
+                key: job.key.clone(),
+                after: job.deps.iter().map(|&d| jobs[d].id.clone()).collect(),
+            })
             .collect();
         return Ok(RunOutcome::Planned(planned));
     }
@@ -206,7 +261,8 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
 
     let workers = args.jobs.unwrap_or(1).min(jobs.len()).max(1);
     let threads = args.threads.unwrap_or_else(|| (all_cores() / workers).max(1));
-    let experiment_dir = experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
+    let experiment_dir =
+        experiment_file.parent().map(Path::to_path_buf).unwrap_or_else(|| project.root.join("experiments"));
     let ctx = Context {
         project,
         resolved: &resolved,
@@ -219,17 +275,41 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         training: Mutex::new(()),
     };
     let (seconds, decisions, me) = schedule(&ctx, &jobs, &scope, &decisions, workers)?;
-    write_manifest(&RunRecord { project, resolved: &resolved, profile: &profile, jobs: &jobs, decisions: &decisions, seconds: &seconds, workers, threads, started, me: &me, run_dir: &run_dir }, only)?;
+    write_manifest(
+        &RunRecord {
+            project,
+            resolved: &resolved,
+            profile: &profile,
+            jobs: &jobs,
+            decisions: &decisions,
+            seconds: &seconds,
+            workers,
+            threads,
+            started,
+            me: &me,
+            run_dir: &run_dir,
+        },
+        only,
+    )?;
     if only.is_some() {
         return Ok(RunOutcome::JobFinished);
     }
-    let markdown = std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
+    let markdown =
+        std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default();
     Ok(RunOutcome::Finished { markdown, run_dir, wall_s: started.elapsed().as_secs_f64() })
 }
 
 /// The run's jobs submitted to Slurm (`--executor slurm`), waited for with `--wait`.
-fn submit_to_slurm(args: &RunRequest, invocation: &Invocation, resolved: &ResolvedExperiment, jobs: &[Job], decisions: &[Decision], run_dir: &Path) -> Result<RunOutcome, RunError> {
-    let submission = crate::slurm::Submission { resolved, jobs, decisions, run_dir, invocation, cluster: &args.cluster };
+fn submit_to_slurm(
+    args: &RunRequest,
+    invocation: &Invocation,
+    resolved: &ResolvedExperiment,
+    jobs: &[Job],
+    decisions: &[Decision],
+    run_dir: &Path,
+) -> Result<RunOutcome, RunError> {
+    let submission =
+        crate::slurm::Submission { resolved, jobs, decisions, run_dir, invocation, cluster: &args.cluster };
     if !args.dry_run {
         write_run_files(resolved, jobs, run_dir)?;
     }
@@ -237,7 +317,10 @@ fn submit_to_slurm(args: &RunRequest, invocation: &Invocation, resolved: &Resolv
     let mut markdown = None;
     if args.wait && !args.dry_run {
         crate::slurm::wait(&submission)?;
-        markdown = Some(std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment))).unwrap_or_default());
+        markdown = Some(
+            std::fs::read_to_string(run_dir.join("tables").join(format!("{}.md", resolved.experiment)))
+                .unwrap_or_default(),
+        );
     }
     Ok(RunOutcome::Submitted { scripts, markdown })
 }
@@ -248,10 +331,12 @@ fn scope_of(jobs: &[Job], only: Option<&str>) -> Result<Vec<bool>, RunError> {
     Ok(match only {
         None => vec![true; jobs.len()],
         Some(id) => {
-            let target = jobs
-                .iter()
-                .position(|j| j.id == id)
-                .ok_or_else(|| RunError::Usage(format!("run-job: no job {id:?} in this run; its jobs are {}", jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", "))))?;
+            let target = jobs.iter().position(|j| j.id == id).ok_or_else(|| {
+                RunError::Usage(format!(
+                    "run-job: no job {id:?} in this run; its jobs are {}",
+                    jobs.iter().map(|j| j.id.as_str()).collect::<Vec<_>>().join(", ")
+                ))
+            })?;
             let mut scope = vec![false; jobs.len()];
             let mut stack = vec![target];
             while let Some(i) = stack.pop() {
@@ -268,9 +353,15 @@ fn scope_of(jobs: &[Job], only: Option<&str>) -> Result<Vec<bool>, RunError> {
 /// Finished artifacts made under the same settings that this run's status files do not know
 /// yet, adopted (each job's status written), so that they are reused.
 fn adopt_finished(results: &Path, profile: &str, jobs: &[Job], scope: &[bool]) {
-    let mut adopted: Vec<&str> = jobs.iter().zip(scope).filter(|(j, s)| **s && adopt(results, profile, j)).map(|(j, _)| j.id.as_str()).collect();
+    let mut adopted: Vec<&str> =
+        jobs.iter().zip(scope).filter(|(j, s)| **s && adopt(results, profile, j)).map(|(j, _)| j.id.as_str()).collect();
     if let Some(demos) = jobs.iter().find(|j| j.kind == JobKind::Demonstrations) {
-        adopted.extend(jobs.iter().zip(scope).filter(|(j, s)| **s && adopt_expert_through_demonstrations(results, profile, j, demos)).map(|(j, _)| j.id.as_str()));
+        adopted.extend(
+            jobs.iter()
+                .zip(scope)
+                .filter(|(j, s)| **s && adopt_expert_through_demonstrations(results, profile, j, demos))
+                .map(|(j, _)| j.id.as_str()),
+        );
     }
     if !adopted.is_empty() {
         say!("adopted finished artifacts made under the same settings: {}", adopted.join(", "));
@@ -279,17 +370,33 @@ fn adopt_finished(results: &Path, profile: &str, jobs: &[Job], scope: &[bool]) {
 
 /// Each job's decision (run, resume or reuse) and why, where a reason is worth saying; with
 /// `only`, an error unless everything the job needs is finished.
-fn decide_all(jobs: &[Job], scope: &[bool], only: Option<&str>) -> Result<(Vec<Decision>, Vec<Option<String>>), RunError> {
+fn decide_all(
+    jobs: &[Job],
+    scope: &[bool],
+    only: Option<&str>,
+) -> Result<(Vec<Decision>, Vec<Option<String>>), RunError> {
     let (mut decisions, mut reasons): (Vec<Decision>, Vec<Option<String>>) = jobs.iter().map(decide).unzip();
     for i in unneeded_reruns(jobs, scope, &decisions) {
         decisions[i] = Decision::Reuse;
-        reasons[i] =
-            Some(format!("{}: finished under these settings; its dataset is not here (it is not committed), but every job that reads it is finished, so it is not collected again", jobs[i].id));
+        reasons[i] = Some(format!(
+            "{}: finished under these settings; its dataset is not here (it is not committed), but every job that \
+                reads it is finished, so it is not collected again",
+            jobs[i].id
+        ));
     }
     if let Some(id) = only {
-        let unfinished: Vec<&str> = jobs.iter().zip(scope).zip(&decisions).filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse).map(|((j, _), _)| j.id.as_str()).collect();
+        let unfinished: Vec<&str> = jobs
+            .iter()
+            .zip(scope)
+            .zip(&decisions)
+            .filter(|((j, s), d)| **s && j.id != id && **d != Decision::Reuse)
+            .map(|((j, _), _)| j.id.as_str())
+            .collect();
         if !unfinished.is_empty() {
-            return Err(RunError::Usage(format!("run-job {id}: its dependencies {} have not finished", unfinished.join(", "))));
+            return Err(RunError::Usage(format!(
+                "run-job {id}: its dependencies {} have not finished",
+                unfinished.join(", ")
+            )));
         }
     }
     Ok((decisions, reasons))
@@ -298,12 +405,24 @@ fn decide_all(jobs: &[Job], scope: &[bool], only: Option<&str>) -> Result<(Vec<D
 /// The jobs in `scope` run by `workers` workers in dependency order (training jobs one at a
 /// time), each claimed first so that several runners can share one results folder. Returns each
 /// job's seconds this run, the decision each ran under, and this runner's name.
-fn schedule(ctx: &Context, jobs: &[Job], scope: &[bool], decisions: &[Decision], workers: usize) -> Result<(Vec<f64>, Vec<Decision>, String), RunError> {
+fn schedule(
+    ctx: &Context,
+    jobs: &[Job],
+    scope: &[bool],
+    decisions: &[Decision],
+    workers: usize,
+) -> Result<(Vec<f64>, Vec<Decision>, String), RunError> {
     let claims = Claims::new();
     let me = claims.me().name();
     // Per job: 0 waiting, 1 running here, 2 done, 3 held by another runner; seconds; the first
     // error; each done job's outputs digest; the decision each job was run under.
-    let state = Mutex::new((scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(), vec![0.0f64; jobs.len()], None::<RunError>, vec![String::new(); jobs.len()], decisions.to_vec()));
+    let state = Mutex::new((
+        scope.iter().map(|&s| if s { 0u8 } else { 2 }).collect::<Vec<u8>>(),
+        vec![0.0f64; jobs.len()],
+        None::<RunError>,
+        vec![String::new(); jobs.len()],
+        decisions.to_vec(),
+    ));
     let wake = std::sync::Condvar::new();
     let total = jobs.len();
     // Jobs whose holder was announced, so that waiting on another runner is said once per job.
@@ -321,9 +440,16 @@ fn schedule(ctx: &Context, jobs: &[Job], scope: &[bool], decisions: &[Decision],
                             }
                             // Training jobs take turns: while one trains, another worker
                             // takes an evaluation rather than wait for its turn.
-                            let trains = |i: usize| matches!(jobs[i].kind, JobKind::Expert(_) | JobKind::Policy(_)) && decisions[i] != Decision::Reuse;
+                            let trains = |i: usize| {
+                                matches!(jobs[i].kind, JobKind::Expert(_) | JobKind::Policy(_))
+                                    && decisions[i] != Decision::Reuse
+                            };
                             let training_now = (0..total).any(|i| guard.0[i] == 1 && trains(i));
-                            let ready = (0..total).find(|&i| guard.0[i] == 0 && jobs[i].deps.iter().all(|&d| guard.0[d] == 2) && !(training_now && trains(i)));
+                            let ready = (0..total).find(|&i| {
+                                guard.0[i] == 0
+                                    && jobs[i].deps.iter().all(|&d| guard.0[d] == 2)
+                                    && !(training_now && trains(i))
+                            });
                             if let Some(i) = ready {
                                 guard.0[i] = 1;
                                 break Some(i);
@@ -331,7 +457,10 @@ fn schedule(ctx: &Context, jobs: &[Job], scope: &[bool], decisions: &[Decision],
                             if guard.0.contains(&3) {
                                 // Another runner's jobs: look again shortly (its claim gone,
                                 // its status finished, or its holder dead).
-                                guard = wake.wait_timeout(guard, CLAIM_POLL).unwrap_or_else(std::sync::PoisonError::into_inner).0;
+                                guard = wake
+                                    .wait_timeout(guard, CLAIM_POLL)
+                                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                                    .0;
                                 for s in guard.0.iter_mut().filter(|s| **s == 3) {
                                     *s = 0;
                                 }
@@ -382,13 +511,25 @@ fn schedule(ctx: &Context, jobs: &[Job], scope: &[bool], decisions: &[Decision],
                             guard.3[i] = digest;
                             guard.4[i] = decision;
                             let done = guard.0.iter().filter(|&&s| s == 2).count();
-                            let how = if decision == Decision::Reuse { "reused".to_string() } else { format!("{:.1} s", guard.1[i]) };
+                            let how = if decision == Decision::Reuse {
+                                "reused".to_string()
+                            } else {
+                                format!("{:.1} s", guard.1[i])
+                            };
                             say!("[{done}/{total}] {} {how}", job.id);
                         }
                         Err(e) => {
                             // Recorded for `status`; the claim is released, so another runner
                             // may try the job again.
-                            let _ = write_status(&job.status_path, &JobStatus { inputs: BTreeMap::new(), runner: Some(me.clone()), error: Some(e.to_string()), ..JobStatus::started(&job.key) });
+                            let _ = write_status(
+                                &job.status_path,
+                                &JobStatus {
+                                    inputs: BTreeMap::new(),
+                                    runner: Some(me.clone()),
+                                    error: Some(e.to_string()),
+                                    ..JobStatus::started(&job.key)
+                                },
+                            );
                             guard.2.get_or_insert(RunError::Job { job: job.id.clone(), error: Box::new(e) });
                         }
                     }
@@ -419,7 +560,10 @@ fn claim(claims: &Claims, job: &Job, decision: Decision) -> Result<Claim, RunErr
     if decision == Decision::Reuse {
         return Ok(Claim::Go { decision, claimed: false });
     }
-    match claims.try_claim(&job.status_path).map_err(|error| RunError::Io { path: crate::claims::claim_path(&job.status_path), error })? {
+    match claims
+        .try_claim(&job.status_path)
+        .map_err(|error| RunError::Io { path: crate::claims::claim_path(&job.status_path), error })?
+    {
         Attempt::Taken { took_over_from } => {
             if let Some(gone) = took_over_from {
                 say!("{}: its runner {} is gone; taking it over", job.id, gone.name());
@@ -436,7 +580,14 @@ fn claim(claims: &Claims, job: &Job, decision: Decision) -> Result<Claim, RunErr
 
 /// A claimed (or finished) job run under `decision`, or reused: a job whose inputs changed
 /// since it ran starts over. Returns the decision it ran under and its outputs' digest.
-fn run_decided(ctx: &Context, job: &Job, mut decision: Decision, inputs: BTreeMap<String, String>, me: &str, began: Instant) -> (Decision, Result<String, RunError>) {
+fn run_decided(
+    ctx: &Context,
+    job: &Job,
+    mut decision: Decision,
+    inputs: BTreeMap<String, String>,
+    me: &str,
+    began: Instant,
+) -> (Decision, Result<String, RunError>) {
     // A finished job, or a training to resume, made from other inputs than
     // those there now starts over.
     if decision != Decision::Run
@@ -452,7 +603,12 @@ fn run_decided(ctx: &Context, job: &Job, mut decision: Decision, inputs: BTreeMa
     let outcome = match decision {
         Decision::Reuse => reuse(job, &inputs),
         _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
-            .and_then(|_| write_status(&job.status_path, &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) }))
+            .and_then(|_| {
+                write_status(
+                    &job.status_path,
+                    &JobStatus { inputs: inputs.clone(), runner: runner.clone(), ..JobStatus::started(&job.key) },
+                )
+            })
             .and_then(|_| execute(ctx, job, decision == Decision::Resume))
             .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
     };
@@ -476,7 +632,8 @@ struct RunRecord<'a> {
 }
 
 fn write_manifest(record: &RunRecord, only: Option<&str>) -> Result<(), RunError> {
-    let RunRecord { project, resolved, profile, jobs, decisions, seconds, workers, threads, started, me, run_dir } = record;
+    let RunRecord { project, resolved, profile, jobs, decisions, seconds, workers, threads, started, me, run_dir } =
+        record;
     let manifest = json!({
         "experiment": resolved.experiment,
         "profile": profile,
@@ -491,7 +648,14 @@ fn write_manifest(record: &RunRecord, only: Option<&str>) -> Result<(), RunError
         "runner": me,
         "jobs": jobs.iter().zip(*decisions).zip(*seconds).map(|((j, d), s)| {
             let status = read_status(&j.status_path);
-            json!({ "id": j.id, "key": j.key, "decision": d, "seconds_this_run": s, "seconds_when_run": status.as_ref().map(|s| s.seconds), "ran_by": status.and_then(|s| s.runner) })
+            json!({
+                "id": j.id,
+                "key": j.key,
+                "decision": d,
+                "seconds_this_run": s,
+                "seconds_when_run": status.as_ref().map(|s| s.seconds),
+                "ran_by": status.and_then(|s| s.runner),
+            })
         }).collect::<Vec<_>>(),
     });
     // Each runner's own record, and the run's manifest: the last runner to finish writes it.
@@ -500,7 +664,8 @@ fn write_manifest(record: &RunRecord, only: Option<&str>) -> Result<(), RunError
     write_atomic(&runner_path, text.as_bytes()).map_err(|error| RunError::Io { path: runner_path.clone(), error })?;
     if only.is_none_or(|id| jobs.iter().any(|j| j.id == id && j.kind == JobKind::Report)) {
         let manifest_path = run_dir.join("manifest.json");
-        write_atomic(&manifest_path, text.as_bytes()).map_err(|error| RunError::Io { path: manifest_path.clone(), error })?;
+        write_atomic(&manifest_path, text.as_bytes())
+            .map_err(|error| RunError::Io { path: manifest_path.clone(), error })?;
     }
     Ok(())
 }
@@ -547,9 +712,13 @@ pub struct JobState {
 pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
     let path = run_dir.join("resolved.ron");
     let text = std::fs::read_to_string(&path).map_err(|error| RunError::Io { path: path.clone(), error })?;
-    let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
+    let resolved: ResolvedExperiment = xnav_core::config::ron_options()
+        .from_str(&text)
+        .map_err(|e| RunError::RunFile { path: path.clone(), message: e.to_string() })?;
     let profile = profile_name(&resolved);
-    let results = run_dir.parent().and_then(Path::parent).ok_or_else(|| RunError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>/)", run_dir.display())))?;
+    let results = run_dir.parent().and_then(Path::parent).ok_or_else(|| {
+        RunError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>/)", run_dir.display()))
+    })?;
     let Plan { jobs, .. } = plan(&resolved, results, &profile)?;
     let slurm = crate::slurm::submitted(run_dir);
     let mut rows = Vec::new();
@@ -557,7 +726,9 @@ pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
         let status = read_status(&job.status_path).filter(|s| s.key == job.key);
         let holder = crate::claims::is_held(&job.status_path);
         let (state, detail) = match (&status, &holder) {
-            (Some(s), _) if s.finished => ("done", format!("{:.1} s by {}", s.seconds, s.runner.as_deref().unwrap_or("an earlier runner"))),
+            (Some(s), _) if s.finished => {
+                ("done", format!("{:.1} s by {}", s.seconds, s.runner.as_deref().unwrap_or("an earlier runner")))
+            }
             (_, Some(h)) => ("running", format!("on {} since {}", h.name(), crate::claims::utc_time(h.since_unix_s))),
             (Some(s), None) if s.error.is_some() => ("failed", s.error.clone().unwrap_or_default()),
             _ => ("queued", String::new()),
@@ -570,11 +741,21 @@ pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
             executor: if submission.is_some() { "slurm" } else { "local" },
             slurm_job: submission.map(|(id, _)| id.clone()),
             log: submission.map(|(_, log)| log.clone()),
-            runner: holder.as_ref().map(crate::claims::Holder::name).or_else(|| status.as_ref().and_then(|s| s.runner.clone())),
+            runner: holder
+                .as_ref()
+                .map(crate::claims::Holder::name)
+                .or_else(|| status.as_ref().and_then(|s| s.runner.clone())),
         });
     }
     let count = |state: &str| rows.iter().filter(|r| r.state == state).count();
-    Ok(RunStatus { run_dir: run_dir.to_path_buf(), queued: count("queued"), running: count("running"), done: count("done"), failed: count("failed"), jobs: rows })
+    Ok(RunStatus {
+        run_dir: run_dir.to_path_buf(),
+        queued: count("queued"),
+        running: count("running"),
+        done: count("done"),
+        failed: count("failed"),
+        jobs: rows,
+    })
 }
 
 #[cfg(test)]
@@ -588,17 +769,46 @@ mod tests {
         let demos_dir = dir.join("demos");
         std::fs::create_dir_all(&demos_dir).unwrap();
         let dataset = ArtifactRecord { path: xnav_data::demos::DATASET_FILE.into(), bytes: 4, hash: "0".into() };
-        write_status(&demos_dir.join("job.json"), &JobStatus { finished: true, artifacts: vec![dataset], ..JobStatus::started("k") }).unwrap();
+        write_status(
+            &demos_dir.join("job.json"),
+            &JobStatus { finished: true, artifacts: vec![dataset], ..JobStatus::started("k") },
+        )
+        .unwrap();
         let jobs = vec![
-            Job { id: "demonstrations".into(), kind: JobKind::Demonstrations, key: "k".into(), deps: Vec::new(), status_path: demos_dir.join("job.json") },
-            Job { id: "policy/bc".into(), kind: JobKind::Policy("bc".into()), key: "p".into(), deps: vec![0], status_path: dir.join("bc.json") },
+            Job {
+                id: "demonstrations".into(),
+                kind: JobKind::Demonstrations,
+                key: "k".into(),
+                deps: Vec::new(),
+                status_path: demos_dir.join("job.json"),
+            },
+            Job {
+                id: "policy/bc".into(),
+                kind: JobKind::Policy("bc".into()),
+                key: "p".into(),
+                deps: vec![0],
+                status_path: dir.join("bc.json"),
+            },
         ];
         let scope = [true, true];
-        assert_eq!(unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Reuse]), [0], "every reader finished: not collected again");
-        assert!(unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Run]).is_empty(), "a policy to train needs the dataset");
-        assert!(unneeded_reruns(&jobs[..1], &scope[..1], &[Decision::Run]).is_empty(), "a dataset nothing reads in this run is collected when asked for");
+        assert_eq!(
+            unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Reuse]),
+            [0],
+            "every reader finished: not collected again"
+        );
+        assert!(
+            unneeded_reruns(&jobs, &scope, &[Decision::Run, Decision::Run]).is_empty(),
+            "a policy to train needs the dataset"
+        );
+        assert!(
+            unneeded_reruns(&jobs[..1], &scope[..1], &[Decision::Run]).is_empty(),
+            "a dataset nothing reads in this run is collected when asked for"
+        );
         let other_key = Job { key: "other".into(), ..jobs[0].clone() };
-        assert!(unneeded_reruns(&[other_key, jobs[1].clone()], &scope, &[Decision::Run, Decision::Reuse]).is_empty(), "other settings: collected anew");
+        assert!(
+            unneeded_reruns(&[other_key, jobs[1].clone()], &scope, &[Decision::Run, Decision::Reuse]).is_empty(),
+            "other settings: collected anew"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -44,7 +44,11 @@ pub fn resolve(project: &Project, args: &ExperimentRequest) -> Result<ResolvedEx
 
 /// A robot file by path or name, parsed and checked.
 pub fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFile, PathBuf), RunError> {
-    let path = if Path::new(reference).is_file() { PathBuf::from(reference) } else { project.path_of(Catalog::Robots, reference, Path::new("")) };
+    let path = if Path::new(reference).is_file() {
+        PathBuf::from(reference)
+    } else {
+        project.path_of(Catalog::Robots, reference, Path::new(""))
+    };
     let file = project.read(&path)?;
     let robot: RobotFile = file.parse_validated()?;
     let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
@@ -77,11 +81,14 @@ pub fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Sim
     }
     let mut value = serde_json::to_value(settings).expect("settings serialize");
     for set in sets {
-        let (field, raw) = set.split_once('=').ok_or_else(|| RunError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
+        let (field, raw) = set
+            .split_once('=')
+            .ok_or_else(|| RunError::Usage(format!("--set {set:?}: expected FIELD=VALUE, e.g. solver_iterations=1")))?;
         let parsed = serde_json::from_str(raw).unwrap_or_else(|_| serde_json::Value::String(raw.to_string()));
         value[field.trim()] = parsed;
     }
-    let settings: Simulation = serde_json::from_value(value).map_err(|e| RunError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
+    let settings: Simulation = serde_json::from_value(value)
+        .map_err(|e| RunError::Usage(format!("--set {}: simulation: {e}", sets.join(" --set "))))?;
     let issues = xnav_core::config::Validate::issues(&settings);
     if let Some(first) = issues.first() {
         let all: Vec<String> = issues.iter().map(|i| format!("simulation.{}: {}", i.path, i.message)).collect();
@@ -91,16 +98,28 @@ pub fn with_simulation_sets(settings: Simulation, sets: &[String]) -> Result<Sim
 }
 
 /// The expert setup of one group of a resolved experiment.
-pub fn expert_setup(resolved: &xnav_core::config::ResolvedExperiment, group: RobotGroup, threads: usize, backend: &str) -> Result<ExpertSetup, RunError> {
+pub fn expert_setup(
+    resolved: &xnav_core::config::ResolvedExperiment,
+    group: RobotGroup,
+    threads: usize,
+    backend: &str,
+) -> Result<ExpertSetup, RunError> {
     let settings = &resolved.settings;
     let spec = settings.experts.groups.iter().find(|g| g.group == group).ok_or_else(|| {
-        RunError::Usage(format!("the experiment trains no {} expert (it trains: {})", group.snake_name(), settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")))
+        RunError::Usage(format!(
+            "the experiment trains no {} expert (it trains: {})",
+            group.snake_name(),
+            settings.experts.groups.iter().map(|g| g.group.snake_name()).collect::<Vec<_>>().join(", ")
+        ))
     })?;
     let EnvironmentFile::TrainingGrid(grid) = &resolved.environments[&settings.experts.grid] else {
         return Err(RunError::Usage(format!("experts.grid {:?} is not a TrainingGrid", settings.experts.grid)));
     };
     if let Some(bad) = spec.eval_levels.iter().find(|l| **l >= grid.levels) {
-        return Err(RunError::Usage(format!("experts.groups: eval level {bad} does not exist (the grid has levels 0..{})", grid.levels - 1)));
+        return Err(RunError::Usage(format!(
+            "experts.groups: eval level {bad} does not exist (the grid has levels 0..{})",
+            grid.levels - 1
+        )));
     }
     Ok(ExpertSetup {
         settings: settings.clone(),

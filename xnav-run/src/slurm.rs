@@ -57,7 +57,11 @@ fn file_name(id: &str) -> String {
 }
 
 fn shell_quote(s: &str) -> String {
-    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-:=+,@".contains(c)) { s.to_string() } else { format!("'{}'", s.replace('\'', "'\\''")) }
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-:=+,@".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }
 
 /// The batch script of `batch`, whose dependencies are `after` (Slurm ids, or job names in a
@@ -65,12 +69,18 @@ fn shell_quote(s: &str) -> String {
 fn script(s: &Submission, r: &Cluster, batch: &Batch, after: &[String], exe: &Path) -> String {
     let logs = s.run_dir.join("slurm").join("logs");
     let array = batch.array;
-    let mut lines = vec!["#!/bin/bash".to_string(), format!("#SBATCH --job-name=xnav-{}-{}", s.resolved.experiment, batch.name)];
-    let output = if array { logs.join(format!("{}-%A_%a.out", batch.name)) } else { logs.join(format!("{}-%j.out", batch.name)) };
+    let mut lines =
+        vec!["#!/bin/bash".to_string(), format!("#SBATCH --job-name=xnav-{}-{}", s.resolved.experiment, batch.name)];
+    let output = if array {
+        logs.join(format!("{}-%A_%a.out", batch.name))
+    } else {
+        logs.join(format!("{}-%j.out", batch.name))
+    };
     lines.push(format!("#SBATCH --output={}", output.display()));
     let cpus = r.cpus_per_job.unwrap_or(1);
     lines.push(format!("#SBATCH --cpus-per-task={cpus}"));
-    let partition = if batch.trains { r.training_partition.as_ref().or(r.partition.as_ref()) } else { r.partition.as_ref() };
+    let partition =
+        if batch.trains { r.training_partition.as_ref().or(r.partition.as_ref()) } else { r.partition.as_ref() };
     if let Some(p) = partition {
         lines.push(format!("#SBATCH --partition={p}"));
     }
@@ -95,9 +105,17 @@ fn script(s: &Submission, r: &Cluster, batch: &Batch, after: &[String], exe: &Pa
         lines.push("#SBATCH --kill-on-invalid-dep=yes".into());
     }
     lines.push("set -euo pipefail".into());
-    let run_job = format!("{} --root {} run-job {}", shell_quote(&exe.to_string_lossy()), shell_quote(&s.invocation.project_root.to_string_lossy()), shell_quote(&s.run_dir.to_string_lossy()));
+    let run_job = format!(
+        "{} --root {} run-job {}",
+        shell_quote(&exe.to_string_lossy()),
+        shell_quote(&s.invocation.project_root.to_string_lossy()),
+        shell_quote(&s.run_dir.to_string_lossy())
+    );
     if array {
-        lines.push(format!("jobs=({})", batch.members.iter().map(|&i| shell_quote(&s.jobs[i].id)).collect::<Vec<_>>().join(" ")));
+        lines.push(format!(
+            "jobs=({})",
+            batch.members.iter().map(|&i| shell_quote(&s.jobs[i].id)).collect::<Vec<_>>().join(" ")
+        ));
         lines.push(format!("exec {run_job} \"${{jobs[$SLURM_ARRAY_TASK_ID]}}\" --threads {cpus}"));
     } else {
         lines.push(format!("exec {run_job} {} --threads {cpus}", shell_quote(&s.jobs[batch.members[0]].id)));
@@ -118,7 +136,8 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     // inputs changed (a finished report after a rerun cell, say) and reruns if so.
     let mut to_submit: Vec<bool> = s.decisions.iter().map(|&d| d != Decision::Reuse).collect();
     loop {
-        let more: Vec<usize> = (0..s.jobs.len()).filter(|&i| !to_submit[i] && s.jobs[i].deps.iter().any(|&d| to_submit[d])).collect();
+        let more: Vec<usize> =
+            (0..s.jobs.len()).filter(|&i| !to_submit[i] && s.jobs[i].deps.iter().any(|&d| to_submit[d])).collect();
         if more.is_empty() {
             break;
         }
@@ -145,7 +164,12 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     // An evaluation's dependencies may come after the array's place (a later method's policy):
     // the array waits for all of them, so it is submitted after the last.
     let deps_of = |b: usize| -> Vec<usize> {
-        let mut deps: Vec<usize> = batches[b].members.iter().flat_map(|&i| s.jobs[i].deps.iter().filter_map(|&d| batch_of[d])).filter(|&d| d != b).collect();
+        let mut deps: Vec<usize> = batches[b]
+            .members
+            .iter()
+            .flat_map(|&i| s.jobs[i].deps.iter().filter_map(|&d| batch_of[d]))
+            .filter(|&d| d != b)
+            .collect();
         deps.sort_unstable();
         deps.dedup();
         deps
@@ -153,7 +177,9 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     let mut order: Vec<usize> = Vec::new();
     let mut placed = vec![false; batches.len()];
     while order.len() < batches.len() {
-        let next = (0..batches.len()).find(|&b| !placed[b] && deps_of(b).iter().all(|&d| placed[d])).expect("the job graph has no cycles");
+        let next = (0..batches.len())
+            .find(|&b| !placed[b] && deps_of(b).iter().all(|&d| placed[d]))
+            .expect("the job graph has no cycles");
         placed[next] = true;
         order.push(next);
     }
@@ -168,12 +194,17 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     let mut scripts = Vec::new();
     if !dry_run {
         let path = s.run_dir.join(INVOCATION);
-        write_atomic(&path, serde_json::to_string_pretty(s.invocation).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
-        std::fs::create_dir_all(slurm_dir.join("logs")).map_err(|error| RunError::Io { path: slurm_dir.join("logs"), error })?;
+        write_atomic(&path, serde_json::to_string_pretty(s.invocation).expect("serializes").as_bytes())
+            .map_err(|error| RunError::Io { path: path.clone(), error })?;
+        std::fs::create_dir_all(slurm_dir.join("logs"))
+            .map_err(|error| RunError::Io { path: slurm_dir.join("logs"), error })?;
     }
     for &b in &order {
         let batch = &batches[b];
-        let after: Vec<String> = deps_of(b).iter().map(|d| ids.get(d).cloned().unwrap_or_else(|| format!("<{}>", batches[*d].name))).collect();
+        let after: Vec<String> = deps_of(b)
+            .iter()
+            .map(|d| ids.get(d).cloned().unwrap_or_else(|| format!("<{}>", batches[*d].name)))
+            .collect();
         let text = script(s, &r, batch, &after, &exe);
         let path = slurm_dir.join(format!("{}.sh", batch.name));
         if dry_run {
@@ -182,13 +213,25 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
             continue;
         }
         write_atomic(&path, text.as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
-        let out = Command::new("sbatch").arg("--parsable").arg(&path).output().map_err(|error| RunError::Cluster(format!("cannot run sbatch ({error}): is Slurm installed here?")))?;
+        let out = Command::new("sbatch")
+            .arg("--parsable")
+            .arg(&path)
+            .output()
+            .map_err(|error| RunError::Cluster(format!("cannot run sbatch ({error}): is Slurm installed here?")))?;
         if !out.status.success() {
-            return Err(RunError::Cluster(format!("sbatch {} failed: {}", path.display(), String::from_utf8_lossy(&out.stderr).trim())));
+            return Err(RunError::Cluster(format!(
+                "sbatch {} failed: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            )));
         }
         // `--parsable` prints `id` or `id;cluster`.
         let id = String::from_utf8_lossy(&out.stdout).trim().split(';').next().unwrap_or_default().to_string();
-        say!("submitted {:<28} as slurm job {id}{}", batch.name, if after.is_empty() { String::new() } else { format!(" after {}", after.join(", ")) });
+        say!(
+            "submitted {:<28} as slurm job {id}{}",
+            batch.name,
+            if after.is_empty() { String::new() } else { format!(" after {}", after.join(", ")) }
+        );
         for (task, &i) in batch.members.iter().enumerate() {
             let slurm = if batch.array { format!("{id}_{task}") } else { id.clone() };
             let log = slurm_dir.join("logs").join(format!("{}-{slurm}.out", batch.name));
@@ -198,7 +241,11 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
     }
     if !dry_run {
         let path = slurm_dir.join("submitted.json");
-        write_atomic(&path, serde_json::to_string_pretty(&json!({ "jobs": submitted })).expect("serializes").as_bytes()).map_err(|error| RunError::Io { path: path.clone(), error })?;
+        write_atomic(
+            &path,
+            serde_json::to_string_pretty(&json!({ "jobs": submitted })).expect("serializes").as_bytes(),
+        )
+        .map_err(|error| RunError::Io { path: path.clone(), error })?;
         say!("{} batch jobs submitted; follow them with `xnav-bench status {}`", order.len(), s.run_dir.display());
     }
     Ok(scripts)
@@ -209,14 +256,18 @@ pub(crate) fn submit(s: &Submission, dry_run: bool) -> Result<Vec<(PathBuf, Stri
 /// log.
 pub(crate) fn wait(s: &Submission) -> Result<(), RunError> {
     let submitted = submitted(s.run_dir);
-    let mut ids: Vec<String> = submitted.values().map(|(id, _)| id.split('_').next().unwrap_or(id).to_string()).collect();
+    let mut ids: Vec<String> =
+        submitted.values().map(|(id, _)| id.split('_').next().unwrap_or(id).to_string()).collect();
     ids.sort();
     ids.dedup();
     if !ids.is_empty() {
         say!("waiting for slurm jobs {}", ids.join(", "));
     }
     while !ids.is_empty() {
-        let out = Command::new("squeue").args(["-h", "-o", "%i", "-j", &ids.join(",")]).output().map_err(|error| RunError::Cluster(format!("cannot run squeue ({error})")))?;
+        let out = Command::new("squeue")
+            .args(["-h", "-o", "%i", "-j", &ids.join(",")])
+            .output()
+            .map_err(|error| RunError::Cluster(format!("cannot run squeue ({error})")))?;
         // squeue fails for ids it has forgotten: those have ended.
         if !out.status.success() || String::from_utf8_lossy(&out.stdout).trim().is_empty() {
             break;
@@ -232,21 +283,44 @@ pub(crate) fn wait(s: &Submission) -> Result<(), RunError> {
         if ran && status.as_ref().is_some_and(|st| st.finished) {
             continue;
         }
-        let (slurm, log) = submitted.get(&job.id).map_or(("-".to_string(), "-".to_string()), |(id, log)| (id.clone(), log.display().to_string()));
+        let (slurm, log) = submitted
+            .get(&job.id)
+            .map_or(("-".to_string(), "-".to_string()), |(id, log)| (id.clone(), log.display().to_string()));
         let why = match status.and_then(|st| st.error) {
             Some(error) if ran => error,
             _ => "did not run (a job it needs failed, or it was cancelled)".into(),
         };
         failures.push(format!("  {} (slurm job {slurm}): {why}\n    log: {log}", job.id));
     }
-    if failures.is_empty() { Ok(()) } else { Err(RunError::Cluster(format!("{} of {} jobs did not finish through Slurm:\n{}", failures.len(), s.jobs.len(), failures.join("\n")))) }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(RunError::Cluster(format!(
+            "{} of {} jobs did not finish through Slurm:\n{}",
+            failures.len(),
+            s.jobs.len(),
+            failures.join("\n")
+        )))
+    }
 }
 
 /// Each job's Slurm id and log, from a submission's record.
 pub(crate) fn submitted(run_dir: &Path) -> BTreeMap<String, (String, PathBuf)> {
-    let Ok(text) = std::fs::read_to_string(run_dir.join("slurm").join("submitted.json")) else { return BTreeMap::new() };
+    let Ok(text) = std::fs::read_to_string(run_dir.join("slurm").join("submitted.json")) else {
+        return BTreeMap::new();
+    };
     let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else { return BTreeMap::new() };
-    value["jobs"].as_array().into_iter().flatten().filter_map(|j| Some((j["job"].as_str()?.to_string(), (j["slurm_job"].as_str()?.to_string(), PathBuf::from(j["log"].as_str()?))))).collect()
+    value["jobs"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|j| {
+            Some((
+                j["job"].as_str()?.to_string(),
+                (j["slurm_job"].as_str()?.to_string(), PathBuf::from(j["log"].as_str()?)),
+            ))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -255,20 +329,35 @@ mod tests {
 
     #[test]
     fn flags_win_over_the_profile_s_cluster_section() {
-        let profile = Cluster { partition: Some("cpu".into()), gpus_per_training: Some(1), training_time: Some("4:00:00".into()), ..Cluster::default() };
+        let profile = Cluster {
+            partition: Some("cpu".into()),
+            gpus_per_training: Some(1),
+            training_time: Some("4:00:00".into()),
+            ..Cluster::default()
+        };
         let flags = Cluster { partition: Some("short".into()), ..Cluster::default() };
         let r = resources(&flags, Some(&profile));
-        assert_eq!((r.partition.as_deref(), r.gpus_per_training, r.training_time.as_deref()), (Some("short"), Some(1), Some("4:00:00")));
+        assert_eq!(
+            (r.partition.as_deref(), r.gpus_per_training, r.training_time.as_deref()),
+            (Some("short"), Some(1), Some("4:00:00"))
+        );
     }
 
     #[test]
     fn a_profile_declares_its_cluster_resources() {
-        let text = r#"Profile(description: "on our cluster", set: {}, cluster: (training_partition: Some("gpu"), gpus_per_training: Some(1), cpus_per_job: Some(8)))"#;
+        let text = r#"Profile(description: "on our cluster", set: {},
+            cluster: (training_partition: Some("gpu"), gpus_per_training: Some(1), cpus_per_job: Some(8)))"#;
         let profile: xnav_core::config::experiment::Profile = xnav_core::config::ron_options().from_str(text).unwrap();
         let r = resources(&Cluster::default(), profile.cluster.as_ref());
-        assert_eq!((r.training_partition.as_deref(), r.gpus_per_training, r.cpus_per_job, r.partition), (Some("gpu"), Some(1), Some(8), None));
+        assert_eq!(
+            (r.training_partition.as_deref(), r.gpus_per_training, r.cpus_per_job, r.partition),
+            (Some("gpu"), Some(1), Some(8), None)
+        );
         let typo = r#"Profile(description: "", set: {}, cluster: (gpu_per_training: Some(1)))"#;
-        assert!(xnav_core::config::ron_options().from_str::<xnav_core::config::experiment::Profile>(typo).is_err(), "a misspelt resource is an error");
+        assert!(
+            xnav_core::config::ron_options().from_str::<xnav_core::config::experiment::Profile>(typo).is_err(),
+            "a misspelt resource is an error"
+        );
     }
 
     #[test]

@@ -56,7 +56,12 @@ pub struct Collection {
 
 /// Every trained expert of the experiment drives its own group's robots; the episodes kept go
 /// to `results/demos/<profile>/demonstrations.parquet`.
-pub fn collect_demonstrations(project: &Project, experiment: &ExperimentRequest, results: Option<&Path>, threads: Option<usize>) -> Result<Collection, RunError> {
+pub fn collect_demonstrations(
+    project: &Project,
+    experiment: &ExperimentRequest,
+    results: Option<&Path>,
+    threads: Option<usize>,
+) -> Result<Collection, RunError> {
     let resolved = resolve(project, experiment)?;
     let settings = &resolved.settings;
     let profile = profile_name(&resolved);
@@ -71,13 +76,26 @@ pub fn collect_demonstrations(project: &Project, experiment: &ExperimentRequest,
         let name = spec.group.snake_name();
         let dir = expert_policy_dir(&results, &profile, name);
         let expert = ExpertPolicy::load(&dir, &setup.device).map_err(|e| {
-            RunError::Usage(format!("{e}\nno trained {name} expert for profile {profile}: run `xnav-bench train expert {} --profile {profile} --group {name}` first", resolved.experiment))
+            RunError::Usage(format!(
+                "{e}\nno trained {name} expert for profile {profile}: run `xnav-bench train expert \
+                {} --profile {profile} --group {name}` first",
+                resolved.experiment
+            ))
         })?;
-        let hash = content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")]).map_err(|e| RunError::Io { path: dir.clone(), error: e })?;
+        let hash = content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")])
+            .map_err(|e| RunError::Io { path: dir.clone(), error: e })?;
         let level = collection_level(demos.level, setup.grid.levels);
         let mut bar = Progress::new(format!("collect {name} (level {level})"), demos.max_episodes_per_expert);
         let collected = collect(&setup, &expert, &demos, episodes.len() as u64, &mut |p| {
-            bar.update(p.episodes_run, &format!("kept {}/{} success {:.1}%", p.kept, p.target, 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64));
+            bar.update(
+                p.episodes_run,
+                &format!(
+                    "kept {}/{} success {:.1}%",
+                    p.kept,
+                    p.target,
+                    100.0 * p.successes as f64 / p.episodes_run.max(1) as f64
+                ),
+            );
         })?;
         let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();
         say!(
@@ -143,35 +161,77 @@ pub struct StudentPlan {
 }
 
 fn diffusion_settings(m: &xnav_core::config::method::DiffusionPolicy) -> DiffusionSettings {
-    DiffusionSettings { edm: m.edm, train_noise_levels: m.train_noise_levels, inference_steps: m.inference_steps, solver: m.solver }
+    DiffusionSettings {
+        edm: m.edm,
+        train_noise_levels: m.train_noise_levels,
+        inference_steps: m.inference_steps,
+        solver: m.solver,
+    }
 }
 
 /// How `method` (named `name`) is built and driven; a Consistency Policy's teacher is looked up
 /// and must match its window and chunk.
-pub fn plan_of(project: &Project, resolved: &ResolvedExperiment, method: &Method, name: &str) -> Result<StudentPlan, RunError> {
+pub fn plan_of(
+    project: &Project,
+    resolved: &ResolvedExperiment,
+    method: &Method,
+    name: &str,
+) -> Result<StudentPlan, RunError> {
     // A one-action chunk is executed as it comes, whatever the robot.
-    let single = ChunkInference { wheeled: InferenceStrategy::FirstAction, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 1e-4, executed_steps: 1 };
-    let plan = |network, observation_steps, chunk_length, loss, inference| StudentPlan { network, observation_steps, chunk_length, loss, inference, teacher: None };
+    let single = ChunkInference {
+        wheeled: InferenceStrategy::FirstAction,
+        quadruped: InferenceStrategy::FirstAction,
+        temporal_ensemble_k: 1e-4,
+        executed_steps: 1,
+    };
+    let plan = |network, observation_steps, chunk_length, loss, inference| StudentPlan {
+        network,
+        observation_steps,
+        chunk_length,
+        loss,
+        inference,
+        teacher: None,
+    };
     Ok(match method {
         Method::NavAct(m) => plan(NetworkSpec::NavAct, m.observation_steps, m.chunk_length, m.loss, m.inference),
         Method::Bct(m) => plan(NetworkSpec::NavAct, m.context_steps, 1, ChunkLoss::Mse, single),
         Method::Bc(m) => plan(NetworkSpec::Bc { hidden: m.hidden.clone() }, 1, 1, ChunkLoss::Mse, single),
-        Method::DiffusionPolicy(m) => plan(NetworkSpec::Diffusion(diffusion_settings(m)), m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference),
+        Method::DiffusionPolicy(m) => plan(
+            NetworkSpec::Diffusion(diffusion_settings(m)),
+            m.observation_steps,
+            m.chunk_length,
+            ChunkLoss::Mse,
+            m.inference,
+        ),
         Method::ConsistencyPolicy(m) => {
             let Method::DiffusionPolicy(teacher) = method_named(project, resolved, &m.teacher)? else {
-                return Err(RunError::Usage(format!("method {name:?}: its teacher {:?} is not a DiffusionPolicy", m.teacher)));
+                return Err(RunError::Usage(format!(
+                    "method {name:?}: its teacher {:?} is not a DiffusionPolicy",
+                    m.teacher
+                )));
             };
             if (teacher.observation_steps, teacher.chunk_length) != (m.observation_steps, m.chunk_length) {
                 return Err(RunError::Usage(format!(
-                    "method {name:?}: observation_steps {} and chunk_length {} must equal its teacher {:?}'s ({} and {}): the student starts from the teacher's network",
+                    "method {name:?}: observation_steps {} and chunk_length {} must equal its teacher {:?}'s ({} and \
+                        {}): the student starts from the teacher's network",
                     m.observation_steps, m.chunk_length, m.teacher, teacher.observation_steps, teacher.chunk_length
                 )));
             }
-            let network = NetworkSpec::Consistency(ConsistencySettings { teacher: diffusion_settings(&teacher), ctm: m.ctm, inference_steps: m.inference_steps });
-            StudentPlan { teacher: Some(m.teacher.clone()), ..plan(network, m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference) }
+            let network = NetworkSpec::Consistency(ConsistencySettings {
+                teacher: diffusion_settings(&teacher),
+                ctm: m.ctm,
+                inference_steps: m.inference_steps,
+            });
+            StudentPlan {
+                teacher: Some(m.teacher.clone()),
+                ..plan(network, m.observation_steps, m.chunk_length, ChunkLoss::Mse, m.inference)
+            }
         }
         Method::Planner(_) | Method::Expert(_) => {
-            return Err(RunError::Usage(format!("method {name:?} is a reference row ({}): it has no student to train", method.variant_name())));
+            return Err(RunError::Usage(format!(
+                "method {name:?} is a reference row ({}): it has no student to train",
+                method.variant_name()
+            )));
         }
     })
 }
@@ -220,8 +280,12 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     let plan = plan_of(project, &resolved, &method, &args.method)?;
     let layout = unified_layout(&settings.unified);
     let data_path = args.dataset.clone().unwrap_or_else(|| dataset_path(&results, &profile));
-    let (set, _) =
-        xnav_data::demos::read(&data_path, &layout).map_err(|e| RunError::Usage(format!("{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)", resolved.experiment)))?;
+    let (set, _) = xnav_data::demos::read(&data_path, &layout).map_err(|e| {
+        RunError::Usage(format!(
+            "{e}\n(demonstrations come from `xnav-bench collect {} --profile {profile}`)",
+            resolved.experiment
+        ))
+    })?;
     let shape = NavActShape::new(&layout, &settings.distillation, plan.observation_steps, plan.chunk_length);
     let device = xnav_learn::device::device(&args.run.backend)?;
     let students = settings.distillation.students_folder(&profile);
@@ -231,7 +295,8 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
             let dir = results.join("policies").join(&students).join(teacher).join("policy");
             if !dir.join("policy.json").exists() {
                 return Err(RunError::Usage(format!(
-                    "{} distils its teacher {teacher:?}, which is not trained for profile {profile}: {} is missing (run `xnav-bench train policy {} --profile {profile} --method {teacher}` first)",
+                    "{} distils its teacher {teacher:?}, which is not trained for profile {profile}: {} is missing \
+                        (run `xnav-bench train policy {} --profile {profile} --method {teacher}` first)",
                     args.method,
                     project.display(&dir.join("policy.json")).display(),
                     resolved.experiment
@@ -277,7 +342,10 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     let mut bar: Option<Progress> = None;
     let mut on_batch = |p: xnav_learn::student::train::StudentProgress| {
         let bar = bar.get_or_insert_with(|| Progress::new(format!("{} epochs", args.method), p.epochs * p.batches));
-        bar.update(p.epoch * p.batches + p.batch, &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss));
+        bar.update(
+            p.epoch * p.batches + p.batch,
+            &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss),
+        );
     };
     let outcome = match &plan.network {
         NetworkSpec::NavAct => train_student::<NavAct>(&set, &run, &mut on_batch),
@@ -290,7 +358,9 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         StudentOutcome::Paused { epoch } => {
             return Ok(PolicyTraining::Paused { epoch });
         }
-        StudentOutcome::Finished { policy_dir, metrics, next_action_mse_by_group, .. } => (policy_dir, metrics, next_action_mse_by_group),
+        StudentOutcome::Finished { policy_dir, metrics, next_action_mse_by_group, .. } => {
+            (policy_dir, metrics, next_action_mse_by_group)
+        }
     };
     // The student against its teachers on held-out embodiments of the training groups.
     let threads = args.run.threads.unwrap_or_else(all_cores);
@@ -306,7 +376,14 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         let seed = derive(settings.seed, &["student-evaluation", name]);
         let mut policy = load_policy(&args.method, &policy_dir, &layout, Some(&shape), &setup.device)?;
         let mut bar = Progress::new(format!("evaluate {} on {name}", args.method), episodes);
-        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(&setup, policy.as_mut(), level, episodes, seed, |_, finished| bar.update(finished, ""));
+        let (student, evals_per_action) = xnav_learn::student::evaluate::evaluate_student(
+            &setup,
+            policy.as_mut(),
+            level,
+            episodes,
+            seed,
+            |_, finished| bar.update(finished, ""),
+        );
         let expert_dir = expert_policy_dir(&results, &profile, name);
         let expert = ExpertPolicy::load(&expert_dir, &setup.device)?;
         let teacher = xnav_learn::student::evaluate::evaluate_expert(&setup, &expert, level, episodes, seed);
@@ -336,7 +413,10 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         "epochs": metrics.len(),
         "final_train_loss": last.map(|m| m.train_loss),
         "final_validation_loss": last.map(|m| m.validation_loss).filter(|v| v.is_finite()),
-        "validation_next_action_mse": next_action_mse_by_group.iter().map(|(g, v)| (g.snake_name().to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+        "validation_next_action_mse": next_action_mse_by_group
+            .iter()
+            .map(|(g, v)| (g.snake_name().to_string(), serde_json::json!(v)))
+            .collect::<serde_json::Map<_, _>>(),
         "train_minutes_this_call": train_minutes,
         "dataset": data_path,
         "dataset_episodes": set.episodes.len(),
@@ -345,6 +425,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         "command": command_line(),
     });
     let summary_path = out_dir.join("summary.json");
-    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes())
+        .map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
     Ok(PolicyTraining::Finished { out_dir, summary })
 }

@@ -26,9 +26,15 @@ impl Range {
         if !(self.min.is_finite() && self.max.is_finite()) {
             v.error(format!("bounds must be finite numbers of {unit}, got [{}, {}]", self.min, self.max));
         } else if self.min > self.max {
-            v.error(format!("min ({}) exceeds max ({}); swap them or write the interval as (min: {}, max: {})", self.min, self.max, self.max, self.min));
+            v.error(format!(
+                "min ({}) exceeds max ({}); swap them or write the interval as (min: {}, max: {})",
+                self.min, self.max, self.max, self.min
+            ));
         } else if positive && self.min <= 0.0 {
-            v.error(format!("must lie above zero (a physical {unit} quantity), got min {}; raise min above 0", self.min));
+            v.error(format!(
+                "must lie above zero (a physical {unit} quantity), got min {}; raise min above 0",
+                self.min
+            ));
         }
     }
 }
@@ -108,7 +114,9 @@ impl Extent2 {
             v.positive(name, side, "m");
             // NaN is `positive`'s to report: only a number above the bound fails here.
             v.field(name, |v| {
-                v.ensure(side.partial_cmp(&1000.0) != Some(std::cmp::Ordering::Greater), || format!("must be at most 1000 m, got {side}: worlds are planned on 5–10 cm occupancy grids"))
+                v.ensure(side.partial_cmp(&1000.0) != Some(std::cmp::Ordering::Greater), || {
+                    format!("must be at most 1000 m, got {side}: worlds are planned on 5–10 cm occupancy grids")
+                })
             });
         }
     }

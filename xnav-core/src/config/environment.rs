@@ -110,7 +110,12 @@ impl Validate for ObstacleGenerator {
             Difficulty::Density { count, size } => {
                 v.field("count", |v| {
                     count.check(v, "obstacles");
-                    v.ensure(count.level_max >= count.level_0, || format!("a density progression must not thin out: level_max ({}) < level_0 ({})", count.level_max, count.level_0));
+                    v.ensure(count.level_max >= count.level_0, || {
+                        format!(
+                            "a density progression must not thin out: level_max ({}) < level_0 ({})",
+                            count.level_max, count.level_0
+                        )
+                    });
                 });
                 v.positive("size", size, "m");
             }
@@ -118,7 +123,12 @@ impl Validate for ObstacleGenerator {
                 v.field("size", |v| {
                     size.check(v, "m");
                     v.ensure(size.level_0 > 0.0, || "obstacles need a size above 0 m".into());
-                    v.ensure(size.level_max >= size.level_0, || format!("a size progression must not shrink: level_max ({}) < level_0 ({})", size.level_max, size.level_0));
+                    v.ensure(size.level_max >= size.level_0, || {
+                        format!(
+                            "a size progression must not shrink: level_max ({}) < level_0 ({})",
+                            size.level_max, size.level_0
+                        )
+                    });
                 });
             }
         });
@@ -141,9 +151,16 @@ impl Validate for RoughTerrain {
         v.field("roughness", |v| self.roughness.check(v, "m"));
         v.positive("cell_size", self.cell_size, "m");
         v.field("cell_size", |v| {
-            v.ensure(self.cell_size.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || self.cell_size >= 1e-3, || {
-                format!("must be at least 0.001 m, got {}: a 10 m subfield would need {:.0e} height samples", self.cell_size, (10.0 / self.cell_size).powi(2))
-            })
+            v.ensure(
+                self.cell_size.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || self.cell_size >= 1e-3,
+                || {
+                    format!(
+                        "must be at least 0.001 m, got {}: a 10 m subfield would need {:.0e} height samples",
+                        self.cell_size,
+                        (10.0 / self.cell_size).powi(2)
+                    )
+                },
+            )
         });
     }
 }
@@ -169,7 +186,11 @@ impl StartGoal {
         let inner_x = field.x - 2.0 * self.boundary_margin;
         let inner_y = field.y - 2.0 * self.boundary_margin;
         let diagonal = (inner_x * inner_x + inner_y * inner_y).sqrt();
-        v.field("max_distance", |v| v.ensure(self.max_distance >= self.min_distance, || format!("max_distance ({} m) is below min_distance ({} m)", self.max_distance, self.min_distance)));
+        v.field("max_distance", |v| {
+            v.ensure(self.max_distance >= self.min_distance, || {
+                format!("max_distance ({} m) is below min_distance ({} m)", self.max_distance, self.min_distance)
+            })
+        });
         v.field("min_distance", |v| {
             v.ensure(self.min_distance >= 0.0 && self.min_distance < diagonal, || {
                 format!(
@@ -310,20 +331,32 @@ impl Validate for TrialPairs {
     fn validate(&self, v: &mut Validator) {
         v.field("geodesic", |v| self.geodesic.check(v, "m", true));
         v.positive("footprint_radius", self.footprint_radius, "m");
-        v.field("blocked_share", |v| v.ensure((0.0..=1.0).contains(&self.blocked_share), || format!("a share lies in [0, 1], got {}", self.blocked_share)));
+        v.field("blocked_share", |v| {
+            v.ensure((0.0..=1.0).contains(&self.blocked_share), || {
+                format!("a share lies in [0, 1], got {}", self.blocked_share)
+            })
+        });
     }
 }
 
 impl Validate for EvalSuite {
     fn validate(&self, v: &mut Validator) {
-        v.count("environments", u64::from(self.environments), 1_000_000, "each environment is generated and kept for its trials");
+        v.count(
+            "environments",
+            u64::from(self.environments),
+            1_000_000,
+            "each environment is generated and kept for its trials",
+        );
         v.field("levels", |v| self.levels.check(v));
         v.field("start_goal", |v| {
             v.non_negative("boundary_margin", self.start_goal.boundary_margin, "m");
             v.non_negative("min_distance", self.start_goal.min_distance, "m");
             v.field("max_distance", |v| {
                 v.ensure(self.start_goal.max_distance >= self.start_goal.min_distance, || {
-                    format!("max_distance ({} m) is below min_distance ({} m)", self.start_goal.max_distance, self.start_goal.min_distance)
+                    format!(
+                        "max_distance ({} m) is below min_distance ({} m)",
+                        self.start_goal.max_distance, self.start_goal.min_distance
+                    )
                 })
             });
             v.non_negative("clearance", self.start_goal.clearance, "m");
@@ -333,7 +366,11 @@ impl Validate for EvalSuite {
                 pairs.validate(v);
                 v.field("geodesic", |v| {
                     v.ensure(pairs.geodesic.max >= self.start_goal.min_distance, || {
-                        format!("no pair can be shorter along its path ({} m) than in a straight line (start_goal.min_distance {} m)", pairs.geodesic.max, self.start_goal.min_distance)
+                        format!(
+                            "no pair can be shorter along its path ({} m) than in a straight line \
+                            (start_goal.min_distance {} m)",
+                            pairs.geodesic.max, self.start_goal.min_distance
+                        )
                     })
                 });
             });
@@ -380,7 +417,11 @@ impl Validate for ProceduralHouse {
         v.positive("door_width", self.door_width, "m");
         v.positive("wall_height", self.wall_height, "m");
         v.positive("wall_thickness", self.wall_thickness, "m");
-        v.field("door_width", |v| v.ensure(self.door_width < self.min_room_side, || format!("a door ({} m) must fit in the smallest room side ({} m)", self.door_width, self.min_room_side)));
+        v.field("door_width", |v| {
+            v.ensure(self.door_width < self.min_room_side, || {
+                format!("a door ({} m) must fit in the smallest room side ({} m)", self.door_width, self.min_room_side)
+            })
+        });
         v.field("furniture_per_room", |v| self.furniture_per_room.check(v));
         v.field("furniture_size", |v| self.furniture_size.check(v, "m", true));
         v.field("furniture_height", |v| self.furniture_height.check(v, "m", true));
@@ -458,8 +499,18 @@ impl Validate for HouseSuite {
         match (self.min_geodesic_distance, &self.pairs) {
             (Some(min), None) => v.non_negative("min_geodesic_distance", min, "m"),
             (None, Some(pairs)) => v.field("pairs", |v| pairs.validate(v)),
-            (Some(_), Some(_)) => v.field("min_geodesic_distance", |v| v.error("give either min_geodesic_distance (pairs for each robot) or pairs (shared by every robot), not both")),
-            (None, None) => v.field("pairs", |v| v.error("give pairs: (geodesic: (min: .., max: ..), footprint_radius: ..) or min_geodesic_distance")),
+            (Some(_), Some(_)) => v.field("min_geodesic_distance", |v| {
+                v.error(
+                    "give either min_geodesic_distance \
+                (pairs for each robot) or pairs (shared by every robot), not both",
+                )
+            }),
+            (None, None) => v.field("pairs", |v| {
+                v.error(
+                    "give pairs: (geodesic: (min: .., max: ..), footprint_radius: \
+                ..) or min_geodesic_distance",
+                )
+            }),
         }
     }
 }

@@ -19,13 +19,18 @@ use super::validate::{Issue, Validate};
 /// parentheses (`Quadruped(display_name: …)`, not `Quadruped((display_name: …))`), and optional
 /// values without `Some` (`desired_kl: 0.01` or `desired_kl: None`).
 pub fn ron_options() -> ron::Options {
-    ron::Options::default().with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES).with_default_extension(Extensions::IMPLICIT_SOME)
+    ron::Options::default()
+        .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES)
+        .with_default_extension(Extensions::IMPLICIT_SOME)
 }
 
 /// A hint for RON mistakes whose parser message does not say what to write instead.
 fn hint(code: &ron::Error, text: &str, position: Position) -> Option<&'static str> {
     let offset: usize = text.lines().take(position.line.saturating_sub(1)).map(|l| l.len() + 1).sum::<usize>()
-        + text.lines().nth(position.line.saturating_sub(1)).map_or(0, |l| l.char_indices().nth(position.column.saturating_sub(1)).map_or(l.len(), |(i, _)| i));
+        + text
+            .lines()
+            .nth(position.line.saturating_sub(1))
+            .map_or(0, |l| l.char_indices().nth(position.column.saturating_sub(1)).map_or(l.len(), |(i, _)| i));
     let before = text.get(..offset.min(text.len()))?.trim_end();
     let doubled = before.ends_with('(') && before[..before.len() - 1].trim_end().ends_with('(');
     (matches!(code, ron::Error::ExpectedIdentifier) && doubled).then_some(
@@ -36,7 +41,11 @@ fn hint(code: &ron::Error, text: &str, position: Position) -> Option<&'static st
 
 /// Pretty RON in the same dialect, readable back with [`ron_options`].
 pub fn to_ron_string<T: Serialize>(value: &T) -> String {
-    let pretty = ron::ser::PrettyConfig::new().struct_names(false).extensions(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME).indentor("  ".to_string()).new_line("\n".to_string());
+    let pretty = ron::ser::PrettyConfig::new()
+        .struct_names(false)
+        .extensions(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME)
+        .indentor("  ".to_string())
+        .new_line("\n".to_string());
     ron_options().to_string_pretty(value, pretty).expect("config values always serialize to RON")
 }
 
@@ -81,7 +90,14 @@ impl SourceFile {
 
     /// Issues found by validation, located in this file.
     pub fn locate_issues(&self, issues: Vec<Issue>) -> Option<ConfigError> {
-        let diagnostics: Vec<Diagnostic> = issues.into_iter().map(|issue| Diagnostic { origin: self.origin_of(&issue.path), path: Some(issue.path), message: issue.message }).collect();
+        let diagnostics: Vec<Diagnostic> = issues
+            .into_iter()
+            .map(|issue| Diagnostic {
+                origin: self.origin_of(&issue.path),
+                path: Some(issue.path),
+                message: issue.message,
+            })
+            .collect();
         (!diagnostics.is_empty()).then_some(ConfigError { diagnostics })
     }
 
@@ -153,7 +169,8 @@ impl FileKind {
 
     /// The kind implied by the folder a file sits in, for files whose top-level name is misspelt.
     fn from_folder(path: &Path) -> Option<FileKind> {
-        let parents: Vec<String> = path.parent()?.components().rev().map(|c| c.as_os_str().to_string_lossy().to_string()).collect();
+        let parents: Vec<String> =
+            path.parent()?.components().rev().map(|c| c.as_os_str().to_string_lossy().to_string()).collect();
         match parents.first().map(String::as_str) {
             Some("methods") => return Some(FileKind::Method),
             Some("pipelines") => return Some(FileKind::Pipeline),
@@ -181,7 +198,10 @@ impl FileKind {
         Err(ConfigError::in_file(
             file.display_path.clone(),
             Some(Position { line: 1, column: 1 }),
-            format!("cannot tell what kind of config this is: it starts with `{found}`, expected one of {}", known.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")),
+            format!(
+                "cannot tell what kind of config this is: it starts with `{found}`, expected one of {}",
+                known.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+            ),
         ))
     }
 }

@@ -413,7 +413,9 @@ impl SourceMap {
                 current = &items[0];
             }
             let next = match (&current.node, segment) {
-                (Node::Fields(fields), Segment::Field(name)) => fields.iter().find(|(key, _, _)| key == name).map(|(_, key_position, value)| (*key_position, value)),
+                (Node::Fields(fields), Segment::Field(name)) => {
+                    fields.iter().find(|(key, _, _)| key == name).map(|(_, key_position, value)| (*key_position, value))
+                }
                 (Node::Elements(items), Segment::Index(i)) => items.get(*i).map(|value| (value.position, value)),
                 _ => None,
             };
@@ -478,10 +480,19 @@ Experiment(
     fn locates_fields_elements_and_map_entries() {
         let map = SourceMap::new(TEXT);
         assert_eq!(map.locate(&path(&[field("description")])), Some(Position { line: 4, column: 5 }));
-        assert_eq!(map.locate(&path(&[field("eval"), field("robots"), Segment::Index(2)])), Some(Position { line: 7, column: 13 }));
-        assert_eq!(map.locate(&path(&[field("eval"), field("inner"), field("x")])), Some(Position { line: 8, column: 22 }));
+        assert_eq!(
+            map.locate(&path(&[field("eval"), field("robots"), Segment::Index(2)])),
+            Some(Position { line: 7, column: 13 })
+        );
+        assert_eq!(
+            map.locate(&path(&[field("eval"), field("inner"), field("x")])),
+            Some(Position { line: 8, column: 22 })
+        );
         assert_eq!(map.locate(&path(&[field("map"), field("a.b")])), Some(Position { line: 10, column: 11 }));
-        assert_eq!(map.locate(&path(&[field("last"), field("trunk"), field("mass")])), Some(Position { line: 11, column: 62 }));
+        assert_eq!(
+            map.locate(&path(&[field("last"), field("trunk"), field("mass")])),
+            Some(Position { line: 11, column: 62 })
+        );
     }
 
     #[test]

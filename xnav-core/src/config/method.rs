@@ -75,7 +75,8 @@ pub struct PlannerRow {
 
 impl Method {
     /// The kinds' names as RON writes them.
-    pub const KINDS: [&'static str; 7] = ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Planner", "Expert"];
+    pub const KINDS: [&'static str; 7] =
+        ["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Planner", "Expert"];
 
     /// A reference row (Planner, Expert), not a student: nothing to train, out of rankings.
     pub fn is_reference(&self) -> bool {
@@ -215,7 +216,9 @@ impl Validate for Method {
                     v.field("path_tracker", |v| tracker.validate(v));
                 }
             }
-            Method::Expert(m) => v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into())),
+            Method::Expert(m) => {
+                v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into()))
+            }
         }
     }
 }
@@ -336,7 +339,11 @@ pub struct EdmSchedule {
 impl Validate for EdmSchedule {
     fn validate(&self, v: &mut Validator) {
         v.positive("sigma_min", self.sigma_min, "(noise level)");
-        v.field("sigma_max", |v| v.ensure(self.sigma_max > self.sigma_min, || format!("must exceed sigma_min ({}), got {}", self.sigma_min, self.sigma_max)));
+        v.field("sigma_max", |v| {
+            v.ensure(self.sigma_max > self.sigma_min, || {
+                format!("must exceed sigma_min ({}), got {}", self.sigma_min, self.sigma_max)
+            })
+        });
         v.positive("sigma_data", self.sigma_data, "(standard deviation)");
         v.positive("rho", self.rho, "(exponent)");
     }

@@ -57,8 +57,17 @@ pub fn ron_to_figment(value: &ron::Value) -> Option<Value> {
 }
 
 fn check_key(key: &str, origin: &Origin) -> ConfigResult<()> {
-    let valid = !key.is_empty() && key.split('.').all(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
-    if valid { Ok(()) } else { Err(ConfigError::single(origin.clone(), None, format!("`{key}` is not a field path; write dotted field names, e.g. `eval.trials_per_robot`"))) }
+    let valid = !key.is_empty()
+        && key.split('.').all(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
+    if valid {
+        Ok(())
+    } else {
+        Err(ConfigError::single(
+            origin.clone(),
+            None,
+            format!("`{key}` is not a field path; write dotted field names, e.g. `eval.trials_per_robot`"),
+        ))
+    }
 }
 
 /// Parses `--set key.path=value`.
@@ -87,14 +96,25 @@ pub fn from_environment(vars: impl IntoIterator<Item = (String, String)>) -> Con
 }
 
 /// Overrides from a `set` map in a RON file (a profile or a method variant).
-pub fn from_set_map(set: &std::collections::BTreeMap<String, ron::Value>, file: &SourceFile, label: &str) -> ConfigResult<Vec<Override>> {
+pub fn from_set_map(
+    set: &std::collections::BTreeMap<String, ron::Value>,
+    file: &SourceFile,
+    label: &str,
+) -> ConfigResult<Vec<Override>> {
     set.iter()
         .map(|(key, value)| {
             let origin = file.origin_at(find_string_literal(&file.text, key));
             check_key(key, &origin)?;
-            let figment_value = ron_to_figment(value).ok_or_else(|| ConfigError::single(origin.clone(), None, format!("the value of {key:?} cannot be used as an override")))?;
+            let figment_value = ron_to_figment(value).ok_or_else(|| {
+                ConfigError::single(origin.clone(), None, format!("the value of {key:?} cannot be used as an override"))
+            })?;
             let shown = ron::to_string(value).unwrap_or_default();
-            Ok(Override { key: key.clone(), value: figment_value, origin, written: format!("{label}: {key} = {shown}") })
+            Ok(Override {
+                key: key.clone(),
+                value: figment_value,
+                origin,
+                written: format!("{label}: {key} = {shown}"),
+            })
         })
         .collect()
 }
@@ -117,7 +137,13 @@ pub fn apply<T: Serialize + DeserializeOwned>(base: &T, overrides: &[Override], 
     }
     match value {
         Some(v) => Ok(v),
-        None => current.extract().map_err(|e| ConfigError::single(Origin::Cli { argument: String::new() }, None, format!("internal: a config did not survive its own round trip: {e}"))),
+        None => current.extract().map_err(|e| {
+            ConfigError::single(
+                Origin::Cli { argument: String::new() },
+                None,
+                format!("internal: a config did not survive its own round trip: {e}"),
+            )
+        }),
     }
 }
 
@@ -145,7 +171,11 @@ fn describe(error: figment::Error, o: &Override, prefix: &str) -> ConfigError {
                     expected.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
                 ),
                 figment::error::Kind::MissingField(field) => {
-                    format!("`{}` is not a field here, or sets part of a value that is not written (missing `{field}`{})", o.key, if at.is_empty() { String::new() } else { format!(" in `{at}`") })
+                    format!(
+                        "`{}` is not a field here, or sets part of a value that is not written (missing `{field}`{})",
+                        o.key,
+                        if at.is_empty() { String::new() } else { format!(" in `{at}`") }
+                    )
                 }
                 kind => {
                     if at.is_empty() {
@@ -202,7 +232,13 @@ mod tests {
             from_set_argument("name=\"b c\"").unwrap(),
         ];
         let out = apply(&base(), &overrides, "").unwrap();
-        assert_eq!(out, Outer { name: "b c".into(), inner: Inner { rate: 3.0, layers: vec![32, 16], mode: Mode::Exact, limit: Some(2.5) } });
+        assert_eq!(
+            out,
+            Outer {
+                name: "b c".into(),
+                inner: Inner { rate: 3.0, layers: vec![32, 16], mode: Mode::Exact, limit: Some(2.5) }
+            }
+        );
     }
 
     #[test]
@@ -230,7 +266,11 @@ mod tests {
 
     #[test]
     fn environment_variables_map_double_underscores_to_dots_in_name_order() {
-        let vars = vec![("XNAV_INNER__RATE".to_string(), "0.25".to_string()), ("PATH".to_string(), "/bin".to_string()), ("XNAV_INNER__LAYERS".to_string(), "[4]".to_string())];
+        let vars = vec![
+            ("XNAV_INNER__RATE".to_string(), "0.25".to_string()),
+            ("PATH".to_string(), "/bin".to_string()),
+            ("XNAV_INNER__LAYERS".to_string(), "[4]".to_string()),
+        ];
         let overrides = from_environment(vars).unwrap();
         assert_eq!(overrides.iter().map(|o| o.key.as_str()).collect::<Vec<_>>(), ["inner.layers", "inner.rate"]);
         let out = apply(&base(), &overrides, "").unwrap();

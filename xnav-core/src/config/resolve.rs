@@ -174,7 +174,12 @@ fn closest<'a>(name: &str, known: &'a [String]) -> Option<&'a str> {
         }
         row[b.len()]
     }
-    known.iter().map(|k| (distance(name, k), k)).filter(|(d, k)| *d <= 2.max(k.len() / 4)).min().map(|(_, k)| k.as_str())
+    known
+        .iter()
+        .map(|k| (distance(name, k), k))
+        .filter(|(d, k)| *d <= 2.max(k.len() / 4))
+        .min()
+        .map(|(_, k)| k.as_str())
 }
 
 /// Overrides on top of an experiment, in the order they apply.
@@ -265,7 +270,12 @@ pub enum MethodProblem {
     Broken(ConfigError),
 }
 
-fn resolve_method_inner(project: &Project, name: &str, referrer_dir: &Path, chain: &mut Vec<String>) -> Result<Method, MethodProblem> {
+fn resolve_method_inner(
+    project: &Project,
+    name: &str,
+    referrer_dir: &Path,
+    chain: &mut Vec<String>,
+) -> Result<Method, MethodProblem> {
     let path = project.path_of(Catalog::Methods, name, referrer_dir);
     if !path.is_file() {
         return Err(MethodProblem::Unknown(project.unknown(Catalog::Methods, name, &path)));
@@ -277,19 +287,28 @@ fn resolve_method_inner(project: &Project, name: &str, referrer_dir: &Path, chai
         Err(variant) => {
             if chain.iter().any(|n| n == name) || chain.len() > 8 {
                 chain.push(name.to_string());
-                return Err(MethodProblem::Broken(ConfigError::single(file.origin_of(&FieldPath::from_dotted("base")), None, format!("variants form a cycle: {}", chain.join(" → ")))));
+                return Err(MethodProblem::Broken(ConfigError::single(
+                    file.origin_of(&FieldPath::from_dotted("base")),
+                    None,
+                    format!("variants form a cycle: {}", chain.join(" → ")),
+                )));
             }
             chain.push(name.to_string());
             let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
             let base = match resolve_method_inner(project, &variant.base, &dir, chain) {
                 Ok(m) => m,
                 Err(MethodProblem::Unknown(message)) => {
-                    return Err(MethodProblem::Broken(ConfigError::single(file.origin_of(&FieldPath::from_dotted("base")), None, message)));
+                    return Err(MethodProblem::Broken(ConfigError::single(
+                        file.origin_of(&FieldPath::from_dotted("base")),
+                        None,
+                        message,
+                    )));
                 }
                 Err(broken) => return Err(broken),
             };
             let tag = format!("{}.", base.variant_name());
-            let mut set = overrides::from_set_map(&variant.set, &file, &format!("variant {name}")).map_err(MethodProblem::Broken)?;
+            let mut set = overrides::from_set_map(&variant.set, &file, &format!("variant {name}"))
+                .map_err(MethodProblem::Broken)?;
             set.push(Override {
                 key: "display_name".into(),
                 value: figment::value::Value::from(variant.display_name.clone()),
@@ -330,7 +349,8 @@ pub fn outranked_by(settings: &Settings, key: &str) -> Vec<(String, String)> {
                 "learning_rate" | "desired_kl" => g.fixed_learning_rate.map(|r| format!("{r} (fixed_learning_rate)")),
                 _ => None,
             };
-            let winner_field = if matches!(field, "learning_rate" | "desired_kl") { "fixed_learning_rate" } else { field };
+            let winner_field =
+                if matches!(field, "learning_rate" | "desired_kl") { "fixed_learning_rate" } else { field };
             if let Some(value) = value {
                 winners.push((format!("experts.ppo.groups.{group:?}.{winner_field}"), value));
             }
@@ -358,7 +378,10 @@ pub fn outranked_overrides(resolved: &ResolvedExperiment, request: &OverrideRequ
         let value = o.written.split_once('=').map_or("", |(_, v)| v);
         let list = winners.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ");
         let fixes = winners.iter().map(|(k, _)| format!("--set {k}={value}")).collect::<Vec<_>>().join(" ");
-        warnings.push(format!("warning: {} is outranked where a more specific setting applies: {list}; to change those too, {fixes}", o.written));
+        warnings.push(format!(
+            "warning: {} is outranked where a more specific setting applies: {list}; to change those too, {fixes}",
+            o.written
+        ));
     }
     warnings
 }
@@ -378,7 +401,11 @@ fn override_layers(project: &Project, request: &OverrideRequest) -> ConfigResult
     if let Some(profile) = &request.profile {
         let path = project.path_of(Catalog::Profiles, profile, &std::env::current_dir().unwrap_or_default());
         if !path.is_file() {
-            return Err(ConfigError::in_file(project.display(&path), None, project.unknown(Catalog::Profiles, profile, &path)));
+            return Err(ConfigError::in_file(
+                project.display(&path),
+                None,
+                project.unknown(Catalog::Profiles, profile, &path),
+            ));
         }
         let file = project.read(&path)?;
         let parsed: Profile = file.parse_validated()?;
@@ -395,7 +422,11 @@ fn override_layers(project: &Project, request: &OverrideRequest) -> ConfigResult
 }
 
 /// Loads, overrides, checks and resolves an experiment. `experiment` is a path to its file.
-pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &OverrideRequest) -> ConfigResult<ResolvedExperiment> {
+pub fn resolve_experiment(
+    project: &Project,
+    experiment_path: &Path,
+    request: &OverrideRequest,
+) -> ConfigResult<ResolvedExperiment> {
     let experiment_file = project.read(experiment_path)?;
     let experiment: Experiment = experiment_file.parse_validated()?;
     let experiment_dir = experiment_path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -423,8 +454,13 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
         let origin = match overridden {
             Some(o) => o.origin.clone(),
             None => {
-                let from_pipeline = matches!(issue.path.0.first(), Some(Segment::Field(f)) if PIPELINE_FIELDS.contains(&f.as_str()));
-                if from_pipeline { pipeline_file.origin_of(&issue.path) } else { experiment_file.origin_of(&issue.path) }
+                let from_pipeline =
+                    matches!(issue.path.0.first(), Some(Segment::Field(f)) if PIPELINE_FIELDS.contains(&f.as_str()));
+                if from_pipeline {
+                    pipeline_file.origin_of(&issue.path)
+                } else {
+                    experiment_file.origin_of(&issue.path)
+                }
             }
         };
         Diagnostic { origin, path: Some(issue.path), message: issue.message }
@@ -437,7 +473,13 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
     // Follow references. Problems in referenced files are located there; unknown names are
     // located where they were written.
     let mut references = Validator::new();
-    let mut found = Referenced { project, robots: BTreeMap::new(), environments: BTreeMap::new(), methods: BTreeMap::new(), broken: Vec::new() };
+    let mut found = Referenced {
+        project,
+        robots: BTreeMap::new(),
+        environments: BTreeMap::new(),
+        methods: BTreeMap::new(),
+        broken: Vec::new(),
+    };
     let pipeline_dir = pipeline_path.parent().unwrap_or(Path::new(".")).to_path_buf();
     references.field("experts", |v| found.experts(v, &settings, &pipeline_dir));
     references.field("eval", |v| {
@@ -454,7 +496,17 @@ pub fn resolve_experiment(project: &Project, experiment_path: &Path, request: &O
         return Err(e);
     }
 
-    Ok(ResolvedExperiment { experiment: name, profile: profile_name, overrides: layers.iter().map(|o| o.written.clone()).collect(), settings, robots, environments, methods, shared_policies, cluster })
+    Ok(ResolvedExperiment {
+        experiment: name,
+        profile: profile_name,
+        overrides: layers.iter().map(|o| o.written.clone()).collect(),
+        settings,
+        robots,
+        environments,
+        methods,
+        shared_policies,
+        cluster,
+    })
 }
 
 /// What an experiment's references resolve to (robots, environments, methods), and the problems
@@ -496,7 +548,10 @@ impl Referenced<'_> {
                             Ok(robot) => {
                                 match robot.template_group() {
                                     Some(group) if group == spec.group => {}
-                                    Some(group) => v.error(format!("{:?} is a template of group {group:?}, but this expert trains {:?}", spec.template, spec.group)),
+                                    Some(group) => v.error(format!(
+                                        "{:?} is a template of group {group:?}, but this expert trains {:?}",
+                                        spec.template, spec.group
+                                    )),
                                     None => v.error(format!(
                                         "{:?} is a single {} robot, not a template; experts train on \
                                      randomized embodiments, so name a QuadrupedTemplate or WheeledTemplate",
@@ -518,7 +573,9 @@ impl Referenced<'_> {
                 Ok(env @ EnvironmentFile::TrainingGrid(_)) => {
                     self.environments.insert(settings.experts.grid.clone(), env);
                 }
-                Ok(other) => v.error(format!("{:?} is a {}, not a TrainingGrid", settings.experts.grid, other.variant_name())),
+                Ok(other) => {
+                    v.error(format!("{:?} is a {}, not a TrainingGrid", settings.experts.grid, other.variant_name()))
+                }
                 Err(e) => self.broken.push(e),
             }
         });
@@ -550,8 +607,16 @@ impl Referenced<'_> {
                         if let EnvironmentFile::TrainingGrid(g) = &grid
                             && s.levels.max >= g.levels
                         {
-                            let message = format!("levels.max ({}) must be below the grid's {} levels (0..={})", s.levels.max, g.levels, g.levels.saturating_sub(1));
-                            self.broken.push(file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }]).expect("one issue"));
+                            let message = format!(
+                                "levels.max ({}) must be below the grid's {} levels (0..={})",
+                                s.levels.max,
+                                g.levels,
+                                g.levels.saturating_sub(1)
+                            );
+                            self.broken.push(
+                                file.locate_issues(vec![Issue { path: FieldPath::from_dotted("levels.max"), message }])
+                                    .expect("one issue"),
+                            );
                         }
                         self.environments.insert(s.grid.clone(), grid);
                     }
@@ -568,8 +633,13 @@ impl Referenced<'_> {
                             Ok(h) if h.is_house() => {
                                 self.environments.insert(house.clone(), h);
                             }
-                            Ok(other) => iv.error(format!("{house:?} is a {}, not a ProceduralHouse or MeshHouse", other.variant_name())),
-                            Err(_) if !path.is_file() => iv.error(self.project.unknown(Catalog::Environments, house, &path)),
+                            Ok(other) => iv.error(format!(
+                                "{house:?} is a {}, not a ProceduralHouse or MeshHouse",
+                                other.variant_name()
+                            )),
+                            Err(_) if !path.is_file() => {
+                                iv.error(self.project.unknown(Catalog::Environments, house, &path))
+                            }
                             Err(e) => self.broken.push(e),
                         }
                     });
@@ -589,7 +659,9 @@ impl Referenced<'_> {
             v.index(i, |v| {
                 let Some(file) = self.load(Catalog::Robots, reference, experiment_dir, v) else { return };
                 match file.parse_validated::<RobotFile>() {
-                    Ok(robot) if robot.template_group().is_some() => v.error(format!("{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)")),
+                    Ok(robot) if robot.template_group().is_some() => v.error(format!(
+                        "{reference:?} is a template; evaluate concrete robots (a Quadruped, Wheeled or Urdf file)"
+                    )),
                     Ok(robot) => {
                         self.robots.insert(reference.clone(), robot);
                     }
@@ -635,7 +707,8 @@ impl Referenced<'_> {
 
     /// Teachers are trained too; checks what a student needs of its teacher.
     fn teachers(&mut self, experiment_dir: &Path) {
-        let students: Vec<(String, Method)> = self.methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
+        let students: Vec<(String, Method)> =
+            self.methods.iter().filter(|(_, m)| m.teacher().is_some()).map(|(n, m)| (n.clone(), m.clone())).collect();
         for (student, method) in students {
             let teacher = method.teacher().unwrap_or_default().to_string();
             let path = self.project.path_of(Catalog::Methods, &teacher, experiment_dir);
@@ -643,7 +716,11 @@ impl Referenced<'_> {
             let student_file = self.project.read(&student_path).ok();
             let at_teacher = |message: String| match &student_file {
                 Some(f) => ConfigError::single(f.origin_of(&FieldPath::from_dotted("teacher")), None, message),
-                None => ConfigError::single(Origin::File { path: self.project.display(&student_path), position: None }, None, message),
+                None => ConfigError::single(
+                    Origin::File { path: self.project.display(&student_path), position: None },
+                    None,
+                    message,
+                ),
             };
             match resolve_method(self.project, &teacher, experiment_dir) {
                 Ok(Method::DiffusionPolicy(dp)) => {
@@ -658,8 +735,13 @@ impl Referenced<'_> {
                     }
                     self.methods.insert(teacher, Method::DiffusionPolicy(dp));
                 }
-                Ok(other) => self.broken.push(at_teacher(format!("the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy", other.variant_name()))),
-                Err(MethodProblem::Unknown(_)) => self.broken.push(at_teacher(self.project.unknown(Catalog::Methods, &teacher, &path))),
+                Ok(other) => self.broken.push(at_teacher(format!(
+                    "the teacher {teacher:?} is a {}; a Consistency Policy distils a DiffusionPolicy",
+                    other.variant_name()
+                ))),
+                Err(MethodProblem::Unknown(_)) => {
+                    self.broken.push(at_teacher(self.project.unknown(Catalog::Methods, &teacher, &path)))
+                }
                 Err(MethodProblem::Broken(e)) => self.broken.push(e),
             }
         }

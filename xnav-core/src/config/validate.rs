@@ -55,12 +55,18 @@ impl Validator {
 
     /// A strictly positive, finite quantity.
     pub fn positive(&mut self, name: &str, value: f64, unit: &str) {
-        self.field(name, |v| v.ensure(value.is_finite() && value > 0.0, || format!("must be a positive number of {unit}, got {value}")));
+        self.field(name, |v| {
+            v.ensure(value.is_finite() && value > 0.0, || format!("must be a positive number of {unit}, got {value}"))
+        });
     }
 
     /// A finite quantity that is zero or more.
     pub fn non_negative(&mut self, name: &str, value: f64, unit: &str) {
-        self.field(name, |v| v.ensure(value.is_finite() && value >= 0.0, || format!("must be zero or a positive number of {unit}, got {value}")));
+        self.field(name, |v| {
+            v.ensure(value.is_finite() && value >= 0.0, || {
+                format!("must be zero or a positive number of {unit}, got {value}")
+            })
+        });
     }
 
     /// A finite number.

@@ -6,7 +6,9 @@
 use glam::{DMat3, DQuat, DVec3};
 use serde::Serialize;
 
-use crate::config::robot::{BaseShape, DepthCamera, DriveModel, JointSpec, QuadrupedBody, RobotKind, VelocityLimits, WheeledBody};
+use crate::config::robot::{
+    BaseShape, DepthCamera, DriveModel, JointSpec, QuadrupedBody, RobotKind, VelocityLimits, WheeledBody,
+};
 
 /// A rigid transform (f64).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,7 +35,10 @@ impl Pose {
 
     /// `self ∘ other`: `other` expressed in `self`'s frame, composed.
     pub fn mul(&self, other: &Pose) -> Pose {
-        Pose { translation: self.translation + self.rotation * other.translation, rotation: self.rotation * other.rotation }
+        Pose {
+            translation: self.translation + self.rotation * other.translation,
+            rotation: self.rotation * other.rotation,
+        }
     }
 
     /// The point `p` of this frame in the parent frame.
@@ -436,7 +441,11 @@ fn shape(kind: ShapeKind, pose: Pose, friction: f64) -> Shape {
 pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
     let trunk_half = DVec3::new(body.trunk.length, body.trunk.width, body.trunk.height) * 0.5;
     let trunk_shape = ShapeKind::Box { half_extents: trunk_half };
-    let mut links = vec![Link { name: "trunk".into(), mass: MassProps::of_shape(&trunk_shape, body.trunk.mass, &Pose::IDENTITY), shapes: vec![shape(trunk_shape, Pose::IDENTITY, 0.5)] }];
+    let mut links = vec![Link {
+        name: "trunk".into(),
+        mass: MassProps::of_shape(&trunk_shape, body.trunk.mass, &Pose::IDENTITY),
+        shapes: vec![shape(trunk_shape, Pose::IDENTITY, 0.5)],
+    }];
     let mut joints = Vec::new();
     let standing = body.standing_pose.canonical();
     let mut feet = [(0usize, DVec3::ZERO, 0.0); 4];
@@ -448,14 +457,22 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         let (sx, sy) = (if front { 1.0 } else { -1.0 }, if left { 1.0 } else { -1.0 });
         let hip_link = links.len();
         let hip_shape = ShapeKind::Sphere { radius: body.hip.radius };
-        links.push(Link { name: format!("{leg}_hip"), mass: MassProps::of_shape(&hip_shape, body.hip.mass, &Pose::IDENTITY), shapes: vec![shape(hip_shape, Pose::IDENTITY, 0.5)] });
+        links.push(Link {
+            name: format!("{leg}_hip"),
+            mass: MassProps::of_shape(&hip_shape, body.hip.mass, &Pose::IDENTITY),
+            shapes: vec![shape(hip_shape, Pose::IDENTITY, 0.5)],
+        });
         let hip_limits = body.joints.hip.limits;
         let (hip_lo, hip_hi) = if left { (hip_limits.min, hip_limits.max) } else { (-hip_limits.max, -hip_limits.min) };
         joints.push(Joint {
             name: format!("{leg}_hip_joint"),
             parent: 0,
             child: hip_link,
-            origin: Pose::from_translation(DVec3::new(sx * body.hip_position.x, sy * body.hip_position.y, body.hip_position.z)),
+            origin: Pose::from_translation(DVec3::new(
+                sx * body.hip_position.x,
+                sy * body.hip_position.y,
+                body.hip_position.z,
+            )),
             axis: DVec3::X,
             limits: Some((hip_lo, hip_hi)),
             torque_limit: body.joints.hip.torque_limit,
@@ -465,13 +482,21 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         let thigh_link = links.len();
         let thigh_pose = Pose::from_translation(DVec3::new(0.0, 0.0, -0.5 * body.thigh.length));
         let thigh_shape = ShapeKind::Capsule { half_length: 0.5 * body.thigh.length, radius: body.thigh.radius };
-        links.push(Link { name: format!("{leg}_thigh"), mass: MassProps::of_shape(&thigh_shape, body.thigh.mass, &thigh_pose), shapes: vec![shape(thigh_shape, thigh_pose, 0.5)] });
+        links.push(Link {
+            name: format!("{leg}_thigh"),
+            mass: MassProps::of_shape(&thigh_shape, body.thigh.mass, &thigh_pose),
+            shapes: vec![shape(thigh_shape, thigh_pose, 0.5)],
+        });
         let thigh_limits = limits(&body.joints.thigh, !front);
         joints.push(Joint {
             name: format!("{leg}_thigh_joint"),
             parent: hip_link,
             child: thigh_link,
-            origin: Pose::from_translation(DVec3::new(sx * body.hip.offset.x, sy * body.hip.offset.y, body.hip.offset.z)),
+            origin: Pose::from_translation(DVec3::new(
+                sx * body.hip.offset.x,
+                sy * body.hip.offset.y,
+                body.hip.offset.z,
+            )),
             axis: DVec3::Y,
             limits: Some((thigh_limits.min, thigh_limits.max)),
             torque_limit: body.joints.thigh.torque_limit,
@@ -483,8 +508,19 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         let calf_shape = ShapeKind::Capsule { half_length: 0.5 * body.calf.length, radius: body.calf.radius };
         let foot_centre = DVec3::new(0.0, 0.0, -body.calf.length);
         let foot_shape = ShapeKind::Sphere { radius: body.foot.radius };
-        let calf_mass = MassProps::of_shape(&calf_shape, body.calf.mass, &calf_pose).combine(&MassProps::of_shape(&foot_shape, body.foot.mass, &Pose::from_translation(foot_centre)));
-        links.push(Link { name: format!("{leg}_calf"), mass: calf_mass, shapes: vec![shape(calf_shape, calf_pose, 0.5), shape(foot_shape, Pose::from_translation(foot_centre), body.foot.friction)] });
+        let calf_mass = MassProps::of_shape(&calf_shape, body.calf.mass, &calf_pose).combine(&MassProps::of_shape(
+            &foot_shape,
+            body.foot.mass,
+            &Pose::from_translation(foot_centre),
+        ));
+        links.push(Link {
+            name: format!("{leg}_calf"),
+            mass: calf_mass,
+            shapes: vec![
+                shape(calf_shape, calf_pose, 0.5),
+                shape(foot_shape, Pose::from_translation(foot_centre), body.foot.friction),
+            ],
+        });
         let calf_limits = limits(&body.joints.calf, !front);
         joints.push(Joint {
             name: format!("{leg}_calf_joint"),
@@ -505,7 +541,13 @@ pub fn quadruped_from_body(name: &str, body: &QuadrupedBody) -> RobotModel {
         kind: RobotKind::Quadruped,
         links,
         joints,
-        actuation: Actuation::Legs { kp: body.pd_gains.kp, kd: body.pd_gains.kd, action_scale: body.action_scale, standing_pose: standing, feet },
+        actuation: Actuation::Legs {
+            kp: body.pd_gains.kp,
+            kd: body.pd_gains.kd,
+            action_scale: body.action_scale,
+            standing_pose: standing,
+            feet,
+        },
         camera: body.camera.clone(),
     }
 }
@@ -524,7 +566,11 @@ pub fn wheeled_from_body(name: &str, body: &WheeledBody) -> RobotModel {
 
     let w = &body.wheels;
     let wheel_z = w.radius - base_centre_height;
-    let axles: Vec<f64> = if w.pairs == 2 { vec![w.x_offset + 0.5 * w.wheelbase, w.x_offset - 0.5 * w.wheelbase] } else { vec![w.x_offset] };
+    let axles: Vec<f64> = if w.pairs == 2 {
+        vec![w.x_offset + 0.5 * w.wheelbase, w.x_offset - 0.5 * w.wheelbase]
+    } else {
+        vec![w.x_offset]
+    };
     // A wheel is a cylinder whose axis is the robot's y axis.
     let wheel_rotation = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
     for &x in &axles {
@@ -559,7 +605,11 @@ fn box_corners(shape: &Shape) -> impl Iterator<Item = DVec3> + '_ {
         ShapeKind::Capsule { half_length, radius } => DVec3::new(radius, radius, half_length + radius),
         ShapeKind::Cylinder { half_height, radius } => DVec3::new(radius, radius, half_height),
     };
-    [-1.0, 1.0].into_iter().flat_map(move |sx| [-1.0, 1.0].into_iter().flat_map(move |sy| [-1.0, 1.0].into_iter().map(move |sz| shape.pose.transform_point(half * DVec3::new(sx, sy, sz)))))
+    [-1.0, 1.0].into_iter().flat_map(move |sx| {
+        [-1.0, 1.0].into_iter().flat_map(move |sy| {
+            [-1.0, 1.0].into_iter().map(move |sz| shape.pose.transform_point(half * DVec3::new(sx, sy, sz)))
+        })
+    })
 }
 
 #[cfg(test)]
@@ -584,7 +634,11 @@ mod tests {
     fn a_rotated_cylinder_swaps_its_axes() {
         let kind = ShapeKind::Cylinder { half_height: 0.5, radius: 0.1 };
         let upright = MassProps::of_shape(&kind, 1.0, &Pose::IDENTITY);
-        let lying = MassProps::of_shape(&kind, 1.0, &Pose::new(DVec3::ZERO, DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)));
+        let lying = MassProps::of_shape(
+            &kind,
+            1.0,
+            &Pose::new(DVec3::ZERO, DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        );
         assert!((upright.inertia.z_axis.z - lying.inertia.y_axis.y).abs() < 1e-12);
     }
 

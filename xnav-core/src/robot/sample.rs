@@ -118,7 +118,12 @@ pub fn sample_seed(seed: u64, template: &str, index: usize) -> u64 {
 }
 
 /// Draws sample `index` of a quadruped template.
-pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usize) -> (QuadrupedSample, QuadrupedBody) {
+pub fn sample_quadruped(
+    name: &str,
+    t: &QuadrupedTemplate,
+    seed: u64,
+    index: usize,
+) -> (QuadrupedSample, QuadrupedBody) {
     let sample_seed = sample_seed(seed, name, index);
     let mut rng = Rng::new(sample_seed);
     let r = &t.randomization;
@@ -156,14 +161,20 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     let stance = &t.sampled_stance;
     for (pose, outward, thigh_limits, calf_limits) in [
         (&mut body.standing_pose.front, 1.0, body.joints.thigh.limits, body.joints.calf.limits),
-        (&mut body.standing_pose.rear, -1.0, body.joints.thigh.rear_limits.unwrap_or(body.joints.thigh.limits), body.joints.calf.rear_limits.unwrap_or(body.joints.calf.limits)),
+        (
+            &mut body.standing_pose.rear,
+            -1.0,
+            body.joints.thigh.rear_limits.unwrap_or(body.joints.thigh.limits),
+            body.joints.calf.rear_limits.unwrap_or(body.joints.calf.limits),
+        ),
     ] {
         let bend = pose.calf.signum();
         let knee = knee_angle_for_extension(thigh_length, calf_length, stance.leg_extension, bend);
         pose.calf = knee.clamp(calf_limits.min, calf_limits.max);
         // Front feet ahead of their hips, rear feet behind: foot direction −outward × splay.
         let along = -outward * stance.leg_splay;
-        pose.thigh = (along + thigh_angle_for_foot_under_hip(thigh_length, calf_length, pose.calf)).clamp(thigh_limits.min, thigh_limits.max);
+        pose.thigh = (along + thigh_angle_for_foot_under_hip(thigh_length, calf_length, pose.calf))
+            .clamp(thigh_limits.min, thigh_limits.max);
     }
 
     let template_mass = base.total_mass();
@@ -172,7 +183,11 @@ pub fn sample_quadruped(name: &str, t: &QuadrupedTemplate, seed: u64, index: usi
     let (kp, kd) = eq2_gains(t, total_mass);
     body.pd_gains.kp = kp * kp_factor;
     body.pd_gains.kd = kd * kd_factor;
-    for (spec, template_spec) in [(&mut body.joints.hip, &base.joints.hip), (&mut body.joints.thigh, &base.joints.thigh), (&mut body.joints.calf, &base.joints.calf)] {
+    for (spec, template_spec) in [
+        (&mut body.joints.hip, &base.joints.hip),
+        (&mut body.joints.thigh, &base.joints.thigh),
+        (&mut body.joints.calf, &base.joints.calf),
+    ] {
         spec.torque_limit = template_spec.torque_limit * ratio;
     }
     let sample = QuadrupedSample {
@@ -217,7 +232,8 @@ pub fn leg_extension(thigh_length: f64, calf_length: f64, thigh: f64, knee: f64)
 /// thigh joint (law of cosines; clamped to what the two segments can reach).
 pub fn knee_angle_for_extension(thigh_length: f64, calf_length: f64, extension: f64, bend: f64) -> f64 {
     let reach = extension * (thigh_length + calf_length);
-    let cos = (reach * reach - thigh_length * thigh_length - calf_length * calf_length) / (2.0 * thigh_length * calf_length);
+    let cos =
+        (reach * reach - thigh_length * thigh_length - calf_length * calf_length) / (2.0 * thigh_length * calf_length);
     bend * cos.clamp(-1.0, 1.0).acos()
 }
 
@@ -263,6 +279,15 @@ pub fn sample_wheeled(name: &str, t: &WheeledTemplate, seed: u64, index: usize) 
             angular_acceleration: log_uniform(&ranges.angular_acceleration),
         };
     }
-    let sample = WheeledSample { index, seed: sample_seed, base_length, base_width, base_height, base_mass, total_mass: body.total_mass(), limits: body.limits };
+    let sample = WheeledSample {
+        index,
+        seed: sample_seed,
+        base_length,
+        base_width,
+        base_height,
+        base_mass,
+        total_mass: body.total_mass(),
+        limits: body.limits,
+    };
     (sample, body)
 }

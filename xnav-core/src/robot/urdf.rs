@@ -50,11 +50,16 @@ pub struct UrdfImport {
 /// Loads the URDF named by `robot` (a path relative to `ron_dir`) and builds the model.
 pub fn import(name: &str, robot: &UrdfRobot, ron_dir: &Path) -> Result<UrdfImport, UrdfError> {
     let path = ron_dir.join(&robot.urdf);
-    let text = std::fs::read_to_string(&path).or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(&path).or_else(|e| err(format!("cannot read the URDF {}: {e}", path.display())))?;
     if let Some(depth) = nesting_beyond(&text, MAX_URDF_DEPTH) {
-        return err(format!("{} nests its elements {depth} deep (at most {MAX_URDF_DEPTH}): not a robot description", path.display()));
+        return err(format!(
+            "{} nests its elements {depth} deep (at most {MAX_URDF_DEPTH}): not a robot description",
+            path.display()
+        ));
     }
-    let urdf = urdf_rs::read_from_string(&without_visuals(&text)).or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
+    let urdf = urdf_rs::read_from_string(&without_visuals(&text))
+        .or_else(|e| err(format!("{} is not a valid URDF: {e}", path.display())))?;
     let urdf_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     build(name, robot, &urdf, &urdf_dir)
 }
@@ -107,7 +112,11 @@ fn without_visuals(text: &str) -> String {
             }
             (_, Some(v)) => {
                 let tag_end = rest[v..].find('>').map_or(rest.len(), |e| v + e);
-                let end = if rest[..tag_end].ends_with('/') { tag_end + 1 } else { rest[v..].find("</visual>").map_or(rest.len(), |e| v + e + "</visual>".len()) };
+                let end = if rest[..tag_end].ends_with('/') {
+                    tag_end + 1
+                } else {
+                    rest[v..].find("</visual>").map_or(rest.len(), |e| v + e + "</visual>".len())
+                };
                 (v, end)
             }
             _ => break,
@@ -126,7 +135,10 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
     for joint in &urdf.joints {
         for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
             if !link_index.contains_key(link.as_str()) {
-                return err(format!("joint {:?} names a {role} link {link:?} that the URDF does not define", joint.name));
+                return err(format!(
+                    "joint {:?} names a {role} link {link:?} that the URDF does not define",
+                    joint.name
+                ));
             }
         }
     }
@@ -135,7 +147,10 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         UrdfModel::Wheeled(w) => &w.base_link,
     };
     if !link_index.contains_key(base_link.as_str()) {
-        return err(format!("base_link {base_link:?} is not a link of the URDF; its links are: {}", urdf.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")));
+        return err(format!(
+            "base_link {base_link:?} is not a link of the URDF; its links are: {}",
+            urdf.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")
+        ));
     }
 
     // Which joints stay movable: the 12 leg joints of a quadruped, none for a wheeled robot.
@@ -180,7 +195,8 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
             if let Some(k) = actuated.iter().position(|n| n == &joint.name) {
                 body_of[child] = Some((k + 1, Pose::IDENTITY));
                 let [ax, ay, az] = joint.axis.xyz.0;
-                let limits = matches!(joint.joint_type, urdf_rs::JointType::Revolute).then_some((joint.limit.lower, joint.limit.upper));
+                let limits = matches!(joint.joint_type, urdf_rs::JointType::Revolute)
+                    .then_some((joint.limit.lower, joint.limit.upper));
                 joint_models[k] = Some(Joint {
                     name: joint.name.clone(),
                     parent: parent_body,
@@ -193,7 +209,10 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 });
             } else {
                 if !matches!(joint.joint_type, urdf_rs::JointType::Fixed) && !is_wheel(&robot.model, &joint.name) {
-                    warnings.push(format!("joint {:?} ({:?}) is not mapped to a canonical part: frozen at 0", joint.name, joint.joint_type));
+                    warnings.push(format!(
+                        "joint {:?} ({:?}) is not mapped to a canonical part: frozen at 0",
+                        joint.name, joint.joint_type
+                    ));
                 }
                 body_of[child] = Some((parent_body, origin));
             }
@@ -208,13 +227,18 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
     let bodies = actuated.len() + 1;
     let mut links: Vec<Link> = (0..bodies)
         .map(|b| Link {
-            name: if b == 0 { base_link.clone() } else { urdf.joints.iter().find(|j| j.name == actuated[b - 1]).map(|j| j.child.link.clone()).unwrap_or_default() },
+            name: if b == 0 {
+                base_link.clone()
+            } else {
+                urdf.joints.iter().find(|j| j.name == actuated[b - 1]).map(|j| j.child.link.clone()).unwrap_or_default()
+            },
             mass: MassProps::ZERO,
             shapes: Vec::new(),
         })
         .collect();
     let wheeled = matches!(robot.model, UrdfModel::Wheeled(_));
-    let wheel_links: Vec<&str> = urdf.joints.iter().filter(|j| is_wheel(&robot.model, &j.name)).map(|j| j.child.link.as_str()).collect();
+    let wheel_links: Vec<&str> =
+        urdf.joints.iter().filter(|j| is_wheel(&robot.model, &j.name)).map(|j| j.child.link.as_str()).collect();
     // The shapes of each URDF link, with their body, for finding feet and wheels afterwards.
     let mut shapes_of: HashMap<&str, Vec<(usize, Shape)>> = HashMap::new();
     for (i, link) in urdf.links.iter().enumerate() {
@@ -222,17 +246,24 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
         let inertial = &link.inertial;
         if inertial.mass.value > 0.0 {
             let ine = &inertial.inertia;
-            let inertia = DMat3::from_cols(DVec3::new(ine.ixx, ine.ixy, ine.ixz), DVec3::new(ine.ixy, ine.iyy, ine.iyz), DVec3::new(ine.ixz, ine.iyz, ine.izz));
+            let inertia = DMat3::from_cols(
+                DVec3::new(ine.ixx, ine.ixy, ine.ixz),
+                DVec3::new(ine.ixy, ine.iyy, ine.iyz),
+                DVec3::new(ine.ixz, ine.iyz, ine.izz),
+            );
             let local = MassProps { mass: inertial.mass.value, com: DVec3::ZERO, inertia };
             let in_body = local.transformed(&pose.mul(&pose_of(&inertial.origin)));
             links[body].mass = links[body].mass.combine(&in_body);
         }
         for collision in &link.collision {
             let shape_pose = pose.mul(&pose_of(&collision.origin));
-            if let Some((kind, offset)) = shape_of(&collision.geometry, &link.name, &robot.mesh_boxes, urdf_dir, inertial, &mut warnings) {
+            if let Some((kind, offset)) =
+                shape_of(&collision.geometry, &link.name, &robot.mesh_boxes, urdf_dir, inertial, &mut warnings)
+            {
                 // A wheeled robot rests on frictionless wheels and casters (spheres); its drive
                 // moves the base (see crate::sim).
-                let carries = wheeled && (wheel_links.contains(&link.name.as_str()) || matches!(kind, ShapeKind::Sphere { .. }));
+                let carries =
+                    wheeled && (wheel_links.contains(&link.name.as_str()) || matches!(kind, ShapeKind::Sphere { .. }));
                 let shape = Shape { kind, pose: shape_pose.mul(&offset), friction: if carries { 0.0 } else { 0.5 } };
                 links[body].shapes.push(shape);
                 shapes_of.entry(link.name.as_str()).or_default().push((body, shape));
@@ -245,7 +276,8 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
 
     let model = match &robot.model {
         UrdfModel::Quadruped(q) => {
-            let joints: Vec<Joint> = joint_models.into_iter().map(|j| j.expect("every actuated joint was reached")).collect();
+            let joints: Vec<Joint> =
+                joint_models.into_iter().map(|j| j.expect("every actuated joint was reached")).collect();
             for j in &joints {
                 if j.parent != 0 && joints.iter().all(|other| other.child != j.parent) {
                     return err(format!("leg joint {:?} does not hang from the base or another leg joint", j.name));
@@ -255,7 +287,10 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
             for (leg, foot) in feet.iter_mut().enumerate() {
                 let foot_name = q.naming.foot_link.replace("{leg}", leg_name(q, leg));
                 let Some(&index) = link_index.get(foot_name.as_str()) else {
-                    return err(format!("the foot link pattern {:?} gives {foot_name:?}, which is not a link of the URDF", q.naming.foot_link));
+                    return err(format!(
+                        "the foot link pattern {:?} gives {foot_name:?}, which is not a link of the URDF",
+                        q.naming.foot_link
+                    ));
                 };
                 let Some((body, pose)) = body_of[index] else {
                     return err(format!("foot link {foot_name:?} is not connected to the base"));
@@ -267,12 +302,15 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                     })
                 });
                 let (centre, radius) = sphere.unwrap_or_else(|| {
-                    warnings.push(format!("foot link {foot_name:?} has no collision sphere: a 2 cm foot sphere is added"));
+                    warnings
+                        .push(format!("foot link {foot_name:?} has no collision sphere: a 2 cm foot sphere is added"));
                     links[body].shapes.push(Shape { kind: ShapeKind::Sphere { radius: 0.02 }, pose, friction: 1.0 });
                     (pose.translation, 0.02)
                 });
                 for shape in links[body].shapes.iter_mut() {
-                    if matches!(shape.kind, ShapeKind::Sphere { .. }) && (shape.pose.translation - centre).length() < 1e-9 {
+                    if matches!(shape.kind, ShapeKind::Sphere { .. })
+                        && (shape.pose.translation - centre).length() < 1e-9
+                    {
                         shape.friction = 1.0;
                     }
                 }
@@ -284,7 +322,13 @@ pub fn build(name: &str, robot: &UrdfRobot, urdf: &urdf_rs::Robot, urdf_dir: &Pa
                 kind: RobotKind::Quadruped,
                 links,
                 joints,
-                actuation: Actuation::Legs { kp: q.pd_gains.kp, kd: q.pd_gains.kd, action_scale: q.action_scale, standing_pose: standing, feet },
+                actuation: Actuation::Legs {
+                    kp: q.pd_gains.kp,
+                    kd: q.pd_gains.kd,
+                    action_scale: q.action_scale,
+                    standing_pose: standing,
+                    feet,
+                },
                 camera: q.camera.clone(),
             }
         }
@@ -366,7 +410,10 @@ fn wheel_geometry(
         for pattern in patterns {
             let found: Vec<&urdf_rs::Joint> = urdf.joints.iter().filter(|j| matches_glob(pattern, &j.name)).collect();
             if found.is_empty() {
-                return err(format!("the wheel pattern {pattern:?} matches no joint of the URDF; its joints are: {}", urdf.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")));
+                return err(format!(
+                    "the wheel pattern {pattern:?} matches no joint of the URDF; its joints are: {}",
+                    urdf.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+                ));
             }
             for joint in found {
                 let child = link_index[joint.child.link.as_str()];
@@ -388,18 +435,31 @@ fn wheel_geometry(
     if track <= 0.0 {
         return err("the left and right wheels are not apart: check left_wheels and right_wheels");
     }
-    let radius = radius.ok_or_else(|| UrdfError { message: "no wheel link has a collision cylinder to give the wheel radius".into() })?;
+    let radius = radius.ok_or_else(|| UrdfError {
+        message: "no wheel link has a collision cylinder to give the wheel radius".into(),
+    })?;
     Ok((radius, track))
 }
 
 /// A collision shape from URDF geometry, with an extra offset (a mesh box's centre).
-fn shape_of(geometry: &urdf_rs::Geometry, link: &str, mesh_boxes: &[MeshBox], urdf_dir: &Path, inertial: &urdf_rs::Inertial, warnings: &mut Vec<String>) -> Option<(ShapeKind, Pose)> {
+fn shape_of(
+    geometry: &urdf_rs::Geometry,
+    link: &str,
+    mesh_boxes: &[MeshBox],
+    urdf_dir: &Path,
+    inertial: &urdf_rs::Inertial,
+    warnings: &mut Vec<String>,
+) -> Option<(ShapeKind, Pose)> {
     use urdf_rs::Geometry as G;
     match geometry {
         G::Box { size } => Some((ShapeKind::Box { half_extents: DVec3::from_array(size.0) * 0.5 }, Pose::IDENTITY)),
         G::Sphere { radius } => Some((ShapeKind::Sphere { radius: *radius }, Pose::IDENTITY)),
-        G::Cylinder { radius, length } => Some((ShapeKind::Cylinder { half_height: 0.5 * length, radius: *radius }, Pose::IDENTITY)),
-        G::Capsule { radius, length } => Some((ShapeKind::Capsule { half_length: 0.5 * length, radius: *radius }, Pose::IDENTITY)),
+        G::Cylinder { radius, length } => {
+            Some((ShapeKind::Cylinder { half_height: 0.5 * length, radius: *radius }, Pose::IDENTITY))
+        }
+        G::Capsule { radius, length } => {
+            Some((ShapeKind::Capsule { half_length: 0.5 * length, radius: *radius }, Pose::IDENTITY))
+        }
         G::Mesh { filename, scale } => {
             let scale = scale.as_ref().map_or(DVec3::ONE, |s| DVec3::from_array(s.0));
             let file_name = filename.rsplit('/').next().unwrap_or(filename);
@@ -470,11 +530,17 @@ pub fn mesh_bounds(path: &Path) -> Result<(DVec3, DVec3), MeshError> {
                 .filter_map(|l| l.strip_prefix("v "))
                 .map(|l| {
                     let v: Vec<f64> = l.split_whitespace().take(3).filter_map(|x| x.parse().ok()).collect();
-                    (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2])).ok_or_else(|| MeshError::new("malformed vertex").in_file(path))
+                    (v.len() == 3)
+                        .then(|| DVec3::new(v[0], v[1], v[2]))
+                        .ok_or_else(|| MeshError::new("malformed vertex").in_file(path))
                 })
                 .collect::<Result<_, _>>()?
         }
-        other => return Err(MeshError::new(format!("unsupported mesh format {other:?} (STL and OBJ are read)")).in_file(path)),
+        other => {
+            return Err(
+                MeshError::new(format!("unsupported mesh format {other:?} (STL and OBJ are read)")).in_file(path)
+            );
+        }
     };
     if points.is_empty() {
         return Err(MeshError::new("the mesh has no vertices").in_file(path));
@@ -485,7 +551,8 @@ pub fn mesh_bounds(path: &Path) -> Result<(DVec3, DVec3), MeshError> {
 }
 
 fn stl_points(bytes: &[u8]) -> Result<Vec<DVec3>, MeshError> {
-    let ascii = bytes.starts_with(b"solid") && String::from_utf8_lossy(&bytes[..bytes.len().min(512)]).contains("facet");
+    let ascii =
+        bytes.starts_with(b"solid") && String::from_utf8_lossy(&bytes[..bytes.len().min(512)]).contains("facet");
     if ascii {
         let text = String::from_utf8_lossy(bytes);
         return text
@@ -522,7 +589,8 @@ mod tests {
 
     #[test]
     fn visuals_and_comments_are_removed_and_the_rest_kept() {
-        let text = "<robot><link name=\"a\"><visual><material/><material/></visual><!-- <visual> --><collision/></link><visual/><visualization/></robot>";
+        let text = "<robot><link name=\"a\"><visual><material/><material/></visual><!-- <visual> \
+            --><collision/></link><visual/><visualization/></robot>";
         assert_eq!(without_visuals(text), "<robot><link name=\"a\"><collision/></link><visualization/></robot>");
     }
 

@@ -128,7 +128,14 @@ pub fn process_cpu_seconds() -> Option<f64> {
 }
 
 /// Steps `envs` environments for about `seconds` of wall time on `threads` threads.
-pub fn run(model: &RobotModel, settings: &Simulation, scene: BenchScene, envs: usize, threads: usize, seconds: f64) -> SimBenchRow {
+pub fn run(
+    model: &RobotModel,
+    settings: &Simulation,
+    scene: BenchScene,
+    envs: usize,
+    threads: usize,
+    seconds: f64,
+) -> SimBenchRow {
     let threads = threads.clamp(1, envs.max(1));
     let per_thread = envs.div_ceil(threads);
     let mut worlds: Vec<RobotSim> = (0..envs).map(|_| bench_env(model, settings, scene)).collect();
@@ -291,7 +298,15 @@ pub fn sensor_rates(
         depth_rays,
         time(&mut || {
             let image = depth_image(world, position, rotation, camera);
-            std::hint::black_box(depth_to_laser(&image, position, 0.0, camera, laser, laser.obstacle_min_height, ground));
+            std::hint::black_box(depth_to_laser(
+                &image,
+                position,
+                0.0,
+                camera,
+                laser,
+                laser.obstacle_min_height,
+                ground,
+            ));
         }),
     );
     rows

@@ -78,16 +78,30 @@ fn collider_of(kind: &ShapeKind, local: &ModelPose, friction: f64, role: Role) -
     let (builder, local) = match *kind {
         ShapeKind::Box { half_extents: h } => (ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32), *local),
         ShapeKind::Sphere { radius } => (ColliderBuilder::ball(radius as f32), *local),
-        ShapeKind::Capsule { half_length, radius } => (ColliderBuilder::capsule_y(half_length as f32, radius as f32), local.mul(&along_z)),
-        ShapeKind::Cylinder { half_height, radius } => (ColliderBuilder::cylinder(half_height as f32, radius as f32), local.mul(&along_z)),
+        ShapeKind::Capsule { half_length, radius } => {
+            (ColliderBuilder::capsule_y(half_length as f32, radius as f32), local.mul(&along_z))
+        }
+        ShapeKind::Cylinder { half_height, radius } => {
+            (ColliderBuilder::cylinder(half_height as f32, radius as f32), local.mul(&along_z))
+        }
     };
-    builder.position(pose(&local)).density(0.0).friction(friction as f32).friction_combine_rule(CoefficientCombineRule::Multiply).collision_groups(robot_groups()).user_data(role as u128)
+    builder
+        .position(pose(&local))
+        .density(0.0)
+        .friction(friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Multiply)
+        .collision_groups(robot_groups())
+        .user_data(role as u128)
 }
 
 /// A flat ground: its top face is z = 0.
 pub fn add_ground_plane(world: &mut PhysicsWorld, half_size: f32) -> ColliderHandle {
     let body = world.insert_body(RigidBodyBuilder::fixed());
-    let collider = ColliderBuilder::cuboid(half_size, half_size, 0.5).translation(Vector::new(0.0, 0.0, -0.5)).friction(1.0).collision_groups(world_groups()).user_data(Role::Ground as u128);
+    let collider = ColliderBuilder::cuboid(half_size, half_size, 0.5)
+        .translation(Vector::new(0.0, 0.0, -0.5))
+        .friction(1.0)
+        .collision_groups(world_groups())
+        .user_data(Role::Ground as u128);
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
 
@@ -99,7 +113,8 @@ pub fn new_world(settings: &Simulation) -> PhysicsWorld {
     world.integration_parameters.dt = settings.physics_dt as f32;
     world.integration_parameters.num_solver_iterations = settings.solver_iterations as usize;
     world.integration_parameters.num_internal_pgs_iterations = settings.internal_pgs_iterations as usize;
-    world.integration_parameters.num_internal_stabilization_iterations = settings.internal_stabilization_iterations as usize;
+    world.integration_parameters.num_internal_stabilization_iterations =
+        settings.internal_stabilization_iterations as usize;
     world.integration_parameters.multibody_mass_matrix_once_per_step = settings.mass_matrix_once_per_step;
     world
 }
@@ -177,7 +192,15 @@ const SERVO_TIME_CONSTANT: f64 = 0.02;
 impl RobotSim {
     /// Spawns `model` in `world` with its base at (x, y), heading `yaw` [rad], resting on flat
     /// ground at z = `ground_z` in its nominal pose.
-    pub fn spawn(mut world: PhysicsWorld, model: RobotModel, settings: &Simulation, x: f64, y: f64, ground_z: f64, yaw: f64) -> Self {
+    pub fn spawn(
+        mut world: PhysicsWorld,
+        model: RobotModel,
+        settings: &Simulation,
+        x: f64,
+        y: f64,
+        ground_z: f64,
+        yaw: f64,
+    ) -> Self {
         let height = model.nominal_base_height() + ground_z + 0.005;
         let base_pose = ModelPose::new(DVec3::new(x, y, height), DQuat::from_rotation_z(yaw));
         // Multibody links are placed at q = 0 (insertion resets them there) and then moved to the
@@ -199,9 +222,12 @@ impl RobotSim {
             let m = &link.mass;
             let inertia = Matrix::from_cols(v3(m.inertia.x_axis), v3(m.inertia.y_axis), v3(m.inertia.z_axis));
             let props = MassProperties::with_inertia_matrix(v3(m.com), m.mass.max(1e-4) as f32, inertia);
-            let body = world.insert_body(RigidBodyBuilder::dynamic().pose(pose(&world_pose)).can_sleep(false).additional_mass_properties(props));
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic().pose(pose(&world_pose)).can_sleep(false).additional_mass_properties(props),
+            );
             for shape in &link.shapes {
-                let is_foot = feet.iter().any(|(l, c)| *l == i && (shape.pose.translation - *c).length() < 1e-6) && matches!(shape.kind, ShapeKind::Sphere { .. });
+                let is_foot = feet.iter().any(|(l, c)| *l == i && (shape.pose.translation - *c).length() < 1e-6)
+                    && matches!(shape.kind, ShapeKind::Sphere { .. });
                 let role = if i == 0 {
                     Role::Base
                 } else if is_foot {
@@ -209,7 +235,11 @@ impl RobotSim {
                 } else {
                     Role::Limb
                 };
-                let handle = world.colliders.insert_with_parent(collider_of(&shape.kind, &shape.pose, shape.friction, role), body, &mut world.bodies);
+                let handle = world.colliders.insert_with_parent(
+                    collider_of(&shape.kind, &shape.pose, shape.friction, role),
+                    body,
+                    &mut world.bodies,
+                );
                 if i == 0 {
                     base_colliders.push(handle);
                 }
@@ -222,7 +252,8 @@ impl RobotSim {
 
         let actuators = match &model.actuation {
             Actuation::Legs { kp, kd, standing_pose, .. } => {
-                let implicit_pd = settings.joint_pd == JointPd::ImplicitSpring && settings.joints == JointModel::Multibody;
+                let implicit_pd =
+                    settings.joint_pd == JointPd::ImplicitSpring && settings.joints == JointModel::Multibody;
                 let mut multibody = Vec::with_capacity(model.joints.len());
                 let mut impulse = Vec::with_capacity(model.joints.len());
                 let mut torque_limits = [0.0; 12];
@@ -231,7 +262,10 @@ impl RobotSim {
                     let align = DQuat::from_rotation_arc(DVec3::X, axis);
                     let frame1 = ModelPose::new(joint.origin.translation, joint.origin.rotation * align);
                     let frame2 = ModelPose::new(DVec3::ZERO, align);
-                    let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES).local_frame1(pose(&frame1)).local_frame2(pose(&frame2)).contacts_enabled(false);
+                    let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                        .local_frame1(pose(&frame1))
+                        .local_frame2(pose(&frame2))
+                        .contacts_enabled(false);
                     if !implicit_pd {
                         builder = builder
                             .motor_model(JointAxis::AngX, MotorModel::ForceBased)
@@ -242,7 +276,11 @@ impl RobotSim {
                         builder = builder.limits(JointAxis::AngX, [lo as f32, hi as f32]);
                     }
                     match settings.joints {
-                        JointModel::Multibody => multibody.push(world.insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build()).expect("a robot's joints form a tree")),
+                        JointModel::Multibody => multibody.push(
+                            world
+                                .insert_multibody_joint(bodies[joint.parent], bodies[joint.child], builder.build())
+                                .expect("a robot's joints form a tree"),
+                        ),
                         JointModel::Impulse => {
                             let (p, c) = (bodies[joint.parent], bodies[joint.child]);
                             let handle = world.insert_impulse_joint(p, c, builder.build());
@@ -287,11 +325,26 @@ impl RobotSim {
             }
             Actuation::Drive { limits, .. } => {
                 let m = &model.links[0].mass;
-                Actuators::Drive(DriveState { body: bodies[0], command: [0.0; 2], reference: [0.0; 2], limits: *limits, mass: m.mass, yaw_inertia: m.inertia.z_axis.z })
+                Actuators::Drive(DriveState {
+                    body: bodies[0],
+                    command: [0.0; 2],
+                    reference: [0.0; 2],
+                    limits: *limits,
+                    mass: m.mass,
+                    yaw_inertia: m.inertia.z_axis.z,
+                })
             }
         };
         let settings_control_dt = settings.control_dt();
-        let mut sim = Self { world, model, base: bodies[0], base_colliders, actuators, decimation: settings.decimation, control_dt: settings_control_dt };
+        let mut sim = Self {
+            world,
+            model,
+            base: bodies[0],
+            base_colliders,
+            actuators,
+            decimation: settings.decimation,
+            control_dt: settings_control_dt,
+        };
         sim.check_link_order();
         sim
     }
@@ -347,7 +400,10 @@ impl RobotSim {
     /// Target forward [m/s] and yaw [rad/s] velocity of a wheeled robot, clamped to its limits.
     pub fn set_velocity_command(&mut self, linear: f64, angular: f64) {
         if let Actuators::Drive(drive) = &mut self.actuators {
-            drive.command = [linear.clamp(-drive.limits.linear, drive.limits.linear), angular.clamp(-drive.limits.angular, drive.limits.angular)];
+            drive.command = [
+                linear.clamp(-drive.limits.linear, drive.limits.linear),
+                angular.clamp(-drive.limits.angular, drive.limits.angular),
+            ];
         }
     }
 
@@ -477,13 +533,17 @@ impl RobotSim {
     fn touching(&self, collider: ColliderHandle, roles: &[Role]) -> bool {
         self.world.narrow_phase.contact_pairs_with(collider).any(|pair| {
             let other = if pair.collider1 == collider { pair.collider2 } else { pair.collider1 };
-            pair.has_any_active_contact() && self.world.colliders.get(other).is_some_and(|c| roles.contains(&Role::of(c)))
+            pair.has_any_active_contact()
+                && self.world.colliders.get(other).is_some_and(|c| roles.contains(&Role::of(c)))
         })
     }
 
     /// Whether the trunk/base touches the ground.
     pub fn base_touches_ground(&self) -> bool {
-        self.base_colliders.iter().filter(|c| self.world.colliders.get(**c).is_some_and(|col| col.friction() > 0.0)).any(|c| self.touching(*c, &[Role::Ground]))
+        self.base_colliders
+            .iter()
+            .filter(|c| self.world.colliders.get(**c).is_some_and(|col| col.friction() > 0.0))
+            .any(|c| self.touching(*c, &[Role::Ground]))
     }
 
     /// Whether the trunk/base touches an obstacle (an undesired collision).
@@ -566,7 +626,9 @@ impl std::fmt::Display for Divergence {
         match self {
             Divergence::EnginePanicked(why) => write!(f, "the physics engine failed: {why}"),
             Divergence::NonFinite => write!(f, "the state became non-finite"),
-            Divergence::TooFast { what, speed, bound } => write!(f, "{what} speed {speed:.3e} beyond the bound {bound}"),
+            Divergence::TooFast { what, speed, bound } => {
+                write!(f, "{what} speed {speed:.3e} beyond the bound {bound}")
+            }
         }
     }
 }
@@ -593,7 +655,14 @@ fn quiet_panics<T>(f: impl FnOnce() -> T) -> Result<T, PanicMessage> {
     QUIET.with(|q| q.set(true));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     QUIET.with(|q| q.set(false));
-    result.map_err(|e| PanicMessage(e.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| e.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into())))
+    result.map_err(|e| {
+        PanicMessage(
+            e.downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| e.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic".into()),
+        )
+    })
 }
 
 pub mod bench;

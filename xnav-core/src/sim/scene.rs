@@ -6,7 +6,13 @@ use super::{Role, add_ground_plane, world_groups};
 
 /// A heightfield covering `[-size_x/2, size_x/2] × [-size_y/2, size_y/2]` around (cx, cy),
 /// sampled `nx × ny` times from `height(x, y)` [m] in world coordinates.
-pub fn add_heightfield(world: &mut PhysicsWorld, center: (f64, f64), size: (f64, f64), samples: (usize, usize), height: impl Fn(f64, f64) -> f64) -> ColliderHandle {
+pub fn add_heightfield(
+    world: &mut PhysicsWorld,
+    center: (f64, f64),
+    size: (f64, f64),
+    samples: (usize, usize),
+    height: impl Fn(f64, f64) -> f64,
+) -> ColliderHandle {
     let (nx, ny) = samples;
     let (sx, sy) = size;
     // parry's heightfield is y-up with rows along its z axis and columns along x; rotated +90°
@@ -20,11 +26,18 @@ pub fn add_heightfield(world: &mut PhysicsWorld, center: (f64, f64), size: (f64,
         }
     }
     let heights = rapier3d::parry::utils::Array2::new(ny, nx, data);
-    let collider = ColliderBuilder::heightfield_with_flags(heights, Vector::new(sx as f32, 1.0, sy as f32), HeightFieldFlags::FIX_INTERNAL_EDGES)
-        .position(Pose::from_parts(Vector::new(center.0 as f32, center.1 as f32, 0.0), Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2)))
-        .friction(1.0)
-        .collision_groups(world_groups())
-        .user_data(Role::Ground as u128);
+    let collider = ColliderBuilder::heightfield_with_flags(
+        heights,
+        Vector::new(sx as f32, 1.0, sy as f32),
+        HeightFieldFlags::FIX_INTERNAL_EDGES,
+    )
+    .position(Pose::from_parts(
+        Vector::new(center.0 as f32, center.1 as f32, 0.0),
+        Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
+    ))
+    .friction(1.0)
+    .collision_groups(world_groups())
+    .user_data(Role::Ground as u128);
     let body = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
@@ -62,17 +75,36 @@ pub fn add_obstacle(world: &mut PhysicsWorld, shape: ObstacleShape, at: (f64, f6
         // rapier's cylinders run along y: stand them up.
         ObstacleShape::Cylinder { .. } => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
     };
-    let collider = builder.position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), rotation)).friction(0.8).collision_groups(world_groups()).user_data(Role::Obstacle as u128);
+    let collider = builder
+        .position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), rotation))
+        .friction(0.8)
+        .collision_groups(world_groups())
+        .user_data(Role::Obstacle as u128);
     let body = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(collider, body, &mut world.bodies)
 }
 
 /// A square pyramid with base side `size` and `height`, its base centred at (x, y, z).
-pub fn add_pyramid(world: &mut PhysicsWorld, size: f64, height: f64, at: (f64, f64, f64), yaw: f64) -> Option<ColliderHandle> {
+pub fn add_pyramid(
+    world: &mut PhysicsWorld,
+    size: f64,
+    height: f64,
+    at: (f64, f64, f64),
+    yaw: f64,
+) -> Option<ColliderHandle> {
     let h = 0.5 * size as f32;
-    let points = [Vector::new(-h, -h, 0.0), Vector::new(h, -h, 0.0), Vector::new(h, h, 0.0), Vector::new(-h, h, 0.0), Vector::new(0.0, 0.0, height as f32)];
+    let points = [
+        Vector::new(-h, -h, 0.0),
+        Vector::new(h, -h, 0.0),
+        Vector::new(h, h, 0.0),
+        Vector::new(-h, h, 0.0),
+        Vector::new(0.0, 0.0, height as f32),
+    ];
     let collider = ColliderBuilder::convex_hull(&points)?
-        .position(Pose::from_parts(Vector::new(at.0 as f32, at.1 as f32, at.2 as f32), Rotation::from_rotation_z(yaw as f32)))
+        .position(Pose::from_parts(
+            Vector::new(at.0 as f32, at.1 as f32, at.2 as f32),
+            Rotation::from_rotation_z(yaw as f32),
+        ))
         .friction(0.8)
         .collision_groups(world_groups())
         .user_data(Role::Obstacle as u128);
@@ -96,10 +128,20 @@ pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
         let full = o.height + SINK;
         match o.shape {
             Kind::Box => {
-                add_obstacle(world, ObstacleShape::Box { hx: 0.5 * o.size, hy: 0.5 * o.size, hz: 0.5 * full }, (o.x, o.y, ground + 0.5 * full), o.yaw);
+                add_obstacle(
+                    world,
+                    ObstacleShape::Box { hx: 0.5 * o.size, hy: 0.5 * o.size, hz: 0.5 * full },
+                    (o.x, o.y, ground + 0.5 * full),
+                    o.yaw,
+                );
             }
             Kind::Cylinder => {
-                add_obstacle(world, ObstacleShape::Cylinder { radius: 0.5 * o.size, half_height: 0.5 * full }, (o.x, o.y, ground + 0.5 * full), 0.0);
+                add_obstacle(
+                    world,
+                    ObstacleShape::Cylinder { radius: 0.5 * o.size, half_height: 0.5 * full },
+                    (o.x, o.y, ground + 0.5 * full),
+                    0.0,
+                );
             }
             Kind::Pyramid => {
                 // Grown by the sink so the slope above ground is the pyramid's own.
@@ -114,8 +156,12 @@ pub fn add_field(world: &mut PhysicsWorld, field: &crate::world::field::Field) {
 /// height) is ground, as the terrain is; every other surface (walls, furniture) is an obstacle
 /// to the robot's base. Counted as one obstacle, the floor made a wheeled robot "touch an
 /// obstacle" in every step of every house trial.
-pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh) -> Result<(), crate::world::mesh::MeshError> {
-    let vertices: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
+pub fn add_trimesh(
+    world: &mut PhysicsWorld,
+    mesh: &crate::world::mesh::TriMesh,
+) -> Result<(), crate::world::mesh::MeshError> {
+    let vertices: Vec<Vector> =
+        mesh.vertices.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
     let (lo, _) = mesh.bounds();
     let (floor, rest): (Vec<[u32; 3]>, Vec<[u32; 3]>) = mesh.triangles.iter().partition(|t| is_floor(mesh, t, lo[2]));
     let body = world.insert_body(RigidBodyBuilder::fixed());
@@ -123,11 +169,14 @@ pub fn add_trimesh(world: &mut PhysicsWorld, mesh: &crate::world::mesh::TriMesh)
         if triangles.is_empty() {
             continue;
         }
-        let collider = ColliderBuilder::trimesh_with_flags(vertices.clone(), triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
-            .map_err(|e| crate::world::mesh::MeshError::new(format!("the mesh is not a valid triangle mesh: {e:?}")))?
-            .friction(1.0)
-            .collision_groups(world_groups())
-            .user_data(role as u128);
+        let collider =
+            ColliderBuilder::trimesh_with_flags(vertices.clone(), triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
+                .map_err(|e| {
+                    crate::world::mesh::MeshError::new(format!("the mesh is not a valid triangle mesh: {e:?}"))
+                })?
+                .friction(1.0)
+                .collision_groups(world_groups())
+                .user_data(role as u128);
         world.colliders.insert_with_parent(collider, body, &mut world.bodies);
     }
     Ok(())
@@ -149,7 +198,14 @@ fn is_floor(mesh: &crate::world::mesh::TriMesh, triangle: &[u32; 3], lowest: f64
 /// `floor + band.0` to `floor + band.1` intersects a surface (a wall, furniture), so floors and
 /// ceilings outside the band do not count. (A mesh is hollow: the inside of a thick wall stays
 /// free, but it is enclosed by blocked cells and unreachable.)
-pub fn occupancy_of_world(world: &PhysicsWorld, origin: (f64, f64), size: (usize, usize), cell: f64, floor: f64, band: (f64, f64)) -> crate::world::paths::Occupancy {
+pub fn occupancy_of_world(
+    world: &PhysicsWorld,
+    origin: (f64, f64),
+    size: (usize, usize),
+    cell: f64,
+    floor: f64,
+    band: (f64, f64),
+) -> crate::world::paths::Occupancy {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(super::robot_groups()));
     let column = Cuboid::new(Vector::new(0.5 * cell as f32, 0.5 * cell as f32, 0.5 * (band.1 - band.0) as f32));
     let mid = floor + 0.5 * (band.0 + band.1);

@@ -164,7 +164,13 @@ pub fn height_scan(world: &PhysicsWorld, base_position: DVec3, heading: f64, sca
 /// world's BVH 441 times. The result is the BVH cast's to the bit (each collider's ray cast is the
 /// same call; the nearest of them wins either way): `the_height_scan_matches_the_bvh_cast_to_the_bit`
 /// in tests/worlds.rs.
-pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64, scan: &HeightScan, out: &mut Vec<f32>) {
+pub fn height_scan_into(
+    world: &PhysicsWorld,
+    base_position: DVec3,
+    heading: f64,
+    scan: &HeightScan,
+    out: &mut Vec<f32>,
+) {
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
     let (nx, ny) = scan.points();
     let (sin, cos) = heading.sin_cos();
@@ -173,7 +179,10 @@ pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64
         let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
         ((base_position.x + cos * lx - sin * ly) as f32, (base_position.y + sin * lx + cos * ly) as f32)
     };
-    let (mut lo, mut hi) = (Vector::new(f32::MAX, f32::MAX, (top - HEIGHT_SCAN_REACH) as f32), Vector::new(f32::MIN, f32::MIN, top as f32));
+    let (mut lo, mut hi) = (
+        Vector::new(f32::MAX, f32::MAX, (top - HEIGHT_SCAN_REACH) as f32),
+        Vector::new(f32::MIN, f32::MIN, top as f32),
+    );
     for (ix, iy) in [(0, 0), (nx - 1, 0), (0, ny - 1), (nx - 1, ny - 1)] {
         let (x, y) = point(ix, iy);
         (lo.x, lo.y, hi.x, hi.y) = (lo.x.min(x), lo.y.min(y), hi.x.max(x), hi.y.max(y));
@@ -184,7 +193,10 @@ pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64
     // the BVH the convex (pyramid) ray casts that miss. Loosened by a millimetre, as the BVH's
     // boxes are: a shape's own ray cast counts hits on its boundary, which rounding can put a
     // hair outside its exact box (a heightfield's edge).
-    let candidates: Vec<(&Collider, Aabb)> = query.intersect_aabb_conservative(footprint).map(|(_, collider)| (collider, collider.compute_aabb().loosened(1.0e-3))).collect();
+    let candidates: Vec<(&Collider, Aabb)> = query
+        .intersect_aabb_conservative(footprint)
+        .map(|(_, collider)| (collider, collider.compute_aabb().loosened(1.0e-3)))
+        .collect();
     out.reserve(nx * ny);
     let reach = HEIGHT_SCAN_REACH as f32;
     for ix in 0..nx {
@@ -194,7 +206,9 @@ pub fn height_scan_into(world: &PhysicsWorld, base_position: DVec3, heading: f64
             let nearest = candidates
                 .iter()
                 .filter(|(_, aabb)| aabb.mins.x <= x && x <= aabb.maxs.x && aabb.mins.y <= y && y <= aabb.maxs.y)
-                .fold(reach, |best, (collider, _)| collider.shape().cast_ray(collider.position(), &ray, best, true).map_or(best, |t| t.min(best)));
+                .fold(reach, |best, (collider, _)| {
+                    collider.shape().cast_ray(collider.position(), &ray, best, true).map_or(best, |t| t.min(best))
+                });
             let surface = if nearest < reach { top - f64::from(nearest) } else { top - HEIGHT_SCAN_REACH };
             out.push((base_position.z - surface) as f32);
         }
@@ -215,9 +229,12 @@ pub fn height_scan_by_bvh(world: &PhysicsWorld, base_position: DVec3, heading: f
     for ix in 0..nx {
         for iy in 0..ny {
             let (lx, ly) = (scan.x.min + ix as f64 * scan.spacing, scan.y.min + iy as f64 * scan.spacing);
-            let (x, y) = ((base_position.x + cos * lx - sin * ly) as f32, (base_position.y + sin * lx + cos * ly) as f32);
+            let (x, y) =
+                ((base_position.x + cos * lx - sin * ly) as f32, (base_position.y + sin * lx + cos * ly) as f32);
             let ray = Ray::new(Vector::new(x, y, top as f32), Vector::new(0.0, 0.0, -1.0));
-            let surface = query.cast_ray(&ray, HEIGHT_SCAN_REACH as f32, true).map_or(top - HEIGHT_SCAN_REACH, |(_, t)| top - f64::from(t));
+            let surface = query
+                .cast_ray(&ray, HEIGHT_SCAN_REACH as f32, true)
+                .map_or(top - HEIGHT_SCAN_REACH, |(_, t)| top - f64::from(t));
             out.push((base_position.z - surface) as f32);
         }
     }

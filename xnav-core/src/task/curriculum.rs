@@ -24,7 +24,8 @@ pub fn next_level(level: u32, goal_distance: f64, curriculum: &Curriculum, max_l
 mod tests {
     use super::*;
 
-    const C: Curriculum = Curriculum { sigma_close: 0.5, sigma_far: 3.0, start_level: 0, after_top_level: AfterTopLevel::Stay };
+    const C: Curriculum =
+        Curriculum { sigma_close: 0.5, sigma_far: 3.0, start_level: 0, after_top_level: AfterTopLevel::Stay };
     const RANDOM: Curriculum = Curriculum { after_top_level: AfterTopLevel::RandomLevel, ..C };
 
     #[test]

@@ -175,7 +175,11 @@ mod tests {
         let rule = StuckRule::default();
         let pinned: Vec<(f64, bool)> = (0..200).map(|_| (0.3, true)).collect();
         let w = window_of(&pinned);
-        assert_eq!(classify(true, Ending::Timeout, &w, &rule), Failure::None, "a success pressed against an obstacle at the goal is a success");
+        assert_eq!(
+            classify(true, Ending::Timeout, &w, &rule),
+            Failure::None,
+            "a success pressed against an obstacle at the goal is a success"
+        );
         assert_eq!(classify(false, Ending::Fell, &w, &rule), Failure::Fell);
         assert_eq!(classify(false, Ending::Diverged, &w, &rule), Failure::Diverged);
         assert_eq!(Failure::ALL.map(Failure::name), ["none", "timeout", "stuck", "fell", "diverged"]);

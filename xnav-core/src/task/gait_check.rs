@@ -39,7 +39,16 @@ pub struct TrotReport {
 /// obstacles removed, from corner `trial % 4` of subfield `trial` toward the opposite one
 /// (12 m away: more than a 10 s trot covers).
 #[allow(clippy::too_many_arguments)]
-pub fn trot(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, robot_file: &RobotFile, model: &RobotModel, level: u32, seconds: f64, trial: u64) -> TrotReport {
+pub fn trot(
+    settings: &Settings,
+    grid: &TrainingGrid,
+    group: RobotGroup,
+    robot_file: &RobotFile,
+    model: &RobotModel,
+    level: u32,
+    seconds: f64,
+    trial: u64,
+) -> TrotReport {
     let level = level.min(grid.levels.saturating_sub(1));
     let mut field = training_subfield(grid, level, 0, trial, true);
     field.obstacles.clear();
@@ -56,7 +65,16 @@ pub fn trot(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, robot_f
     field.goal = (gx, gy);
     let control_dt = settings.simulation.control_dt();
     let steps = (seconds / control_dt).round() as usize;
-    let setup = TrialSetup { robot: model.name.clone(), model: model.clone(), field: field.clone(), max_steps: steps + 1, success_radius: 0.0, mesh: None, walls: None, embodiment: Vec::new() };
+    let setup = TrialSetup {
+        robot: model.name.clone(),
+        model: model.clone(),
+        field: field.clone(),
+        max_steps: steps + 1,
+        success_radius: 0.0,
+        mesh: None,
+        walls: None,
+        embodiment: Vec::new(),
+    };
     let mut env = NavEnv::for_trial(settings, grid, group, robot_file, setup, 0);
     env.drive_as_expert(robot_file, false);
     let heading = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);

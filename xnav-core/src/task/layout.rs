@@ -51,12 +51,14 @@ impl Layout {
 
 /// Quadruped proprioception: trunk velocity 3, projected gravity 3, joint positions 12, joint
 /// velocities 12.
-pub const QUADRUPED_PROPRIOCEPTION: [(&str, usize); 4] = [("trunk_velocity", 3), ("projected_gravity", 3), ("joint_positions", 12), ("joint_velocities", 12)];
+pub const QUADRUPED_PROPRIOCEPTION: [(&str, usize); 4] =
+    [("trunk_velocity", 3), ("projected_gravity", 3), ("joint_positions", 12), ("joint_velocities", 12)];
 /// Wheeled proprioception: linear and angular velocity.
 pub const WHEELED_PROPRIOCEPTION: [(&str, usize); 2] = [("linear_velocity", 1), ("angular_velocity", 1)];
 /// Embodiment parameters. Quadrupeds: trunk size (3) and mass, thigh and calf size (radius,
 /// length) and mass. Wheeled: base size (3) and mass.
-pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] = [("trunk_size", 3), ("trunk_mass", 1), ("thigh_size", 2), ("thigh_mass", 1), ("calf_size", 2), ("calf_mass", 1)];
+pub const QUADRUPED_EMBODIMENT: [(&str, usize); 6] =
+    [("trunk_size", 3), ("trunk_mass", 1), ("thigh_size", 2), ("thigh_mass", 1), ("calf_size", 2), ("calf_mass", 1)];
 /// Wheeled embodiment parameters: base size (3) and mass.
 pub const WHEELED_EMBODIMENT: [(&str, usize); 2] = [("base_size", 3), ("base_mass", 1)];
 
@@ -97,7 +99,10 @@ pub fn proprioception_size(kind: RobotKind) -> usize {
 
 /// The unified action: wheeled velocities first, then the 12 joint targets.
 pub fn unified_action_layout() -> Layout {
-    Layout::from_terms(&[("wheeled", action_size(RobotKind::Wheeled)), ("quadruped", action_size(RobotKind::Quadruped))])
+    Layout::from_terms(&[
+        ("wheeled", action_size(RobotKind::Wheeled)),
+        ("quadruped", action_size(RobotKind::Quadruped)),
+    ])
 }
 
 /// Which unified action dimensions a robot of `kind` uses — stated, never inferred from zeros.

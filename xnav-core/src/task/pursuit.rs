@@ -90,7 +90,8 @@ pub fn along_path(path: &[(f64, f64)], segment: usize, t: f64, ahead: f64) -> ((
         return (end, 0.0);
     }
     let here = lerp(path[segment], path[segment + 1], t);
-    let mut remaining = distance(here, path[segment + 1]) + path[segment + 1..].windows(2).map(|w| distance(w[0], w[1])).sum::<f64>();
+    let mut remaining =
+        distance(here, path[segment + 1]) + path[segment + 1..].windows(2).map(|w| distance(w[0], w[1])).sum::<f64>();
     remaining = remaining.max(0.0);
     let mut left = ahead;
     let mut from = here;
@@ -129,7 +130,11 @@ pub fn regulated_pure_pursuit(p: &RegulatedPurePursuit, input: &PursuitInput) ->
     let curvature = if x * x + y * y > 1e-12 { 2.0 * y / (x * x + y * y) } else { 0.0 };
     let radius = if curvature.abs() > 1e-9 { 1.0 / curvature.abs() } else { f64::INFINITY };
     let by_curvature = if radius < p.regulated_min_radius { v_max * radius / p.regulated_min_radius } else { v_max };
-    let by_proximity = if input.clearance < p.cost_scaling_dist { v_max * p.cost_scaling_gain * input.clearance.max(0.0) / p.cost_scaling_dist } else { v_max };
+    let by_proximity = if input.clearance < p.cost_scaling_dist {
+        v_max * p.cost_scaling_gain * input.clearance.max(0.0) / p.cost_scaling_dist
+    } else {
+        v_max
+    };
     let mut v = by_curvature.min(by_proximity).max(p.regulated_min_speed.min(v_max));
     if remaining < p.approach_dist {
         v = v.min((v * remaining / p.approach_dist).max(p.min_approach_speed));
@@ -185,7 +190,8 @@ mod tests {
         // Within the goal tolerance it stops.
         let arrived = regulated_pure_pursuit(&p, &input(&path, (4.9, 0.0), 0.0));
         assert_eq!((arrived.linear, arrived.angular), (0.0, 0.0));
-        // At 0.3 m/s the carrot is 0.45 m along: 0.3 m ahead and 0.15 m to the left: a tight arc, slowed and turning left.
+        // At 0.3 m/s the carrot is 0.45 m along: 0.3 m ahead and 0.15 m to the left: a tight
+        // arc, slowed and turning left.
         let corner = [(0.0, 0.0), (0.3, 0.0), (0.3, 3.0)];
         let c = regulated_pure_pursuit(&p, &PursuitInput { speed: 0.3, ..input(&corner, (0.0, 0.0), 0.0) });
         assert!(c.angular > 0.0 && c.linear < 2.0, "{c:?}");
@@ -202,8 +208,14 @@ mod tests {
         // Nearly aligned beyond the threshold, the rate stops without overshoot: ω = √(2 α θ).
         let slow = VelocityLimits { angular_acceleration: 2.0, ..limits() };
         let side = [(0.0, 0.0), (0.0, -3.0)];
-        let c = regulated_pure_pursuit(&RegulatedPurePursuit::default(), &PursuitInput { limits: slow, ..input(&side, (0.0, 0.0), 0.0) });
-        assert!(c.angular < 0.0 && (c.angular.abs() - (2.0f64 * 2.0 * std::f64::consts::FRAC_PI_2).sqrt()).abs() < 1e-2, "{c:?}");
+        let c = regulated_pure_pursuit(
+            &RegulatedPurePursuit::default(),
+            &PursuitInput { limits: slow, ..input(&side, (0.0, 0.0), 0.0) },
+        );
+        assert!(
+            c.angular < 0.0 && (c.angular.abs() - (2.0f64 * 2.0 * std::f64::consts::FRAC_PI_2).sqrt()).abs() < 1e-2,
+            "{c:?}"
+        );
     }
 
     #[test]

@@ -193,7 +193,11 @@ impl RegularizerTerm {
 
 /// Every term's reward for a step, in the order of the config (task terms, then the kind's
 /// regularizers), each multiplied by dt when the config says so.
-pub fn step_rewards(ctx: &StepContext, rewards: &Rewards, regularizers: &[RegularizerTerm]) -> Vec<(&'static str, f64)> {
+pub fn step_rewards(
+    ctx: &StepContext,
+    rewards: &Rewards,
+    regularizers: &[RegularizerTerm],
+) -> Vec<(&'static str, f64)> {
     let mut values = vec![0.0; rewards.task.len() + regularizers.len()];
     step_rewards_into(ctx, rewards, regularizers, &mut values);
     let names = rewards.task.iter().map(|t| t.name()).chain(regularizers.iter().map(|r| r.name()));
@@ -202,7 +206,12 @@ pub fn step_rewards(ctx: &StepContext, rewards: &Rewards, regularizers: &[Regula
 
 /// [`step_rewards`] written into `out` (one slot per term), for the allocation-free step loop;
 /// returns the total.
-pub fn step_rewards_into(ctx: &StepContext, rewards: &Rewards, regularizers: &[RegularizerTerm], out: &mut [f64]) -> f64 {
+pub fn step_rewards_into(
+    ctx: &StepContext,
+    rewards: &Rewards,
+    regularizers: &[RegularizerTerm],
+    out: &mut [f64],
+) -> f64 {
     let scale = if rewards.scale_by_dt { ctx.dt } else { 1.0 };
     let values = rewards.task.iter().map(|t| t.reward(ctx, rewards)).chain(regularizers.iter().map(|r| r.reward(ctx)));
     let mut total = 0.0;

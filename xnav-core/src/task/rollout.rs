@@ -29,7 +29,14 @@ pub enum ObservationKind {
 /// `level` when one is given (`NavEnv::fix_level`). Each step computes `observation` for every
 /// environment on the pool, as a policy would, and `policy` acts; a random policy draws from
 /// `seed`. Returns the reports in the order the episodes ended, and the observation's width.
-pub fn scripted_episodes(vec: &mut VecEnv, policy: ScriptedPolicy, observation: ObservationKind, episodes: usize, level: Option<u32>, seed: u64) -> (Vec<EpisodeReport>, usize) {
+pub fn scripted_episodes(
+    vec: &mut VecEnv,
+    policy: ScriptedPolicy,
+    observation: ObservationKind,
+    episodes: usize,
+    level: Option<u32>,
+    seed: u64,
+) -> (Vec<EpisodeReport>, usize) {
     if level.is_some() {
         for e in &mut vec.envs {
             e.fix_level(level);
@@ -48,7 +55,9 @@ pub fn scripted_episodes(vec: &mut VecEnv, policy: ScriptedPolicy, observation: 
         let actions: Vec<Vec<f64>> = match policy {
             ScriptedPolicy::GoalSeeking => vec.envs.iter_mut().map(|e| e.goal_seeking_action()).collect(),
             ScriptedPolicy::Zero => vec.envs.iter().map(|e| vec![0.0; action_size(e.kind())]).collect(),
-            ScriptedPolicy::Random => vec.envs.iter().map(|e| (0..action_size(e.kind())).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect(),
+            ScriptedPolicy::Random => {
+                vec.envs.iter().map(|e| (0..action_size(e.kind())).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect()
+            }
         };
         let (_, finished) = vec.step(&actions);
         done.extend(finished);

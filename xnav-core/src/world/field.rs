@@ -131,7 +131,14 @@ pub struct Field {
 /// Rough terrain: uniform heights in [−r, r] on a lattice twice the cell size, bilinearly
 /// interpolated onto the cells, so slopes stay walkable; r is the level's roughness, and the
 /// ground within `flat_radius` of `keep_flat` points is levelled.
-fn rough_terrain(size: Extent2, cell: f64, roughness: f64, rng: &mut Rng, keep_flat: &[(f64, f64)], flat_radius: f64) -> Terrain {
+fn rough_terrain(
+    size: Extent2,
+    cell: f64,
+    roughness: f64,
+    rng: &mut Rng,
+    keep_flat: &[(f64, f64)],
+    flat_radius: f64,
+) -> Terrain {
     let mut terrain = Terrain::flat(size, cell);
     if roughness <= 0.0 {
         return terrain;
@@ -195,7 +202,15 @@ pub fn count_and_size(generator: &ObstacleGenerator, level: u32, levels: u32) ->
 
 /// Places obstacles uniformly, keeping `clearance` free around start and goal; an obstacle that
 /// finds no free place in 200 draws is left out.
-fn place_obstacles(generator: &ObstacleGenerator, level: u32, levels: u32, size: Extent2, keep_clear: &[(f64, f64)], clearance: f64, rng: &mut Rng) -> Vec<Obstacle> {
+fn place_obstacles(
+    generator: &ObstacleGenerator,
+    level: u32,
+    levels: u32,
+    size: Extent2,
+    keep_clear: &[(f64, f64)],
+    clearance: f64,
+    rng: &mut Rng,
+) -> Vec<Obstacle> {
     let (count, footprint) = count_and_size(generator, level, levels);
     let mut obstacles = Vec::with_capacity(count);
     for _ in 0..count {
@@ -247,7 +262,14 @@ pub fn eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index: u32, roug
     build(grid, generator, level, derive(seed, &["field"]), rough, &suite.start_goal)
 }
 
-fn build(grid: &TrainingGrid, generator: &ObstacleGenerator, level: u32, seed: u64, rough: bool, sg: &StartGoal) -> Field {
+fn build(
+    grid: &TrainingGrid,
+    generator: &ObstacleGenerator,
+    level: u32,
+    seed: u64,
+    rough: bool,
+    sg: &StartGoal,
+) -> Field {
     let mut rng = Rng::new(seed);
     let size = grid.subfield;
     let (start, goal) = sample_start_goal(size, sg, &mut rng);

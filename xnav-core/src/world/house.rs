@@ -42,11 +42,19 @@ pub struct House {
 }
 
 fn wall_x(x0: f64, x1: f64, y: f64, t: f64, h: f64) -> HouseBox {
-    HouseBox { centre: [0.5 * (x0 + x1), y, 0.5 * h], half: [0.5 * (x1 - x0).abs(), 0.5 * t, 0.5 * h], kind: BoxKind::Wall }
+    HouseBox {
+        centre: [0.5 * (x0 + x1), y, 0.5 * h],
+        half: [0.5 * (x1 - x0).abs(), 0.5 * t, 0.5 * h],
+        kind: BoxKind::Wall,
+    }
 }
 
 fn wall_y(y0: f64, y1: f64, x: f64, t: f64, h: f64) -> HouseBox {
-    HouseBox { centre: [x, 0.5 * (y0 + y1), 0.5 * h], half: [0.5 * t, 0.5 * (y1 - y0).abs(), 0.5 * h], kind: BoxKind::Wall }
+    HouseBox {
+        centre: [x, 0.5 * (y0 + y1), 0.5 * h],
+        half: [0.5 * t, 0.5 * (y1 - y0).abs(), 0.5 * h],
+        kind: BoxKind::Wall,
+    }
 }
 
 /// Splits `length` into `n` parts each at least `min`, at random (fewer parts if it must).
@@ -63,14 +71,20 @@ pub fn generate(config: &ProceduralHouse) -> House {
     let mut rng = Rng::new(derive(config.seed, &["house"]));
     // Work in a frame where the corridor runs along u (the longer side), then map back.
     let along_x = config.footprint.x >= config.footprint.y;
-    let (length, depth) = if along_x { (config.footprint.x, config.footprint.y) } else { (config.footprint.y, config.footprint.x) };
+    let (length, depth) =
+        if along_x { (config.footprint.x, config.footprint.y) } else { (config.footprint.y, config.footprint.x) };
     let (t, h, door) = (config.wall_thickness, config.wall_height, config.door_width);
     let c0 = 0.5 * (depth - config.corridor_width);
     let c1 = 0.5 * (depth + config.corridor_width);
     let rooms_total = config.rooms.min + rng.below(u64::from(config.rooms.max - config.rooms.min) + 1) as u32;
     let per_side = [rooms_total.div_ceil(2) as usize, (rooms_total / 2) as usize];
 
-    let mut boxes = vec![wall_x(0.0, length, 0.0, t, h), wall_x(0.0, length, depth, t, h), wall_y(0.0, depth, 0.0, t, h), wall_y(0.0, depth, length, t, h)];
+    let mut boxes = vec![
+        wall_x(0.0, length, 0.0, t, h),
+        wall_x(0.0, length, depth, t, h),
+        wall_y(0.0, depth, 0.0, t, h),
+        wall_y(0.0, depth, length, t, h),
+    ];
     let mut rooms = 0;
     for (side, &count) in per_side.iter().enumerate() {
         let (y_room0, y_room1, y_corridor_wall) = if side == 0 { (0.0, c0, c0) } else { (c1, depth, c1) };
@@ -88,12 +102,16 @@ pub fn generate(config: &ProceduralHouse) -> House {
                 boxes.push(wall_y(y_room0, y_room1, u1, t, h));
             }
             // Furniture, clear of the door's approach and of each other.
-            let pieces = config.furniture_per_room.min + rng.below(u64::from(config.furniture_per_room.max - config.furniture_per_room.min) + 1) as u32;
+            let pieces = config.furniture_per_room.min
+                + rng.below(u64::from(config.furniture_per_room.max - config.furniture_per_room.min) + 1) as u32;
             let door_y = y_corridor_wall;
             let mut placed: Vec<HouseBox> = Vec::new();
             for _ in 0..pieces {
                 for _ in 0..50 {
-                    let (a, b) = (rng.uniform(config.furniture_size.min, config.furniture_size.max), rng.uniform(config.furniture_size.min, config.furniture_size.max));
+                    let (a, b) = (
+                        rng.uniform(config.furniture_size.min, config.furniture_size.max),
+                        rng.uniform(config.furniture_size.min, config.furniture_size.max),
+                    );
                     let height = rng.uniform(config.furniture_height.min, config.furniture_height.max);
                     let margin = t + 0.2;
                     let (lo_u, hi_u) = (u0 + margin + 0.5 * a, u1 - margin - 0.5 * a);
@@ -103,9 +121,16 @@ pub fn generate(config: &ProceduralHouse) -> House {
                     }
                     let (cu, cv) = (rng.uniform(lo_u, hi_u), rng.uniform(lo_v, hi_v));
                     let near_door = (cu - door_at).abs() < 0.5 * a + door && (cv - door_y).abs() < 0.5 * b + 1.2;
-                    let overlaps = placed.iter().any(|p| (p.centre[0] - cu).abs() < p.half[0] + 0.5 * a + 0.6 && (p.centre[1] - cv).abs() < p.half[1] + 0.5 * b + 0.6);
+                    let overlaps = placed.iter().any(|p| {
+                        (p.centre[0] - cu).abs() < p.half[0] + 0.5 * a + 0.6
+                            && (p.centre[1] - cv).abs() < p.half[1] + 0.5 * b + 0.6
+                    });
                     if !near_door && !overlaps {
-                        placed.push(HouseBox { centre: [cu, cv, 0.5 * height], half: [0.5 * a, 0.5 * b, 0.5 * height], kind: BoxKind::Furniture });
+                        placed.push(HouseBox {
+                            centre: [cu, cv, 0.5 * height],
+                            half: [0.5 * a, 0.5 * b, 0.5 * height],
+                            kind: BoxKind::Furniture,
+                        });
                         break;
                     }
                 }
@@ -125,16 +150,44 @@ pub fn generate(config: &ProceduralHouse) -> House {
 impl House {
     /// The house as an OBJ triangle mesh (z up, metres): a floor quad and every box.
     pub fn to_obj(&self, comment: &str) -> String {
-        let mut out = format!("# {comment}\n# xnav procedural house, {} × {} m, {} rooms, z up, metres\n", self.size.0, self.size.1, self.rooms);
-        out.push_str(&format!("v 0 0 0\nv {} 0 0\nv {} {} 0\nv 0 {} 0\nf 1 2 3\nf 1 3 4\n", self.size.0, self.size.0, self.size.1, self.size.1));
+        let mut out = format!(
+            "# {comment}\n# xnav procedural house, {} × {} m, {} rooms, z up, metres\n",
+            self.size.0, self.size.1, self.rooms
+        );
+        out.push_str(&format!(
+            "v 0 0 0\nv {} 0 0\nv {} {} 0\nv 0 {} 0\nf 1 2 3\nf 1 3 4\n",
+            self.size.0, self.size.0, self.size.1, self.size.1
+        ));
         let mut base = 5;
         for b in &self.boxes {
             let [cx, cy, cz] = b.centre;
             let [hx, hy, hz] = b.half;
-            for (sx, sy, sz) in [(-1., -1., -1.), (1., -1., -1.), (1., 1., -1.), (-1., 1., -1.), (-1., -1., 1.), (1., -1., 1.), (1., 1., 1.), (-1., 1., 1.)] {
+            for (sx, sy, sz) in [
+                (-1., -1., -1.),
+                (1., -1., -1.),
+                (1., 1., -1.),
+                (-1., 1., -1.),
+                (-1., -1., 1.),
+                (1., -1., 1.),
+                (1., 1., 1.),
+                (-1., 1., 1.),
+            ] {
                 out.push_str(&format!("v {:.4} {:.4} {:.4}\n", cx + sx * hx, cy + sy * hy, cz + sz * hz));
             }
-            for [a, b2, c] in [[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]] {
+            for [a, b2, c] in [
+                [0, 2, 1],
+                [0, 3, 2],
+                [4, 5, 6],
+                [4, 6, 7],
+                [0, 1, 5],
+                [0, 5, 4],
+                [1, 2, 6],
+                [1, 6, 5],
+                [2, 3, 7],
+                [2, 7, 6],
+                [3, 0, 4],
+                [3, 4, 7],
+            ] {
                 out.push_str(&format!("f {} {} {}\n", base + a, base + b2, base + c));
             }
             base += 8;
@@ -148,12 +201,20 @@ pub type Pair = ((f64, f64), (f64, f64), f64);
 
 /// Start/goal pairs in free space of `occupancy` (already inflated by the robot's radius) whose
 /// geodesic distance lies in `geodesic`, drawn from `seed`; each with its path length.
-pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, geodesic: crate::config::common::Range, seed: u64) -> Vec<Pair> {
+pub fn sample_pairs(
+    occupancy: &crate::world::paths::Occupancy,
+    count: usize,
+    geodesic: crate::config::common::Range,
+    seed: u64,
+) -> Vec<Pair> {
     let min_distance = geodesic.min;
     use crate::world::paths::shortest_path;
     let mut rng = Rng::new(seed);
     let mut pairs = Vec::with_capacity(count);
-    let free: Vec<(usize, usize)> = (0..occupancy.ny).flat_map(|j| (0..occupancy.nx).map(move |i| (i, j))).filter(|c| !occupancy.is_blocked(*c)).collect();
+    let free: Vec<(usize, usize)> = (0..occupancy.ny)
+        .flat_map(|j| (0..occupancy.nx).map(move |i| (i, j)))
+        .filter(|c| !occupancy.is_blocked(*c))
+        .collect();
     if free.is_empty() {
         return pairs;
     }
@@ -180,14 +241,19 @@ pub fn sample_pairs(occupancy: &crate::world::paths::Occupancy, count: usize, ge
 
 /// The triangle mesh of a house environment file (generated, or read relative to `ron_dir`) and
 /// the height of its walkable floor.
-pub fn house_mesh(env: &crate::config::environment::EnvironmentFile, ron_dir: &std::path::Path) -> Result<(crate::world::mesh::TriMesh, f64), crate::world::mesh::MeshError> {
+pub fn house_mesh(
+    env: &crate::config::environment::EnvironmentFile,
+    ron_dir: &std::path::Path,
+) -> Result<(crate::world::mesh::TriMesh, f64), crate::world::mesh::MeshError> {
     use crate::config::environment::{EnvironmentFile, UpAxis};
     match env {
         EnvironmentFile::ProceduralHouse(config) => {
             let obj = generate(config).to_obj("generated");
             Ok((crate::world::mesh::parse_obj(&obj, UpAxis::Z, 1.0)?, 0.0))
         }
-        EnvironmentFile::MeshHouse(m) => Ok((crate::world::mesh::read_obj(&ron_dir.join(&m.mesh), m.up_axis, m.scale)?, m.floor_height)),
+        EnvironmentFile::MeshHouse(m) => {
+            Ok((crate::world::mesh::read_obj(&ron_dir.join(&m.mesh), m.up_axis, m.scale)?, m.floor_height))
+        }
         other => Err(crate::world::mesh::MeshError::new(format!("a {} is not a house", other.variant_name()))),
     }
 }

@@ -94,8 +94,14 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, MeshErro
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                let coords: Vec<f64> = words.take(3).map(|w| w.parse::<f64>().map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a number")))).collect::<Result<_, _>>()?;
-                let [x, y, z] = <[f64; 3]>::try_from(coords).map_err(|_| MeshError::at_line(line_no, "a vertex needs x, y and z"))?;
+                let coords: Vec<f64> = words
+                    .take(3)
+                    .map(|w| {
+                        w.parse::<f64>().map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a number")))
+                    })
+                    .collect::<Result<_, _>>()?;
+                let [x, y, z] = <[f64; 3]>::try_from(coords)
+                    .map_err(|_| MeshError::at_line(line_no, "a vertex needs x, y and z"))?;
                 let (x, y, z) = match up {
                     UpAxis::Z => (x, y, z),
                     // y up → z up: (x, y, z) ↦ (x, −z, y).
@@ -107,10 +113,15 @@ pub fn parse_obj(text: &str, up: UpAxis, scale: f64) -> Result<TriMesh, MeshErro
                 let indices: Vec<u32> = words
                     .map(|w| {
                         let first = w.split('/').next().unwrap_or("");
-                        let i: i64 = first.parse().map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a vertex index")))?;
+                        let i: i64 = first
+                            .parse()
+                            .map_err(|_| MeshError::at_line(line_no, format!("{w:?} is not a vertex index")))?;
                         let resolved = if i < 0 { vertices.len() as i64 + i } else { i - 1 };
                         if resolved < 0 || resolved >= vertices.len() as i64 {
-                            return Err(MeshError::at_line(line_no, format!("vertex {i} does not exist ({} so far)", vertices.len())));
+                            return Err(MeshError::at_line(
+                                line_no,
+                                format!("vertex {i} does not exist ({} so far)", vertices.len()),
+                            ));
                         }
                         Ok(resolved as u32)
                     })
@@ -137,7 +148,8 @@ mod tests {
 
     #[test]
     fn parses_faces_polygons_slashes_and_negative_indices() {
-        let text = "# a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\nv 0 0 1\nf -1 1 2\n";
+        let text = "# a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\nv \
+            0 0 1\nf -1 1 2\n";
         let m = parse_obj(text, UpAxis::Z, 2.0).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [4, 0, 1]]);
         assert_eq!(m.vertices[2], [2.0, 2.0, 0.0]);
@@ -147,8 +159,14 @@ mod tests {
 
     #[test]
     fn malformed_and_empty_meshes_are_clear_errors() {
-        assert_eq!(parse_obj("v 0 0 zero\n", UpAxis::Z, 1.0).unwrap_err().to_string(), "line 1: \"zero\" is not a number");
-        assert_eq!(parse_obj("v 0 0 0\nf 1 2 3\n", UpAxis::Z, 1.0).unwrap_err(), MeshError::at_line(2, "vertex 2 does not exist (1 so far)"));
+        assert_eq!(
+            parse_obj("v 0 0 zero\n", UpAxis::Z, 1.0).unwrap_err().to_string(),
+            "line 1: \"zero\" is not a number"
+        );
+        assert_eq!(
+            parse_obj("v 0 0 0\nf 1 2 3\n", UpAxis::Z, 1.0).unwrap_err(),
+            MeshError::at_line(2, "vertex 2 does not exist (1 so far)")
+        );
         assert_eq!(parse_obj("# nothing\nv 0 0 0\n", UpAxis::Z, 1.0).unwrap_err().to_string(), "the mesh has no faces");
         let missing = read_obj(Path::new("/nonexistent/house.obj"), UpAxis::Z, 1.0).unwrap_err();
         assert_eq!(missing.to_string(), "/nonexistent/house.obj: no such mesh file");

@@ -10,7 +10,13 @@ use crate::rng::{Rng, derive};
 /// `radius` can connect: the obstacles stay, and the pair is redrawn (on the boundary, apart by
 /// the suite's minimum) until the shortest path exists. Returns the field and that path's
 /// length, or `None` when 100 draws found no connected pair.
-pub fn reachable_eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index: u32, rough: bool, radius: f64) -> Option<(Field, f64)> {
+pub fn reachable_eval_environment(
+    suite: &EvalSuite,
+    grid: &TrainingGrid,
+    index: u32,
+    rough: bool,
+    radius: f64,
+) -> Option<(Field, f64)> {
     let mut field = eval_environment(suite, grid, index, rough);
     let occupancy = Occupancy::of_field(&field, radius, 0.05);
     let mut rng = Rng::new(derive(field.seed, &["reachable", &radius.to_bits().to_string()]));
@@ -57,7 +63,13 @@ pub fn draw_pair_by_geodesic(
 
 /// Up to 100 start/goal pairs on `field`'s boundary until `occupancy` connects one; sets it on
 /// the field and returns its shortest path length. `keep_given` tries the field's own pair first.
-pub fn connect_start_goal(field: &mut Field, occupancy: &Occupancy, start_goal: &StartGoal, rng: &mut Rng, keep_given: bool) -> Option<f64> {
+pub fn connect_start_goal(
+    field: &mut Field,
+    occupancy: &Occupancy,
+    start_goal: &StartGoal,
+    rng: &mut Rng,
+    keep_given: bool,
+) -> Option<f64> {
     for attempt in 0..100 {
         if attempt > 0 || !keep_given {
             (field.start, field.goal) = sample_start_goal(field.size, start_goal, rng);

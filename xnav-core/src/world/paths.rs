@@ -77,7 +77,12 @@ impl Occupancy {
                 for dj in -r..=r {
                     for di in -r..=r {
                         let (x, y) = (i + di, j + dj);
-                        if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny && ((di * di + dj * dj) as f64) * self.cell * self.cell <= radius * radius {
+                        if x >= 0
+                            && y >= 0
+                            && (x as usize) < self.nx
+                            && (y as usize) < self.ny
+                            && ((di * di + dj * dj) as f64) * self.cell * self.cell <= radius * radius
+                        {
                             out.blocked[y as usize * self.nx + x as usize] = true;
                         }
                     }
@@ -236,8 +241,11 @@ pub fn shortest_path(grid: &Occupancy, start: (f64, f64), goal: (f64, f64)) -> P
                 continue;
             }
             let p = parent[cell];
-            let (from, via) =
-                if grid.line_of_sight(position(p), position(next)) { (p, cost[p] + distance(position(p), position(next))) } else { (cell, cost[cell] + distance(position(cell), position(next))) };
+            let (from, via) = if grid.line_of_sight(position(p), position(next)) {
+                (p, cost[p] + distance(position(p), position(next)))
+            } else {
+                (cell, cost[cell] + distance(position(cell), position(next)))
+            };
             if via < cost[next] {
                 cost[next] = via;
                 parent[next] = from;
@@ -269,7 +277,24 @@ pub struct DistanceField {
 pub const BLOCKED_COST: f64 = 10.0;
 
 /// The distance field's neighbours: the 8 adjacent cells and the 8 a knight's move away.
-const STENCIL: [(i64, i64); 16] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+const STENCIL: [(i64, i64); 16] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+    (1, 2),
+    (2, 1),
+    (-1, 2),
+    (-2, 1),
+    (1, -2),
+    (2, -1),
+    (-1, -2),
+    (-2, -1),
+];
 
 impl DistanceField {
     /// The distance of every cell to `goal` through free cells.
@@ -457,7 +482,10 @@ mod tests {
         let field = DistanceField::to_goal(&walled, (2.0, 0.0));
         let points = field.points_along_descent((-2.0, 0.0), &[1.0, 2.0, 20.0]);
         let towards_corner = ((-0.4f64 + 2.0), 3.0f64);
-        let unit = (towards_corner.0 / towards_corner.0.hypot(towards_corner.1), towards_corner.1 / towards_corner.0.hypot(towards_corner.1));
+        let unit = (
+            towards_corner.0 / towards_corner.0.hypot(towards_corner.1),
+            towards_corner.1 / towards_corner.0.hypot(towards_corner.1),
+        );
         for (point, along) in points[..2].iter().zip([1.0, 2.0]) {
             let (dx, dy) = (point.0 + 2.0, point.1);
             // Up and to the right, about `along` from the start, near the line to the corner.
@@ -508,13 +536,19 @@ mod tests {
         let mut rng = crate::rng::Rng::new(11);
         for trial in 0..6 {
             let (nx, ny) = (37 + 11 * trial, 61 - 5 * trial);
-            let discs: Vec<(f64, f64, f64)> = (0..8).map(|_| (rng.uniform(-2.0, 2.0), rng.uniform(-3.0, 3.0), rng.uniform(0.1, 0.6))).collect();
-            let grid = Occupancy::from_fn((-2.0, -3.0), nx, ny, 0.1, |x, y| discs.iter().any(|(cx, cy, r)| (x - cx).hypot(y - cy) <= *r));
+            let discs: Vec<(f64, f64, f64)> =
+                (0..8).map(|_| (rng.uniform(-2.0, 2.0), rng.uniform(-3.0, 3.0), rng.uniform(0.1, 0.6))).collect();
+            let grid = Occupancy::from_fn((-2.0, -3.0), nx, ny, 0.1, |x, y| {
+                discs.iter().any(|(cx, cy, r)| (x - cx).hypot(y - cy) <= *r)
+            });
             // Goals inside, on the edge and outside the grid (clamped to its nearest cell).
             for goal in [(rng.uniform(-2.0, 2.0), rng.uniform(-3.0, 3.0)), (-2.0, -3.0), (5.0, 0.3)] {
                 let fast = DistanceField::to_goal(&grid, goal).distance;
                 let plain = distances_the_plain_way(&grid, goal);
-                assert!(fast.iter().zip(&plain).all(|(a, b)| a.to_bits() == b.to_bits()), "trial {trial}, goal {goal:?}");
+                assert!(
+                    fast.iter().zip(&plain).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "trial {trial}, goal {goal:?}"
+                );
             }
         }
     }

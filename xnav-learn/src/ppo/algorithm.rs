@@ -29,7 +29,9 @@ impl Learner {
     /// Networks initialised from `seed` (see [`crate::device::seeded`]).
     pub fn new_seeded(observations: usize, actions: usize, ppo: &Ppo, device: &Device, seed: u64) -> Self {
         let device = device.clone().autodiff();
-        let model = crate::device::seeded(&device, seed, || ActorCritic::new(observations, actions, &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &device));
+        let model = crate::device::seeded(&device, seed, || {
+            ActorCritic::new(observations, actions, &ppo.actor_hidden, &ppo.critic_hidden, ppo.init_noise_std, &device)
+        });
         Self { model, optim: adam(), learning_rate: ppo.learning_rate, device }
     }
 
@@ -66,8 +68,10 @@ impl Learner {
                     out
                 };
                 let pick = |src: &[f64]| -> Vec<f32> { chunk.iter().map(|&i| src[i] as f32).collect() };
-                let obs = Tensor::<2>::from_data(TensorData::new(gather(&r.observations, obs_size), [m, obs_size]), &dev);
-                let actions = Tensor::<2>::from_data(TensorData::new(gather(&r.actions, act_size), [m, act_size]), &dev);
+                let obs =
+                    Tensor::<2>::from_data(TensorData::new(gather(&r.observations, obs_size), [m, obs_size]), &dev);
+                let actions =
+                    Tensor::<2>::from_data(TensorData::new(gather(&r.actions, act_size), [m, act_size]), &dev);
                 let old_means = gather(&r.means, act_size);
                 let old_log_prob = Tensor::<1>::from_data(TensorData::new(pick(&r.log_probs), [m]), &dev);
                 let adv = Tensor::<1>::from_data(TensorData::new(pick(&advantages), [m]), &dev);
@@ -103,9 +107,13 @@ impl Learner {
                     (out.value - ret).powi_scalar(2).mean()
                 };
                 let entropy = entropy(out.log_std);
-                let mut loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef) - entropy.clone().mul_scalar(ppo.entropy_coef);
+                let mut loss = surrogate_loss.clone() + value_loss.clone().mul_scalar(ppo.value_loss_coef)
+                    - entropy.clone().mul_scalar(ppo.entropy_coef);
                 if r.imitation_coef > 0.0 && !r.teacher_actions.is_empty() {
-                    let teacher = Tensor::<2>::from_data(TensorData::new(gather(&r.teacher_actions, act_size), [m, act_size]), &dev);
+                    let teacher = Tensor::<2>::from_data(
+                        TensorData::new(gather(&r.teacher_actions, act_size), [m, act_size]),
+                        &dev,
+                    );
                     let imitation = (out.mean.clone() - teacher).powi_scalar(2).mean();
                     losses.imitation += f64::from(imitation.clone().into_scalar::<f32>());
                     loss = loss + imitation.mul_scalar(r.imitation_coef);

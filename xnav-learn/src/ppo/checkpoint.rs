@@ -48,12 +48,19 @@ const MAX_LAYERS: usize = 16;
 impl PolicyMeta {
     /// Whether the sizes read from a file describe a network that can be built.
     pub fn check(&self) -> Result<(), LearnError> {
-        let widths = [self.observation_size, self.action_size].into_iter().chain(self.actor_hidden.iter().copied()).chain(self.critic_hidden.iter().copied());
+        let widths = [self.observation_size, self.action_size]
+            .into_iter()
+            .chain(self.actor_hidden.iter().copied())
+            .chain(self.critic_hidden.iter().copied());
         if let Some(w) = widths.clone().find(|&w| w == 0 || w > MAX_LAYER_WIDTH) {
             return Err(LearnError::Invalid(format!("a layer of {w} units (each must be 1 to {MAX_LAYER_WIDTH})")));
         }
         if self.actor_hidden.len() > MAX_LAYERS || self.critic_hidden.len() > MAX_LAYERS {
-            return Err(LearnError::Invalid(format!("{} actor and {} critic hidden layers (at most {MAX_LAYERS})", self.actor_hidden.len(), self.critic_hidden.len())));
+            return Err(LearnError::Invalid(format!(
+                "{} actor and {} critic hidden layers (at most {MAX_LAYERS})",
+                self.actor_hidden.len(),
+                self.critic_hidden.len()
+            )));
         }
         Ok(())
     }
@@ -114,7 +121,13 @@ pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> LearnError {
 /// Writes a checkpoint folder `root/folder` with `contents`, then points `root/latest.json` at
 /// it (`pointer`, replaced atomically), then removes the older folders named `prefix…`. An
 /// interruption at any moment leaves the previous checkpoint complete and pointed at.
-pub(crate) fn write_checkpoint_folder(root: &Path, folder: &str, prefix: &str, pointer: &str, contents: impl FnOnce(&Path) -> Result<(), LearnError>) -> Result<PathBuf, LearnError> {
+pub(crate) fn write_checkpoint_folder(
+    root: &Path,
+    folder: &str,
+    prefix: &str,
+    pointer: &str,
+    contents: impl FnOnce(&Path) -> Result<(), LearnError>,
+) -> Result<PathBuf, LearnError> {
     let dir = root.join(folder);
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
@@ -150,12 +163,19 @@ fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, LearnErr
 /// The newest checkpoint under `root` that is intact and that `open` accepts: the one
 /// `latest.json` names, else the one before it. A checkpoint whose files differ from its
 /// `files.json` is skipped, with a warning that names it.
-pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl Fn(&Path) -> Result<T, LearnError>) -> Result<Option<T>, LearnError> {
+pub(crate) fn newest_intact_checkpoint<T>(
+    root: &Path,
+    prefix: &str,
+    open: impl Fn(&Path) -> Result<T, LearnError>,
+) -> Result<Option<T>, LearnError> {
     let latest = root.join("latest.json");
     if !latest.exists() {
         return Ok(None);
     }
-    let pointed = std::fs::read_to_string(&latest).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["folder"].as_str().map(str::to_string));
+    let pointed = std::fs::read_to_string(&latest)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["folder"].as_str().map(str::to_string));
     let mut candidates: Vec<String> = pointed.clone().into_iter().collect();
     candidates.extend(checkpoint_folders(root, prefix)?.into_iter().filter(|n| Some(n) != pointed.as_ref()));
     let mut damaged = Vec::new();
@@ -179,7 +199,13 @@ pub(crate) fn newest_intact_checkpoint<T>(root: &Path, prefix: &str, open: impl 
 
 impl Checkpoint {
     /// Writes a checkpoint of iteration `iteration` under `root` and points `latest.json` at it.
-    pub fn write(root: &Path, iteration: usize, model: &ActorCritic, optim: &ModuleOptimizer, state: TrainerState) -> Result<PathBuf, LearnError> {
+    pub fn write(
+        root: &Path,
+        iteration: usize,
+        model: &ActorCritic,
+        optim: &ModuleOptimizer,
+        state: TrainerState,
+    ) -> Result<PathBuf, LearnError> {
         let folder = format!("iteration_{iteration:06}");
         let pointer = serde_json::to_string(&Latest { folder: folder.clone(), iteration }).expect("serializes");
         write_checkpoint_folder(root, &folder, "iteration_", &pointer, |dir| {
@@ -188,7 +214,8 @@ impl Checkpoint {
             let optim_path = dir.join("optimizer.bpk");
             optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
             let state_path = dir.join("state.json");
-            write_atomic(&state_path, serde_json::to_string(&state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))
+            write_atomic(&state_path, serde_json::to_string(&state).expect("serializes").as_bytes())
+                .map_err(|e| io(&state_path, e))
         })
     }
 
@@ -198,7 +225,11 @@ impl Checkpoint {
             let state_path = dir.join("state.json");
             let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
             let state: TrainerState = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
-            state.meta.check().and_then(|_| state.normalizer.check(state.meta.observation_size)).map_err(|e| io(&state_path, e))?;
+            state
+                .meta
+                .check()
+                .and_then(|_| state.normalizer.check(state.meta.observation_size))
+                .map_err(|e| io(&state_path, e))?;
             Ok(Self { dir: dir.to_path_buf(), state })
         })
     }
@@ -214,7 +245,8 @@ impl Checkpoint {
         let path = self.dir.join("optimizer.bpk");
         // Read into memory, not lazily from the file: the next checkpoint deletes this folder.
         let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
-        let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&path, e))?;
+        let record =
+            OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&path, e))?;
         Ok(fresh.load_record(record))
     }
 }
@@ -252,9 +284,11 @@ impl ExpertPolicy {
         crate::device::with_stable_ids(self.model.clone()).save_file(&tmp).map_err(|e| io(&tmp, e))?;
         let model_path = dir.join("model.bpk");
         std::fs::rename(&tmp, &model_path).map_err(|e| io(&model_path, e))?;
-        let file = PolicyFile { format: POLICY_FORMAT.into(), meta: self.meta.clone(), normalizer: self.normalizer.clone() };
+        let file =
+            PolicyFile { format: POLICY_FORMAT.into(), meta: self.meta.clone(), normalizer: self.normalizer.clone() };
         let path = dir.join("policy.json");
-        write_atomic(&path, serde_json::to_string_pretty(&file).expect("serializes").as_bytes()).map_err(|e| io(&path, e))
+        write_atomic(&path, serde_json::to_string_pretty(&file).expect("serializes").as_bytes())
+            .map_err(|e| io(&path, e))
     }
 
     /// Reads `policy.json` and `model.bpk` from `dir`, checking the format and the sizes.
@@ -263,7 +297,10 @@ impl ExpertPolicy {
         let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
         let file: PolicyFile = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
         if file.format != POLICY_FORMAT {
-            return Err(LearnError::file(&path, format!("format {:?} is not an expert policy ({POLICY_FORMAT})", file.format)));
+            return Err(LearnError::file(
+                &path,
+                format!("format {:?} is not an expert policy ({POLICY_FORMAT})", file.format),
+            ));
         }
         let m = &file.meta;
         m.check().and_then(|_| file.normalizer.check(m.observation_size)).map_err(|e| io(&path, e))?;
@@ -295,7 +332,14 @@ mod tests {
     #[test]
     fn a_saved_policy_acts_as_the_one_in_memory() {
         let device = Device::flex();
-        let meta = PolicyMeta { group: RobotGroup::Wheeled, observation_size: 5, action_size: 2, actor_hidden: vec![8], critic_hidden: vec![8], residual_to_controller: false };
+        let meta = PolicyMeta {
+            group: RobotGroup::Wheeled,
+            observation_size: 5,
+            action_size: 2,
+            actor_hidden: vec![8],
+            critic_hidden: vec![8],
+            residual_to_controller: false,
+        };
         let model = crate::device::seeded(&device, 7, || ActorCritic::new(5, 2, &[8], &[8], 1.0, &device));
         let mut normalizer = Normalizer::new(5, true);
         normalizer.update(&(0..50).map(|i| (i % 7) as f32 * 0.3 - 1.0).collect::<Vec<_>>());
@@ -314,7 +358,14 @@ mod tests {
     #[test]
     fn an_expert_loads_while_a_training_holds_the_stream() {
         let device = Device::flex();
-        let meta = PolicyMeta { group: RobotGroup::SmallQuad, observation_size: 4, action_size: 3, actor_hidden: vec![8], critic_hidden: vec![8], residual_to_controller: false };
+        let meta = PolicyMeta {
+            group: RobotGroup::SmallQuad,
+            observation_size: 4,
+            action_size: 3,
+            actor_hidden: vec![8],
+            critic_hidden: vec![8],
+            residual_to_controller: false,
+        };
         let model = crate::device::seeded(&device, 5, || ActorCritic::new(4, 3, &[8], &[8], 1.0, &device));
         let policy = ExpertPolicy::new(meta, Normalizer::new(4, true), &model, &device);
         let dir = std::env::temp_dir().join(format!("xnav-policy-held-{}", std::process::id()));
@@ -323,7 +374,11 @@ mod tests {
         let (sent, loaded) = std::sync::mpsc::channel();
         let from = dir.clone();
         std::thread::spawn(move || {
-            let _ = sent.send(ExpertPolicy::load(&from, &Device::flex()).map(|p| p.act(&[0.5, -0.5, 0.25, 1.0])).map_err(|e| e.to_string()));
+            let _ = sent.send(
+                ExpertPolicy::load(&from, &Device::flex())
+                    .map(|p| p.act(&[0.5, -0.5, 0.25, 1.0]))
+                    .map_err(|e| e.to_string()),
+            );
         });
         let got = loaded.recv_timeout(std::time::Duration::from_secs(60));
         drop(held);

@@ -108,8 +108,12 @@ impl VecEnvironment for ExpertEnvs {
     }
 
     fn observation_name(&self, index: usize) -> &'static str {
-        let layout =
-            expert_layout(self.setup.group.kind(), self.setup.settings.experts.observations_of(self.setup.group), &self.setup.settings.experts.height_scan, self.setup.action_prior().is_some());
+        let layout = expert_layout(
+            self.setup.group.kind(),
+            self.setup.settings.experts.observations_of(self.setup.group),
+            &self.setup.settings.experts.height_scan,
+            self.setup.action_prior().is_some(),
+        );
         layout.slices.iter().find(|s| (s.start..s.start + s.len).contains(&index)).map_or("?", |s| s.name)
     }
 }

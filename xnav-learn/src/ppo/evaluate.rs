@@ -70,7 +70,9 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
 /// The privileged scripted controller ([`xnav_core::task::env::NavEnv::goal_seeking_action`])
 /// on exactly the episodes [`evaluate`] runs: the reference an expert is read against.
 pub fn evaluate_reference(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize) -> ExpertScore {
-    score_episodes(setup, levels, episodes_per_level, &mut |venv, _| venv.envs.iter_mut().map(|e| e.goal_seeking_action()).collect())
+    score_episodes(setup, levels, episodes_per_level, &mut |venv, _| {
+        venv.envs.iter_mut().map(|e| e.goal_seeking_action()).collect()
+    })
 }
 
 /// One episode per environment, `episodes_per_level` environments per level, the level fixed;
@@ -102,7 +104,14 @@ fn score_episodes(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize
         }
         let episodes: Vec<EpisodeReport> = finished.into_iter().flatten().collect();
         let (to_goal, success_rate, fall_rate, speed, _) = summarize(&episodes);
-        per_level.push(LevelScore { level, episodes: episodes.len(), success_rate, fall_rate, mean_forward_speed_mps: speed, mean_speed_to_goal_mps: to_goal });
+        per_level.push(LevelScore {
+            level,
+            episodes: episodes.len(),
+            success_rate,
+            fall_rate,
+            mean_forward_speed_mps: speed,
+            mean_speed_to_goal_mps: to_goal,
+        });
         all.extend(episodes);
     }
     let (to_goal, success_rate, fall_rate, speed, distance) = summarize(&all);

@@ -6,7 +6,14 @@
 ///
 /// `dones[t][e]` says the episode of env `e` ended at step `t`; `last_values` are the values of
 /// the observations after the final step.
-pub fn gae(rewards: &[Vec<f64>], values: &[Vec<f64>], dones: &[Vec<bool>], last_values: &[f64], gamma: f64, lambda: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+pub fn gae(
+    rewards: &[Vec<f64>],
+    values: &[Vec<f64>],
+    dones: &[Vec<bool>],
+    last_values: &[f64],
+    gamma: f64,
+    lambda: f64,
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let steps = rewards.len();
     let envs = last_values.len();
     let mut advantages = vec![vec![0.0; envs]; steps];
@@ -46,7 +53,8 @@ mod tests {
     #[test]
     fn hand_computed_two_steps_with_lambda() {
         // δ1 = 1 + 0.5·3 − 2 = 0.5; δ0 = 0 + 0.5·2 − 1 = 0; A0 = δ0 + 0.5·0.5·δ1 = 0.125.
-        let (a, _) = gae(&[vec![0.0], vec![1.0]], &[vec![1.0], vec![2.0]], &[vec![false], vec![false]], &[3.0], 0.5, 0.5);
+        let (a, _) =
+            gae(&[vec![0.0], vec![1.0]], &[vec![1.0], vec![2.0]], &[vec![false], vec![false]], &[3.0], 0.5, 0.5);
         assert!((a[1][0] - 0.5).abs() < 1e-12);
         assert!((a[0][0] - 0.125).abs() < 1e-12);
     }
@@ -54,7 +62,8 @@ mod tests {
     #[test]
     fn an_episode_end_cuts_bootstrapping_and_the_recursion() {
         // Step 0 ends an episode: its advantage is r − V, whatever follows.
-        let (a, _) = gae(&[vec![1.0], vec![100.0]], &[vec![0.25], vec![7.0]], &[vec![true], vec![false]], &[9.0], 0.99, 0.95);
+        let (a, _) =
+            gae(&[vec![1.0], vec![100.0]], &[vec![0.25], vec![7.0]], &[vec![true], vec![false]], &[9.0], 0.99, 0.95);
         assert!((a[0][0] - 0.75).abs() < 1e-12);
     }
 

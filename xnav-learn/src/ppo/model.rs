@@ -23,7 +23,8 @@ pub struct Mlp {
 impl Mlp {
     /// Layers `input → hidden… → output`.
     pub fn new(input: usize, hidden: &[usize], output: usize, device: &Device) -> Self {
-        let sizes: Vec<usize> = std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(output)).collect();
+        let sizes: Vec<usize> =
+            std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(output)).collect();
         let layers = sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect();
         Self { layers }
     }
@@ -64,7 +65,14 @@ pub struct Outputs {
 
 impl ActorCritic {
     /// Fresh networks; the standard deviation starts at `init_noise_std`.
-    pub fn new(observations: usize, actions: usize, actor_hidden: &[usize], critic_hidden: &[usize], init_noise_std: f64, device: &Device) -> Self {
+    pub fn new(
+        observations: usize,
+        actions: usize,
+        actor_hidden: &[usize],
+        critic_hidden: &[usize],
+        init_noise_std: f64,
+        device: &Device,
+    ) -> Self {
         Self {
             actor: Mlp::new(observations, actor_hidden, actions, device),
             critic: Mlp::new(observations, critic_hidden, 1, device),

@@ -36,10 +36,17 @@ impl Normalizer {
     /// Whether statistics read from a file fit observations of `size` values and are usable.
     pub fn check(&self, size: usize) -> Result<(), LearnError> {
         if self.mean.len() != size || self.m2.len() != size {
-            return Err(LearnError::Invalid(format!("the normalizer holds {} means and {} variances for observations of {size} values", self.mean.len(), self.m2.len())));
+            return Err(LearnError::Invalid(format!(
+                "the normalizer holds {} means and {} variances for observations of {size} values",
+                self.mean.len(),
+                self.m2.len()
+            )));
         }
         if !(self.count.is_finite() && self.count >= 0.0 && self.clip.is_finite() && self.clip > 0.0) {
-            return Err(LearnError::Invalid(format!("the normalizer's count ({}) or clip ({}) is not a finite non-negative number", self.count, self.clip)));
+            return Err(LearnError::Invalid(format!(
+                "the normalizer's count ({}) or clip ({}) is not a finite non-negative number",
+                self.count, self.clip
+            )));
         }
         if let Some(k) = self.mean.iter().chain(&self.m2).position(|x| !x.is_finite()) {
             return Err(LearnError::Invalid(format!("the normalizer's statistic {k} is not finite")));

@@ -43,7 +43,14 @@ impl PointMass {
 
     fn fresh_episode(rng: &mut Rng) -> Episode {
         let (angle, distance) = (rng.uniform(0.0, std::f64::consts::TAU), rng.uniform(0.5, 1.0));
-        Episode { position: [0.0, 0.0], goal: [distance * angle.cos(), distance * angle.sin()], start_distance: distance, steps: 0, total_return: 0.0, path_m: 0.0 }
+        Episode {
+            position: [0.0, 0.0],
+            goal: [distance * angle.cos(), distance * angle.sin()],
+            start_distance: distance,
+            steps: 0,
+            total_return: 0.0,
+            path_m: 0.0,
+        }
     }
 }
 
@@ -101,12 +108,19 @@ impl VecEnvironment for PointMass {
                     final_goal_distance: after,
                     steps: e.steps,
                     total_return: e.total_return,
-                    term_sums: vec![PROGRESS_WEIGHT * (e.start_distance - after), e.total_return - PROGRESS_WEIGHT * (e.start_distance - after)],
+                    term_sums: vec![
+                        PROGRESS_WEIGHT * (e.start_distance - after),
+                        e.total_return - PROGRESS_WEIGHT * (e.start_distance - after),
+                    ],
                     progress_speed: speed,
                     speed_to_goal: speed,
                     collisions: 0,
                     path_length: e.path_m,
-                    failure: if after < SUCCESS_RADIUS_M { xnav_core::task::failure::Failure::None } else { xnav_core::task::failure::Failure::Timeout },
+                    failure: if after < SUCCESS_RADIUS_M {
+                        xnav_core::task::failure::Failure::None
+                    } else {
+                        xnav_core::task::failure::Failure::Timeout
+                    },
                 });
                 *e = Self::fresh_episode(&mut self.rng);
             }
@@ -174,14 +188,23 @@ mod tests {
         };
         // Everything but the wall-clock timings.
         let learned = |metrics: &[crate::ppo::train::IterationMetrics]| -> Vec<Vec<(String, f64)>> {
-            metrics.iter().map(|m| m.values.iter().filter(|(name, _)| !name.ends_with("_s")).cloned().collect()).collect()
+            metrics
+                .iter()
+                .map(|m| m.values.iter().filter(|(name, _)| !name.ends_with("_s")).cloned().collect())
+                .collect()
         };
         let metrics = run();
         let success = |i: usize| metrics[i].get("success_rate").expect("a success rate");
         let first = success(0);
         let last = success(metrics.len() - 1);
         assert!(first < 0.2, "the untrained policy already succeeds in {:.0}% of episodes", 100.0 * first);
-        assert!(last > 0.8, "after {} iterations the policy succeeds in {:.0}% of episodes (first {:.0}%)", metrics.len(), 100.0 * last, 100.0 * first);
+        assert!(
+            last > 0.8,
+            "after {} iterations the policy succeeds in {:.0}% of episodes (first {:.0}%)",
+            metrics.len(),
+            100.0 * last,
+            100.0 * first
+        );
         let returns = |i: usize| metrics[i].get("mean_return").unwrap_or(f64::NAN);
         assert!(returns(metrics.len() - 1) > returns(0), "return {} → {}", returns(0), returns(metrics.len() - 1));
         assert_eq!(learned(&metrics), learned(&run()), "the same seed gave another run");

@@ -98,7 +98,11 @@ pub enum Outcome {
 
 /// Trains (or resumes) the expert of `setup`; `progress` sees every iteration's metrics and the
 /// total iteration count.
-pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn FnMut(&IterationMetrics, usize)) -> Result<Outcome, LearnError> {
+pub fn train_expert(
+    setup: ExpertSetup,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&IterationMetrics, usize),
+) -> Result<Outcome, LearnError> {
     let out = &options.out_dir;
     let checkpoints = out.join("checkpoints");
     let existing = Checkpoint::latest(&checkpoints)?;
@@ -113,9 +117,16 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
             let cpu = rows.last().and_then(|r| r.get("cpu_s")).unwrap_or(0.0);
             (trainer, rows, (elapsed, cpu))
         }
-        (true, None) => return Err(LearnError::Checkpoint(format!("--resume: no checkpoint under {}", checkpoints.display()))),
+        (true, None) => {
+            return Err(LearnError::Checkpoint(format!("--resume: no checkpoint under {}", checkpoints.display())));
+        }
         (false, Some(c)) => {
-            return Err(LearnError::Checkpoint(format!("{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start over", out.display(), c.state.iteration)));
+            return Err(LearnError::Checkpoint(format!(
+                "{} already holds a run at iteration {}: pass --resume to continue it, or remove the folder to start \
+                    over",
+                out.display(),
+                c.state.iteration
+            )));
         }
         (false, None) => (Trainer::new(setup), Vec::new(), (0.0, 0.0)),
     };
@@ -132,7 +143,8 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     let warm_start_path = out.join("warm_start.json");
     if let (0, Some(ws)) = (trainer.iteration, ppo.warm_start) {
         let report = trainer.warm_start(&ws, ppo.gamma);
-        write_atomic(&warm_start_path, serde_json::to_string_pretty(&report).expect("serializes").as_bytes()).map_err(|e| io(&warm_start_path, e))?;
+        write_atomic(&warm_start_path, serde_json::to_string_pretty(&report).expect("serializes").as_bytes())
+            .map_err(|e| io(&warm_start_path, e))?;
     }
     while trainer.iteration < total {
         let mut metrics = trainer.iterate();
@@ -154,7 +166,8 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
     elapsed_before += started.elapsed().as_secs_f64();
     cpu_before += cpu() - cpu_started;
 
-    let policy = ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup().device);
+    let policy =
+        ExpertPolicy::new(trainer.meta(), trainer.normalizer.clone(), trainer.model(), &trainer.setup().device);
     policy.save(&out.join("policy"))?;
     let score = evaluate(trainer.setup(), &policy, &options.eval_levels, options.eval_episodes_per_level);
     let reference = evaluate_reference(trainer.setup(), &options.eval_levels, options.eval_episodes_per_level);
@@ -180,7 +193,8 @@ pub fn train_expert(setup: ExpertSetup, options: &RunOptions, progress: &mut dyn
         backend: format!("{:?}", trainer.setup().device),
     };
     let path = out.join("summary.json");
-    write_atomic(&path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes()).map_err(|e| io(&path, e))?;
+    write_atomic(&path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes())
+        .map_err(|e| io(&path, e))?;
     Ok(Outcome::Finished(Box::new(summary)))
 }
 
@@ -213,7 +227,12 @@ pub fn write_metrics(path: &Path, rows: &[IterationMetrics]) -> Result<(), Learn
 fn append_metrics(path: &Path, row: &IterationMetrics, first: bool) -> Result<(), LearnError> {
     use std::io::Write;
     let header = header_line(row);
-    if !first && std::fs::read_to_string(path).ok().and_then(|t| t.lines().next().map(|h| h.to_string() + "\n")).is_some_and(|h| h != header) {
+    if !first
+        && std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| t.lines().next().map(|h| h.to_string() + "\n"))
+            .is_some_and(|h| h != header)
+    {
         // Rows of an older version, with other columns: rewrite the file with all of them.
         let mut rows = read_metrics(path, usize::MAX)?;
         rows.push(row.clone());
@@ -245,7 +264,8 @@ pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetri
     let mut rows = Vec::new();
     for (n, line) in lines.enumerate().take(iterations) {
         let values: Result<Vec<f64>, _> = line.split(',').map(str::parse::<f64>).collect();
-        let values = values.map_err(|e| LearnError::File { path: path.to_path_buf(), message: format!("line {}: {e}", n + 2) })?;
+        let values = values
+            .map_err(|e| LearnError::File { path: path.to_path_buf(), message: format!("line {}: {e}", n + 2) })?;
         rows.push(IterationMetrics { values: names.iter().map(|s| s.to_string()).zip(values).collect() });
     }
     Ok(rows)
@@ -253,7 +273,9 @@ pub fn read_metrics(path: &Path, iterations: usize) -> Result<Vec<IterationMetri
 
 /// The learning curves: return, success, level, speed and falls, the losses, and throughput.
 pub fn save_curves(path: &Path, rows: &[IterationMetrics]) -> std::io::Result<()> {
-    let series = |name: &str| -> Vec<(f64, f64)> { rows.iter().map(|r| (r.get("iteration").unwrap_or(0.0), r.get(name).unwrap_or(f64::NAN))).collect() };
+    let series = |name: &str| -> Vec<(f64, f64)> {
+        rows.iter().map(|r| (r.get("iteration").unwrap_or(0.0), r.get(name).unwrap_or(f64::NAN))).collect()
+    };
     let mut panels: Vec<Panel> = [
         "mean_return",
         "success_rate",

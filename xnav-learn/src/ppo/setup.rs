@@ -38,12 +38,20 @@ impl ExpertSetup {
 
     /// `count` environments, drawn from `seed`.
     pub fn make_envs(&self, count: usize, seed: u64) -> Vec<NavEnv> {
-        (0..count).map(|i| NavEnv::new(&self.settings, &self.grid, self.group, &self.template_name, &self.template, i, seed)).collect()
+        (0..count)
+            .map(|i| NavEnv::new(&self.settings, &self.grid, self.group, &self.template_name, &self.template, i, seed))
+            .collect()
     }
 
     /// Width of the expert's observation (`experts.observations`).
     pub fn observation_size(&self) -> usize {
-        expert_layout(self.group.kind(), self.settings.experts.observations_of(self.group), &self.settings.experts.height_scan, self.action_prior().is_some()).size()
+        expert_layout(
+            self.group.kind(),
+            self.settings.experts.observations_of(self.group),
+            &self.settings.experts.height_scan,
+            self.action_prior().is_some(),
+        )
+        .size()
     }
 
     /// The group's declared gait prior.

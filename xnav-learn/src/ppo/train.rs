@@ -201,7 +201,12 @@ impl<E: VecEnvironment> Trainer<E> {
         if let Some(i) = self.raw.iter().position(|x| !x.is_finite()) {
             let size = self.env.observation_size();
             let slice = self.env.observation_name(i % size);
-            panic!("environment {} produced a non-finite observation ({} in slice {slice:?}, index {})", i / size, self.raw[i], i % size);
+            panic!(
+                "environment {} produced a non-finite observation ({} in slice {slice:?}, index {})",
+                i / size,
+                self.raw[i],
+                i % size
+            );
         }
         self.normalizer.update(&self.raw);
         let mut x = self.raw.clone();
@@ -212,7 +217,9 @@ impl<E: VecEnvironment> Trainer<E> {
     fn metrics(&self, r: &Rollout, losses: Losses, samples: f64, rollout_s: f64, update_s: f64) -> IterationMetrics {
         let episodes = &self.recent;
         let count = episodes.len() as f64;
-        let mean_of = |f: &dyn Fn(&EpisodeReport) -> f64| if episodes.is_empty() { f64::NAN } else { episodes.iter().map(f).sum::<f64>() / count };
+        let mean_of = |f: &dyn Fn(&EpisodeReport) -> f64| {
+            if episodes.is_empty() { f64::NAN } else { episodes.iter().map(f).sum::<f64>() / count }
+        };
         let mut values = vec![
             ("iteration".to_string(), self.iteration as f64),
             ("env_steps".into(), self.env_steps as f64),
@@ -221,7 +228,10 @@ impl<E: VecEnvironment> Trainer<E> {
             ("success_rate".into(), mean_of(&|e| f64::from(u8::from(e.success)))),
             ("fall_rate".into(), mean_of(&|e| f64::from(u8::from(e.ending == Ending::Fell)))),
             // Episodes that ended pinned against an obstacle (`xnav_core::task::failure`).
-            ("stuck_rate".into(), mean_of(&|e| f64::from(u8::from(e.failure == xnav_core::task::failure::Failure::Stuck)))),
+            (
+                "stuck_rate".into(),
+                mean_of(&|e| f64::from(u8::from(e.failure == xnav_core::task::failure::Failure::Stuck))),
+            ),
             ("mean_forward_speed_mps".into(), mean_of(&|e| e.progress_speed)),
             ("mean_speed_to_goal_mps".into(), mean_of(&|e| e.speed_to_goal)),
             ("mean_episode_steps".into(), mean_of(&|e| e.steps as f64)),
@@ -235,7 +245,10 @@ impl<E: VecEnvironment> Trainer<E> {
         let level_count = self.env.level_count();
         values.push(("mean_level".into(), levels.iter().map(|l| f64::from(*l)).sum::<f64>() / levels.len() as f64));
         for level in 0..level_count {
-            values.push((format!("level_{level}_fraction"), levels.iter().filter(|l| **l as usize == level).count() as f64 / levels.len() as f64));
+            values.push((
+                format!("level_{level}_fraction"),
+                levels.iter().filter(|l| **l as usize == level).count() as f64 / levels.len() as f64,
+            ));
         }
         values.extend([
             ("surrogate_loss".into(), losses.surrogate),
@@ -279,12 +292,17 @@ impl Trainer<ExpertEnvs> {
         let meta = trainer.meta();
         if checkpoint.state.meta != meta {
             return Err(LearnError::Checkpoint(format!(
-                "the checkpoint was trained with different networks or observations ({:?}) than this configuration asks for ({:?})",
+                "the checkpoint was trained with different networks or observations ({:?}) than this configuration \
+                    asks for ({:?})",
                 checkpoint.state.meta, meta
             )));
         }
         if checkpoint.state.envs.len() != trainer.env.len() {
-            return Err(LearnError::Checkpoint(format!("the checkpoint has {} environments, this configuration {}", checkpoint.state.envs.len(), trainer.env.len())));
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint has {} environments, this configuration {}",
+                checkpoint.state.envs.len(),
+                trainer.env.len()
+            )));
         }
         let model = trainer.learner.model.clone();
         trainer.learner.model = checkpoint.load_model(model)?;
@@ -296,7 +314,9 @@ impl Trainer<ExpertEnvs> {
         trainer.recent = checkpoint.state.recent_episodes.iter().cloned().collect();
         let states = &checkpoint.state.envs;
         if states.iter().all(|s| s.episode.is_some()) {
-            trainer.env.vec.restore_mid_episode(states.iter().map(|s| (s.level, s.episode_count, s.episode.clone().unwrap_or_default())).collect());
+            trainer.env.vec.restore_mid_episode(
+                states.iter().map(|s| (s.level, s.episode_count, s.episode.clone().unwrap_or_default())).collect(),
+            );
         } else {
             for (env, state) in trainer.env.vec.envs.iter_mut().zip(states) {
                 env.restore(state.level, state.episode_count);
@@ -322,7 +342,13 @@ impl Trainer<ExpertEnvs> {
     /// Writes a checkpoint of the current state, the episodes in progress included (see the
     /// module's note on resuming); training goes on undisturbed.
     pub fn checkpoint(&mut self, dir: &Path) -> Result<PathBuf, LearnError> {
-        let envs = self.env.vec.envs.iter().map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) }).collect();
+        let envs = self
+            .env
+            .vec
+            .envs
+            .iter()
+            .map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) })
+            .collect();
         let path = Checkpoint::write(
             dir,
             self.iteration,

@@ -47,7 +47,11 @@ impl Trainer<ExpertEnvs> {
             raw_obs.extend_from_slice(&self.raw);
             // A residual expert's label for the controller's action is 0: the controller
             // then drives through the residual's own path.
-            let raw = if self.env.vec.residual_to_controller() { vec![vec![0.0; act_size]; n] } else { self.env.vec.goal_seeking_raw_actions() };
+            let raw = if self.env.vec.residual_to_controller() {
+                vec![vec![0.0; act_size]; n]
+            } else {
+                self.env.vec.goal_seeking_raw_actions()
+            };
             for a in &raw {
                 actions.extend(a.iter().map(|x| *x as f32));
             }
@@ -82,7 +86,8 @@ impl Trainer<ExpertEnvs> {
         let fitted_steps = ws.steps_per_env - horizon;
         let device = self.learner.device.clone();
         let mut optim = super::algorithm::adam();
-        let mut rng = Rng::new(derive(self.env.setup.settings.seed, &["warm-start", self.env.setup.group.snake_name()]));
+        let mut rng =
+            Rng::new(derive(self.env.setup.settings.seed, &["warm-start", self.env.setup.group.snake_name()]));
         let (mut actor_mse, mut critic_mse) = (f64::NAN, f64::NAN);
         let batch = ws.batch_size.min(samples);
         for _ in 0..ws.epochs {
@@ -120,6 +125,12 @@ impl Trainer<ExpertEnvs> {
             actor_mse = a_sum / count;
             critic_mse = c_sum / count;
         }
-        WarmStartReport { samples, episodes, controller_success_rate: if episodes == 0 { f64::NAN } else { successes as f64 / episodes as f64 }, actor_mse, critic_mse }
+        WarmStartReport {
+            samples,
+            episodes,
+            controller_success_rate: if episodes == 0 { f64::NAN } else { successes as f64 / episodes as f64 },
+            actor_mse,
+            critic_mse,
+        }
     }
 }

@@ -27,9 +27,19 @@ pub struct ChunkExecutor {
 }
 
 impl ChunkExecutor {
-    /// An executor for chunks of `chunk_length` actions: ensemble weight `k` (eq. 12), `executed_steps` per chunk when executing chunks.
+    /// An executor for chunks of `chunk_length` actions: ensemble weight `k` (eq. 12),
+    /// `executed_steps` per chunk when executing chunks.
     pub fn new(strategy: InferenceStrategy, chunk_length: usize, k: f64, executed_steps: usize) -> Self {
-        Self { strategy, chunk_length, k, executed_steps: executed_steps.clamp(1, chunk_length), step: 0, chunks: VecDeque::new(), pending: VecDeque::new(), predictions: 0 }
+        Self {
+            strategy,
+            chunk_length,
+            k,
+            executed_steps: executed_steps.clamp(1, chunk_length),
+            step: 0,
+            chunks: VecDeque::new(),
+            pending: VecDeque::new(),
+            predictions: 0,
+        }
     }
 
     /// A new episode: nothing predicted yet.
@@ -70,10 +80,13 @@ impl ChunkExecutor {
     /// The action of this step; advances to the next step.
     pub fn act(&mut self) -> Vec<f32> {
         let action = match self.strategy {
-            InferenceStrategy::ExecuteChunk => self.pending.pop_front().expect("push a chunk when needs_prediction() says so"),
+            InferenceStrategy::ExecuteChunk => {
+                self.pending.pop_front().expect("push a chunk when needs_prediction() says so")
+            }
             InferenceStrategy::FirstAction => self.chunks.back().expect("push a chunk first").1[0].clone(),
             InferenceStrategy::TemporalEnsemble => {
-                let live: Vec<&(usize, Vec<Vec<f32>>)> = self.chunks.iter().filter(|(t, _)| self.step < t + self.chunk_length).collect();
+                let live: Vec<&(usize, Vec<Vec<f32>>)> =
+                    self.chunks.iter().filter(|(t, _)| self.step < t + self.chunk_length).collect();
                 let weights = ensemble_weights(live.len(), self.k);
                 let width = live[0].1[0].len();
                 let mut mean = vec![0.0f64; width];

@@ -77,7 +77,13 @@ const SCREENING_ENVS: usize = 64;
 /// Collects up to `demos.per_expert` episodes of this expert. Episode ids start at
 /// `first_episode_id` and run on in the order the episodes finished (then by environment), so
 /// the result does not depend on the thread count.
-pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstrations, first_episode_id: u64, progress: &mut dyn FnMut(CollectProgress)) -> Result<Collected, LearnError> {
+pub fn collect(
+    setup: &ExpertSetup,
+    policy: &ExpertPolicy,
+    demos: &Demonstrations,
+    first_episode_id: u64,
+    progress: &mut dyn FnMut(CollectProgress),
+) -> Result<Collected, LearnError> {
     let level = collection_level(demos.level, setup.grid.levels);
     let seed = derive(setup.settings.seed, &["demonstrations", setup.group.snake_name()]);
     let count = SCREENING_ENVS.min(demos.max_episodes_per_expert);
@@ -100,12 +106,18 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
         let raw = policy.act(&obs);
         let clean_commands = venv.expert_commands(&raw);
         let step_commands = if demos.action_noise > 0.0 {
-            let noisy: Vec<Vec<f64>> = raw.iter().zip(&mut noise).map(|(a, rng)| a.iter().map(|x| x + demos.action_noise * rng.normal()).collect()).collect();
+            let noisy: Vec<Vec<f64>> = raw
+                .iter()
+                .zip(&mut noise)
+                .map(|(a, rng)| a.iter().map(|x| x + demos.action_noise * rng.normal()).collect())
+                .collect();
             venv.expert_commands(&noisy)
         } else {
             clean_commands.clone()
         };
-        for ((history, wanted), (c, clean)) in commands.iter_mut().zip(&mut demonstrated).zip(step_commands.iter().zip(clean_commands)) {
+        for ((history, wanted), (c, clean)) in
+            commands.iter_mut().zip(&mut demonstrated).zip(step_commands.iter().zip(clean_commands))
+        {
             history.push(c.clone());
             wanted.push(clean);
         }
@@ -121,19 +133,44 @@ pub fn collect(setup: &ExpertSetup, policy: &ExpertPolicy, demos: &Demonstration
             if report.success || !demos.successful_only {
                 // The environment has already begun its next episode.
                 let episode_number = venv.envs[report.env].episode_count() - 1;
-                candidates.push(Candidate { env: report.env, episode_number, commands: episode_commands, demonstrated: episode_demonstrated, report });
+                candidates.push(Candidate {
+                    env: report.env,
+                    episode_number,
+                    commands: episode_commands,
+                    demonstrated: episode_demonstrated,
+                    report,
+                });
             }
-            progress(CollectProgress { episodes_run, successes, kept: candidates.len(), target: demos.per_expert, max_episodes: demos.max_episodes_per_expert });
+            progress(CollectProgress {
+                episodes_run,
+                successes,
+                kept: candidates.len(),
+                target: demos.per_expert,
+                max_episodes: demos.max_episodes_per_expert,
+            });
         }
     }
     let pool = xnav_core::numerics::thread_pool(setup.threads).map_err(|e| LearnError::Invalid(e.to_string()))?;
-    let episodes: Vec<DemoEpisode> = pool.install(|| candidates.par_iter().enumerate().map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64)).collect::<Result<_, _>>())?;
+    let episodes: Vec<DemoEpisode> = pool.install(|| {
+        candidates
+            .par_iter()
+            .enumerate()
+            .map(|(k, c)| replay(setup, seed, level, c, first_episode_id + k as u64))
+            .collect::<Result<_, _>>()
+    })?;
     Ok(Collected { episodes, level, episodes_run, successes })
 }
 
 /// Runs a screened episode again from its start and records it in the unified space.
-fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id: u64) -> Result<DemoEpisode, LearnError> {
-    let mut env = NavEnv::new(&setup.settings, &setup.grid, setup.group, &setup.template_name, &setup.template, c.env, seed);
+fn replay(
+    setup: &ExpertSetup,
+    seed: u64,
+    level: u32,
+    c: &Candidate,
+    episode_id: u64,
+) -> Result<DemoEpisode, LearnError> {
+    let mut env =
+        NavEnv::new(&setup.settings, &setup.grid, setup.group, &setup.template_name, &setup.template, c.env, seed);
     env.fix_level(Some(level));
     env.restore(level, c.episode_number - 1);
     let embodiment_id = env.embodiment_id();
@@ -146,19 +183,22 @@ fn replay(setup: &ExpertSetup, seed: u64, level: u32, c: &Candidate, episode_id:
         ending = env.step(command).1;
     }
     match ending {
-        Some(r) if r.final_goal_distance == c.report.final_goal_distance && r.steps == c.report.steps => Ok(DemoEpisode {
-            episode_id,
-            expert_id: setup.group.snake_name().into(),
-            group: setup.group,
-            embodiment_id,
-            level,
-            success: r.success,
-            final_goal_distance: r.final_goal_distance,
-            observations,
-            actions,
-        }),
+        Some(r) if r.final_goal_distance == c.report.final_goal_distance && r.steps == c.report.steps => {
+            Ok(DemoEpisode {
+                episode_id,
+                expert_id: setup.group.snake_name().into(),
+                group: setup.group,
+                embodiment_id,
+                level,
+                success: r.success,
+                final_goal_distance: r.final_goal_distance,
+                observations,
+                actions,
+            })
+        }
         other => Err(LearnError::Trials(format!(
-            "replaying {} episode {} of environment {} diverged from its screening run (ended {:?} at {:.6} m, screening {} steps at {:.6} m): the simulation is not deterministic here",
+            "replaying {} episode {} of environment {} diverged from its screening run (ended {:?} at {:.6} m, \
+                screening {} steps at {:.6} m): the simulation is not deterministic here",
             setup.group.snake_name(),
             c.episode_number,
             c.env,

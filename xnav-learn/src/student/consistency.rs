@@ -52,7 +52,11 @@ impl JumpNet {
         let d = shape.model_width();
         // Zero through the initializer, not by overwriting the weights, so they train.
         let target_level = LinearConfig::new(d, d).with_initializer(burn::nn::Initializer::Zeros).init(device);
-        Self { denoiser: DpNet::build(shape, settings, device, start), level_hidden: LinearConfig::new(1, d).init(device), target_level }
+        Self {
+            denoiser: DpNet::build(shape, settings, device, start),
+            level_hidden: LinearConfig::new(1, d).init(device),
+            target_level,
+        }
     }
 
     fn memory(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
@@ -63,7 +67,9 @@ impl JumpNet {
     fn g(&self, memory: Tensor<3>, x: Tensor<3>, t: &[f64], s: &[f64]) -> Tensor<3> {
         let device = x.device();
         let ratio: Vec<f64> = t.iter().zip(s).map(|(t, s)| s / t).collect();
-        let extra = self.target_level.forward(burn::tensor::activation::silu(self.level_hidden.forward(column(&ratio, &device))));
+        let extra = self
+            .target_level
+            .forward(burn::tensor::activation::silu(self.level_hidden.forward(column(&ratio, &device))));
         self.denoiser.denoise_conditioned(memory, x, t, Some(extra))
     }
 
@@ -195,7 +201,9 @@ impl StudentModel for CpNet {
         let noise = normals(rng, n);
         let clean: Vec<f32> = batch.target.clone();
         let x_t: Vec<f64> = clean.iter().zip(&noise).map(|(a, z)| f64::from(*a) + t * f64::from(*z)).collect();
-        let on = |v: &[f64], dev: &Device| Tensor::<3>::from_data(TensorData::new(v.iter().map(|&x| x as f32).collect::<Vec<f32>>(), dims), dev);
+        let on = |v: &[f64], dev: &Device| {
+            Tensor::<3>::from_data(TensorData::new(v.iter().map(|&x| x as f32).collect::<Vec<f32>>(), dims), dev)
+        };
         let teacher_memory = teacher.memory(laser.clone().inner(), history.clone().inner(), prop.clone().inner());
         let mut denoise = |x: &[f64], sigma: f64| -> Vec<f64> {
             let out = teacher.denoise(teacher_memory.clone(), on(x, &plain), &vec![sigma; b]);
@@ -219,19 +227,29 @@ impl StudentModel for CpNet {
         let noise = Tensor::<3>::from_data(TensorData::new(normals(rng, n), dims), device);
         let noisy = target.clone() + noise * column(&sigmas, device);
         let denoised = self.student.g(memory, noisy, &sigmas, &sigmas);
-        let weights = column(&sigmas.iter().map(|&s| loss_weight(s, settings.teacher.edm.sigma_data)).collect::<Vec<_>>(), device);
+        let weights = column(
+            &sigmas.iter().map(|&s| loss_weight(s, settings.teacher.edm.sigma_data)).collect::<Vec<_>>(),
+            device,
+        );
         let dsm = masked_mean(denoised - target, mask, Some(weights));
         ctm * settings.ctm.ctm_weight + dsm * settings.ctm.dsm_weight
     }
 
     /// `inference_steps` jumps down the EDM schedule; one jump from σ_max to 0 by default.
-    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize) {
+    fn predict(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        rng: &mut Rng,
+    ) -> (Tensor<3>, usize) {
         let device = laser.device();
         let batch = laser.dims()[0];
         let memory = self.student.memory(laser, history, proprioception_goal);
         let edm = &self.settings.teacher.edm;
         let dims = [batch, self.shape.chunk_length, self.shape.actions];
-        let start: Vec<f32> = (0..dims.iter().product::<usize>()).map(|_| (rng.normal() * edm.sigma_max) as f32).collect();
+        let start: Vec<f32> =
+            (0..dims.iter().product::<usize>()).map(|_| (rng.normal() * edm.sigma_max) as f32).collect();
         let mut x = Tensor::<3>::from_data(TensorData::new(start, dims), &device);
         let levels = karras_sigmas(self.settings.inference_steps, edm);
         for pair in levels.windows(2) {
@@ -241,7 +259,9 @@ impl StudentModel for CpNet {
     }
 
     fn prepare_training(self, teacher: Option<&Path>, fresh: bool, device: &Device) -> Result<Self, LearnError> {
-        let dir = teacher.ok_or_else(|| LearnError::Invalid("a consistency policy is distilled from a teacher: name its policy folder".into()))?;
+        let dir = teacher.ok_or_else(|| {
+            LearnError::Invalid("a consistency policy is distilled from a teacher: name its policy folder".into())
+        })?;
         let plain = device.clone().inner();
         let teacher = super::file::load_teacher(dir, &self.settings.teacher, &self.shape, &plain)?;
         if fresh { Ok(self.distilling(teacher)) } else { Ok(Self { teacher: Some(teacher), ..self }) }
@@ -285,7 +305,11 @@ mod tests {
     use xnav_core::config::method::EdmSolver;
 
     fn ctm(ema_decay: f64) -> ConsistencySettings {
-        ConsistencySettings { teacher: settings(EdmSolver::Heun), ctm: CtmConfig { discretization_steps: 18, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay }, inference_steps: 1 }
+        ConsistencySettings {
+            teacher: settings(EdmSolver::Heun),
+            ctm: CtmConfig { discretization_steps: 18, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay },
+            inference_steps: 1,
+        }
     }
 
     /// The probability-flow ODE maps each starting noise to one sample; a one-step student must
@@ -296,7 +320,8 @@ mod tests {
         let teacher = trained_bimodal_teacher();
         let device = Device::flex().autodiff();
         let settings = ctm(0.99);
-        let mut model = crate::device::seeded(&device, 11, || CpNet::new(&shape(1, 1), &settings, &device)).distilling(teacher.clone());
+        let mut model = crate::device::seeded(&device, 11, || CpNet::new(&shape(1, 1), &settings, &device))
+            .distilling(teacher.clone());
         let mut optim = optimizer(0.0);
         let mut rng = Rng::new(12);
         for _ in 0..1500 {
@@ -310,7 +335,8 @@ mod tests {
         let (student, evals) = model.predict(laser.clone(), history.clone(), prop.clone(), &mut Rng::new(9));
         let (teacher, teacher_evals) = teacher.predict(laser, history, prop, &mut Rng::new(9));
         assert_eq!((evals, teacher_evals), (1, 19), "one network evaluation per chunk against Heun's 19");
-        let (x, y) = (student.into_data().try_to_vec::<f32>().unwrap(), teacher.into_data().try_to_vec::<f32>().unwrap());
+        let (x, y) =
+            (student.into_data().try_to_vec::<f32>().unwrap(), teacher.into_data().try_to_vec::<f32>().unwrap());
         let right = |v: &[f32]| v.iter().filter(|&&v| v > 0.0).count() as f64 / v.len() as f64;
         let agree = x.iter().zip(&y).filter(|(a, b)| (**a > 0.0) == (**b > 0.0)).count() as f64 / n as f64;
         let near = x.iter().filter(|&&v| (v.abs() - 1.0).abs() < 0.25).count() as f64 / n as f64;

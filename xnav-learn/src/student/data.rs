@@ -49,17 +49,36 @@ impl Standardizer {
             }
         }
         let mean: Vec<f64> = (0..width).map(|k| if n[k] > 0.0 { sum[k] / n[k] } else { 0.0 }).collect();
-        let std = (0..width).map(|k| if n[k] > 0.0 { ((sq[k] / n[k] - mean[k] * mean[k]).max(0.0).sqrt() as f32).max(STD_FLOOR) } else { 1.0 }).collect();
+        let std = (0..width)
+            .map(|k| {
+                if n[k] > 0.0 {
+                    ((sq[k] / n[k] - mean[k] * mean[k]).max(0.0).sqrt() as f32).max(STD_FLOOR)
+                } else {
+                    1.0
+                }
+            })
+            .collect();
         Self { mean: mean.into_iter().map(|m| m as f32).collect(), std }
     }
 
     /// Whether statistics read from a file standardise vectors of `width` values.
     pub fn check(&self, what: &str, width: usize) -> Result<(), LearnError> {
         if self.mean.len() != width || self.std.len() != width {
-            return Err(LearnError::Invalid(format!("the {what} normalization holds {} means and {} deviations for {width} values", self.mean.len(), self.std.len())));
+            return Err(LearnError::Invalid(format!(
+                "the {what} normalization holds {} means and {} deviations for {width} values",
+                self.mean.len(),
+                self.std.len()
+            )));
         }
-        if let Some(k) = self.mean.iter().position(|m| !m.is_finite()).or_else(|| self.std.iter().position(|s| !(s.is_finite() && *s > 0.0))) {
-            return Err(LearnError::Invalid(format!("the {what} normalization's value {k} is not finite, or its deviation not positive")));
+        if let Some(k) = self
+            .mean
+            .iter()
+            .position(|m| !m.is_finite())
+            .or_else(|| self.std.iter().position(|s| !(s.is_finite() && *s > 0.0)))
+        {
+            return Err(LearnError::Invalid(format!(
+                "the {what} normalization's value {k} is not finite, or its deviation not positive"
+            )));
         }
         Ok(())
     }
@@ -100,7 +119,9 @@ impl Normalization {
     pub fn fit(set: &DemoSet, episodes: &[usize]) -> Self {
         let d = set.observation_size();
         let a = unified_action_layout().size();
-        let obs_rows = episodes.iter().flat_map(|&e| set.episodes[e].observations.chunks(d).map(move |r| (r.to_vec(), vec![true; d])));
+        let obs_rows = episodes
+            .iter()
+            .flat_map(|&e| set.episodes[e].observations.chunks(d).map(move |r| (r.to_vec(), vec![true; d])));
         let act_rows = episodes.iter().flat_map(|&e| {
             let mask = set.episodes[e].action_mask();
             set.episodes[e].actions.chunks(a).map(move |r| (r.to_vec(), mask.clone()))
@@ -113,7 +134,8 @@ impl Normalization {
 pub fn split_episodes(episodes: usize, validation_fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
     let mut order: Vec<usize> = (0..episodes).collect();
     Rng::new(seed).shuffle(&mut order);
-    let validation = if episodes >= 2 { ((episodes as f64 * validation_fraction).round() as usize).min(episodes - 1) } else { 0 };
+    let validation =
+        if episodes >= 2 { ((episodes as f64 * validation_fraction).round() as usize).min(episodes - 1) } else { 0 };
     let (val, train) = order.split_at(validation);
     let (mut train, mut val) = (train.to_vec(), val.to_vec());
     train.sort_unstable();
@@ -141,12 +163,24 @@ impl InputSlices {
     pub fn of(layout: &Layout) -> Self {
         let find = |name: &str| layout.slice(name).map(|s| (s.start, s.len));
         let get = |name: &str| find(name).unwrap_or_else(|| panic!("the unified layout has a {name:?} slice"));
-        Self { laser: get("laser"), history: get("history"), proprioception: get("proprioception"), goal: get("goal"), gait_clock: find("gait_clock") }
+        Self {
+            laser: get("laser"),
+            history: get("history"),
+            proprioception: get("proprioception"),
+            goal: get("goal"),
+            gait_clock: find("gait_clock"),
+        }
     }
 }
 
 /// Appends one standardised observation's encoder inputs to the batch vectors.
-pub fn push_inputs(slices: &InputSlices, obs: &[f32], laser: &mut Vec<f32>, history: &mut Vec<f32>, proprioception_goal: &mut Vec<f32>) {
+pub fn push_inputs(
+    slices: &InputSlices,
+    obs: &[f32],
+    laser: &mut Vec<f32>,
+    history: &mut Vec<f32>,
+    proprioception_goal: &mut Vec<f32>,
+) {
     let part = |(s, n): (usize, usize)| &obs[s..s + n];
     laser.extend_from_slice(part(slices.laser));
     history.extend_from_slice(part(slices.history));
@@ -171,7 +205,13 @@ pub struct ChunkSamples {
 
 impl ChunkSamples {
     /// Every (episode, step) of `episodes` as a sample: windows of `observation_steps`, chunks of `chunk_length`.
-    pub fn new(set: &DemoSet, episodes: &[usize], norm: &Normalization, observation_steps: usize, chunk_length: usize) -> Self {
+    pub fn new(
+        set: &DemoSet,
+        episodes: &[usize],
+        norm: &Normalization,
+        observation_steps: usize,
+        chunk_length: usize,
+    ) -> Self {
         let mut data = Vec::new();
         let mut index = Vec::new();
         for (k, &e) in episodes.iter().enumerate() {
@@ -183,7 +223,14 @@ impl ChunkSamples {
             data.push((obs, act, ep.action_mask()));
             index.extend((0..ep.steps()).map(|t| (k, t)));
         }
-        Self { slices: InputSlices::of(&set.observation), observation_size: set.observation_size(), observation_steps, chunk_length, episodes: data, index }
+        Self {
+            slices: InputSlices::of(&set.observation),
+            observation_size: set.observation_size(),
+            observation_steps,
+            chunk_length,
+            episodes: data,
+            index,
+        }
     }
 
     /// Samples.
@@ -200,15 +247,29 @@ impl ChunkSamples {
     pub fn batch(&self, which: &[usize]) -> ChunkBatch {
         let (d, lo, la) = (self.observation_size, self.observation_steps, self.chunk_length);
         let a = unified_action_layout().size();
-        let mut b =
-            ChunkBatch { batch: which.len(), observation_steps: lo, chunk_length: la, laser: Vec::new(), history: Vec::new(), proprioception_goal: Vec::new(), target: Vec::new(), mask: Vec::new() };
+        let mut b = ChunkBatch {
+            batch: which.len(),
+            observation_steps: lo,
+            chunk_length: la,
+            laser: Vec::new(),
+            history: Vec::new(),
+            proprioception_goal: Vec::new(),
+            target: Vec::new(),
+            mask: Vec::new(),
+        };
         for &i in which {
             let (e, t) = self.index[i];
             let (obs, act, mask) = &self.episodes[e];
             let steps = act.len() / a;
             for j in 0..lo {
                 let s = (t + j + 1).saturating_sub(lo);
-                push_inputs(&self.slices, &obs[s * d..(s + 1) * d], &mut b.laser, &mut b.history, &mut b.proprioception_goal);
+                push_inputs(
+                    &self.slices,
+                    &obs[s * d..(s + 1) * d],
+                    &mut b.laser,
+                    &mut b.history,
+                    &mut b.proprioception_goal,
+                );
             }
             for j in 0..la {
                 let s = t + j;

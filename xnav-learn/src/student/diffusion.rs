@@ -32,7 +32,8 @@ pub struct DiffusionSettings {
     pub solver: EdmSolver,
 }
 
-/// Diffusion Policy's network: the shared encoders as memory, noisy-chunk tokens with the noise level, EDM-preconditioned denoising.
+/// Diffusion Policy's network: the shared encoders as memory, noisy-chunk tokens with the noise
+/// level, EDM-preconditioned denoising.
 #[derive(Module, Debug)]
 pub struct DpNet {
     laser: Linear,
@@ -49,7 +50,10 @@ pub struct DpNet {
 }
 
 pub(crate) fn column(values: &[f64], device: &Device) -> Tensor<3> {
-    Tensor::from_data(TensorData::new(values.iter().map(|&v| v as f32).collect::<Vec<f32>>(), [values.len(), 1, 1]), device)
+    Tensor::from_data(
+        TensorData::new(values.iter().map(|&v| v as f32).collect::<Vec<f32>>(), [values.len(), 1, 1]),
+        device,
+    )
 }
 
 pub(crate) fn normals(rng: &mut Rng, n: usize) -> Vec<f32> {
@@ -67,18 +71,27 @@ impl DpNet {
         Self::build(shape, settings, device, ParameterStart::Unloaded)
     }
 
-    pub(crate) fn build(shape: &NavActShape, settings: &DiffusionSettings, device: &Device, start: ParameterStart) -> Self {
+    pub(crate) fn build(
+        shape: &NavActShape,
+        settings: &DiffusionSettings,
+        device: &Device,
+        start: ParameterStart,
+    ) -> Self {
         let d = shape.model_width();
         let init = |rows: usize| normal_rows(rows, d, 0.02, start, device);
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),
-            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width)
+                .init(device),
             memory_positions: init(shape.observation_steps),
             action_in: LinearConfig::new(shape.actions, d).init(device),
             action_positions: init(shape.chunk_length),
             noise_in: LinearConfig::new(1, d).init(device),
-            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers).with_dropout(shape.dropout).with_norm_first(true).init(device),
+            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers)
+                .with_dropout(shape.dropout)
+                .with_norm_first(true)
+                .init(device),
             head: LinearConfig::new(d, shape.actions).init(device),
             settings: settings.clone(),
         }
@@ -92,7 +105,14 @@ impl DpNet {
     /// The observation memory [B, L_o, d].
     pub(crate) fn memory(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
         let steps = laser.dims()[1];
-        let embedding = Tensor::cat(vec![self.laser.forward(laser), self.history.forward(history), self.proprioception.forward(proprioception_goal)], 2);
+        let embedding = Tensor::cat(
+            vec![
+                self.laser.forward(laser),
+                self.history.forward(history),
+                self.proprioception.forward(proprioception_goal),
+            ],
+            2,
+        );
         let d = embedding.dims()[2];
         embedding + self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>()
     }
@@ -104,15 +124,29 @@ impl DpNet {
 
     /// [`Self::denoise`] with `extra` [B, 1, d] added to every action token: how a consistency
     /// student tells the network the level it jumps to.
-    pub(crate) fn denoise_conditioned(&self, memory: Tensor<3>, x: Tensor<3>, sigmas: &[f64], extra: Option<Tensor<3>>) -> Tensor<3> {
+    pub(crate) fn denoise_conditioned(
+        &self,
+        memory: Tensor<3>,
+        x: Tensor<3>,
+        sigmas: &[f64],
+        extra: Option<Tensor<3>>,
+    ) -> Tensor<3> {
         let device = x.device();
         let sd = self.settings.edm.sigma_data;
         let p: Vec<_> = sigmas.iter().map(|&s| preconditioning(s, sd)).collect();
-        let coefficient = |f: &dyn Fn(&super::edm::Preconditioning) -> f64| column(&p.iter().map(f).collect::<Vec<_>>(), &device);
-        let (c_skip, c_out, c_in, c_noise) = (coefficient(&|p| p.c_skip), coefficient(&|p| p.c_out), coefficient(&|p| p.c_in), coefficient(&|p| p.c_noise));
+        let coefficient =
+            |f: &dyn Fn(&super::edm::Preconditioning) -> f64| column(&p.iter().map(f).collect::<Vec<_>>(), &device);
+        let (c_skip, c_out, c_in, c_noise) = (
+            coefficient(&|p| p.c_skip),
+            coefficient(&|p| p.c_out),
+            coefficient(&|p| p.c_in),
+            coefficient(&|p| p.c_noise),
+        );
         let steps = x.dims()[1];
         let d = self.action_positions.val().dims()[1];
-        let mut tokens = self.action_in.forward(x.clone() * c_in) + self.action_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>() + self.noise_in.forward(c_noise);
+        let mut tokens = self.action_in.forward(x.clone() * c_in)
+            + self.action_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>()
+            + self.noise_in.forward(c_noise);
         if let Some(extra) = extra {
             tokens = tokens + extra;
         }
@@ -126,16 +160,24 @@ impl StudentModel for DpNet {
     fn batch_loss(&self, batch: &ChunkBatch, _loss: ChunkLoss, rng: &mut Rng, device: &Device) -> Tensor<1> {
         let [laser, history, prop, target, mask] = batch_tensors(batch, device);
         let levels = karras_sigmas(self.settings.train_noise_levels, &self.settings.edm);
-        let sigmas: Vec<f64> = (0..batch.batch).map(|_| levels[rng.below(self.settings.train_noise_levels as u64) as usize]).collect();
+        let sigmas: Vec<f64> =
+            (0..batch.batch).map(|_| levels[rng.below(self.settings.train_noise_levels as u64) as usize]).collect();
         let dims = target.dims();
         let noise = Tensor::<3>::from_data(TensorData::new(normals(rng, dims.iter().product()), dims), device);
         let noisy = target.clone() + noise * column(&sigmas, device);
         let denoised = self.denoise(self.memory(laser, history, prop), noisy, &sigmas);
-        let weights = column(&sigmas.iter().map(|&s| loss_weight(s, self.settings.edm.sigma_data)).collect::<Vec<_>>(), device);
+        let weights =
+            column(&sigmas.iter().map(|&s| loss_weight(s, self.settings.edm.sigma_data)).collect::<Vec<_>>(), device);
         ((denoised - target).powi_scalar(2) * mask.clone() * weights).sum() / mask.sum().clamp_min(1.0)
     }
 
-    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize) {
+    fn predict(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        rng: &mut Rng,
+    ) -> (Tensor<3>, usize) {
         let device = laser.device();
         let batch = laser.dims()[0];
         let memory = self.memory(laser, history, proprioception_goal);
@@ -146,7 +188,10 @@ impl StudentModel for DpNet {
         let start: Vec<f64> = (0..batch * steps * actions).map(|_| rng.normal() * s.edm.sigma_max).collect();
         let sigmas = karras_sigmas(s.inference_steps, &s.edm);
         let mut denoise = |x: &[f64], sigma: f64| -> Vec<f64> {
-            let t = Tensor::<3>::from_data(TensorData::new(x.iter().map(|&v| v as f32).collect::<Vec<f32>>(), dims), &device);
+            let t = Tensor::<3>::from_data(
+                TensorData::new(x.iter().map(|&v| v as f32).collect::<Vec<f32>>(), dims),
+                &device,
+            );
             let out = self.denoise(memory.clone(), t, &vec![sigma; batch]);
             out.into_data().try_to_vec::<f32>().expect("f32").into_iter().map(f64::from).collect()
         };
@@ -183,7 +228,12 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn settings(solver: EdmSolver) -> DiffusionSettings {
-        DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 10, solver }
+        DiffusionSettings {
+            edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 },
+            train_noise_levels: 80,
+            inference_steps: 10,
+            solver,
+        }
     }
 
     /// A batch whose observations are all the same and whose one action dimension is −1 for 30%
@@ -207,7 +257,8 @@ pub(crate) mod tests {
     /// A diffusion policy trained on [`bimodal`] (the teacher of the consistency tests too).
     pub(crate) fn trained_bimodal_teacher() -> DpNet {
         let device = Device::flex().autodiff();
-        let mut model = crate::device::seeded(&device, 8, || DpNet::new(&shape(1, 1), &settings(EdmSolver::Heun), &device));
+        let mut model =
+            crate::device::seeded(&device, 8, || DpNet::new(&shape(1, 1), &settings(EdmSolver::Heun), &device));
         let mut optim = optimizer(0.0);
         let mut rng = Rng::new(4);
         for _ in 0..1200 {
@@ -242,7 +293,8 @@ pub(crate) mod tests {
     fn the_denoiser_is_exact_at_zero_noise_by_construction() {
         // c_skip → 1 and c_out → 0 as σ → 0: D(x; σ_min) ≈ x whatever the network says.
         let device = Device::flex();
-        let model = crate::device::seeded(&device, 1, || DpNet::new(&shape(3, 14), &settings(EdmSolver::Euler), &device));
+        let model =
+            crate::device::seeded(&device, 1, || DpNet::new(&shape(3, 14), &settings(EdmSolver::Euler), &device));
         let zeros = |w: usize| Tensor::<3>::zeros([2, 2, w], &device);
         let memory = model.memory(zeros(4), zeros(3), zeros(3));
         let x = {

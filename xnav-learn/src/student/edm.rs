@@ -23,7 +23,12 @@ pub struct Preconditioning {
 /// EDM's preconditioning at noise level `sigma` for data of standard deviation `sigma_data`.
 pub fn preconditioning(sigma: f64, sigma_data: f64) -> Preconditioning {
     let total = sigma * sigma + sigma_data * sigma_data;
-    Preconditioning { c_skip: sigma_data * sigma_data / total, c_out: sigma * sigma_data / total.sqrt(), c_in: 1.0 / total.sqrt(), c_noise: 0.25 * sigma.ln() }
+    Preconditioning {
+        c_skip: sigma_data * sigma_data / total,
+        c_out: sigma * sigma_data / total.sqrt(),
+        c_in: 1.0 / total.sqrt(),
+        c_noise: 0.25 * sigma.ln(),
+    }
 }
 
 /// λ(σ) = (σ² + σ_data²) / (σ σ_data)²: the loss weight that makes the effective training target
@@ -58,7 +63,12 @@ pub fn evaluations(solver: EdmSolver, steps: usize) -> usize {
 /// Integrates the probability-flow ODE from `x` (noise of standard deviation σ_0) down to σ = 0
 /// along `sigmas` (as [`karras_sigmas`] gives them). `denoise(x, σ)` is D(x; σ) for every value
 /// of `x`. Returns the sample and the number of denoiser evaluations.
-pub fn sample(mut x: Vec<f64>, sigmas: &[f64], solver: EdmSolver, denoise: &mut dyn FnMut(&[f64], f64) -> Vec<f64>) -> (Vec<f64>, usize) {
+pub fn sample(
+    mut x: Vec<f64>,
+    sigmas: &[f64],
+    solver: EdmSolver,
+    denoise: &mut dyn FnMut(&[f64], f64) -> Vec<f64>,
+) -> (Vec<f64>, usize) {
     let mut evaluations = 0;
     for pair in sigmas.windows(2) {
         let (s, next) = (pair[0], pair[1]);
@@ -70,7 +80,11 @@ pub fn sample(mut x: Vec<f64>, sigmas: &[f64], solver: EdmSolver, denoise: &mut 
             EdmSolver::Heun if next > 0.0 => {
                 let d2 = denoise(&euler, next);
                 evaluations += 1;
-                x.iter().zip(&slope).zip(euler.iter().zip(&d2)).map(|((x, k1), (e, d2))| x + (next - s) * 0.5 * (k1 + (e - d2) / next)).collect()
+                x.iter()
+                    .zip(&slope)
+                    .zip(euler.iter().zip(&d2))
+                    .map(|((x, k1), (e, d2))| x + (next - s) * 0.5 * (k1 + (e - d2) / next))
+                    .collect()
             }
             _ => euler,
         };
@@ -124,7 +138,8 @@ mod tests {
             let var = spread * spread + sigma * sigma;
             x.iter()
                 .map(|&x| {
-                    let like: Vec<f64> = (0..2).map(|k| weights[k] * (-(x - means[k]).powi(2) / (2.0 * var)).exp()).collect();
+                    let like: Vec<f64> =
+                        (0..2).map(|k| weights[k] * (-(x - means[k]).powi(2) / (2.0 * var)).exp()).collect();
                     let total: f64 = like.iter().sum::<f64>().max(1e-300);
                     (0..2).map(|k| like[k] / total * (means[k] + spread * spread / var * (x - means[k]))).sum()
                 })
@@ -139,7 +154,8 @@ mod tests {
         let mut rng = Rng::new(3);
         let noise: Vec<f64> = (0..4000).map(|_| rng.normal() * s.sigma_max).collect();
         for solver in [EdmSolver::Heun, EdmSolver::Euler] {
-            let (x, evals) = sample(noise.clone(), &sigmas, solver, &mut mixture_denoiser([0.3, 0.7], [-1.0, 1.0], 0.05));
+            let (x, evals) =
+                sample(noise.clone(), &sigmas, solver, &mut mixture_denoiser([0.3, 0.7], [-1.0, 1.0], 0.05));
             assert_eq!(evals, evaluations(solver, 10));
             // Which mode a sample went to is its sign; both solvers must split 30 / 70.
             let right = x.iter().filter(|&&v| v > 0.0).count() as f64 / x.len() as f64;

@@ -54,7 +54,11 @@ fn envs(setup: &ExpertSetup, level: u32, count: usize, seed: u64, gait_prior: bo
 }
 
 /// Steps until every environment finished its first episode.
-fn first_episodes(venv: &mut VecEnv, mut actions: impl FnMut(&mut VecEnv) -> Vec<Vec<f64>>, mut on_step: impl FnMut(usize, usize)) -> Vec<EpisodeReport> {
+fn first_episodes(
+    venv: &mut VecEnv,
+    mut actions: impl FnMut(&mut VecEnv) -> Vec<Vec<f64>>,
+    mut on_step: impl FnMut(usize, usize),
+) -> Vec<EpisodeReport> {
     let count = venv.len();
     let mut finished: Vec<Option<EpisodeReport>> = vec![None; count];
     let mut steps = 0;
@@ -74,7 +78,14 @@ fn first_episodes(venv: &mut VecEnv, mut actions: impl FnMut(&mut VecEnv) -> Vec
 }
 
 /// The student on `count` episodes; also returns its network evaluations per action.
-pub fn evaluate_student(setup: &ExpertSetup, policy: &mut dyn Policy, level: u32, count: usize, seed: u64, on_step: impl FnMut(usize, usize)) -> (Score, f64) {
+pub fn evaluate_student(
+    setup: &ExpertSetup,
+    policy: &mut dyn Policy,
+    level: u32,
+    count: usize,
+    seed: u64,
+    on_step: impl FnMut(usize, usize),
+) -> (Score, f64) {
     let mut venv = envs(setup, level, count, seed, setup.settings.unified.actions_on_gait_prior);
     let kind = setup.group.kind();
     policy.start(&vec![kind; count]);

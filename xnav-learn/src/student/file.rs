@@ -94,7 +94,12 @@ pub trait Buildable: StudentModel {
 }
 
 /// A fresh network of kind `M` with parameters drawn from `seed`, or why `spec` is not one.
-pub fn fresh<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &Device, seed: u64) -> Result<M, LearnError> {
+pub fn fresh<M: Buildable>(
+    spec: &NetworkSpec,
+    shape: &NavActShape,
+    device: &Device,
+    seed: u64,
+) -> Result<M, LearnError> {
     of_kind::<M>(spec)?;
     Ok(crate::device::seeded(device, seed, || M::build(spec, shape, device)))
 }
@@ -108,7 +113,11 @@ pub fn unloaded<M: Buildable>(spec: &NetworkSpec, shape: &NavActShape, device: &
 }
 
 fn of_kind<M: Buildable>(spec: &NetworkSpec) -> Result<(), LearnError> {
-    if M::describes(spec) { Ok(()) } else { Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND))) }
+    if M::describes(spec) {
+        Ok(())
+    } else {
+        Err(LearnError::Invalid(format!("the network is {}, not {}", spec.kind(), M::KIND)))
+    }
 }
 
 impl Buildable for NavAct {
@@ -156,13 +165,28 @@ impl Buildable for DpNet {
 
 /// A consistency student's Diffusion Policy teacher from its policy folder: it must be a
 /// diffusion policy of the student's shape and diffusion settings.
-pub fn load_teacher(dir: &Path, settings: &DiffusionSettings, shape: &NavActShape, device: &Device) -> Result<DpNet, LearnError> {
+pub fn load_teacher(
+    dir: &Path,
+    settings: &DiffusionSettings,
+    shape: &NavActShape,
+    device: &Device,
+) -> Result<DpNet, LearnError> {
     let file = read_student_file(dir, Some(shape)).map_err(|e| LearnError::Checkpoint(format!("the teacher: {e}")))?;
     let path = dir.join("policy.json");
     match &file.model {
         NetworkSpec::Diffusion(have) if have == settings => {}
-        NetworkSpec::Diffusion(have) => return Err(LearnError::file(&path, format!("the teacher's diffusion settings {have:?} differ from the student's {settings:?}"))),
-        other => return Err(LearnError::file(&path, format!("the teacher is a {} network, not a DiffusionPolicy", other.kind()))),
+        NetworkSpec::Diffusion(have) => {
+            return Err(LearnError::file(
+                &path,
+                format!("the teacher's diffusion settings {have:?} differ from the student's {settings:?}"),
+            ));
+        }
+        other => {
+            return Err(LearnError::file(
+                &path,
+                format!("the teacher is a {} network, not a DiffusionPolicy", other.kind()),
+            ));
+        }
     }
     let model = unloaded::<DpNet>(&file.model, shape, device)?;
     crate::device::load_module(model, &dir.join("model.bpk"))
@@ -175,7 +199,12 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| io(&path, e))?;
     let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
     if format != STUDENT_FORMAT {
-        return Err(LearnError::file(&path, format!("format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?")));
+        return Err(LearnError::file(
+            &path,
+            format!(
+                "format {format:?} is not a student policy ({STUDENT_FORMAT}); is this another stage's checkpoint?"
+            ),
+        ));
     }
     let file: StudentFile = serde_json::from_value(value).map_err(|e| io(&path, e))?;
     file.shape.check().map_err(|e| io(&path, e))?;
@@ -186,11 +215,18 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
     }
     let s = &file.shape;
     let observation = s.laser + s.history + s.proprioception + s.goal;
-    file.normalization.observation.check("observation", observation).and_then(|_| file.normalization.action.check("action", s.actions)).map_err(|e| io(&path, e))?;
+    file.normalization
+        .observation
+        .check("observation", observation)
+        .and_then(|_| file.normalization.action.check("action", s.actions))
+        .map_err(|e| io(&path, e))?;
     if let Some(want) = expected
         && &file.shape != want
     {
-        return Err(LearnError::file(&path, format!("the checkpoint's network differs from this experiment's: {}", shape_difference(&file.shape, want))));
+        return Err(LearnError::file(
+            &path,
+            format!("the checkpoint's network differs from this experiment's: {}", shape_difference(&file.shape, want)),
+        ));
     }
     Ok(file)
 }
@@ -199,5 +235,9 @@ pub fn read_student_file(dir: &Path, expected: Option<&NavActShape>) -> Result<S
 pub fn shape_difference(have: &NavActShape, want: &NavActShape) -> String {
     let (a, b) = (serde_json::to_value(have).expect("serializes"), serde_json::to_value(want).expect("serializes"));
     let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else { return String::new() };
-    a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k])).collect::<Vec<_>>().join("; ")
+    a.iter()
+        .filter(|(k, v)| b.get(*k) != Some(v))
+        .map(|(k, v)| format!("{k}: {v} in the checkpoint, {} here", b[k]))
+        .collect::<Vec<_>>()
+        .join("; ")
 }

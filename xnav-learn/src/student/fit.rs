@@ -17,7 +17,15 @@ pub fn optimizer(weight_decay: f64) -> ModuleOptimizer {
 }
 
 /// One step; returns the model and the batch's loss before the step.
-pub fn step<M: StudentModel>(model: M, optim: &mut ModuleOptimizer, batch: &ChunkBatch, loss: ChunkLoss, learning_rate: f64, rng: &mut Rng, device: &Device) -> (M, f64) {
+pub fn step<M: StudentModel>(
+    model: M,
+    optim: &mut ModuleOptimizer,
+    batch: &ChunkBatch,
+    loss: ChunkLoss,
+    learning_rate: f64,
+    rng: &mut Rng,
+    device: &Device,
+) -> (M, f64) {
     let value = model.batch_loss(batch, loss, rng, device);
     let scalar = f64::from(value.clone().into_scalar::<f32>());
     let grads = GradientsParams::from_grads(value.backward(), &model);

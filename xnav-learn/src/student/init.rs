@@ -21,7 +21,9 @@ pub enum ParameterStart {
 /// trained so far are reproducible only while that order holds.
 pub(crate) fn normal_rows(rows: usize, d: usize, std: f64, start: ParameterStart, device: &Device) -> Param<Tensor<2>> {
     match start {
-        ParameterStart::Drawn => Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, std), device)),
+        ParameterStart::Drawn => {
+            Param::from_tensor(Tensor::random([rows, d], burn::tensor::Distribution::Normal(0.0, std), device))
+        }
         ParameterStart::Unloaded => burn::nn::Initializer::Normal { mean: 0.0, std }.init([rows, d], device),
     }
 }

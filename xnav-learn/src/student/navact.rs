@@ -65,7 +65,12 @@ fn default_query_init_std() -> f64 {
 
 impl NavActShape {
     /// The shape for a method's window and chunk in the experiment's unified space and distillation settings.
-    pub fn new(observation: &Layout, distillation: &Distillation, observation_steps: usize, chunk_length: usize) -> Self {
+    pub fn new(
+        observation: &Layout,
+        distillation: &Distillation,
+        observation_steps: usize,
+        chunk_length: usize,
+    ) -> Self {
         let size = |name: &str| observation.slice(name).map_or(0, |s| s.len);
         Self {
             laser: size("laser"),
@@ -106,12 +111,22 @@ impl NavActShape {
         if let Some((name, v)) = sizes.iter().find(|(_, v)| *v > MAX_SIZE) {
             return Err(LearnError::Invalid(format!("{name} is {v} (at most {MAX_SIZE})")));
         }
-        let counts = [("observation_steps", self.observation_steps), ("chunk_length", self.chunk_length), ("layers", self.layers), ("heads", self.heads)];
+        let counts = [
+            ("observation_steps", self.observation_steps),
+            ("chunk_length", self.chunk_length),
+            ("layers", self.layers),
+            ("heads", self.heads),
+        ];
         if let Some((name, v)) = counts.iter().find(|(_, v)| *v == 0 || *v > 64) {
             return Err(LearnError::Invalid(format!("{name} is {v} (1 to 64)")));
         }
         if self.actions == 0 || self.model_width() == 0 || !self.model_width().is_multiple_of(self.heads) {
-            return Err(LearnError::Invalid(format!("{} actions and a step embedding of {} for {} heads", self.actions, self.model_width(), self.heads)));
+            return Err(LearnError::Invalid(format!(
+                "{} actions and a step embedding of {} for {} heads",
+                self.actions,
+                self.model_width(),
+                self.heads
+            )));
         }
         if !(self.query_init_std.is_finite() && self.query_init_std > 0.0) {
             return Err(LearnError::Invalid(format!("query_init_std {} (must be positive)", self.query_init_std)));
@@ -159,10 +174,14 @@ impl NavAct {
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),
-            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width)
+                .init(device),
             memory_positions: init(shape.observation_steps),
             queries: init(shape.chunk_length),
-            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers).with_dropout(shape.dropout).with_norm_first(true).init(device),
+            decoder: TransformerDecoderConfig::new(d, shape.feedforward, shape.heads, shape.layers)
+                .with_dropout(shape.dropout)
+                .with_norm_first(true)
+                .init(device),
             head: LinearConfig::new(d, shape.actions).init(device),
             style: shape.style,
         }
@@ -172,7 +191,14 @@ impl NavAct {
     /// chunks [B, L_a, 14].
     pub fn forward(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>) -> Tensor<3> {
         let [batch, steps, _] = laser.dims();
-        let embedding = Tensor::cat(vec![self.laser.forward(laser), self.history.forward(history), self.proprioception.forward(proprioception_goal)], 2);
+        let embedding = Tensor::cat(
+            vec![
+                self.laser.forward(laser),
+                self.history.forward(history),
+                self.proprioception.forward(proprioception_goal),
+            ],
+            2,
+        );
         let d = embedding.dims()[2];
         let positions = self.memory_positions.val().slice([0..steps, 0..d]).unsqueeze::<3>();
         let [queries, _] = self.queries.val().dims();
@@ -189,14 +215,20 @@ impl NavAct {
 /// parameters it uses as they are: the target starts at zero, every layer adds the query
 /// embeddings to its attention queries and the memory positions to its cross-attention keys,
 /// and each sublayer's residual sum is layer-normalised (norm 1, 2, 3 in that order).
-fn act_decoder(decoder: &TransformerDecoder, queries: Tensor<3>, memory: Tensor<3>, memory_positions: Tensor<3>) -> Tensor<3> {
+fn act_decoder(
+    decoder: &TransformerDecoder,
+    queries: Tensor<3>,
+    memory: Tensor<3>,
+    memory_positions: Tensor<3>,
+) -> Tensor<3> {
     let keys = memory.clone() + memory_positions;
     let mut x = queries.zeros_like();
     for layer in &decoder.layers {
         let q = x.clone() + queries.clone();
         let attended = layer.self_attn.forward(MhaInput::new(q.clone(), q, x.clone())).context;
         x = layer.norm_1.forward(x + layer.dropout.forward(attended));
-        let attended = layer.cross_attn.forward(MhaInput::new(x.clone() + queries.clone(), keys.clone(), memory.clone())).context;
+        let attended =
+            layer.cross_attn.forward(MhaInput::new(x.clone() + queries.clone(), keys.clone(), memory.clone())).context;
         x = layer.norm_2.forward(x + layer.dropout.forward(attended));
         let fed = layer.pwff.forward(x.clone());
         x = layer.norm_3.forward(x + layer.dropout.forward(fed));
@@ -227,8 +259,21 @@ mod tests {
         let layout = Layout::from_terms(&[("goal", 2), ("proprioception", 30), ("history", 220), ("laser", 128)]);
         let distillation = Distillation {
             encoders: Encoders { laser: 128, history: 64, proprioception: 64 },
-            decoder: Decoder { layers: 4, heads: 4, feedforward: 1024, dropout: 0.1, query_init_std: 0.02, style: DecoderStyle::PreNorm },
-            training: PolicyTraining { epochs: 100, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
+            decoder: Decoder {
+                layers: 4,
+                heads: 4,
+                feedforward: 1024,
+                dropout: 0.1,
+                query_init_std: 0.02,
+                style: DecoderStyle::PreNorm,
+            },
+            training: PolicyTraining {
+                epochs: 100,
+                batch_size: 256,
+                learning_rate: 1e-4,
+                weight_decay: 1e-3,
+                validation_fraction: 0.05,
+            },
             epochs_by_method: Default::default(),
             student_seed: 0,
         };
@@ -241,7 +286,11 @@ mod tests {
         let shape = paper_shape();
         let net = crate::device::seeded(&device, 1, || NavAct::new(&shape, &device));
         let b = 3;
-        let out = net.forward(Tensor::zeros([b, 4, 128], &device), Tensor::zeros([b, 4, 220], &device), Tensor::zeros([b, 4, 32], &device));
+        let out = net.forward(
+            Tensor::zeros([b, 4, 128], &device),
+            Tensor::zeros([b, 4, 220], &device),
+            Tensor::zeros([b, 4, 32], &device),
+        );
         assert_eq!(out.dims(), [b, 6, 14]);
         let params = net.num_params();
         // The paper says ~5 M; 4 norm-first layers of d = 256 with d_ff = 1024 hold 4.2 M, the
@@ -253,11 +302,14 @@ mod tests {
     fn a_saved_network_loads_back_to_identical_outputs() {
         let device = Device::flex();
         let mut shape = paper_shape();
-        (shape.laser_width, shape.history_width, shape.proprioception_width, shape.layers, shape.feedforward) = (16, 8, 8, 1, 32);
+        (shape.laser_width, shape.history_width, shape.proprioception_width, shape.layers, shape.feedforward) =
+            (16, 8, 8, 1, 32);
         let net = crate::device::seeded(&device, 4, || NavAct::new(&shape, &device));
         let path = std::env::temp_dir().join(format!("xnav-navact-{}.bpk", std::process::id()));
         net.clone().save_file(&path).unwrap();
-        let loaded = crate::device::load_module(crate::device::seeded(&device, 99, || NavAct::new(&shape, &device)), &path).unwrap();
+        let loaded =
+            crate::device::load_module(crate::device::seeded(&device, 99, || NavAct::new(&shape, &device)), &path)
+                .unwrap();
         // Loaded into memory: the file may go.
         let _ = std::fs::remove_file(&path);
         let input = |w: usize| Tensor::<3>::random([2, 4, w], burn::tensor::Distribution::Normal(0.0, 1.0), &device);

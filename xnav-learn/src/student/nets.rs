@@ -25,10 +25,21 @@ pub trait StudentModel: Module + Clone + std::fmt::Debug + Send + 'static {
     fn batch_loss(&self, batch: &ChunkBatch, loss: ChunkLoss, rng: &mut Rng, device: &Device) -> Tensor<1>;
     /// Chunks [B, L_a, 14] for observation windows [B, L_o, ·], and the network evaluations
     /// each row took.
-    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, rng: &mut Rng) -> (Tensor<3>, usize);
+    fn predict(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        rng: &mut Rng,
+    ) -> (Tensor<3>, usize);
     /// Readies a network for training: a distilled student loads its teacher from the teacher's
     /// policy folder, and a `fresh` one starts from the teacher's weights.
-    fn prepare_training(self, _teacher: Option<&std::path::Path>, _fresh: bool, _device: &Device) -> Result<Self, LearnError> {
+    fn prepare_training(
+        self,
+        _teacher: Option<&std::path::Path>,
+        _fresh: bool,
+        _device: &Device,
+    ) -> Result<Self, LearnError> {
         Ok(self)
     }
     /// Called after every optimiser step (a consistency student moves its EMA target here).
@@ -48,7 +59,13 @@ pub fn batch_tensors(batch: &ChunkBatch, device: &Device) -> [Tensor<3>; 5] {
         Tensor::<3>::from_data(TensorData::new(data.to_vec(), [batch.batch, steps, width]), device)
     };
     let (lo, la) = (batch.observation_steps, batch.chunk_length);
-    [t(&batch.laser, lo), t(&batch.history, lo), t(&batch.proprioception_goal, lo), t(&batch.target, la), t(&batch.mask, la)]
+    [
+        t(&batch.laser, lo),
+        t(&batch.history, lo),
+        t(&batch.proprioception_goal, lo),
+        t(&batch.target, la),
+        t(&batch.mask, la),
+    ]
 }
 
 /// The masked loss of predicted chunks against demonstrated ones.
@@ -65,7 +82,13 @@ impl StudentModel for NavAct {
         chunk_loss(loss, self.forward(laser, history, prop), target, mask)
     }
 
-    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, _rng: &mut Rng) -> (Tensor<3>, usize) {
+    fn predict(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        _rng: &mut Rng,
+    ) -> (Tensor<3>, usize) {
         (self.forward(laser, history, proprioception_goal), 1)
     }
 }
@@ -97,7 +120,8 @@ impl BcNet {
         Self {
             laser: LinearConfig::new(shape.laser, shape.laser_width).init(device),
             history: LinearConfig::new(shape.history, shape.history_width).init(device),
-            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width).init(device),
+            proprioception: LinearConfig::new(shape.proprioception + shape.goal, shape.proprioception_width)
+                .init(device),
             hidden: layers,
             head: LinearConfig::new(width, shape.actions).init(device),
             activation: Relu::new(),
@@ -110,7 +134,14 @@ impl BcNet {
             let [b, steps, w] = x.dims();
             x.slice([0..b, steps - 1..steps, 0..w])
         };
-        let mut x = Tensor::cat(vec![self.laser.forward(last(laser)), self.history.forward(last(history)), self.proprioception.forward(last(proprioception_goal))], 2);
+        let mut x = Tensor::cat(
+            vec![
+                self.laser.forward(last(laser)),
+                self.history.forward(last(history)),
+                self.proprioception.forward(last(proprioception_goal)),
+            ],
+            2,
+        );
         for layer in &self.hidden {
             x = self.activation.forward(layer.forward(x));
         }
@@ -124,7 +155,13 @@ impl StudentModel for BcNet {
         chunk_loss(loss, self.forward(laser, history, prop), target, mask)
     }
 
-    fn predict(&self, laser: Tensor<3>, history: Tensor<3>, proprioception_goal: Tensor<3>, _rng: &mut Rng) -> (Tensor<3>, usize) {
+    fn predict(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        _rng: &mut Rng,
+    ) -> (Tensor<3>, usize) {
         (self.forward(laser, history, proprioception_goal), 1)
     }
 }
@@ -165,8 +202,18 @@ mod tests {
         let history = gauss(n * lo * shape.history);
         let proprioception_goal = gauss(n * lo * (shape.proprioception + shape.goal));
         let target = gauss(n * la * shape.actions);
-        let mask = (0..n * la * shape.actions).map(|i| if (i % shape.actions < 2) == wheeled { 1.0 } else { 0.0 }).collect();
-        ChunkBatch { batch: n, observation_steps: lo, chunk_length: la, laser, history, proprioception_goal, target, mask }
+        let mask =
+            (0..n * la * shape.actions).map(|i| if (i % shape.actions < 2) == wheeled { 1.0 } else { 0.0 }).collect();
+        ChunkBatch {
+            batch: n,
+            observation_steps: lo,
+            chunk_length: la,
+            laser,
+            history,
+            proprioception_goal,
+            target,
+            mask,
+        }
     }
 
     fn batch(shape: &NavActShape, n: usize, seed: u64) -> ChunkBatch {

@@ -17,7 +17,10 @@ use super::chunks::ChunkExecutor;
 use super::consistency::CpNet;
 use super::data::{InputSlices, push_inputs};
 use super::diffusion::DpNet;
-pub use super::file::{Buildable, ConsistencySettings, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, load_teacher, read_student_file, shape_difference, unloaded};
+pub use super::file::{
+    Buildable, ConsistencySettings, NetworkSpec, STUDENT_FORMAT, StudentFile, fresh, load_teacher, read_student_file,
+    shape_difference, unloaded,
+};
 use super::navact::{NavAct, NavActShape};
 use super::nets::{BcNet, StudentModel};
 use crate::ppo::checkpoint::io;
@@ -99,7 +102,13 @@ impl<M: StudentModel> StudentPolicy<M> {
     /// Loads a student saved by [`Self::save`] for an experiment whose network shape is
     /// `expected` (`None`: whatever the file says). A file of another format, another network
     /// or another shape is rejected, naming what differs.
-    pub fn load(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Self, LearnError>
+    pub fn load(
+        method: &str,
+        dir: &Path,
+        observation: &Layout,
+        expected: Option<&NavActShape>,
+        device: &Device,
+    ) -> Result<Self, LearnError>
     where
         M: Buildable,
     {
@@ -107,18 +116,31 @@ impl<M: StudentModel> StudentPolicy<M> {
     }
 
     /// The network of a checked policy file, read from `dir/model.bpk`.
-    fn open(method: &str, dir: &Path, file: StudentFile, observation: &Layout, device: &Device) -> Result<Self, LearnError>
+    fn open(
+        method: &str,
+        dir: &Path,
+        file: StudentFile,
+        observation: &Layout,
+        device: &Device,
+    ) -> Result<Self, LearnError>
     where
         M: Buildable,
     {
-        let model = unloaded::<M>(&file.model, &file.shape, device).map_err(|e| LearnError::file(&dir.join("policy.json"), e))?;
+        let model = unloaded::<M>(&file.model, &file.shape, device)
+            .map_err(|e| LearnError::file(&dir.join("policy.json"), e))?;
         let model = crate::device::load_module(model, &dir.join("model.bpk"))?;
         Ok(Self::new(method, file, model, observation, device))
     }
 }
 
 /// Any saved student, behind the [`Policy`] interface.
-pub fn load_policy(method: &str, dir: &Path, observation: &Layout, expected: Option<&NavActShape>, device: &Device) -> Result<Box<dyn Policy>, LearnError> {
+pub fn load_policy(
+    method: &str,
+    dir: &Path,
+    observation: &Layout,
+    expected: Option<&NavActShape>,
+    device: &Device,
+) -> Result<Box<dyn Policy>, LearnError> {
     load_policy_with_inference(method, dir, observation, expected, None, device)
 }
 
@@ -161,10 +183,14 @@ impl<M: StudentModel> Policy for StudentPolicy<M> {
     }
 
     fn start(&mut self, kinds: &[RobotKind]) {
-        let (la, k, executed) = (self.file.shape.chunk_length, self.file.inference.temporal_ensemble_k, self.file.inference.executed_steps);
+        let (la, k, executed) =
+            (self.file.shape.chunk_length, self.file.inference.temporal_ensemble_k, self.file.inference.executed_steps);
         self.kinds = kinds.to_vec();
         self.windows = vec![VecDeque::new(); kinds.len()];
-        self.executors = kinds.iter().map(|&kind| ChunkExecutor::new(strategy(&self.file.inference, kind), la, k, executed)).collect();
+        self.executors = kinds
+            .iter()
+            .map(|&kind| ChunkExecutor::new(strategy(&self.file.inference, kind), la, k, executed))
+            .collect();
         self.rng = Rng::new(0);
         self.evaluations = 0;
     }
@@ -271,17 +297,35 @@ mod tests {
         observation.mean[10] = 2.0;
         let mut action = Standardizer::identity(14);
         action.std[0] = 3.0;
-        let file = StudentFile { format: STUDENT_FORMAT.into(), model: NetworkSpec::NavAct, shape, normalization: Normalization { observation, action }, inference };
+        let file = StudentFile {
+            format: STUDENT_FORMAT.into(),
+            model: NetworkSpec::NavAct,
+            shape,
+            normalization: Normalization { observation, action },
+            inference,
+        };
         NavActPolicy::new("xnav", file, model, &layout(), &device)
     }
 
     fn inference(wheeled: InferenceStrategy) -> ChunkInference {
-        ChunkInference { wheeled, quadruped: InferenceStrategy::FirstAction, temporal_ensemble_k: 0.5, executed_steps: 3 }
+        ChunkInference {
+            wheeled,
+            quadruped: InferenceStrategy::FirstAction,
+            temporal_ensemble_k: 0.5,
+            executed_steps: 3,
+        }
     }
 
     fn run(p: &mut NavActPolicy, steps: usize) -> Vec<Vec<f32>> {
         p.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
-        (0..steps).flat_map(|t| p.act(&[(0..11).map(|i| (i + t) as f32 * 0.1).collect(), (0..11).map(|i| (i * t) as f32 * -0.05).collect()])).collect()
+        (0..steps)
+            .flat_map(|t| {
+                p.act(&[
+                    (0..11).map(|i| (i + t) as f32 * 0.1).collect(),
+                    (0..11).map(|i| (i * t) as f32 * -0.05).collect(),
+                ])
+            })
+            .collect()
     }
 
     #[test]
@@ -303,23 +347,38 @@ mod tests {
         use crate::student::diffusion::DiffusionSettings;
         use xnav_core::config::method::{EdmSchedule, EdmSolver};
         let base = policy(inference(InferenceStrategy::TemporalEnsemble)).file;
-        let diffusion = DiffusionSettings { edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 }, train_noise_levels: 80, inference_steps: 3, solver: EdmSolver::Heun };
+        let diffusion = DiffusionSettings {
+            edm: EdmSchedule { sigma_min: 0.002, sigma_max: 80.0, sigma_data: 1.0, rho: 7.0 },
+            train_noise_levels: 80,
+            inference_steps: 3,
+            solver: EdmSolver::Heun,
+        };
         let consistency = ConsistencySettings {
             teacher: diffusion.clone(),
-            ctm: xnav_core::config::method::CtmConfig { discretization_steps: 18, dsm_weight: 1.0, ctm_weight: 1.0, ema_decay: 0.999 },
+            ctm: xnav_core::config::method::CtmConfig {
+                discretization_steps: 18,
+                dsm_weight: 1.0,
+                ctm_weight: 1.0,
+                ema_decay: 0.999,
+            },
             inference_steps: 2,
         };
-        [NetworkSpec::NavAct, NetworkSpec::Bc { hidden: vec![8] }, NetworkSpec::Diffusion(diffusion), NetworkSpec::Consistency(consistency)]
-            .into_iter()
-            .map(|spec| {
-                let mut file = StudentFile { model: spec.clone(), ..base.clone() };
-                if let NetworkSpec::Bc { .. } = spec {
-                    // BC predicts one action from one observation.
-                    (file.shape.observation_steps, file.shape.chunk_length) = (1, 1);
-                }
-                file
-            })
-            .collect()
+        [
+            NetworkSpec::NavAct,
+            NetworkSpec::Bc { hidden: vec![8] },
+            NetworkSpec::Diffusion(diffusion),
+            NetworkSpec::Consistency(consistency),
+        ]
+        .into_iter()
+        .map(|spec| {
+            let mut file = StudentFile { model: spec.clone(), ..base.clone() };
+            if let NetworkSpec::Bc { .. } = spec {
+                // BC predicts one action from one observation.
+                (file.shape.observation_steps, file.shape.chunk_length) = (1, 1);
+            }
+            file
+        })
+        .collect()
     }
 
     /// A fresh network of `file`'s kind saved into `dir`, and the same network as a policy in
@@ -345,7 +404,12 @@ mod tests {
             let mut a = save_any_kind(&file, &dir);
             let mut b = load_policy("b", &dir, &layout(), Some(&file.shape), &device).unwrap();
             let _ = std::fs::remove_dir_all(&dir);
-            let obs = |t: usize| vec![(0..11).map(|i| (i + t) as f32 * 0.1).collect::<Vec<f32>>(), (0..11).map(|i| (i * t) as f32 * -0.05).collect()];
+            let obs = |t: usize| {
+                vec![
+                    (0..11).map(|i| (i + t) as f32 * 0.1).collect::<Vec<f32>>(),
+                    (0..11).map(|i| (i * t) as f32 * -0.05).collect(),
+                ]
+            };
             a.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
             b.start(&[RobotKind::Wheeled, RobotKind::Quadruped]);
             for t in 0..4 {
@@ -380,7 +444,9 @@ mod tests {
             count.0
         }
         let files = every_kind_of_student_file();
-        let dirs: Vec<PathBuf> = (0..files.len()).map(|k| std::env::temp_dir().join(format!("xnav-student-open-{k}-{}", std::process::id()))).collect();
+        let dirs: Vec<PathBuf> = (0..files.len())
+            .map(|k| std::env::temp_dir().join(format!("xnav-student-open-{k}-{}", std::process::id())))
+            .collect();
         for (file, dir) in files.iter().zip(&dirs) {
             save_any_kind(file, dir);
             let spec = &file.model;
@@ -394,15 +460,24 @@ mod tests {
         }
         let held = crate::device::hold_stream(&Device::flex(), 17);
         let (sent, opened) = std::sync::mpsc::channel();
-        let (to_open, shapes): (Vec<PathBuf>, Vec<NavActShape>) = (dirs.clone(), files.iter().map(|f| f.shape.clone()).collect());
+        let (to_open, shapes): (Vec<PathBuf>, Vec<NavActShape>) =
+            (dirs.clone(), files.iter().map(|f| f.shape.clone()).collect());
         std::thread::spawn(move || {
             for (dir, shape) in to_open.iter().zip(&shapes) {
-                let _ = sent.send(load_policy("b", dir, &layout(), Some(shape), &Device::flex()).map(|p| p.method().to_string()).map_err(|e| e.to_string()));
+                let _ = sent.send(
+                    load_policy("b", dir, &layout(), Some(shape), &Device::flex())
+                        .map(|p| p.method().to_string())
+                        .map_err(|e| e.to_string()),
+                );
             }
         });
         for file in &files {
             let got = opened.recv_timeout(std::time::Duration::from_secs(120));
-            assert!(matches!(got, Ok(Ok(ref m)) if m == "b"), "{} did not open while the stream was held: {got:?}", file.model.kind());
+            assert!(
+                matches!(got, Ok(Ok(ref m)) if m == "b"),
+                "{} did not open while the stream was held: {got:?}",
+                file.model.kind()
+            );
         }
         drop(held);
         for dir in dirs {

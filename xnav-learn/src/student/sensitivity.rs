@@ -39,10 +39,18 @@ const WARMUP: usize = 8;
 
 /// `windows` windows of `group`'s episodes, drawn from `seed`; `None` if it has no episode
 /// longer than the warm-up.
-pub fn sensitivity(set: &DemoSet, policy: &mut dyn Policy, group: RobotGroup, windows: usize, seed: u64) -> Option<Sensitivity> {
+pub fn sensitivity(
+    set: &DemoSet,
+    policy: &mut dyn Policy,
+    group: RobotGroup,
+    windows: usize,
+    seed: u64,
+) -> Option<Sensitivity> {
     let d = set.observation_size();
     let slice = |name: &str| set.observation.slice(name).map(|s| (s.start, s.len));
-    let episodes: Vec<usize> = (0..set.episodes.len()).filter(|&e| set.episodes[e].group == group && set.episodes[e].steps() > WARMUP).collect();
+    let episodes: Vec<usize> = (0..set.episodes.len())
+        .filter(|&e| set.episodes[e].group == group && set.episodes[e].steps() > WARMUP)
+        .collect();
     if episodes.is_empty() {
         return None;
     }
@@ -52,8 +60,11 @@ pub fn sensitivity(set: &DemoSet, policy: &mut dyn Policy, group: RobotGroup, wi
         (e, WARMUP - 1 + rng.below((set.episodes[e].steps() - WARMUP + 1) as u64) as usize)
     };
     // (episode, step read) and the other demonstration's (episode, step) a replacement comes from.
-    let samples: Vec<((usize, usize), (usize, usize))> = (0..windows).map(|_| (draw(&mut rng), draw(&mut rng))).collect();
-    let observation = |(e, t): (usize, usize), k: usize| &set.episodes[e].observations[(t + 1 - WARMUP + k) * d..(t + 2 - WARMUP + k) * d];
+    let samples: Vec<((usize, usize), (usize, usize))> =
+        (0..windows).map(|_| (draw(&mut rng), draw(&mut rng))).collect();
+    let observation = |(e, t): (usize, usize), k: usize| {
+        &set.episodes[e].observations[(t + 1 - WARMUP + k) * d..(t + 2 - WARMUP + k) * d]
+    };
     let mut run = |change: &dyn Fn(&mut [f32], &[f32])| {
         policy.start(&vec![group.kind(); samples.len()]);
         let mut out = Vec::new();
@@ -85,7 +96,8 @@ pub fn sensitivity(set: &DemoSet, policy: &mut dyn Policy, group: RobotGroup, wi
     let history = run(&replace("history"));
     let laser = run(&replace("laser"));
     let clock = slice("gait_clock").map(|_| run(&replace("gait_clock")));
-    let demonstrated: Vec<Vec<f32>> = samples.iter().map(|&((e, t), _)| set.episodes[e].actions[t * 14..(t + 1) * 14].to_vec()).collect();
+    let demonstrated: Vec<Vec<f32>> =
+        samples.iter().map(|&((e, t), _)| set.episodes[e].actions[t * 14..(t + 1) * 14].to_vec()).collect();
     let mask = action_mask(group.kind());
     let mean_square = |a: &[Vec<f32>], b: &[Vec<f32>]| {
         let (mut sum, mut n) = (0.0f64, 0.0f64);
@@ -140,9 +152,22 @@ mod tests {
         let episodes = (0..3)
             .map(|e| {
                 let steps = 20;
-                let observations = (0..steps).flat_map(|t| [1.0, 0.0, t as f32, e as f32, 1.0, 2.0, 3.0, t as f32, e as f32]).collect();
-                let actions = (0..steps).flat_map(|_| (0..14).map(|k| [1.0, 0.5].get(k).copied().unwrap_or(0.0))).collect();
-                DemoEpisode { episode_id: e, expert_id: "wheeled".into(), group: RobotGroup::Wheeled, embodiment_id: e, level: 0, success: true, final_goal_distance: 0.0, observations, actions }
+                let observations = (0..steps)
+                    .flat_map(|t| [1.0, 0.0, t as f32, e as f32, 1.0, 2.0, 3.0, t as f32, e as f32])
+                    .collect();
+                let actions =
+                    (0..steps).flat_map(|_| (0..14).map(|k| [1.0, 0.5].get(k).copied().unwrap_or(0.0))).collect();
+                DemoEpisode {
+                    episode_id: e,
+                    expert_id: "wheeled".into(),
+                    group: RobotGroup::Wheeled,
+                    embodiment_id: e,
+                    level: 0,
+                    success: true,
+                    final_goal_distance: 0.0,
+                    observations,
+                    actions,
+                }
             })
             .collect();
         DemoSet { observation, episodes }

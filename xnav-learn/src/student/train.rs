@@ -85,11 +85,22 @@ pub struct EpochMetrics {
     pub wall_s: f64,
 }
 
-const METRICS_HEADER: &str = "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s,validation_next_action_mse";
+const METRICS_HEADER: &str =
+    "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s,validation_next_action_mse";
 
 impl EpochMetrics {
     fn csv(&self) -> String {
-        format!("{},{},{},{},{},{:.1},{:.3},{}", self.epoch, self.train_loss, self.validation_loss, self.learning_rate, self.samples, self.samples_per_s, self.wall_s, self.validation_next_action_mse)
+        format!(
+            "{},{},{},{},{},{:.1},{:.3},{}",
+            self.epoch,
+            self.train_loss,
+            self.validation_loss,
+            self.learning_rate,
+            self.samples,
+            self.samples_per_s,
+            self.wall_s,
+            self.validation_next_action_mse
+        )
     }
 
     fn parse(line: &str) -> Option<Self> {
@@ -156,7 +167,12 @@ fn checkpoints(run: &StudentRun) -> PathBuf {
     run.out_dir.join("checkpoints")
 }
 
-fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptimizer, state: &StudentState) -> Result<(), LearnError> {
+fn write_checkpoint<M: StudentModel>(
+    root: &Path,
+    model: &M,
+    optim: &ModuleOptimizer,
+    state: &StudentState,
+) -> Result<(), LearnError> {
     let folder = format!("epoch_{:06}", state.epoch);
     let pointer = serde_json::json!({ "folder": folder }).to_string();
     write_checkpoint_folder(root, &folder, "epoch_", &pointer, |dir| {
@@ -165,7 +181,8 @@ fn write_checkpoint<M: StudentModel>(root: &Path, model: &M, optim: &ModuleOptim
         let optim_path = dir.join("optimizer.bpk");
         optim.to_record().save(&optim_path).map_err(|e| io(&optim_path, e))?;
         let state_path = dir.join("state.json");
-        write_atomic(&state_path, serde_json::to_string(state).expect("serializes").as_bytes()).map_err(|e| io(&state_path, e))
+        write_atomic(&state_path, serde_json::to_string(state).expect("serializes").as_bytes())
+            .map_err(|e| io(&state_path, e))
     })
     .map(|_| ())
 }
@@ -181,7 +198,9 @@ fn latest_checkpoint(root: &Path) -> Result<Option<(PathBuf, StudentState)>, Lea
 
 /// The rows of a run's `metrics.csv` (none if it does not exist yet).
 pub fn read_student_metrics(path: &Path) -> Vec<EpochMetrics> {
-    std::fs::read_to_string(path).map(|t| t.lines().skip(1).filter_map(EpochMetrics::parse).collect()).unwrap_or_default()
+    std::fs::read_to_string(path)
+        .map(|t| t.lines().skip(1).filter_map(EpochMetrics::parse).collect())
+        .unwrap_or_default()
 }
 
 fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), LearnError> {
@@ -195,7 +214,9 @@ fn write_metrics(path: &Path, metrics: &[EpochMetrics]) -> Result<(), LearnError
 }
 
 fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<(), LearnError> {
-    let series = |f: &dyn Fn(&EpochMetrics) -> f64| metrics.iter().map(|m| (m.epoch as f64, f(m))).filter(|(_, y)| y.is_finite()).collect::<Vec<_>>();
+    let series = |f: &dyn Fn(&EpochMetrics) -> f64| {
+        metrics.iter().map(|m| (m.epoch as f64, f(m))).filter(|(_, y)| y.is_finite()).collect::<Vec<_>>()
+    };
     let panels = vec![
         Panel {
             title: format!("{method} loss"),
@@ -211,7 +232,13 @@ fn draw_curves(path: &Path, method: &str, metrics: &[EpochMetrics]) -> Result<()
 
 /// The masked loss of a model without gradients over `samples`, in batches; what the method
 /// samples is drawn from a fixed seed, so the number is comparable from epoch to epoch.
-pub fn evaluate_loss<M: StudentModel>(model: &M, samples: &ChunkSamples, loss: ChunkLoss, batch_size: usize, device: &Device) -> f64 {
+pub fn evaluate_loss<M: StudentModel>(
+    model: &M,
+    samples: &ChunkSamples,
+    loss: ChunkLoss,
+    batch_size: usize,
+    device: &Device,
+) -> f64 {
     let (mut total, mut weight) = (0.0, 0.0);
     let mut rng = Rng::new(0);
     let all: Vec<usize> = (0..samples.len()).collect();
@@ -251,9 +278,15 @@ pub fn next_action_mse<M: StudentModel>(model: &M, samples: &ChunkSamples, batch
 }
 
 /// Trains (or continues training) a student on `set`.
-pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &mut dyn FnMut(StudentProgress)) -> Result<StudentOutcome, LearnError> {
+pub fn train_student<M: Buildable>(
+    set: &DemoSet,
+    run: &StudentRun,
+    progress: &mut dyn FnMut(StudentProgress),
+) -> Result<StudentOutcome, LearnError> {
     if set.episodes.is_empty() {
-        return Err(LearnError::Invalid("the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into()));
+        return Err(LearnError::Invalid(
+            "the dataset holds no episodes: nothing to learn from (collect demonstrations first)".into(),
+        ));
     }
     std::fs::create_dir_all(&run.out_dir).map_err(|e| io(&run.out_dir, e))?;
     let resolved = run.out_dir.join("resolved.ron");
@@ -265,31 +298,65 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
     let (mut model, mut optim, state, mut metrics) = match latest_checkpoint(&root)? {
         Some((dir, state)) if run.resume => {
             if state.shape != run.shape {
-                return Err(LearnError::file(&dir, format!("the checkpoint's network differs from this experiment's: {}", super::policy::shape_difference(&state.shape, &run.shape))));
+                return Err(LearnError::file(
+                    &dir,
+                    format!(
+                        "the checkpoint's network differs from this experiment's: {}",
+                        super::policy::shape_difference(&state.shape, &run.shape)
+                    ),
+                ));
             }
-            let model = crate::device::load_module(unloaded::<M>(&run.network, &run.shape, &device)?, &dir.join("model.bpk"))?;
+            let model =
+                crate::device::load_module(unloaded::<M>(&run.network, &run.shape, &device)?, &dir.join("model.bpk"))?;
             let model = model.prepare_training(run.teacher.as_deref(), false, &device)?;
             let optim_path = dir.join("optimizer.bpk");
             let bytes = std::fs::read(&optim_path).map_err(|e| io(&optim_path, e))?;
-            let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes)).map_err(|e| io(&optim_path, e))?;
+            let record = OptimizerRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+                .map_err(|e| io(&optim_path, e))?;
             let optim = fresh_optimizer().load_record(record);
-            let metrics: Vec<EpochMetrics> = read_student_metrics(&metrics_path).into_iter().filter(|m| m.epoch <= state.epoch).collect();
+            let metrics: Vec<EpochMetrics> =
+                read_student_metrics(&metrics_path).into_iter().filter(|m| m.epoch <= state.epoch).collect();
             (model, optim, state, metrics)
         }
-        None if run.resume => return Err(LearnError::file(&root, "no checkpoint to resume from (train without --resume first)")),
+        None if run.resume => {
+            return Err(LearnError::file(&root, "no checkpoint to resume from (train without --resume first)"));
+        }
         _ => {
-            let (train, val) = split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
+            let (train, val) =
+                split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
             let normalization = Normalization::fit(set, &train);
-            let model = fresh::<M>(&run.network, &run.shape, &device, derive(run.seed, &["init"]))?.prepare_training(run.teacher.as_deref(), true, &device)?;
-            let state = StudentState { epoch: 0, shape: run.shape.clone(), normalization, train_episodes: train, validation_episodes: val };
+            let model = fresh::<M>(&run.network, &run.shape, &device, derive(run.seed, &["init"]))?.prepare_training(
+                run.teacher.as_deref(),
+                true,
+                &device,
+            )?;
+            let state = StudentState {
+                epoch: 0,
+                shape: run.shape.clone(),
+                normalization,
+                train_episodes: train,
+                validation_episodes: val,
+            };
             if root.exists() {
                 std::fs::remove_dir_all(&root).map_err(|e| io(&root, e))?;
             }
             (model, fresh_optimizer(), state, Vec::new())
         }
     };
-    let train = ChunkSamples::new(set, &state.train_episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
-    let val = ChunkSamples::new(set, &state.validation_episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
+    let train = ChunkSamples::new(
+        set,
+        &state.train_episodes,
+        &state.normalization,
+        run.shape.observation_steps,
+        run.shape.chunk_length,
+    );
+    let val = ChunkSamples::new(
+        set,
+        &state.validation_episodes,
+        &state.normalization,
+        run.shape.observation_steps,
+        run.shape.chunk_length,
+    );
     let epochs = run.training.epochs;
     let batch_size = run.training.batch_size;
     let batches = train.len().div_ceil(batch_size);
@@ -321,7 +388,10 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
             (f64::NAN, f64::NAN)
         } else {
             let inference = model.valid();
-            (evaluate_loss(&inference, &val, run.loss, batch_size, &run.device), next_action_mse(&inference, &val, batch_size, &run.device))
+            (
+                evaluate_loss(&inference, &val, run.loss, batch_size, &run.device),
+                next_action_mse(&inference, &val, batch_size, &run.device),
+            )
         };
         epoch += 1;
         done_here += 1;
@@ -341,16 +411,34 @@ pub fn train_student<M: Buildable>(set: &DemoSet, run: &StudentRun, progress: &m
         write_checkpoint(&root, &model, &optim, &StudentState { epoch, ..state.clone() })?;
     }
     let policy_dir = run.out_dir.join("policy");
-    let file = StudentFile { format: STUDENT_FORMAT.into(), model: run.network.clone(), shape: run.shape.clone(), normalization: state.normalization.clone(), inference: run.inference };
+    let file = StudentFile {
+        format: STUDENT_FORMAT.into(),
+        model: run.network.clone(),
+        shape: run.shape.clone(),
+        normalization: state.normalization.clone(),
+        inference: run.inference,
+    };
     let inference_model = model.valid();
     save_student(&policy_dir, &file, &inference_model)?;
     let next_action_mse_by_group = RobotGroup::ALL
         .into_iter()
         .filter_map(|group| {
-            let episodes: Vec<usize> = state.validation_episodes.iter().copied().filter(|&e| set.episodes[e].group == group).collect();
-            let samples = ChunkSamples::new(set, &episodes, &state.normalization, run.shape.observation_steps, run.shape.chunk_length);
+            let episodes: Vec<usize> =
+                state.validation_episodes.iter().copied().filter(|&e| set.episodes[e].group == group).collect();
+            let samples = ChunkSamples::new(
+                set,
+                &episodes,
+                &state.normalization,
+                run.shape.observation_steps,
+                run.shape.chunk_length,
+            );
             (!samples.is_empty()).then(|| (group, next_action_mse(&inference_model, &samples, batch_size, &run.device)))
         })
         .collect();
-    Ok(StudentOutcome::Finished { policy_dir, metrics, parameters: inference_model.policy_parameters(), next_action_mse_by_group })
+    Ok(StudentOutcome::Finished {
+        policy_dir,
+        metrics,
+        parameters: inference_model.policy_parameters(),
+        next_action_mse_by_group,
+    })
 }

@@ -54,9 +54,22 @@ pub fn speed_limit(model: &RobotModel, settings: &Settings) -> (f64, String) {
     use xnav_core::config::experiment::TaskTerm;
     match &model.actuation {
         Actuation::Drive { limits, .. } => (limits.linear, "the robot's drive limit (limits.linear)".into()),
-        Actuation::Legs { .. } => match settings.experts.rewards.task.iter().find_map(|t| if let TaskTerm::Forward { v_max, .. } = t { Some(*v_max) } else { None }) {
-            Some(v) => (v, "the forward reward's v_max (experts.rewards.task: Forward; a quadruped file declares no speed limit)".into()),
-            None => (f64::INFINITY, "none (a quadruped file declares no speed limit and there is no Forward reward term)".into()),
+        Actuation::Legs { .. } => match settings
+            .experts
+            .rewards
+            .task
+            .iter()
+            .find_map(|t| if let TaskTerm::Forward { v_max, .. } = t { Some(*v_max) } else { None })
+        {
+            Some(v) => (
+                v,
+                "the forward reward's v_max (experts.rewards.task: Forward; a quadruped file declares no speed limit)"
+                    .into(),
+            ),
+            None => (
+                f64::INFINITY,
+                "none (a quadruped file declares no speed limit and there is no Forward reward term)".into(),
+            ),
         },
     }
 }
@@ -74,7 +87,9 @@ pub fn trial_lengths(plan: &TrialPlan) -> Result<Vec<(f64, bool)>, LearnError> {
             let (field, environment, length, _) = trial_world(plan, index)?;
             let clear = match plan.worlds {
                 TrialWorlds::Houses(_) => house_walls[environment as usize].line_of_sight(field.start, field.goal),
-                TrialWorlds::Fields(_) => Occupancy::of_field(&field, radius, 0.05).line_of_sight(field.start, field.goal),
+                TrialWorlds::Fields(_) => {
+                    Occupancy::of_field(&field, radius, 0.05).line_of_sight(field.start, field.goal)
+                }
             };
             Ok((length, !clear))
         })
@@ -120,7 +135,13 @@ pub fn impassable_trials(plan: &TrialPlan) -> Result<Vec<u32>, LearnError> {
 
 /// [`Feasibility`] of a robot on trials of geodesic lengths `lengths` (with whether each
 /// straight line is blocked) and the trials its circumscribed footprint cannot pass.
-pub fn feasibility(robot: &str, model: &RobotModel, settings: &Settings, lengths: &[(f64, bool)], impassable: Vec<u32>) -> Feasibility {
+pub fn feasibility(
+    robot: &str,
+    model: &RobotModel,
+    settings: &Settings,
+    lengths: &[(f64, bool)],
+    impassable: Vec<u32>,
+) -> Feasibility {
     let (speed, source) = speed_limit(model, settings);
     let trial_s = settings.eval.max_steps as f64 * settings.simulation.control_dt();
     let reach = speed * trial_s;

@@ -102,7 +102,12 @@ impl<'a> ExpertDriver<'a> {
 impl Driver for ExpertDriver<'_> {
     fn prepare(&mut self, env: &mut NavEnv, plan: &TrialPlan, group: RobotGroup) -> Result<(), LearnError> {
         if self.expert.meta.group != group {
-            return Err(LearnError::Trials(format!("the {} expert cannot drive {} (a {} robot)", self.expert.meta.group.snake_name(), plan.robot, group.snake_name())));
+            return Err(LearnError::Trials(format!(
+                "the {} expert cannot drive {} (a {} robot)",
+                self.expert.meta.group.snake_name(),
+                plan.robot,
+                group.snake_name()
+            )));
         }
         env.drive_as_expert(plan.robot_file, self.expert.meta.residual_to_controller);
         Ok(())
@@ -118,7 +123,13 @@ impl Driver for ExpertDriver<'_> {
 /// Runs trials `indices` of `plan` with `driver`; `on_trial(done)` after each batch. Returns the
 /// records in trial order and, for the first `keep_paths` trials and the first `keep_paths`
 /// failed trials after them, the planar path of the base and the trial's field.
-pub fn run_trials(plan: &TrialPlan, driver: &mut dyn Driver, indices: &[u32], keep_paths: usize, mut on_trial: impl FnMut(usize)) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), LearnError> {
+pub fn run_trials(
+    plan: &TrialPlan,
+    driver: &mut dyn Driver,
+    indices: &[u32],
+    keep_paths: usize,
+    mut on_trial: impl FnMut(usize),
+) -> Result<(Vec<TrialRecord>, Vec<TrialPath>), LearnError> {
     let group = group_of_model(plan.model);
     let kind = group.kind();
     let eval = &plan.settings.eval;
@@ -150,7 +161,10 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut dyn Driver, indices: &[u32], ke
             fields.push((field, environment, geodesic));
         }
         let mut venv = VecEnv::new(envs, plan.threads);
-        let seed = derive(plan.settings.seed, &["trial-policy", plan.experiment, plan.method, plan.robot, &batch[0].to_string()]);
+        let seed = derive(
+            plan.settings.seed,
+            &["trial-policy", plan.experiment, plan.method, plan.robot, &batch[0].to_string()],
+        );
         driver.start(kind, batch.len(), seed);
         // Every trial's path is traced, so that the first failures can be pictured too.
         let mut traces: Vec<Vec<(f64, f64)>> = fields.iter().map(|(f, _, _)| vec![f.start]).collect();
@@ -173,7 +187,8 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut dyn Driver, indices: &[u32], ke
         }
         let wall = started.elapsed().as_secs_f64() / batch.len() as f64;
         let mut failures = Vec::with_capacity(batch.len());
-        for ((report, &index), (field, environment, geodesic)) in finished.into_iter().flatten().zip(batch).zip(&fields) {
+        for ((report, &index), (field, environment, geodesic)) in finished.into_iter().flatten().zip(batch).zip(&fields)
+        {
             failures.push((index, report.failure.name()));
             records.push(TrialRecord {
                 experiment: plan.experiment.into(),
@@ -196,7 +211,8 @@ pub fn run_trials(plan: &TrialPlan, driver: &mut dyn Driver, indices: &[u32], ke
         }
         for ((trace, (field, environment, _)), (trial, failure)) in traces.into_iter().zip(fields).zip(failures) {
             let first = (trial as usize) < keep_paths;
-            let failures_kept = paths.iter().filter(|p: &&TrialPath| p.failure != "none" && p.trial as usize >= keep_paths).count();
+            let failures_kept =
+                paths.iter().filter(|p: &&TrialPath| p.failure != "none" && p.trial as usize >= keep_paths).count();
             if !(first || (failure != "none" && failures_kept < keep_paths)) {
                 continue;
             }

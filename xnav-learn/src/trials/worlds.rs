@@ -56,32 +56,59 @@ pub struct HouseFloor {
 }
 
 /// The floor of house `name` from its mesh and floor height (`world::house::house_mesh`).
-pub fn house_floor(name: &str, mesh: &TriMesh, floor: f64, simulation: &xnav_core::config::experiment::Simulation) -> Result<HouseFloor, LearnError> {
+pub fn house_floor(
+    name: &str,
+    mesh: &TriMesh,
+    floor: f64,
+    simulation: &xnav_core::config::experiment::Simulation,
+) -> Result<HouseFloor, LearnError> {
     use xnav_core::config::common::Extent2;
     use xnav_core::world::field::Terrain;
     let (lo, hi) = mesh.bounds();
     let centre = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-    let centred = TriMesh { vertices: mesh.vertices.iter().map(|v| [v[0] - centre.0, v[1] - centre.1, v[2] - floor]).collect(), triangles: mesh.triangles.clone() };
+    let centred = TriMesh {
+        vertices: mesh.vertices.iter().map(|v| [v[0] - centre.0, v[1] - centre.1, v[2] - floor]).collect(),
+        triangles: mesh.triangles.clone(),
+    };
     let size = Extent2 { x: hi[0] - lo[0], y: hi[1] - lo[1] };
     let mut world = xnav_core::sim::new_world(simulation);
-    xnav_core::sim::scene::add_trimesh(&mut world, &centred).map_err(|e| LearnError::Trials(format!("house {name}: {e}")))?;
+    xnav_core::sim::scene::add_trimesh(&mut world, &centred)
+        .map_err(|e| LearnError::Trials(format!("house {name}: {e}")))?;
     world.step();
     let cell = 0.1;
     let cells = ((size.x / cell).ceil() as usize, (size.y / cell).ceil() as usize);
-    let occupancy = xnav_core::sim::scene::occupancy_of_world(&world, (-0.5 * size.x, -0.5 * size.y), cells, cell, 0.0, (0.1, 1.0));
-    let field = Field { size, level: 0, generator: name.into(), terrain: Terrain::flat(size, 0.1), obstacles: Vec::new(), start: (0.0, 0.0), goal: (0.0, 0.0), seed: 0 };
+    let occupancy =
+        xnav_core::sim::scene::occupancy_of_world(&world, (-0.5 * size.x, -0.5 * size.y), cells, cell, 0.0, (0.1, 1.0));
+    let field = Field {
+        size,
+        level: 0,
+        generator: name.into(),
+        terrain: Terrain::flat(size, 0.1),
+        obstacles: Vec::new(),
+        start: (0.0, 0.0),
+        goal: (0.0, 0.0),
+        seed: 0,
+    };
     Ok(HouseFloor { name: name.into(), mesh: std::sync::Arc::new(centred), field, occupancy })
 }
 
 /// `floor` with `pairs` start/goal pairs whose shortest path for a footprint of `draw_radius`
 /// has a length in `geodesic`, drawn from `seed`; each pair's length is then that of the path a
 /// robot of footprint `robot_radius` takes.
-pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pairs: usize, geodesic: Range, seed: u64) -> Result<HouseWorld, LearnError> {
+pub fn house_world(
+    floor: &HouseFloor,
+    draw_radius: f64,
+    robot_radius: f64,
+    pairs: usize,
+    geodesic: Range,
+    seed: u64,
+) -> Result<HouseWorld, LearnError> {
     let occupancy = floor.occupancy.inflated(draw_radius);
     let mut drawn = xnav_core::world::house::sample_pairs(&occupancy, pairs, geodesic, seed);
     if drawn.len() < pairs {
         return Err(LearnError::Trials(format!(
-            "house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m footprint",
+            "house {}: only {} of {pairs} start/goal pairs {}–{} m apart along the path for a {draw_radius:.2} m \
+                footprint",
             floor.name,
             drawn.len(),
             geodesic.min,
@@ -93,14 +120,21 @@ pub fn house_world(floor: &HouseFloor, draw_radius: f64, robot_radius: f64, pair
         for (k, (a, b, length)) in drawn.iter_mut().enumerate() {
             *length = xnav_core::world::paths::shortest_path(&own, *a, *b).length().ok_or_else(|| {
                 LearnError::Trials(format!(
-                    "house {}: pair {k} drawn for a {draw_radius:.2} m footprint has no path for this robot's {robot_radius:.2} m \
+                    "house {}: pair {k} drawn for a {draw_radius:.2} m footprint has no path for this robot's \
+                        {robot_radius:.2} m \
                      footprint; raise the suite's pairs.footprint_radius to at least {robot_radius:.2}",
                     floor.name
                 ))
             })?;
         }
     }
-    Ok(HouseWorld { name: floor.name.clone(), mesh: floor.mesh.clone(), walls: std::sync::Arc::new(floor.occupancy.clone()), field: Field { seed, ..floor.field.clone() }, pairs: drawn })
+    Ok(HouseWorld {
+        name: floor.name.clone(),
+        mesh: floor.mesh.clone(),
+        walls: std::sync::Arc::new(floor.occupancy.clone()),
+        field: Field { seed, ..floor.field.clone() },
+        pairs: drawn,
+    })
 }
 
 /// What trials of one method on one robot need.
@@ -167,11 +201,15 @@ fn trial_field(plan: &TrialPlan, suite: &EvalSuite, index: u32) -> Result<(Field
     let radius = footprint_radius(plan.model);
     let Some(pairs) = &suite.pairs else {
         let occupancy = Occupancy::of_field(&field, radius, 0.05);
-        let mut rng = Rng::new(derive(plan.settings.seed, &["trial-world", plan.experiment, plan.robot, &index.to_string()]));
+        let mut rng =
+            Rng::new(derive(plan.settings.seed, &["trial-world", plan.experiment, plan.robot, &index.to_string()]));
         if let Some(length) = connect_start_goal(&mut field, &occupancy, &suite.start_goal, &mut rng, false) {
             return Ok((field, environment, length));
         }
-        return Err(LearnError::Trials(format!("trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect in 100 draws")));
+        return Err(LearnError::Trials(format!(
+            "trial {index}: no start and goal in environment {environment} that a {radius:.2} m footprint can connect \
+                in 100 draws"
+        )));
     };
     let shared = Occupancy::of_field(&field, pairs.footprint_radius, 0.05);
     let length = draw_shared_pair(plan.settings.seed, plan.experiment, suite, &mut field, &shared, index)?;
@@ -197,13 +235,31 @@ const PAIR_DRAWS: usize = 1000;
 /// that footprint. The pair depends on the trial alone, not the robot: every robot faces the
 /// same pairs. Obstacles do not depend on the terrain, so quadrupeds and wheeled robots share
 /// them too.
-pub fn draw_shared_pair(seed: u64, experiment: &str, suite: &EvalSuite, field: &mut Field, shared: &Occupancy, index: u32) -> Result<f64, LearnError> {
+pub fn draw_shared_pair(
+    seed: u64,
+    experiment: &str,
+    suite: &EvalSuite,
+    field: &mut Field,
+    shared: &Occupancy,
+    index: u32,
+) -> Result<f64, LearnError> {
     let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
     let mut rng = Rng::new(derive(seed, &["trial-pair", experiment, &index.to_string()]));
     let blocked = rng.uniform(0.0, 1.0) < pairs.blocked_share;
-    draw_pair_by_geodesic(field, shared, &suite.start_goal, pairs.geodesic, pairs.placement, blocked, &mut rng, PAIR_DRAWS).ok_or_else(|| {
+    draw_pair_by_geodesic(
+        field,
+        shared,
+        &suite.start_goal,
+        pairs.geodesic,
+        pairs.placement,
+        blocked,
+        &mut rng,
+        PAIR_DRAWS,
+    )
+    .ok_or_else(|| {
         LearnError::Trials(format!(
-            "trial {index}: no start and goal in environment {} {}–{} m apart along a path for a {:.2} m footprint in {PAIR_DRAWS} \
+            "trial {index}: no start and goal in environment {} {}–{} m apart along a path for a {:.2} m footprint in \
+                {PAIR_DRAWS} \
              draws; widen the suite's pairs.geodesic",
             index % suite.environments,
             pairs.geodesic.min,
@@ -215,14 +271,21 @@ pub fn draw_shared_pair(seed: u64, experiment: &str, suite: &EvalSuite, field: &
 
 /// Geodesic lengths (for the suite's footprint) and whether the straight line is blocked, of
 /// trials `0..trials` of a suite with shared pairs: the same for every robot.
-pub fn shared_pair_lengths(seed: u64, experiment: &str, suite: &EvalSuite, grid: &TrainingGrid, trials: u32) -> Result<Vec<(f64, bool)>, LearnError> {
+pub fn shared_pair_lengths(
+    seed: u64,
+    experiment: &str,
+    suite: &EvalSuite,
+    grid: &TrainingGrid,
+    trials: u32,
+) -> Result<Vec<(f64, bool)>, LearnError> {
     let pairs = suite.pairs.as_ref().expect("a suite with shared pairs");
     let mut occupancies: std::collections::BTreeMap<u32, Occupancy> = Default::default();
     let mut out = Vec::with_capacity(trials as usize);
     for index in 0..trials {
         let environment = index % suite.environments;
         let mut field = eval_environment(suite, grid, environment, false);
-        let shared = occupancies.entry(environment).or_insert_with(|| Occupancy::of_field(&field, pairs.footprint_radius, 0.05));
+        let shared =
+            occupancies.entry(environment).or_insert_with(|| Occupancy::of_field(&field, pairs.footprint_radius, 0.05));
         let length = draw_shared_pair(seed, experiment, suite, &mut field, shared, index)?;
         out.push((length, !shared.line_of_sight(field.start, field.goal)));
     }

@@ -195,7 +195,11 @@ impl Validate for Distillation {
                 let std = self.decoder.query_init_std;
                 v.ensure(std.is_finite() && std > 0.0 && std <= 10.0, || format!("must lie in (0, 10], got {std}"));
             });
-            v.field("dropout", |v| v.ensure((0.0..1.0).contains(&self.decoder.dropout), || format!("must lie in [0, 1), got {}", self.decoder.dropout)));
+            v.field("dropout", |v| {
+                v.ensure((0.0..1.0).contains(&self.decoder.dropout), || {
+                    format!("must lie in [0, 1), got {}", self.decoder.dropout)
+                })
+            });
             let width = self.encoders.model_width();
             v.field("heads", |v| {
                 v.ensure(self.decoder.heads > 0 && width.is_multiple_of(self.decoder.heads), || {
@@ -217,7 +221,11 @@ impl Validate for Distillation {
             v.at_least_one("batch_size", self.training.batch_size as u64);
             v.positive("learning_rate", self.training.learning_rate, "(step size)");
             v.non_negative("weight_decay", self.training.weight_decay, "(coefficient)");
-            v.field("validation_fraction", |v| v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)));
+            v.field("validation_fraction", |v| {
+                v.ensure((0.0..0.5).contains(&self.training.validation_fraction), || {
+                    format!("must lie in [0, 0.5), got {}", self.training.validation_fraction)
+                })
+            });
         });
     }
 }
@@ -229,8 +237,21 @@ mod tests {
     fn distillation(student_seed: u64) -> Distillation {
         Distillation {
             encoders: Encoders { laser: 64, history: 32, proprioception: 32 },
-            decoder: Decoder { layers: 2, heads: 4, feedforward: 256, dropout: 0.1, query_init_std: 0.02, style: DecoderStyle::PreNorm },
-            training: PolicyTraining { epochs: 20, batch_size: 256, learning_rate: 1e-4, weight_decay: 1e-3, validation_fraction: 0.05 },
+            decoder: Decoder {
+                layers: 2,
+                heads: 4,
+                feedforward: 256,
+                dropout: 0.1,
+                query_init_std: 0.02,
+                style: DecoderStyle::PreNorm,
+            },
+            training: PolicyTraining {
+                epochs: 20,
+                batch_size: 256,
+                learning_rate: 1e-4,
+                weight_decay: 1e-3,
+                validation_fraction: 0.05,
+            },
             epochs_by_method: BTreeMap::new(),
             student_seed,
         }
@@ -250,7 +271,10 @@ mod tests {
         let (first, second) = (distillation(1), distillation(2));
         assert_eq!(first.students_folder("cpu"), "cpu.student_seed_1");
         assert_eq!(second.students_folder("cpu"), "cpu.student_seed_2");
-        let seeds: Vec<u64> = [0, 1, 2].iter().flat_map(|&k| ["xnav", "bct"].map(|m| distillation(k).student_training_seed(1, m))).collect();
+        let seeds: Vec<u64> = [0, 1, 2]
+            .iter()
+            .flat_map(|&k| ["xnav", "bct"].map(|m| distillation(k).student_training_seed(1, m)))
+            .collect();
         let mut unique = seeds.clone();
         unique.sort_unstable();
         unique.dedup();

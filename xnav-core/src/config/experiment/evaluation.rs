@@ -55,7 +55,12 @@ impl Validate for Evaluation {
                 }
             });
         }
-        v.count("trials_per_robot", u64::from(self.trials_per_robot), 10_000_000, "trials per method and robot (the paper runs 3000)");
+        v.count(
+            "trials_per_robot",
+            u64::from(self.trials_per_robot),
+            10_000_000,
+            "trials per method and robot (the paper runs 3000)",
+        );
         v.count("max_steps", u64::from(self.max_steps), 10_000_000, "steps of one trial (the paper stops at 750)");
         v.positive("success_radius", self.success_radius, "m");
         v.field("stuck", |v| {

@@ -146,7 +146,11 @@ impl Validate for PathTracker {
         ] {
             v.non_negative(name, value, unit);
         }
-        v.field("max_lookahead", |v| v.ensure(p.max_lookahead >= p.min_lookahead, || format!("must be at least min_lookahead ({} m), got {} m", p.min_lookahead, p.max_lookahead)));
+        v.field("max_lookahead", |v| {
+            v.ensure(p.max_lookahead >= p.min_lookahead, || {
+                format!("must be at least min_lookahead ({} m), got {} m", p.min_lookahead, p.max_lookahead)
+            })
+        });
     }
 }
 
@@ -350,7 +354,18 @@ impl ObservationTerm {
     /// Every term, in declaration order.
     pub const ALL: [ObservationTerm; 10] = {
         use ObservationTerm::*;
-        [LastAction, Proprioception, Goal, TimeLeft, Embodiment, HeightScan, GaitPhase, HeightScanAboveGround, DriveLimits, PathAhead]
+        [
+            LastAction,
+            Proprioception,
+            Goal,
+            TimeLeft,
+            Embodiment,
+            HeightScan,
+            GaitPhase,
+            HeightScanAboveGround,
+            DriveLimits,
+            PathAhead,
+        ]
     };
 
     /// The term's slice name in layouts and datasets.
@@ -424,7 +439,11 @@ impl Experts {
 
     /// `group`'s observation terms: its own list, or `observations`.
     pub fn observations_of(&self, group: RobotGroup) -> &[ObservationTerm] {
-        self.groups.iter().find(|g| g.group == group).and_then(|g| g.observations.as_deref()).unwrap_or(&self.observations)
+        self.groups
+            .iter()
+            .find(|g| g.group == group)
+            .and_then(|g| g.observations.as_deref())
+            .unwrap_or(&self.observations)
     }
 
     /// `group`'s training episode length T [s]: its own, or `episode_length`.
@@ -452,10 +471,14 @@ impl Validate for Experts {
                     v.index(i, |v| v.field("group", |v| v.error(format!("{:?} has two experts; keep one", g.group))));
                 }
                 v.index(i, |v| {
-                    v.field("eval_levels", |v| v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into()));
+                    v.field("eval_levels", |v| {
+                        v.ensure(!g.eval_levels.is_empty(), || "name at least one level".into())
+                    });
                     if let Some(prior) = g.action_prior {
                         v.field("action_prior", |v| {
-                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Quadruped, || "only quadrupeds take a gait prior".into());
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Quadruped, || {
+                                "only quadrupeds take a gait prior".into()
+                            });
                             v.positive("frequency", prior.frequency(), "Hz");
                             if let ActionPrior::FootTrot { stride, clearance, .. } = prior {
                                 v.non_negative("stride", stride, "m");
@@ -465,8 +488,16 @@ impl Validate for Experts {
                     }
                     if let Some(pairs) = g.trial_pairs {
                         v.field("trial_pairs", |v| {
-                            v.field("share", |v| v.ensure((0.0..=1.0).contains(&pairs.share), || format!("a share lies in [0, 1], got {}", pairs.share)));
-                            v.field("blocked_share", |v| v.ensure((0.0..=1.0).contains(&pairs.blocked_share), || format!("a share lies in [0, 1], got {}", pairs.blocked_share)));
+                            v.field("share", |v| {
+                                v.ensure((0.0..=1.0).contains(&pairs.share), || {
+                                    format!("a share lies in [0, 1], got {}", pairs.share)
+                                })
+                            });
+                            v.field("blocked_share", |v| {
+                                v.ensure((0.0..=1.0).contains(&pairs.blocked_share), || {
+                                    format!("a share lies in [0, 1], got {}", pairs.blocked_share)
+                                })
+                            });
                             v.field("geodesic", |v| pairs.geodesic.check(v, "m", true));
                         });
                     }
@@ -474,18 +505,29 @@ impl Validate for Experts {
                         v.positive("episode_length", length, "s");
                         v.field("episode_length", |v| {
                             v.ensure(length <= 3600.0, || format!("must be at most 3600 s, got {length}"));
-                            v.ensure(self.rewards.activation_window <= length, || format!("T_r ({} s) must not exceed the episode length T ({length} s)", self.rewards.activation_window));
+                            v.ensure(self.rewards.activation_window <= length, || {
+                                format!(
+                                    "T_r ({} s) must not exceed the episode length T ({length} s)",
+                                    self.rewards.activation_window
+                                )
+                            });
                         });
                     }
                     if g.wheeled_actions != WheeledActions::ShareOfLimits {
-                        v.field("wheeled_actions", |v| v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || "only wheeled experts output velocities; remove it".into()));
+                        v.field("wheeled_actions", |v| {
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || {
+                                "only wheeled experts output velocities; remove it".into()
+                            })
+                        });
                     }
                     if let Some(terms) = &g.observations {
                         v.field("observations", |v| check_observation_terms(v, terms));
                     }
                     if let Some(tracker) = g.path_tracker {
                         v.field("path_tracker", |v| {
-                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || "only wheeled robots take a path tracker (quadrupeds steer their gait)".into());
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || {
+                                "only wheeled robots take a path tracker (quadrupeds steer their gait)".into()
+                            });
                             tracker.validate(v);
                         });
                     }
@@ -494,14 +536,22 @@ impl Validate for Experts {
         });
         v.positive("episode_length", self.episode_length, "s");
         v.field("episode_length", |v| {
-            v.ensure(self.episode_length <= 3600.0, || format!("must be at most 3600 s, got {}: one episode of simulated time (the paper's last 20 s)", self.episode_length));
+            v.ensure(self.episode_length <= 3600.0, || {
+                format!(
+                    "must be at most 3600 s, got {}: one episode of simulated time (the paper's last 20 s)",
+                    self.episode_length
+                )
+            });
         });
         v.field("ppo", |v| self.ppo.validate(v));
         v.field("rewards", |v| {
             self.rewards.validate(v);
             v.field("activation_window", |v| {
                 v.ensure(self.rewards.activation_window <= self.episode_length, || {
-                    format!("T_r ({} s) must not exceed the episode length T ({} s)", self.rewards.activation_window, self.episode_length)
+                    format!(
+                        "T_r ({} s) must not exceed the episode length T ({} s)",
+                        self.rewards.activation_window, self.episode_length
+                    )
                 })
             });
         });
@@ -512,7 +562,13 @@ impl Validate for Experts {
         v.field("terminations", |v| {
             for (i, t) in self.terminations.iter().enumerate() {
                 if let Termination::Tilt { max_degrees } = *t {
-                    v.index(i, |v| v.field("max_degrees", |v| v.ensure(max_degrees > 0.0 && max_degrees <= 180.0, || format!("must lie in (0, 180], got {max_degrees}"))));
+                    v.index(i, |v| {
+                        v.field("max_degrees", |v| {
+                            v.ensure(max_degrees > 0.0 && max_degrees <= 180.0, || {
+                                format!("must lie in (0, 180], got {max_degrees}")
+                            })
+                        })
+                    });
                 }
             }
         });
@@ -690,8 +746,18 @@ impl Ppo {
 
 impl Validate for Ppo {
     fn validate(&self, v: &mut Validator) {
-        v.count("num_envs", self.num_envs as u64, 1 << 20, "every environment is a physics world in memory (the paper uses 4096)");
-        v.count("steps_per_env", self.steps_per_env as u64, 1 << 20, "the rollout buffer holds num_envs × steps_per_env observations");
+        v.count(
+            "num_envs",
+            self.num_envs as u64,
+            1 << 20,
+            "every environment is a physics world in memory (the paper uses 4096)",
+        );
+        v.count(
+            "steps_per_env",
+            self.steps_per_env as u64,
+            1 << 20,
+            "the rollout buffer holds num_envs × steps_per_env observations",
+        );
         v.at_least_one("iterations", self.iterations as u64);
         v.positive("learning_rate", self.learning_rate, "(step size)");
         for (name, layers) in [("actor_hidden", &self.actor_hidden), ("critic_hidden", &self.critic_hidden)] {
@@ -708,7 +774,13 @@ impl Validate for Ppo {
         v.at_least_one("learning_epochs", self.learning_epochs as u64);
         v.at_least_one("minibatches", self.minibatches as u64);
         v.field("minibatches", |v| {
-            v.ensure(self.minibatches <= self.batch_size(), || format!("{} minibatches cannot split a batch of {} samples (num_envs × steps_per_env)", self.minibatches, self.batch_size()))
+            v.ensure(self.minibatches <= self.batch_size(), || {
+                format!(
+                    "{} minibatches cannot split a batch of {} samples (num_envs × steps_per_env)",
+                    self.minibatches,
+                    self.batch_size()
+                )
+            })
         });
         v.non_negative("value_loss_coef", self.value_loss_coef, "(weight)");
         v.non_negative("entropy_coef", self.entropy_coef, "(weight)");

@@ -55,29 +55,42 @@ impl Validate for Pipeline {
             self.unified.validate(v);
             if self.unified.gait_clock {
                 v.field("gait_clock", |v| {
-                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "is the phase of an expert's action_prior, and no expert group declares one".into())
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || {
+                        "is the phase of an expert's action_prior, and no expert group declares one".into()
+                    })
                 });
             }
             if self.unified.actions_on_gait_prior {
                 v.field("actions_on_gait_prior", |v| {
-                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || "puts the students' actions on an expert's action_prior, and no expert group declares one".into())
+                    v.ensure(self.experts.groups.iter().any(|g| g.action_prior.is_some()), || {
+                        "puts the students' actions on an expert's action_prior, and no expert group declares one"
+                            .into()
+                    })
                 });
             }
         });
         v.field("experts", |v| {
             self.experts.validate(v);
             let control_dt = self.simulation.control_dt();
-            v.field("episode_length", |v| v.ensure(self.experts.episode_length >= control_dt, || format!("the episode must last at least one control step ({control_dt} s)")));
+            v.field("episode_length", |v| {
+                v.ensure(self.experts.episode_length >= control_dt, || {
+                    format!("the episode must last at least one control step ({control_dt} s)")
+                })
+            });
         });
         v.field("demonstrations", |v| {
             v.at_least_one("per_expert", self.demonstrations.per_expert as u64);
             v.field("max_episodes_per_expert", |v| {
                 let d = &self.demonstrations;
-                v.ensure(d.max_episodes_per_expert >= d.per_expert, || format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert))
+                v.ensure(d.max_episodes_per_expert >= d.per_expert, || {
+                    format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert)
+                })
             });
             v.field("action_noise", |v| {
                 let noise = self.demonstrations.action_noise;
-                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || format!("must be in [0, 10], got {noise}"));
+                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
+                    format!("must be in [0, 10], got {noise}")
+                });
             });
         });
         v.field("distillation", |v| self.distillation.validate(v));
@@ -173,7 +186,14 @@ impl Settings {
 
     /// The pipeline part, with the pipeline file's description.
     pub fn pipeline_part(&self, description: String) -> Pipeline {
-        Pipeline { description, simulation: self.simulation, unified: self.unified, experts: self.experts.clone(), demonstrations: self.demonstrations, distillation: self.distillation.clone() }
+        Pipeline {
+            description,
+            simulation: self.simulation,
+            unified: self.unified,
+            experts: self.experts.clone(),
+            demonstrations: self.demonstrations,
+            distillation: self.distillation.clone(),
+        }
     }
 }
 

@@ -42,7 +42,8 @@ impl Validate for Profile {
             let keys: Vec<&String> = self.set.keys().collect();
             for key in &keys {
                 for other in &keys {
-                    if other.len() > key.len() && other.starts_with(key.as_str()) && other[key.len()..].starts_with('.') {
+                    if other.len() > key.len() && other.starts_with(key.as_str()) && other[key.len()..].starts_with('.')
+                    {
                         v.field(other, |v| v.error(format!("also sets its parent {key:?}; keep one of the two")));
                     }
                 }

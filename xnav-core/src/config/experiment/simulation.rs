@@ -76,11 +76,26 @@ impl Validate for Simulation {
         v.positive("physics_dt", self.physics_dt, "s");
         v.count("decimation", u64::from(self.decimation), 1000, "physics steps per control step");
         v.count("solver_iterations", u64::from(self.solver_iterations), 1000, "solver iterations per physics step");
-        v.count("internal_pgs_iterations", u64::from(self.internal_pgs_iterations), 1000, "PGS iterations per solver iteration");
-        v.count("internal_stabilization_iterations", u64::from(self.internal_stabilization_iterations), 1000, "stabilization iterations per solver iteration");
+        v.count(
+            "internal_pgs_iterations",
+            u64::from(self.internal_pgs_iterations),
+            1000,
+            "PGS iterations per solver iteration",
+        );
+        v.count(
+            "internal_stabilization_iterations",
+            u64::from(self.internal_stabilization_iterations),
+            1000,
+            "stabilization iterations per solver iteration",
+        );
         v.non_negative("armature", self.armature, "kg·m²");
         if self.joints == JointModel::Impulse {
-            v.field("joint_pd", |v| v.ensure(self.joint_pd == JointPd::SolverMotor, || "ImplicitSpring needs `joints: Multibody`: impulse joints have no joint coordinates to spring".into()));
+            v.field("joint_pd", |v| {
+                v.ensure(self.joint_pd == JointPd::SolverMotor, || {
+                    "ImplicitSpring needs `joints: Multibody`: impulse joints have no joint coordinates to spring"
+                        .into()
+                })
+            });
             v.field("armature", |v| v.ensure(self.armature == 0.0, || "armature needs `joints: Multibody`".into()));
         }
     }
@@ -129,12 +144,30 @@ pub struct UnifiedSpace {
 impl Validate for UnifiedSpace {
     fn validate(&self, v: &mut Validator) {
         v.field("laser", |v| {
-            v.count("rays", self.laser.rays as u64, 65_536, "every ray is cast and fed to the network each step (the paper uses 128)");
-            v.field("fov", |v| v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || format!("must lie in (0, 2π) rad, got {}", self.laser.fov)));
+            v.count(
+                "rays",
+                self.laser.rays as u64,
+                65_536,
+                "every ray is cast and fed to the network each step (the paper uses 128)",
+            );
+            v.field("fov", |v| {
+                v.ensure(self.laser.fov > 0.0 && self.laser.fov < std::f64::consts::TAU, || {
+                    format!("must lie in (0, 2π) rad, got {}", self.laser.fov)
+                })
+            });
             v.non_negative("min_range", self.laser.min_range, "m");
             v.positive("obstacle_min_height", self.laser.obstacle_min_height, "m");
-            v.field("max_range", |v| v.ensure(self.laser.max_range > self.laser.min_range, || format!("must exceed min_range ({} m), got {} m", self.laser.min_range, self.laser.max_range)));
+            v.field("max_range", |v| {
+                v.ensure(self.laser.max_range > self.laser.min_range, || {
+                    format!("must exceed min_range ({} m), got {} m", self.laser.min_range, self.laser.max_range)
+                })
+            });
         });
-        v.count("history_steps", self.history_steps as u64, 10_000, "every step of history is stored and fed to the network");
+        v.count(
+            "history_steps",
+            self.history_steps as u64,
+            10_000,
+            "every step of history is stored and fed to the network",
+        );
     }
 }

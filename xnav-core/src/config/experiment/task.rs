@@ -162,7 +162,10 @@ impl Validate for Rewards {
                 }
             }
         });
-        for (field, terms) in [("quadruped_regularizers", &self.quadruped_regularizers), ("wheeled_regularizers", &self.wheeled_regularizers)] {
+        for (field, terms) in [
+            ("quadruped_regularizers", &self.quadruped_regularizers),
+            ("wheeled_regularizers", &self.wheeled_regularizers),
+        ] {
             v.field(field, |v| {
                 for (i, term) in terms.iter().enumerate() {
                     if let RegularizerTerm::FeetAirTime { target, .. } = term {
@@ -208,7 +211,14 @@ pub enum AfterTopLevel {
 impl Validate for Curriculum {
     fn validate(&self, v: &mut Validator) {
         v.positive("sigma_close", self.sigma_close, "m");
-        v.field("sigma_far", |v| v.ensure(self.sigma_far > self.sigma_close, || format!("σ_far ({} m) must exceed σ_close ({} m), or no level is stable", self.sigma_far, self.sigma_close)));
+        v.field("sigma_far", |v| {
+            v.ensure(self.sigma_far > self.sigma_close, || {
+                format!(
+                    "σ_far ({} m) must exceed σ_close ({} m), or no level is stable",
+                    self.sigma_far, self.sigma_close
+                )
+            })
+        });
     }
 }
 

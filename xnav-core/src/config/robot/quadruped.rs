@@ -180,13 +180,27 @@ pub struct DepthCamera {
 impl Validate for DepthCamera {
     fn validate(&self, v: &mut Validator) {
         let pi = std::f64::consts::PI;
-        v.field("horizontal_fov", |v| v.ensure(self.horizontal_fov > 0.0 && self.horizontal_fov < pi, || format!("must lie in (0, π) rad, got {}", self.horizontal_fov)));
-        v.field("vertical_fov", |v| v.ensure(self.vertical_fov > 0.0 && self.vertical_fov < pi, || format!("must lie in (0, π) rad, got {}", self.vertical_fov)));
-        v.field("pitch_down", |v| v.ensure(self.pitch_down.abs() < pi / 2.0, || format!("must lie in (−π/2, π/2) rad, got {}", self.pitch_down)));
+        v.field("horizontal_fov", |v| {
+            v.ensure(self.horizontal_fov > 0.0 && self.horizontal_fov < pi, || {
+                format!("must lie in (0, π) rad, got {}", self.horizontal_fov)
+            })
+        });
+        v.field("vertical_fov", |v| {
+            v.ensure(self.vertical_fov > 0.0 && self.vertical_fov < pi, || {
+                format!("must lie in (0, π) rad, got {}", self.vertical_fov)
+            })
+        });
+        v.field("pitch_down", |v| {
+            v.ensure(self.pitch_down.abs() < pi / 2.0, || {
+                format!("must lie in (−π/2, π/2) rad, got {}", self.pitch_down)
+            })
+        });
         v.count("width", u64::from(self.width), 4096, "depth pixels are ray-cast every step");
         v.count("height", u64::from(self.height), 4096, "depth pixels are ray-cast every step");
         v.non_negative("near", self.near, "m");
-        v.field("far", |v| v.ensure(self.far > self.near, || format!("must exceed near ({} m), got {} m", self.near, self.far)));
+        v.field("far", |v| {
+            v.ensure(self.far > self.near, || format!("must exceed near ({} m), got {} m", self.near, self.far))
+        });
     }
 }
 
@@ -246,11 +260,24 @@ impl Validate for QuadrupedBody {
             v.field("calf", |v| self.joints.calf.validate(v));
         });
         v.field("standing_pose", |v| {
-            for (end, pose, rear) in [("front", &self.standing_pose.front, false), ("rear", &self.standing_pose.rear, true)] {
+            for (end, pose, rear) in
+                [("front", &self.standing_pose.front, false), ("rear", &self.standing_pose.rear, true)]
+            {
                 v.field(end, |v| {
-                    for (name, angle, spec) in [("hip", pose.hip, &self.joints.hip), ("thigh", pose.thigh, &self.joints.thigh), ("calf", pose.calf, &self.joints.calf)] {
+                    for (name, angle, spec) in [
+                        ("hip", pose.hip, &self.joints.hip),
+                        ("thigh", pose.thigh, &self.joints.thigh),
+                        ("calf", pose.calf, &self.joints.calf),
+                    ] {
                         let limits = if rear { spec.rear_limits.unwrap_or(spec.limits) } else { spec.limits };
-                        v.field(name, |v| v.ensure(limits.contains(angle), || format!("standing angle {angle} rad lies outside the joint limits [{}, {}]", limits.min, limits.max)));
+                        v.field(name, |v| {
+                            v.ensure(limits.contains(angle), || {
+                                format!(
+                                    "standing angle {angle} rad lies outside the joint limits [{}, {}]",
+                                    limits.min, limits.max
+                                )
+                            })
+                        });
                     }
                 });
             }
@@ -356,15 +383,26 @@ pub struct SampledStance {
 
 impl Validate for QuadrupedTemplate {
     fn validate(&self, v: &mut Validator) {
-        v.field("group", |v| v.ensure(self.group.kind() == RobotKind::Quadruped, || "a quadruped template belongs to `SmallQuad` or `LargeQuad`".to_string()));
+        v.field("group", |v| {
+            v.ensure(self.group.kind() == RobotKind::Quadruped, || {
+                "a quadruped template belongs to `SmallQuad` or `LargeQuad`".to_string()
+            })
+        });
         v.field("template", |v| self.template.validate(v));
         v.field("sampled_stance", |v| {
             v.field("leg_extension", |v| {
                 v.ensure(self.sampled_stance.leg_extension > 0.0 && self.sampled_stance.leg_extension < 1.0, || {
-                    format!("must lie in (0, 1): a share of the leg's length, got {}", self.sampled_stance.leg_extension)
+                    format!(
+                        "must lie in (0, 1): a share of the leg's length, got {}",
+                        self.sampled_stance.leg_extension
+                    )
                 })
             });
-            v.field("leg_splay", |v| v.ensure(self.sampled_stance.leg_splay.abs() < 0.8, || format!("must lie in (−0.8, 0.8) rad, got {}", self.sampled_stance.leg_splay)));
+            v.field("leg_splay", |v| {
+                v.ensure(self.sampled_stance.leg_splay.abs() < 0.8, || {
+                    format!("must lie in (−0.8, 0.8) rad, got {}", self.sampled_stance.leg_splay)
+                })
+            });
         });
         v.field("randomization", |v| {
             for (name, range, unit, template_value) in self.randomization.entries(&self.template) {

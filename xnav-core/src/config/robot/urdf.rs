@@ -36,7 +36,9 @@ pub struct MeshBox {
 
 impl Validate for UrdfRobot {
     fn validate(&self, v: &mut Validator) {
-        v.field("urdf", |v| v.ensure(!self.urdf.trim().is_empty(), || "name the URDF file, relative to this RON file".into()));
+        v.field("urdf", |v| {
+            v.ensure(!self.urdf.trim().is_empty(), || "name the URDF file, relative to this RON file".into())
+        });
         match &self.model {
             UrdfModel::Quadruped(q) => v.field("model", |v| q.validate(v)),
             UrdfModel::Wheeled(w) => v.field("model", |v| w.validate(v)),
@@ -107,7 +109,11 @@ impl Validate for UrdfQuadruped {
                     format!("the pattern must contain both {{leg}} and {{joint}}, got {:?}", self.naming.pattern)
                 })
             });
-            v.field("foot_link", |v| v.ensure(self.naming.foot_link.contains("{leg}"), || format!("the foot link pattern must contain {{leg}}, got {:?}", self.naming.foot_link)));
+            v.field("foot_link", |v| {
+                v.ensure(self.naming.foot_link.contains("{leg}"), || {
+                    format!("the foot link pattern must contain {{leg}}, got {:?}", self.naming.foot_link)
+                })
+            });
         });
         v.field("pd_gains", |v| self.pd_gains.validate(v));
         v.positive("action_scale", self.action_scale, "rad per action unit");
@@ -135,8 +141,12 @@ pub struct UrdfWheeled {
 
 impl Validate for UrdfWheeled {
     fn validate(&self, v: &mut Validator) {
-        v.field("left_wheels", |v| v.ensure(!self.left_wheels.is_empty(), || "name at least one left wheel joint".into()));
-        v.field("right_wheels", |v| v.ensure(!self.right_wheels.is_empty(), || "name at least one right wheel joint".into()));
+        v.field("left_wheels", |v| {
+            v.ensure(!self.left_wheels.is_empty(), || "name at least one left wheel joint".into())
+        });
+        v.field("right_wheels", |v| {
+            v.ensure(!self.right_wheels.is_empty(), || "name at least one right wheel joint".into())
+        });
         v.field("limits", |v| self.limits.validate(v));
         v.field("camera", |v| self.camera.validate(v));
     }

@@ -120,7 +120,9 @@ pub struct WheeledBody {
 impl WheeledBody {
     /// Chassis, wheels and casters [kg].
     pub fn total_mass(&self) -> f64 {
-        self.base.mass + 2.0 * f64::from(self.wheels.pairs) * self.wheels.mass + self.casters.iter().map(|c| c.mass).sum::<f64>()
+        self.base.mass
+            + 2.0 * f64::from(self.wheels.pairs) * self.wheels.mass
+            + self.casters.iter().map(|c| c.mass).sum::<f64>()
     }
 }
 
@@ -133,7 +135,11 @@ impl Validate for WheeledBody {
             v.positive("mass", self.base.mass, "kg");
             v.non_negative("ground_clearance", self.base.ground_clearance, "m");
             if self.base.shape == BaseShape::Cylinder {
-                v.field("width", |v| v.ensure((self.base.width - self.base.length).abs() < 1e-9, || format!("a cylinder base has one diameter: set width equal to length ({})", self.base.length)));
+                v.field("width", |v| {
+                    v.ensure((self.base.width - self.base.length).abs() < 1e-9, || {
+                        format!("a cylinder base has one diameter: set width equal to length ({})", self.base.length)
+                    })
+                });
             }
         });
         v.field("wheels", |v| {
@@ -142,7 +148,11 @@ impl Validate for WheeledBody {
             v.positive("mass", self.wheels.mass, "kg");
             v.positive("track", self.wheels.track, "m");
             v.non_negative("wheelbase", self.wheels.wheelbase, "m");
-            v.field("pairs", |v| v.ensure(matches!(self.wheels.pairs, 1 | 2), || format!("must be 1 or 2 wheel pairs, got {}", self.wheels.pairs)));
+            v.field("pairs", |v| {
+                v.ensure(matches!(self.wheels.pairs, 1 | 2), || {
+                    format!("must be 1 or 2 wheel pairs, got {}", self.wheels.pairs)
+                })
+            });
             if self.wheels.pairs == 2 {
                 v.positive("wheelbase", self.wheels.wheelbase, "m (two axles need a wheelbase)");
             }
@@ -156,7 +166,9 @@ impl Validate for WheeledBody {
             }
         });
         v.field("drive", |v| match self.drive {
-            DriveModel::Differential => v.ensure(self.wheels.pairs == 1, || "a differential drive has one wheel pair; use SkidSteer for two".to_string()),
+            DriveModel::Differential => v.ensure(self.wheels.pairs == 1, || {
+                "a differential drive has one wheel pair; use SkidSteer for two".to_string()
+            }),
             DriveModel::SkidSteer { track_multiplier } => {
                 v.ensure(self.wheels.pairs == 2, || "SkidSteer needs two wheel pairs".to_string());
                 v.positive("track_multiplier", track_multiplier, "(factor)");
@@ -230,14 +242,23 @@ impl Validate for WheeledTemplate {
     fn validate(&self, v: &mut Validator) {
         v.field("template", |v| {
             self.template.validate(v);
-            v.field("base", |v| v.field("shape", |v| v.ensure(self.template.base.shape == BaseShape::Box, || "Table I randomizes a box base (length, width, height): use shape: Box".to_string())));
+            v.field("base", |v| {
+                v.field("shape", |v| {
+                    v.ensure(self.template.base.shape == BaseShape::Box, || {
+                        "Table I randomizes a box base (length, width, height): use shape: Box".to_string()
+                    })
+                })
+            });
         });
         let r = &self.randomization;
         let b = &self.template.base;
         v.field("randomization", |v| {
-            for (name, range, unit, value) in
-                [("base_length", &r.base_length, "m", b.length), ("base_width", &r.base_width, "m", b.width), ("base_height", &r.base_height, "m", b.height), ("base_mass", &r.base_mass, "kg", b.mass)]
-            {
+            for (name, range, unit, value) in [
+                ("base_length", &r.base_length, "m", b.length),
+                ("base_width", &r.base_width, "m", b.width),
+                ("base_height", &r.base_height, "m", b.height),
+                ("base_mass", &r.base_mass, "kg", b.mass),
+            ] {
                 v.field(name, |v| {
                     range.check(v, unit, true);
                     v.ensure(range.min > range.max || range.contains(value), || {
@@ -261,7 +282,11 @@ impl Validate for WheeledTemplate {
                         v.field(name, |v| {
                             range.check(v, unit, true);
                             v.ensure(range.min > range.max || range.contains(value), || {
-                                format!("the template's value {value} lies outside [{}, {}]; the template robot must be one of the robots it randomizes", range.min, range.max)
+                                format!(
+                                    "the template's value {value} lies outside [{}, {}]; the template robot must \
+                                    be one of the robots it randomizes",
+                                    range.min, range.max
+                                )
                             });
                         });
                     }

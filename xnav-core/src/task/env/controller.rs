@@ -70,7 +70,15 @@ impl NavEnv {
 
     /// [`Self::prior_offsets`] with every foot's path moved forward by `shift` [m] and to the
     /// left by `side_shift` [m] (a foot-space prior only).
-    pub(super) fn shifted_prior_offsets(&self, prior: &ActionPrior, t: f64, stride: f64, turn: f64, shift: f64, side_shift: f64) -> [f64; 12] {
+    pub(super) fn shifted_prior_offsets(
+        &self,
+        prior: &ActionPrior,
+        t: f64,
+        stride: f64,
+        turn: f64,
+        shift: f64,
+        side_shift: f64,
+    ) -> [f64; 12] {
         let Some(feet) = prior.foot_displacements(t, stride, turn) else {
             return prior.steered_offsets(t, self.knee_directions(), stride, turn);
         };
@@ -110,15 +118,20 @@ impl NavEnv {
     pub fn expert_command(&mut self, raw: &[f64]) -> Vec<f64> {
         let residual_sum;
         let raw = if self.residual_to_controller {
-            residual_sum = self.goal_seeking_raw_action().iter().zip(raw).map(|(base, r)| base + r).collect::<Vec<f64>>();
+            residual_sum =
+                self.goal_seeking_raw_action().iter().zip(raw).map(|(base, r)| base + r).collect::<Vec<f64>>();
             &residual_sum[..]
         } else {
             raw
         };
         match &self.sim.model.actuation {
             Actuation::Drive { limits, .. } => match self.settings.experts.wheeled_actions_of(self.group) {
-                WheeledActions::ShareOfLimits => vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular],
-                WheeledActions::Velocity => vec![raw[0].clamp(-limits.linear, limits.linear), raw[1].clamp(-limits.angular, limits.angular)],
+                WheeledActions::ShareOfLimits => {
+                    vec![raw[0].clamp(-1.0, 1.0) * limits.linear, raw[1].clamp(-1.0, 1.0) * limits.angular]
+                }
+                WheeledActions::Velocity => {
+                    vec![raw[0].clamp(-limits.linear, limits.linear), raw[1].clamp(-limits.angular, limits.angular)]
+                }
             },
             Actuation::Legs { .. } => {
                 let clip = self.settings.experts.ppo.action_clip;
@@ -152,7 +165,11 @@ impl NavEnv {
         if self.plan.is_empty() {
             let (lo, hi) = self.sim.model.base_bounds();
             let radius = 0.5 * (hi.y - lo.y).max(hi.x - lo.x).min(1.0) + 0.05;
-            self.plan = match crate::world::paths::shortest_path(&self.planning_occupancy(radius), self.field.start, self.field.goal) {
+            self.plan = match crate::world::paths::shortest_path(
+                &self.planning_occupancy(radius),
+                self.field.start,
+                self.field.goal,
+            ) {
                 crate::world::paths::PathResult::Found { waypoints, .. } => waypoints,
                 crate::world::paths::PathResult::Unreachable { .. } => vec![self.field.start, self.field.goal],
             };
@@ -177,7 +194,9 @@ impl NavEnv {
     /// the goal), its action being the steered gait's offset from the plain one; without a prior
     /// it holds its stance (walking needs a learned policy).
     pub fn goal_seeking_action(&mut self) -> Vec<f64> {
-        if let (Some(PathTracker::RegulatedPurePursuit(tracker)), Actuation::Drive { limits, .. }) = (self.path_tracker, &self.sim.model.actuation) {
+        if let (Some(PathTracker::RegulatedPurePursuit(tracker)), Actuation::Drive { limits, .. }) =
+            (self.path_tracker, &self.sim.model.actuation)
+        {
             let limits = *limits;
             return self.pursuit_command(&tracker, limits);
         }
@@ -199,17 +218,24 @@ impl NavEnv {
                 let plain = self.prior_offsets(&prior, t, 1.0, 0.0);
                 // Raibert-style speed feedback: feet placed behind the hips when the body is slower
                 // than the stride asks (the body then tips forward over them), ahead when faster.
-                let wanted = if let ActionPrior::FootTrot { frequency, stride: length, .. } = prior { 2.0 * length * frequency * stride } else { 0.0 };
+                let wanted = if let ActionPrior::FootTrot { frequency, stride: length, .. } = prior {
+                    2.0 * length * frequency * stride
+                } else {
+                    0.0
+                };
                 let velocity = self.sim.base_linear_velocity();
                 let shift = gains.speed * (velocity.x - wanted);
                 let side_shift = gains.side_speed * velocity.y;
-                let mut steered = self.shifted_prior_offsets(&prior, t, stride, if at_goal { 0.0 } else { turn }, shift, side_shift);
+                let mut steered =
+                    self.shifted_prior_offsets(&prior, t, stride, if at_goal { 0.0 } else { turn }, shift, side_shift);
                 let g = self.sim.projected_gravity();
                 let w = self.sim.base_angular_velocity();
                 // Roll φ ≈ −g.y and pitch θ ≈ g.x (nose down positive): the lower side's legs
                 // extend. Extending a knee by δ and the thigh by −δ/2 keeps the foot under the hip.
-                for (leg, (front, left)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].into_iter().enumerate() {
-                    let extension = gains.attitude * (g.y * left + g.x * front) + gains.attitude_rate * (w.y * front - w.x * left);
+                for (leg, (front, left)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].into_iter().enumerate()
+                {
+                    let extension =
+                        gains.attitude * (g.y * left + g.x * front) + gains.attitude_rate * (w.y * front - w.x * left);
                     steered[3 * leg + 2] -= knees[leg] * extension;
                     steered[3 * leg + 1] += 0.5 * knees[leg] * extension;
                 }
@@ -221,7 +247,11 @@ impl NavEnv {
     /// The shortest path from `from` to the goal for the widest of [`planning_radii`] that has
     /// one, or `None`.
     fn tracker_path(&self, from: (f64, f64), margin: f64) -> Option<Vec<(f64, f64)>> {
-        planning_radii(&self.sim.model, margin).into_iter().find_map(|radius| match crate::world::paths::shortest_path(&self.planning_occupancy(radius), from, self.field.goal) {
+        planning_radii(&self.sim.model, margin).into_iter().find_map(|radius| match crate::world::paths::shortest_path(
+            &self.planning_occupancy(radius),
+            from,
+            self.field.goal,
+        ) {
             crate::world::paths::PathResult::Found { waypoints, .. } => Some(waypoints),
             crate::world::paths::PathResult::Unreachable { .. } => None,
         })
@@ -235,7 +265,9 @@ impl NavEnv {
         let p = self.sim.base_position();
         let position = (p.x, p.y);
         if self.tracking.path.is_empty() {
-            self.tracking.path = self.tracker_path(position, tracker.footprint_margin).unwrap_or_else(|| vec![position, self.field.goal]);
+            self.tracking.path = self
+                .tracker_path(position, tracker.footprint_margin)
+                .unwrap_or_else(|| vec![position, self.field.goal]);
             self.tracking.segment = 0;
         }
         if self.tracking.clearance.is_none() {
@@ -258,8 +290,17 @@ impl NavEnv {
             return vec![0.0, 0.0];
         }
         self.tracking.arrived = false;
-        let clearance = self.tracking.clearance.as_ref().map_or(f64::INFINITY, |c| c.at(p.x, p.y)) - self.sim.model.footprint_half_width();
-        let input = PursuitInput { position, heading: self.heading(), speed: self.sim.base_linear_velocity().x, path: &self.tracking.path, segment: self.tracking.segment, clearance, limits };
+        let clearance = self.tracking.clearance.as_ref().map_or(f64::INFINITY, |c| c.at(p.x, p.y))
+            - self.sim.model.footprint_half_width();
+        let input = PursuitInput {
+            position,
+            heading: self.heading(),
+            speed: self.sim.base_linear_velocity().x,
+            path: &self.tracking.path,
+            segment: self.tracking.segment,
+            clearance,
+            limits,
+        };
         let command = regulated_pure_pursuit(tracker, &input);
         self.tracking.segment = command.segment;
         if to_goal < tracker.goal_tolerance {
@@ -288,7 +329,8 @@ impl NavEnv {
     pub(super) fn bearing_to_next_corner(&mut self) -> (f64, f64) {
         let p = self.sim.base_position();
         let plan = self.plan().to_vec();
-        let target = plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
+        let target =
+            plan.iter().skip(1).find(|(x, y)| (x - p.x).hypot(y - p.y) > 0.4).copied().unwrap_or(self.field.goal);
         let (gx, gy) = self.in_robot_frame(target);
         (gy.atan2(gx), gx.hypot(gy))
     }

@@ -5,13 +5,30 @@ use super::*;
 
 /// Embodiment `episode` of environment `index`: its model, its embodiment parameters and the
 /// template sample index that names it.
-pub(super) fn embodiment(name: &str, template: &RobotFile, seed: u64, index: usize, episode: u64) -> (RobotModel, Vec<f64>, u64) {
+pub(super) fn embodiment(
+    name: &str,
+    template: &RobotFile,
+    seed: u64,
+    index: usize,
+    episode: u64,
+) -> (RobotModel, Vec<f64>, u64) {
     let sample_index = (derive(seed, &["embodiment-index", &index.to_string(), &episode.to_string()]) >> 16) as usize;
     match template {
         RobotFile::QuadrupedTemplate(t) => {
             let (s, body) = sample_quadruped(name, t, seed, sample_index);
             let model = crate::robot::model::quadruped_from_body(name, &body);
-            let params = vec![s.trunk_length, s.trunk_width, s.trunk_height, s.trunk_mass, s.thigh_radius, s.thigh_length, s.thigh_mass, s.calf_radius, s.calf_length, s.calf_mass];
+            let params = vec![
+                s.trunk_length,
+                s.trunk_width,
+                s.trunk_height,
+                s.trunk_mass,
+                s.thigh_radius,
+                s.thigh_length,
+                s.thigh_mass,
+                s.calf_radius,
+                s.calf_length,
+                s.calf_mass,
+            ];
             (model, params, sample_index as u64)
         }
         RobotFile::WheeledTemplate(t) => {
@@ -32,7 +49,18 @@ pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
     match file {
         RobotFile::Quadruped(q) => {
             let b = &q.body;
-            vec![b.trunk.length, b.trunk.width, b.trunk.height, b.trunk.mass, b.thigh.radius, b.thigh.length, b.thigh.mass, b.calf.radius, b.calf.length, b.calf.mass]
+            vec![
+                b.trunk.length,
+                b.trunk.width,
+                b.trunk.height,
+                b.trunk.mass,
+                b.thigh.radius,
+                b.thigh.length,
+                b.thigh.mass,
+                b.calf.radius,
+                b.calf.length,
+                b.calf.mass,
+            ]
         }
         RobotFile::Wheeled(w) => {
             let b = &w.body.base;
@@ -48,9 +76,9 @@ pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
                     .shapes
                     .iter()
                     .find_map(|s| match s.kind {
-                        crate::robot::model::ShapeKind::Capsule { radius, .. } | crate::robot::model::ShapeKind::Cylinder { radius, .. } | crate::robot::model::ShapeKind::Sphere { radius } => {
-                            Some(radius)
-                        }
+                        crate::robot::model::ShapeKind::Capsule { radius, .. }
+                        | crate::robot::model::ShapeKind::Cylinder { radius, .. }
+                        | crate::robot::model::ShapeKind::Sphere { radius } => Some(radius),
                         crate::robot::model::ShapeKind::Box { .. } => None,
                     })
                     .unwrap_or(0.02)
@@ -59,7 +87,14 @@ pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
             let thigh_length = model.joints[2].origin.translation.length();
             let calf_length = feet[0].1.length();
             let mut params = base;
-            params.extend([radius(thigh), thigh_length, model.links[thigh].mass.mass, radius(calf), calf_length, model.links[calf].mass.mass]);
+            params.extend([
+                radius(thigh),
+                thigh_length,
+                model.links[thigh].mass.mass,
+                radius(calf),
+                calf_length,
+                model.links[calf].mass.mass,
+            ]);
             params
         }
     }
@@ -71,7 +106,12 @@ pub(super) fn build(settings: &Settings, field: &Field, model: RobotModel) -> Ro
 }
 
 /// [`build`], with a house's mesh in the world too.
-pub(super) fn build_with(settings: &Settings, field: &Field, model: RobotModel, mesh: Option<&crate::world::mesh::TriMesh>) -> RobotSim {
+pub(super) fn build_with(
+    settings: &Settings,
+    field: &Field,
+    model: RobotModel,
+    mesh: Option<&crate::world::mesh::TriMesh>,
+) -> RobotSim {
     let mut world = new_world(&settings.simulation);
     add_field(&mut world, field);
     if let Some(mesh) = mesh {
@@ -79,7 +119,8 @@ pub(super) fn build_with(settings: &Settings, field: &Field, model: RobotModel, 
     }
     let yaw = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
     let ground = field.terrain.height(field.start.0, field.start.1);
-    let mut sim = RobotSim::spawn(world, model.clone(), &settings.simulation, field.start.0, field.start.1, ground, yaw);
+    let mut sim =
+        RobotSim::spawn(world, model.clone(), &settings.simulation, field.start.0, field.start.1, ground, yaw);
     if let Ok(targets) = <[f64; 12]>::try_from(model.nominal_q()) {
         sim.set_joint_targets(&targets);
     }

@@ -3,9 +3,9 @@
 //! terms and episode bookkeeping; and many of them stepped at once on all cores.
 //!
 //! Episodes last T; a timeout is distinguished from a failure (a fall: by default the trunk
-//! touches the ground or tilts past 60°, `experts.terminations`). Success is ending within σ_hard of the goal. At each reset the
-//! curriculum of eq. 9 moves the environment's level, the column and the embodiment are drawn
-//! anew, and the world is rebuilt.
+//! touches the ground or tilts past 60°, `experts.terminations`). Success is ending within
+//! σ_hard of the goal. At each reset the curriculum of eq. 9 moves the environment's level, the
+//! column and the embodiment are drawn anew, and the world is rebuilt.
 
 use glam::{DQuat, DVec3};
 
@@ -175,12 +175,29 @@ pub struct EpisodeProgress {
 
 impl NavEnv {
     /// Environment `index` of `group`'s expert: an embodiment of `template` in a subfield of `grid`, drawn from `seed`.
-    pub fn new(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, template_name: &str, template: &RobotFile, index: usize, seed: u64) -> Self {
+    pub fn new(
+        settings: &Settings,
+        grid: &TrainingGrid,
+        group: RobotGroup,
+        template_name: &str,
+        template: &RobotFile,
+        index: usize,
+        seed: u64,
+    ) -> Self {
         Self::with_trial(settings, grid, group, template_name, template, index, seed, None)
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn with_trial(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, template_name: &str, template: &RobotFile, index: usize, seed: u64, trial: Option<Box<TrialSetup>>) -> Self {
+    fn with_trial(
+        settings: &Settings,
+        grid: &TrainingGrid,
+        group: RobotGroup,
+        template_name: &str,
+        template: &RobotFile,
+        index: usize,
+        seed: u64,
+        trial: Option<Box<TrialSetup>>,
+    ) -> Self {
         let regularizers = match group.kind() {
             RobotKind::Quadruped => settings.experts.rewards.quadruped_regularizers.clone(),
             RobotKind::Wheeled => settings.experts.rewards.wheeled_regularizers.clone(),
@@ -220,7 +237,11 @@ impl NavEnv {
             held_height_scan: Vec::new(),
             held_base_above_ground: 0.0,
             fixed_level: None,
-            prior: if trial.is_some() && !settings.unified.actions_on_gait_prior { None } else { settings.experts.action_prior(group) },
+            prior: if trial.is_some() && !settings.unified.actions_on_gait_prior {
+                None
+            } else {
+                settings.experts.action_prior(group)
+            },
             trial,
             path_length: 0.0,
             last_planar: (0.0, 0.0),
@@ -236,7 +257,8 @@ impl NavEnv {
             path_tracker: settings.experts.path_tracker(group),
             tracking: controller::Tracking::default(),
         };
-        env.residual_to_controller = env.trial.is_none() && settings.experts.ppo.for_group(group).residual_to_controller;
+        env.residual_to_controller =
+            env.trial.is_none() && settings.experts.ppo.for_group(group).residual_to_controller;
         env.reset();
         env
     }
@@ -244,7 +266,14 @@ impl NavEnv {
     /// An environment whose every episode is `trial`; `group` gives the robot's kind (a
     /// student needs nothing else of it) and the actions are a student's (the group's gait
     /// prior under them only with `unified.actions_on_gait_prior`).
-    pub fn for_trial(settings: &Settings, grid: &TrainingGrid, group: RobotGroup, robot_file: &RobotFile, trial: TrialSetup, index: usize) -> Self {
+    pub fn for_trial(
+        settings: &Settings,
+        grid: &TrainingGrid,
+        group: RobotGroup,
+        robot_file: &RobotFile,
+        trial: TrialSetup,
+        index: usize,
+    ) -> Self {
         let name = trial.robot.clone();
         Self::with_trial(settings, grid, group, &name, robot_file, index, 0, Some(Box::new(trial)))
     }
@@ -271,7 +300,14 @@ impl NavEnv {
 
     /// Names of the reward terms, in the order of `term_sums`.
     pub fn term_names(&self) -> Vec<&'static str> {
-        self.settings.experts.rewards.task.iter().map(|t| t.name()).chain(self.regularizers.iter().map(|r| r.name())).collect()
+        self.settings
+            .experts
+            .rewards
+            .task
+            .iter()
+            .map(|t| t.name())
+            .chain(self.regularizers.iter().map(|r| r.name()))
+            .collect()
     }
 
     /// Quadruped or wheeled.
@@ -379,9 +415,11 @@ impl NavEnv {
             let rough = self.group.kind() == RobotKind::Quadruped;
             let episode_seed = derive(self.seed, &["field", &self.index.to_string(), &self.episode.to_string()]);
             self.field = training_subfield(&self.grid, self.level, column, episode_seed, rough);
-            let (model, params, id) = embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
+            let (model, params, id) =
+                embodiment(&self.template_name, &self.template, self.seed, self.index, self.episode);
             if let Some(rule) = self.settings.experts.trial_pairs(self.group) {
-                let mut rng = Rng::new(derive(self.seed, &["trial-pair", &self.index.to_string(), &self.episode.to_string()]));
+                let mut rng =
+                    Rng::new(derive(self.seed, &["trial-pair", &self.index.to_string(), &self.episode.to_string()]));
                 draw_training_pair(&mut self.field, &self.grid, &rule, model.footprint_circumradius(), &mut rng);
             }
             self.embodiment = params;
@@ -407,7 +445,13 @@ impl NavEnv {
         self.motion.clear();
         self.tracking = controller::Tracking::default();
         // A trial computes the potential too: its record's `stuck` is judged by geodesic progress.
-        let shaped = self.settings.experts.rewards.task.iter().any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
+        let shaped = self
+            .settings
+            .experts
+            .rewards
+            .task
+            .iter()
+            .any(|t| matches!(t, crate::config::experiment::TaskTerm::Progress { .. }));
         let routed = self.settings.experts.observations_of(self.group).contains(&ObservationTerm::PathAhead);
         self.potential = (shaped || self.trial.is_some()).then(|| {
             // Half the width, not half the length as the controller's plan takes: a robot fits
@@ -421,7 +465,8 @@ impl NavEnv {
             crate::world::paths::DistanceField::to_goal(&self.planning_occupancy(radius), self.field.goal)
         });
         self.geodesic = self.geodesic_distance();
-        let step = crate::task::layout::unified_action_layout().size() + crate::task::layout::unified_proprioception_size();
+        let step =
+            crate::task::layout::unified_action_layout().size() + crate::task::layout::unified_proprioception_size();
         self.history = std::iter::repeat_n(vec![0.0; step], self.settings.unified.history_steps).collect();
         self.hold_height_scan_if_due();
     }
@@ -441,7 +486,9 @@ impl NavEnv {
     fn episode_steps(&self) -> usize {
         match &self.trial {
             Some(t) => t.max_steps.max(1),
-            None => (self.settings.experts.episode_length_of(self.group) / self.settings.simulation.control_dt()).round().max(1.0) as usize,
+            None => (self.settings.experts.episode_length_of(self.group) / self.settings.simulation.control_dt())
+                .round()
+                .max(1.0) as usize,
         }
     }
 
@@ -462,7 +509,9 @@ impl NavEnv {
                 }
                 self.sim.set_joint_targets(&targets);
             }
-            Actuation::Drive { .. } => self.sim.set_velocity_command(action.first().copied().unwrap_or(0.0), action.get(1).copied().unwrap_or(0.0)),
+            Actuation::Drive { .. } => self
+                .sim
+                .set_velocity_command(action.first().copied().unwrap_or(0.0), action.get(1).copied().unwrap_or(0.0)),
         }
         let stepped = self.sim.try_step();
         self.step += 1;
@@ -547,7 +596,10 @@ impl NavEnv {
         let fell = self.kind() == RobotKind::Quadruped
             && crate::task::terminations::any_terminates(
                 &self.settings.experts.terminations,
-                &crate::task::terminations::TrunkState { touches_ground: self.sim.base_touches_ground(), projected_gravity_z: self.sim.projected_gravity().z },
+                &crate::task::terminations::TrunkState {
+                    touches_ground: self.sim.base_touches_ground(),
+                    projected_gravity_z: self.sim.projected_gravity().z,
+                },
             );
         let (max_steps, success_radius) = match &self.trial {
             Some(t) => (t.max_steps, t.success_radius),
@@ -561,7 +613,14 @@ impl NavEnv {
         if !(fell || timeout) {
             return (reward, None);
         }
-        (reward, Some(self.end_episode(if fell { Ending::Fell } else { Ending::Timeout }, distance, !fell && distance < success_radius)))
+        (
+            reward,
+            Some(self.end_episode(
+                if fell { Ending::Fell } else { Ending::Timeout },
+                distance,
+                !fell && distance < success_radius,
+            )),
+        )
     }
 
     /// The report of the episode ending now, `distance` from the goal; then the next episode's
@@ -588,7 +647,9 @@ impl NavEnv {
         self.level = match self.fixed_level {
             Some(level) => level,
             None => {
-                let draw = Rng::new(derive(self.seed, &["curriculum", &self.index.to_string(), &self.episode.to_string()])).below(u64::from(self.grid.levels));
+                let draw =
+                    Rng::new(derive(self.seed, &["curriculum", &self.index.to_string(), &self.episode.to_string()]))
+                        .below(u64::from(self.grid.levels));
                 next_level(self.level, distance, &self.settings.experts.curriculum, self.grid.levels - 1, draw as u32)
             }
         };
@@ -648,14 +709,31 @@ const TRAINING_PAIR_DRAWS: usize = 50;
 /// With probability `rule.share`, replaces `field`'s start and goal by a pair of the evaluation's
 /// rule for a footprint of `radius` (kept as it was when none is found in
 /// [`TRAINING_PAIR_DRAWS`] draws).
-fn draw_training_pair(field: &mut Field, grid: &TrainingGrid, rule: &crate::config::experiment::TrainingPairs, radius: f64, rng: &mut Rng) {
+fn draw_training_pair(
+    field: &mut Field,
+    grid: &TrainingGrid,
+    rule: &crate::config::experiment::TrainingPairs,
+    radius: f64,
+    rng: &mut Rng,
+) {
     if rng.uniform(0.0, 1.0) >= rule.share {
         return;
     }
     let blocked = rng.uniform(0.0, 1.0) < rule.blocked_share;
     let occupancy = crate::world::paths::Occupancy::of_field(field, radius, 0.1);
     let grid_pair = (field.start, field.goal);
-    if crate::world::pairs::draw_pair_by_geodesic(field, &occupancy, &grid.start_goal, rule.geodesic, rule.placement, blocked, rng, TRAINING_PAIR_DRAWS).is_none() {
+    if crate::world::pairs::draw_pair_by_geodesic(
+        field,
+        &occupancy,
+        &grid.start_goal,
+        rule.geodesic,
+        rule.placement,
+        blocked,
+        rng,
+        TRAINING_PAIR_DRAWS,
+    )
+    .is_none()
+    {
         (field.start, field.goal) = grid_pair;
     }
 }

@@ -36,7 +36,10 @@ impl NavEnv {
             RobotKind::Quadruped => {
                 let g = self.sim.projected_gravity();
                 let (q, qd) = self.sim.joint_state().expect("a quadruped has joints");
-                let values = [v.x, v.y, v.z, g.x, g.y, g.z].into_iter().chain(q.iter().zip(self.standing()).map(|(a, b)| a - b)).chain(qd);
+                let values = [v.x, v.y, v.z, g.x, g.y, g.z]
+                    .into_iter()
+                    .chain(q.iter().zip(self.standing()).map(|(a, b)| a - b))
+                    .chain(qd);
                 let mut len = 0;
                 for (slot, x) in p.iter_mut().zip(values) {
                     *slot = x as f32;
@@ -88,7 +91,8 @@ impl NavEnv {
             RobotKind::Wheeled => 0,
             RobotKind::Quadruped => crate::task::layout::action_size(RobotKind::Wheeled),
         };
-        let action = if self.settings.unified.actions_on_gait_prior { action.to_vec() } else { self.effective_action(action) };
+        let action =
+            if self.settings.unified.actions_on_gait_prior { action.to_vec() } else { self.effective_action(action) };
         for (k, x) in action.iter().enumerate() {
             a[offset + k] = *x as f32;
         }
@@ -103,7 +107,9 @@ impl NavEnv {
         let image = depth_image(&self.sim.world, position, rotation, camera);
         let laser = self.settings.unified.laser;
         let field = &self.field;
-        depth_to_laser(&image, position, self.heading(), camera, &laser, laser.obstacle_min_height, &|x, y| field.terrain.height(x, y))
+        depth_to_laser(&image, position, self.heading(), camera, &laser, laser.obstacle_min_height, &|x, y| {
+            field.terrain.height(x, y)
+        })
     }
 
     /// The goal in the robot's heading frame [m].
@@ -134,7 +140,10 @@ impl NavEnv {
         for &term in terms {
             self.write_expert_term(term, obs);
         }
-        debug_assert_eq!(obs.len(), expert_layout(self.kind(), terms, &self.settings.experts.height_scan, self.prior.is_some()).size());
+        debug_assert_eq!(
+            obs.len(),
+            expert_layout(self.kind(), terms, &self.settings.experts.height_scan, self.prior.is_some()).size()
+        );
     }
 
     /// The base's height above the ground beneath it [m].
@@ -148,7 +157,13 @@ impl NavEnv {
         if self.settings.experts.height_scan.every > 1 {
             obs.extend_from_slice(&self.held_height_scan);
         } else {
-            height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, obs);
+            height_scan_into(
+                &self.sim.world,
+                self.sim.base_position(),
+                self.heading(),
+                &self.settings.experts.height_scan,
+                obs,
+            );
         }
     }
 
@@ -157,11 +172,18 @@ impl NavEnv {
     pub(super) fn hold_height_scan_if_due(&mut self) {
         let every = self.settings.experts.height_scan.every as usize;
         let terms = self.settings.experts.observations_of(self.group);
-        let observed = terms.contains(&ObservationTerm::HeightScan) || terms.contains(&ObservationTerm::HeightScanAboveGround);
+        let observed =
+            terms.contains(&ObservationTerm::HeightScan) || terms.contains(&ObservationTerm::HeightScanAboveGround);
         if observed && every > 1 && self.step.is_multiple_of(every) {
             self.held_height_scan.clear();
             self.held_base_above_ground = self.base_above_ground();
-            height_scan_into(&self.sim.world, self.sim.base_position(), self.heading(), &self.settings.experts.height_scan, &mut self.held_height_scan);
+            height_scan_into(
+                &self.sim.world,
+                self.sim.base_position(),
+                self.heading(),
+                &self.settings.experts.height_scan,
+                &mut self.held_height_scan,
+            );
         }
     }
 }

@@ -13,7 +13,10 @@ use super::NavEnv;
 use crate::config::experiment::{HeightScan, ObservationTerm, UnifiedSpace};
 use crate::config::robot::RobotKind;
 use crate::robot::model::Actuation;
-use crate::task::layout::{Layout, PATH_AHEAD_DISTANCES, action_size, embodiment_size, proprioception_size, unified_action_layout, unified_proprioception_size};
+use crate::task::layout::{
+    Layout, PATH_AHEAD_DISTANCES, action_size, embodiment_size, proprioception_size, unified_action_layout,
+    unified_proprioception_size,
+};
 
 /// What an expert term's width depends on.
 #[derive(Debug, Clone, Copy)]
@@ -35,7 +38,10 @@ struct ExpertTerm {
 
 fn expert_term(term: ObservationTerm) -> ExpertTerm {
     match term {
-        ObservationTerm::LastAction => ExpertTerm { width: |s| Some(action_size(s.kind)), write: |env, obs| obs.extend(env.last_action.iter().map(|a| *a as f32)) },
+        ObservationTerm::LastAction => ExpertTerm {
+            width: |s| Some(action_size(s.kind)),
+            write: |env, obs| obs.extend(env.last_action.iter().map(|a| *a as f32)),
+        },
         ObservationTerm::Proprioception => ExpertTerm {
             width: |s| Some(proprioception_size(s.kind)),
             write: |env, obs| {
@@ -50,15 +56,27 @@ fn expert_term(term: ObservationTerm) -> ExpertTerm {
                 obs.extend([x as f32, y as f32]);
             },
         },
-        ObservationTerm::TimeLeft => ExpertTerm { width: |_| Some(1), write: |env, obs| obs.push((1.0 - env.step as f64 / env.episode_steps() as f64) as f32) },
-        ObservationTerm::Embodiment => ExpertTerm { width: |s| Some(embodiment_size(s.kind)), write: |env, obs| obs.extend(env.embodiment.iter().map(|x| *x as f32)) },
-        ObservationTerm::HeightScan => ExpertTerm { width: |s| Some(scan_points(s.scan)), write: |env, obs| env.height_scan_into(obs) },
+        ObservationTerm::TimeLeft => ExpertTerm {
+            width: |_| Some(1),
+            write: |env, obs| obs.push((1.0 - env.step as f64 / env.episode_steps() as f64) as f32),
+        },
+        ObservationTerm::Embodiment => ExpertTerm {
+            width: |s| Some(embodiment_size(s.kind)),
+            write: |env, obs| obs.extend(env.embodiment.iter().map(|x| *x as f32)),
+        },
+        ObservationTerm::HeightScan => {
+            ExpertTerm { width: |s| Some(scan_points(s.scan)), write: |env, obs| env.height_scan_into(obs) }
+        }
         ObservationTerm::HeightScanAboveGround => ExpertTerm {
             width: |s| Some(scan_points(s.scan)),
             write: |env, obs| {
                 let start = obs.len();
                 env.height_scan_into(obs);
-                let base_above_ground = if env.settings.experts.height_scan.every > 1 { env.held_base_above_ground } else { env.base_above_ground() };
+                let base_above_ground = if env.settings.experts.height_scan.every > 1 {
+                    env.held_base_above_ground
+                } else {
+                    env.base_above_ground()
+                };
                 for h in &mut obs[start..] {
                     *h = base_above_ground - *h;
                 }
@@ -76,7 +94,10 @@ fn expert_term(term: ObservationTerm) -> ExpertTerm {
             width: |s| (s.kind == RobotKind::Wheeled).then_some(4),
             write: |env, obs| {
                 if let Actuation::Drive { limits, .. } = &env.sim.model.actuation {
-                    obs.extend([limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration].map(|x| x as f32));
+                    obs.extend(
+                        [limits.linear, limits.angular, limits.linear_acceleration, limits.angular_acceleration]
+                            .map(|x| x as f32),
+                    );
                 }
             },
         },
@@ -108,7 +129,8 @@ pub fn expert_term_size(term: ObservationTerm, kind: RobotKind, scan: &HeightSca
 /// The expert's privileged observation: `terms` (`experts.observations`) in order, each the
 /// width [`expert_term_size`] gives, those a robot lacks left out.
 pub fn expert_layout(kind: RobotKind, terms: &[ObservationTerm], scan: &HeightScan, gait_prior: bool) -> Layout {
-    let terms: Vec<(&'static str, usize)> = terms.iter().filter_map(|&t| expert_term_size(t, kind, scan, gait_prior).map(|n| (t.name(), n))).collect();
+    let terms: Vec<(&'static str, usize)> =
+        terms.iter().filter_map(|&t| expert_term_size(t, kind, scan, gait_prior).map(|n| (t.name(), n))).collect();
     Layout::from_terms(&terms)
 }
 
@@ -144,14 +166,19 @@ fn unified_term(term: UnifiedTerm) -> UnifiedDefinition {
                 out.copy_from_slice(&[x as f32, y as f32]);
             },
         },
-        UnifiedTerm::Proprioception => UnifiedDefinition { name: "proprioception", width: |_| unified_proprioception_size(), write: |env, out| env.write_unified_proprioception(out) },
+        UnifiedTerm::Proprioception => UnifiedDefinition {
+            name: "proprioception",
+            width: |_| unified_proprioception_size(),
+            write: |env, out| env.write_unified_proprioception(out),
+        },
         UnifiedTerm::GaitClock => UnifiedDefinition {
             name: "gait_clock",
             width: |_| 2,
             write: |env, out| {
                 // The group's clock whether or not the prior drives this robot: a student in a
                 // trial sets whole joint targets, and its teacher's targets followed this phase.
-                let clock = env.settings.experts.action_prior(env.group).map_or([0.0; 2], |p| p.phase_features(env.time()));
+                let clock =
+                    env.settings.experts.action_prior(env.group).map_or([0.0; 2], |p| p.phase_features(env.time()));
                 out.copy_from_slice(&clock.map(|x| x as f32));
             },
         },
@@ -167,7 +194,11 @@ fn unified_term(term: UnifiedTerm) -> UnifiedDefinition {
                 assert_eq!(at, out.len(), "the history holds history_steps entries");
             },
         },
-        UnifiedTerm::Laser => UnifiedDefinition { name: "laser", width: |space| space.laser.rays, write: |env, out| out.copy_from_slice(&env.laser_scan()) },
+        UnifiedTerm::Laser => UnifiedDefinition {
+            name: "laser",
+            width: |space| space.laser.rays,
+            write: |env, out| out.copy_from_slice(&env.laser_scan()),
+        },
     }
 }
 
@@ -183,7 +214,8 @@ pub fn unified_terms(space: &UnifiedSpace) -> Vec<UnifiedTerm> {
 
 /// The student's unified observation, laid out as [`unified_terms`] lists it.
 pub fn unified_layout(space: &UnifiedSpace) -> Layout {
-    let terms: Vec<(&'static str, usize)> = unified_terms(space).into_iter().map(unified_term).map(|d| (d.name, (d.width)(space))).collect();
+    let terms: Vec<(&'static str, usize)> =
+        unified_terms(space).into_iter().map(unified_term).map(|d| (d.name, (d.width)(space))).collect();
     Layout::from_terms(&terms)
 }
 
@@ -221,7 +253,13 @@ mod tests {
 
     fn space() -> UnifiedSpace {
         UnifiedSpace {
-            laser: LaserScan { rays: 128, fov: std::f64::consts::FRAC_PI_2, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 },
+            laser: LaserScan {
+                rays: 128,
+                fov: std::f64::consts::FRAC_PI_2,
+                min_range: 0.2,
+                max_range: 8.0,
+                obstacle_min_height: 0.1,
+            },
             history_steps: 5,
             gait_clock: false,
             actions_on_gait_prior: false,
@@ -233,26 +271,38 @@ mod tests {
         let l = unified_layout(&UnifiedSpace { gait_clock: true, ..space() });
         assert_eq!(
             l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(),
-            [("goal", 0, 2), ("proprioception", 2, 30), ("gait_clock", 32, 2), ("history", 34, 220), ("laser", 254, 128)]
+            [
+                ("goal", 0, 2),
+                ("proprioception", 2, 30),
+                ("gait_clock", 32, 2),
+                ("history", 34, 220),
+                ("laser", 254, 128)
+            ]
         );
     }
 
     #[test]
     fn the_unified_observation_is_2_30_220_128() {
         let l = unified_layout(&space());
-        assert_eq!(l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(), [("goal", 0, 2), ("proprioception", 2, 30), ("history", 32, 220), ("laser", 252, 128)]);
+        assert_eq!(
+            l.slices.iter().map(|s| (s.name, s.start, s.len)).collect::<Vec<_>>(),
+            [("goal", 0, 2), ("proprioception", 2, 30), ("history", 32, 220), ("laser", 252, 128)]
+        );
         assert_eq!(l.size(), 380);
     }
 
     #[test]
     fn expert_layouts_per_kind() {
-        let scan = HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2, every: 1 };
-        let quad = expert_layout(RobotKind::Quadruped, &crate::config::experiment::default_observations(), &scan, false);
+        let scan =
+            HeightScan { x: Range { min: -1.0, max: 3.0 }, y: Range { min: -2.0, max: 2.0 }, spacing: 0.2, every: 1 };
+        let quad =
+            expert_layout(RobotKind::Quadruped, &crate::config::experiment::default_observations(), &scan, false);
         assert_eq!(quad.slice("proprioception").unwrap().len, 30);
         assert_eq!(quad.slice("embodiment").unwrap().len, 10);
         assert_eq!(quad.slice("height_scan").unwrap().len, 21 * 21);
         assert_eq!(quad.size(), 12 + 30 + 2 + 1 + 10 + 441);
-        let wheeled = expert_layout(RobotKind::Wheeled, &crate::config::experiment::default_observations(), &scan, false);
+        let wheeled =
+            expert_layout(RobotKind::Wheeled, &crate::config::experiment::default_observations(), &scan, false);
         assert_eq!(wheeled.size(), 2 + 2 + 2 + 1 + 4 + 441);
     }
 }

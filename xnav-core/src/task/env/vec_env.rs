@@ -35,7 +35,11 @@ impl VecEnv {
     pub fn restore_mid_episode(&mut self, states: Vec<(u32, u64, EpisodeProgress)>) {
         use rayon::prelude::*;
         let envs = &mut self.envs;
-        self.pool.install(|| envs.par_iter_mut().zip(states.par_iter()).for_each(|(e, (level, count, progress))| e.restore_mid_episode(*level, *count, progress)));
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(states.par_iter())
+                .for_each(|(e, (level, count, progress))| e.restore_mid_episode(*level, *count, progress))
+        });
     }
 
     /// Every environment's [`NavEnv::goal_seeking_raw_action`], computed on the pool (a new
@@ -65,7 +69,8 @@ impl VecEnv {
         use rayon::prelude::*;
         let envs = &self.envs;
         let buffers = &mut self.observation_buffers;
-        self.pool.install(|| buffers.par_iter_mut().zip(envs.par_iter()).for_each(|(b, e)| e.expert_observation_into(b)));
+        self.pool
+            .install(|| buffers.par_iter_mut().zip(envs.par_iter()).for_each(|(b, e)| e.expert_observation_into(b)));
         out.clear();
         for b in &self.observation_buffers {
             out.extend_from_slice(b);
@@ -85,7 +90,8 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[Vec<f64>]) -> (Vec<f64>, Vec<EpisodeReport>) {
         use rayon::prelude::*;
         let envs = &mut self.envs;
-        let results: Vec<(f64, Option<EpisodeReport>)> = self.pool.install(|| envs.par_iter_mut().zip(actions.par_iter()).map(|(e, a)| e.step(a)).collect());
+        let results: Vec<(f64, Option<EpisodeReport>)> =
+            self.pool.install(|| envs.par_iter_mut().zip(actions.par_iter()).map(|(e, a)| e.step(a)).collect());
         let rewards = results.iter().map(|(r, _)| *r).collect();
         let episodes = results.into_iter().filter_map(|(_, e)| e).collect();
         (rewards, episodes)
