@@ -427,7 +427,7 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
         evaluations_per_chunk = evaluations;
         out.into_data().try_to_vec::<f32>().expect("f32").len()
     };
-    let one_core = xnav_core::numerics::thread_pool(1).map_err(|e| CliError::Model(e.to_string()))?;
+    let one_core = xnav_core::numerics::thread_pool(1)?;
     let latency_s = one_core.install(|| {
         time_it(seconds, &mut || {
             forward(1);

@@ -18,9 +18,12 @@ pub enum CliError {
     /// A dataset could not be read (`xnav-data`).
     #[error("{0}")]
     Data(#[from] xnav_data::demos::DataError),
-    /// A robot, a house or a simulation could not be built from its files.
+    /// A robot or a house could not be built from its files.
     #[error("{0}")]
-    Model(String),
+    Model(#[from] xnav_core::model_error::ModelError),
+    /// The worker threads could not be started.
+    #[error("{0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
     /// A house's mesh could not be read or put in a world.
     #[error("{0}")]
     Mesh(#[from] xnav_core::world::mesh::MeshError),

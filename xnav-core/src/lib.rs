@@ -8,6 +8,7 @@
 pub mod config;
 pub mod fsutil;
 pub mod metrics;
+pub mod model_error;
 pub mod numerics;
 pub mod plot;
 pub mod render;

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use xnav_core::config::ConfigError;
+use xnav_core::model_error::ModelError;
 use xnav_data::demos::DataError;
 use xnav_learn::error::LearnError;
 
@@ -37,7 +38,7 @@ pub enum RunError {
     Data(#[from] DataError),
     /// A robot or a house could not be built from its files.
     #[error("{0}")]
-    Model(String),
+    Model(#[from] ModelError),
     /// One job of the run failed; the others stopped taking new work.
     #[error("job {job}: {error}")]
     Job {

@@ -9,6 +9,7 @@ use xnav_core::config::experiment::TrialGains;
 use xnav_core::config::method::Method;
 use xnav_core::config::robot::RobotFile;
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
+use xnav_core::model_error::ModelError;
 use xnav_core::robot::model::{Actuation, RobotModel};
 use xnav_core::task::env::terms::unified_layout;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
@@ -156,7 +157,7 @@ pub(crate) fn trial_robot(
             let cache_key = format!("{}:{name}", dir.display());
             if !floors.contains_key(&cache_key) {
                 let (mesh, floor) = xnav_core::world::house::house_mesh(env, &dir)
-                    .map_err(|e| RunError::Model(format!("{name}: {e}")))?;
+                    .map_err(|source| ModelError::House { house: name.clone(), source })?;
                 floors.insert(cache_key.clone(), house_floor(name, &mesh, floor, &settings.simulation)?);
             }
             floors[&cache_key].clone()
@@ -180,7 +181,7 @@ pub(crate) fn trial_model(
 ) -> Result<(RobotModel, Option<TrialPdGains>), RunError> {
     let robot_file = &resolved.robots[robot];
     let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot))
-        .map_err(|e| RunError::Model(format!("robot {robot}: {e}")))?;
+        .map_err(|source| ModelError::Robot { robot: robot.to_string(), source })?;
     let gains = trial_gains(resolved, &model);
     if let (Some(g), Actuation::Legs { kp, kd, .. }) = (&gains, &mut model.actuation) {
         (*kp, *kd) = (g.kp, g.kd);

@@ -7,6 +7,7 @@ use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::experiment::{Pipeline, Simulation};
 use xnav_core::config::robot::{RobotFile, RobotGroup};
 use xnav_core::config::{Catalog, OverrideRequest, Project, ResolvedExperiment, resolve_experiment};
+use xnav_core::model_error::ModelError;
 use xnav_core::robot::{RobotModel, model_of};
 use xnav_learn::ppo::train::ExpertSetup;
 
@@ -59,7 +60,8 @@ pub fn load_robot(project: &Project, reference: &str) -> Result<(String, RobotFi
 /// A robot file by path or name, and its model (a template's nominal robot), warnings printed.
 pub fn load_robot_model(project: &Project, reference: &str) -> Result<(RobotFile, RobotModel), RunError> {
     let (name, file, dir) = load_robot(project, reference)?;
-    let (model, warnings) = model_of(&name, &file, &dir).map_err(|e| RunError::Model(format!("{reference}: {e}")))?;
+    let (model, warnings) =
+        model_of(&name, &file, &dir).map_err(|source| ModelError::Robot { robot: reference.to_string(), source })?;
     for w in warnings {
         say!("warning: {reference}: {w}");
     }

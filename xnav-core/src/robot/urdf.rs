@@ -28,6 +28,8 @@ impl std::fmt::Display for UrdfError {
     }
 }
 
+impl std::error::Error for UrdfError {}
+
 fn err<T>(message: impl Into<String>) -> Result<T, UrdfError> {
     Err(UrdfError { message: message.into() })
 }
