@@ -663,3 +663,61 @@ fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkp
     assert_eq!(&digest(&results, "table3"), base);
     let _ = std::fs::remove_dir_all(results);
 }
+
+/// `export` writes the four files for an expert and for Nav-ACT students, and the exported
+/// networks give xnav's own outputs on the recorded inputs: onnxruntime within 1e-4 and the
+/// PyTorch loader (`python/xnav_policy.py`) within 1e-5, where Python has them.
+#[test]
+fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
+    let (results, _) = baseline();
+    let out = scratch("export");
+    let policies = [
+        ("wheeled_expert", results.join("experts/smoke/wheeled/policy")),
+        ("small_quad_expert", results.join("experts/smoke/small_quad/policy")),
+        ("xnav", results.join("policies/smoke/xnav")),
+        ("bct", results.join("policies/smoke/bct")),
+    ];
+    for (name, dir) in &policies {
+        let target = out.join(name);
+        let o = xnav(&root(), &["export", dir.to_str().unwrap(), "--out", target.to_str().unwrap(), "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(report["files"].as_array().map(Vec::len), Some(4), "{name}");
+        let config: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(target.join("config.json")).unwrap()).unwrap();
+        assert_eq!(config["control_period_s"], 0.02, "{name}");
+        let sample: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(target.join("sample.json")).unwrap()).unwrap();
+        assert_eq!(sample["inputs"]["obs"].as_array().map(Vec::len), Some(64), "{name}");
+        assert_eq!(sample["actions"].as_array().map(Vec::len), Some(64), "{name}");
+        for (runtime, module) in [("--onnx", "onnxruntime"), ("", "torch")] {
+            let available = Command::new("python3").args(["-c", &format!("import {module}")]).output();
+            if !available.is_ok_and(|o| o.status.success()) {
+                println!("SKIPPED: {name} with {module}: python3 cannot import {module}");
+                continue;
+            }
+            let script = root().join("python/xnav_policy.py");
+            let mut args = vec![script.to_str().unwrap(), "--check", target.to_str().unwrap()];
+            if !runtime.is_empty() {
+                args.push(runtime);
+            }
+            let check = Command::new("python3").args(&args).output().unwrap();
+            let stdout = String::from_utf8_lossy(&check.stdout);
+            assert!(check.status.success(), "{name} with {module}: {stdout}{}", String::from_utf8_lossy(&check.stderr));
+            let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+            println!("{name} with {module}: max_abs_diff {}", report["max_abs_diff"]);
+        }
+    }
+    // A student of another network is refused, naming what export writes.
+    let o = xnav(
+        &root(),
+        &["export", results.join("policies/smoke/dp").to_str().unwrap(), "--out", out.join("dp").to_str().unwrap()],
+    )
+    .output()
+    .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("Nav-ACT students"), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(out);
+}

@@ -27,6 +27,9 @@ pub enum Command {
     Replicates(ReplicatesArgs),
     /// Check that every finished job's files under a results folder are as the job wrote them
     Verify(VerifyArgs),
+    /// Write a trained policy (an expert's or a Nav-ACT student's folder) for use outside xnav:
+    /// model.safetensors, model.onnx, config.json and sample.json
+    Export(ExportArgs),
     /// Show each job of a run: queued, running (where, since when), done or failed (and its log)
     Status(StatusArgs),
     /// Run one job of a run planned by `run` (what a Slurm batch script calls); its
@@ -623,6 +626,19 @@ pub struct ReplicatesArgs {
     /// stopping at the first
     #[arg(long)]
     pub partial: bool,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// A policy folder: an expert's (results/experts/<profile>/<group>/policy) or a student's
+    /// (results/policies/<profile>/<method>)
+    pub policy: PathBuf,
+    /// The folder to write the four files into
+    #[arg(long)]
+    pub out: PathBuf,
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,

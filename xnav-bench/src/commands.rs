@@ -23,6 +23,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Report(args) => pipeline::report(args),
         Command::Replicates(args) => pipeline::replicates(args),
         Command::Verify(args) => pipeline::verify(args),
+        Command::Export(args) => pipeline::export(args),
         Command::Status(args) => pipeline::status(args),
         Command::RunJob(args) => pipeline::run_job(args),
         Command::Robot { command } => inspect::robot(&project()?, command),

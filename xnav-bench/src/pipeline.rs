@@ -10,8 +10,8 @@ use xnav_run::runner::RunOutcome;
 use xnav_run::students::{PolicyRequest, PolicyTraining};
 
 use crate::cli::{
-    CollectArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs, TrainPolicyArgs,
-    VerifyArgs,
+    CollectArgs, ExportArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs,
+    TrainPolicyArgs, VerifyArgs,
 };
 use crate::error::CliError;
 
@@ -113,6 +113,25 @@ pub fn replicates(args: &ReplicatesArgs) -> Result<ExitCode, CliError> {
 }
 
 /// Succeeds when every recorded file under the folder is as written.
+pub fn export(args: &ExportArgs) -> Result<ExitCode, CliError> {
+    let report = xnav_run::export::export(&args.policy, &args.out)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report).expect("serializes"));
+    } else {
+        for file in &report.files {
+            println!("wrote {}", file.display());
+        }
+        println!(
+            "{} exported, with {} recorded inputs and xnav's outputs for them in sample.json; check them with \
+             python3 python/xnav_policy.py --check {}",
+            report.method,
+            report.samples,
+            args.out.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
     let report = xnav_run::artifacts::verify(&args.results)?;
     if args.json {

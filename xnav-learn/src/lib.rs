@@ -7,6 +7,7 @@
 
 pub mod device;
 pub mod error;
+pub mod export;
 pub mod ppo;
 pub mod student;
 pub mod trials;

@@ -28,6 +28,7 @@ pub mod decide;
 pub mod error;
 mod evaluate;
 pub mod experts;
+pub mod export;
 pub mod feasibility;
 pub mod jobs;
 pub mod plan;

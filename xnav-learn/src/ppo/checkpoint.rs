@@ -315,13 +315,23 @@ impl ExpertPolicy {
 
     /// Mean actions for a batch of raw observations (rows of `observation_size`).
     pub fn act(&self, observations: &[f32]) -> Vec<Vec<f64>> {
+        self.act_f32(observations).iter().map(|a| a.iter().map(|x| f64::from(*x)).collect()).collect()
+    }
+
+    /// The actor: the network [`Self::act`] evaluates after normalising.
+    pub fn actor(&self) -> &super::model::Mlp {
+        &self.model.actor
+    }
+
+    /// [`Self::act`] in the network's own precision.
+    pub fn act_f32(&self, observations: &[f32]) -> Vec<Vec<f32>> {
         let d = self.meta.observation_size;
         let n = observations.len() / d;
         let mut x = observations.to_vec();
         self.normalizer.apply(&mut x);
-        let out = self.model.forward(Tensor::from_data(TensorData::new(x, [n, d]), &self.device));
-        let mean = super::algorithm::to_f64(out.mean.into_data());
-        mean.chunks(self.meta.action_size).map(<[f64]>::to_vec).collect()
+        let mean = self.model.actor.forward(Tensor::from_data(TensorData::new(x, [n, d]), &self.device));
+        let mean = mean.into_data().try_to_vec::<f32>().expect("f32 tensor");
+        mean.chunks(self.meta.action_size).map(<[f32]>::to_vec).collect()
     }
 }
 

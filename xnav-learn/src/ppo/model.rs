@@ -29,6 +29,11 @@ impl Mlp {
         Self { layers }
     }
 
+    /// Its linear layers, input first (ELU between each and the next).
+    pub fn layers(&self) -> &[Linear] {
+        &self.layers
+    }
+
     /// The output for a batch of rows.
     pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len() - 1;

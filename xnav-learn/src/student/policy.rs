@@ -89,6 +89,31 @@ impl<M: StudentModel> StudentPolicy<M> {
         }
     }
 
+    /// The de-standardised chunks the network predicts for raw observation `windows` (each
+    /// `observation_steps` observations, oldest first), before any chunk strategy: [window][step
+    /// of the chunk][unified action]. A sampling network draws from a fixed seed.
+    pub fn predict_chunks(&self, windows: &[Vec<Vec<f32>>]) -> Vec<Vec<Vec<f32>>> {
+        let (lo, la, a) = (self.file.shape.observation_steps, self.file.shape.chunk_length, self.file.shape.actions);
+        let (mut laser, mut history, mut prop) = (Vec::new(), Vec::new(), Vec::new());
+        for window in windows {
+            assert_eq!(window.len(), lo, "a window holds observation_steps observations");
+            for obs in window {
+                let mut x = obs.clone();
+                self.file.normalization.observation.apply(&mut x);
+                push_inputs(&self.slices, &x, &mut laser, &mut history, &mut prop);
+            }
+        }
+        let n = windows.len();
+        let t = |v: Vec<f32>| {
+            let w = v.len() / (n * lo);
+            Tensor::<3>::from_data(TensorData::new(v, [n, lo, w]), &self.device)
+        };
+        let (out, _) = self.model.predict(t(laser), t(history), t(prop), &mut Rng::new(0));
+        let mut values: Vec<f32> = out.into_data().try_to_vec::<f32>().expect("f32 tensor");
+        self.file.normalization.action.invert(&mut values);
+        values.chunks(la * a).map(|c| c.chunks(a).map(<[f32]>::to_vec).collect()).collect()
+    }
+
     /// The network (for saving and for benchmarks).
     pub fn model(&self) -> &M {
         &self.model

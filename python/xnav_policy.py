@@ -1,0 +1,275 @@
+"""xnav's exported policies in PyTorch (and onnxruntime), from `xnav-bench export`.
+
+    python3 python/xnav_policy.py --check DIR            # PyTorch against DIR/sample.json
+    python3 python/xnav_policy.py --check DIR --onnx     # onnxruntime against it
+
+Each prints one JSON object with `max_abs_diff` and exits non-zero above its tolerance
+(1e-5 for PyTorch, 1e-4 for onnxruntime).
+
+In code:
+
+    policy = load("exported/xnav")            # a torch.nn.Module; config in policy.config
+    runner = Runner(policy, kind="wheeled")    # the observation window and the chunk strategy
+    action = runner.act(observation)           # one raw unified observation -> 14-d action
+
+The formats: `model.safetensors` holds PyTorch-named float32 tensors (a Linear weight is
+[out, in]); `config.json` says what the inputs hold, how actions become commands, the
+normaliser, the window, the chunk strategy and the control period (docs/deployment.md).
+"""
+
+import argparse
+import json
+import math
+import struct
+import sys
+from collections import deque
+from pathlib import Path
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+
+def load_safetensors(path):
+    """The tensors of a safetensors file, by name (float32 only, as xnav writes them)."""
+    data = Path(path).read_bytes()
+    (length,) = struct.unpack("<Q", data[:8])
+    header = json.loads(data[8 : 8 + length])
+    base = 8 + length
+    tensors = {}
+    for name, info in header.items():
+        if name == "__metadata__":
+            continue
+        if info["dtype"] != "F32":
+            raise ValueError(f"{path}: {name} is {info['dtype']}, not F32")
+        start, end = info["data_offsets"]
+        values = torch.frombuffer(bytearray(data[base + start : base + end]), dtype=torch.float32)
+        tensors[name] = values.reshape(info["shape"]).clone()
+    return tensors
+
+
+class ExpertMlp(nn.Module):
+    """A Stage-1 expert: the normaliser, then rsl_rl's actor (Linear, ELU, ..., Linear)."""
+
+    def __init__(self, config):
+        super().__init__()
+        self.config = config
+        net = config["network"]
+        sizes = [net["observation_size"], *net["hidden"], net["action_size"]]
+        layers = []
+        for i, (a, b) in enumerate(zip(sizes, sizes[1:])):
+            layers.append(nn.Linear(a, b))
+            if i + 2 < len(sizes):
+                layers.append(nn.ELU())
+        self.actor = nn.Sequential(*layers)
+        norm = config["normalizer"]
+        self.normalize = norm is not None
+        if self.normalize:
+            # xnav normalises in float64 and then narrows; so does this module.
+            self.register_buffer("obs_mean", torch.tensor(norm["mean"], dtype=torch.float64), persistent=False)
+            self.register_buffer("obs_scale", torch.tensor(norm["scale"], dtype=torch.float64), persistent=False)
+            self.clip = float(norm["clip"])
+
+    def load_state(self, tensors):
+        own = {k: v for k, v in tensors.items() if k.startswith("actor.")}
+        self.load_state_dict(own, strict=True)
+
+    def forward(self, obs):
+        x = obs
+        if self.normalize:
+            x = ((x.double() - self.obs_mean) * self.obs_scale).clamp(-self.clip, self.clip).float()
+        return self.actor(x)
+
+
+class Attention(nn.Module):
+    """burn's multi-head attention: heads of d_k, scores / sqrt(d_k), softmax over the keys."""
+
+    def __init__(self, d, heads):
+        super().__init__()
+        self.query, self.key, self.value, self.output = (nn.Linear(d, d) for _ in range(4))
+        self.heads, self.d_k = heads, d // heads
+
+    def forward(self, q, k, v):
+        b, lq, d = q.shape
+        split = lambda x, layer: layer(x).reshape(b, x.shape[1], self.heads, self.d_k).transpose(1, 2)
+        scores = split(q, self.query) @ split(k, self.key).transpose(-1, -2)
+        weights = torch.softmax(scores / math.sqrt(self.d_k), dim=-1)
+        context = (weights @ split(v, self.value)).transpose(1, 2).reshape(b, lq, d)
+        return self.output(context)
+
+
+class FeedForward(nn.Module):
+    def __init__(self, d, hidden):
+        super().__init__()
+        self.linear_inner, self.linear_outer = nn.Linear(d, hidden), nn.Linear(hidden, d)
+
+    def forward(self, x):
+        return self.linear_outer(F.gelu(self.linear_inner(x)))
+
+
+class DecoderLayer(nn.Module):
+    def __init__(self, d, heads, hidden):
+        super().__init__()
+        self.self_attn, self.cross_attn = Attention(d, heads), Attention(d, heads)
+        self.pwff = FeedForward(d, hidden)
+        self.norm_1, self.norm_2, self.norm_3 = (nn.LayerNorm(d, eps=1e-5) for _ in range(3))
+
+
+class NavAct(nn.Module):
+    """Nav-ACT (X-Nav, its variants, BCT): `obs` [B, L_o, W] raw unified observations, oldest
+    first -> the de-standardised chunk [B, L_a, 14]."""
+
+    def __init__(self, config):
+        super().__init__()
+        self.config = config
+        s = config["network"]["shape"]
+        d = s["laser_width"] + s["history_width"] + s["proprioception_width"]
+        self.style = s.get("style", "PreNorm")
+        self.laser = nn.Linear(s["laser"], s["laser_width"])
+        self.history = nn.Linear(s["history"], s["history_width"])
+        self.proprioception = nn.Linear(s["proprioception"] + s["goal"], s["proprioception_width"])
+        self.memory_positions = nn.Parameter(torch.zeros(s["observation_steps"], d))
+        self.queries = nn.Parameter(torch.zeros(s["chunk_length"], d))
+        self.decoder = nn.Module()
+        self.decoder.layers = nn.ModuleList(DecoderLayer(d, s["heads"], s["feedforward"]) for _ in range(s["layers"]))
+        self.head = nn.Linear(d, s["actions"])
+        norm = config["normalizer"]
+        for name, values in [
+            ("observation_mean", norm["observation"]["mean"]),
+            ("observation_std", norm["observation"]["std"]),
+            ("action_mean", norm["action"]["mean"]),
+            ("action_std", norm["action"]["std"]),
+        ]:
+            self.register_buffer(name, torch.tensor(values, dtype=torch.float32))
+        slices = {x["name"]: (x["start"], x["start"] + x["len"]) for x in config["observation"]["slices"]}
+        inputs = config["observation"]["encoder_inputs"]
+        self.laser_slice, self.history_slice = slices[inputs["laser"]], slices[inputs["history"]]
+        self.proprioception_slices = [slices[name] for name in inputs["proprioception"]]
+
+    def load_state(self, tensors):
+        self.load_state_dict(tensors, strict=True)
+
+    def forward(self, obs):
+        x = (obs - self.observation_mean) / self.observation_std
+        part = lambda s: x[..., s[0] : s[1]]
+        embedding = torch.cat(
+            [
+                self.laser(part(self.laser_slice)),
+                self.history(part(self.history_slice)),
+                self.proprioception(torch.cat([part(s) for s in self.proprioception_slices], dim=-1)),
+            ],
+            dim=-1,
+        )
+        positions = self.memory_positions[: obs.shape[1]].unsqueeze(0)
+        queries = self.queries.unsqueeze(0).expand(obs.shape[0], -1, -1)
+        if self.style == "PreNorm":
+            memory, y = embedding + positions, queries
+            for layer in self.decoder.layers:
+                r = layer.norm_3(y)
+                y = y + layer.self_attn(r, r, r)
+                r = layer.norm_1(y)
+                y = y + layer.cross_attn(r, memory, memory)
+                y = y + layer.pwff(layer.norm_2(y))
+        else:
+            # ACT's post-norm decoder: queries in every layer, positions on the keys.
+            keys, y = embedding + positions, torch.zeros_like(queries)
+            for layer in self.decoder.layers:
+                q = y + queries
+                y = layer.norm_1(y + layer.self_attn(q, q, y))
+                y = layer.norm_2(y + layer.cross_attn(y + queries, keys, embedding))
+                y = layer.norm_3(y + layer.pwff(y))
+        return self.head(y) * self.action_std + self.action_mean
+
+
+def load(directory):
+    """The exported policy in `directory` as a torch module in eval mode."""
+    directory = Path(directory)
+    config = json.loads((directory / "config.json").read_text())
+    kinds = {"mlp": ExpertMlp, "navact": NavAct}
+    module = kinds[config["network"]["type"]](config)
+    module.load_state(load_safetensors(directory / "model.safetensors"))
+    return module.eval()
+
+
+class Runner:
+    """One robot's episode with a chunking student: keeps the observation window and applies the
+    config's chunk strategy (eq. 12's temporal ensemble for wheeled robots by default)."""
+
+    def __init__(self, policy, kind):
+        self.policy, self.kind = policy, kind
+        self.config = policy.config
+        self.mask = torch.tensor(self.config["action"]["mask"][kind], dtype=torch.bool)
+        self.reset()
+
+    def reset(self):
+        self.window, self.chunks, self.pending, self.step = deque(), [], deque(), 0
+
+    @torch.no_grad()
+    def act(self, observation):
+        lo, la = self.config["window"], self.config["chunk_length"]
+        obs = torch.as_tensor(observation, dtype=torch.float32)
+        while len(self.window) < lo:
+            self.window.append(obs)
+        self.window.append(obs)
+        self.window.popleft()
+        inference = self.config["inference"]
+        strategy = inference[self.kind]
+        if strategy != "ExecuteChunk" or not self.pending:
+            chunk = self.policy(torch.stack(list(self.window)).unsqueeze(0))[0]
+            if strategy == "ExecuteChunk":
+                self.pending.extend(chunk[: max(1, min(inference["executed_steps"], la))])
+            elif strategy == "FirstAction":
+                self.chunks = [(self.step, chunk)]
+            else:
+                self.chunks.append((self.step, chunk))
+                self.chunks = [(t, c) for t, c in self.chunks if t + la > self.step]
+        if strategy == "ExecuteChunk":
+            action = self.pending.popleft()
+        elif strategy == "FirstAction":
+            action = self.chunks[-1][1][0]
+        else:
+            live = [(t, c) for t, c in self.chunks if self.step < t + la]
+            weights = torch.tensor([math.exp(-inference["temporal_ensemble_k"] * i) for i in range(len(live))])
+            weights = (weights / weights.sum()).double()
+            action = sum(w * c[self.step - t].double() for w, (t, c) in zip(weights, live)).float()
+        self.step += 1
+        return torch.where(self.mask, action, torch.zeros_like(action))
+
+
+def check(directory, runtime):
+    directory = Path(directory)
+    sample = json.loads((directory / "sample.json").read_text())
+    expected = torch.tensor(sample["actions"], dtype=torch.float32)
+    inputs = {name: torch.tensor(values, dtype=torch.float32) for name, values in sample["inputs"].items()}
+    if runtime == "onnx":
+        import numpy as np
+        import onnxruntime
+
+        session = onnxruntime.InferenceSession(str(directory / "model.onnx"), providers=["CPUExecutionProvider"])
+        feed = {name: value.numpy().astype(np.float32) for name, value in inputs.items()}
+        got = torch.from_numpy(session.run(["actions"], feed)[0])
+        tolerance = 1e-4
+    else:
+        with torch.no_grad():
+            got = load(directory)(**inputs)
+        tolerance = 1e-5
+    diff = float((got - expected).abs().max())
+    config = json.loads((directory / "config.json").read_text())
+    report = {
+        "method": config["method"],
+        "runtime": runtime,
+        "samples": int(expected.shape[0]),
+        "max_abs_diff": diff,
+        "tolerance": tolerance,
+        "ok": diff <= tolerance,
+    }
+    print(json.dumps(report))
+    return 0 if diff <= tolerance else 1
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--check", metavar="DIR", required=True, help="an `xnav-bench export` folder")
+    parser.add_argument("--onnx", action="store_true", help="check model.onnx with onnxruntime instead of PyTorch")
+    args = parser.parse_args()
+    sys.exit(check(args.check, "onnx" if args.onnx else "torch"))

@@ -1,0 +1,143 @@
+//! A Nav-ACT student (X-Nav, its variants, BCT): `obs` is the window of the last L_o raw
+//! unified observations, oldest first; inside the graph each is standardised, split into the
+//! encoders' inputs, and the predicted chunk is de-standardised into `actions` [B, L_a, 14].
+//! The chunk strategy (temporal ensemble, first action, execute chunk) keeps state between
+//! steps, so it runs outside the graph: `config.json` gives it and `python/xnav_policy.py`
+//! implements it.
+
+use serde_json::json;
+
+use xnav_core::config::experiment::Settings;
+use xnav_core::config::robot::RobotKind;
+use xnav_core::task::env::terms::unified_layout;
+use xnav_core::task::layout::{action_mask, unified_action_layout};
+
+use super::onnx::{Attribute, Dim, Graph, Tensor};
+use super::{EXPORT_FORMAT, Exported, slices_json};
+use crate::error::LearnError;
+use crate::student::data::InputSlices;
+use crate::student::file::NetworkSpec;
+use crate::student::policy::NavActPolicy;
+
+/// The student `policy` of an experiment with `settings`, with `windows` (each L_o raw unified
+/// observations, oldest first) and its chunks for them.
+pub fn export_navact(
+    policy: &NavActPolicy,
+    settings: &Settings,
+    windows: &[Vec<Vec<f32>>],
+) -> Result<Exported, LearnError> {
+    let file = &policy.file;
+    if file.model != NetworkSpec::NavAct {
+        return Err(LearnError::Invalid(format!(
+            "{}: only Nav-ACT networks export as a student so far",
+            policy.method
+        )));
+    }
+    let shape = &file.shape;
+    let layout = unified_layout(&settings.unified);
+    let (lo, la, width, actions) = (shape.observation_steps, shape.chunk_length, layout.size(), shape.actions);
+    let slices = InputSlices::of(&layout);
+    let norm = &file.normalization;
+    let mut g = Graph::default();
+    let obs = g.input("obs", &[Dim::Named("batch"), Dim::Fixed(lo), Dim::Fixed(width)]);
+    let mean = g.constant("observation_mean", &[width], &norm.observation.mean);
+    let std = g.constant("observation_std", &[width], &norm.observation.std);
+    let centred = g.op("Sub", &[&obs, &mean], &[]);
+    let standard = g.op("Div", &[&centred, &std], &[]);
+    let slice = |g: &mut Graph, (start, len): (usize, usize)| {
+        let (s, e, axis) =
+            (g.ints("start", &[start as i64]), g.ints("end", &[(start + len) as i64]), g.ints("axis", &[2]));
+        g.op("Slice", &[&standard, &s, &e, &axis], &[])
+    };
+    let laser = slice(&mut g, slices.laser);
+    let history = slice(&mut g, slices.history);
+    // The proprioception encoder's input: proprioception, the gait clock if any, then the goal
+    // (`student::data::push_inputs`).
+    let mut parts = vec![slice(&mut g, slices.proprioception)];
+    if let Some(clock) = slices.gait_clock {
+        parts.push(slice(&mut g, clock));
+    }
+    parts.push(slice(&mut g, slices.goal));
+    let refs: Vec<&str> = parts.iter().map(String::as_str).collect();
+    let proprioception_goal = g.op("Concat", &refs, &[Attribute::Int("axis", 2)]);
+    let chunk = policy.model().to_onnx(&mut g, [&laser, &history, &proprioception_goal], lo);
+    let action_std = g.constant("action_std", &[actions], &norm.action.std);
+    let action_mean = g.constant("action_mean", &[actions], &norm.action.mean);
+    let scaled = g.op("Mul", &[&chunk, &action_std], &[]);
+    let out = g.op("Add", &[&scaled, &action_mean], &[]);
+    g.output(&out, "actions", &[Dim::Named("batch"), Dim::Fixed(la), Dim::Fixed(actions)]);
+
+    let mut tensors = policy.model().named_tensors();
+    for (name, values) in [
+        ("observation_mean", &norm.observation.mean),
+        ("observation_std", &norm.observation.std),
+        ("action_mean", &norm.action.mean),
+        ("action_std", &norm.action.std),
+    ] {
+        tensors.push((name.into(), Tensor { shape: vec![values.len()], data: values.clone() }));
+    }
+    let mask = |kind| action_mask(kind).into_iter().map(u8::from).collect::<Vec<u8>>();
+    let config = json!({
+        "format": EXPORT_FORMAT,
+        "method": policy.method,
+        "network": { "type": "navact", "shape": shape },
+        "inputs": { "obs": {
+            "shape": ["batch", lo, width],
+            "meaning": "the last observation_steps raw unified observations, oldest first; an episode's first \
+                        window is its first observation repeated",
+        } },
+        "outputs": { "actions": {
+            "shape": ["batch", la, actions],
+            "meaning": "the predicted chunk of unified actions for this step and the next chunk_length - 1",
+        } },
+        "observation": {
+            "slices": slices_json(&layout),
+            "encoder_inputs": {
+                "laser": "laser",
+                "history": "history",
+                "proprioception": if slices.gait_clock.is_some() { json!(["proprioception", "gait_clock", "goal"]) } else { json!(["proprioception", "goal"]) },
+            },
+            "laser": settings.unified.laser,
+            "history_steps": settings.unified.history_steps,
+        },
+        "normalizer": {
+            "inside_onnx": true,
+            "observation": { "formula": "(obs - mean) / std", "mean": norm.observation.mean, "std": norm.observation.std },
+            "action": { "formula": "network_output * std + mean", "mean": norm.action.mean, "std": norm.action.std },
+        },
+        "action": {
+            "slices": slices_json(&unified_action_layout()),
+            "mask": { "wheeled": mask(RobotKind::Wheeled), "quadruped": mask(RobotKind::Quadruped) },
+            "to_command": {
+                "wheeled": "slice `wheeled`: [forward velocity m/s, yaw rate rad/s], velocity targets clamped to the robot's limits",
+                "quadruped": "slice `quadruped`: 12 joint offsets a; targets q* = q_standing + action_scale · a in the \
+                              robot file's joint order (FL, FR, RL, RR; hip, thigh, calf), held by its PD gains",
+            },
+            "actions_on_gait_prior": settings.unified.actions_on_gait_prior,
+        },
+        "window": lo,
+        "chunk_length": la,
+        "inference": {
+            "wheeled": file.inference.wheeled,
+            "quadruped": file.inference.quadruped,
+            "temporal_ensemble_k": file.inference.temporal_ensemble_k,
+            "executed_steps": file.inference.executed_steps,
+            "strategies": {
+                "FirstAction": "predict every step and apply the chunk's first action",
+                "ExecuteChunk": "predict when no action is pending, then apply the chunk's first executed_steps actions",
+                "TemporalEnsemble": "predict every step; apply the weighted mean of every live chunk's action for this \
+                                     step, weights exp(-k i) normalised, i = 0 for the oldest chunk (eq. 12)",
+            },
+        },
+        "control_period_s": settings.simulation.control_dt(),
+        "pytorch": { "module": "NavAct", "file": "python/xnav_policy.py" },
+    });
+    let outputs = policy.predict_chunks(windows);
+    let sample = json!({ "inputs": { "obs": windows }, "actions": outputs });
+    Ok(Exported {
+        tensors,
+        onnx: g.to_model(&format!("xnav_{}", policy.method), "xnav Nav-ACT student"),
+        config,
+        sample,
+    })
+}
