@@ -721,3 +721,46 @@ fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("Nav-ACT students"), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// A shared job that reruns only because a file not committed by design is missing here (the
+/// demonstrations dataset), and reproduces its outputs byte for byte, leaves its recorded files
+/// as they were; and what shared jobs record is narrowed to what their key covers.
+#[test]
+fn a_rerun_that_reproduces_a_shared_job_leaves_its_files_untouched() {
+    let (base, _) = baseline();
+    let results = scratch("reproduce");
+    copy_dir(base, &results);
+    let demos = results.join("demos/smoke");
+    let read = |f: &str| std::fs::read(demos.join(f)).unwrap();
+    let before = [read("job.json"), read("demonstrations.json")];
+    std::fs::remove_file(demos.join("demonstrations.parquet")).unwrap();
+    // Another experiment's run on the same demonstrations: BC with a longer training, so that a
+    // policy must train and the demonstrations are collected again.
+    let out = run(
+        &root(),
+        "table3",
+        &results,
+        &[
+            "--set",
+            r#"eval.methods=["bc"]"#,
+            "--set",
+            r#"eval.robots=["jackal"]"#,
+            "--set",
+            "distillation.epochs_by_method={\"bc\":2}",
+        ],
+    );
+    let said = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(said.contains("demonstrations: reproduced its recorded outputs byte for byte"), "{said}");
+    assert!(demos.join("demonstrations.parquet").is_file());
+    assert_eq!([read("job.json"), read("demonstrations.json")], before, "the demonstrations' files are as they were");
+    // The recorded configurations name no evaluated robot and keep only the job's own method.
+    for (file, methods) in
+        [("policies/smoke/bc/resolved.ron", vec!["bc"]), ("experts/smoke/wheeled/resolved.ron", vec![])]
+    {
+        let text = std::fs::read_to_string(results.join(file)).unwrap();
+        let r: xnav_core::config::ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).unwrap();
+        assert!(r.settings.eval.robots.is_empty() && r.settings.eval.methods == methods, "{file}");
+        assert!(r.robots.keys().all(|k| k.starts_with("template_")), "{file}: {:?}", r.robots.keys());
+    }
+    let _ = std::fs::remove_dir_all(results);
+}

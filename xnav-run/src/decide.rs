@@ -139,6 +139,64 @@ pub(crate) fn clear_for_rerun(job: &Job) -> Result<(), RunError> {
     Ok(())
 }
 
+/// Files of at most this size are kept while a finished job reruns (its metadata, pictures and
+/// networks; not a dataset).
+const KEPT_FILE_BYTES: u64 = 8 << 20;
+
+/// What a finished shared job (an expert, the demonstrations, a policy) had written before it
+/// reran under the same key, typically because a file not committed by design is missing here.
+pub(crate) struct Kept {
+    status_bytes: Vec<u8>,
+    status: JobStatus,
+    files: Vec<(std::path::PathBuf, Vec<u8>)>,
+}
+
+/// The small files and `job.json` of `job`'s finished run under its current key, before it runs
+/// again; `None` for an evaluation, the report, or a job with no such run.
+pub(crate) fn keep_before_rerun(job: &Job) -> Option<Kept> {
+    if !matches!(job.kind, JobKind::Expert(_) | JobKind::Demonstrations | JobKind::Policy(_)) {
+        return None;
+    }
+    let status_bytes = std::fs::read(&job.status_path).ok()?;
+    let status: JobStatus = serde_json::from_slice(&status_bytes).ok()?;
+    if !(status.finished && status.key == job.key) || status.artifacts.is_empty() {
+        return None;
+    }
+    let dir = job.status_path.parent()?;
+    let files = status
+        .artifacts
+        .iter()
+        .filter(|a| a.bytes <= KEPT_FILE_BYTES)
+        .filter_map(|a| std::fs::read(dir.join(&a.path)).ok().map(|bytes| (dir.join(&a.path), bytes)))
+        .collect();
+    Some(Kept { status_bytes, status, files })
+}
+
+/// After `job` reran: when the outputs other jobs read are byte for byte those of the kept run,
+/// the kept files and `job.json` are written back, so that a rerun that reproduces a committed
+/// job leaves its files as they were (the command and times of this run included). Returns
+/// whether it did.
+pub(crate) fn restore_if_reproduced(job: &Job, kept: &Kept) -> Result<bool, RunError> {
+    let Some(now) = read_status(&job.status_path) else { return Ok(false) };
+    let consumed = consumed_outputs(job);
+    let same = |path: &String| {
+        let find = |s: &JobStatus| s.artifacts.iter().find(|a| &a.path == path).map(|a| (a.bytes, a.hash.clone()));
+        find(&now).is_some_and(|n| find(&kept.status) == Some(n))
+    };
+    if consumed.is_empty() || !consumed.iter().all(same) {
+        return Ok(false);
+    }
+    for (path, bytes) in &kept.files {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|error| RunError::Io { path: parent.to_path_buf(), error })?;
+        }
+        xnav_core::fsutil::write_atomic(path, bytes).map_err(|error| RunError::Io { path: path.clone(), error })?;
+    }
+    xnav_core::fsutil::write_atomic(&job.status_path, &kept.status_bytes)
+        .map_err(|error| RunError::Io { path: job.status_path.clone(), error })?;
+    Ok(true)
+}
+
 /// The status of finished `job`, its files recorded, and the digest of the outputs others read.
 pub(crate) fn finish(
     job: &Job,

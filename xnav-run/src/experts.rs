@@ -39,7 +39,7 @@ pub fn train(
     let options = RunOptions {
         out_dir: out_dir.clone(),
         resume: run.resume,
-        resolved_ron: to_ron_string(&resolved),
+        resolved_ron: to_ron_string(&crate::setup::narrowed_to(&resolved, crate::setup::SharedJob::Expert(group))),
         command: command_line(),
         eval_levels: spec.eval_levels.clone(),
         eval_episodes_per_level: settings.experts.eval_episodes_per_level,

@@ -173,7 +173,10 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         });
     }
 
-    let (_, _, suite_key) = suite_of(resolved)?;
+    // A configuration narrowed to a shared job (`setup::narrowed_to`) evaluates nothing and
+    // names no suite.
+    let suite_key =
+        if s.eval.methods.is_empty() || s.eval.robots.is_empty() { Value::Null } else { suite_of(resolved)?.2 };
     let mut evals = Vec::new();
     for m in &s.eval.methods {
         let method = &resolved.methods[m];

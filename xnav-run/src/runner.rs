@@ -16,7 +16,8 @@ use xnav_core::fsutil::write_atomic;
 use crate::artifacts::{JobStatus, read_status, write_status};
 use crate::claims::{Attempt, Claims};
 use crate::decide::{
-    adopt, adopt_expert_through_demonstrations, changed_input, clear_for_rerun, decide, finish, reuse,
+    adopt, adopt_expert_through_demonstrations, changed_input, clear_for_rerun, decide, finish, keep_before_rerun,
+    restore_if_reproduced, reuse,
 };
 use crate::error::RunError;
 use crate::evaluate::{Context, evaluate};
@@ -600,6 +601,7 @@ fn run_decided(
         Ok(slurm) => format!("{me} (slurm job {slurm})"),
         Err(_) => me.to_string(),
     });
+    let kept = if decision == Decision::Run { keep_before_rerun(job) } else { None };
     let outcome = match decision {
         Decision::Reuse => reuse(job, &inputs),
         _ => (if decision == Decision::Run { clear_for_rerun(job) } else { Ok(()) })
@@ -612,6 +614,15 @@ fn run_decided(
             .and_then(|_| execute(ctx, job, decision == Decision::Resume))
             .and_then(|_| finish(job, began.elapsed().as_secs_f64(), inputs, runner)),
     };
+    if let (Ok(_), Some(kept)) = (&outcome, &kept) {
+        match restore_if_reproduced(job, kept) {
+            Ok(true) => {
+                say!("{}: reproduced its recorded outputs byte for byte; its files are left as they were", job.id)
+            }
+            Ok(false) => {}
+            Err(e) => return (decision, Err(e)),
+        }
+    }
     (decision, outcome)
 }
 

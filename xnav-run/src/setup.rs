@@ -148,3 +148,45 @@ pub fn profile_name(resolved: &ResolvedExperiment) -> String {
 pub fn command_line() -> String {
     format!("xnav-bench {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "))
 }
+
+/// A job whose output several experiments share.
+#[derive(Debug, Clone, Copy)]
+pub enum SharedJob<'a> {
+    /// A group's expert.
+    Expert(RobotGroup),
+    /// The demonstrations.
+    Demonstrations,
+    /// A student method's policy.
+    Policy(&'a str),
+}
+
+/// `resolved` narrowed to what a shared job's key covers, for the configuration it records
+/// (`resolved.ron`, `demonstrations.json`): no evaluated robots or methods but the job's own, no
+/// suite, no description, none of the overrides of `eval`. Another experiment that reuses or
+/// reruns the job therefore records the same configuration, and the runner can still plan the
+/// job from it to adopt its output.
+pub fn narrowed_to(resolved: &ResolvedExperiment, job: SharedJob) -> ResolvedExperiment {
+    let mut r = resolved.clone();
+    let own: Vec<String> = match job {
+        SharedJob::Policy(m) => std::iter::once(m.to_string())
+            .chain(resolved.methods.get(m).and_then(|x| x.teacher()).map(str::to_string))
+            .collect(),
+        SharedJob::Expert(_) | SharedJob::Demonstrations => Vec::new(),
+    };
+    r.experiment = match job {
+        SharedJob::Expert(group) => format!("expert/{}", group.snake_name()),
+        SharedJob::Demonstrations => "demonstrations".into(),
+        SharedJob::Policy(m) => format!("policy/{m}"),
+    };
+    r.settings.description = String::new();
+    // The policy's own method plans its job (and its teacher's, through `methods`).
+    r.settings.eval.methods = own.first().cloned().into_iter().collect();
+    r.settings.eval.robots = Vec::new();
+    let templates: Vec<&String> = resolved.settings.experts.groups.iter().map(|g| &g.template).collect();
+    r.robots.retain(|name, _| templates.contains(&name));
+    r.environments.retain(|name, _| *name == resolved.settings.experts.grid);
+    r.methods.retain(|name, _| own.contains(name));
+    r.shared_policies.clear();
+    r.overrides.retain(|o| !(o.contains(": eval.") || o.contains("--set eval.") || o.contains("XNAV_EVAL__")));
+    r
+}

@@ -126,7 +126,7 @@ pub fn collect_demonstrations(
         steps: set.steps(),
         experts: contributions,
         command: command_line(),
-        resolved_config: to_ron_string(&resolved),
+        resolved_config: to_ron_string(&crate::setup::narrowed_to(&resolved, crate::setup::SharedJob::Demonstrations)),
     };
     xnav_data::demos::write(&path, &set, &meta)?;
     let wall_minutes = started.elapsed().as_secs_f64() / 60.0;
@@ -316,7 +316,10 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         seed: settings.distillation.student_training_seed(settings.seed, &args.method),
         out_dir: out_dir.clone(),
         resume: args.run.resume,
-        resolved_ron: to_ron_string(&resolved),
+        resolved_ron: to_ron_string(&crate::setup::narrowed_to(
+            &resolved,
+            crate::setup::SharedJob::Policy(&args.method),
+        )),
         stop_after: args.run.stop_after,
         device: device.clone(),
         teacher: teacher_dir,
