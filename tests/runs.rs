@@ -764,3 +764,41 @@ fn a_rerun_that_reproduces_a_shared_job_leaves_its_files_untouched() {
     }
     let _ = std::fs::remove_dir_all(results);
 }
+
+/// `verify RUN --rerun K` evaluates committed cells again with this build: the baseline's cells
+/// reproduce, and a committed record changed by hand is named, field by field, with a failing
+/// exit.
+#[test]
+fn the_reproduction_audit_passes_the_baseline_and_names_a_changed_record() {
+    let (base, _) = baseline();
+    let results = scratch("audit");
+    copy_dir(base, &results);
+    let run_dir = results.join("table3/smoke");
+    let audit = |k: &str| {
+        xnav(&root(), &["verify", run_dir.to_str().unwrap(), "--rerun", k, "--seed", "3", "--json"]).output().unwrap()
+    };
+    let o = audit("3");
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["cells"].as_array().map(Vec::len), Some(3));
+    assert_eq!(report["trials"], 12);
+    // One committed trial of every cell made 1 cm longer: whichever cells the audit picks, it
+    // finds them.
+    for method in std::fs::read_dir(run_dir.join("trials")).unwrap() {
+        for file in std::fs::read_dir(method.unwrap().path()).unwrap() {
+            let path = file.unwrap().path();
+            if path.extension().is_some_and(|e| e == "parquet") {
+                let mut records = xnav_data::trials::read(&path).unwrap();
+                records[1].path_m += 0.01;
+                xnav_data::trials::write(&path, &records).unwrap();
+            }
+        }
+    }
+    let o = audit("2");
+    assert!(!o.status.success());
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let differences = report["differences"].as_array().unwrap();
+    assert_eq!(differences.len(), 2, "{differences:?}");
+    assert!(differences.iter().all(|d| d["field"] == "path_m" && d["trial"] == 1), "{differences:?}");
+    let _ = std::fs::remove_dir_all(results);
+}

@@ -648,6 +648,17 @@ pub struct ExportArgs {
 pub struct VerifyArgs {
     /// A results folder: results/, or a run's results/<experiment>/<profile>/
     pub results: PathBuf,
+    /// Also evaluate K of the run's committed cells again (chosen at random from --seed) with
+    /// this build, into a scratch folder, and report every trial that differs; RESULTS must be a
+    /// run's folder
+    #[arg(long, value_name = "K")]
+    pub rerun: Option<usize>,
+    /// The seed that chooses the cells to rerun
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Threads for the reruns (all cores by default); the trials do not depend on it
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,

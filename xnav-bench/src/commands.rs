@@ -22,7 +22,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Run(args) => pipeline::run(&project()?, args),
         Command::Report(args) => pipeline::report(args),
         Command::Replicates(args) => pipeline::replicates(args),
-        Command::Verify(args) => pipeline::verify(args),
+        Command::Verify(args) => pipeline::verify(&project()?, args),
         Command::Export(args) => pipeline::export(args),
         Command::Status(args) => pipeline::status(args),
         Command::RunJob(args) => pipeline::run_job(args),

@@ -132,7 +132,32 @@ pub fn export(args: &ExportArgs) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn verify(args: &VerifyArgs) -> Result<ExitCode, CliError> {
+pub fn verify(project: &xnav_core::config::Project, args: &VerifyArgs) -> Result<ExitCode, CliError> {
+    if let Some(count) = args.rerun {
+        let scratch = std::env::temp_dir().join(format!("xnav-verify-rerun-{}", std::process::id()));
+        let threads = args.threads.unwrap_or_else(xnav_run::setup::all_cores);
+        let report = xnav_run::audit::rerun_cells(project, &args.results, count, args.seed, threads, &scratch)?;
+        let _ = std::fs::remove_dir_all(&scratch);
+        if args.json {
+            println!("{}", serde_json::to_string(&report).expect("serializes"));
+        } else {
+            for d in &report.differences {
+                println!("{} trial {}: {} committed {} rerun {}", d.cell, d.trial, d.field, d.committed, d.rerun);
+            }
+            for cell in &report.stale_cells {
+                println!("{cell}: its committed status was made under other settings than the run's plan at HEAD");
+            }
+            println!(
+                "reran {} cells ({}), {} trials: {} differences, {} stale cells",
+                report.cells.len(),
+                report.cells.join(", "),
+                report.trials,
+                report.differences.len(),
+                report.stale_cells.len()
+            );
+        }
+        return Ok(if report.ok { ExitCode::SUCCESS } else { ExitCode::FAILURE });
+    }
     let report = xnav_run::artifacts::verify(&args.results)?;
     if args.json {
         println!("{}", serde_json::to_string(&report).expect("serializes"));

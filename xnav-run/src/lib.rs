@@ -23,6 +23,7 @@ macro_rules! say {
 }
 
 pub mod artifacts;
+pub mod audit;
 mod claims;
 pub mod decide;
 pub mod error;
