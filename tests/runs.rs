@@ -802,3 +802,38 @@ fn the_reproduction_audit_passes_the_baseline_and_names_a_changed_record() {
     assert!(differences.iter().all(|d| d["field"] == "path_m" && d["trial"] == 1), "{differences:?}");
     let _ = std::fs::remove_dir_all(results);
 }
+
+/// `evaluate POLICY --robot FILE` evaluates a trained student on a robot no experiment names,
+/// reusing the experts, demonstrations and policy (no training, even without the dataset), and
+/// writes the cell's table and trial records in a folder of its own.
+#[test]
+fn a_trained_student_is_evaluated_on_a_new_robot_without_retraining() {
+    let (base, _) = baseline();
+    let results = scratch("evaluate");
+    copy_dir(base, &results);
+    std::fs::remove_file(results.join("demos/smoke/demonstrations.parquet")).unwrap();
+    let robot = root().join("tests/fixtures/urdf/tiny_wheeled.ron");
+    let o = xnav(
+        &root(),
+        &[
+            "evaluate",
+            results.join("policies/smoke/xnav").to_str().unwrap(),
+            "--robot",
+            robot.to_str().unwrap(),
+            "--json",
+        ],
+    )
+    .output()
+    .unwrap();
+    let said = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{said}");
+    for job in ["expert/wheeled", "demonstrations", "policy/xnav"] {
+        assert!(said.contains(&format!("{job} reused")), "{job}: {said}");
+    }
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report["markdown"].as_str().unwrap().contains("Tiny wheeled SR"), "{report}");
+    let run_dir = results.join("evaluate_xnav_tiny_wheeled/smoke");
+    assert_eq!(xnav_data::trials::read(&run_dir.join("trials/xnav/tiny_wheeled.parquet")).unwrap().len(), 4);
+    assert!(!results.join("demos/smoke/demonstrations.parquet").exists(), "nothing collected again");
+    let _ = std::fs::remove_dir_all(results);
+}

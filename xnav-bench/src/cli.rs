@@ -30,6 +30,9 @@ pub enum Command {
     /// Write a trained policy (an expert's or a Nav-ACT student's folder) for use outside xnav:
     /// model.safetensors, model.onnx, config.json and sample.json
     Export(ExportArgs),
+    /// Evaluate one trained student on one robot without retraining anything: the table and the
+    /// trial records, in results/evaluate_<method>_<robot>/
+    Evaluate(EvaluateArgs),
     /// Show each job of a run: queued, running (where, since when), done or failed (and its log)
     Status(StatusArgs),
     /// Run one job of a run planned by `run` (what a Slurm batch script calls); its
@@ -626,6 +629,27 @@ pub struct ReplicatesArgs {
     /// stopping at the first
     #[arg(long)]
     pub partial: bool,
+    /// Print one JSON object
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// A trained student's folder: results/policies/<profile>/<method>
+    pub policy: PathBuf,
+    /// The robot: a file's path or a name in robots/
+    #[arg(long)]
+    pub robot: String,
+    /// Trials [default: the policy's profile's eval.trials_per_robot]
+    #[arg(long)]
+    pub trials: Option<u32>,
+    /// The evaluation suite [default: eval_suite]
+    #[arg(long)]
+    pub suite: Option<String>,
+    /// Threads [default: all cores]
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object
     #[arg(long)]
     pub json: bool,

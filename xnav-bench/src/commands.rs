@@ -24,6 +24,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Replicates(args) => pipeline::replicates(args),
         Command::Verify(args) => pipeline::verify(&project()?, args),
         Command::Export(args) => pipeline::export(args),
+        Command::Evaluate(args) => pipeline::evaluate(&project()?, args),
         Command::Status(args) => pipeline::status(args),
         Command::RunJob(args) => pipeline::run_job(args),
         Command::Robot { command } => inspect::robot(&project()?, command),

@@ -10,8 +10,8 @@ use xnav_run::runner::RunOutcome;
 use xnav_run::students::{PolicyRequest, PolicyTraining};
 
 use crate::cli::{
-    CollectArgs, ExportArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs, TrainExpertArgs,
-    TrainPolicyArgs, VerifyArgs,
+    CollectArgs, EvaluateArgs, ExportArgs, ReplicatesArgs, ReportArgs, RunArgs, RunJobArgs, StatusArgs,
+    TrainExpertArgs, TrainPolicyArgs, VerifyArgs,
 };
 use crate::error::CliError;
 
@@ -113,6 +113,28 @@ pub fn replicates(args: &ReplicatesArgs) -> Result<ExitCode, CliError> {
 }
 
 /// Succeeds when every recorded file under the folder is as written.
+pub fn evaluate(project: &xnav_core::config::Project, args: &EvaluateArgs) -> Result<ExitCode, CliError> {
+    let request = xnav_run::evaluate_policy::EvaluateRequest {
+        policy: args.policy.clone(),
+        robot: args.robot.clone(),
+        trials: args.trials,
+        suite: args.suite.clone(),
+        threads: args.threads,
+    };
+    match xnav_run::evaluate_policy::evaluate_policy(project, &request)? {
+        xnav_run::runner::RunOutcome::Finished { markdown, run_dir, wall_s } => {
+            if args.json {
+                println!("{}", serde_json::json!({ "run_dir": run_dir, "markdown": markdown, "wall_s": wall_s }));
+            } else {
+                println!("{markdown}");
+                println!("trial records, tables and pictures in {}", run_dir.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        _ => Err(CliError::Usage("evaluate: the run did not finish here".into())),
+    }
+}
+
 pub fn export(args: &ExportArgs) -> Result<ExitCode, CliError> {
     let report = xnav_run::export::export(&args.policy, &args.out)?;
     if args.json {

@@ -28,6 +28,7 @@ mod claims;
 pub mod decide;
 pub mod error;
 mod evaluate;
+pub mod evaluate_policy;
 pub mod experts;
 pub mod export;
 pub mod feasibility;
