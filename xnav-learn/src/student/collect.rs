@@ -105,11 +105,12 @@ pub fn collect(
         venv.expert_observations_into(&mut obs);
         let raw = policy.act(&obs);
         let clean_commands = venv.expert_commands(&raw);
-        let step_commands = if demos.action_noise > 0.0 {
+        let sigma = demos.action_noise_of(setup.group);
+        let step_commands = if sigma > 0.0 {
             let noisy: Vec<Vec<f64>> = raw
                 .iter()
                 .zip(&mut noise)
-                .map(|(a, rng)| a.iter().map(|x| x + demos.action_noise * rng.normal()).collect())
+                .map(|(a, rng)| a.iter().map(|x| x + sigma * rng.normal()).collect())
                 .collect();
             venv.expert_commands(&noisy)
         } else {

@@ -31,6 +31,21 @@ pub struct Demonstrations {
     /// paper's collection, when absent.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub action_noise: f64,
+    /// The wheeled expert's σ in place of `action_noise` (not in the paper): its actions are
+    /// velocities [m/s, rad/s] where the quadrupeds' are joint offsets, so one σ does not fit
+    /// both. Absent: `action_noise`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action_noise_wheeled: Option<f64>,
+}
+
+impl Demonstrations {
+    /// The σ of the noise on `group`'s actions while it drives.
+    pub fn action_noise_of(&self, group: crate::config::robot::RobotGroup) -> f64 {
+        match (group, self.action_noise_wheeled) {
+            (crate::config::robot::RobotGroup::Wheeled, Some(sigma)) => sigma,
+            _ => self.action_noise,
+        }
+    }
 }
 
 /// Output widths of the three linear encoders; their sum is the transformer width d.

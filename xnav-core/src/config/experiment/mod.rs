@@ -92,6 +92,13 @@ impl Validate for Pipeline {
                     format!("must be in [0, 10], got {noise}")
                 });
             });
+            if let Some(noise) = self.demonstrations.action_noise_wheeled {
+                v.field("action_noise_wheeled", |v| {
+                    v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
+                        format!("must be in [0, 10], got {noise}")
+                    });
+                });
+            }
         });
         v.field("distillation", |v| self.distillation.validate(v));
     }
