@@ -832,8 +832,13 @@ fn a_trained_student_is_evaluated_on_a_new_robot_without_retraining() {
     }
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(report["markdown"].as_str().unwrap().contains("Tiny wheeled SR"), "{report}");
-    let run_dir = results.join("evaluate_xnav_tiny_wheeled/smoke");
-    assert_eq!(xnav_data::trials::read(&run_dir.join("trials/xnav/tiny_wheeled.parquet")).unwrap().len(), 4);
+    let cells: Vec<PathBuf> = std::fs::read_dir(results.join("evaluate_xnav_tiny_wheeled/smoke/trials/xnav"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    assert_eq!(cells.len(), 1, "{cells:?}");
+    assert_eq!(xnav_data::trials::read(&cells[0]).unwrap().len(), 4);
     assert!(!results.join("demos/smoke/demonstrations.parquet").exists(), "nothing collected again");
     let _ = std::fs::remove_dir_all(results);
 }

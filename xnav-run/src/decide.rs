@@ -163,10 +163,11 @@ pub(crate) fn keep_before_rerun(job: &Job) -> Option<Kept> {
         return None;
     }
     let dir = job.status_path.parent()?;
+    // Only files as they were recorded: a damaged one must not come back.
     let files = status
         .artifacts
         .iter()
-        .filter(|a| a.bytes <= KEPT_FILE_BYTES)
+        .filter(|a| a.bytes <= KEPT_FILE_BYTES && check(dir, std::slice::from_ref(a)).is_empty())
         .filter_map(|a| std::fs::read(dir.join(&a.path)).ok().map(|bytes| (dir.join(&a.path), bytes)))
         .collect();
     Some(Kept { status_bytes, status, files })
