@@ -133,6 +133,9 @@ class NavAct(nn.Module):
         self.decoder = nn.Module()
         self.decoder.layers = nn.ModuleList(DecoderLayer(d, s["heads"], s["feedforward"]) for _ in range(s["layers"]))
         self.head = nn.Linear(d, s["actions"])
+        self._buffers_and_slices(config)
+
+    def _buffers_and_slices(self, config):
         norm = config["normalizer"]
         for name, values in [
             ("observation_mean", norm["observation"]["mean"]),
@@ -181,11 +184,43 @@ class NavAct(nn.Module):
         return self.head(y) * self.action_std + self.action_mean
 
 
+class Bc(NavAct):
+    """BC: the three encoders on the newest observation of the window, ReLU layers, one action
+    [B, 1, 14]. Its slices, normaliser and encoders are Nav-ACT's; it has no decoder."""
+
+    def __init__(self, config):
+        nn.Module.__init__(self)
+        self.config = config
+        s = config["network"]["shape"]
+        self.laser = nn.Linear(s["laser"], s["laser_width"])
+        self.history = nn.Linear(s["history"], s["history_width"])
+        self.proprioception = nn.Linear(s["proprioception"] + s["goal"], s["proprioception_width"])
+        widths = [s["laser_width"] + s["history_width"] + s["proprioception_width"], *config["network"]["hidden"]]
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(widths, widths[1:]))
+        self.head = nn.Linear(widths[-1], s["actions"])
+        NavAct._buffers_and_slices(self, config)
+
+    def forward(self, obs):
+        x = ((obs - self.observation_mean) / self.observation_std)[:, -1:, :]
+        part = lambda s: x[..., s[0] : s[1]]
+        y = torch.cat(
+            [
+                self.laser(part(self.laser_slice)),
+                self.history(part(self.history_slice)),
+                self.proprioception(torch.cat([part(s) for s in self.proprioception_slices], dim=-1)),
+            ],
+            dim=-1,
+        )
+        for layer in self.hidden:
+            y = torch.relu(layer(y))
+        return self.head(y) * self.action_std + self.action_mean
+
+
 def load(directory):
     """The exported policy in `directory` as a torch module in eval mode."""
     directory = Path(directory)
     config = json.loads((directory / "config.json").read_text())
-    kinds = {"mlp": ExpertMlp, "navact": NavAct}
+    kinds = {"mlp": ExpertMlp, "navact": NavAct, "bc": Bc}
     module = kinds[config["network"]["type"]](config)
     module.load_state(load_safetensors(directory / "model.safetensors"))
     return module.eval()

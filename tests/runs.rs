@@ -676,6 +676,7 @@ fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
         ("small_quad_expert", results.join("experts/smoke/small_quad/policy")),
         ("xnav", results.join("policies/smoke/xnav")),
         ("bct", results.join("policies/smoke/bct")),
+        ("bc", results.join("policies/smoke/bc")),
     ];
     for (name, dir) in &policies {
         let target = out.join(name);

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use xnav_core::config::ResolvedExperiment;
 use xnav_core::task::env::terms::unified_layout;
-use xnav_learn::export::{Exported, SAMPLES, expert::export_expert, record, student::export_navact};
+use xnav_learn::export::{Exported, SAMPLES, expert::export_expert, record, student::export_student};
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
-use xnav_learn::student::policy::NavActPolicy;
+use xnav_learn::student::nets::BcNet;
+use xnav_learn::student::policy::{NavActPolicy, StudentPolicy};
 
 use crate::error::RunError;
 
@@ -66,9 +67,10 @@ pub fn export(policy_dir: &Path, out: &Path) -> Result<ExportReport, RunError> {
         ("expert".into(), export_expert(&policy, &resolved.settings, &samples))
     } else if format.starts_with("xnav-student") {
         let file = xnav_learn::student::file::read_student_file(policy_dir, None)?;
-        if file.model != xnav_learn::student::file::NetworkSpec::NavAct {
+        use xnav_learn::student::file::NetworkSpec;
+        if !matches!(file.model, NetworkSpec::NavAct | NetworkSpec::Bc { .. }) {
             return Err(RunError::Usage(format!(
-                "{}: a {:?} network; export writes experts and Nav-ACT students (X-Nav, its variants, BCT) so far",
+                "{}: a {:?} network; export writes experts, BC and Nav-ACT students (X-Nav, its variants, BCT) so far",
                 policy_file.display(),
                 file.model
             )));
@@ -78,9 +80,20 @@ pub fn export(policy_dir: &Path, out: &Path) -> Result<ExportReport, RunError> {
             if policy_dir.file_name().is_some_and(|n| n == "policy") { policy_dir.parent() } else { Some(policy_dir) };
         let method = named.and_then(Path::file_name).map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
         let layout = unified_layout(&resolved.settings.unified);
-        let policy = NavActPolicy::load(&method, policy_dir, &layout, None, &device)?;
-        let windows = record::unified_windows(&resolved, policy.file.shape.observation_steps, SAMPLES)?;
-        (method, export_navact(&policy, &resolved.settings, &windows)?)
+        let steps = file.shape.observation_steps;
+        let windows = record::unified_windows(&resolved, steps, SAMPLES)?;
+        let exported = match file.model {
+            NetworkSpec::Bc { .. } => {
+                let policy = StudentPolicy::<BcNet>::load(&method, policy_dir, &layout, None, &device)?;
+                export_student(&policy, &resolved.settings, &windows)?
+            }
+            _ => export_student(
+                &NavActPolicy::load(&method, policy_dir, &layout, None, &device)?,
+                &resolved.settings,
+                &windows,
+            )?,
+        };
+        (method, exported)
     } else {
         return Err(RunError::Usage(format!(
             "{}: format {format:?} is neither an expert's (xnav-expert-policy-1) nor a student's (xnav-student-1)",

@@ -1,4 +1,4 @@
-//! A Nav-ACT student (X-Nav, its variants, BCT): `obs` is the window of the last L_o raw
+//! A student (Nav-ACT: X-Nav, its variants, BCT; and BC): `obs` is the window of the last L_o raw
 //! unified observations, oldest first; inside the graph each is standardised, split into the
 //! encoders' inputs, and the predicted chunk is de-standardised into `actions` [B, L_a, 14].
 //! The chunk strategy (temporal ensemble, first action, execute chunk) keeps state between
@@ -17,22 +17,56 @@ use super::{EXPORT_FORMAT, Exported, slices_json};
 use crate::error::LearnError;
 use crate::student::data::InputSlices;
 use crate::student::file::NetworkSpec;
-use crate::student::policy::NavActPolicy;
+use crate::student::nets::StudentModel;
+use crate::student::policy::StudentPolicy;
+
+/// A student network that can be written out: its parameters with PyTorch's names, and its
+/// forward pass as ONNX nodes on the standardised encoder inputs [B, L_o, ·] → chunks [B, L_a, 14].
+pub trait ExportableStudent: StudentModel {
+    /// The parameters with PyTorch's names and layouts (`python/xnav_policy.py` loads them).
+    fn named_tensors(&self) -> Vec<(String, Tensor)>;
+    /// The forward pass as ONNX nodes; returns the standardised chunks' name.
+    fn to_onnx(&self, g: &mut Graph, inputs: [&str; 3], steps: usize) -> String;
+    /// `config.json`'s `network`: its type and what the loader builds it from.
+    fn network_config(&self, file: &crate::student::file::StudentFile) -> serde_json::Value;
+}
+
+impl ExportableStudent for crate::student::navact::NavAct {
+    fn named_tensors(&self) -> Vec<(String, Tensor)> {
+        crate::student::navact::NavAct::named_tensors(self)
+    }
+    fn to_onnx(&self, g: &mut Graph, inputs: [&str; 3], steps: usize) -> String {
+        crate::student::navact::NavAct::to_onnx(self, g, inputs, steps)
+    }
+    fn network_config(&self, file: &crate::student::file::StudentFile) -> serde_json::Value {
+        json!({ "type": "navact", "shape": file.shape })
+    }
+}
+
+impl ExportableStudent for crate::student::nets::BcNet {
+    fn named_tensors(&self) -> Vec<(String, Tensor)> {
+        crate::student::nets::BcNet::named_tensors(self)
+    }
+    fn to_onnx(&self, g: &mut Graph, inputs: [&str; 3], steps: usize) -> String {
+        crate::student::nets::BcNet::to_onnx(self, g, inputs, steps)
+    }
+    fn network_config(&self, file: &crate::student::file::StudentFile) -> serde_json::Value {
+        let hidden = match &file.model {
+            NetworkSpec::Bc { hidden } => hidden.clone(),
+            _ => Vec::new(),
+        };
+        json!({ "type": "bc", "shape": file.shape, "hidden": hidden, "activation": "relu" })
+    }
+}
 
 /// The student `policy` of an experiment with `settings`, with `windows` (each L_o raw unified
 /// observations, oldest first) and its chunks for them.
-pub fn export_navact(
-    policy: &NavActPolicy,
+pub fn export_student<M: ExportableStudent>(
+    policy: &StudentPolicy<M>,
     settings: &Settings,
     windows: &[Vec<Vec<f32>>],
 ) -> Result<Exported, LearnError> {
     let file = &policy.file;
-    if file.model != NetworkSpec::NavAct {
-        return Err(LearnError::Invalid(format!(
-            "{}: only Nav-ACT networks export as a student so far",
-            policy.method
-        )));
-    }
     let shape = &file.shape;
     let layout = unified_layout(&settings.unified);
     let (lo, la, width, actions) = (shape.observation_steps, shape.chunk_length, layout.size(), shape.actions);
@@ -80,7 +114,7 @@ pub fn export_navact(
     let config = json!({
         "format": EXPORT_FORMAT,
         "method": policy.method,
-        "network": { "type": "navact", "shape": shape },
+        "network": policy.model().network_config(file),
         "inputs": { "obs": {
             "shape": ["batch", lo, width],
             "meaning": "the last observation_steps raw unified observations, oldest first; an episode's first \
@@ -134,10 +168,5 @@ pub fn export_navact(
     });
     let outputs = policy.predict_chunks(windows);
     let sample = json!({ "inputs": { "obs": windows }, "actions": outputs });
-    Ok(Exported {
-        tensors,
-        onnx: g.to_model(&format!("xnav_{}", policy.method), "xnav Nav-ACT student"),
-        config,
-        sample,
-    })
+    Ok(Exported { tensors, onnx: g.to_model(&format!("xnav_{}", policy.method), "xnav student"), config, sample })
 }

@@ -149,6 +149,43 @@ impl BcNet {
     }
 }
 
+impl BcNet {
+    /// The parameters with PyTorch's names and layouts (`python/xnav_policy.py` loads them).
+    pub fn named_tensors(&self) -> Vec<(String, crate::export::onnx::Tensor)> {
+        use crate::export::layers::linear_tensors;
+        let mut out = linear_tensors("laser", &self.laser);
+        out.extend(linear_tensors("history", &self.history));
+        out.extend(linear_tensors("proprioception", &self.proprioception));
+        for (i, layer) in self.hidden.iter().enumerate() {
+            out.extend(linear_tensors(&format!("hidden.{i}"), layer));
+        }
+        out.extend(linear_tensors("head", &self.head));
+        out
+    }
+
+    /// [`Self::forward`] as ONNX nodes on the standardised inputs [B, `steps`, ·]: the newest
+    /// step's encodings, the ReLU layers, the head; [B, 1, 14].
+    pub fn to_onnx(&self, g: &mut crate::export::onnx::Graph, inputs: [&str; 3], steps: usize) -> String {
+        use crate::export::layers::linear;
+        use crate::export::onnx::Attribute;
+        let (start, end, axis) =
+            (g.ints("newest", &[steps as i64 - 1]), g.ints("end", &[steps as i64]), g.ints("axis", &[1]));
+        let last = |g: &mut crate::export::onnx::Graph, x: &str| g.op("Slice", &[x, &start, &end, &axis], &[]);
+        let [laser, history, proprioception_goal] = inputs.map(|x| last(g, x));
+        let parts = [
+            linear(g, &laser, "laser", &self.laser),
+            linear(g, &history, "history", &self.history),
+            linear(g, &proprioception_goal, "proprioception", &self.proprioception),
+        ];
+        let mut x = g.op("Concat", &[&parts[0], &parts[1], &parts[2]], &[Attribute::Int("axis", 2)]);
+        for (i, layer) in self.hidden.iter().enumerate() {
+            let y = linear(g, &x, &format!("hidden.{i}"), layer);
+            x = g.op("Relu", &[&y], &[]);
+        }
+        linear(g, &x, "head", &self.head)
+    }
+}
+
 impl StudentModel for BcNet {
     fn batch_loss(&self, batch: &ChunkBatch, loss: ChunkLoss, _rng: &mut Rng, device: &Device) -> Tensor<1> {
         let [laser, history, prop, target, mask] = batch_tensors(batch, device);
