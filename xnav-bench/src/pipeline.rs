@@ -167,7 +167,9 @@ pub fn verify(project: &xnav_core::config::Project, args: &VerifyArgs) -> Result
                 println!("{} trial {}: {} committed {} rerun {}", d.cell, d.trial, d.field, d.committed, d.rerun);
             }
             for cell in &report.stale_cells {
-                println!("{cell}: its committed status was made under other settings than the run's plan at HEAD");
+                println!(
+                    "{cell}: stale: the run's plan at HEAD does not make this committed cell (other settings, or a later run left it out)"
+                );
             }
             println!(
                 "reran {} cells ({}), {} trials: {} differences, {} stale cells",

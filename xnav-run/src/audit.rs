@@ -44,7 +44,8 @@ pub struct RerunReport {
     pub trials: usize,
     /// Every difference.
     pub differences: Vec<TrialDifference>,
-    /// Cells whose committed status was made under other settings than the run's plan now.
+    /// Cells whose committed status was made under other settings than the run's plan now, and
+    /// cells of the table (`layout.json`) that the run's plan does not make.
     pub stale_cells: Vec<String>,
     /// Whether every rerun trial equals its committed record.
     pub ok: bool,
@@ -100,6 +101,19 @@ pub fn rerun_cells(
                 Some(s) if s.finished && s.key == job.key => cells.push((method.clone(), robot.clone())),
                 Some(_) => stale_cells.push(format!("{method}/{robot}")),
                 None => {}
+            }
+        }
+    }
+    // The table's cells (layout.json) that the run's plan at HEAD does not make: a later run with
+    // fewer methods or robots rewrote resolved.ron, but the table still shows them.
+    if let Ok(text) = std::fs::read_to_string(run_dir.join("layout.json"))
+        && let Ok(layout) = serde_json::from_str::<serde_json::Value>(&text)
+        && let Some(keys) = layout.get("cell_keys").and_then(|k| k.as_object())
+    {
+        for cell in keys.keys() {
+            let planned = jobs.iter().any(|j| j.id == format!("evaluate/{cell}"));
+            if !planned && !stale_cells.contains(cell) {
+                stale_cells.push(cell.clone());
             }
         }
     }
