@@ -168,7 +168,8 @@ pub fn verify(project: &xnav_core::config::Project, args: &VerifyArgs) -> Result
             }
             for cell in &report.stale_cells {
                 println!(
-                    "{cell}: stale: the run's plan at HEAD does not make this committed cell (other settings, or a later run left it out)"
+                    "{cell}: stale: the run's plan at HEAD does not make this committed cell (other settings, or a \
+                        later run left it out)"
                 );
             }
             println!(

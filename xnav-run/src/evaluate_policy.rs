@@ -79,7 +79,8 @@ pub fn evaluate_policy(project: &Project, request: &EvaluateRequest) -> Result<R
     let eval = &trained.settings.eval;
     let text = format!(
         "// Written by `xnav-bench evaluate`: the committed {method} on {robot_name}.\n\
-         Experiment(\n  description: \"{method} on {robot_name}\",\n  pipeline: \"xnav\",\n  seed: {seed},\n  eval: (\n    \
+         Experiment(\n  description: \"{method} on {robot_name}\",\n  pipeline: \"xnav\",\n  seed: {seed},\n  eval: \
+         (\n    \
          suite: {suite:?},\n    methods: [{method:?}],\n    robots: [{robot:?}],\n    trials_per_robot: {trials},\n    \
          max_steps: {max_steps},\n    success_radius: {radius:?},\n    quadruped_gains: {gains:?},\n  ),\n)\n",
         seed = trained.settings.seed,

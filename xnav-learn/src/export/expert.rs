@@ -88,9 +88,17 @@ pub fn export_expert(policy: &ExpertPolicy, settings: &Settings, samples: &[Vec<
         "method": "expert",
         "group": group.snake_name(),
         "kind": format!("{kind:?}"),
-        "network": { "type": "mlp", "activation": "elu", "observation_size": d, "action_size": a, "hidden": meta.actor_hidden },
-        "inputs": { "obs": { "shape": ["batch", d], "meaning": "the raw privileged observation, laid out as observation.slices" } },
-        "outputs": { "actions": { "shape": ["batch", a], "meaning": "the Gaussian policy's mean, the action a trial applies" } },
+        "network": {
+            "type": "mlp",
+            "activation": "elu",
+            "observation_size": d,
+            "action_size": a,
+            "hidden": meta.actor_hidden,
+        },
+        "inputs": { "obs": { "shape": ["batch", d], "meaning": "the raw privileged observation, laid out as \
+            observation.slices" } },
+        "outputs": { "actions": { "shape": ["batch", a], "meaning": "the Gaussian policy's mean, the action a trial \
+            applies" } },
         "observation": {
             "terms": settings.experts.observations_of(group),
             "slices": slices_json(&layout),

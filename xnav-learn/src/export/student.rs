@@ -129,21 +129,27 @@ pub fn export_student<M: ExportableStudent>(
             "encoder_inputs": {
                 "laser": "laser",
                 "history": "history",
-                "proprioception": if slices.gait_clock.is_some() { json!(["proprioception", "gait_clock", "goal"]) } else { json!(["proprioception", "goal"]) },
+                "proprioception": if slices.gait_clock.is_some() {
+                    json!(["proprioception", "gait_clock", "goal"])
+                } else {
+                    json!(["proprioception", "goal"])
+                },
             },
             "laser": settings.unified.laser,
             "history_steps": settings.unified.history_steps,
         },
         "normalizer": {
             "inside_onnx": true,
-            "observation": { "formula": "(obs - mean) / std", "mean": norm.observation.mean, "std": norm.observation.std },
+            "observation": { "formula": "(obs - mean) / \
+                std", "mean": norm.observation.mean, "std": norm.observation.std },
             "action": { "formula": "network_output * std + mean", "mean": norm.action.mean, "std": norm.action.std },
         },
         "action": {
             "slices": slices_json(&unified_action_layout()),
             "mask": { "wheeled": mask(RobotKind::Wheeled), "quadruped": mask(RobotKind::Quadruped) },
             "to_command": {
-                "wheeled": "slice `wheeled`: [forward velocity m/s, yaw rate rad/s], velocity targets clamped to the robot's limits",
+                "wheeled": "slice `wheeled`: [forward velocity m/s, yaw rate rad/s], velocity targets clamped to the \
+                    robot's limits",
                 "quadruped": "slice `quadruped`: 12 joint offsets a; targets q* = q_standing + action_scale · a in the \
                               robot file's joint order (FL, FR, RL, RR; hip, thigh, calf), held by its PD gains",
             },
@@ -158,7 +164,8 @@ pub fn export_student<M: ExportableStudent>(
             "executed_steps": file.inference.executed_steps,
             "strategies": {
                 "FirstAction": "predict every step and apply the chunk's first action",
-                "ExecuteChunk": "predict when no action is pending, then apply the chunk's first executed_steps actions",
+                "ExecuteChunk": "predict when no action is pending, then apply the chunk's first executed_steps \
+                    actions",
                 "TemporalEnsemble": "predict every step; apply the weighted mean of every live chunk's action for this \
                                      step, weights exp(-k i) normalised, i = 0 for the oldest chunk (eq. 12)",
             },
