@@ -25,9 +25,15 @@ import sys
 from collections import deque
 from pathlib import Path
 
-import torch
-from torch import nn
-from torch.nn import functional as F
+try:
+    import torch
+    from torch import nn
+    from torch.nn import functional as F
+
+    _Module = nn.Module
+except ImportError:  # `--check --onnx` needs only numpy and onnxruntime
+    torch = nn = F = None
+    _Module = object
 
 
 def load_safetensors(path):
@@ -48,7 +54,7 @@ def load_safetensors(path):
     return tensors
 
 
-class ExpertMlp(nn.Module):
+class ExpertMlp(_Module):
     """A Stage-1 expert: the normaliser, then rsl_rl's actor (Linear, ELU, ..., Linear)."""
 
     def __init__(self, config):
@@ -81,7 +87,7 @@ class ExpertMlp(nn.Module):
         return self.actor(x)
 
 
-class Attention(nn.Module):
+class Attention(_Module):
     """burn's multi-head attention: heads of d_k, scores / sqrt(d_k), softmax over the keys."""
 
     def __init__(self, d, heads):
@@ -98,7 +104,7 @@ class Attention(nn.Module):
         return self.output(context)
 
 
-class FeedForward(nn.Module):
+class FeedForward(_Module):
     def __init__(self, d, hidden):
         super().__init__()
         self.linear_inner, self.linear_outer = nn.Linear(d, hidden), nn.Linear(hidden, d)
@@ -107,7 +113,7 @@ class FeedForward(nn.Module):
         return self.linear_outer(F.gelu(self.linear_inner(x)))
 
 
-class DecoderLayer(nn.Module):
+class DecoderLayer(_Module):
     def __init__(self, d, heads, hidden):
         super().__init__()
         self.self_attn, self.cross_attn = Attention(d, heads), Attention(d, heads)
@@ -115,7 +121,7 @@ class DecoderLayer(nn.Module):
         self.norm_1, self.norm_2, self.norm_3 = (nn.LayerNorm(d, eps=1e-5) for _ in range(3))
 
 
-class NavAct(nn.Module):
+class NavAct(_Module):
     """Nav-ACT (X-Nav, its variants, BCT): `obs` [B, L_o, W] raw unified observations, oldest
     first -> the de-standardised chunk [B, L_a, 14]."""
 
@@ -189,7 +195,7 @@ class Bc(NavAct):
     [B, 1, 14]. Its slices, normaliser and encoders are Nav-ACT's; it has no decoder."""
 
     def __init__(self, config):
-        nn.Module.__init__(self)
+        _Module.__init__(self)
         self.config = config
         s = config["network"]["shape"]
         self.laser = nn.Linear(s["laser"], s["laser_width"])
@@ -239,8 +245,11 @@ class Runner:
     def reset(self):
         self.window, self.chunks, self.pending, self.step = deque(), [], deque(), 0
 
-    @torch.no_grad()
     def act(self, observation):
+        with torch.no_grad():
+            return self._act(observation)
+
+    def _act(self, observation):
         lo, la = self.config["window"], self.config["chunk_length"]
         obs = torch.as_tensor(observation, dtype=torch.float32)
         while len(self.window) < lo:
@@ -274,26 +283,27 @@ class Runner:
 def check(directory, runtime):
     directory = Path(directory)
     sample = json.loads((directory / "sample.json").read_text())
-    expected = torch.tensor(sample["actions"], dtype=torch.float32)
-    inputs = {name: torch.tensor(values, dtype=torch.float32) for name, values in sample["inputs"].items()}
+    config = json.loads((directory / "config.json").read_text())
     if runtime == "onnx":
         import numpy as np
         import onnxruntime
 
+        expected = np.asarray(sample["actions"], dtype=np.float32)
         session = onnxruntime.InferenceSession(str(directory / "model.onnx"), providers=["CPUExecutionProvider"])
-        feed = {name: value.numpy().astype(np.float32) for name, value in inputs.items()}
-        got = torch.from_numpy(session.run(["actions"], feed)[0])
+        feed = {name: np.asarray(values, dtype=np.float32) for name, values in sample["inputs"].items()}
+        diff = float(np.abs(session.run(["actions"], feed)[0] - expected).max())
         tolerance = 1e-4
     else:
+        expected = torch.tensor(sample["actions"], dtype=torch.float32)
+        inputs = {name: torch.tensor(values, dtype=torch.float32) for name, values in sample["inputs"].items()}
         with torch.no_grad():
             got = load(directory)(**inputs)
+        diff = float((got - expected).abs().max())
         tolerance = 1e-5
-    diff = float((got - expected).abs().max())
-    config = json.loads((directory / "config.json").read_text())
     report = {
         "method": config["method"],
         "runtime": runtime,
-        "samples": int(expected.shape[0]),
+        "samples": len(sample["actions"]),
         "max_abs_diff": diff,
         "tolerance": tolerance,
         "ok": diff <= tolerance,
