@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use xnav_core::config::{Catalog, Project, ResolvedExperiment};
+use xnav_core::config::{Catalog, Project};
 use xnav_core::metrics::TrialRecord;
 use xnav_core::rng::Rng;
 
@@ -81,12 +81,7 @@ pub fn rerun_cells(
     threads: usize,
     scratch: &Path,
 ) -> Result<RerunReport, RunError> {
-    let resolved_path = run_dir.join("resolved.ron");
-    let text =
-        std::fs::read_to_string(&resolved_path).map_err(|error| RunError::Io { path: resolved_path.clone(), error })?;
-    let resolved: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| {
-        RunError::RunFile { path: resolved_path.clone(), message: format!("not a resolved experiment: {e}") }
-    })?;
+    let resolved = crate::setup::read_resolved(&run_dir.join("resolved.ron"))?;
     // A run folder is results/<experiment>/<students>.
     let results = run_dir.parent().and_then(Path::parent).map(Path::to_path_buf).ok_or_else(|| {
         RunError::Usage(format!("{}: not a run folder (results/<experiment>/<profile>)", run_dir.display()))

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use xnav_core::config::{Project, ResolvedExperiment};
+use xnav_core::config::Project;
 
 use crate::error::RunError;
 use crate::jobs::Decision;
@@ -54,12 +54,7 @@ pub fn evaluate_policy(project: &Project, request: &EvaluateRequest) -> Result<R
             )));
         }
     };
-    let resolved_path = dir.join("resolved.ron");
-    let text =
-        std::fs::read_to_string(&resolved_path).map_err(|error| RunError::Io { path: resolved_path.clone(), error })?;
-    let trained: ResolvedExperiment = xnav_core::config::ron_options().from_str(&text).map_err(|e| {
-        RunError::RunFile { path: resolved_path.clone(), message: format!("not a resolved experiment: {e}") }
-    })?;
+    let trained = crate::setup::read_resolved(&dir.join("resolved.ron"))?;
     let (robot_name, _, _) = crate::setup::load_robot(project, &request.robot)?;
     let robot_path = if Path::new(&request.robot).is_file() {
         std::fs::canonicalize(&request.robot)

@@ -37,10 +37,7 @@ fn resolved_of(policy_dir: &Path) -> Result<ResolvedExperiment, RunError> {
             policy_dir.display()
         ))
     })?;
-    let text = std::fs::read_to_string(path).map_err(|error| RunError::Io { path: path.clone(), error })?;
-    xnav_core::config::ron_options()
-        .from_str(&text)
-        .map_err(|e| RunError::RunFile { path: path.clone(), message: format!("not a resolved experiment: {e}") })
+    crate::setup::read_resolved(path)
 }
 
 /// Exports the policy in `policy_dir` (or in its `policy/` folder, as training writes it) into

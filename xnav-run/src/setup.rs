@@ -190,3 +190,11 @@ pub fn narrowed_to(resolved: &ResolvedExperiment, job: SharedJob) -> ResolvedExp
     r.overrides.retain(|o| !(o.contains(": eval.") || o.contains("--set eval.") || o.contains("XNAV_EVAL__")));
     r
 }
+
+/// The resolved experiment a run or a training wrote to `path` (`resolved.ron`).
+pub fn read_resolved(path: &Path) -> Result<ResolvedExperiment, RunError> {
+    let text = std::fs::read_to_string(path).map_err(|error| RunError::Io { path: path.to_path_buf(), error })?;
+    xnav_core::config::ron_options()
+        .from_str(&text)
+        .map_err(|e| RunError::RunFile { path: path.to_path_buf(), message: format!("not a resolved experiment: {e}") })
+}
