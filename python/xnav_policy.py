@@ -121,6 +121,18 @@ class DecoderLayer(_Module):
         self.norm_1, self.norm_2, self.norm_3 = (nn.LayerNorm(d, eps=1e-5) for _ in range(3))
 
 
+def prenorm_decoder(layers, y, memory):
+    """burn's pre-norm transformer decoder without masks: self-attention on norm 3,
+    cross-attention on norm 1, the feed-forward block on norm 2, each added to its input."""
+    for layer in layers:
+        r = layer.norm_3(y)
+        y = y + layer.self_attn(r, r, r)
+        r = layer.norm_1(y)
+        y = y + layer.cross_attn(r, memory, memory)
+        y = y + layer.pwff(layer.norm_2(y))
+    return y
+
+
 class NavAct(_Module):
     """Nav-ACT (X-Nav, its variants, BCT): `obs` [B, L_o, W] raw unified observations, oldest
     first -> the de-standardised chunk [B, L_a, 14]."""
@@ -172,13 +184,7 @@ class NavAct(_Module):
         positions = self.memory_positions[: obs.shape[1]].unsqueeze(0)
         queries = self.queries.unsqueeze(0).expand(obs.shape[0], -1, -1)
         if self.style == "PreNorm":
-            memory, y = embedding + positions, queries
-            for layer in self.decoder.layers:
-                r = layer.norm_3(y)
-                y = y + layer.self_attn(r, r, r)
-                r = layer.norm_1(y)
-                y = y + layer.cross_attn(r, memory, memory)
-                y = y + layer.pwff(layer.norm_2(y))
+            y = prenorm_decoder(self.decoder.layers, queries, embedding + positions)
         else:
             # ACT's post-norm decoder: queries in every layer, positions on the keys.
             keys, y = embedding + positions, torch.zeros_like(queries)
@@ -222,11 +228,120 @@ class Bc(NavAct):
         return self.head(y) * self.action_std + self.action_mean
 
 
+class Denoiser(_Module):
+    """Diffusion Policy's denoiser D(x; sigma) (EDM preconditioning): noisy-chunk tokens with the
+    noise level cross-attend to the encoders' memory through a pre-norm decoder."""
+
+    def __init__(self, shape, edm):
+        super().__init__()
+        s = shape
+        d = s["laser_width"] + s["history_width"] + s["proprioception_width"]
+        self.sigma_data = edm["sigma_data"]
+        self.laser = nn.Linear(s["laser"], s["laser_width"])
+        self.history = nn.Linear(s["history"], s["history_width"])
+        self.proprioception = nn.Linear(s["proprioception"] + s["goal"], s["proprioception_width"])
+        self.memory_positions = nn.Parameter(torch.zeros(s["observation_steps"], d))
+        self.action_in = nn.Linear(s["actions"], d)
+        self.action_positions = nn.Parameter(torch.zeros(s["chunk_length"], d))
+        self.noise_in = nn.Linear(1, d)
+        self.decoder = nn.Module()
+        self.decoder.layers = nn.ModuleList(DecoderLayer(d, s["heads"], s["feedforward"]) for _ in range(s["layers"]))
+        self.head = nn.Linear(d, s["actions"])
+
+    def memory(self, laser, history, proprioception_goal):
+        embedding = torch.cat(
+            [self.laser(laser), self.history(history), self.proprioception(proprioception_goal)], dim=-1
+        )
+        return embedding + self.memory_positions[: laser.shape[1]].unsqueeze(0)
+
+    def forward(self, memory, x, sigma, extra=None):
+        """D(x; sigma) for float32 x [B, L_a, 14]; the coefficients in float64, then narrowed."""
+        total = sigma * sigma + self.sigma_data * self.sigma_data
+        c = lambda v: torch.tensor(v, dtype=torch.float32)
+        c_skip, c_out = c(self.sigma_data**2 / total), c(sigma * self.sigma_data / math.sqrt(total))
+        c_in, c_noise = c(1.0 / math.sqrt(total)), c([[[0.25 * math.log(sigma)]]])
+        tokens = self.action_in(x * c_in) + self.action_positions[: x.shape[1]].unsqueeze(0) + self.noise_in(c_noise)
+        if extra is not None:
+            tokens = tokens + extra
+        f = self.head(prenorm_decoder(self.decoder.layers, tokens, memory))
+        return x * c_skip + f * c_out
+
+
+class DiffusionPolicy(_Module):
+    """Diffusion Policy: `obs` [B, L_o, W] and standard-normal `noise` [B, L_a, 14] -> the
+    de-standardised chunk, by the sampler of `config["sampling"]` (the state in float64)."""
+
+    def __init__(self, config):
+        super().__init__()
+        self.config = config
+        sampling = config["sampling"]
+        self.sigmas, self.solver = sampling["sigmas"], sampling.get("solver")
+        self.sigma_max = sampling["edm"]["sigma_max"]
+        self.denoiser = Denoiser(config["network"]["shape"], sampling["edm"])
+        NavAct._buffers_and_slices(self, config)
+
+    def load_state(self, tensors):
+        # The file names the denoiser's parameters as DpNet does, without this module's prefix.
+        named = {k if k in NORMALISER else f"denoiser.{k}": v for k, v in tensors.items()}
+        self.load_state_dict(named, strict=True)
+
+    def memory(self, obs):
+        x = (obs - self.observation_mean) / self.observation_std
+        part = lambda s: x[..., s[0] : s[1]]
+        prop = torch.cat([part(s) for s in self.proprioception_slices], dim=-1)
+        return self.denoiser.memory(part(self.laser_slice), part(self.history_slice), prop)
+
+    def forward(self, obs, noise):
+        memory = self.memory(obs)
+        denoise = lambda x, sigma: self.denoiser(memory, x.float(), sigma).double()
+        x = noise.double() * self.sigma_max
+        for s, nxt in zip(self.sigmas, self.sigmas[1:]):
+            k = (x - denoise(x, s)) / s
+            e = x + (nxt - s) * k
+            if self.solver == "Heun" and nxt > 0:
+                x = x + (nxt - s) * 0.5 * (k + (e - denoise(e, nxt)) / nxt)
+            else:
+                x = e
+        return x.float() * self.action_std + self.action_mean
+
+
+class ConsistencyPolicy(DiffusionPolicy):
+    """Consistency Policy: jumps G(x, t, s) = (s/t) x + (1 - s/t) g(x, t, s) from
+    x = sigma_max * noise, g the denoiser told the level s/t it jumps to (float32 throughout)."""
+
+    def __init__(self, config):
+        super().__init__(config)
+        d = self.denoiser.noise_in.out_features
+        self.level_hidden, self.target_level = nn.Linear(1, d), nn.Linear(d, d)
+
+    def load_state(self, tensors):
+        self.load_state_dict(tensors, strict=True)
+
+    def forward(self, obs, noise):
+        memory = self.memory(obs)
+        x = (noise.double() * self.sigma_max).float()
+        for t, s in zip(self.sigmas, self.sigmas[1:]):
+            ratio = s / t
+            keep = torch.tensor(ratio, dtype=torch.float32)
+            extra = self.target_level(F.silu(self.level_hidden(torch.tensor([[[ratio]]], dtype=torch.float32))))
+            x = x * keep + self.denoiser(memory, x, t, extra) * (1 - keep)
+        return x * self.action_std + self.action_mean
+
+
+NORMALISER = {"observation_mean", "observation_std", "action_mean", "action_std"}
+
+
 def load(directory):
     """The exported policy in `directory` as a torch module in eval mode."""
     directory = Path(directory)
     config = json.loads((directory / "config.json").read_text())
-    kinds = {"mlp": ExpertMlp, "navact": NavAct, "bc": Bc}
+    kinds = {
+        "mlp": ExpertMlp,
+        "navact": NavAct,
+        "bc": Bc,
+        "diffusion": DiffusionPolicy,
+        "consistency": ConsistencyPolicy,
+    }
     module = kinds[config["network"]["type"]](config)
     module.load_state(load_safetensors(directory / "model.safetensors"))
     return module.eval()
@@ -259,7 +374,11 @@ class Runner:
         inference = self.config["inference"]
         strategy = inference[self.kind]
         if strategy != "ExecuteChunk" or not self.pending:
-            chunk = self.policy(torch.stack(list(self.window)).unsqueeze(0))[0]
+            window = torch.stack(list(self.window)).unsqueeze(0)
+            if "noise" in self.config["inputs"]:
+                chunk = self.policy(window, torch.randn(1, la, self.mask.shape[0]))[0]
+            else:
+                chunk = self.policy(window)[0]
             if strategy == "ExecuteChunk":
                 self.pending.extend(chunk[: max(1, min(inference["executed_steps"], la))])
             elif strategy == "FirstAction":

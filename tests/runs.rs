@@ -677,6 +677,8 @@ fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
         ("xnav", results.join("policies/smoke/xnav")),
         ("bct", results.join("policies/smoke/bct")),
         ("bc", results.join("policies/smoke/bc")),
+        ("dp", results.join("policies/smoke/dp")),
+        ("cp", results.join("policies/smoke/cp")),
     ];
     for (name, dir) in &policies {
         let target = out.join(name);
@@ -693,6 +695,10 @@ fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
             serde_json::from_str(&std::fs::read_to_string(target.join("sample.json")).unwrap()).unwrap();
         assert_eq!(sample["inputs"]["obs"].as_array().map(Vec::len), Some(64), "{name}");
         assert_eq!(sample["actions"].as_array().map(Vec::len), Some(64), "{name}");
+        // A sampler takes its noise as an input, recorded beside the observations.
+        let samples = matches!(*name, "dp" | "cp");
+        assert_eq!(sample["inputs"]["noise"].as_array().map(Vec::len), samples.then_some(64), "{name}");
+        assert_eq!(config["sampling"].is_object(), samples, "{name}");
         for (runtime, module) in [("--onnx", "onnxruntime"), ("", "torch")] {
             let available = Command::new("python3").args(["-c", &format!("import {module}")]).output();
             if !available.is_ok_and(|o| o.status.success()) {
@@ -711,15 +717,6 @@ fn exported_policies_give_xnav_s_outputs_in_onnxruntime_and_pytorch() {
             println!("{name} with {module}: max_abs_diff {}", report["max_abs_diff"]);
         }
     }
-    // A student of another network is refused, naming what export writes.
-    let o = xnav(
-        &root(),
-        &["export", results.join("policies/smoke/dp").to_str().unwrap(), "--out", out.join("dp").to_str().unwrap()],
-    )
-    .output()
-    .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("Nav-ACT students"), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(out);
 }
 

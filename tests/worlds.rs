@@ -5,7 +5,7 @@ use std::path::Path;
 use glam::{DQuat, DVec3};
 use xnav_core::config::common::{Range, Vec3};
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, TrainingGrid};
-use xnav_core::config::experiment::{HeightScan, LaserScan};
+use xnav_core::config::experiment::{HeightScan, LaserScan, TooClose};
 use xnav_core::config::experiment::{JointModel, JointPd, Simulation};
 use xnav_core::config::robot::DepthCamera;
 use xnav_core::config::{Catalog, Project};
@@ -170,7 +170,14 @@ fn camera(pitch_down: f64) -> DepthCamera {
 }
 
 fn laser() -> LaserScan {
-    LaserScan { rays: 128, fov: std::f64::consts::FRAC_PI_2, min_range: 0.2, max_range: 8.0, obstacle_min_height: 0.1 }
+    LaserScan {
+        rays: 128,
+        fov: std::f64::consts::FRAC_PI_2,
+        min_range: 0.2,
+        max_range: 8.0,
+        obstacle_min_height: 0.1,
+        too_close: TooClose::NoReturn,
+    }
 }
 
 fn settings() -> Simulation {
@@ -189,6 +196,14 @@ fn settings() -> Simulation {
 
 /// The laser scan of a camera 0.3 m above a plane at the origin, looking along +x.
 fn scan(build: impl FnOnce(&mut rapier3d::prelude::PhysicsWorld), pitch_down: f64) -> Vec<f32> {
+    scan_reading_too_close(build, pitch_down, TooClose::NoReturn)
+}
+
+fn scan_reading_too_close(
+    build: impl FnOnce(&mut rapier3d::prelude::PhysicsWorld),
+    pitch_down: f64,
+    too_close: TooClose,
+) -> Vec<f32> {
     let mut world = new_world(&settings());
     add_ground_plane(&mut world, 30.0);
     build(&mut world);
@@ -197,7 +212,7 @@ fn scan(build: impl FnOnce(&mut rapier3d::prelude::PhysicsWorld), pitch_down: f6
     let position = DVec3::new(0.0, 0.0, 0.3);
     let rotation = DQuat::from_rotation_y(pitch_down);
     let image = depth_image(&world, position, rotation, &cam);
-    depth_to_laser(&image, position, 0.0, &cam, &laser(), 0.1, &|_, _| 0.0)
+    depth_to_laser(&image, position, 0.0, &cam, &LaserScan { too_close, ..laser() }, 0.1, &|_, _| 0.0)
 }
 
 fn ray_angle(k: usize) -> f64 {
@@ -227,6 +242,32 @@ fn a_wall_two_metres_ahead_reads_two_metres_on_every_ray_in_view() {
         }
     }
     assert!(in_view > 110, "{in_view}");
+}
+
+#[test]
+fn a_wall_nearer_than_the_camera_can_range_reads_as_the_laser_is_told() {
+    // 5 cm ahead of a camera whose near limit is 10.5 cm: a robot pressed against a wall.
+    let wall = |w: &mut rapier3d::prelude::PhysicsWorld| {
+        add_obstacle(w, ObstacleShape::Box { hx: 0.05, hy: 10.0, hz: 1.5 }, (0.1, 0.0, 1.5), 0.0);
+    };
+    let half_fov = 0.5 * camera(0.0).horizontal_fov;
+    let in_view: Vec<usize> = (0..laser().rays).filter(|&k| ray_angle(k).abs() < half_fov - 0.02).collect();
+    let blind = scan_reading_too_close(wall, 0.0, TooClose::NoReturn);
+    assert!(in_view.iter().all(|&k| blind[k] == 8.0), "no return: free space in view, {blind:?}");
+    let seen = scan_reading_too_close(wall, 0.0, TooClose::MinimumRange);
+    assert!(in_view.iter().all(|&k| seen[k] == 0.2), "minimum range in view, {seen:?}");
+    // The floor nearer than the camera can range stays floor: a camera 5 cm above the ground,
+    // pitched down 30°, sees it from 6 cm ahead.
+    let mut world = new_world(&settings());
+    add_ground_plane(&mut world, 30.0);
+    world.step();
+    let cam = camera(0.5);
+    let position = DVec3::new(0.0, 0.0, 0.05);
+    let image = depth_image(&world, position, DQuat::from_rotation_y(0.5), &cam);
+    assert!(image.too_close.iter().any(Option::is_some), "some floor pixels lie nearer than the camera's limit");
+    let laser = LaserScan { too_close: TooClose::MinimumRange, ..laser() };
+    let floor = depth_to_laser(&image, position, 0.0, &cam, &laser, 0.1, &|_, _| 0.0);
+    assert!(floor.iter().all(|&r| r == 8.0), "the near floor became an obstacle: {floor:?}");
 }
 
 #[test]

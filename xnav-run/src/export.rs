@@ -9,6 +9,8 @@ use xnav_core::config::ResolvedExperiment;
 use xnav_core::task::env::terms::unified_layout;
 use xnav_learn::export::{Exported, SAMPLES, expert::export_expert, record, student::export_student};
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
+use xnav_learn::student::consistency::CpNet;
+use xnav_learn::student::diffusion::DpNet;
 use xnav_learn::student::nets::BcNet;
 use xnav_learn::student::policy::{NavActPolicy, StudentPolicy};
 
@@ -65,13 +67,6 @@ pub fn export(policy_dir: &Path, out: &Path) -> Result<ExportReport, RunError> {
     } else if format.starts_with("xnav-student") {
         let file = xnav_learn::student::file::read_student_file(policy_dir, None)?;
         use xnav_learn::student::file::NetworkSpec;
-        if !matches!(file.model, NetworkSpec::NavAct | NetworkSpec::Bc { .. }) {
-            return Err(RunError::Usage(format!(
-                "{}: a {:?} network; export writes experts, BC and Nav-ACT students (X-Nav, its variants, BCT) so far",
-                policy_file.display(),
-                file.model
-            )));
-        }
         // A student's folder is results/policies/<profile>/<method>/policy.
         let named =
             if policy_dir.file_name().is_some_and(|n| n == "policy") { policy_dir.parent() } else { Some(policy_dir) };
@@ -84,7 +79,15 @@ pub fn export(policy_dir: &Path, out: &Path) -> Result<ExportReport, RunError> {
                 let policy = StudentPolicy::<BcNet>::load(&method, policy_dir, &layout, None, &device)?;
                 export_student(&policy, &resolved.settings, &windows)?
             }
-            _ => export_student(
+            NetworkSpec::Diffusion(_) => {
+                let policy = StudentPolicy::<DpNet>::load(&method, policy_dir, &layout, None, &device)?;
+                export_student(&policy, &resolved.settings, &windows)?
+            }
+            NetworkSpec::Consistency(_) => {
+                let policy = StudentPolicy::<CpNet>::load(&method, policy_dir, &layout, None, &device)?;
+                export_student(&policy, &resolved.settings, &windows)?
+            }
+            NetworkSpec::NavAct => export_student(
                 &NavActPolicy::load(&method, policy_dir, &layout, None, &device)?,
                 &resolved.settings,
                 &windows,

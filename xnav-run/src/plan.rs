@@ -64,13 +64,15 @@ pub fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, V
     }
 }
 
-/// The unified space as an expert's key sees it: the gait clock and the students' actions on
-/// the gait prior concern students only, so turning them on retrains no expert and re-runs no
-/// reference row.
+/// The unified space as an expert's key sees it: the gait clock, the students' actions on the
+/// gait prior and how the laser reads what is too close concern students only, so changing them
+/// retrains no expert and re-runs no reference row.
 fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) -> Value {
-    to_value(&xnav_core::config::experiment::UnifiedSpace {
+    use xnav_core::config::experiment::{LaserScan, TooClose, UnifiedSpace};
+    to_value(&UnifiedSpace {
         gait_clock: false,
         actions_on_gait_prior: false,
+        laser: LaserScan { too_close: TooClose::NoReturn, ..unified.laser },
         ..*unified
     })
 }

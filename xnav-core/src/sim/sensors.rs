@@ -11,12 +11,15 @@
 //! linearly interpolated onto the unified rays — between two returns only: next to a bin with no
 //! return the nearer sample's value is taken, so no obstacle is invented at an in-between range.
 //! Unified rays outside the camera's view, and bins that saw no obstacle, read the maximum range.
+//!
+//! An obstacle nearer than the camera's `near` limit has no depth. `LaserScan::too_close` says
+//! what its rays read: nothing (the maximum range) or the laser's minimum range.
 
 use glam::{DQuat, DVec3};
 use rapier3d::prelude::*;
 
 use super::robot_groups;
-use crate::config::experiment::{HeightScan, LaserScan};
+use crate::config::experiment::{HeightScan, LaserScan, TooClose};
 use crate::config::robot::DepthCamera;
 
 /// One depth image: z-depth along the optical axis [m] and the world point each pixel hit.
@@ -26,10 +29,14 @@ pub struct DepthImage {
     pub width: usize,
     /// Pixels down.
     pub height: usize,
-    /// Row-major, `depth[v * width + u]`; the far limit where nothing was hit.
+    /// Row-major, `depth[v * width + u]`; the far limit where nothing was hit, the near limit where
+    /// the surface is nearer than the camera can range.
     pub depth: Vec<f32>,
     /// The hit point of each pixel in the world, `None` where nothing was hit within range.
     pub hits: Vec<Option<DVec3>>,
+    /// The hit point of each pixel whose surface lies nearer than the camera's `near` limit
+    /// (its depth reads `near`), for the floor test of [`depth_to_laser`].
+    pub too_close: Vec<Option<DVec3>>,
 }
 
 /// The camera's world pose from its robot's base pose and its mount.
@@ -55,6 +62,7 @@ pub fn depth_image(world: &PhysicsWorld, position: DVec3, rotation: DQuat, camer
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut depth = vec![camera.far as f32; w * h];
     let mut hits = vec![None; w * h];
+    let mut too_close = vec![None; w * h];
     let query = world.query_pipeline_with_filter(QueryFilter::default().groups(robot_groups()));
     let origin = v3(position);
     for v in 0..h {
@@ -68,11 +76,14 @@ pub fn depth_image(world: &PhysicsWorld, position: DVec3, rotation: DQuat, camer
                 if z_depth >= camera.near {
                     depth[v * w + u] = z_depth as f32;
                     hits[v * w + u] = Some(position + dir * t);
+                } else {
+                    depth[v * w + u] = camera.near as f32;
+                    too_close[v * w + u] = Some(position + dir * t);
                 }
             }
         }
     }
-    DepthImage { width: w, height: h, depth, hits }
+    DepthImage { width: w, height: h, depth, hits, too_close }
 }
 
 /// Converts a depth image into the unified laser scan. Ray k looks at azimuth
@@ -97,12 +108,18 @@ pub fn depth_to_laser(
     for u in 0..image.width {
         let mut nearest: Option<(f64, f64)> = None;
         for v in 0..image.height {
-            let Some(hit) = image.hits[v * image.width + u] else { continue };
+            let i = v * image.width + u;
+            let (hit, too_close) = match (image.hits[i], image.too_close[i], laser.too_close) {
+                (Some(hit), _, _) => (hit, false),
+                (None, Some(hit), TooClose::MinimumRange) => (hit, true),
+                _ => continue,
+            };
             if hit.z - ground_height(hit.x, hit.y) <= obstacle_min_height {
                 continue;
             }
             let (x, y) = planar(hit);
-            let r = x.hypot(y);
+            // Its range is unknown, only below the camera's: it reads the laser's minimum.
+            let r = if too_close { 0.0 } else { x.hypot(y) };
             if nearest.is_none_or(|(_, best)| r < best) {
                 nearest = Some((y.atan2(x), r));
             }

@@ -2,7 +2,7 @@
 //! weight is [out, in]), and as ONNX nodes that compute what burn's forward computes.
 
 use burn::nn::attention::MultiHeadAttention;
-use burn::nn::transformer::PositionWiseFeedForward;
+use burn::nn::transformer::{PositionWiseFeedForward, TransformerDecoder};
 use burn::nn::{LayerNorm, Linear};
 use burn::prelude::*;
 
@@ -116,4 +116,68 @@ pub fn attention(g: &mut Graph, query: &str, key: &str, value: &str, prefix: &st
     let merge = g.ints("merge", &[0, 0, heads * d_k]);
     let context = g.op("Reshape", &[&context, &merge], &[]);
     linear(g, &context, &format!("{prefix}.output"), &mha.output)
+}
+
+/// The parameters of a transformer decoder's layers: `prefix.layers.{i}.{self_attn, cross_attn,
+/// pwff, norm_1, norm_2, norm_3}`.
+pub fn decoder_tensors(prefix: &str, decoder: &TransformerDecoder) -> Vec<(String, Values)> {
+    let mut out = Vec::new();
+    for (i, layer) in decoder.layers.iter().enumerate() {
+        let p = format!("{prefix}.layers.{i}");
+        out.extend(attention_tensors(&format!("{p}.self_attn"), &layer.self_attn));
+        out.extend(attention_tensors(&format!("{p}.cross_attn"), &layer.cross_attn));
+        out.extend(feedforward_tensors(&format!("{p}.pwff"), &layer.pwff));
+        for (name, norm) in [("norm_1", &layer.norm_1), ("norm_2", &layer.norm_2), ("norm_3", &layer.norm_3)] {
+            out.extend(layer_norm_tensors(&format!("{p}.{name}"), norm));
+        }
+    }
+    out
+}
+
+/// burn's pre-norm transformer decoder (`with_norm_first(true)`, no masks, inference) on the
+/// target `x` [B, L, d] and `memory` [B, L_m, d]: per layer, self-attention on norm 3, cross-attention
+/// on norm 1, the feed-forward block on norm 2, each added to its input.
+pub fn prenorm_decoder(g: &mut Graph, x: &str, memory: &str, prefix: &str, decoder: &TransformerDecoder) -> String {
+    let mut x = x.to_string();
+    for (i, layer) in decoder.layers.iter().enumerate() {
+        let p = format!("{prefix}.layers.{i}");
+        let r = layer_norm(g, &x, &format!("{p}.norm_3"), &layer.norm_3);
+        let a = attention(g, &r, &r, &r, &format!("{p}.self_attn"), &layer.self_attn);
+        x = g.op("Add", &[&x, &a], &[]);
+        let r = layer_norm(g, &x, &format!("{p}.norm_1"), &layer.norm_1);
+        let a = attention(g, &r, memory, memory, &format!("{p}.cross_attn"), &layer.cross_attn);
+        x = g.op("Add", &[&x, &a], &[]);
+        let r = layer_norm(g, &x, &format!("{p}.norm_2"), &layer.norm_2);
+        let f = feedforward(g, &r, &format!("{p}.pwff"), &layer.pwff);
+        x = g.op("Add", &[&x, &f], &[]);
+    }
+    x
+}
+
+/// The three encoders' embeddings concatenated plus the first `steps` memory positions:
+/// [B, steps, d], as Nav-ACT's and the diffusion denoiser's memory.
+pub fn encoder_memory(
+    g: &mut Graph,
+    inputs: [&str; 3],
+    encoders: [&Linear; 3],
+    positions: Tensor<2>,
+    steps: usize,
+) -> (String, String) {
+    let [laser, history, proprioception_goal] = inputs;
+    let parts = [
+        linear(g, laser, "laser", encoders[0]),
+        linear(g, history, "history", encoders[1]),
+        linear(g, proprioception_goal, "proprioception", encoders[2]),
+    ];
+    let embedding = g.op("Concat", &[&parts[0], &parts[1], &parts[2]], &[Attribute::Int("axis", 2)]);
+    let positions = values(positions);
+    let d = positions.shape[1];
+    let positions = g.constant("memory_positions", &[1, steps, d], &positions.data[..steps * d]);
+    (embedding, positions)
+}
+
+/// `x · sigmoid(x)`, as burn's `silu`.
+pub fn silu(g: &mut Graph, x: &str) -> String {
+    let gate = g.op("Sigmoid", &[x], &[]);
+    g.op("Mul", &[x, &gate], &[])
 }

@@ -12,6 +12,8 @@ const IR_VERSION: i64 = 8;
 const FLOAT: i64 = 1;
 /// `TensorProto.DataType.INT64`.
 const INT64: i64 = 7;
+/// `TensorProto.DataType.DOUBLE`: the diffusion sampler's state, kept in f64 as xnav keeps it.
+pub const DOUBLE: i64 = 11;
 
 /// One protobuf message being written.
 #[derive(Default, Clone)]
@@ -131,6 +133,9 @@ pub struct Graph {
     inputs: Vec<Message>,
     outputs: Vec<Message>,
     counter: usize,
+    /// Initializers by name: a weight used again (an unrolled sampler calls its denoiser many
+    /// times) is stored once.
+    named: std::collections::HashSet<String>,
 }
 
 impl Graph {
@@ -156,15 +161,29 @@ impl Graph {
     }
 
     /// A float constant of shape `dims` (an initializer named after `name`).
+    /// A constant already defined under `name` is that one: give distinct values distinct names.
     pub fn constant(&mut self, name: &str, dims: &[usize], data: &[f32]) -> String {
         assert_eq!(dims.iter().product::<usize>(), data.len(), "{name}: {dims:?} does not hold {} values", data.len());
+        self.initializer(name, dims, FLOAT, data.iter().flat_map(|x| x.to_le_bytes()).collect())
+    }
+
+    /// A float64 constant, as [`Self::constant`].
+    pub fn constant_f64(&mut self, name: &str, dims: &[usize], data: &[f64]) -> String {
+        assert_eq!(dims.iter().product::<usize>(), data.len(), "{name}: {dims:?} does not hold {} values", data.len());
+        self.initializer(name, dims, DOUBLE, data.iter().flat_map(|x| x.to_le_bytes()).collect())
+    }
+
+    fn initializer(&mut self, name: &str, dims: &[usize], data_type: i64, bytes: Vec<u8>) -> String {
+        if !self.named.insert(name.to_string()) {
+            return name.to_string();
+        }
         let mut t = Message::default();
         for d in dims {
             t.int(1, *d as i64);
         }
-        t.int(2, FLOAT);
+        t.int(2, data_type);
         t.string(8, name);
-        t.bytes(9, &data.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>());
+        t.bytes(9, &bytes);
         self.initializers.push(t);
         name.to_string()
     }

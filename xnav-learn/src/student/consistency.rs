@@ -243,19 +243,11 @@ impl StudentModel for CpNet {
         proprioception_goal: Tensor<3>,
         rng: &mut Rng,
     ) -> (Tensor<3>, usize) {
-        let device = laser.device();
         let batch = laser.dims()[0];
-        let memory = self.student.memory(laser, history, proprioception_goal);
-        let edm = &self.settings.teacher.edm;
-        let dims = [batch, self.shape.chunk_length, self.shape.actions];
-        let start: Vec<f32> =
-            (0..dims.iter().product::<usize>()).map(|_| (rng.normal() * edm.sigma_max) as f32).collect();
-        let mut x = Tensor::<3>::from_data(TensorData::new(start, dims), &device);
-        let levels = karras_sigmas(self.settings.inference_steps, edm);
-        for pair in levels.windows(2) {
-            x = self.student.jump(memory.clone(), x, &vec![pair[0]; batch], &vec![pair[1]; batch]);
-        }
-        (x, levels.len() - 1)
+        let sigma_max = self.settings.teacher.edm.sigma_max;
+        let n = batch * self.shape.chunk_length * self.shape.actions;
+        let start: Vec<f32> = (0..n).map(|_| (rng.normal() * sigma_max) as f32).collect();
+        self.jumps_from(self.student.memory(laser, history, proprioception_goal), start)
     }
 
     fn prepare_training(self, teacher: Option<&Path>, fresh: bool, device: &Device) -> Result<Self, LearnError> {
@@ -274,6 +266,91 @@ impl StudentModel for CpNet {
 
     fn policy_parameters(&self) -> usize {
         self.student.num_params()
+    }
+}
+
+impl CpNet {
+    /// The chunks from standard-normal `noise` [B, L_a, actions] (x_T = σ_max · noise), as an
+    /// export's `noise` input gives them.
+    pub fn predict_from_noise(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        noise: &[f32],
+    ) -> Tensor<3> {
+        let sigma_max = self.settings.teacher.edm.sigma_max;
+        let start = noise.iter().map(|&z| (f64::from(z) * sigma_max) as f32).collect();
+        self.jumps_from(self.student.memory(laser, history, proprioception_goal), start).0
+    }
+
+    /// `inference_steps` jumps down the schedule from `start` (x_T, row-major [B, L_a, actions]).
+    fn jumps_from(&self, memory: Tensor<3>, start: Vec<f32>) -> (Tensor<3>, usize) {
+        let batch = memory.dims()[0];
+        let dims = [batch, self.shape.chunk_length, self.shape.actions];
+        let mut x = Tensor::<3>::from_data(TensorData::new(start, dims), &memory.device());
+        let levels = karras_sigmas(self.settings.inference_steps, &self.settings.teacher.edm);
+        for pair in levels.windows(2) {
+            x = self.student.jump(memory.clone(), x, &vec![pair[0]; batch], &vec![pair[1]; batch]);
+        }
+        (x, levels.len() - 1)
+    }
+
+    /// The student's parameters with PyTorch's names (its EMA target and teacher are training
+    /// state, not the policy).
+    pub fn named_tensors(&self) -> Vec<(String, crate::export::onnx::Tensor)> {
+        use crate::export::layers::linear_tensors;
+        let mut out = self.student.denoiser.named_tensors_under("denoiser.");
+        out.extend(linear_tensors("level_hidden", &self.student.level_hidden));
+        out.extend(linear_tensors("target_level", &self.student.target_level));
+        out
+    }
+
+    /// The jumps as ONNX nodes, in float32 as [`Self::predict`] takes them: x_T = σ_max · `noise`,
+    /// then G(x, t, s) = (s/t) x + (1 − s/t) g(x, t, s) per jump. Returns the standardised chunks.
+    pub fn to_onnx(&self, g: &mut crate::export::onnx::Graph, inputs: [&str; 3], steps: usize, noise: &str) -> String {
+        use crate::export::layers::{linear, silu};
+        use crate::export::onnx::{Attribute, DOUBLE};
+        const FLOAT: i64 = 1;
+        let net = &self.student;
+        let memory = net.denoiser.memory_onnx(g, inputs, steps);
+        let wide = g.op("Cast", &[noise], &[Attribute::Int("to", DOUBLE)]);
+        let sigma_max = g.constant_f64("edm.sigma_max", &[], &[self.settings.teacher.edm.sigma_max]);
+        let start = g.op("Mul", &[&wide, &sigma_max], &[]);
+        let mut x = g.op("Cast", &[&start], &[Attribute::Int("to", FLOAT)]);
+        let levels = karras_sigmas(self.settings.inference_steps, &self.settings.teacher.edm);
+        for (i, pair) in levels.windows(2).enumerate() {
+            let (t, s) = (pair[0], pair[1]);
+            let ratio = s / t;
+            let r = g.constant(&format!("jump_{i}.ratio"), &[1, 1, 1], &[ratio as f32]);
+            let hidden = linear(g, &r, "level_hidden", &net.level_hidden);
+            let hidden = silu(g, &hidden);
+            // The linear helpers name weights by prefix; the denoiser's are under `denoiser.` in
+            // the safetensors file and by their own names in the graph, which is all one model.
+            let extra = linear(g, &hidden, "target_level", &net.target_level);
+            let jumped = net.denoiser.denoise_onnx(g, &memory, &x, t, Some(&extra), &format!("jump_{i}"));
+            let keep = g.constant(&format!("jump_{i}.keep"), &[], &[ratio as f32]);
+            let rest = g.constant(&format!("jump_{i}.rest"), &[], &[-(ratio as f32) + 1.0]);
+            let kept = g.op("Mul", &[&x, &keep], &[]);
+            let moved = g.op("Mul", &[&jumped, &rest], &[]);
+            x = g.op("Add", &[&kept, &moved], &[]);
+        }
+        x
+    }
+
+    /// `config.json`'s account of the jumps the ONNX graph unrolls.
+    pub fn sampling_config(&self) -> serde_json::Value {
+        serde_json::json!({
+            "noise_input": "noise: standard-normal draws [batch, chunk_length, actions], fresh at every prediction",
+            "start": "x = float32(sigma_max * noise)",
+            "sigmas": karras_sigmas(self.settings.inference_steps, &self.settings.teacher.edm),
+            "edm": self.settings.teacher.edm,
+            "step": "for each (t, s) of sigmas: x = (s / t) x + (1 - s / t) g(x, t, s), g the teacher's denoiser with \
+                target_level(silu(level_hidden(s / t))) added to every action token",
+            "network_evaluations": self.settings.inference_steps,
+            "precision": "float32",
+            "unrolled_in_onnx": true,
+        })
     }
 }
 

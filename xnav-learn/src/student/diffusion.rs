@@ -178,14 +178,40 @@ impl StudentModel for DpNet {
         proprioception_goal: Tensor<3>,
         rng: &mut Rng,
     ) -> (Tensor<3>, usize) {
-        let device = laser.device();
         let batch = laser.dims()[0];
-        let memory = self.memory(laser, history, proprioception_goal);
-        let steps = self.action_positions.val().dims()[0];
-        let actions = self.head.weight.val().dims()[1];
-        let dims = [batch, steps, actions];
+        let dims = self.chunk_dims(batch);
+        let sigma_max = self.settings.edm.sigma_max;
+        let start: Vec<f64> = (0..dims.iter().product::<usize>()).map(|_| rng.normal() * sigma_max).collect();
+        self.sample_from(self.memory(laser, history, proprioception_goal), start)
+    }
+}
+
+impl DpNet {
+    /// [B, L_a, actions].
+    fn chunk_dims(&self, batch: usize) -> [usize; 3] {
+        [batch, self.action_positions.val().dims()[0], self.head.weight.val().dims()[1]]
+    }
+
+    /// The chunks sampled from standard-normal `noise` [B, L_a, actions] (x_T = σ_max · noise),
+    /// as an export's `noise` input gives them.
+    pub fn predict_from_noise(
+        &self,
+        laser: Tensor<3>,
+        history: Tensor<3>,
+        proprioception_goal: Tensor<3>,
+        noise: &[f32],
+    ) -> Tensor<3> {
+        let sigma_max = self.settings.edm.sigma_max;
+        let start = noise.iter().map(|&z| f64::from(z) * sigma_max).collect();
+        self.sample_from(self.memory(laser, history, proprioception_goal), start).0
+    }
+
+    /// Integrates the ODE from `start` (x_T, row-major [B, L_a, actions]).
+    fn sample_from(&self, memory: Tensor<3>, start: Vec<f64>) -> (Tensor<3>, usize) {
+        let device = memory.device();
+        let batch = memory.dims()[0];
+        let dims = self.chunk_dims(batch);
         let s = &self.settings;
-        let start: Vec<f64> = (0..batch * steps * actions).map(|_| rng.normal() * s.edm.sigma_max).collect();
         let sigmas = karras_sigmas(s.inference_steps, &s.edm);
         let mut denoise = |x: &[f64], sigma: f64| -> Vec<f64> {
             let t = Tensor::<3>::from_data(
@@ -198,6 +224,134 @@ impl StudentModel for DpNet {
         let (x, used) = sample(start, &sigmas, s.solver, &mut denoise);
         debug_assert_eq!(used, evaluations(s.solver, s.inference_steps));
         (Tensor::from_data(TensorData::new(x.into_iter().map(|v| v as f32).collect::<Vec<f32>>(), dims), &device), used)
+    }
+}
+
+/// Export: the parameters in PyTorch's names and the sampler unrolled into ONNX nodes.
+impl DpNet {
+    /// The parameters with PyTorch's names and layouts (`python/xnav_policy.py` loads them),
+    /// each under `prefix`.
+    pub fn named_tensors_under(&self, prefix: &str) -> Vec<(String, crate::export::onnx::Tensor)> {
+        use crate::export::layers::{decoder_tensors, linear_tensors, values};
+        let mut out = linear_tensors(&format!("{prefix}laser"), &self.laser);
+        out.extend(linear_tensors(&format!("{prefix}history"), &self.history));
+        out.extend(linear_tensors(&format!("{prefix}proprioception"), &self.proprioception));
+        out.push((format!("{prefix}memory_positions"), values(self.memory_positions.val())));
+        out.extend(linear_tensors(&format!("{prefix}action_in"), &self.action_in));
+        out.push((format!("{prefix}action_positions"), values(self.action_positions.val())));
+        out.extend(linear_tensors(&format!("{prefix}noise_in"), &self.noise_in));
+        out.extend(decoder_tensors(&format!("{prefix}decoder"), &self.decoder));
+        out.extend(linear_tensors(&format!("{prefix}head"), &self.head));
+        out
+    }
+
+    /// [`Self::memory`] as ONNX nodes on the standardised encoder inputs [B, `steps`, ·].
+    pub(crate) fn memory_onnx(&self, g: &mut crate::export::onnx::Graph, inputs: [&str; 3], steps: usize) -> String {
+        let (embedding, positions) = crate::export::layers::encoder_memory(
+            g,
+            inputs,
+            [&self.laser, &self.history, &self.proprioception],
+            self.memory_positions.val(),
+            steps,
+        );
+        g.op("Add", &[&embedding, &positions], &[])
+    }
+
+    /// [`Self::denoise_conditioned`] as ONNX nodes at one noise level: float32 `x` [B, L_a, actions]
+    /// → D(x; σ). `tag` names this level's coefficients apart from the others'.
+    pub(crate) fn denoise_onnx(
+        &self,
+        g: &mut crate::export::onnx::Graph,
+        memory: &str,
+        x: &str,
+        sigma: f64,
+        extra: Option<&str>,
+        tag: &str,
+    ) -> String {
+        use crate::export::layers::{linear, prenorm_decoder, values};
+        let p = preconditioning(sigma, self.settings.edm.sigma_data);
+        let c_in = g.constant(&format!("edm.{tag}.c_in"), &[], &[p.c_in as f32]);
+        let c_skip = g.constant(&format!("edm.{tag}.c_skip"), &[], &[p.c_skip as f32]);
+        let c_out = g.constant(&format!("edm.{tag}.c_out"), &[], &[p.c_out as f32]);
+        let c_noise = g.constant(&format!("edm.{tag}.c_noise"), &[1, 1, 1], &[p.c_noise as f32]);
+        let scaled = g.op("Mul", &[x, &c_in], &[]);
+        let actions = linear(g, &scaled, "action_in", &self.action_in);
+        let positions = values(self.action_positions.val());
+        let positions = g.constant("action_positions", &[1, positions.shape[0], positions.shape[1]], &positions.data);
+        let tokens = g.op("Add", &[&actions, &positions], &[]);
+        let level = linear(g, &c_noise, "noise_in", &self.noise_in);
+        let mut tokens = g.op("Add", &[&tokens, &level], &[]);
+        if let Some(extra) = extra {
+            tokens = g.op("Add", &[&tokens, extra], &[]);
+        }
+        let decoded = prenorm_decoder(g, &tokens, memory, "decoder", &self.decoder);
+        let f = linear(g, &decoded, "head", &self.head);
+        let skip = g.op("Mul", &[x, &c_skip], &[]);
+        let out = g.op("Mul", &[&f, &c_out], &[]);
+        g.op("Add", &[&skip, &out], &[])
+    }
+
+    /// The whole sampler as ONNX nodes: x_T = σ_max · `noise`, then every solver step unrolled,
+    /// the state in float64 as [`sample`] keeps it, the denoiser in float32. Returns the
+    /// standardised chunks [B, L_a, actions] (float32).
+    pub fn to_onnx(&self, g: &mut crate::export::onnx::Graph, inputs: [&str; 3], steps: usize, noise: &str) -> String {
+        use crate::export::onnx::{Attribute, DOUBLE};
+        const FLOAT: i64 = 1;
+        let memory = self.memory_onnx(g, inputs, steps);
+        let s = &self.settings;
+        let wide = g.op("Cast", &[noise], &[Attribute::Int("to", DOUBLE)]);
+        let sigma_max = g.constant_f64("edm.sigma_max", &[], &[s.edm.sigma_max]);
+        let mut x = g.op("Mul", &[&wide, &sigma_max], &[]);
+        let sigmas = karras_sigmas(s.inference_steps, &s.edm);
+        let denoise = |g: &mut crate::export::onnx::Graph, x: &str, sigma: f64, tag: &str| {
+            let narrow = g.op("Cast", &[x], &[Attribute::Int("to", FLOAT)]);
+            let d = self.denoise_onnx(g, &memory, &narrow, sigma, None, tag);
+            g.op("Cast", &[&d], &[Attribute::Int("to", DOUBLE)])
+        };
+        for (i, pair) in sigmas.windows(2).enumerate() {
+            let (sigma, next) = (pair[0], pair[1]);
+            let d = denoise(g, &x, sigma, &format!("step_{i}"));
+            let sigma_c = g.constant_f64(&format!("edm.step_{i}.sigma"), &[], &[sigma]);
+            let delta = g.constant_f64(&format!("edm.step_{i}.delta"), &[], &[next - sigma]);
+            let residual = g.op("Sub", &[&x, &d], &[]);
+            let slope = g.op("Div", &[&residual, &sigma_c], &[]);
+            let stride = g.op("Mul", &[&delta, &slope], &[]);
+            let euler = g.op("Add", &[&x, &stride], &[]);
+            x = match s.solver {
+                EdmSolver::Heun if next > 0.0 => {
+                    let d2 = denoise(g, &euler, next, &format!("step_{i}_correction"));
+                    let next_c = g.constant_f64(&format!("edm.step_{i}.next"), &[], &[next]);
+                    let half = g.constant_f64(&format!("edm.step_{i}.half_delta"), &[], &[(next - sigma) * 0.5]);
+                    let residual = g.op("Sub", &[&euler, &d2], &[]);
+                    let slope2 = g.op("Div", &[&residual, &next_c], &[]);
+                    let both = g.op("Add", &[&slope, &slope2], &[]);
+                    let stride = g.op("Mul", &[&half, &both], &[]);
+                    g.op("Add", &[&x, &stride], &[])
+                }
+                _ => euler,
+            };
+        }
+        g.op("Cast", &[&x], &[Attribute::Int("to", FLOAT)])
+    }
+
+    /// `config.json`'s account of the sampler the ONNX graph unrolls.
+    pub fn sampling_config(&self) -> serde_json::Value {
+        let s = &self.settings;
+        serde_json::json!({
+            "noise_input": "noise: standard-normal draws [batch, chunk_length, actions], fresh at every prediction",
+            "start": "x = sigma_max * noise",
+            "sigmas": karras_sigmas(s.inference_steps, &s.edm),
+            "solver": s.solver,
+            "edm": s.edm,
+            "denoiser": "D(x; sigma) = c_skip x + c_out F(c_in x; c_noise) with c_skip = sigma_data^2 / (sigma^2 + \
+                sigma_data^2), c_out = sigma sigma_data / sqrt(sigma^2 + sigma_data^2), c_in = 1 / sqrt(sigma^2 + \
+                sigma_data^2), c_noise = ln(sigma) / 4",
+            "step": "for each (s, next) of sigmas: k = (x - D(x; s)) / s; e = x + (next - s) k; Heun with next > 0: \
+                x = x + (next - s) / 2 (k + (e - D(e; next)) / next), else x = e",
+            "network_evaluations": evaluations(s.solver, s.inference_steps),
+            "precision": "x and the steps in float64, the denoiser in float32",
+            "unrolled_in_onnx": true,
+        })
     }
 }
 

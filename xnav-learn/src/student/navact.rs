@@ -214,23 +214,13 @@ impl NavAct {
 impl NavAct {
     /// The parameters with PyTorch's names and layouts (`python/xnav_policy.py` loads them).
     pub fn named_tensors(&self) -> Vec<(String, crate::export::onnx::Tensor)> {
-        use crate::export::layers::{
-            attention_tensors, feedforward_tensors, layer_norm_tensors, linear_tensors, values,
-        };
+        use crate::export::layers::{decoder_tensors, linear_tensors, values};
         let mut out = linear_tensors("laser", &self.laser);
         out.extend(linear_tensors("history", &self.history));
         out.extend(linear_tensors("proprioception", &self.proprioception));
         out.push(("memory_positions".into(), values(self.memory_positions.val())));
         out.push(("queries".into(), values(self.queries.val())));
-        for (i, layer) in self.decoder.layers.iter().enumerate() {
-            let p = format!("decoder.layers.{i}");
-            out.extend(attention_tensors(&format!("{p}.self_attn"), &layer.self_attn));
-            out.extend(attention_tensors(&format!("{p}.cross_attn"), &layer.cross_attn));
-            out.extend(feedforward_tensors(&format!("{p}.pwff"), &layer.pwff));
-            for (name, norm) in [("norm_1", &layer.norm_1), ("norm_2", &layer.norm_2), ("norm_3", &layer.norm_3)] {
-                out.extend(layer_norm_tensors(&format!("{p}.{name}"), norm));
-            }
-        }
+        out.extend(decoder_tensors("decoder", &self.decoder));
         out.extend(linear_tensors("head", &self.head));
         out
     }
@@ -239,18 +229,18 @@ impl NavAct {
     /// `laser`, `history`, `proprioception_goal` [B, `steps`, ·]; returns the standardised chunks
     /// [B, L_a, 14].
     pub fn to_onnx(&self, g: &mut crate::export::onnx::Graph, inputs: [&str; 3], steps: usize) -> String {
-        use crate::export::layers::{attention, feedforward, layer_norm, linear, values};
-        let [laser, history, proprioception_goal] = inputs;
-        let parts = [
-            linear(g, laser, "laser", &self.laser),
-            linear(g, history, "history", &self.history),
-            linear(g, proprioception_goal, "proprioception", &self.proprioception),
-        ];
-        let embedding =
-            g.op("Concat", &[&parts[0], &parts[1], &parts[2]], &[crate::export::onnx::Attribute::Int("axis", 2)]);
-        let positions = values(self.memory_positions.val());
-        let d = positions.shape[1];
-        let positions = g.constant("memory_positions", &[1, steps, d], &positions.data[..steps * d]);
+        use crate::export::layers::{
+            attention, encoder_memory, feedforward, layer_norm, linear, prenorm_decoder, values,
+        };
+        let laser = inputs[0];
+        let (embedding, positions) = encoder_memory(
+            g,
+            inputs,
+            [&self.laser, &self.history, &self.proprioception],
+            self.memory_positions.val(),
+            steps,
+        );
+        let d = self.memory_positions.val().dims()[1];
         let queries = values(self.queries.val());
         let chunk = queries.shape[0];
         let queries = g.constant("queries", &[1, chunk, d], &queries.data);
@@ -265,19 +255,7 @@ impl NavAct {
         match self.style {
             DecoderStyle::PreNorm => {
                 let memory = g.op("Add", &[&embedding, &positions], &[]);
-                x = queries;
-                for (i, layer) in self.decoder.layers.iter().enumerate() {
-                    let p = format!("decoder.layers.{i}");
-                    let r = layer_norm(g, &x, &format!("{p}.norm_3"), &layer.norm_3);
-                    let a = attention(g, &r, &r, &r, &format!("{p}.self_attn"), &layer.self_attn);
-                    x = g.op("Add", &[&x, &a], &[]);
-                    let r = layer_norm(g, &x, &format!("{p}.norm_1"), &layer.norm_1);
-                    let a = attention(g, &r, &memory, &memory, &format!("{p}.cross_attn"), &layer.cross_attn);
-                    x = g.op("Add", &[&x, &a], &[]);
-                    let r = layer_norm(g, &x, &format!("{p}.norm_2"), &layer.norm_2);
-                    let f = feedforward(g, &r, &format!("{p}.pwff"), &layer.pwff);
-                    x = g.op("Add", &[&x, &f], &[]);
-                }
+                x = prenorm_decoder(g, &queries, &memory, "decoder", &self.decoder);
             }
             DecoderStyle::Act => {
                 let keys = g.op("Add", &[&embedding, &positions], &[]);

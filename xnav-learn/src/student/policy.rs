@@ -93,6 +93,18 @@ impl<M: StudentModel> StudentPolicy<M> {
     /// `observation_steps` observations, oldest first), before any chunk strategy: [window][step
     /// of the chunk][unified action]. A sampling network draws from a fixed seed.
     pub fn predict_chunks(&self, windows: &[Vec<Vec<f32>>]) -> Vec<Vec<Vec<f32>>> {
+        self.predict_chunks_with(windows, &mut |model, laser, history, prop| {
+            model.predict(laser, history, prop, &mut Rng::new(0)).0
+        })
+    }
+
+    /// [`Self::predict_chunks`] with `predict` in place of the network's own: standardised
+    /// encoder inputs [B, L_o, ·] → standardised chunks (an export feeds a sampler its noise).
+    pub fn predict_chunks_with(
+        &self,
+        windows: &[Vec<Vec<f32>>],
+        predict: &mut dyn FnMut(&M, Tensor<3>, Tensor<3>, Tensor<3>) -> Tensor<3>,
+    ) -> Vec<Vec<Vec<f32>>> {
         let (lo, la, a) = (self.file.shape.observation_steps, self.file.shape.chunk_length, self.file.shape.actions);
         let (mut laser, mut history, mut prop) = (Vec::new(), Vec::new(), Vec::new());
         for window in windows {
@@ -108,7 +120,7 @@ impl<M: StudentModel> StudentPolicy<M> {
             let w = v.len() / (n * lo);
             Tensor::<3>::from_data(TensorData::new(v, [n, lo, w]), &self.device)
         };
-        let (out, _) = self.model.predict(t(laser), t(history), t(prop), &mut Rng::new(0));
+        let out = predict(&self.model, t(laser), t(history), t(prop));
         let mut values: Vec<f32> = out.into_data().try_to_vec::<f32>().expect("f32 tensor");
         self.file.normalization.action.invert(&mut values);
         values.chunks(la * a).map(|c| c.chunks(a).map(<[f32]>::to_vec).collect()).collect()

@@ -116,6 +116,27 @@ pub struct LaserScan {
     /// A depth pixel is an obstacle only if its hit point stands this much above the ground
     /// beneath it, so the floor never becomes one [m].
     pub obstacle_min_height: f64,
+    /// What a ray reads where the camera sees an obstacle nearer than its `near` limit.
+    #[serde(default, skip_serializing_if = "TooClose::is_no_return")]
+    pub too_close: TooClose,
+}
+
+/// How the laser reads a pixel whose obstacle is nearer than the camera can range.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TooClose {
+    /// As if nothing were there: the maximum range, as a camera that reports too close and too
+    /// far alike as invalid (a RealSense's 0). A robot pressed against a box then sees free space.
+    #[default]
+    NoReturn,
+    /// The laser's `min_range`: too close is a detection, as ROS REP 117 has it (−Inf) and a ZED
+    /// reports it, and the unified laser's 0.2 m minimum (Section IV.B.1) is where it shows.
+    MinimumRange,
+}
+
+impl TooClose {
+    fn is_no_return(&self) -> bool {
+        *self == TooClose::NoReturn
+    }
 }
 
 /// The unified observation and action space shared by all robots (eq. 10).

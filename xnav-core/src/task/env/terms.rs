@@ -259,6 +259,7 @@ mod tests {
                 min_range: 0.2,
                 max_range: 8.0,
                 obstacle_min_height: 0.1,
+                too_close: crate::config::experiment::TooClose::NoReturn,
             },
             history_steps: 5,
             gait_clock: false,
