@@ -26,13 +26,28 @@ fn print_run(project: &Project, outcome: RunOutcome) -> ExitCode {
         }
         RunOutcome::JobFinished => {}
         RunOutcome::Planned(jobs) => {
-            for job in jobs {
+            for job in &jobs {
+                let estimate = match (job.decision, job.estimate) {
+                    (xnav_run::jobs::Decision::Reuse, _) => String::new(),
+                    (_, Some((seconds, source))) => format!("  ~{} ({source})", minutes(seconds)),
+                    (_, None) => "  ~? (never run here)".into(),
+                };
                 println!(
-                    "{:<8} {:<36} key {}  after [{}]",
+                    "{:<8} {:<36} key {}  after [{}]{estimate}",
                     format!("{:?}", job.decision).to_lowercase(),
                     job.id,
                     job.key,
                     job.after.join(", ")
+                );
+            }
+            let pending: Vec<_> = jobs.iter().filter(|j| j.decision != xnav_run::jobs::Decision::Reuse).collect();
+            let known: f64 = pending.iter().filter_map(|j| j.estimate.map(|e| e.0)).sum();
+            let unknown = pending.iter().filter(|j| j.estimate.is_none()).count();
+            if !pending.is_empty() {
+                println!(
+                    "estimated: {} of work one job after another, from the times recorded here{}",
+                    minutes(known),
+                    if unknown > 0 { format!(", plus {unknown} jobs never run here") } else { String::new() }
                 );
             }
         }
@@ -291,4 +306,13 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Seconds as minutes (or hours) for an estimate.
+fn minutes(seconds: f64) -> String {
+    if seconds >= 5400.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.0} min", (seconds / 60.0).max(1.0))
+    }
 }

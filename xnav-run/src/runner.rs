@@ -138,6 +138,42 @@ pub struct PlannedJob {
     pub key: String,
     /// The ids of the jobs it waits for.
     pub after: Vec<String>,
+    /// Its estimated wall time [s] and where the estimate comes from, for a job to run or
+    /// resume; `None` where nothing here measured it.
+    pub estimate: Option<(f64, &'static str)>,
+}
+
+/// What each job is expected to take, from the times recorded here: its own last run at its
+/// path (whatever its key then), else, for an evaluation, the mean of this method's recorded
+/// cells. Recorded seconds are those of the machine that ran them.
+fn estimates(jobs: &[Job], decisions: &[Decision]) -> Vec<Option<(f64, &'static str)>> {
+    let recorded: Vec<Option<f64>> = jobs
+        .iter()
+        .map(|j| read_status(&j.status_path).filter(|s| s.finished && s.seconds > 0.0).map(|s| s.seconds))
+        .collect();
+    let method_of = |j: &Job| match &j.kind {
+        JobKind::Evaluate { method, .. } => Some(method.clone()),
+        _ => None,
+    };
+    jobs.iter()
+        .zip(decisions)
+        .enumerate()
+        .map(|(i, (job, decision))| {
+            if *decision == Decision::Reuse {
+                return None;
+            }
+            if let Some(seconds) = recorded[i] {
+                return Some((seconds, "its last run here"));
+            }
+            let method = method_of(job)?;
+            let cells: Vec<f64> = (0..jobs.len())
+                .filter(|&j| method_of(&jobs[j]).as_ref() == Some(&method))
+                .filter_map(|j| recorded[j])
+                .collect();
+            (!cells.is_empty())
+                .then(|| (cells.iter().sum::<f64>() / cells.len() as f64, "this method's other cells here"))
+        })
+        .collect()
 }
 
 /// Runs an experiment's whole pipeline: its job graph planned, decided and executed.
@@ -247,11 +283,13 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         let planned = jobs
             .iter()
             .zip(&decisions)
-            .map(|(job, decision)| PlannedJob {
+            .zip(estimates(&jobs, &decisions))
+            .map(|((job, decision), estimate)| PlannedJob {
                 decision: *decision,
                 id: job.id.clone(),
                 key: job.key.clone(),
                 after: job.deps.iter().map(|&d| jobs[d].id.clone()).collect(),
+                estimate,
             })
             .collect();
         return Ok(RunOutcome::Planned(planned));
@@ -773,6 +811,40 @@ pub fn status(run_dir: &Path) -> Result<RunStatus, RunError> {
 mod tests {
     use super::*;
     use crate::artifacts::ArtifactRecord;
+
+    #[test]
+    fn estimates_come_from_a_jobs_last_run_or_its_methods_other_cells() {
+        let dir = std::env::temp_dir().join(format!("xnav-estimates-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let finished = |seconds| JobStatus { finished: true, seconds, ..JobStatus::started("old key") };
+        write_status(&dir.join("dp.json"), &finished(600.0)).unwrap();
+        write_status(&dir.join("dp_go2.json"), &finished(100.0)).unwrap();
+        write_status(&dir.join("dp_a1.json"), &finished(200.0)).unwrap();
+        let job = |id: &str, kind: JobKind, file: &str| Job {
+            id: id.into(),
+            kind,
+            key: "k".into(),
+            deps: Vec::new(),
+            status_path: dir.join(file),
+        };
+        let evaluate = |m: &str, r: &str| JobKind::Evaluate { method: m.into(), robot: r.into() };
+        let jobs = vec![
+            job("policy/dp", JobKind::Policy("dp".into()), "dp.json"),
+            job("evaluate/dp/go2", evaluate("dp", "go2"), "dp_go2.json"),
+            job("evaluate/dp/a1", evaluate("dp", "a1"), "dp_a1.json"),
+            job("evaluate/dp/jackal", evaluate("dp", "jackal"), "dp_jackal.json"),
+            job("evaluate/cp/jackal", evaluate("cp", "jackal"), "cp_jackal.json"),
+        ];
+        let run = vec![Decision::Run; jobs.len()];
+        let e = estimates(&jobs, &run);
+        assert_eq!(e[0], Some((600.0, "its last run here")));
+        assert_eq!(e[3], Some((150.0, "this method's other cells here")));
+        assert_eq!(e[4], None, "no cell of CP ran here");
+        let mut reused = run.clone();
+        reused[0] = Decision::Reuse;
+        assert_eq!(estimates(&jobs, &reused)[0], None, "a reused job costs nothing");
+        let _ = std::fs::remove_dir_all(dir);
+    }
 
     #[test]
     fn a_missing_dataset_that_only_finished_jobs_read_is_not_collected_again() {
