@@ -203,7 +203,8 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     for variant in ["xnav_ec", "xnav_wo_te", "xnav_fte"] {
         for robot in ["go2", "jackal"] {
             let eval = line(&format!("evaluate/{variant}/{robot}"));
-            assert!(eval.starts_with("run ") && eval.ends_with("after [policy/xnav]"), "{eval}");
+            // A fresh results folder has no recorded times to estimate from.
+            assert!(eval.starts_with("run ") && eval.ends_with("after [policy/xnav]  ~? (never run here)"), "{eval}");
         }
         assert!(
             !stdout.lines().any(|l| l.split_whitespace().nth(1) == Some(&format!("policy/{variant}"))),
@@ -215,7 +216,7 @@ fn dry_run_lists_every_job_and_writes_nothing() {
         line("evaluate/xnav/go2").split_whitespace().nth(3),
         "a variant's key is its own"
     );
-    assert!(line("policy/xnav_l1").ends_with("after [demonstrations]"));
+    assert!(line("policy/xnav_l1").contains("after [demonstrations]  ~?"));
     assert!(line("report").contains("evaluate/xnav_wo_te/go2"));
     assert_eq!(
         stdout.lines().filter(|l| l.split_whitespace().nth(1).is_some_and(|id| id.starts_with("evaluate/"))).count(),
@@ -224,11 +225,12 @@ fn dry_run_lists_every_job_and_writes_nothing() {
     );
     // The reference rows train nothing: the Expert row waits for the experts, the Planner for nothing.
     assert!(
-        line("evaluate/expert/go2").ends_with("after [expert/small_quad, expert/large_quad, expert/wheeled]"),
+        line("evaluate/expert/go2").contains("after [expert/small_quad, expert/large_quad, expert/wheeled]"),
         "{}",
         line("evaluate/expert/go2")
     );
-    assert!(line("evaluate/planner/jackal").ends_with("after []"));
+    assert!(line("evaluate/planner/jackal").contains("after []"));
+    assert!(stdout.lines().last().is_some_and(|l| l.starts_with("estimated: ")), "the total comes last:\n{stdout}");
     assert!(
         !stdout
             .lines()
