@@ -465,6 +465,28 @@ fn time_network<M: xnav_learn::student::policy::Buildable + Sync>(
     })
 }
 
+/// Seconds per observation encoded and per chunk decoded by Nav-ACT's streaming engine
+/// (`xnav_learn::student::streaming`) at batch 1, on the network `time_network` builds.
+fn time_streaming(plan: &StudentPlan, shape: &NavActShape, seconds: f64) -> Result<(f64, f64), CliError> {
+    use xnav_learn::student::streaming::NavActStream;
+    let model = fresh::<NavAct>(&plan.network, shape, &burn::prelude::Device::flex(), 1)?;
+    let mut stream = NavActStream::new(&model, shape)?;
+    let input = |w: usize, t: usize| (0..w).map(|i| ((i + 97 * t) as f32 * 0.01).sin()).collect::<Vec<f32>>();
+    let steps: Vec<[Vec<f32>; 3]> = (0..16)
+        .map(|t| [input(shape.laser, t), input(shape.history, t), input(shape.proprioception + shape.goal, t)])
+        .collect();
+    let mut t = 0;
+    let observe_s = time_it(seconds / 2.0, &mut || {
+        t += 1;
+        let [laser, history, proprioception_goal] = &steps[t % steps.len()];
+        stream.observe(laser, history, proprioception_goal);
+    });
+    let predict_s = time_it(seconds / 2.0, &mut || {
+        std::hint::black_box(stream.predict());
+    });
+    Ok((observe_s, predict_s))
+}
+
 /// Per method and robot kind: latency of one action at batch 1 on one core, batched actions/s,
 /// network evaluations per action and training samples/s.
 fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, CliError> {
@@ -516,6 +538,10 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
                 args.seconds,
             )?,
         };
+        let streaming = match &plan.network {
+            NetworkSpec::NavAct => Some(time_streaming(&plan, &shape, args.seconds)?),
+            _ => None,
+        };
         for (kind, strategy) in [("wheeled", plan.inference.wheeled), ("quadruped", plan.inference.quadruped)] {
             // Chunks predicted per action, counted by the executor itself over 60 steps.
             let mut executor = xnav_learn::student::chunks::ChunkExecutor::new(
@@ -538,6 +564,8 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
                 "robot_kind": kind,
                 "inference": format!("{strategy:?}"),
                 "latency_ms_batch1": 1e3 * timings.latency_s * chunks_per_action,
+                // Every step encodes its observation; a chunk is decoded when the strategy needs one.
+                "streaming_latency_ms_batch1": streaming.map(|(observe_s, predict_s)| 1e3 * (observe_s + predict_s * chunks_per_action)),
                 "actions_per_s_batched": args.batch as f64 / timings.batched_s / chunks_per_action,
                 "batch": args.batch,
                 "network_evals_per_action": evals_per_action,
@@ -556,8 +584,10 @@ fn bench_policy(project: &Project, args: &BenchPolicyArgs) -> Result<ExitCode, C
         println!("{report}");
     } else {
         for r in &rows {
+            let streamed =
+                r["streaming_latency_ms_batch1"].as_f64().map_or(String::new(), |ms| format!(" ({ms:.3} ms streamed)"));
             println!(
-                "{:<10} {:<9} {:<16} {:>9} params  {:>8.3} ms/action at batch 1 (1 core)  {:>8.0} actions/s at batch \
+                "{:<10} {:<9} {:<16} {:>9} params  {:>8.3} ms/action at batch 1 (1 core){streamed}  {:>8.0} actions/s at batch \
                     {}  {:>5.2} network evals/action  {:>6.0} training samples/s",
                 r["method"].as_str().unwrap_or(""),
                 r["robot_kind"].as_str().unwrap_or(""),

@@ -15,4 +15,5 @@ pub mod navact;
 pub mod nets;
 pub mod policy;
 pub mod sensitivity;
+pub mod streaming;
 pub mod train;

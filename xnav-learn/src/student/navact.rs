@@ -211,6 +211,29 @@ impl NavAct {
     }
 }
 
+/// A Nav-ACT network's layers, for engines that run them outside burn
+/// ([`super::streaming::NavActStream`]).
+pub(crate) struct NavActParts<'a> {
+    /// The laser, history and proprioception-and-goal encoders.
+    pub encoders: [&'a Linear; 3],
+    pub memory_positions: Tensor<2>,
+    pub queries: Tensor<2>,
+    pub decoder: &'a TransformerDecoder,
+    pub head: &'a Linear,
+}
+
+impl NavAct {
+    pub(crate) fn parts(&self) -> NavActParts<'_> {
+        NavActParts {
+            encoders: [&self.laser, &self.history, &self.proprioception],
+            memory_positions: self.memory_positions.val(),
+            queries: self.queries.val(),
+            decoder: &self.decoder,
+            head: &self.head,
+        }
+    }
+}
+
 impl NavAct {
     /// The parameters with PyTorch's names and layouts (`python/xnav_policy.py` loads them).
     pub fn named_tensors(&self) -> Vec<(String, crate::export::onnx::Tensor)> {
