@@ -132,6 +132,8 @@ mod on_wgpu {
         };
         let mut training = r.settings.distillation.training;
         training.epochs = 1;
+        // Half the episodes held out, so that the validation loss is computed on the GPU too.
+        training.validation_fraction = 0.5;
         let out = scratch("student");
         let run = StudentRun {
             method: "xnav".into(),
