@@ -43,7 +43,8 @@ mod on_wgpu {
         }
         for dir in ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d"] {
             if let Ok(entries) = std::fs::read_dir(dir) {
-                found.extend(entries.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "json")));
+                found
+                    .extend(entries.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "json")));
             }
         }
         found
@@ -94,7 +95,9 @@ mod on_wgpu {
             stop_after: None,
         };
         let started = std::time::Instant::now();
-        let Outcome::Finished(summary) = train_expert(setup, &options, &mut |_, _| {}).unwrap() else { panic!("paused") };
+        let Outcome::Finished(summary) = train_expert(setup, &options, &mut |_, _| {}).unwrap() else {
+            panic!("paused")
+        };
         eprintln!("wgpu: one smoke expert iteration in {:.1} s", started.elapsed().as_secs_f64());
         assert_eq!(summary.iterations, 1);
         for row in read_metrics(&out.join("metrics.csv"), usize::MAX).unwrap() {
