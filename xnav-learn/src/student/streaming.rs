@@ -38,7 +38,7 @@ const PANEL: usize = 16;
 const ROWS: usize = 6;
 
 fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().try_to_vec::<f32>().expect("f32 tensor")
+    crate::export::layers::values(t).data
 }
 
 /// A linear layer with its weight in panels: `panels[p][k][j]` = `W[k, 16 p + j]` (zero past
@@ -244,7 +244,7 @@ impl FeedForward {
     }
 }
 
-/// Exact GELU, `x (1 + erf(x / √2)) / 2`, with erf as a rational function (Eigen's
+/// GELU in its erf form, `x (1 + erf(x / √2)) / 2` (burn's), with erf as a rational function (Eigen's
 /// `generic_fast_erf_float`: within 1e-6 of libm's erff, the test checks). libm's erff was a
 /// third of the decoder's time.
 fn gelu(values: &mut [f32]) {
