@@ -287,6 +287,16 @@ fn a_method_given_no_epochs_is_named() {
     );
 }
 
+#[test]
+fn an_on_policy_share_outside_zero_to_one_is_named() {
+    let value = r#"distillation.on_policy_by_method={"xnav": {"rounds": 1, "episodes_per_expert": 8, "expert_share": 1.5, "epochs": 1}}"#;
+    let lines = errors(&["config", "show", "table3", "--set", value], &[]);
+    assert_eq!(
+        lines,
+        [format!("--set {value}: distillation.on_policy_by_method.xnav.expert_share: must lie in [0, 1], got 1.5")]
+    );
+}
+
 /// The suite of before 2026-12-15 (start and goal on the boundary, at least 6 m apart) asks
 /// Create3 for more than its 0.306 m/s covers in 750 × 0.02 s: rejected, at the robot's name,
 /// with the numbers. The shipped suite passes, and the explicit setting lets the old one run.

@@ -480,6 +480,7 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         stop_after: None,
         device: device.clone(),
         teacher: None,
+        warm_start: None,
     };
     xnav_learn::student::train::train_student::<xnav_learn::student::nets::BcNet>(&set, &run, &mut |_| {}).unwrap();
     for name in ["policy.json", "model.bpk"] {

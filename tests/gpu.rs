@@ -157,6 +157,7 @@ mod on_wgpu {
             stop_after: None,
             device: wgpu(),
             teacher: None,
+            warm_start: None,
         };
         let started = std::time::Instant::now();
         let StudentOutcome::Finished { policy_dir, metrics, .. } =

@@ -218,6 +218,7 @@ fn student_run(
         stop_after,
         device: xnav_learn::device::device("flex").unwrap(),
         teacher: None,
+        warm_start: None,
     }
 }
 
@@ -390,6 +391,61 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
     for dir in [teacher_out, whole, split] {
         let _ = std::fs::remove_dir_all(dir);
     }
+}
+
+/// DAgger's mixture (`distillation.on_policy_by_method`): with β = 1 the expert drives and what
+/// it did is recorded, as in a collection without noise; with β = 0 the student drives and the
+/// expert's action at each state is still what is recorded; a round's training starts from the
+/// student's own weights and normalisation.
+#[test]
+fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
+    use xnav_core::config::experiment::OnPolicy;
+    use xnav_learn::student::on_policy::collect_on_policy;
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let out = scratch("on-policy");
+    let StudentOutcome::Finished { policy_dir, .. } =
+        train_student::<NavAct>(&set, &student_run(&r, &out.join("base"), 1, false, None), &mut |_| {}).unwrap()
+    else {
+        panic!()
+    };
+    let s = setup(&r, RobotGroup::Wheeled);
+    let device = xnav_learn::device::device("flex").unwrap();
+    let level = r.settings.demonstrations.level;
+    let run = |share: f64, seed: u64| {
+        let mut student = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
+        let settings = OnPolicy { rounds: 1, episodes_per_expert: 3, expert_share: share, epochs: 1 };
+        collect_on_policy(&s, &expert(&s), &mut student, &settings, level, seed, 40, &mut |_| {})
+    };
+    let expert_driven = run(1.0, 3);
+    assert_eq!(expert_driven.episodes.len(), 3);
+    assert_eq!(expert_driven.episodes.iter().map(|e| e.episode_id).collect::<Vec<_>>(), [40, 41, 42]);
+    let pairs: Vec<_> = expert_driven.episodes.iter().flat_map(|e| executed_and_recorded(&r, e)).collect();
+    assert!(!pairs.is_empty() && pairs.iter().all(|(executed, recorded)| executed == recorded));
+
+    let student_driven = run(0.0, 3);
+    let pairs: Vec<_> = student_driven.episodes.iter().flat_map(|e| executed_and_recorded(&r, e)).collect();
+    let differing = pairs.iter().filter(|(executed, recorded)| executed != recorded).count();
+    assert!(
+        differing * 10 >= pairs.len() * 9,
+        "with β = 0 only {differing} of {} steps executed something other than the expert's label",
+        pairs.len()
+    );
+    assert_eq!(run(0.0, 3).episodes, student_driven.episodes, "the mixture and the student are seeded");
+
+    // A round continues the student: its normalisation is kept, not refitted to the new data.
+    let mut more = set.clone();
+    more.episodes.extend(student_driven.episodes);
+    let round =
+        StudentRun { warm_start: Some(policy_dir.clone()), ..student_run(&r, &out.join("round"), 1, false, None) };
+    let StudentOutcome::Finished { policy_dir: continued, .. } =
+        train_student::<NavAct>(&more, &round, &mut |_| {}).unwrap()
+    else {
+        panic!()
+    };
+    let file = |dir: &Path| xnav_learn::student::policy::read_student_file(dir, None).unwrap().normalization;
+    assert_eq!(file(&continued), file(&policy_dir));
+    let _ = std::fs::remove_dir_all(out);
 }
 
 #[test]

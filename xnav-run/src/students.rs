@@ -290,6 +290,10 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     let device = xnav_learn::device::device(&args.run.backend)?;
     let students = settings.distillation.students_folder(&profile);
     let out_dir = results.join("policies").join(&students).join(&args.method);
+    // With on-policy rounds the demonstrations' training is the first stage, in `base/`; the
+    // last round's policy becomes the method's.
+    let on_policy = settings.distillation.on_policy_of(&args.method);
+    let first_stage_dir = if on_policy.is_some() { out_dir.join("base") } else { out_dir.clone() };
     let teacher_dir = match &plan.teacher {
         Some(teacher) => {
             let dir = results.join("policies").join(&students).join(teacher).join("policy");
@@ -314,8 +318,8 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         loss: plan.loss,
         training: settings.distillation.for_method(&args.method).training,
         seed: settings.distillation.student_training_seed(settings.seed, &args.method),
-        out_dir: out_dir.clone(),
-        resume: args.run.resume,
+        out_dir: first_stage_dir.clone(),
+        resume: args.run.resume && (on_policy.is_none() || has_checkpoint(&first_stage_dir)),
         resolved_ron: to_ron_string(&crate::setup::narrowed_to(
             &resolved,
             crate::setup::SharedJob::Policy(&args.method),
@@ -323,6 +327,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         stop_after: args.run.stop_after,
         device: device.clone(),
         teacher: teacher_dir,
+        warm_start: None,
     };
     let parameters = match &plan.network {
         NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
@@ -342,9 +347,14 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         project.display(&out_dir).display()
     );
     let started = Instant::now();
-    let mut bar: Option<Progress> = None;
+    let mut bar: Option<(usize, Progress)> = None;
     let mut on_batch = |p: xnav_learn::student::train::StudentProgress| {
-        let bar = bar.get_or_insert_with(|| Progress::new(format!("{} epochs", args.method), p.epochs * p.batches));
+        // An on-policy round is a training of its own, over more data: a bar of its own.
+        let total = p.epochs * p.batches;
+        if bar.as_ref().is_none_or(|(t, _)| *t != total) {
+            bar = Some((total, Progress::new(format!("{} epochs", args.method), total)));
+        }
+        let (_, bar) = bar.as_mut().expect("set above");
         bar.update(
             p.epoch * p.batches + p.batch,
             &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss),
@@ -356,8 +366,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &run, &mut on_batch),
         NetworkSpec::Consistency(_) => train_student::<CpNet>(&set, &run, &mut on_batch),
     }?;
-    let train_minutes = started.elapsed().as_secs_f64() / 60.0;
-    let (policy_dir, metrics, next_action_mse_by_group) = match outcome {
+    let (mut policy_dir, mut metrics, mut next_action_mse_by_group) = match outcome {
         StudentOutcome::Paused { epoch } => {
             return Ok(PolicyTraining::Paused { epoch });
         }
@@ -365,8 +374,74 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
             (policy_dir, metrics, next_action_mse_by_group)
         }
     };
-    // The student against its teachers on held-out embodiments of the training groups.
     let threads = args.run.threads.unwrap_or_else(all_cores);
+    let mut set = set;
+    let mut rounds = Vec::new();
+    if let Some(on_policy) = on_policy {
+        let rounds_dir = out_dir.join("on_policy");
+        if !args.run.resume && rounds_dir.exists() {
+            // A fresh training's rounds follow its own first stage, not an earlier run's.
+            std::fs::remove_dir_all(&rounds_dir).map_err(|error| RunError::Io { path: rounds_dir.clone(), error })?;
+        }
+        for round in 1..=on_policy.rounds {
+            let round_dir = rounds_dir.join(format!("round_{round}"));
+            let (episodes, report) = on_policy_episodes(
+                &resolved,
+                &results,
+                &profile,
+                &args.method,
+                &policy_dir,
+                &shape,
+                &on_policy,
+                round,
+                set.episodes.iter().map(|e| e.episode_id + 1).max().unwrap_or(0),
+                &round_dir,
+                threads,
+            )?;
+            set.episodes.extend(episodes);
+            let round_run = StudentRun {
+                out_dir: round_dir.clone(),
+                resume: args.run.resume && has_checkpoint(&round_dir),
+                training: xnav_core::config::experiment::PolicyTraining { epochs: on_policy.epochs, ..run.training },
+                seed: derive(run.seed, &["on-policy", &round.to_string()]),
+                stop_after: None,
+                warm_start: Some(policy_dir.clone()),
+                ..run.clone()
+            };
+            say!(
+                "on-policy round {round}/{}: training {} epochs on {} episodes / {} steps, from {}",
+                on_policy.rounds,
+                on_policy.epochs,
+                set.episodes.len(),
+                set.steps(),
+                project.display(&policy_dir).display()
+            );
+            let outcome = match &plan.network {
+                NetworkSpec::NavAct => train_student::<NavAct>(&set, &round_run, &mut on_batch),
+                NetworkSpec::Bc { .. } => train_student::<BcNet>(&set, &round_run, &mut on_batch),
+                NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &round_run, &mut on_batch),
+                NetworkSpec::Consistency(_) => train_student::<CpNet>(&set, &round_run, &mut on_batch),
+            }?;
+            let StudentOutcome::Finished { policy_dir: dir, metrics: m, next_action_mse_by_group: mse, .. } = outcome
+            else {
+                unreachable!("an on-policy round has no pause point")
+            };
+            (policy_dir, next_action_mse_by_group) = (dir, mse);
+            metrics.extend(m);
+            rounds.push(report);
+        }
+        let final_dir = out_dir.join("policy");
+        std::fs::create_dir_all(&final_dir).map_err(|error| RunError::Io { path: final_dir.clone(), error })?;
+        for name in ["policy.json", "model.bpk"] {
+            let bytes = std::fs::read(policy_dir.join(name))
+                .map_err(|error| RunError::Io { path: policy_dir.join(name), error })?;
+            write_atomic(&final_dir.join(name), &bytes)
+                .map_err(|error| RunError::Io { path: final_dir.join(name), error })?;
+        }
+        policy_dir = final_dir;
+    }
+    let train_minutes = started.elapsed().as_secs_f64() / 60.0;
+    // The student against its teachers on held-out embodiments of the training groups.
     let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
     let mut groups = Vec::new();
     if episodes == 0 {
@@ -424,6 +499,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         "dataset": data_path,
         "dataset_episodes": set.episodes.len(),
         "dataset_steps": set.steps(),
+        "on_policy_rounds": rounds,
         "groups": groups,
         "command": command_line(),
     });
@@ -431,4 +507,94 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes())
         .map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
     Ok(PolicyTraining::Finished { out_dir, summary })
+}
+
+fn has_checkpoint(dir: &Path) -> bool {
+    dir.join("checkpoints").join("latest.json").exists()
+}
+
+/// One on-policy round's episodes: read back from `round_dir/episodes.parquet` when an earlier
+/// call wrote them, else collected with every expert group (each driven by the student at
+/// `policy_dir`) and written there. Also what each group's collection did.
+#[allow(clippy::too_many_arguments)]
+fn on_policy_episodes(
+    resolved: &ResolvedExperiment,
+    results: &Path,
+    profile: &str,
+    method: &str,
+    policy_dir: &Path,
+    shape: &NavActShape,
+    on_policy: &xnav_core::config::experiment::OnPolicy,
+    round: usize,
+    first_episode_id: u64,
+    round_dir: &Path,
+    threads: usize,
+) -> Result<(Vec<xnav_core::task::demos::DemoEpisode>, serde_json::Value), RunError> {
+    let settings = &resolved.settings;
+    let layout = unified_layout(&settings.unified);
+    let path = round_dir.join("episodes.parquet");
+    if path.exists() {
+        let (set, meta) = xnav_data::demos::read(&path, &layout)?;
+        say!("on-policy round {round}: {} episodes read from {}", set.episodes.len(), path.display());
+        return Ok((set.episodes, serde_json::json!({ "round": round, "groups": meta.experts })));
+    }
+    let mut episodes = Vec::new();
+    let mut contributions = Vec::new();
+    for spec in &settings.experts.groups {
+        let setup = expert_setup(resolved, spec.group, threads, "flex")?;
+        let name = spec.group.snake_name();
+        let expert_dir = expert_policy_dir(results, profile, name);
+        let expert = ExpertPolicy::load(&expert_dir, &setup.device)?;
+        let hash = content_hash(&[&expert_dir.join("policy.json"), &expert_dir.join("model.bpk")])
+            .map_err(|e| RunError::Io { path: expert_dir.clone(), error: e })?;
+        let mut student = load_policy(method, policy_dir, &layout, Some(shape), &setup.device)?;
+        let seed = derive(settings.seed, &["on-policy", method, name, &round.to_string()]);
+        let mut bar =
+            Progress::new(format!("on-policy round {round}: {method} drives {name}"), on_policy.episodes_per_expert);
+        let collected = xnav_learn::student::on_policy::collect_on_policy(
+            &setup,
+            &expert,
+            student.as_mut(),
+            on_policy,
+            settings.demonstrations.level,
+            seed,
+            first_episode_id + episodes.len() as u64,
+            &mut |p| {
+                bar.update(
+                    p.kept,
+                    &format!("success {:.1}%", 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64),
+                )
+            },
+        );
+        let steps: usize = collected.episodes.iter().map(|e| e.steps()).sum();
+        say!(
+            "on-policy round {round}, {name}: {} episodes ({steps} steps), {:.1}% successful",
+            collected.episodes.len(),
+            100.0 * collected.successes as f64 / collected.episodes_run.max(1) as f64
+        );
+        contributions.push(ExpertContribution {
+            expert_id: name.into(),
+            checkpoint_hash: hash,
+            level: collected.level,
+            episodes_run: collected.episodes_run,
+            successes: collected.successes,
+            kept: collected.episodes.len(),
+            steps,
+        });
+        episodes.extend(collected.episodes);
+    }
+    let set = DemoSet { observation: layout, episodes };
+    let meta = DatasetMeta {
+        format: FORMAT.into(),
+        observation_slices: DatasetMeta::slices_of(&set.observation),
+        action_size: xnav_core::task::layout::unified_action_layout().size(),
+        episodes: set.episodes.len(),
+        steps: set.steps(),
+        experts: contributions,
+        command: command_line(),
+        resolved_config: String::new(),
+    };
+    std::fs::create_dir_all(round_dir).map_err(|error| RunError::Io { path: round_dir.to_path_buf(), error })?;
+    xnav_data::demos::write(&path, &set, &meta)?;
+    Ok((set.episodes, serde_json::json!({ "round": round, "groups": meta.experts })))
 }

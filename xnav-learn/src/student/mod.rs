@@ -13,6 +13,7 @@ pub mod fit;
 pub mod init;
 pub mod navact;
 pub mod nets;
+pub mod on_policy;
 pub mod policy;
 pub mod sensitivity;
 pub mod streaming;

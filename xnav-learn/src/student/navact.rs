@@ -369,6 +369,7 @@ mod tests {
             },
             epochs_by_method: Default::default(),
             student_seed: 0,
+            on_policy_by_method: Default::default(),
         };
         NavActShape::new(&layout, &distillation, 4, 6)
     }

@@ -59,6 +59,10 @@ pub struct StudentRun {
     pub device: Device,
     /// The teacher's policy folder, for a distilled student.
     pub teacher: Option<PathBuf>,
+    /// A trained policy folder to start from, its weights and its normalisation (an on-policy
+    /// round continues its student so), instead of fresh weights and a normalisation fitted to
+    /// the data.
+    pub warm_start: Option<PathBuf>,
 }
 
 /// One epoch's numbers, one row of `metrics.csv`.
@@ -324,12 +328,24 @@ pub fn train_student<M: Buildable>(
         _ => {
             let (train, val) =
                 split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
-            let normalization = Normalization::fit(set, &train);
-            let model = fresh::<M>(&run.network, &run.shape, &device, derive(run.seed, &["init"]))?.prepare_training(
-                run.teacher.as_deref(),
-                true,
-                &device,
-            )?;
+            let (model, normalization) = match &run.warm_start {
+                Some(dir) => {
+                    let file = super::policy::read_student_file(dir, Some(&run.shape))?;
+                    let model = crate::device::load_module(
+                        unloaded::<M>(&run.network, &run.shape, &device)?,
+                        &dir.join("model.bpk"),
+                    )?;
+                    (model.prepare_training(run.teacher.as_deref(), false, &device)?, file.normalization)
+                }
+                None => (
+                    fresh::<M>(&run.network, &run.shape, &device, derive(run.seed, &["init"]))?.prepare_training(
+                        run.teacher.as_deref(),
+                        true,
+                        &device,
+                    )?,
+                    Normalization::fit(set, &train),
+                ),
+            };
             let state = StudentState {
                 epoch: 0,
                 shape: run.shape.clone(),

@@ -157,6 +157,33 @@ pub struct Distillation {
     /// one results folder and a student's spread over seeds can be measured.
     #[serde(default, skip_serializing_if = "is_zero_u64")]
     pub student_seed: u64,
+    /// Methods (by name) that go on, after their training on the demonstrations, with rounds of
+    /// on-policy labels (DAgger, Ross et al. 2011; not in the paper): the student drives, the
+    /// experts label the states it reaches, and it trains on. A method without an entry trains
+    /// on the demonstrations alone, as the paper does.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub on_policy_by_method: BTreeMap<String, OnPolicy>,
+}
+
+/// Rounds of on-policy labels (DAgger) after a student's training on the demonstrations.
+///
+/// Each round every expert's group is driven by the student from the previous round on the
+/// collection level's subfields, one fresh embodiment per episode. At each step the executed
+/// action is the expert's with probability `expert_share` and the student's otherwise (Ross et
+/// al.'s β mixture); every step is recorded with the expert's action as its label. The student
+/// then trains `epochs` more epochs, from its weights and normalisation, on the demonstrations
+/// and every round's episodes so far.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OnPolicy {
+    /// Rounds of collection and training.
+    pub rounds: usize,
+    /// Episodes recorded per expert group in each round.
+    pub episodes_per_expert: usize,
+    /// Probability that a step executes the expert's action instead of the student's (β).
+    pub expert_share: f64,
+    /// Epochs of training after each round's collection.
+    pub epochs: usize,
 }
 
 fn is_zero_u64(x: &u64) -> bool {
@@ -187,11 +214,25 @@ impl Distillation {
     /// A method without an entry gets exactly the shared section, so adding an entry for one
     /// method changes no other method's run.
     pub fn for_method(&self, method: &str) -> Distillation {
-        let mut own = Distillation { epochs_by_method: BTreeMap::new(), ..self.clone() };
+        let mut own = Distillation {
+            epochs_by_method: BTreeMap::new(),
+            on_policy_by_method: self
+                .on_policy_by_method
+                .iter()
+                .filter(|(m, _)| *m == method)
+                .map(|(m, o)| (m.clone(), *o))
+                .collect(),
+            ..self.clone()
+        };
         if let Some(&epochs) = self.epochs_by_method.get(method) {
             own.training.epochs = epochs;
         }
         own
+    }
+
+    /// The on-policy rounds `method` goes on with, if any.
+    pub fn on_policy_of(&self, method: &str) -> Option<OnPolicy> {
+        self.on_policy_by_method.get(method).copied()
     }
 }
 
@@ -229,6 +270,20 @@ impl Validate for Distillation {
         v.field("epochs_by_method", |v| {
             for (method, &epochs) in &self.epochs_by_method {
                 v.at_least_one(method, epochs as u64);
+            }
+        });
+        v.field("on_policy_by_method", |v| {
+            for (method, o) in &self.on_policy_by_method {
+                v.field(method, |v| {
+                    v.at_least_one("rounds", o.rounds as u64);
+                    v.at_least_one("episodes_per_expert", o.episodes_per_expert as u64);
+                    v.at_least_one("epochs", o.epochs as u64);
+                    v.field("expert_share", |v| {
+                        v.ensure((0.0..=1.0).contains(&o.expert_share), || {
+                            format!("must lie in [0, 1], got {}", o.expert_share)
+                        })
+                    });
+                });
             }
         });
         v.field("training", |v| {
@@ -269,6 +324,7 @@ mod tests {
             },
             epochs_by_method: BTreeMap::new(),
             student_seed,
+            on_policy_by_method: BTreeMap::new(),
         }
     }
 

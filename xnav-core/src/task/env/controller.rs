@@ -151,6 +151,21 @@ impl NavEnv {
         }
     }
 
+    /// The command that a unified action stands for in this environment, the inverse of
+    /// [`Self::unified_action`]: with a gait prior in use whose offsets the unified action
+    /// includes (`unified.actions_on_gait_prior: false`), they are taken out again, so a student's
+    /// action and an expert's command can be executed in the same environment.
+    pub fn command_for_unified(&self, unified: &[f32]) -> Vec<f64> {
+        let action = crate::task::layout::robot_action(self.kind(), unified);
+        match (&self.prior, &self.sim.model.actuation) {
+            (Some(prior), Actuation::Legs { action_scale, .. }) if !self.settings.unified.actions_on_gait_prior => {
+                let offsets = self.prior_offsets(prior, self.time(), 1.0, 0.0);
+                action.iter().zip(offsets).map(|(a, o)| a - o / action_scale).collect()
+            }
+            _ => action,
+        }
+    }
+
     /// What blocks a footprint of `radius` in this episode: a trial house's walls, else the
     /// field's obstacles.
     pub(super) fn planning_occupancy(&self, radius: f64) -> crate::world::paths::Occupancy {
