@@ -315,6 +315,45 @@ fn epochs_for_one_method_replan_only_that_method() {
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
 }
 
+/// On-policy rounds (`distillation.on_policy_by_method`) for one method are a job of their own
+/// after its training: the trained policy is reused, the rounds run, and that method's cells
+/// (and those of the variants that share its weights) are evaluated on the rounds' policy.
+#[test]
+fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
+    let (base_results, _) = baseline();
+    let results = scratch("on-policy");
+    copy_dir(base_results, &results);
+    let trained = std::fs::read(results.join("policies/smoke/xnav/policy/model.bpk")).unwrap();
+    let rounds = [
+        "--set",
+        r#"distillation.on_policy_by_method={"xnav": {"rounds": 2, "episodes_per_expert": 2, "expert_share": 0.5, "epochs": 1}}"#,
+        "--set",
+        r#"eval.methods=["xnav", "bc"]"#,
+        "--set",
+        r#"eval.robots=["jackal"]"#,
+    ];
+    let out = run(&root(), "table3", &results, &rounds);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    // 3 experts, the demonstrations, both policies and BC's cell are reused; the rounds, X-Nav's
+    // cell and the report run.
+    assert!(log.contains("10 jobs: 3 to run, 0 to resume, 7 finished earlier"), "{log}");
+    assert!(log.contains("on_policy/xnav") && log.contains("on-policy round 2/2"), "{log}");
+    let xnav = results.join("policies/smoke/xnav");
+    assert_eq!(std::fs::read(xnav.join("policy/model.bpk")).unwrap(), trained, "the trained policy is left as it was");
+    let served = std::fs::read(xnav.join("on_policy/policy/model.bpk")).unwrap();
+    assert_eq!(served, std::fs::read(xnav.join("on_policy/round_2/policy/model.bpk")).unwrap());
+    assert_ne!(served, trained);
+    for round in ["round_1", "round_2"] {
+        let meta = xnav_data::demos::read_meta(&xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();
+        assert_eq!(meta.episodes, 6, "2 episodes for each of the 3 expert groups");
+    }
+    let again = run(&root(), "table3", &results, &rounds);
+    let log = String::from_utf8_lossy(&again.stderr);
+    assert!(log.contains("10 jobs: 0 to run, 0 to resume, 10 finished earlier"), "{log}");
+    let _ = std::fs::remove_dir_all(results);
+}
+
 /// `distillation.student_seed` trains a replicate of the students beside the first: it reuses
 /// the experts and demonstrations, writes its policy and table under `smoke.student_seed_1/`,
 /// leaves the first replicate's files as they were, and trains a student of its own.

@@ -297,7 +297,12 @@ pub fn train_policy(project: &Project, args: &TrainPolicyArgs) -> Result<ExitCod
                 println!("{}", serde_json::json!({ "paused_at_epoch": epoch }));
             }
         }
-        PolicyTraining::Finished { out_dir, summary } => {
+        PolicyTraining::Finished { out_dir, mut summary } => {
+            // Then its on-policy rounds, where the experiment gives it some.
+            if xnav_run::students::has_on_policy_rounds(project, &request)? {
+                let rounds = xnav_run::students::train_on_policy(project, &request)?;
+                summary["on_policy"] = rounds;
+            }
             if args.run.json {
                 println!("{summary}");
             } else {

@@ -14,6 +14,7 @@ use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_statu
 use crate::error::RunError;
 use crate::jobs::{Decision, Job, JobKind, trains};
 use crate::plan::{file_stem, plan};
+use crate::students::ON_POLICY_FOLDER;
 
 /// The resolved experiment a finished artifact of `job` was made under, if the artifact is there
 /// and says (artifacts of the standalone `train expert`, `collect` and `train policy` commands).
@@ -75,7 +76,11 @@ pub(crate) fn adopt_expert_through_demonstrations(results: &Path, profile: &str,
 fn job_files(job: &Job) -> Vec<String> {
     let dir = job.status_path.parent().unwrap_or(Path::new("."));
     match &job.kind {
-        JobKind::Expert(_) | JobKind::Policy(_) | JobKind::Demonstrations => files_under(dir),
+        // A policy's on-policy rounds are their own job's files.
+        JobKind::Policy(_) => {
+            files_under(dir).into_iter().filter(|f| !f.starts_with(&format!("{ON_POLICY_FOLDER}/"))).collect()
+        }
+        JobKind::Expert(_) | JobKind::OnPolicy(_) | JobKind::Demonstrations => files_under(dir),
         JobKind::Evaluate { method, robot } => [
             format!("{}.parquet", file_stem(robot)),
             format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot)),
@@ -92,7 +97,9 @@ fn job_files(job: &Job) -> Vec<String> {
 /// The files of `job` that other jobs read.
 fn consumed_outputs(job: &Job) -> Vec<String> {
     match &job.kind {
-        JobKind::Expert(_) | JobKind::Policy(_) => vec!["policy/model.bpk".into(), "policy/policy.json".into()],
+        JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_) => {
+            vec!["policy/model.bpk".into(), "policy/policy.json".into()]
+        }
         JobKind::Demonstrations => vec![DATASET_FILE.into()],
         JobKind::Evaluate { robot, .. } => vec![format!("{}.parquet", file_stem(robot))],
         JobKind::Report => Vec::new(),
@@ -101,7 +108,11 @@ fn consumed_outputs(job: &Job) -> Vec<String> {
 
 /// What to do with `job`, and why it runs again when it had finished.
 pub fn decide(job: &Job) -> (Decision, Option<String>) {
-    let resumable = trains(job) && job.status_path.with_file_name("checkpoints").join("latest.json").is_file();
+    // On-policy rounds resume from their first round's episodes on.
+    let resumable = trains(job)
+        && (job.status_path.with_file_name("checkpoints").join("latest.json").is_file()
+            || (matches!(job.kind, JobKind::OnPolicy(_))
+                && job.status_path.with_file_name("round_1").join("episodes.parquet").is_file()));
     match read_status(&job.status_path) {
         Some(s) if s.key == job.key && s.finished => {
             let dir = job.status_path.parent().unwrap_or(Path::new("."));
@@ -154,7 +165,7 @@ pub(crate) struct Kept {
 /// The small files and `job.json` of `job`'s finished run under its current key, before it runs
 /// again; `None` for an evaluation, the report, or a job with no such run.
 pub(crate) fn keep_before_rerun(job: &Job) -> Option<Kept> {
-    if !matches!(job.kind, JobKind::Expert(_) | JobKind::Demonstrations | JobKind::Policy(_)) {
+    if !matches!(job.kind, JobKind::Expert(_) | JobKind::Demonstrations | JobKind::Policy(_) | JobKind::OnPolicy(_)) {
         return None;
     }
     let status_bytes = std::fs::read(&job.status_path).ok()?;

@@ -86,12 +86,12 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
         _ => {
             let layout = unified_layout(&settings.unified);
             let trained = resolved.shared_policies.get(method).map_or(method, String::as_str);
-            let policy_dir = ctx
-                .results
-                .join("policies")
-                .join(settings.distillation.students_folder(&ctx.profile))
-                .join(trained)
-                .join("policy");
+            let policy_dir = crate::students::serving_policy_dir(
+                &ctx.results,
+                &settings.distillation.students_folder(&ctx.profile),
+                &settings.distillation,
+                trained,
+            );
             let file = xnav_learn::student::policy::read_student_file(&policy_dir, None)?;
             let expected = NavActShape::new(
                 &layout,

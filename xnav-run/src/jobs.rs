@@ -16,6 +16,8 @@ pub enum JobKind {
     Demonstrations,
     /// Train one method's student (Stage 2).
     Policy(String),
+    /// Its on-policy rounds (`distillation.on_policy_by_method`), after its training.
+    OnPolicy(String),
     /// One table cell: a method (or reference row) on one robot's trials.
     Evaluate {
         /// The method's (or reference row's) name.
@@ -56,7 +58,7 @@ pub enum Decision {
 
 /// Whether `job` trains a network (and so keeps checkpoints and takes turns with others).
 pub fn trains(job: &Job) -> bool {
-    matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_))
+    matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_))
 }
 
 /// What `run` records so that `run-job` can run one of its jobs elsewhere (a Slurm node) with

@@ -175,6 +175,35 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         });
     }
 
+    // On-policy rounds after a policy's training: the method is then evaluated on their policy.
+    let mut serving = policy_jobs.clone();
+    for m in &order {
+        let Some(on_policy) = s.distillation.on_policy_of(m) else { continue };
+        let policy = policy_jobs[m];
+        let key = key_of(json!({
+            "stage": "on_policy",
+            "method_name": m,
+            "seed": s.seed,
+            "policy": jobs[policy].key,
+            "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(),
+            "on_policy": to_value(&on_policy),
+            "level": to_value(&s.demonstrations.level),
+        }));
+        serving.insert(m.clone(), jobs.len());
+        jobs.push(Job {
+            id: format!("on_policy/{m}"),
+            kind: JobKind::OnPolicy(m.clone()),
+            key,
+            deps: std::iter::once(policy).chain(experts.iter().copied()).collect(),
+            status_path: results
+                .join("policies")
+                .join(&students)
+                .join(m)
+                .join(crate::students::ON_POLICY_FOLDER)
+                .join("job.json"),
+        });
+    }
+
     // A configuration narrowed to a shared job (`setup::narrowed_to`) evaluates nothing and
     // names no suite.
     let suite_key =
@@ -195,11 +224,10 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             ),
             _ => match resolved.shared_policies.get(m) {
                 // Another method's weights with this method's inference.
-                Some(base) => (
-                    json!({ "policy": jobs[policy_jobs[base]].key, "method": to_value(method) }),
-                    vec![policy_jobs[base]],
-                ),
-                None => (json!(jobs[policy_jobs[m]].key), vec![policy_jobs[m]]),
+                Some(base) => {
+                    (json!({ "policy": jobs[serving[base]].key, "method": to_value(method) }), vec![serving[base]])
+                }
+                None => (json!(jobs[serving[m]].key), vec![serving[m]]),
             },
         };
         for r in &s.eval.robots {

@@ -85,6 +85,17 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
                 }
             }
         }
+        JobKind::OnPolicy(method) => {
+            let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let request = PolicyRequest {
+                experiment: ctx.experiment.clone(),
+                method: method.clone(),
+                dataset: None,
+                eval_episodes: Some(0),
+                run,
+            };
+            crate::students::train_on_policy(ctx.project, &request).map(|_| ())
+        }
         JobKind::Evaluate { method, robot } => evaluate(ctx, method, robot),
         JobKind::Report => report_run(&ctx.run_dir).map(|_| ()),
     }
@@ -479,10 +490,7 @@ fn schedule(
                             }
                             // Training jobs take turns: while one trains, another worker
                             // takes an evaluation rather than wait for its turn.
-                            let trains = |i: usize| {
-                                matches!(jobs[i].kind, JobKind::Expert(_) | JobKind::Policy(_))
-                                    && decisions[i] != Decision::Reuse
-                            };
+                            let trains = |i: usize| crate::jobs::trains(&jobs[i]) && decisions[i] != Decision::Reuse;
                             let training_now = (0..total).any(|i| guard.0[i] == 1 && trains(i));
                             let ready = (0..total).find(|&i| {
                                 guard.0[i] == 0

@@ -187,6 +187,8 @@ pub fn narrowed_to(resolved: &ResolvedExperiment, job: SharedJob) -> ResolvedExp
     r.environments.retain(|name, _| *name == resolved.settings.experts.grid);
     r.methods.retain(|name, _| own.contains(name));
     r.shared_policies.clear();
+    // A policy's on-policy rounds are a job of their own (`on_policy/<method>`).
+    r.settings.distillation.on_policy_by_method.clear();
     r.overrides.retain(|o| !(o.contains(": eval.") || o.contains("--set eval.") || o.contains("XNAV_EVAL__")));
     r
 }

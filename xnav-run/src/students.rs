@@ -268,10 +268,23 @@ pub enum PolicyTraining {
     },
 }
 
-/// Trains (or with `run.resume` continues) a method's student into
-/// `results/policies/<profile>/<method>/`, then compares it with the experts on held-out
-/// embodiments.
-pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTraining, RunError> {
+/// What a student's training (on the demonstrations, or in on-policy rounds) is set up from.
+struct StudentJob {
+    resolved: ResolvedExperiment,
+    profile: String,
+    results: PathBuf,
+    method: Method,
+    plan: StudentPlan,
+    set: DemoSet,
+    data_path: PathBuf,
+    shape: NavActShape,
+    /// `results/policies/<students>/<method>/`.
+    out_dir: PathBuf,
+    /// The training on the demonstrations.
+    run: StudentRun,
+}
+
+fn student_job(project: &Project, args: &PolicyRequest) -> Result<StudentJob, RunError> {
     let resolved = resolve(project, &args.experiment)?;
     let settings = &resolved.settings;
     let profile = profile_name(&resolved);
@@ -290,10 +303,6 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     let device = xnav_learn::device::device(&args.run.backend)?;
     let students = settings.distillation.students_folder(&profile);
     let out_dir = results.join("policies").join(&students).join(&args.method);
-    // With on-policy rounds the demonstrations' training is the first stage, in `base/`; the
-    // last round's policy becomes the method's.
-    let on_policy = settings.distillation.on_policy_of(&args.method);
-    let first_stage_dir = if on_policy.is_some() { out_dir.join("base") } else { out_dir.clone() };
     let teacher_dir = match &plan.teacher {
         Some(teacher) => {
             let dir = results.join("policies").join(&students).join(teacher).join("policy");
@@ -318,17 +327,60 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         loss: plan.loss,
         training: settings.distillation.for_method(&args.method).training,
         seed: settings.distillation.student_training_seed(settings.seed, &args.method),
-        out_dir: first_stage_dir.clone(),
-        resume: args.run.resume && (on_policy.is_none() || has_checkpoint(&first_stage_dir)),
+        out_dir: out_dir.clone(),
+        resume: args.run.resume,
         resolved_ron: to_ron_string(&crate::setup::narrowed_to(
             &resolved,
             crate::setup::SharedJob::Policy(&args.method),
         )),
         stop_after: args.run.stop_after,
-        device: device.clone(),
+        device,
         teacher: teacher_dir,
         warm_start: None,
     };
+    Ok(StudentJob { resolved, profile, results, method, plan, set, data_path, shape, out_dir, run })
+}
+
+/// A progress bar per training (an on-policy round is a training of its own, over more data).
+fn epoch_bar(method: &str) -> impl FnMut(xnav_learn::student::train::StudentProgress) + '_ {
+    let mut bar: Option<(usize, Progress)> = None;
+    move |p| {
+        let total = p.epochs * p.batches;
+        if bar.as_ref().is_none_or(|(t, _)| *t != total) {
+            bar = Some((total, Progress::new(format!("{method} epochs"), total)));
+        }
+        if let Some((_, bar)) = bar.as_mut() {
+            bar.update(
+                p.epoch * p.batches + p.batch,
+                &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss),
+            );
+        }
+    }
+}
+
+fn train_network(
+    network: &NetworkSpec,
+    set: &DemoSet,
+    run: &StudentRun,
+    on_batch: &mut dyn FnMut(xnav_learn::student::train::StudentProgress),
+) -> Result<StudentOutcome, RunError> {
+    Ok(match network {
+        NetworkSpec::NavAct => train_student::<NavAct>(set, run, on_batch),
+        NetworkSpec::Bc { .. } => train_student::<BcNet>(set, run, on_batch),
+        NetworkSpec::Diffusion(_) => train_student::<DpNet>(set, run, on_batch),
+        NetworkSpec::Consistency(_) => train_student::<CpNet>(set, run, on_batch),
+    }?)
+}
+
+/// Trains (or with `run.resume` continues) a method's student into
+/// `results/policies/<profile>/<method>/`, then compares it with the experts on held-out
+/// embodiments.
+pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTraining, RunError> {
+    let StudentJob { resolved, profile, results, method, plan, set, data_path, shape, out_dir, run } =
+        student_job(project, args)?;
+    let settings = &resolved.settings;
+    let layout = unified_layout(&settings.unified);
+    let device = run.device.clone();
     let parameters = match &plan.network {
         NetworkSpec::NavAct => fresh::<NavAct>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
         NetworkSpec::Bc { .. } => fresh::<BcNet>(&plan.network, &shape, &device, 0).map(|m| m.num_params()),
@@ -347,26 +399,8 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         project.display(&out_dir).display()
     );
     let started = Instant::now();
-    let mut bar: Option<(usize, Progress)> = None;
-    let mut on_batch = |p: xnav_learn::student::train::StudentProgress| {
-        // An on-policy round is a training of its own, over more data: a bar of its own.
-        let total = p.epochs * p.batches;
-        if bar.as_ref().is_none_or(|(t, _)| *t != total) {
-            bar = Some((total, Progress::new(format!("{} epochs", args.method), total)));
-        }
-        let (_, bar) = bar.as_mut().expect("set above");
-        bar.update(
-            p.epoch * p.batches + p.batch,
-            &format!("epoch {}/{} loss {:.4}", p.epoch + 1, p.epochs, p.last_loss),
-        );
-    };
-    let outcome = match &plan.network {
-        NetworkSpec::NavAct => train_student::<NavAct>(&set, &run, &mut on_batch),
-        NetworkSpec::Bc { .. } => train_student::<BcNet>(&set, &run, &mut on_batch),
-        NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &run, &mut on_batch),
-        NetworkSpec::Consistency(_) => train_student::<CpNet>(&set, &run, &mut on_batch),
-    }?;
-    let (mut policy_dir, mut metrics, mut next_action_mse_by_group) = match outcome {
+    let outcome = train_network(&plan.network, &set, &run, &mut epoch_bar(&args.method))?;
+    let (policy_dir, metrics, next_action_mse_by_group) = match outcome {
         StudentOutcome::Paused { epoch } => {
             return Ok(PolicyTraining::Paused { epoch });
         }
@@ -375,71 +409,6 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         }
     };
     let threads = args.run.threads.unwrap_or_else(all_cores);
-    let mut set = set;
-    let mut rounds = Vec::new();
-    if let Some(on_policy) = on_policy {
-        let rounds_dir = out_dir.join("on_policy");
-        if !args.run.resume && rounds_dir.exists() {
-            // A fresh training's rounds follow its own first stage, not an earlier run's.
-            std::fs::remove_dir_all(&rounds_dir).map_err(|error| RunError::Io { path: rounds_dir.clone(), error })?;
-        }
-        for round in 1..=on_policy.rounds {
-            let round_dir = rounds_dir.join(format!("round_{round}"));
-            let (episodes, report) = on_policy_episodes(
-                &resolved,
-                &results,
-                &profile,
-                &args.method,
-                &policy_dir,
-                &shape,
-                &on_policy,
-                round,
-                set.episodes.iter().map(|e| e.episode_id + 1).max().unwrap_or(0),
-                &round_dir,
-                threads,
-            )?;
-            set.episodes.extend(episodes);
-            let round_run = StudentRun {
-                out_dir: round_dir.clone(),
-                resume: args.run.resume && has_checkpoint(&round_dir),
-                training: xnav_core::config::experiment::PolicyTraining { epochs: on_policy.epochs, ..run.training },
-                seed: derive(run.seed, &["on-policy", &round.to_string()]),
-                stop_after: None,
-                warm_start: Some(policy_dir.clone()),
-                ..run.clone()
-            };
-            say!(
-                "on-policy round {round}/{}: training {} epochs on {} episodes / {} steps, from {}",
-                on_policy.rounds,
-                on_policy.epochs,
-                set.episodes.len(),
-                set.steps(),
-                project.display(&policy_dir).display()
-            );
-            let outcome = match &plan.network {
-                NetworkSpec::NavAct => train_student::<NavAct>(&set, &round_run, &mut on_batch),
-                NetworkSpec::Bc { .. } => train_student::<BcNet>(&set, &round_run, &mut on_batch),
-                NetworkSpec::Diffusion(_) => train_student::<DpNet>(&set, &round_run, &mut on_batch),
-                NetworkSpec::Consistency(_) => train_student::<CpNet>(&set, &round_run, &mut on_batch),
-            }?;
-            let StudentOutcome::Finished { policy_dir: dir, metrics: m, next_action_mse_by_group: mse, .. } = outcome
-            else {
-                unreachable!("an on-policy round has no pause point")
-            };
-            (policy_dir, next_action_mse_by_group) = (dir, mse);
-            metrics.extend(m);
-            rounds.push(report);
-        }
-        let final_dir = out_dir.join("policy");
-        std::fs::create_dir_all(&final_dir).map_err(|error| RunError::Io { path: final_dir.clone(), error })?;
-        for name in ["policy.json", "model.bpk"] {
-            let bytes = std::fs::read(policy_dir.join(name))
-                .map_err(|error| RunError::Io { path: policy_dir.join(name), error })?;
-            write_atomic(&final_dir.join(name), &bytes)
-                .map_err(|error| RunError::Io { path: final_dir.join(name), error })?;
-        }
-        policy_dir = final_dir;
-    }
     let train_minutes = started.elapsed().as_secs_f64() / 60.0;
     // The student against its teachers on held-out embodiments of the training groups.
     let episodes = args.eval_episodes.unwrap_or(settings.experts.eval_episodes_per_level);
@@ -499,7 +468,6 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
         "dataset": data_path,
         "dataset_episodes": set.episodes.len(),
         "dataset_steps": set.steps(),
-        "on_policy_rounds": rounds,
         "groups": groups,
         "command": command_line(),
     });
@@ -507,6 +475,143 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes())
         .map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
     Ok(PolicyTraining::Finished { out_dir, summary })
+}
+
+/// Where `method`'s policy for evaluation lives: its on-policy rounds' last policy when
+/// `distillation.on_policy_by_method` names it, else its training's.
+pub fn serving_policy_dir(
+    results: &Path,
+    students: &str,
+    distillation: &xnav_core::config::experiment::Distillation,
+    method: &str,
+) -> PathBuf {
+    let dir = results.join("policies").join(students).join(method);
+    match distillation.on_policy_of(method) {
+        Some(_) => dir.join(ON_POLICY_FOLDER).join("policy"),
+        None => dir.join("policy"),
+    }
+}
+
+/// Whether `args.method` has on-policy rounds under its experiment's settings.
+pub fn has_on_policy_rounds(project: &Project, args: &PolicyRequest) -> Result<bool, RunError> {
+    Ok(resolve(project, &args.experiment)?.settings.distillation.on_policy_of(&args.method).is_some())
+}
+
+/// The folder of a method's on-policy rounds, inside its policy folder.
+pub const ON_POLICY_FOLDER: &str = "on_policy";
+
+/// Runs (or with `run.resume` continues) the on-policy rounds of `args.method`
+/// (`distillation.on_policy_by_method`) from its trained policy into
+/// `results/policies/<profile>/<method>/on_policy/`: `round_<k>/` holds each round's episodes
+/// and training, `policy/` the last round's policy, `summary.json` what each round collected.
+pub fn train_on_policy(project: &Project, args: &PolicyRequest) -> Result<serde_json::Value, RunError> {
+    let StudentJob { resolved, profile, results, plan, mut set, shape, out_dir, run, .. } = student_job(project, args)?;
+    let settings = &resolved.settings;
+    let Some(on_policy) = settings.distillation.on_policy_of(&args.method) else {
+        return Err(RunError::Usage(format!(
+            "method {:?} has no on-policy rounds (distillation.on_policy_by_method)",
+            args.method
+        )));
+    };
+    let base = out_dir.join("policy");
+    if !base.join("policy.json").is_file() {
+        return Err(RunError::Usage(format!(
+            "{}'s on-policy rounds start from its trained policy, and {} is missing (run `xnav-bench train policy {} \
+                --profile {profile} --method {}` first)",
+            args.method,
+            project.display(&base.join("policy.json")).display(),
+            resolved.experiment,
+            args.method
+        )));
+    }
+    let rounds_dir = out_dir.join(ON_POLICY_FOLDER);
+    if !args.run.resume {
+        // A fresh run's rounds follow the policy there now, not an earlier one's.
+        for entry in std::fs::read_dir(&rounds_dir).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().to_string();
+            if name.starts_with("round_") || name == "policy" {
+                let path = entry.path();
+                std::fs::remove_dir_all(&path).map_err(|error| RunError::Io { path, error })?;
+            }
+        }
+    }
+    let threads = args.run.threads.unwrap_or_else(all_cores);
+    let resolved_ron = {
+        let mut own = crate::setup::narrowed_to(&resolved, crate::setup::SharedJob::Policy(&args.method));
+        own.experiment = format!("on_policy/{}", args.method);
+        own.settings.distillation.on_policy_by_method.insert(args.method.clone(), on_policy);
+        to_ron_string(&own)
+    };
+    let started = Instant::now();
+    let mut policy_dir = base;
+    let mut rounds = Vec::new();
+    let mut on_batch = epoch_bar(&args.method);
+    for round in 1..=on_policy.rounds {
+        let round_dir = rounds_dir.join(format!("round_{round}"));
+        let (episodes, report) = on_policy_episodes(
+            &resolved,
+            &results,
+            &profile,
+            &args.method,
+            &policy_dir,
+            &shape,
+            &on_policy,
+            round,
+            set.episodes.iter().map(|e| e.episode_id + 1).max().unwrap_or(0),
+            &round_dir,
+            threads,
+        )?;
+        set.episodes.extend(episodes);
+        let round_run = StudentRun {
+            resolved_ron: resolved_ron.clone(),
+            out_dir: round_dir.clone(),
+            resume: args.run.resume && has_checkpoint(&round_dir),
+            training: xnav_core::config::experiment::PolicyTraining { epochs: on_policy.epochs, ..run.training },
+            seed: derive(run.seed, &["on-policy", &round.to_string()]),
+            stop_after: None,
+            warm_start: Some(policy_dir.clone()),
+            ..run.clone()
+        };
+        say!(
+            "on-policy round {round}/{}: training {} epochs on {} episodes / {} steps, from {}",
+            on_policy.rounds,
+            on_policy.epochs,
+            set.episodes.len(),
+            set.steps(),
+            project.display(&policy_dir).display()
+        );
+        let StudentOutcome::Finished { policy_dir: dir, metrics, .. } =
+            train_network(&plan.network, &set, &round_run, &mut on_batch)?
+        else {
+            unreachable!("an on-policy round has no pause point")
+        };
+        policy_dir = dir;
+        let mut report = report;
+        report["final_validation_next_action_mse"] =
+            serde_json::json!(metrics.last().map(|m| m.validation_next_action_mse).filter(|v| v.is_finite()));
+        rounds.push(report);
+    }
+    let final_dir = rounds_dir.join("policy");
+    std::fs::create_dir_all(&final_dir).map_err(|error| RunError::Io { path: final_dir.clone(), error })?;
+    for name in ["policy.json", "model.bpk"] {
+        let bytes = std::fs::read(policy_dir.join(name))
+            .map_err(|error| RunError::Io { path: policy_dir.join(name), error })?;
+        write_atomic(&final_dir.join(name), &bytes)
+            .map_err(|error| RunError::Io { path: final_dir.join(name), error })?;
+    }
+    let summary = serde_json::json!({
+        "method": args.method,
+        "on_policy": on_policy,
+        "rounds": rounds,
+        "dataset_episodes": set.episodes.len(),
+        "dataset_steps": set.steps(),
+        "train_minutes_this_call": started.elapsed().as_secs_f64() / 60.0,
+        "command": command_line(),
+    });
+    let summary_path = rounds_dir.join("summary.json");
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).expect("serializes").as_bytes())
+        .map_err(|e| RunError::Io { path: summary_path.clone(), error: e })?;
+    Ok(summary)
 }
 
 fn has_checkpoint(dir: &Path) -> bool {

@@ -210,20 +210,14 @@ impl Distillation {
         }
     }
 
-    /// What the method named `method` trains with: `epochs_by_method` folded into `training`.
+    /// What the method named `method` trains with on the demonstrations: `epochs_by_method`
+    /// folded into `training`, and no on-policy rounds.
     /// A method without an entry gets exactly the shared section, so adding an entry for one
     /// method changes no other method's run.
     pub fn for_method(&self, method: &str) -> Distillation {
-        let mut own = Distillation {
-            epochs_by_method: BTreeMap::new(),
-            on_policy_by_method: self
-                .on_policy_by_method
-                .iter()
-                .filter(|(m, _)| *m == method)
-                .map(|(m, o)| (m.clone(), *o))
-                .collect(),
-            ..self.clone()
-        };
+        // On-policy rounds are a job of their own, after this training: not part of it.
+        let mut own =
+            Distillation { epochs_by_method: BTreeMap::new(), on_policy_by_method: BTreeMap::new(), ..self.clone() };
         if let Some(&epochs) = self.epochs_by_method.get(method) {
             own.training.epochs = epochs;
         }
