@@ -348,6 +348,10 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
         let meta = xnav_data::demos::read_meta(&xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();
         assert_eq!(meta.episodes, 6, "2 episodes for each of the 3 expert groups");
     }
+    // A clone lacks the rounds' episodes by design (.gitignore): the finished rounds are reused.
+    for round in ["round_1", "round_2"] {
+        std::fs::remove_file(xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();
+    }
     let again = run(&root(), "table3", &results, &rounds);
     let log = String::from_utf8_lossy(&again.stderr);
     assert!(log.contains("10 jobs: 0 to run, 0 to resume, 10 finished earlier"), "{log}");

@@ -172,6 +172,16 @@ pub(crate) fn outputs_digest(records: &[ArtifactRecord], consumed: &[String]) ->
 /// check the rebuilt bytes, so its absence is not damage.
 pub const NOT_COMMITTED: &[&str] = &[xnav_data::demos::DATASET_FILE];
 
+/// Whether a recorded `file` (relative to its job's folder) is one a clone lacks by design: the
+/// demonstrations' dataset, or an on-policy round's episodes (`round_<k>/episodes.parquet`, as
+/// large, and read only while the rounds themselves run).
+pub fn absent_by_design(file: &str) -> bool {
+    NOT_COMMITTED.contains(&file)
+        || file.strip_prefix("round_").and_then(|rest| rest.split_once('/')).is_some_and(|(k, name)| {
+            !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) && name == "episodes.parquet"
+        })
+}
+
 /// One status file's check, for `verify`.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerifiedJob {
@@ -248,7 +258,7 @@ pub(crate) fn verify_tree(root: &Path) -> Result<Vec<VerifiedJob>, RunError> {
         let dir = path.parent().unwrap_or(Path::new("."));
         let (absent, problems): (Vec<_>, Vec<_>) = check(dir, &status.artifacts)
             .into_iter()
-            .partition(|(file, p)| *p == Problem::Missing && NOT_COMMITTED.contains(&file.as_str()));
+            .partition(|(file, p)| *p == Problem::Missing && absent_by_design(file));
         let not_committed = absent.into_iter().map(|(file, _)| dir.join(file)).collect();
         let problems = problems
             .into_iter()
@@ -307,6 +317,18 @@ pub fn verify(results: &Path) -> Result<VerifyReport, RunError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_dataset_and_round_episodes_are_absent_by_design() {
+        assert!(absent_by_design("demonstrations.parquet"));
+        assert!(absent_by_design("round_1/episodes.parquet"));
+        assert!(absent_by_design("round_12/episodes.parquet"));
+        for kept in
+            ["round_1/episodes.json", "round_1/policy/model.bpk", "round_x/episodes.parquet", "policy/model.bpk"]
+        {
+            assert!(!absent_by_design(kept), "{kept}");
+        }
+    }
 
     #[test]
     fn a_truncated_flipped_or_removed_file_is_named_and_an_intact_one_is_not() {

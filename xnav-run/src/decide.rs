@@ -126,7 +126,16 @@ pub fn decide(job: &Job) -> (Decision, Option<String>) {
             if let Some(file) = missing {
                 return (Decision::Run, Some(format!("{}: {file} is missing; rerunning", job.id)));
             }
-            match check(dir, &s.artifacts).first() {
+            // An on-policy round's episodes are not committed, and only the rounds read them.
+            let problems: Vec<_> = check(dir, &s.artifacts)
+                .into_iter()
+                .filter(|(file, problem)| {
+                    !(matches!(job.kind, JobKind::OnPolicy(_))
+                        && *problem == crate::artifacts::Problem::Missing
+                        && crate::artifacts::absent_by_design(file))
+                })
+                .collect();
+            match problems.first() {
                 None => (Decision::Reuse, None),
                 // A finished job reruns from the start: resuming would keep whatever of its
                 // output the last checkpoint does not rewrite.
