@@ -40,6 +40,14 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
         threads: Some(ctx.threads),
         ..TrainingRequest::default()
     };
+    // A student's job: the profile's dataset, no held-out evaluation (the cells are the evaluation).
+    let policy_request = |method: &str, run| PolicyRequest {
+        experiment: ctx.experiment.clone(),
+        method: method.to_string(),
+        dataset: None,
+        eval_episodes: Some(0),
+        run,
+    };
     match &job.kind {
         JobKind::Expert(group) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
@@ -71,13 +79,7 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
         }
         JobKind::Policy(method) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            let request = PolicyRequest {
-                experiment: ctx.experiment.clone(),
-                method: method.clone(),
-                dataset: None,
-                eval_episodes: Some(0),
-                run,
-            };
+            let request = policy_request(method, run);
             match crate::students::train_policy(ctx.project, &request)? {
                 PolicyTraining::Finished { .. } => Ok(()),
                 PolicyTraining::Paused { epoch } => {
@@ -87,14 +89,7 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
         }
         JobKind::OnPolicy(method) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-            let request = PolicyRequest {
-                experiment: ctx.experiment.clone(),
-                method: method.clone(),
-                dataset: None,
-                eval_episodes: Some(0),
-                run,
-            };
-            crate::students::train_on_policy(ctx.project, &request).map(|_| ())
+            crate::students::train_on_policy(ctx.project, &policy_request(method, run)).map(|_| ())
         }
         JobKind::Evaluate { method, robot } => evaluate(ctx, method, robot),
         JobKind::Report => report_run(&ctx.run_dir).map(|_| ()),

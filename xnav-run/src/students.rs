@@ -118,19 +118,28 @@ pub fn collect_demonstrations(
     }
     let set = DemoSet { observation: unified_layout(&settings.unified), episodes };
     let path = dataset_path(&results, &profile);
-    let meta = DatasetMeta {
+    let meta = dataset_meta(
+        &set,
+        contributions,
+        to_ron_string(&crate::setup::narrowed_to(&resolved, crate::setup::SharedJob::Demonstrations)),
+    );
+    xnav_data::demos::write(&path, &set, &meta)?;
+    let wall_minutes = started.elapsed().as_secs_f64() / 60.0;
+    Ok(Collection { dataset: path, episodes: meta.episodes, steps: meta.steps, experts: meta.experts, wall_minutes })
+}
+
+/// The metadata written beside a dataset of `set`'s episodes.
+fn dataset_meta(set: &DemoSet, experts: Vec<ExpertContribution>, resolved_config: String) -> DatasetMeta {
+    DatasetMeta {
         format: FORMAT.into(),
         observation_slices: DatasetMeta::slices_of(&set.observation),
         action_size: xnav_core::task::layout::unified_action_layout().size(),
         episodes: set.episodes.len(),
         steps: set.steps(),
-        experts: contributions,
+        experts,
         command: command_line(),
-        resolved_config: to_ron_string(&crate::setup::narrowed_to(&resolved, crate::setup::SharedJob::Demonstrations)),
-    };
-    xnav_data::demos::write(&path, &set, &meta)?;
-    let wall_minutes = started.elapsed().as_secs_f64() / 60.0;
-    Ok(Collection { dataset: path, episodes: meta.episodes, steps: meta.steps, experts: meta.experts, wall_minutes })
+        resolved_config,
+    }
 }
 
 /// The named method, from the experiment's evaluated ones or the method catalog.
@@ -689,16 +698,7 @@ fn on_policy_episodes(
         episodes.extend(collected.episodes);
     }
     let set = DemoSet { observation: layout, episodes };
-    let meta = DatasetMeta {
-        format: FORMAT.into(),
-        observation_slices: DatasetMeta::slices_of(&set.observation),
-        action_size: xnav_core::task::layout::unified_action_layout().size(),
-        episodes: set.episodes.len(),
-        steps: set.steps(),
-        experts: contributions,
-        command: command_line(),
-        resolved_config: String::new(),
-    };
+    let meta = dataset_meta(&set, contributions, String::new());
     std::fs::create_dir_all(round_dir).map_err(|error| RunError::Io { path: round_dir.to_path_buf(), error })?;
     xnav_data::demos::write(&path, &set, &meta)?;
     Ok((set.episodes, serde_json::json!({ "round": round, "groups": meta.experts })))
