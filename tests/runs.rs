@@ -348,6 +348,27 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
         let meta = xnav_data::demos::read_meta(&xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();
         assert_eq!(meta.episodes, 6, "2 episodes for each of the 3 expert groups");
     }
+    // A third round continues from the two done, and asking for two again drops it.
+    let episodes = |round: &str| std::fs::read(xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();
+    let (first, second) = (episodes("round_1"), episodes("round_2"));
+    let with_rounds = |n: usize| {
+        let mut args = rounds.map(String::from);
+        args[1] = args[1].replace(r#""rounds": 2"#, &format!(r#""rounds": {n}"#));
+        args
+    };
+    for (n, served_round) in [(3, "round_3"), (2, "round_2")] {
+        let args = with_rounds(n);
+        let out = run(&root(), "table3", &results, &args.iter().map(String::as_str).collect::<Vec<_>>());
+        let log = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{log}");
+        assert!(log.contains("10 jobs: 2 to run, 1 to resume, 7 finished earlier"), "{log}");
+        assert!(log.contains("on_policy/xnav: continues from the rounds done"), "{log}");
+        assert_eq!((episodes("round_1"), episodes("round_2")), (first.clone(), second.clone()));
+        assert_eq!(xnav.join("on_policy/round_3").exists(), n == 3);
+        let now = std::fs::read(xnav.join("on_policy/policy/model.bpk")).unwrap();
+        assert_eq!(now, std::fs::read(xnav.join("on_policy").join(served_round).join("policy/model.bpk")).unwrap());
+        assert_eq!(now == served, n == 2, "two rounds again serve what two rounds served");
+    }
     // A clone lacks the rounds' episodes by design (.gitignore): the finished rounds are reused.
     for round in ["round_1", "round_2"] {
         std::fs::remove_file(xnav.join("on_policy").join(round).join("episodes.parquet")).unwrap();

@@ -13,7 +13,7 @@ use xnav_data::demos::DATASET_FILE;
 use crate::artifacts::{JobStatus, check, files_under, outputs_digest, read_status, record, write_status};
 use crate::error::RunError;
 use crate::jobs::{Decision, Job, JobKind, trains};
-use crate::plan::{file_stem, plan};
+use crate::plan::{file_stem, plan, same_but_rounds};
 use crate::students::ON_POLICY_FOLDER;
 
 /// The resolved experiment a finished artifact of `job` was made under, if the artifact is there
@@ -145,6 +145,10 @@ pub fn decide(job: &Job) -> (Decision, Option<String>) {
         // Only training keeps checkpoints to resume from (once its first is written); an
         // evaluation or report reruns.
         Some(s) if s.key == job.key && resumable => (Decision::Resume, None),
+        // More (or fewer) on-policy rounds than a run had: the rounds it did are kept.
+        Some(s) if matches!(job.kind, JobKind::OnPolicy(_)) && resumable && same_but_rounds(&s.key, &job.key) => {
+            (Decision::Resume, Some(format!("{}: continues from the rounds done under {}", job.id, s.key)))
+        }
         _ => (Decision::Run, None),
     }
 }

@@ -14,6 +14,7 @@ use serde_json::{Value, json};
 use std::collections::BTreeMap;
 
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, HouseSuite, TrainingGrid};
+use xnav_core::config::experiment::OnPolicy;
 use xnav_core::config::method::Method;
 use xnav_core::config::robot::RobotKind;
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
@@ -26,6 +27,17 @@ fn key_of(parts: Value) -> String {
     let mut hash = xnav_core::fsutil::Fnv1a::new();
     hash.update(parts.to_string().as_bytes());
     hash.hex()
+}
+
+/// An on-policy job's key: the key of everything but its number of rounds, then that number.
+pub(crate) fn on_policy_key(rounds_free: &str, rounds: usize) -> String {
+    format!("{rounds_free}.rounds_{rounds}")
+}
+
+/// Whether two on-policy keys differ in their number of rounds only.
+pub(crate) fn same_but_rounds(a: &str, b: &str) -> bool {
+    let prefix = |k: &str| k.split_once(".rounds_").map(|(p, _)| p.to_string());
+    prefix(a).is_some() && prefix(a) == prefix(b)
 }
 
 fn to_value<T: Serialize>(t: &T) -> Value {
@@ -180,15 +192,18 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
     for m in &order {
         let Some(on_policy) = s.distillation.on_policy_of(m) else { continue };
         let policy = policy_jobs[m];
-        let key = key_of(json!({
+        // Round k reads only rounds 1..=k, so the key names the rounds apart from the rest:
+        // a run asking for more (or fewer) rounds continues from those done.
+        let rounds_free = key_of(json!({
             "stage": "on_policy",
             "method_name": m,
             "seed": s.seed,
             "policy": jobs[policy].key,
             "experts": experts.iter().map(|&i| jobs[i].key.clone()).collect::<Vec<_>>(),
-            "on_policy": to_value(&on_policy),
+            "on_policy": to_value(&OnPolicy { rounds: 0, ..on_policy }),
             "level": to_value(&s.demonstrations.level),
         }));
+        let key = on_policy_key(&rounds_free, on_policy.rounds);
         serving.insert(m.clone(), jobs.len());
         jobs.push(Job {
             id: format!("on_policy/{m}"),

@@ -534,14 +534,15 @@ pub fn train_on_policy(project: &Project, args: &PolicyRequest) -> Result<serde_
         )));
     }
     let rounds_dir = out_dir.join(ON_POLICY_FOLDER);
-    if !args.run.resume {
-        // A fresh run's rounds follow the policy there now, not an earlier one's.
-        for entry in std::fs::read_dir(&rounds_dir).into_iter().flatten().flatten() {
-            let name = entry.file_name().to_string_lossy().to_string();
-            if name.starts_with("round_") || name == "policy" {
-                let path = entry.path();
-                std::fs::remove_dir_all(&path).map_err(|error| RunError::Io { path, error })?;
-            }
+    // A fresh run's rounds follow the policy there now, not an earlier one's; a resumed run
+    // keeps the rounds it asks for and drops those past them (it may ask for fewer).
+    for entry in std::fs::read_dir(&rounds_dir).into_iter().flatten().flatten() {
+        let name = entry.file_name().to_string_lossy().to_string();
+        let past_the_last =
+            name.strip_prefix("round_").and_then(|k| k.parse::<usize>().ok()).is_some_and(|k| k > on_policy.rounds);
+        if !args.run.resume && (name.starts_with("round_") || name == "policy") || args.run.resume && past_the_last {
+            let path = entry.path();
+            std::fs::remove_dir_all(&path).map_err(|error| RunError::Io { path, error })?;
         }
     }
     let threads = args.run.threads.unwrap_or_else(all_cores);
