@@ -339,6 +339,8 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
     // cell and the report run.
     assert!(log.contains("10 jobs: 3 to run, 0 to resume, 7 finished earlier"), "{log}");
     assert!(log.contains("on_policy/xnav") && log.contains("on-policy round 2/2"), "{log}");
+    let table = std::fs::read_to_string(results.join("table3/smoke/tables/table3.md")).unwrap();
+    assert!(table.contains("| X-Nav + 2 on-policy rounds |") && table.contains("| BC |"), "{table}");
     let xnav = results.join("policies/smoke/xnav");
     assert_eq!(std::fs::read(xnav.join("policy/model.bpk")).unwrap(), trained, "the trained policy is left as it was");
     let served = std::fs::read(xnav.join("on_policy/policy/model.bpk")).unwrap();

@@ -350,6 +350,18 @@ pub(crate) struct RunLayout {
     pub cell_keys: BTreeMap<String, String>,
 }
 
+/// A method's name in the tables: its display name, and its on-policy rounds where it has them
+/// (those of the method whose weights it shares), since they change its data.
+fn table_name(resolved: &ResolvedExperiment, method: &str) -> String {
+    let name = resolved.methods[method].display_name();
+    let trained_as = resolved.shared_policies.get(method).map_or(method, String::as_str);
+    match resolved.settings.distillation.on_policy_of(trained_as) {
+        Some(OnPolicy { rounds: 1, .. }) => format!("{name} + 1 on-policy round"),
+        Some(OnPolicy { rounds, .. }) => format!("{name} + {rounds} on-policy rounds"),
+        None => name.to_string(),
+    }
+}
+
 fn run_layout(resolved: &ResolvedExperiment, jobs: &[Job]) -> RunLayout {
     RunLayout {
         cell_keys: jobs
@@ -364,7 +376,7 @@ fn run_layout(resolved: &ResolvedExperiment, jobs: &[Job]) -> RunLayout {
             .methods
             .iter()
             .filter(|m| !resolved.methods[*m].is_reference())
-            .map(|m| (m.clone(), resolved.methods[m].display_name().to_string()))
+            .map(|m| (m.clone(), table_name(resolved, m)))
             .collect(),
         references: resolved
             .settings
