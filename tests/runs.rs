@@ -332,12 +332,16 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
         "--set",
         r#"eval.robots=["jackal"]"#,
     ];
+    // A clone lacks the demonstrations' dataset, and the rounds train on it too: it is collected
+    // again (byte for byte) rather than the rounds failing for want of it.
+    std::fs::remove_file(results.join("demos/smoke/demonstrations.parquet")).unwrap();
     let out = run(&root(), "table3", &results, &rounds);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
-    // 3 experts, the demonstrations, both policies and BC's cell are reused; the rounds, X-Nav's
+    // 3 experts, both policies and BC's cell are reused; the demonstrations, the rounds, X-Nav's
     // cell and the report run.
-    assert!(log.contains("10 jobs: 3 to run, 0 to resume, 7 finished earlier"), "{log}");
+    assert!(log.contains("10 jobs: 4 to run, 0 to resume, 6 finished earlier"), "{log}");
+    assert!(log.contains("demonstrations: reproduced its recorded outputs byte for byte"), "{log}");
     assert!(log.contains("on_policy/xnav") && log.contains("on-policy round 2/2"), "{log}");
     let table = std::fs::read_to_string(results.join("table3/smoke/tables/table3.md")).unwrap();
     assert!(table.contains("| X-Nav + 2 on-policy rounds |") && table.contains("| BC |"), "{table}");

@@ -209,7 +209,8 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             id: format!("on_policy/{m}"),
             kind: JobKind::OnPolicy(m.clone()),
             key,
-            deps: std::iter::once(policy).chain(experts.iter().copied()).collect(),
+            // The rounds train on the demonstrations' dataset as well as their own episodes.
+            deps: [policy, demos].into_iter().chain(experts.iter().copied()).collect(),
             status_path: results
                 .join("policies")
                 .join(&students)
