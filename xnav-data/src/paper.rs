@@ -86,6 +86,12 @@ fn ranks(values: &[f64]) -> Vec<usize> {
 }
 
 /// The methods of `layout` ranked by SR on `robot`, best first, as "X-Nav 69.0 > BC 32.0".
+/// The paper's name for a method of this run's table: the table name up to what the run adds to
+/// the method (" + 1 on-policy round", `plan::table_name`), which the paper's method lacks.
+fn as_published(display: &str) -> &str {
+    display.split(" + ").next().unwrap_or(display)
+}
+
 fn ranking(names: &[(String, String)], srs: &[f64]) -> String {
     let mut order: Vec<usize> = (0..srs.len()).collect();
     order.sort_by(|&a, &b| srs[b].partial_cmp(&srs[a]).unwrap_or(Ordering::Equal));
@@ -151,14 +157,21 @@ pub fn comparison_markdown(layout: &TableLayout, rows: &[TableRow], paper: &[Pap
         }
         let here =
             if ours.iter().all(|&v| v == 0.0) { "no method succeeds".to_string() } else { ranking(&methods, &ours) };
-        summary.push(format!("- **{robot_name}**: here {here}; paper {}.", ranking(&methods, &theirs)));
+        let published_names: Vec<(String, String)> =
+            methods.iter().map(|(m, d)| (m.clone(), as_published(d).to_string())).collect();
+        summary.push(format!("- **{robot_name}**: here {here}; paper {}.", ranking(&published_names, &theirs)));
     }
     out.push('\n');
     out.push_str(&summary.join("\n"));
     let focus_name = layout.methods.iter().find(|(m, _)| m == focus).map_or(focus, |(_, d)| d.as_str());
+    let paper_focus = if as_published(focus_name) == focus_name {
+        String::new()
+    } else {
+        format!(" ({} there)", as_published(focus_name))
+    };
     out.push_str(&format!(
         "\n\n{focus_name} is first in SR (ties included; not where every method is at 0%) on {focus_first} of \
-            {compared_robots} robots here, on {focus_first_paper} in the paper. \
+            {compared_robots} robots here, on {focus_first_paper} in the paper{paper_focus}. \
          The paper's SR lies in this run's 95% interval in {inside} of {cells} cells.\n"
     ));
     out
@@ -237,6 +250,15 @@ mod tests {
         );
         assert!(md.contains("in 1 of 4 cells"), "{md}");
         assert!(!md.contains("Expert"), "reference rows are not compared: {md}");
+        // What this run adds to a method (its on-policy rounds) is named here, not in the paper's ranking.
+        let with_round = TableLayout {
+            methods: vec![("bc".into(), "BC".into()), ("xnav".into(), "X-Nav + 1 on-policy round".into())],
+            ..layout.clone()
+        };
+        let md = comparison_markdown(&with_round, &rows, &paper, "xnav");
+        assert!(md.contains("| Go2 | X-Nav + 1 on-policy round | 10.0 [5.0, 17.0] | 69.1 | no |"), "{md}");
+        assert!(md.contains("here BC 14.0 > X-Nav + 1 on-policy round 10.0; paper X-Nav 69.1 > BC 63.6."), "{md}");
+        assert!(md.contains("on 1 of 2 robots here, on 2 in the paper (X-Nav there)."), "{md}");
         let zeros = [row("bc", "go2", 0.0, 0.0, 3.7), row("xnav", "go2", 0.0, 0.0, 3.7)];
         let md = comparison_markdown(&layout, &zeros, &paper, "xnav");
         assert!(md.contains("- **Go2**: here no method succeeds;") && md.contains("on 0 of 1 robots here"), "{md}");
