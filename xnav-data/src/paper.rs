@@ -85,13 +85,13 @@ fn ranks(values: &[f64]) -> Vec<usize> {
     values.iter().map(|v| 1 + values.iter().filter(|&w| w > v).count()).collect()
 }
 
-/// The methods of `layout` ranked by SR on `robot`, best first, as "X-Nav 69.0 > BC 32.0".
 /// The paper's name for a method of this run's table: the table name up to what the run adds to
 /// the method (" + 1 on-policy round", `plan::table_name`), which the paper's method lacks.
 fn as_published(display: &str) -> &str {
     display.split(" + ").next().unwrap_or(display)
 }
 
+/// The methods of `layout` ranked by SR on `robot`, best first, as "X-Nav 69.0 > BC 32.0".
 fn ranking(names: &[(String, String)], srs: &[f64]) -> String {
     let mut order: Vec<usize> = (0..srs.len()).collect();
     order.sort_by(|&a, &b| srs[b].partial_cmp(&srs[a]).unwrap_or(Ordering::Equal));
