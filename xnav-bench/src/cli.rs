@@ -433,6 +433,34 @@ pub enum RobotCommand {
         #[arg(long, default_value_t = 5.0)]
         seconds: f64,
     },
+    /// Walk a quadruped with a trained locomotion policy, commanded 0.5 m/s forward and 0.5 m/s
+    /// turning at 0.5 rad/s, on every curriculum level: velocity tracking error and falls. A
+    /// template walks as that many sampled embodiments, of a seed its training never drew
+    Walk {
+        /// Robot file (robots/go2.ron) or name (go2, template_small_quadruped)
+        robot: String,
+        /// The trained policy's folder (results/locomotion/<profile>/<group>/policy)
+        #[arg(long, value_name = "DIR")]
+        policy: PathBuf,
+        /// The experiment whose pipeline's `locomotion` section the policy trained under
+        #[arg(long, default_value = "table3")]
+        experiment: String,
+        /// Profile the policy trained under (smoke, cpu, paper)
+        #[arg(long, value_name = "PROFILE")]
+        profile: Option<String>,
+        /// Override one setting: key.path=value (repeatable)
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// For a template: how many sampled embodiments
+        #[arg(long, default_value_t = 64)]
+        count: usize,
+        /// Environment-stepping threads [default: all cores]
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
     /// Drive a wheeled robot at a constant command on flat ground and report the tracking error
     Drive {
         #[command(flatten)]
@@ -467,6 +495,10 @@ pub enum TrainCommand {
     /// Train one group's PPO expert with privileged observations into
     /// results/experts/<profile>/<group>/ (resumable with --resume)
     Expert(TrainExpertArgs),
+    /// Train one quadruped group's locomotion policy (velocity commands → joint targets, the
+    /// pipeline's `locomotion` section) into results/locomotion/<profile>/<group>/ (resumable
+    /// with --resume)
+    Locomotion(TrainExpertArgs),
     /// Train a student policy on the collected demonstrations into
     /// results/policies/<profile>/<method>/, then score it against the experts on held-out
     /// embodiments (resumable with --resume)

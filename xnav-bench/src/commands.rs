@@ -31,6 +31,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Bench { command } => benches::bench(&project()?, command),
         Command::Task { command } => inspect::task(&project()?, command),
         Command::Train { command: TrainCommand::Expert(args) } => pipeline::train_expert(&project()?, args),
+        Command::Train { command: TrainCommand::Locomotion(args) } => pipeline::train_locomotion(&project()?, args),
         Command::Train { command: TrainCommand::Policy(args) } => pipeline::train_policy(&project()?, args),
         Command::Collect(args) => pipeline::collect(&project()?, args),
         Command::Dataset { command } => dataset::dataset(command),

@@ -129,6 +129,15 @@ pub fn robot(project: &Project, command: &RobotCommand) -> Result<ExitCode, CliE
                 )
             });
         }
+        RobotCommand::Walk { robot, policy, experiment, profile, set, count, threads, json } => {
+            let request = xnav_run::ExperimentRequest {
+                experiment: experiment.clone(),
+                profile: profile.clone(),
+                set: set.clone(),
+            };
+            let report = xnav_run::locomotion::walk(project, &request, robot, policy, *count, *threads)?;
+            emit(*json, &report, || xnav_run::locomotion::walk_lines(&report).join("\n"));
+        }
         RobotCommand::Drive { robot, linear, angular, seconds } => {
             let model = robot_model(project, robot)?;
             if model.kind != xnav_core::config::robot::RobotKind::Wheeled {

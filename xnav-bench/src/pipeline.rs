@@ -261,6 +261,37 @@ pub fn train_expert(project: &Project, args: &TrainExpertArgs) -> Result<ExitCod
     Ok(ExitCode::SUCCESS)
 }
 
+pub fn train_locomotion(project: &Project, args: &TrainExpertArgs) -> Result<ExitCode, CliError> {
+    let training =
+        xnav_run::locomotion::train(project, &args.experiment.request(), args.group.into(), &args.run.request())?;
+    match training.outcome {
+        xnav_learn::ppo::locomotion::WalkOutcome::Paused { iteration } => {
+            eprintln!("paused at iteration {iteration}; continue with --resume");
+            if args.run.json {
+                println!("{}", serde_json::json!({ "paused_at_iteration": iteration }));
+            }
+        }
+        xnav_learn::ppo::locomotion::WalkOutcome::Finished(summary) => {
+            if args.run.json {
+                println!("{}", serde_json::to_string(&summary).expect("serializes"));
+            } else {
+                println!(
+                    "{} locomotion: {} iterations, {:.2} M samples, {:.1} min",
+                    summary.group,
+                    summary.iterations,
+                    summary.env_steps as f64 / 1e6,
+                    summary.train_minutes
+                );
+                for line in xnav_run::locomotion::walk_lines(&summary.walk) {
+                    println!("{line}");
+                }
+                println!("results in {}", project.display(&training.out_dir).display());
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn collect(project: &Project, args: &CollectArgs) -> Result<ExitCode, CliError> {
     let c = xnav_run::students::collect_demonstrations(
         project,

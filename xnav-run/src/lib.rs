@@ -33,6 +33,7 @@ pub mod experts;
 pub mod export;
 pub mod feasibility;
 pub mod jobs;
+pub mod locomotion;
 pub mod plan;
 mod progress;
 pub mod report;

@@ -7,6 +7,7 @@ pub mod env;
 pub mod failure;
 pub mod gait_check;
 pub mod layout;
+pub mod locomotion;
 pub mod pursuit;
 pub mod rewards;
 pub mod rollout;

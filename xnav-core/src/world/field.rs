@@ -252,6 +252,26 @@ pub fn training_subfield(grid: &TrainingGrid, level: u32, column: u32, episode: 
     build(grid, generator, level, seed, rough, &grid.start_goal)
 }
 
+/// A square of `size` metres of the grid's rough terrain at `level`, without obstacles, levelled
+/// within 0.5 m of its centre where the robot starts (the locomotion task's ground; start and
+/// goal both at the centre).
+pub fn walking_field(grid: &TrainingGrid, level: u32, size: f64, seed: u64) -> Field {
+    let mut rng = Rng::new(seed);
+    let extent = Extent2 { x: size, y: size };
+    let roughness = grid.terrain.roughness.at(level, grid.levels);
+    let terrain = rough_terrain(extent, grid.terrain.cell_size, roughness, &mut rng, &[(0.0, 0.0)], 0.5);
+    Field {
+        size: extent,
+        level,
+        generator: "walking".into(),
+        terrain,
+        obstacles: Vec::new(),
+        start: (0.0, 0.0),
+        goal: (0.0, 0.0),
+        seed,
+    }
+}
+
 /// Environment `index` of an evaluation suite.
 pub fn eval_environment(suite: &EvalSuite, grid: &TrainingGrid, index: u32, rough: bool) -> Field {
     let seed = derive(suite.seed, &["eval-environment", &index.to_string()]);

@@ -6,6 +6,7 @@ pub mod environment;
 pub mod evaluate;
 pub mod gae;
 pub mod grad;
+pub mod locomotion;
 pub mod model;
 pub mod normalizer;
 pub mod point_mass;

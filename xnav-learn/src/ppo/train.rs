@@ -271,6 +271,48 @@ impl<E: VecEnvironment> Trainer<E> {
     }
 }
 
+impl<E: VecEnvironment> Trainer<E> {
+    /// Writes a checkpoint with `meta` and the environments' `envs` states (any environment;
+    /// [`Trainer::checkpoint`] is the experts' form, which also replays episodes in progress).
+    pub fn checkpoint_as(&mut self, dir: &Path, meta: PolicyMeta, envs: Vec<EnvState>) -> Result<PathBuf, LearnError> {
+        Checkpoint::write(
+            dir,
+            self.iteration,
+            &self.learner.model,
+            &self.learner.optim,
+            super::checkpoint::TrainerState {
+                meta,
+                iteration: self.iteration,
+                learning_rate: self.learner.learning_rate,
+                env_steps: self.env_steps,
+                normalizer: self.normalizer.clone(),
+                envs,
+                recent_episodes: self.recent.iter().cloned().collect(),
+            },
+        )
+    }
+
+    /// Loads a checkpoint's networks, optimiser, statistics and counters (any environment: the
+    /// caller restores its environments and then calls [`Trainer::desynchronize_envs`]).
+    pub fn load_learning_state(&mut self, checkpoint: &Checkpoint) -> Result<(), LearnError> {
+        let model = self.learner.model.clone();
+        self.learner.model = checkpoint.load_model(model)?;
+        self.learner.optim = checkpoint.load_optimizer(adam())?;
+        self.normalizer = checkpoint.state.normalizer.clone();
+        self.learner.learning_rate = checkpoint.state.learning_rate;
+        self.iteration = checkpoint.state.iteration;
+        self.env_steps = checkpoint.state.env_steps;
+        self.recent = checkpoint.state.recent_episodes.iter().cloned().collect();
+        Ok(())
+    }
+
+    /// Spreads the environments over their episodes again, from the trainer's seed and
+    /// iteration (after they were restored at episode starts).
+    pub fn desynchronize_envs(&mut self) {
+        self.env.desynchronize(self.seed, self.iteration);
+    }
+}
+
 impl Trainer<ExpertEnvs> {
     /// A fresh trainer for `setup`'s expert, with its seed, environments and networks.
     pub fn new(setup: ExpertSetup) -> Self {

@@ -16,6 +16,7 @@ use super::validate::{Validate, Validator};
 mod distillation;
 mod evaluation;
 mod experts;
+mod locomotion;
 mod profile;
 mod simulation;
 mod task;
@@ -23,6 +24,7 @@ mod task;
 pub use distillation::*;
 pub use evaluation::*;
 pub use experts::*;
+pub use locomotion::*;
 pub use profile::*;
 pub use simulation::*;
 pub use task::*;
@@ -46,6 +48,10 @@ pub struct Pipeline {
     pub demonstrations: Demonstrations,
     /// Stage 2.
     pub distillation: Distillation,
+    /// Not in the paper: a locomotion policy per quadruped group (issue 45); absent, none.
+    /// Boxed: it is as large as the rest of a pipeline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub locomotion: Option<Box<Locomotion>>,
 }
 
 impl Validate for Pipeline {
@@ -101,6 +107,11 @@ impl Validate for Pipeline {
             }
         });
         v.field("distillation", |v| self.distillation.validate(v));
+        if let Some(locomotion) = &self.locomotion {
+            // A group without an expert group is refused when its training starts (which needs
+            // the expert group's template), not here: narrowing `experts.groups` stays valid.
+            v.field("locomotion", |v| locomotion.validate(v));
+        }
     }
 }
 
@@ -168,12 +179,16 @@ pub struct Settings {
     pub demonstrations: Demonstrations,
     /// The pipeline's Stage 2.
     pub distillation: Distillation,
+    /// The pipeline's locomotion layer, if it declares one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub locomotion: Option<Box<Locomotion>>,
     /// The experiment's evaluation.
     pub eval: Evaluation,
 }
 
 /// Top-level fields of [`Settings`] that come from the pipeline file.
-pub const PIPELINE_FIELDS: [&str; 5] = ["simulation", "unified", "experts", "demonstrations", "distillation"];
+pub const PIPELINE_FIELDS: [&str; 6] =
+    ["simulation", "unified", "experts", "demonstrations", "distillation", "locomotion"];
 
 impl Settings {
     /// The experiment with `pipeline` inlined.
@@ -187,6 +202,7 @@ impl Settings {
             experts: pipeline.experts,
             demonstrations: pipeline.demonstrations,
             distillation: pipeline.distillation,
+            locomotion: pipeline.locomotion,
             eval: experiment.eval,
         }
     }
@@ -200,6 +216,7 @@ impl Settings {
             experts: self.experts.clone(),
             demonstrations: self.demonstrations,
             distillation: self.distillation.clone(),
+            locomotion: self.locomotion.clone(),
         }
     }
 }

@@ -5,7 +5,7 @@ use super::*;
 
 /// Embodiment `episode` of environment `index`: its model, its embodiment parameters and the
 /// template sample index that names it.
-pub(super) fn embodiment(
+pub(crate) fn embodiment(
     name: &str,
     template: &RobotFile,
     seed: u64,
@@ -101,12 +101,12 @@ pub fn fixed_embodiment(file: &RobotFile, model: &RobotModel) -> Vec<f64> {
 }
 
 /// The world of a field with the robot at the start, facing the goal.
-pub(super) fn build(settings: &Settings, field: &Field, model: RobotModel) -> RobotSim {
+pub(crate) fn build(settings: &Settings, field: &Field, model: RobotModel) -> RobotSim {
     build_with(settings, field, model, None)
 }
 
 /// [`build`], with a house's mesh in the world too.
-pub(super) fn build_with(
+pub(crate) fn build_with(
     settings: &Settings,
     field: &Field,
     model: RobotModel,

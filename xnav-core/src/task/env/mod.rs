@@ -29,7 +29,7 @@ mod vec_env;
 
 pub use controller::GoalSeekingGains;
 pub use embodiment::fixed_embodiment;
-use embodiment::{build, build_with, embodiment};
+pub(crate) use embodiment::{build, build_with, embodiment};
 pub use vec_env::VecEnv;
 
 pub use crate::task::failure::Ending;

@@ -1,0 +1,156 @@
+//! The locomotion layer (issue 45) on the smoke profile: a policy trains, pauses and resumes
+//! from the command line, `robot walk` prints its figures for a robot and for sampled
+//! embodiments and refuses a robot of another group; a quadruped standing still under a
+//! standing command is paid for it and does not fall; and a locomotion section that names a
+//! wheeled group is an error that names the field.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use xnav_core::config::environment::EnvironmentFile;
+use xnav_core::config::robot::RobotGroup;
+use xnav_core::config::{Catalog, OverrideRequest, Project, resolve_experiment};
+use xnav_core::task::locomotion::{VelocityCommand, WalkEnv};
+
+fn root() -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).to_path_buf()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("xnav-locomotion-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn xnav(args: &[&str]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_xnav-bench"));
+    command.args(args).current_dir(root());
+    for (name, _) in std::env::vars().filter(|(k, _)| k.starts_with("XNAV_")) {
+        command.env_remove(name);
+    }
+    command.output().expect("xnav-bench runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = xnav(args);
+    assert!(out.status.success(), "{args:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let text = ok(args);
+    assert_eq!(text.trim().lines().count(), 1, "one JSON object: {text}");
+    serde_json::from_str(&text).expect("JSON")
+}
+
+/// The two commanded cases of a walk report, each with finite figures over `walks` walks.
+fn assert_walk_figures(report: &serde_json::Value, walks: u64) {
+    assert_eq!(report["levels"], serde_json::json!([0, 1, 2, 3, 4, 5]), "{report}");
+    let cases = report["cases"].as_array().expect("cases");
+    assert_eq!(cases.iter().map(|c| c["case"].as_str().unwrap()).collect::<Vec<_>>(), ["forward", "turning"]);
+    for case in cases {
+        assert_eq!(case["walks"], walks, "{case}");
+        for field in ["tracking_error_mps", "yaw_error_radps", "mean_forward_speed_mps", "fall_rate"] {
+            assert!(case[field].as_f64().is_some_and(f64::is_finite), "{field} in {case}");
+        }
+        assert_eq!(case["command"]["forward"], 0.5);
+    }
+    assert_eq!(cases[1]["command"]["yaw"], 0.5);
+}
+
+#[test]
+fn a_smoke_locomotion_policy_trains_resumes_and_walks() {
+    let results = scratch("train");
+    let r = results.to_str().unwrap();
+    let train = ["train", "locomotion", "table3", "--group", "small_quad", "--profile", "smoke", "--results", r];
+    let paused = json(&[&train[..], &["--stop-after", "1", "--json"]].concat());
+    assert_eq!(paused["paused_at_iteration"], 1);
+    let again = xnav(&train);
+    assert!(!again.status.success(), "a second start over a run in progress must not overwrite it");
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"), "{}", String::from_utf8_lossy(&again.stderr));
+    let summary = json(&[&train[..], &["--resume", "--json"]].concat());
+    assert_eq!(summary["iterations"], 2);
+    assert_eq!(summary["env_steps"], 2 * 4 * 16, "2 iterations × 4 environments × 16 steps");
+    assert_walk_figures(&summary["walk"], 6);
+    let dir = results.join("locomotion/smoke/small_quad");
+    for file in ["metrics.csv", "curves.png", "summary.json", "resolved.ron", "policy/policy.json", "policy/model.bpk"]
+    {
+        assert!(dir.join(file).is_file(), "{file} written");
+    }
+
+    let policy = dir.join("policy");
+    let p = policy.to_str().unwrap();
+    let go2 = json(&["robot", "walk", "go2", "--policy", p, "--profile", "smoke", "--json"]);
+    assert_eq!(go2["robots"], "go2");
+    assert_walk_figures(&go2, 6);
+    let sampled = json(&[
+        "robot",
+        "walk",
+        "template_small_quadruped",
+        "--policy",
+        p,
+        "--profile",
+        "smoke",
+        "--count",
+        "12",
+        "--json",
+    ]);
+    assert_eq!(sampled["robots"], "12 sampled small_quad embodiments");
+    assert_walk_figures(&sampled, 12);
+
+    let large = xnav(&["robot", "walk", "anymal_b", "--policy", p, "--profile", "smoke"]);
+    assert!(!large.status.success());
+    let why = String::from_utf8_lossy(&large.stderr);
+    assert!(why.contains("anymal_b is a large_quad robot") && why.contains("walks small_quad"), "{why}");
+    let wheeled = xnav(&["robot", "walk", "jackal", "--policy", p, "--profile", "smoke"]);
+    assert!(!wheeled.status.success());
+    assert!(String::from_utf8_lossy(&wheeled.stderr).contains("jackal is wheeled"));
+    let _ = std::fs::remove_dir_all(&results);
+}
+
+fn resolved(set: &[&str]) -> Result<xnav_core::config::ResolvedExperiment, String> {
+    let project = Project::at(root());
+    let path = project.folder(Catalog::Experiments).join("table3.ron");
+    let request = OverrideRequest {
+        profile: Some("smoke".into()),
+        set: set.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
+    resolve_experiment(&project, &path, &request).map_err(|e| e.to_string())
+}
+
+#[test]
+fn a_quadruped_asked_to_stand_is_paid_for_standing_and_stays_up() {
+    let r = resolved(&["locomotion.episode_length=2.0"]).unwrap();
+    let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
+    let template = "template_small_quadruped";
+    let mut env = WalkEnv::new(&r.settings, &grid, RobotGroup::SmallQuad, template, &r.robots[template], 0, 3);
+    env.fix_level(Some(0));
+    env.fix_command(Some(VelocityCommand::default()));
+    let steps = env.steps_per_episode();
+    let mut rewards = Vec::new();
+    let mut ended = None;
+    for _ in 0..steps {
+        let (reward, report) = env.step(&[0.0; 12]);
+        rewards.push(reward);
+        if report.is_some() {
+            ended = report;
+            break;
+        }
+    }
+    let report = ended.expect("the episode ends at its length");
+    assert_eq!(report.steps, steps, "it ran the whole episode");
+    assert!(report.success, "holding the standing pose it does not fall: {:?}", report.ending);
+    // Standing still under a standing command: the tracking terms pay nearly their weights
+    // (1 + 0.5, × dt) on the steps after the robot settles.
+    let dt = 0.02;
+    let settled = &rewards[rewards.len() / 2..];
+    let mean = settled.iter().sum::<f64>() / settled.len() as f64;
+    assert!(mean > 0.8 * 1.5 * dt, "mean settled reward {mean}");
+}
+
+#[test]
+fn a_locomotion_layer_for_a_wheeled_group_names_the_field() {
+    let error = resolved(&["locomotion.groups=[\"Wheeled\"]"]).unwrap_err();
+    assert!(error.contains("locomotion.groups[0]") && error.contains("not a quadruped group"), "{error}");
+}
