@@ -80,7 +80,7 @@ fn a_smoke_locomotion_policy_trains_resumes_and_walks() {
 
     let policy = dir.join("policy");
     let p = policy.to_str().unwrap();
-    let go2 = json(&["robot", "walk", "go2", "--policy", p, "--profile", "smoke", "--json"]);
+    let go2 = json(&["robot", "walk", "go2", "--policy", p, "--profile", "smoke", "--count", "6", "--json"]);
     assert_eq!(go2["robots"], "go2");
     assert_walk_figures(&go2, 6);
     let sampled = json(&[

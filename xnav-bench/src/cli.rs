@@ -435,7 +435,8 @@ pub enum RobotCommand {
     },
     /// Walk a quadruped with a trained locomotion policy, commanded 0.5 m/s forward and 0.5 m/s
     /// turning at 0.5 rad/s, on every curriculum level: velocity tracking error and falls. A
-    /// template walks as that many sampled embodiments, of a seed its training never drew
+    /// robot file walks --count times per command, each on its own ground; a template walks as
+    /// --count sampled embodiments, of a seed its training never drew
     Walk {
         /// Robot file (robots/go2.ron) or name (go2, template_small_quadruped)
         robot: String,
@@ -451,7 +452,7 @@ pub enum RobotCommand {
         /// Override one setting: key.path=value (repeatable)
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// For a template: how many sampled embodiments
+        /// Walks per command, spread over the levels (for a template: sampled embodiments)
         #[arg(long, default_value_t = 64)]
         count: usize,
         /// Environment-stepping threads [default: all cores]

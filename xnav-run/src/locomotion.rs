@@ -81,9 +81,9 @@ pub fn train(
     Ok(WalkTraining { out_dir, outcome })
 }
 
-/// The walk figures of the policy in `policy_dir` on `robot`: a robot file walked one per level
-/// and command, or a template's `count` sampled embodiments (of a seed training never drew).
-/// A quadruped walks with its group template's eq. 2 gains, as the policy trained.
+/// The walk figures of the policy in `policy_dir` on `robot`: a robot file's `count` walks per
+/// command, or a template's `count` sampled embodiments (of a seed training never drew), spread
+/// over the levels. A quadruped walks with its group template's eq. 2 gains, as the policy trained.
 pub fn walk(
     project: &Project,
     experiment: &ExperimentRequest,
@@ -132,7 +132,7 @@ pub fn walk(
                 (*kp, *kd) = xnav_core::robot::sample::eq2_gains(t, mass);
             }
             let embodiment = fixed_embodiment(&file, &model);
-            Ok(walk_robot(&setup, &policy, &model, &embodiment)?)
+            Ok(walk_robot(&setup, &policy, &model, &embodiment, count)?)
         }
     }
 }

@@ -440,12 +440,13 @@ pub fn walk_sampled(setup: &ExpertSetup, policy: &ExpertPolicy, count: usize) ->
 }
 
 /// The walk figures of one fixed robot (`model`, its embodiment parameters as the expert sees
-/// them), one walk per level and case.
+/// them): `count` walks per case, spread over the levels, each on its own ground.
 pub fn walk_robot(
     setup: &ExpertSetup,
     policy: &ExpertPolicy,
     model: &RobotModel,
     embodiment: &[f64],
+    count: usize,
 ) -> Result<WalkReport, LearnError> {
     let task = locomotion_of(setup)?;
     let seed = derive(seed_of(setup), &["walk-robot", &model.name]);
@@ -457,16 +458,15 @@ pub fn walk_robot(
             policy.meta.observation_size.saturating_sub(observation_size(0))
         )));
     }
+    let per_level = count.div_ceil(task.terrain.max_level as usize + 1).max(1);
     let make = |level: usize| -> Vec<WalkEnv> {
-        vec![WalkEnv::for_robot(
-            &setup.settings,
-            &setup.grid,
-            setup.group,
-            model.clone(),
-            embodiment.to_vec(),
-            level,
-            seed,
-        )]
+        (0..per_level)
+            .map(|i| {
+                let index = level * per_level + i;
+                let (settings, grid) = (&setup.settings, &setup.grid);
+                WalkEnv::for_robot(settings, grid, setup.group, model.clone(), embodiment.to_vec(), index, seed)
+            })
+            .collect()
     };
     measure_walks(policy, &task, model.name.clone(), setup.threads, &make)
 }
