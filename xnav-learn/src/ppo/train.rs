@@ -346,14 +346,7 @@ impl Trainer<ExpertEnvs> {
                 trainer.env.len()
             )));
         }
-        let model = trainer.learner.model.clone();
-        trainer.learner.model = checkpoint.load_model(model)?;
-        trainer.learner.optim = checkpoint.load_optimizer(adam())?;
-        trainer.normalizer = checkpoint.state.normalizer.clone();
-        trainer.learner.learning_rate = checkpoint.state.learning_rate;
-        trainer.iteration = checkpoint.state.iteration;
-        trainer.env_steps = checkpoint.state.env_steps;
-        trainer.recent = checkpoint.state.recent_episodes.iter().cloned().collect();
+        trainer.load_learning_state(checkpoint)?;
         let states = &checkpoint.state.envs;
         if states.iter().all(|s| s.episode.is_some()) {
             trainer.env.vec.restore_mid_episode(
@@ -391,21 +384,7 @@ impl Trainer<ExpertEnvs> {
             .iter()
             .map(|e| EnvState { level: e.level, episode_count: e.episode_count(), episode: Some(e.episode_progress()) })
             .collect();
-        let path = Checkpoint::write(
-            dir,
-            self.iteration,
-            &self.learner.model,
-            &self.learner.optim,
-            super::checkpoint::TrainerState {
-                meta: self.meta(),
-                iteration: self.iteration,
-                learning_rate: self.learner.learning_rate,
-                env_steps: self.env_steps,
-                normalizer: self.normalizer.clone(),
-                envs,
-                recent_episodes: self.recent.iter().cloned().collect(),
-            },
-        )?;
-        Ok(path)
+        let meta = self.meta();
+        self.checkpoint_as(dir, meta, envs)
     }
 }
