@@ -276,6 +276,15 @@ fn stage_two_commands_name_what_is_missing() {
 }
 
 #[test]
+fn a_planner_walking_a_wheeled_group_on_learned_locomotion_is_located() {
+    assert_eq!(
+        fixture_error("walking_planner_for_wheeled"),
+        "tests/fixtures/bad/walking_planner_for_wheeled.ron:6:5: learned_locomotion.groups: only quadruped groups \
+         (SmallQuad, LargeQuad) walk"
+    );
+}
+
+#[test]
 fn a_method_given_no_epochs_is_named() {
     let lines = errors(&["config", "show", "table3", "--set", r#"distillation.epochs_by_method={"cp": 0}"#], &[]);
     assert_eq!(

@@ -43,18 +43,22 @@ fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&text).expect("JSON")
 }
 
-/// The two commanded cases of a walk report, each with finite figures over `walks` walks.
+/// The four commanded cases of a walk report, each with finite figures over `walks` walks.
 fn assert_walk_figures(report: &serde_json::Value, walks: u64) {
     assert_eq!(report["levels"], serde_json::json!([0, 1, 2, 3, 4, 5]), "{report}");
     let cases = report["cases"].as_array().expect("cases");
-    assert_eq!(cases.iter().map(|c| c["case"].as_str().unwrap()).collect::<Vec<_>>(), ["forward", "turning"]);
+    assert_eq!(
+        cases.iter().map(|c| c["case"].as_str().unwrap()).collect::<Vec<_>>(),
+        ["forward", "turning", "standing", "fast"]
+    );
     for case in cases {
         assert_eq!(case["walks"], walks, "{case}");
         for field in ["tracking_error_mps", "yaw_error_radps", "mean_forward_speed_mps", "fall_rate"] {
             assert!(case[field].as_f64().is_some_and(f64::is_finite), "{field} in {case}");
         }
-        assert_eq!(case["command"]["forward"], 0.5);
     }
+    let forward: Vec<f64> = cases.iter().map(|c| c["command"]["forward"].as_f64().unwrap()).collect();
+    assert_eq!(forward, [0.5, 0.5, 0.0, 1.0]);
     assert_eq!(cases[1]["command"]["yaw"], 0.5);
 }
 
@@ -105,7 +109,36 @@ fn a_smoke_locomotion_policy_trains_resumes_and_walks() {
     let wheeled = xnav(&["robot", "walk", "jackal", "--policy", p, "--profile", "smoke"]);
     assert!(!wheeled.status.success());
     assert!(String::from_utf8_lossy(&wheeled.stderr).contains("jackal is wheeled"));
+
+    // The Planner row on learned locomotion walks Go2 with this policy (no gait prior under
+    // it); a results folder without the policy says how to train one.
+    let experiment = walking_planner_experiment(&results);
+    let e = experiment.to_str().unwrap();
+    ok(&["run", e, "--profile", "smoke", "--results", r, "--jobs", "1", "--threads", "1"]);
+    let records =
+        xnav_data::trials::read(&results.join("walking_planner/smoke/trials/planner_walking/go2.parquet")).unwrap();
+    assert_eq!(records.len(), 4);
+    assert!(records.iter().all(|t| t.path_m > 0.0 && t.final_distance_m.is_finite()), "{records:?}");
+    let empty = scratch("no-locomotion");
+    let missing = xnav(&["run", e, "--profile", "smoke", "--results", empty.to_str().unwrap(), "--threads", "1"]);
+    assert!(!missing.status.success());
+    let why = String::from_utf8_lossy(&missing.stderr);
+    assert!(why.contains("small_quad locomotion policy") && why.contains("xnav-bench train locomotion"), "{why}");
     let _ = std::fs::remove_dir_all(&results);
+    let _ = std::fs::remove_dir_all(&empty);
+}
+
+/// Table III's trial rule with the Planner on learned locomotion as its one row, on Go2, as
+/// `walking_planner.ron` in `dir`.
+fn walking_planner_experiment(dir: &Path) -> PathBuf {
+    let table3 = std::fs::read_to_string(root().join("experiments/table3.ron")).unwrap();
+    let robots = r#"robots: ["go2", "a1", "anymal_b", "jackal", "dingo", "create3"]"#;
+    let methods = r#"methods: ["bc", "bct", "dp", "cp", "xnav", "planner", "expert"]"#;
+    assert!(table3.contains(robots) && table3.contains(methods));
+    let path = dir.join("walking_planner.ron");
+    let text = table3.replace(robots, r#"robots: ["go2"]"#).replace(methods, r#"methods: ["planner_walking"]"#);
+    std::fs::write(&path, text).unwrap();
+    path
 }
 
 fn resolved(set: &[&str]) -> Result<xnav_core::config::ResolvedExperiment, String> {

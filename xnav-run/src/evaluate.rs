@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use xnav_core::config::experiment::TrialGains;
+use xnav_core::config::experiment::{PathTracker, TrialGains};
 use xnav_core::config::method::Method;
 use xnav_core::config::robot::RobotFile;
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
@@ -17,10 +17,11 @@ use xnav_learn::student::navact::NavActShape;
 use xnav_learn::student::policy::load_policy_with_inference;
 use xnav_learn::trials::{
     ExpertDriver, HouseFloor, HouseWorld, PlannerDriver, StudentDriver, TrialPath, TrialPlan, TrialWorlds,
-    footprint_radius, group_of_model, house_floor, house_world, run_trials,
+    WalkingPlannerDriver, footprint_radius, group_of_model, house_floor, house_world, run_trials,
 };
 
 use crate::error::RunError;
+use crate::locomotion::locomotion_policy_dir;
 use crate::plan::{Suite, file_stem, robot_dir, suite_of};
 use crate::progress::Progress;
 use crate::request::ExperimentRequest;
@@ -71,9 +72,34 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
     let device = xnav_learn::device::device("flex")?;
     let (records, paths) = match &resolved.methods[method] {
         Method::Planner(planner) => {
-            run_trials(&plan, &mut PlannerDriver(planner.path_tracker), &indices, PICTURED_TRIALS, |done| {
-                bar.update(done, "")
-            })
+            let group = group_of_model(&model);
+            match (&planner.learned_locomotion, planner.path_tracker) {
+                (Some(walking), Some(PathTracker::RegulatedPurePursuit(tracker)))
+                    if walking.groups.contains(&group) =>
+                {
+                    let dir = locomotion_policy_dir(&ctx.results, &ctx.profile, group);
+                    let locomotion = ExpertPolicy::load(&dir, &device).map_err(|e| {
+                        RunError::Usage(format!(
+                            "the Planner row walks {robot} on the {group} locomotion policy: {e}; train it with \
+                             `xnav-bench train locomotion {} --group {group} --profile {}`",
+                            resolved.experiment,
+                            ctx.profile,
+                            group = group.snake_name(),
+                        ))
+                    })?;
+                    // The policy walks on the physics it learned on.
+                    let mut walking_settings = settings.clone();
+                    if let Some(simulation) = settings.locomotion.as_ref().and_then(|l| l.simulation) {
+                        walking_settings.simulation = simulation;
+                    }
+                    let plan = TrialPlan { settings: &walking_settings, ..plan };
+                    let mut driver = WalkingPlannerDriver::new(tracker, walking.limits(), &locomotion);
+                    run_trials(&plan, &mut driver, &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+                }
+                _ => run_trials(&plan, &mut PlannerDriver(planner.path_tracker), &indices, PICTURED_TRIALS, |done| {
+                    bar.update(done, "")
+                }),
+            }
         }
         Method::Expert(_) => {
             let group = group_of_model(&model);

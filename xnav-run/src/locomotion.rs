@@ -10,7 +10,8 @@ use xnav_core::robot::model::Actuation;
 use xnav_core::task::env::fixed_embodiment;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::ppo::locomotion::{
-    WalkOutcome, WalkReport, WalkRunOptions, locomotion_of, train_locomotion, walk_dir, walk_robot, walk_sampled,
+    POLICY_FOLDER, WalkOutcome, WalkReport, WalkRunOptions, locomotion_of, train_locomotion, walk_dir, walk_robot,
+    walk_sampled,
 };
 use xnav_learn::ppo::train::IterationMetrics;
 
@@ -25,6 +26,11 @@ pub struct WalkTraining {
     pub out_dir: PathBuf,
     /// Finished with its summary, or paused (`stop_after`).
     pub outcome: WalkOutcome,
+}
+
+/// The exported locomotion policy of `group` for `profile` under `results`.
+pub fn locomotion_policy_dir(results: &Path, profile: &str, group: RobotGroup) -> PathBuf {
+    walk_dir(results, profile, group).join(POLICY_FOLDER)
 }
 
 /// Trains (or with `run.resume` continues) `group`'s locomotion policy, with a progress bar.

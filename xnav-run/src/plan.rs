@@ -230,7 +230,24 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         // A reference row acts through the experts' gait priors and controller; the Expert row
         // also through their policies (any group's: a robot's group is known once it is built).
         let (policy_key, deps) = match method {
-            Method::Planner(_) => (json!({ "planner": to_value(method), "experts": to_value(&s.experts) }), Vec::new()),
+            Method::Planner(planner) => {
+                let mut key = json!({ "planner": to_value(method), "experts": to_value(&s.experts) });
+                // A Planner on learned locomotion reads the locomotion policies it walks on.
+                if let Some(walking) = &planner.learned_locomotion {
+                    let policies: Vec<Value> = walking
+                        .groups
+                        .iter()
+                        .map(|&group| {
+                            let dir = crate::locomotion::locomotion_policy_dir(results, profile, group);
+                            let files = [dir.join("policy.json"), dir.join("model.bpk")];
+                            let hash = xnav_core::fsutil::content_hash(&[&files[0], &files[1]]).ok();
+                            json!({ "group": group.snake_name(), "policy": hash })
+                        })
+                        .collect();
+                    key["locomotion"] = json!({ "settings": to_value(&s.locomotion), "policies": policies });
+                }
+                (key, Vec::new())
+            }
             Method::Expert(_) => (
                 json!({
                     "expert": to_value(method),

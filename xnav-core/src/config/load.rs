@@ -145,7 +145,10 @@ impl FileKind {
     pub const TOP_LEVEL_NAMES: [(FileKind, &'static [&'static str]); 6] = [
         (FileKind::Robot, &["QuadrupedTemplate", "WheeledTemplate", "Quadruped", "Wheeled", "Urdf"]),
         (FileKind::Environment, &["TrainingGrid", "EvalSuite", "ProceduralHouse", "MeshHouse", "HouseSuite"]),
-        (FileKind::Method, &["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Variant"]),
+        (
+            FileKind::Method,
+            &["Bc", "Bct", "DiffusionPolicy", "ConsistencyPolicy", "NavAct", "Planner", "Expert", "Variant"],
+        ),
         (FileKind::Pipeline, &["Pipeline"]),
         (FileKind::Experiment, &["Experiment"]),
         (FileKind::Profile, &["Profile"]),

@@ -71,6 +71,42 @@ pub struct PlannerRow {
     /// chaser). Quadrupeds steer their gait prior either way.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path_tracker: Option<super::experiment::PathTracker>,
+    /// Quadrupeds of these groups walk on their group's learned locomotion policy
+    /// (`xnav-bench train locomotion`), which the path tracker commands; the others steer the
+    /// gait prior. Absent: every quadruped steers its gait prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned_locomotion: Option<LearnedLocomotion>,
+}
+
+/// The Planner row on learned locomotion (Isaac Lab's hierarchical navigation): regulated pure
+/// pursuit (the row's `path_tracker`) turns the path into a velocity command within these
+/// limits, and the group's locomotion policy turns the command into 12 joint targets. The trials
+/// run on the locomotion section's `simulation`, the physics the policy learned on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedLocomotion {
+    /// The quadruped groups that walk on their locomotion policy.
+    pub groups: Vec<crate::config::robot::RobotGroup>,
+    /// The fastest forward command [m/s]; within the locomotion's command range.
+    pub speed: f64,
+    /// The fastest yaw-rate command [rad/s].
+    pub yaw_rate: f64,
+    /// How fast the forward command may change [m/s²].
+    pub linear_acceleration: f64,
+    /// How fast the yaw-rate command may change [rad/s²].
+    pub angular_acceleration: f64,
+}
+
+impl LearnedLocomotion {
+    /// The limits the path tracker plans its commands within.
+    pub fn limits(&self) -> crate::config::robot::VelocityLimits {
+        crate::config::robot::VelocityLimits {
+            linear: self.speed,
+            angular: self.yaw_rate,
+            linear_acceleration: self.linear_acceleration,
+            angular_acceleration: self.angular_acceleration,
+        }
+    }
 }
 
 impl Method {
@@ -214,6 +250,25 @@ impl Validate for Method {
                 v.field("display_name", |v| v.ensure(!m.display_name.trim().is_empty(), || "name the row".into()));
                 if let Some(tracker) = &m.path_tracker {
                     v.field("path_tracker", |v| tracker.validate(v));
+                }
+                if let Some(walking) = &m.learned_locomotion {
+                    v.field("learned_locomotion", |v| {
+                        v.ensure(m.path_tracker.is_some(), || "needs the row's `path_tracker` to command it".into());
+                        v.field("groups", |v| {
+                            v.ensure(
+                                walking.groups.iter().all(|g| g.kind() == crate::config::robot::RobotKind::Quadruped),
+                                || "only quadruped groups (SmallQuad, LargeQuad) walk".into(),
+                            )
+                        });
+                        for (name, value, unit) in [
+                            ("speed", walking.speed, "m/s"),
+                            ("yaw_rate", walking.yaw_rate, "rad/s"),
+                            ("linear_acceleration", walking.linear_acceleration, "m/s²"),
+                            ("angular_acceleration", walking.angular_acceleration, "rad/s²"),
+                        ] {
+                            v.positive(name, value, unit);
+                        }
+                    });
                 }
             }
             Method::Expert(m) => {

@@ -99,6 +99,37 @@ pub fn observation_size(embodiment_parameters: usize) -> usize {
     48 + embodiment_parameters + 2
 }
 
+/// The locomotion policy's observation of `sim` asked to follow `command`, after
+/// `last_action`, into `out` (cleared first): legged_gym's 48 values with its scales, then the
+/// robot's `embodiment` parameters and its two eq. 2 gains (kp / 100, kd / 10).
+pub fn walk_observation_into(
+    sim: &RobotSim,
+    command: &VelocityCommand,
+    last_action: &[f64],
+    embodiment: &[f64],
+    out: &mut Vec<f32>,
+) {
+    out.clear();
+    let v = sim.base_linear_velocity();
+    let w = sim.base_angular_velocity();
+    let g = sim.projected_gravity();
+    let c = command;
+    let (q, qd) = sim.joint_state().unwrap_or(([0.0; 12], [0.0; 12]));
+    let (standing, kp, kd) = match &sim.model.actuation {
+        Actuation::Legs { standing_pose, kp, kd, .. } => (*standing_pose, *kp, *kd),
+        Actuation::Drive { .. } => ([0.0; 12], 0.0, 0.0),
+    };
+    let values = [2.0 * v.x, 2.0 * v.y, 2.0 * v.z, 0.25 * w.x, 0.25 * w.y, 0.25 * w.z, g.x, g.y, g.z]
+        .into_iter()
+        .chain([2.0 * c.forward, 2.0 * c.lateral, 0.25 * c.yaw])
+        .chain((0..12).map(|k| q[k] - standing[k]))
+        .chain(qd.iter().map(|x| 0.05 * x))
+        .chain((0..12).map(|k| last_action.get(k).copied().unwrap_or(0.0)))
+        .chain(embodiment.iter().copied())
+        .chain([kp / 100.0, kd / 10.0]);
+    out.extend(values.map(|x| x as f32));
+}
+
 /// How an episode's walking went, for the report and the `robot walk` figures.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WalkTally {
@@ -374,25 +405,7 @@ impl WalkEnv {
 
     /// The observation (see [`observation_size`]) into `out`, cleared first.
     pub fn observation_into(&self, out: &mut Vec<f32>) {
-        out.clear();
-        let v = self.sim.base_linear_velocity();
-        let w = self.sim.base_angular_velocity();
-        let g = self.sim.projected_gravity();
-        let c = self.command;
-        let (q, qd) = self.sim.joint_state().unwrap_or(([0.0; 12], [0.0; 12]));
-        let (standing, kp, kd) = match &self.sim.model.actuation {
-            Actuation::Legs { standing_pose, kp, kd, .. } => (*standing_pose, *kp, *kd),
-            Actuation::Drive { .. } => ([0.0; 12], 0.0, 0.0),
-        };
-        let values = [2.0 * v.x, 2.0 * v.y, 2.0 * v.z, 0.25 * w.x, 0.25 * w.y, 0.25 * w.z, g.x, g.y, g.z]
-            .into_iter()
-            .chain([2.0 * c.forward, 2.0 * c.lateral, 0.25 * c.yaw])
-            .chain((0..12).map(|k| q[k] - standing[k]))
-            .chain(qd.iter().map(|x| 0.05 * x))
-            .chain(self.last_action.iter().copied())
-            .chain(self.embodiment.iter().copied())
-            .chain([kp / 100.0, kd / 10.0]);
-        out.extend(values.map(|x| x as f32));
+        walk_observation_into(&self.sim, &self.command, &self.last_action, &self.embodiment, out);
     }
 
     /// Applies one action (12 joint offsets, scaled by the robot's `action_scale` about its

@@ -287,7 +287,7 @@ pub fn train_locomotion(
     elapsed_before += started.elapsed().as_secs_f64();
     cpu_before += cpu() - cpu_started;
     let policy = ExpertPolicy::new(meta, trainer.normalizer.clone(), trainer.model(), &setup.device);
-    policy.save(&out.join("policy"))?;
+    policy.save(&out.join(POLICY_FOLDER))?;
     let walk = walk_sampled(&setup, &policy, options.eval_embodiments)?;
     let summary = WalkSummary {
         group: setup.group.snake_name().into(),
@@ -308,7 +308,7 @@ pub fn train_locomotion(
 /// One commanded case of a walk measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct WalkCase {
-    /// `forward` (0.5 m/s) or `turning` (0.5 m/s and 0.5 rad/s).
+    /// `forward` (0.5 m/s), `turning` (0.5 m/s and 0.5 rad/s), `standing` or `fast` (1 m/s).
     pub case: String,
     /// The command [m/s, m/s, rad/s].
     pub command: VelocityCommand,
@@ -338,11 +338,15 @@ pub struct WalkReport {
     pub cases: Vec<WalkCase>,
 }
 
-/// The two commands the figures are taken at.
-pub fn walk_cases() -> [(&'static str, VelocityCommand); 2] {
+/// The commands the figures are taken at: issue 45's two (`forward`, `turning`), standing
+/// still (what a navigator commands at its goal: the error is the drift speed), and the top of
+/// the forward range (`fast`: the speed a Planner may ask for).
+pub fn walk_cases() -> [(&'static str, VelocityCommand); 4] {
     [
         ("forward", VelocityCommand { forward: 0.5, lateral: 0.0, yaw: 0.0 }),
         ("turning", VelocityCommand { forward: 0.5, lateral: 0.0, yaw: 0.5 }),
+        ("standing", VelocityCommand { forward: 0.0, lateral: 0.0, yaw: 0.0 }),
+        ("fast", VelocityCommand { forward: 1.0, lateral: 0.0, yaw: 0.0 }),
     ]
 }
 
@@ -470,6 +474,9 @@ pub fn walk_robot(
     };
     measure_walks(policy, &task, model.name.clone(), setup.threads, &make)
 }
+
+/// The folder of a group's locomotion results that holds the exported policy.
+pub const POLICY_FOLDER: &str = "policy";
 
 /// Where a group's locomotion results go under `results`.
 pub fn walk_dir(results: &Path, profile: &str, group: RobotGroup) -> PathBuf {

@@ -25,7 +25,9 @@ pub mod run;
 pub mod worlds;
 
 pub use feasibility::{Feasibility, feasibility, impassable_trials, passable, speed_limit, trial_lengths};
-pub use run::{Driver, ExpertDriver, PlannerDriver, StudentDriver, TRIAL_BATCH, TrialPath, run_trials};
+pub use run::{
+    Driver, ExpertDriver, PlannerDriver, StudentDriver, TRIAL_BATCH, TrialPath, WalkingPlannerDriver, run_trials,
+};
 pub use worlds::{
     HouseFloor, HouseWorld, TrialPlan, TrialWorld, TrialWorlds, draw_shared_pair, footprint_radius, group_of_model,
     house_floor, house_world, shared_pair_lengths, trial_world,

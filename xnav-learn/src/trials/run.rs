@@ -4,12 +4,13 @@
 
 use std::time::Instant;
 
-use xnav_core::config::experiment::PathTracker;
-use xnav_core::config::robot::{RobotGroup, RobotKind};
+use xnav_core::config::experiment::{PathTracker, RegulatedPurePursuit};
+use xnav_core::config::robot::{RobotGroup, RobotKind, VelocityLimits};
 use xnav_core::metrics::TrialRecord;
 use xnav_core::rng::derive;
 use xnav_core::task::env::{NavEnv, TrialSetup, VecEnv};
 use xnav_core::task::layout::robot_action;
+use xnav_core::task::locomotion::VelocityCommand;
 use xnav_core::world::field::Field;
 use xnav_core::world::paths::Occupancy;
 
@@ -82,6 +83,58 @@ impl Driver for PlannerDriver {
     fn actions(&mut self, venv: &mut VecEnv, _kind: RobotKind) -> Vec<Vec<f64>> {
         let raw = venv.goal_seeking_raw_actions();
         venv.expert_commands(&raw)
+    }
+}
+
+/// The Planner row on learned locomotion (`PlannerRow::learned_locomotion`): regulated pure
+/// pursuit along the shortest path gives a velocity command within `limits`, and the group's
+/// locomotion policy turns it into the 12 joint targets.
+pub struct WalkingPlannerDriver<'a> {
+    tracker: RegulatedPurePursuit,
+    limits: VelocityLimits,
+    locomotion: &'a ExpertPolicy,
+    observations: Vec<f32>,
+    one: Vec<f32>,
+}
+
+impl<'a> WalkingPlannerDriver<'a> {
+    /// Trials that `tracker` steers within `limits`, walked by `locomotion`.
+    pub fn new(tracker: RegulatedPurePursuit, limits: VelocityLimits, locomotion: &'a ExpertPolicy) -> Self {
+        Self { tracker, limits, locomotion, observations: Vec::new(), one: Vec::new() }
+    }
+}
+
+impl Driver for WalkingPlannerDriver<'_> {
+    fn prepare(&mut self, env: &mut NavEnv, plan: &TrialPlan, group: RobotGroup) -> Result<(), LearnError> {
+        if self.locomotion.meta.group != group {
+            return Err(LearnError::Trials(format!(
+                "the {} locomotion policy cannot walk {} (a {} robot)",
+                self.locomotion.meta.group.snake_name(),
+                plan.robot,
+                group.snake_name()
+            )));
+        }
+        env.drive_on_learned_locomotion(plan.robot_file);
+        env.walk_observation_into(&VelocityCommand::default(), &mut self.one);
+        if self.one.len() != self.locomotion.meta.observation_size {
+            return Err(LearnError::Trials(format!(
+                "the locomotion policy observes {} values, {}'s walk {}: it was trained on another configuration",
+                self.locomotion.meta.observation_size,
+                plan.robot,
+                self.one.len()
+            )));
+        }
+        Ok(())
+    }
+
+    fn actions(&mut self, venv: &mut VecEnv, _kind: RobotKind) -> Vec<Vec<f64>> {
+        self.observations.clear();
+        for env in &mut venv.envs {
+            let command = env.walking_command(&self.tracker, self.limits);
+            env.walk_observation_into(&command, &mut self.one);
+            self.observations.extend_from_slice(&self.one);
+        }
+        self.locomotion.act(&self.observations)
     }
 }
 

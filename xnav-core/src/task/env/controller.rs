@@ -213,7 +213,7 @@ impl NavEnv {
             (self.path_tracker, &self.sim.model.actuation)
         {
             let limits = *limits;
-            return self.pursuit_command(&tracker, limits);
+            return self.pursuit_command(&tracker, limits, 2.0 * tracker.goal_tolerance);
         }
         let (bearing, distance) = self.bearing_to_next_corner();
         match self.sim.model.actuation.clone() {
@@ -275,8 +275,14 @@ impl NavEnv {
     /// Regulated pure pursuit along the tracker's path ([`crate::task::pursuit`]), with Nav2's
     /// recovery: after `no_progress_time` without 0.1 m of progress along the path, back up for
     /// `backup_time` at half the speed limit (at most 0.3 m/s), then replan from where the robot
-    /// is. Stops within `goal_tolerance` of the goal and holds there.
-    fn pursuit_command(&mut self, tracker: &RegulatedPurePursuit, limits: VelocityLimits) -> Vec<f64> {
+    /// is. Stops within `goal_tolerance` of the goal and holds there until it drifts `rearm` [m]
+    /// from the goal, then tracks again.
+    pub(super) fn pursuit_command(
+        &mut self,
+        tracker: &RegulatedPurePursuit,
+        limits: VelocityLimits,
+        rearm: f64,
+    ) -> Vec<f64> {
         let p = self.sim.base_position();
         let position = (p.x, p.y);
         if self.tracking.path.is_empty() {
@@ -301,7 +307,7 @@ impl NavEnv {
             return vec![-(0.5 * limits.linear).min(0.3), 0.0];
         }
         let to_goal = self.goal_distance();
-        if self.tracking.arrived && to_goal < 2.0 * tracker.goal_tolerance {
+        if self.tracking.arrived && to_goal < rearm {
             return vec![0.0, 0.0];
         }
         self.tracking.arrived = false;

@@ -26,6 +26,7 @@ mod embodiment;
 mod observations;
 pub mod terms;
 mod vec_env;
+mod walking;
 
 pub use controller::GoalSeekingGains;
 pub use embodiment::fixed_embodiment;
