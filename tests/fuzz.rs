@@ -403,6 +403,7 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
             termination: "timeout".into(),
             failure: "timeout".into(),
             wall_s: 1.0,
+            speed_to_goal_mps: 0.5,
         })
         .collect();
     xnav_data::trials::write(&trials, &records).unwrap();

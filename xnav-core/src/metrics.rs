@@ -42,6 +42,10 @@ pub struct TrialRecord {
     pub failure: String,
     /// The trial's share of its batch's wall time [s]; not part of any table.
     pub wall_s: f64,
+    /// How fast it came toward the goal [m/s]: the straight-line distance covered until it
+    /// first came within the success radius, over the time that took (over the whole trial if
+    /// it never did); NaN in records written before the field existed.
+    pub speed_to_goal_mps: f64,
 }
 
 /// S_i ℓ_i / max(ρ_i, ℓ_i): 0 for a failure, 1 for a success along the shortest path.
@@ -113,6 +117,7 @@ mod tests {
             termination: "timeout".into(),
             failure: if success { "none" } else { "timeout" }.into(),
             wall_s: 0.0,
+            speed_to_goal_mps: 0.5,
         }
     }
 

@@ -47,6 +47,9 @@ pub struct TrialSummary {
     pub path_m: f64,
     /// Mean steps touching an obstacle per trial.
     pub collision_steps: f64,
+    /// Mean speed toward the goal of the successful trials [m/s] (`TrialRecord::speed_to_goal_mps`);
+    /// `None` without successes or where the records predate the field.
+    pub speed_to_goal_mps: Option<f64>,
 }
 
 /// The share (in percent) of `cell` for which `f` holds.
@@ -73,7 +76,15 @@ pub fn summarize(method: &str, robot: &str, cell: &[&TrialRecord]) -> TrialSumma
         final_distance_m: mean(&|r| r.final_distance_m),
         path_m: mean(&|r| r.path_m),
         collision_steps: mean(&|r| f64::from(r.collisions)),
+        speed_to_goal_mps: success_speed(cell),
     }
+}
+
+/// The mean speed toward the goal over `cell`'s successes, if any have one recorded.
+fn success_speed(cell: &[&TrialRecord]) -> Option<f64> {
+    let speeds: Vec<f64> = cell.iter().filter(|r| r.success).map(|r| r.speed_to_goal_mps).collect();
+    (!speeds.is_empty() && speeds.iter().all(|v| v.is_finite()))
+        .then(|| speeds.iter().sum::<f64>() / speeds.len() as f64)
 }
 
 /// Every cell of `layout` with records, in row and column order.
@@ -104,15 +115,15 @@ pub fn trials_markdown(layout: &TableLayout, summaries: &[TrialSummary]) -> Stri
         "## {}: what the trials did
 
 | Method | Robot | n | SR (%) | collision-free SR (%) | timeout (%) | stuck (%) | fell (%) | diverged (%) | geodesic ℓ \
-(m) | final distance to goal (m) | path ρ (m) | steps touching an obstacle per trial |
-|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|
+(m) | final distance to goal (m) | path ρ (m) | steps touching an obstacle per trial | speed to goal (m/s) |
+|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|
 ",
         layout.title
     );
     let optional = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1}"));
     for s in summaries {
         out.push_str(&format!(
-            "| {} | {} | {} | {:.1} | {:.1} | {} | {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.1} |\n",
+            "| {} | {} | {} | {:.1} | {:.1} | {} | {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.1} | {} |\n",
             method_display(layout, &s.method),
             display(&layout.robots, &s.robot),
             s.trials,
@@ -126,20 +137,23 @@ pub fn trials_markdown(layout: &TableLayout, summaries: &[TrialSummary]) -> Stri
             s.final_distance_m,
             s.path_m,
             s.collision_steps,
+            s.speed_to_goal_mps.map_or("–".to_string(), |v| format!("{v:.2}")),
         ));
     }
     out.push_str(&format!(
         "\nA failed trial is `stuck` when its base touched an obstacle in its last seconds and it came less than the \
             rule's distance closer to the goal over them (`eval.stuck`), else `timeout`; \
-         collision-free SR counts successes that never touched an obstacle. A dash: records written before the failure \
-         field existed ({UNRECORDED}).\n"
+         collision-free SR counts successes that never touched an obstacle; speed to goal is the successes' mean \
+         straight-line speed until they first came within the success radius. A dash: records written before the \
+         field existed (a failure of {UNRECORDED}), or no successes.\n"
     ));
     out
 }
 
 /// The trials table as long-form CSV: `table,method,robot,trials,sr,collision_free_sr,timeout,
-/// stuck,fell,diverged,geodesic_m,final_distance_m,path_m,collision_steps` (percentages; an
-/// empty field where the records predate `failure`).
+/// stuck,fell,diverged,geodesic_m,final_distance_m,path_m,collision_steps,speed_to_goal_mps`
+/// (percentages; an empty field where the records predate `failure` or `speed_to_goal_mps`, or
+/// a cell has no successes to give a speed).
 pub fn trials_csv(table: &str, summaries: &[TrialSummary]) -> Result<String, PolarsError> {
     let text = |f: fn(&TrialSummary) -> &str| summaries.iter().map(f).collect::<Vec<&str>>();
     let number =
@@ -164,6 +178,7 @@ pub fn trials_csv(table: &str, summaries: &[TrialSummary]) -> Result<String, Pol
             Column::new("final_distance_m".into(), number(|s| s.final_distance_m)),
             Column::new("path_m".into(), number(|s| s.path_m)),
             Column::new("collision_steps".into(), number(|s| s.collision_steps)),
+            Column::new("speed_to_goal_mps".into(), optional(|s| s.speed_to_goal_mps)),
         ],
     )?;
     let mut out = Cursor::new(Vec::new());
@@ -325,6 +340,7 @@ mod tests {
             termination: if failure == "fell" { "fell" } else { "timeout" }.into(),
             failure: failure.into(),
             wall_s: 0.0,
+            speed_to_goal_mps: 0.5,
         }
     }
 
@@ -366,6 +382,22 @@ mod tests {
         let s = trial_summaries(&layout(), &old);
         assert_eq!((s[0].timeout, s[0].stuck, s[1].fell), (None, None, 100.0));
         assert!(trials_markdown(&layout(), &s).contains("| 50.0 | 25.0 | – | – |"));
+    }
+
+    #[test]
+    fn speed_to_goal_is_the_successes_mean_and_blank_without_one() {
+        let at = |success: bool, speed: f64| TrialRecord {
+            speed_to_goal_mps: speed,
+            ..trial("go2", success, 2.5, "none", 0)
+        };
+        let cell = [at(true, 0.4), at(true, 0.6), at(false, 0.01)];
+        let s = summarize("xnav", "go2", &cell.iter().collect::<Vec<_>>());
+        assert!((s.speed_to_goal_mps.unwrap() - 0.5).abs() < 1e-12, "the failure's crawl is not averaged in: {s:?}");
+        assert!(trials_markdown(&layout(), &[s]).contains("| 0.50 |"));
+        let failed = [at(false, 0.3)];
+        assert_eq!(summarize("xnav", "go2", &failed.iter().collect::<Vec<_>>()).speed_to_goal_mps, None);
+        let old = [at(true, f64::NAN), at(true, 0.5)];
+        assert_eq!(summarize("xnav", "go2", &old.iter().collect::<Vec<_>>()).speed_to_goal_mps, None, "unrecorded");
     }
 
     #[test]

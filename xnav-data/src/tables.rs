@@ -243,6 +243,7 @@ mod tests {
             termination: "timeout".into(),
             failure: if success { "none" } else { "timeout" }.into(),
             wall_s: 0.0,
+            speed_to_goal_mps: 0.5,
         }
     }
 

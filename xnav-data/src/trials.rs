@@ -39,6 +39,7 @@ pub fn write(path: &Path, records: &[TrialRecord]) -> Result<(), DataError> {
         Column::new("termination".into(), text(|r| &r.termination)),
         Column::new("failure".into(), text(|r| &r.failure)),
         Column::new("wall_s".into(), records.iter().map(|r| r.wall_s).collect::<Vec<f64>>()),
+        Column::new("speed_to_goal_mps".into(), records.iter().map(|r| r.speed_to_goal_mps).collect::<Vec<f64>>()),
     ];
     let mut df = DataFrame::new(n, columns).map_err(|e| error(path, e))?;
     let mut bytes = Cursor::new(Vec::new());
@@ -70,6 +71,9 @@ pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
     // columns as unknown rather than guessing.
     let failure =
         if df.column("failure").is_ok() { strings("failure")? } else { vec![UNRECORDED.to_string(); df.height()] };
+    // And before `speed_to_goal_mps` existed, as NaN: reports leave its column blank.
+    let speed =
+        if df.column("speed_to_goal_mps").is_ok() { f64s("speed_to_goal_mps")? } else { vec![f64::NAN; df.height()] };
     let (trial, environment, level, steps, collisions) =
         (u32s("trial")?, u32s("environment")?, u32s("level")?, u32s("steps")?, u32s("collisions")?);
     let (geodesic, path_m, distance, wall) =
@@ -95,6 +99,7 @@ pub fn read(path: &Path) -> Result<Vec<TrialRecord>, DataError> {
             termination: termination[i].clone(),
             failure: failure[i].clone(),
             wall_s: wall[i],
+            speed_to_goal_mps: speed[i],
         })
         .collect())
 }
@@ -123,23 +128,24 @@ mod tests {
                 termination: if i == 3 { "fell" } else { "timeout" }.into(),
                 failure: ["none", "stuck", "none", "fell", "timeout"][i as usize].into(),
                 wall_s: 0.5,
+                speed_to_goal_mps: 0.1 * f64::from(i),
             })
             .collect();
         let path = std::env::temp_dir().join(format!("xnav-trials-{}.parquet", std::process::id()));
         write(&path, &records).unwrap();
         let back = read(&path).unwrap();
         assert_eq!(back, records);
-        // A file from before the `failure` column: its records read as `unrecorded`.
-        let mut old = crate::demos::read_parquet(&path).unwrap().drop("failure").unwrap();
+        // A file from before the `failure` and `speed_to_goal_mps` columns: its records read as
+        // `unrecorded`, with a NaN speed.
+        let mut old =
+            crate::demos::read_parquet(&path).unwrap().drop("failure").unwrap().drop("speed_to_goal_mps").unwrap();
         let mut bytes = Cursor::new(Vec::new());
         ParquetWriter::new(&mut bytes).finish(&mut old).unwrap();
         std::fs::write(&path, bytes.get_ref()).unwrap();
         let back = read(&path).unwrap();
         let _ = std::fs::remove_file(&path);
-        assert!(back.iter().all(|r| r.failure == UNRECORDED), "{back:?}");
-        assert_eq!(
-            back.iter().map(|r| TrialRecord { failure: String::new(), ..r.clone() }).collect::<Vec<_>>(),
-            records.iter().map(|r| TrialRecord { failure: String::new(), ..r.clone() }).collect::<Vec<_>>()
-        );
+        assert!(back.iter().all(|r| r.failure == UNRECORDED && r.speed_to_goal_mps.is_nan()), "{back:?}");
+        let without = |r: &TrialRecord| TrialRecord { failure: String::new(), speed_to_goal_mps: 0.0, ..r.clone() };
+        assert_eq!(back.iter().map(without).collect::<Vec<_>>(), records.iter().map(without).collect::<Vec<_>>());
     }
 }

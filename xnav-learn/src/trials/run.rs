@@ -260,6 +260,7 @@ pub fn run_trials(
                 termination: report.ending.name().into(),
                 failure: report.failure.name().into(),
                 wall_s: wall,
+                speed_to_goal_mps: report.speed_to_goal,
             });
         }
         for ((trace, (field, environment, _)), (trial, failure)) in traces.into_iter().zip(fields).zip(failures) {
