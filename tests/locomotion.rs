@@ -182,6 +182,37 @@ fn a_quadruped_asked_to_stand_is_paid_for_standing_and_stays_up() {
     assert!(mean > 0.8 * 1.5 * dt, "mean settled reward {mean}");
 }
 
+/// The planar speed of a quadruped standing under a zero action for `seconds`, at its fastest
+/// over the last second, with the settings `set`.
+fn fastest_standing_speed(set: &[&str], seconds: f64) -> f64 {
+    let r = resolved(set).unwrap();
+    let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
+    let template = "template_small_quadruped";
+    let mut env = WalkEnv::new(&r.settings, &grid, RobotGroup::SmallQuad, template, &r.robots[template], 0, 3);
+    env.fix_level(Some(0));
+    env.fix_command(Some(VelocityCommand::default()));
+    let steps = (seconds / 0.02).round() as usize;
+    let mut fastest: f64 = 0.0;
+    for step in 0..steps {
+        env.step(&[0.0; 12]);
+        if step + 50 >= steps {
+            let v = env.base_linear_velocity();
+            fastest = fastest.max(v.x.hypot(v.y));
+        }
+    }
+    fastest
+}
+
+#[test]
+fn a_push_shoves_a_standing_quadruped_and_none_comes_without_one() {
+    let still = fastest_standing_speed(&["locomotion.episode_length=5.0"], 2.0);
+    let pushed = fastest_standing_speed(
+        &["locomotion.episode_length=5.0", "locomotion.push=(interval: 1.5, max_speed: 1.0)"],
+        2.0,
+    );
+    assert!(pushed > still + 0.2, "a shove of up to 1 m/s per axis at 1.5 s: {pushed} m/s, unpushed {still} m/s");
+}
+
 #[test]
 fn a_locomotion_layer_for_a_wheeled_group_names_the_field() {
     let error = resolved(&["locomotion.groups=[\"Wheeled\"]"]).unwrap_err();

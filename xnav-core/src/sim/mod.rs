@@ -166,6 +166,8 @@ pub struct RobotSim {
     actuators: Actuators,
     decimation: u32,
     control_dt: f64,
+    /// A shove's force is on the trunk for this control step ([`RobotSim::shove`]).
+    shoved: bool,
 }
 
 /// A revolute multibody joint's one free axis (AngX) in rapier's 6-DoF spatial layout.
@@ -344,6 +346,7 @@ impl RobotSim {
             actuators,
             decimation: settings.decimation,
             control_dt: settings_control_dt,
+            shoved: false,
         };
         sim.check_link_order();
         sim
@@ -418,6 +421,19 @@ impl RobotSim {
             }
             self.world.step();
         }
+        if std::mem::take(&mut self.shoved) {
+            self.world.bodies[self.base].reset_forces(true);
+        }
+    }
+
+    /// Shoves a legged robot: for the next control step a force on the trunk that would change
+    /// the whole robot's planar velocity by `delta` [m/s, world frame] if nothing resisted
+    /// (legged_gym sets the trunk's velocity instead; a multibody's root velocity is the
+    /// solver's, so a force stands in for it). The feet's friction takes part of it.
+    pub fn shove(&mut self, delta: (f64, f64)) {
+        let force = self.model.total_mass() / self.control_dt * DVec3::new(delta.0, delta.1, 0.0);
+        self.world.bodies[self.base].add_force(v3(force), true);
+        self.shoved = true;
     }
 
     /// [`RobotSim::step`], then a check that the state is still physical. A panic inside the

@@ -11,7 +11,7 @@ use glam::DVec3;
 
 use crate::config::common::Range;
 use crate::config::environment::TrainingGrid;
-use crate::config::experiment::{Locomotion, Settings, TrackingTerm, VelocityCommands, WalkTerrain};
+use crate::config::experiment::{Locomotion, Push, Settings, TrackingTerm, VelocityCommands, WalkTerrain};
 use crate::config::robot::{RobotFile, RobotGroup};
 use crate::rng::{Rng, derive};
 use crate::robot::model::{Actuation, RobotModel};
@@ -423,6 +423,9 @@ impl WalkEnv {
             }
             self.sim.set_joint_targets(&targets);
         }
+        if let Some(push) = self.task.push {
+            self.shove_if_due(&push);
+        }
         let stepped = self.sim.try_step();
         self.step += 1;
         if stepped.is_err() {
@@ -516,6 +519,22 @@ impl WalkEnv {
             return (total, Some(self.end_episode(Ending::Timeout)));
         }
         (total, None)
+    }
+
+    /// Every `push.interval` into the episode, a shove of up to `push.max_speed` per planar axis
+    /// (legged_gym's `push_robots`), drawn from the environment's own stream.
+    fn shove_if_due(&mut self, push: &Push) {
+        let every = (push.interval / self.sim.control_dt()).round().max(1.0) as usize;
+        if self.step == 0 || self.step % every != 0 {
+            return;
+        }
+        let stream = derive(
+            self.seed,
+            &["walk-push", &self.index.to_string(), &self.episode.to_string(), &self.step.to_string()],
+        );
+        let mut rng = Rng::new(stream);
+        let delta = (rng.uniform(-push.max_speed, push.max_speed), rng.uniform(-push.max_speed, push.max_speed));
+        self.sim.shove(delta);
     }
 
     fn end_episode(&mut self, ending: Ending) -> EpisodeReport {
