@@ -525,7 +525,7 @@ impl WalkEnv {
     /// (legged_gym's `push_robots`), drawn from the environment's own stream.
     fn shove_if_due(&mut self, push: &Push) {
         let every = (push.interval / self.sim.control_dt()).round().max(1.0) as usize;
-        if self.step == 0 || self.step % every != 0 {
+        if self.step == 0 || !self.step.is_multiple_of(every) {
             return;
         }
         let stream = derive(
