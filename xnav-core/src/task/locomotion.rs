@@ -305,6 +305,11 @@ impl WalkEnv {
         }
     }
 
+    /// Stops the shoves (`push`): a measurement of walking, not of recovering from a push.
+    pub fn stop_pushes(&mut self) {
+        self.task.push = None;
+    }
+
     /// Holds the command at `command` for whole episodes (no resampling), or releases it.
     pub fn fix_command(&mut self, command: Option<VelocityCommand>) {
         self.fixed_command = command;

@@ -351,7 +351,7 @@ pub fn walk_cases() -> [(&'static str, VelocityCommand); 4] {
 }
 
 /// Walks `make`'s environments (one per robot) on levels 0 to the task's highest, under each
-/// case's fixed command, for one episode of `task.episode_length` each.
+/// case's fixed command, for one episode of `task.episode_length` each, unshoved.
 pub fn measure_walks(
     policy: &ExpertPolicy,
     task: &Locomotion,
@@ -365,6 +365,7 @@ pub fn measure_walks(
         let mut envs = Vec::new();
         for (k, level) in levels.iter().enumerate() {
             for mut env in make(k) {
+                env.stop_pushes();
                 env.fix_level(Some(*level));
                 env.fix_command(Some(command));
                 envs.push(env);
