@@ -519,3 +519,56 @@ fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
     );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn an_expert_on_learned_locomotion_that_no_locomotion_section_trains_is_named() {
+    let groups = r#"experts.groups=[(group: "SmallQuad", template: "template_small_quadruped", eval_levels: [0], path_tracker: {"RegulatedPurePursuit": {}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#;
+    let lines = errors(
+        &[
+            "config",
+            "show",
+            "table3",
+            "--set",
+            groups,
+            "--set",
+            "unified.gait_clock=false",
+            "--set",
+            "unified.actions_on_gait_prior=false",
+            "--set",
+            r#"locomotion.groups=["LargeQuad"]"#,
+        ],
+        &[],
+    );
+    assert_eq!(
+        lines,
+        [format!(
+            "--set {groups}: experts.groups[0].learned_locomotion: walks on the SmallQuad locomotion policy, and the \
+             `locomotion` section trains none for it (add the group to locomotion.groups)"
+        )]
+    );
+}
+
+#[test]
+fn a_wheeled_expert_on_learned_locomotion_is_refused() {
+    let groups = r#"experts.groups=[(group: "Wheeled", template: "template_wheeled", eval_levels: [0], path_tracker: {"RegulatedPurePursuit": {}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#;
+    let lines = errors(
+        &[
+            "config",
+            "show",
+            "table3",
+            "--set",
+            groups,
+            "--set",
+            "unified.gait_clock=false",
+            "--set",
+            "unified.actions_on_gait_prior=false",
+        ],
+        &[],
+    );
+    assert!(
+        lines.iter().any(|l| l.ends_with(
+            "experts.groups[0].learned_locomotion: only quadruped groups (SmallQuad, LargeQuad) walk on a locomotion policy"
+        )),
+        "{lines:#?}"
+    );
+}

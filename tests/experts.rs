@@ -32,6 +32,7 @@ fn setup(group: RobotGroup, iterations: usize) -> ExpertSetup {
         grid,
         threads: 2,
         device: xnav_learn::device::device("flex").unwrap(),
+        locomotion: None,
     }
 }
 

@@ -322,6 +322,7 @@ fn mutated_parquet_checkpoint_and_policy_files_load_or_fail_with_an_error() {
         grid,
         threads: 1,
         device: device.clone(),
+        locomotion: None,
     };
     let expert_dir = dir.join("expert");
     let options = xnav_learn::ppo::run::RunOptions {

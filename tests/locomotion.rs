@@ -1,6 +1,7 @@
 //! The locomotion layer (issue 45) on the smoke profile: a policy trains, pauses and resumes
 //! from the command line, `robot walk` prints its figures for a robot and for sampled
-//! embodiments and refuses a robot of another group; a quadruped standing still under a
+//! embodiments and refuses a robot of another group; the Planner and an expert navigate on it
+//! (the expert's demonstrations record its joint targets); a quadruped standing still under a
 //! standing command is paid for it and does not fall; and a locomotion section that names a
 //! wheeled group is an error that names the field.
 
@@ -119,6 +120,57 @@ fn a_smoke_locomotion_policy_trains_resumes_and_walks() {
         xnav_data::trials::read(&results.join("walking_planner/smoke/trials/planner_walking/go2.parquet")).unwrap();
     assert_eq!(records.len(), 4);
     assert!(records.iter().all(|t| t.path_m > 0.0 && t.final_distance_m.is_finite()), "{records:?}");
+
+    // An expert on learned locomotion: it commands a forward speed and a yaw rate, the policy
+    // above walks them; the Expert row walks Go2 so, and its demonstrations record the joint
+    // targets the locomotion set, not its commands.
+    let walking_expert = expert_on_learned_locomotion_sets();
+    let sets: Vec<&str> = walking_expert.iter().flat_map(|s| ["--set", s.as_str()]).collect();
+    let expert_row = expert_row_experiment(&results);
+    let x = expert_row.to_str().unwrap();
+    ok(&[&["run", x, "--profile", "smoke", "--results", r, "--jobs", "1", "--threads", "1"][..], &sets].concat());
+    let expert: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(results.join("experts/smoke/small_quad/policy/policy.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(expert["meta"]["action_size"], 2, "a forward speed and a yaw rate");
+    assert_eq!(expert["meta"]["on_learned_locomotion"], true);
+    let records = xnav_data::trials::read(&results.join("expert_row/smoke/trials/expert/go2.parquet")).unwrap();
+    assert_eq!(records.len(), 4);
+    assert!(records.iter().all(|t| t.path_m > 0.0 && t.final_distance_m.is_finite()), "{records:?}");
+    ok(&[&["collect", "table3", "--profile", "smoke", "--results", r, "--threads", "1"][..], &sets].concat());
+    let meta = xnav_data::demos::read_meta(&results.join("demos/smoke/demonstrations.parquet")).unwrap();
+    let resolved: xnav_core::config::ResolvedExperiment =
+        xnav_core::config::ron_options().from_str(&meta.resolved_config).unwrap();
+    let layout = xnav_core::task::env::terms::unified_layout(&resolved.settings.unified);
+    let (set, _) = xnav_data::demos::read(&results.join("demos/smoke/demonstrations.parquet"), &layout).unwrap();
+    assert!(!set.episodes.is_empty());
+    let width = xnav_core::task::layout::unified_action_layout().size();
+    for episode in &set.episodes {
+        let joints: Vec<Vec<f64>> = episode
+            .actions
+            .chunks(width)
+            .map(|a| xnav_core::task::layout::robot_action(xnav_core::config::robot::RobotKind::Quadruped, a))
+            .collect();
+        assert_eq!(joints[0].len(), 12, "one joint target per joint");
+        let moving = (0..12).filter(|&j| joints.iter().any(|a| a[j].abs() > 1e-6)).count();
+        assert!(moving > 2, "the recorded actions are the locomotion's joint targets: {moving} joints move");
+    }
+    // Without the policy under it, training such an expert says how to get one.
+    let bare = scratch("no-walking-policy");
+    let missing = xnav(
+        &[
+            &["train", "expert", "table3", "--group", "small_quad", "--profile", "smoke"][..],
+            &["--results", bare.to_str().unwrap()],
+            &sets,
+        ]
+        .concat(),
+    );
+    assert!(!missing.status.success());
+    let why = String::from_utf8_lossy(&missing.stderr);
+    assert!(why.contains("the small_quad expert walks on") && why.contains("xnav-bench train locomotion"), "{why}");
+    let _ = std::fs::remove_dir_all(&bare);
+
     let empty = scratch("no-locomotion");
     let missing = xnav(&["run", e, "--profile", "smoke", "--results", empty.to_str().unwrap(), "--threads", "1"]);
     assert!(!missing.status.success());
@@ -138,6 +190,25 @@ fn walking_planner_experiment(dir: &Path) -> PathBuf {
     let path = dir.join("walking_planner.ron");
     let text = table3.replace(robots, r#"robots: ["go2"]"#).replace(methods, r#"methods: ["planner_walking"]"#);
     std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `--set` values that make the small quadrupeds' expert navigate on learned locomotion, the
+/// only expert: no gait prior, its path tracker as teacher, the students without the gait clock.
+fn expert_on_learned_locomotion_sets() -> Vec<String> {
+    vec![
+        r#"experts.groups=[(group: "SmallQuad", template: "template_small_quadruped", eval_levels: [0], path_tracker: {"RegulatedPurePursuit": {}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#.into(),
+        "unified.gait_clock=false".into(),
+        "unified.actions_on_gait_prior=false".into(),
+    ]
+}
+
+/// Table III's trial rule with the Expert row as its one row, on Go2, as `expert_row.ron` in
+/// `dir`.
+fn expert_row_experiment(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(walking_planner_experiment(dir)).unwrap();
+    let path = dir.join("expert_row.ron");
+    std::fs::write(&path, text.replace(r#"methods: ["planner_walking"]"#, r#"methods: ["expert"]"#)).unwrap();
     path
 }
 

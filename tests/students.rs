@@ -44,6 +44,7 @@ fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
         grid,
         threads: 2,
         device: xnav_learn::device::device("flex").unwrap(),
+        locomotion: None,
     }
 }
 
@@ -57,6 +58,7 @@ fn expert(s: &ExpertSetup) -> ExpertPolicy {
         actor_hidden: vec![16],
         critic_hidden: vec![16],
         residual_to_controller: false,
+        on_learned_locomotion: false,
     };
     let model = xnav_learn::device::seeded(&s.device, 11, || ActorCritic::new(obs, act, &[16], &[16], 1.0, &s.device));
     ExpertPolicy::new(meta, Normalizer::new(obs, false), &model, &s.device)

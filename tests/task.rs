@@ -476,7 +476,7 @@ fn a_replayed_unified_action_moves_a_student_as_the_expert_moved_with_or_without
             embodiment: Vec::new(),
         };
         let mut expert = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup.clone(), 0);
-        expert.drive_as_expert(template, false);
+        expert.drive_as_expert(template, false, false);
         let mut student = NavEnv::for_trial(&r.settings, grid, RobotGroup::SmallQuad, template, setup, 0);
         assert_eq!(
             student.gait_prior().is_some(),

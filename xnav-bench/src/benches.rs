@@ -312,7 +312,14 @@ fn bench_learn(
     use xnav_learn::ppo::train::{Learner, Rollout, Trainer};
     let resolved = resolve(project, &experiment.request())?;
     let threads = threads.unwrap_or_else(all_cores);
-    let mut setup = expert_setup(&resolved, group.into(), threads, "flex")?;
+    let profile = xnav_run::setup::profile_name(&resolved);
+    let results = project.root.join("results");
+    let mut setup = xnav_run::locomotion::with_locomotion(
+        expert_setup(&resolved, group.into(), threads, "flex")?,
+        &results,
+        &profile,
+        &resolved.experiment,
+    )?;
     let ppo = setup.ppo();
     // Rollout: the simulator, observations and batched policy inference, at `envs` environments.
     setup.settings.experts.ppo = ppo.clone();

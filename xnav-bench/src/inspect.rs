@@ -608,8 +608,22 @@ pub fn task(project: &Project, command: &TaskCommand) -> Result<ExitCode, CliErr
         ObservationKind::Expert => rollout::ObservationKind::Expert,
         ObservationKind::Unified => rollout::ObservationKind::Unified,
     };
+    // A group on learned locomotion walks the controller's commands with its locomotion policy.
+    let locomotion = match spec.learned_locomotion {
+        Some(_) => Some(xnav_run::locomotion::load_locomotion_policy(
+            &project.root.join("results"),
+            &xnav_run::setup::profile_name(&resolved),
+            &resolved.experiment,
+            group,
+            &xnav_learn::device::device("flex")?,
+            &format!("the {} controller", group.snake_name()),
+        )?),
+        None => None,
+    };
+    let mut walk =
+        |venv: &VecEnv, commands: Vec<Vec<f64>>| xnav_learn::ppo::walking::walked(venv, commands, locomotion.as_ref());
     let (done, observation_size) =
-        rollout::scripted_episodes(&mut vec, scripted, kind, *episodes, *level, resolved.settings.seed);
+        rollout::scripted_episodes(&mut vec, scripted, kind, *episodes, *level, resolved.settings.seed, &mut walk);
     let n = done.len() as f64;
     #[derive(serde::Serialize)]
     struct EpisodeOut<'a> {

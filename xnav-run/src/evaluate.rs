@@ -21,7 +21,7 @@ use xnav_learn::trials::{
 };
 
 use crate::error::RunError;
-use crate::locomotion::locomotion_policy_dir;
+use crate::locomotion::load_locomotion_policy;
 use crate::plan::{Suite, file_stem, robot_dir, suite_of};
 use crate::progress::Progress;
 use crate::request::ExperimentRequest;
@@ -77,16 +77,14 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
                 (Some(walking), Some(PathTracker::RegulatedPurePursuit(tracker)))
                     if walking.groups.contains(&group) =>
                 {
-                    let dir = locomotion_policy_dir(&ctx.results, &ctx.profile, group);
-                    let locomotion = ExpertPolicy::load(&dir, &device).map_err(|e| {
-                        RunError::Usage(format!(
-                            "the Planner row walks {robot} on the {group} locomotion policy: {e}; train it with \
-                             `xnav-bench train locomotion {} --group {group} --profile {}`",
-                            resolved.experiment,
-                            ctx.profile,
-                            group = group.snake_name(),
-                        ))
-                    })?;
+                    let locomotion = load_locomotion_policy(
+                        &ctx.results,
+                        &ctx.profile,
+                        &resolved.experiment,
+                        group,
+                        &device,
+                        &format!("the Planner row on {robot}"),
+                    )?;
                     // The policy walks on the physics it learned on.
                     let mut walking_settings = settings.clone();
                     if let Some(simulation) = settings.locomotion.as_ref().and_then(|l| l.simulation) {
@@ -107,7 +105,20 @@ pub(crate) fn evaluate(ctx: &Context, method: &str, robot: &str) -> Result<(), R
             let expert = ExpertPolicy::load(&dir, &device).map_err(|e| {
                 RunError::Usage(format!("the Expert row on {robot} needs the {} expert: {e}", group.snake_name()))
             })?;
-            run_trials(&plan, &mut ExpertDriver::new(&expert), &indices, PICTURED_TRIALS, |done| bar.update(done, ""))
+            let locomotion = match expert.meta.on_learned_locomotion {
+                true => Some(load_locomotion_policy(
+                    &ctx.results,
+                    &ctx.profile,
+                    &resolved.experiment,
+                    group,
+                    &device,
+                    &format!("the Expert row on {robot}"),
+                )?),
+                false => None,
+            };
+            run_trials(&plan, &mut ExpertDriver::new(&expert, locomotion.as_ref()), &indices, PICTURED_TRIALS, |done| {
+                bar.update(done, "")
+            })
         }
         _ => {
             let layout = unified_layout(&settings.unified);

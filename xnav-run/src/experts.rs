@@ -31,10 +31,15 @@ pub fn train(
     let resolved = resolve(project, experiment)?;
     let settings = &resolved.settings;
     let threads = run.threads.unwrap_or_else(all_cores);
-    let setup = expert_setup(&resolved, group, threads, &run.backend)?;
-    let spec = settings.experts.groups.iter().find(|g| g.group == group).expect("checked by expert_setup");
     let profile = profile_name(&resolved);
     let results = run.results.clone().unwrap_or_else(|| project.root.join("results"));
+    let setup = crate::locomotion::with_locomotion(
+        expert_setup(&resolved, group, threads, &run.backend)?,
+        &results,
+        &profile,
+        &resolved.experiment,
+    )?;
+    let spec = settings.experts.groups.iter().find(|g| g.group == group).expect("checked by expert_setup");
     let out_dir = results.join("experts").join(&profile).join(group.snake_name());
     let options = RunOptions {
         out_dir: out_dir.clone(),

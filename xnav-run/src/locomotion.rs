@@ -33,6 +33,42 @@ pub fn locomotion_policy_dir(results: &Path, profile: &str, group: RobotGroup) -
     walk_dir(results, profile, group).join(POLICY_FOLDER)
 }
 
+/// `group`'s exported locomotion policy, for `who` (a row or an expert that walks on it); the
+/// error names the command that trains it.
+pub fn load_locomotion_policy(
+    results: &Path,
+    profile: &str,
+    experiment: &str,
+    group: RobotGroup,
+    device: &burn::prelude::Device,
+    who: &str,
+) -> Result<ExpertPolicy, RunError> {
+    let dir = locomotion_policy_dir(results, profile, group);
+    ExpertPolicy::load(&dir, device).map_err(|e| {
+        RunError::Usage(format!(
+            "{who} walks on the {group} locomotion policy: {e}; train it with `xnav-bench train locomotion \
+             {experiment} --group {group} --profile {profile}`",
+            group = group.snake_name(),
+        ))
+    })
+}
+
+/// `setup` with its group's locomotion policy loaded, where the group's expert navigates on
+/// learned locomotion (`experts.groups[].learned_locomotion`); as it was otherwise.
+pub fn with_locomotion(
+    mut setup: xnav_learn::ppo::setup::ExpertSetup,
+    results: &Path,
+    profile: &str,
+    experiment: &str,
+) -> Result<xnav_learn::ppo::setup::ExpertSetup, RunError> {
+    if setup.settings.experts.learned_locomotion(setup.group).is_some() {
+        let who = format!("the {} expert", setup.group.snake_name());
+        let policy = load_locomotion_policy(results, profile, experiment, setup.group, &setup.device, &who)?;
+        setup.locomotion = Some(std::sync::Arc::new(policy));
+    }
+    Ok(setup)
+}
+
 /// Trains (or with `run.resume` continues) `group`'s locomotion policy, with a progress bar.
 pub fn train(
     project: &Project,

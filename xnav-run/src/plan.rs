@@ -89,6 +89,13 @@ fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) ->
     })
 }
 
+/// The content hash of `group`'s exported locomotion policy (`null` where there is none yet, so
+/// that training it changes the keys of what walks on it).
+fn locomotion_policy_hash(results: &Path, profile: &str, group: xnav_core::config::robot::RobotGroup) -> Value {
+    let dir = crate::locomotion::locomotion_policy_dir(results, profile, group);
+    json!(xnav_core::fsutil::content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")]).ok())
+}
+
 /// A run's job graph and its folder.
 pub struct Plan {
     /// The jobs in an order where each comes after those it needs; the report is last.
@@ -111,7 +118,7 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         let mut experts_value = to_value(&s.experts);
         experts_value["groups"] = json!([to_value(spec)]);
         experts_value["ppo"] = to_value(&s.experts.ppo.for_group(spec.group));
-        let key = key_of(json!({
+        let mut parts = json!({
             "stage": "expert",
             "seed": s.seed,
             "simulation": to_value(&s.simulation),
@@ -119,7 +126,16 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             "experts": experts_value,
             "template": to_value(&resolved.robots[&spec.template]),
             "grid": to_value(&resolved.environments[&s.experts.grid]),
-        }));
+        });
+        // An expert on learned locomotion learns on the locomotion policy under it; a key
+        // without it is unchanged.
+        if spec.learned_locomotion.is_some() {
+            parts["locomotion"] = json!({
+                "settings": to_value(&s.locomotion),
+                "policy": locomotion_policy_hash(results, profile, spec.group),
+            });
+        }
+        let key = key_of(parts);
         let name = spec.group.snake_name();
         experts.push(jobs.len());
         jobs.push(Job {
@@ -238,10 +254,7 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
                         .groups
                         .iter()
                         .map(|&group| {
-                            let dir = crate::locomotion::locomotion_policy_dir(results, profile, group);
-                            let files = [dir.join("policy.json"), dir.join("model.bpk")];
-                            let hash = xnav_core::fsutil::content_hash(&[&files[0], &files[1]]).ok();
-                            json!({ "group": group.snake_name(), "policy": hash })
+                            json!({ "group": group.snake_name(), "policy": locomotion_policy_hash(results, profile, group) })
                         })
                         .collect();
                     key["locomotion"] = json!({ "settings": to_value(&s.locomotion), "policies": policies });

@@ -131,6 +131,7 @@ pub fn expert_setup(
         grid: grid.clone(),
         threads,
         device: xnav_learn::device::device(backend)?,
+        locomotion: None,
     })
 }
 
@@ -190,12 +191,15 @@ pub fn narrowed_to(resolved: &ResolvedExperiment, job: SharedJob) -> ResolvedExp
     // A policy's on-policy rounds are a job of their own (`on_policy/<method>`).
     r.settings.distillation.on_policy_by_method.clear();
     r.overrides.retain(|o| !(o.contains(": eval.") || o.contains("--set eval.") || o.contains("XNAV_EVAL__")));
-    // Nothing of these jobs reads the locomotion layer (issue 45): it stays out of what they
-    // record, so adding or tuning it re-runs none of them and changes none of their outputs.
-    r.settings.locomotion = None;
-    r.overrides.retain(|o| {
-        !(o.contains(": locomotion.") || o.contains("--set locomotion.") || o.contains("XNAV_LOCOMOTION__"))
-    });
+    // Unless an expert navigates on learned locomotion, nothing of these jobs reads the
+    // locomotion layer (issue 45): it then stays out of what they record, so adding or tuning it
+    // re-runs none of them and changes none of their outputs.
+    if !resolved.settings.experts.groups.iter().any(|g| g.learned_locomotion.is_some()) {
+        r.settings.locomotion = None;
+        r.overrides.retain(|o| {
+            !(o.contains(": locomotion.") || o.contains("--set locomotion.") || o.contains("XNAV_LOCOMOTION__"))
+        });
+    }
     r
 }
 

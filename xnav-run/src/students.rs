@@ -73,6 +73,7 @@ pub fn collect_demonstrations(
     let started = Instant::now();
     for spec in &settings.experts.groups {
         let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let setup = crate::locomotion::with_locomotion(setup, &results, &profile, &resolved.experiment)?;
         let name = spec.group.snake_name();
         let dir = expert_policy_dir(&results, &profile, name);
         let expert = ExpertPolicy::load(&dir, &setup.device).map_err(|e| {
@@ -428,6 +429,7 @@ pub fn train_policy(project: &Project, args: &PolicyRequest) -> Result<PolicyTra
     for spec in settings.experts.groups.iter().filter(|_| episodes > 0) {
         let name = spec.group.snake_name();
         let setup = expert_setup(&resolved, spec.group, threads, "flex")?;
+        let setup = crate::locomotion::with_locomotion(setup, &results, &profile, &resolved.experiment)?;
         let level = collection_level(settings.demonstrations.level, setup.grid.levels);
         let seed = derive(settings.seed, &["student-evaluation", name]);
         let mut policy = load_policy(&args.method, &policy_dir, &layout, Some(&shape), &setup.device)?;
@@ -657,6 +659,7 @@ fn on_policy_episodes(
     let mut contributions = Vec::new();
     for spec in &settings.experts.groups {
         let setup = expert_setup(resolved, spec.group, threads, "flex")?;
+        let setup = crate::locomotion::with_locomotion(setup, results, profile, &resolved.experiment)?;
         let name = spec.group.snake_name();
         let expert_dir = expert_policy_dir(results, profile, name);
         let expert = ExpertPolicy::load(&expert_dir, &setup.device)?;

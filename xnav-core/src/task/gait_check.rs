@@ -76,7 +76,7 @@ pub fn trot(
         embodiment: Vec::new(),
     };
     let mut env = NavEnv::for_trial(settings, grid, group, robot_file, setup, 0);
-    env.drive_as_expert(robot_file, false);
+    env.drive_as_expert(robot_file, false, false);
     let heading = (field.goal.1 - field.start.1).atan2(field.goal.0 - field.start.0);
     let (dir_x, dir_y) = (heading.cos(), heading.sin());
     let start = env.base_position();

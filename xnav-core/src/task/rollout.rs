@@ -25,10 +25,16 @@ pub enum ObservationKind {
     Unified,
 }
 
+/// What turns a controller's commands into what the environments execute.
+pub type WalkFn<'a> = dyn FnMut(&VecEnv, Vec<Vec<f64>>) -> Vec<Vec<f64>> + 'a;
+
 /// Runs `vec`'s environments until `episodes` episodes have ended, every environment held at
 /// `level` when one is given (`NavEnv::fix_level`). Each step computes `observation` for every
 /// environment on the pool, as a policy would, and `policy` acts; a random policy draws from
-/// `seed`. Returns the reports in the order the episodes ended, and the observation's width.
+/// `seed`. The controller's commands go through `walk` before they are executed: the joint
+/// targets of a group that walks on learned locomotion, where the caller has its policy (the
+/// identity otherwise). Returns the reports in the order the episodes ended, and the
+/// observation's width.
 pub fn scripted_episodes(
     vec: &mut VecEnv,
     policy: ScriptedPolicy,
@@ -36,6 +42,7 @@ pub fn scripted_episodes(
     episodes: usize,
     level: Option<u32>,
     seed: u64,
+    walk: &mut WalkFn,
 ) -> (Vec<EpisodeReport>, usize) {
     if level.is_some() {
         for e in &mut vec.envs {
@@ -53,7 +60,10 @@ pub fn scripted_episodes(
             ObservationKind::Unified => vec.unified_observations().first().map_or(0, Vec::len),
         };
         let actions: Vec<Vec<f64>> = match policy {
-            ScriptedPolicy::GoalSeeking => vec.envs.iter_mut().map(|e| e.goal_seeking_action()).collect(),
+            ScriptedPolicy::GoalSeeking => {
+                let commands = vec.envs.iter_mut().map(|e| e.goal_seeking_action()).collect();
+                walk(vec, commands)
+            }
             ScriptedPolicy::Zero => vec.envs.iter().map(|e| vec![0.0; action_size(e.kind())]).collect(),
             ScriptedPolicy::Random => {
                 vec.envs.iter().map(|e| (0..action_size(e.kind())).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect()

@@ -38,6 +38,11 @@ pub struct PolicyMeta {
     /// the environments that run this policy add the controller's action, as they did in training.
     #[serde(default)]
     pub residual_to_controller: bool,
+    /// The actions are velocity commands `[forward, yaw]` to the group's learned locomotion
+    /// (`experts.groups[].learned_locomotion`): whatever runs this policy walks them with the
+    /// locomotion policy it trained on.
+    #[serde(default)]
+    pub on_learned_locomotion: bool,
 }
 
 /// Sizes beyond any network here: a file that asks for more is damaged, not ambitious (the paper's
@@ -349,6 +354,7 @@ mod tests {
             actor_hidden: vec![8],
             critic_hidden: vec![8],
             residual_to_controller: false,
+            on_learned_locomotion: false,
         };
         let model = crate::device::seeded(&device, 7, || ActorCritic::new(5, 2, &[8], &[8], 1.0, &device));
         let mut normalizer = Normalizer::new(5, true);
@@ -375,6 +381,7 @@ mod tests {
             actor_hidden: vec![8],
             critic_hidden: vec![8],
             residual_to_controller: false,
+            on_learned_locomotion: false,
         };
         let model = crate::device::seeded(&device, 5, || ActorCritic::new(4, 3, &[8], &[8], 1.0, &device));
         let policy = ExpertPolicy::new(meta, Normalizer::new(4, true), &model, &device);

@@ -83,7 +83,7 @@ impl VecEnvironment for ExpertEnvs {
     }
 
     fn step(&mut self, actions: &[Vec<f64>]) -> (Vec<f64>, Vec<EpisodeReport>) {
-        let commands = self.vec.expert_commands(actions);
+        let commands = super::walking::joint_commands(&mut self.vec, actions, self.setup.locomotion());
         self.vec.step(&commands)
     }
 

@@ -63,7 +63,7 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
     score_episodes(setup, levels, episodes_per_level, &mut |venv, obs| {
         venv.expert_observations_into(obs);
         let actions = policy.act(obs);
-        venv.expert_commands(&actions)
+        super::walking::joint_commands(venv, &actions, setup.locomotion())
     })
 }
 
@@ -71,7 +71,8 @@ pub fn evaluate(setup: &ExpertSetup, policy: &ExpertPolicy, levels: &[u32], epis
 /// on exactly the episodes [`evaluate`] runs: the reference an expert is read against.
 pub fn evaluate_reference(setup: &ExpertSetup, levels: &[u32], episodes_per_level: usize) -> ExpertScore {
     score_episodes(setup, levels, episodes_per_level, &mut |venv, _| {
-        venv.envs.iter_mut().map(|e| e.goal_seeking_action()).collect()
+        let commands = venv.envs.iter_mut().map(|e| e.goal_seeking_action()).collect();
+        super::walking::walked(venv, commands, setup.locomotion())
     })
 }
 

@@ -151,6 +151,7 @@ fn meta_of(group: RobotGroup, observation_size: usize, task: &Locomotion) -> Pol
         actor_hidden: task.ppo.actor_hidden.clone(),
         critic_hidden: task.ppo.critic_hidden.clone(),
         residual_to_controller: false,
+        on_learned_locomotion: false,
     }
 }
 

@@ -14,4 +14,5 @@ pub mod run;
 pub mod setup;
 pub mod storage;
 pub mod train;
+pub mod walking;
 pub mod warm_start;

@@ -1,6 +1,8 @@
 //! What one expert is trained on: the settings, the group and its template, the grid, threads and
 //! device, and what follows from them (its PPO values, environments and sizes).
 
+use std::sync::Arc;
+
 use burn::prelude::*;
 
 use xnav_core::config::environment::TrainingGrid;
@@ -10,6 +12,8 @@ use xnav_core::rng::derive;
 use xnav_core::task::env::NavEnv;
 use xnav_core::task::env::terms::expert_layout;
 use xnav_core::task::layout::action_size;
+
+use super::checkpoint::ExpertPolicy;
 
 /// What one expert is trained on.
 #[derive(Clone)]
@@ -28,6 +32,10 @@ pub struct ExpertSetup {
     pub threads: usize,
     /// The burn device training runs on.
     pub device: Device,
+    /// The group's locomotion policy, where its expert navigates on learned locomotion
+    /// (`experts.groups[].learned_locomotion`): the layer every execution of the expert's
+    /// commands goes through ([`super::walking::joint_commands`]).
+    pub locomotion: Option<Arc<ExpertPolicy>>,
 }
 
 impl ExpertSetup {
@@ -59,9 +67,15 @@ impl ExpertSetup {
         self.settings.experts.action_prior(self.group)
     }
 
-    /// Width of the robot's own action.
+    /// Width of the expert's action: the robot's own, or 2 (forward speed and yaw rate) for an
+    /// expert on learned locomotion.
     pub fn action_size(&self) -> usize {
-        action_size(self.group.kind())
+        if self.settings.experts.learned_locomotion(self.group).is_some() { 2 } else { action_size(self.group.kind()) }
+    }
+
+    /// The locomotion policy under the expert, if it navigates on one.
+    pub fn locomotion(&self) -> Option<&ExpertPolicy> {
+        self.locomotion.as_deref()
     }
 
     /// The root seed of this expert's training.

@@ -371,6 +371,7 @@ impl Trainer<ExpertEnvs> {
             actor_hidden: ppo.actor_hidden.clone(),
             critic_hidden: ppo.critic_hidden.clone(),
             residual_to_controller: ppo.residual_to_controller,
+            on_learned_locomotion: setup.locomotion.is_some(),
         }
     }
 

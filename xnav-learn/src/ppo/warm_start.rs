@@ -55,7 +55,7 @@ impl Trainer<ExpertEnvs> {
             for a in &raw {
                 actions.extend(a.iter().map(|x| *x as f32));
             }
-            let commands = self.env.vec.expert_commands(&raw);
+            let commands = super::walking::joint_commands(&mut self.env.vec, &raw, self.env.setup.locomotion());
             let (r, ended) = self.env.vec.step(&commands);
             rewards[t] = r;
             for ep in ended {

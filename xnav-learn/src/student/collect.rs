@@ -22,6 +22,7 @@ use xnav_core::task::env::{EpisodeReport, NavEnv, VecEnv};
 
 use crate::ppo::checkpoint::ExpertPolicy;
 use crate::ppo::train::ExpertSetup;
+use crate::ppo::walking::joint_commands;
 
 use crate::error::LearnError;
 
@@ -104,7 +105,7 @@ pub fn collect(
     while !done(episodes_run, candidates.len()) {
         venv.expert_observations_into(&mut obs);
         let raw = policy.act(&obs);
-        let clean_commands = venv.expert_commands(&raw);
+        let clean_commands = joint_commands(&mut venv, &raw, setup.locomotion());
         let sigma = demos.action_noise_of(setup.group);
         let step_commands = if sigma > 0.0 {
             let noisy: Vec<Vec<f64>> = raw
@@ -112,7 +113,7 @@ pub fn collect(
                 .zip(&mut noise)
                 .map(|(a, rng)| a.iter().map(|x| x + sigma * rng.normal()).collect())
                 .collect();
-            venv.expert_commands(&noisy)
+            joint_commands(&mut venv, &noisy, setup.locomotion())
         } else {
             clean_commands.clone()
         };

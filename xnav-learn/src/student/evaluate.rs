@@ -111,7 +111,7 @@ pub fn evaluate_expert(setup: &ExpertSetup, expert: &ExpertPolicy, level: u32, c
         &mut venv,
         |venv| {
             venv.expert_observations_into(&mut obs);
-            venv.expert_commands(&expert.act(&obs))
+            crate::ppo::walking::joint_commands(venv, &expert.act(&obs), setup.locomotion())
         },
         |_, _| {},
     );

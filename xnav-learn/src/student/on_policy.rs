@@ -61,7 +61,8 @@ pub fn collect_on_policy(
         let unified = venv.unified_observations();
         let student_actions = student.act(&unified);
         venv.expert_observations_into(&mut privileged);
-        let expert_commands = venv.expert_commands(&expert.act(&privileged));
+        let expert_commands =
+            crate::ppo::walking::joint_commands(&mut venv, &expert.act(&privileged), setup.locomotion());
         let mut executed = Vec::with_capacity(count);
         for e in 0..count {
             let env = &venv.envs[e];

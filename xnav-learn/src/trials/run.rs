@@ -73,7 +73,7 @@ pub struct PlannerDriver(pub Option<PathTracker>);
 
 impl Driver for PlannerDriver {
     fn prepare(&mut self, env: &mut NavEnv, plan: &TrialPlan, _group: RobotGroup) -> Result<(), LearnError> {
-        env.drive_as_expert(plan.robot_file, false);
+        env.drive_as_expert(plan.robot_file, false, false);
         if self.0.is_some() {
             env.set_path_tracker(self.0);
         }
@@ -142,13 +142,15 @@ impl Driver for WalkingPlannerDriver<'_> {
 /// controller under it, if it was trained as a residual): the Expert reference row.
 pub struct ExpertDriver<'a> {
     expert: &'a ExpertPolicy,
+    locomotion: Option<&'a ExpertPolicy>,
     observations: Vec<f32>,
 }
 
 impl<'a> ExpertDriver<'a> {
-    /// Trials driven by `expert`.
-    pub fn new(expert: &'a ExpertPolicy) -> Self {
-        Self { expert, observations: Vec::new() }
+    /// Trials driven by `expert`, on `locomotion` if the expert navigates on learned locomotion
+    /// (`PolicyMeta::on_learned_locomotion`: it must be the policy it trained on).
+    pub fn new(expert: &'a ExpertPolicy, locomotion: Option<&'a ExpertPolicy>) -> Self {
+        Self { expert, locomotion, observations: Vec::new() }
     }
 }
 
@@ -162,14 +164,29 @@ impl Driver for ExpertDriver<'_> {
                 group.snake_name()
             )));
         }
-        env.drive_as_expert(plan.robot_file, self.expert.meta.residual_to_controller);
+        let on_locomotion = self.expert.meta.on_learned_locomotion;
+        if on_locomotion && self.locomotion.is_none_or(|l| l.meta.group != group) {
+            return Err(LearnError::Trials(format!(
+                "the {} expert navigates on its group's learned locomotion, and no {} locomotion policy was given",
+                group.snake_name(),
+                group.snake_name()
+            )));
+        }
+        if on_locomotion && env.settings().experts.learned_locomotion(group).is_none() {
+            return Err(LearnError::Trials(format!(
+                "the {} expert navigates on learned locomotion, and the configuration's experts.groups gives it \
+                 no `learned_locomotion` commands: it was trained on another configuration",
+                group.snake_name()
+            )));
+        }
+        env.drive_as_expert(plan.robot_file, self.expert.meta.residual_to_controller, on_locomotion);
         Ok(())
     }
 
     fn actions(&mut self, venv: &mut VecEnv, _kind: RobotKind) -> Vec<Vec<f64>> {
         venv.expert_observations_into(&mut self.observations);
         let raw = self.expert.act(&self.observations);
-        venv.expert_commands(&raw)
+        crate::ppo::walking::joint_commands(venv, &raw, self.locomotion)
     }
 }
 

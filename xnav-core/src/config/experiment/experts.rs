@@ -39,6 +39,55 @@ pub struct ExpertSpec {
     /// What a wheeled expert's two outputs mean (wheeled groups only).
     #[serde(default, skip_serializing_if = "WheeledActions::is_share_of_limits")]
     pub wheeled_actions: WheeledActions,
+    /// A quadruped expert that navigates on its group's learned locomotion (Isaac Lab's
+    /// hierarchical navigation): its two outputs are a forward speed and a yaw rate, and the
+    /// group's locomotion policy (`xnav-bench train locomotion`) turns them into the 12 joint
+    /// targets the robot steps with and the demonstrations record. No gait prior is under them.
+    /// Every environment of the group, a trial of any method included, then runs on the
+    /// locomotion section's `simulation`, the physics that policy learned on. Absent: the
+    /// expert outputs joint targets itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned_locomotion: Option<LocomotionCommands>,
+}
+
+/// The velocity commands a navigation expert gives its group's locomotion policy: its outputs
+/// are clipped to a forward speed in `[0, speed]` and a yaw rate within `±yaw_rate`; the
+/// privileged controller that warm-starts it (the group's `path_tracker`) plans within the same
+/// limits and these accelerations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocomotionCommands {
+    /// The fastest forward command [m/s]; within the locomotion's command range.
+    pub speed: f64,
+    /// The fastest yaw-rate command [rad/s].
+    pub yaw_rate: f64,
+    /// How fast the controller's forward command may change [m/s²].
+    pub linear_acceleration: f64,
+    /// How fast the controller's yaw-rate command may change [rad/s²].
+    pub angular_acceleration: f64,
+}
+
+impl LocomotionCommands {
+    /// The limits the path tracker plans its commands within.
+    pub fn limits(&self) -> crate::config::robot::VelocityLimits {
+        crate::config::robot::VelocityLimits {
+            linear: self.speed,
+            angular: self.yaw_rate,
+            linear_acceleration: self.linear_acceleration,
+            angular_acceleration: self.angular_acceleration,
+        }
+    }
+
+    fn validate(&self, v: &mut Validator) {
+        for (name, value, unit) in [
+            ("speed", self.speed, "m/s"),
+            ("yaw_rate", self.yaw_rate, "rad/s"),
+            ("linear_acceleration", self.linear_acceleration, "m/s²"),
+            ("angular_acceleration", self.angular_acceleration, "rad/s²"),
+        ] {
+            v.positive(name, value, unit);
+        }
+    }
 }
 
 /// What a wheeled expert's network outputs: the forward and yaw command as a share of the
@@ -460,6 +509,11 @@ impl Experts {
     pub fn path_tracker(&self, group: RobotGroup) -> Option<PathTracker> {
         self.groups.iter().find(|g| g.group == group).and_then(|g| g.path_tracker)
     }
+
+    /// The commands `group`'s expert gives its learned locomotion, if it navigates on one.
+    pub fn learned_locomotion(&self, group: RobotGroup) -> Option<LocomotionCommands> {
+        self.groups.iter().find(|g| g.group == group).and_then(|g| g.learned_locomotion)
+    }
 }
 
 impl Validate for Experts {
@@ -525,10 +579,36 @@ impl Validate for Experts {
                     }
                     if let Some(tracker) = g.path_tracker {
                         v.field("path_tracker", |v| {
-                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Wheeled, || {
-                                "only wheeled robots take a path tracker (quadrupeds steer their gait)".into()
-                            });
+                            v.ensure(
+                                g.group.kind() == crate::config::robot::RobotKind::Wheeled
+                                    || g.learned_locomotion.is_some(),
+                                || {
+                                    "only wheeled robots and quadrupeds on learned_locomotion take a path tracker \
+                                     (a gait prior is steered)"
+                                        .into()
+                                },
+                            );
                             tracker.validate(v);
+                        });
+                    }
+                    if let Some(commands) = g.learned_locomotion {
+                        v.field("learned_locomotion", |v| {
+                            v.ensure(g.group.kind() == crate::config::robot::RobotKind::Quadruped, || {
+                                "only quadruped groups (SmallQuad, LargeQuad) walk on a locomotion policy".into()
+                            });
+                            v.ensure(g.action_prior.is_none(), || {
+                                "the locomotion policy sets the joint targets; remove the group's action_prior".into()
+                            });
+                            v.ensure(g.path_tracker.is_some(), || {
+                                "needs the group's `path_tracker`, the controller that warm-starts the expert and \
+                                 drives its reference scores"
+                                    .into()
+                            });
+                            v.ensure(!self.ppo.for_group(g.group).residual_to_controller, || {
+                                "the commands are not a residual: set the group's residual_to_controller to false"
+                                    .into()
+                            });
+                            commands.validate(v);
                         });
                     }
                 });

@@ -112,6 +112,27 @@ impl Validate for Pipeline {
             // the expert group's template), not here: narrowing `experts.groups` stays valid.
             v.field("locomotion", |v| locomotion.validate(v));
         }
+        v.field("experts", |v| {
+            v.field("groups", |v| {
+                for (i, g) in self.experts.groups.iter().enumerate() {
+                    if g.learned_locomotion.is_none() {
+                        continue;
+                    }
+                    let trained = self.locomotion.as_ref().is_some_and(|l| l.groups.contains(&g.group));
+                    v.index(i, |v| {
+                        v.field("learned_locomotion", |v| {
+                            v.ensure(trained, || {
+                                format!(
+                                    "walks on the {:?} locomotion policy, and the `locomotion` section trains none \
+                                     for it (add the group to locomotion.groups)",
+                                    g.group
+                                )
+                            })
+                        })
+                    });
+                }
+            })
+        });
     }
 }
 
@@ -205,6 +226,22 @@ impl Settings {
             locomotion: pipeline.locomotion,
             eval: experiment.eval,
         }
+    }
+
+    /// The physics `group`'s robots run on: the locomotion section's, where the group's expert
+    /// navigates on its learned locomotion (that policy learned on it), else `simulation`.
+    pub fn simulation_of(&self, group: crate::config::robot::RobotGroup) -> Simulation {
+        match (&self.locomotion, self.experts.learned_locomotion(group)) {
+            (Some(locomotion), Some(_)) => locomotion.simulation.unwrap_or(self.simulation),
+            _ => self.simulation,
+        }
+    }
+
+    /// These settings with `simulation` set to [`Self::simulation_of`] `group`.
+    pub fn for_group_physics(&self, group: crate::config::robot::RobotGroup) -> Settings {
+        let mut settings = self.clone();
+        settings.simulation = self.simulation_of(group);
+        settings
     }
 
     /// The pipeline part, with the pipeline file's description.

@@ -116,6 +116,9 @@ impl NavEnv {
     /// velocities clipped to the limits.
     /// A residual expert's output is first added to the scripted controller's raw action.
     pub fn expert_command(&mut self, raw: &[f64]) -> Vec<f64> {
+        if let Some(commands) = self.walking {
+            return vec![raw[0].clamp(0.0, commands.speed), raw[1].clamp(-commands.yaw_rate, commands.yaw_rate)];
+        }
         let residual_sum;
         let raw = if self.residual_to_controller {
             residual_sum =
@@ -209,6 +212,10 @@ impl NavEnv {
     /// the goal), its action being the steered gait's offset from the plain one; without a prior
     /// it holds its stance (walking needs a learned policy).
     pub fn goal_seeking_action(&mut self) -> Vec<f64> {
+        if let (Some(commands), Some(PathTracker::RegulatedPurePursuit(tracker))) = (self.walking, self.path_tracker) {
+            let command = self.walking_command(&tracker, commands.limits());
+            return vec![command.forward, command.yaw];
+        }
         if let (Some(PathTracker::RegulatedPurePursuit(tracker)), Actuation::Drive { limits, .. }) =
             (self.path_tracker, &self.sim.model.actuation)
         {
@@ -358,7 +365,8 @@ impl NavEnv {
 
     /// [`Self::goal_seeking_action`] in the expert network's own units (the inverse of
     /// [`Self::expert_command`]): a wheeled robot's commands (divided by its limits where the
-    /// expert's outputs are shares of them), a quadruped's joint offsets as they are.
+    /// expert's outputs are shares of them), a quadruped's joint offsets as they are, and the
+    /// velocity command of one on learned locomotion.
     pub fn goal_seeking_raw_action(&mut self) -> Vec<f64> {
         let command = self.goal_seeking_action();
         match &self.sim.model.actuation {

@@ -163,6 +163,9 @@ pub struct NavEnv {
     path_tracker: Option<crate::config::experiment::PathTracker>,
     /// The privileged controller's path-tracking state (wheeled robots with a path tracker).
     tracking: controller::Tracking,
+    /// The expert's actions are velocity commands to the group's learned locomotion
+    /// (`experts.groups[].learned_locomotion`), which the caller turns into joint targets.
+    walking: Option<crate::config::experiment::LocomotionCommands>,
 }
 
 /// Where an environment stands inside its episode, enough to rebuild it exactly.
@@ -199,6 +202,7 @@ impl NavEnv {
         seed: u64,
         trial: Option<Box<TrialSetup>>,
     ) -> Self {
+        let settings = &settings.for_group_physics(group);
         let regularizers = match group.kind() {
             RobotKind::Quadruped => settings.experts.rewards.quadruped_regularizers.clone(),
             RobotKind::Wheeled => settings.experts.rewards.wheeled_regularizers.clone(),
@@ -257,7 +261,11 @@ impl NavEnv {
             motion: crate::task::failure::MotionWindow::new(&settings.eval.stuck, settings.simulation.control_dt()),
             path_tracker: settings.experts.path_tracker(group),
             tracking: controller::Tracking::default(),
+            walking: None,
         };
+        if env.trial.is_none() {
+            env.walking = settings.experts.learned_locomotion(group);
+        }
         env.residual_to_controller =
             env.trial.is_none() && settings.experts.ppo.for_group(group).residual_to_controller;
         env.reset();
@@ -280,11 +288,13 @@ impl NavEnv {
     }
 
     /// Makes a trial's actions an expert's (or its controller's): the group's gait prior, the
-    /// residual on the controller if the expert was trained so, and `robot_file`'s embodiment
-    /// parameters in the privileged observation.
-    pub fn drive_as_expert(&mut self, robot_file: &RobotFile, residual_to_controller: bool) {
+    /// residual on the controller if the expert was trained so, the velocity commands to the
+    /// group's learned locomotion if it navigates on one (`on_locomotion`), and `robot_file`'s
+    /// embodiment parameters in the privileged observation.
+    pub fn drive_as_expert(&mut self, robot_file: &RobotFile, residual_to_controller: bool, on_locomotion: bool) {
         self.prior = self.settings.experts.action_prior(self.group);
         self.residual_to_controller = residual_to_controller;
+        self.walking = if on_locomotion { self.settings.experts.learned_locomotion(self.group) } else { None };
         let params = fixed_embodiment(robot_file, &self.sim.model);
         if let Some(trial) = self.trial.as_mut() {
             trial.embodiment = params;
@@ -368,7 +378,7 @@ impl NavEnv {
         self.start_late(progress.start_step);
         // A path tracker's state follows from the controller being asked once before every
         // step, as a warm start and the imitation term ask it.
-        let tracked = self.kind() == RobotKind::Wheeled && self.path_tracker.is_some();
+        let tracked = (self.kind() == RobotKind::Wheeled || self.walking.is_some()) && self.path_tracker.is_some();
         for command in &progress.commands {
             if tracked {
                 self.goal_seeking_action();

@@ -58,6 +58,24 @@ impl VecEnv {
         self.pool.install(|| envs.par_iter_mut().zip(raw.par_iter()).map(|(env, a)| env.expert_command(a)).collect())
     }
 
+    /// Every environment's locomotion observation ([`NavEnv::walk_observation_into`]) for its
+    /// `[forward, yaw]` command, row after row, into `out`: what a locomotion policy under an
+    /// expert on learned locomotion walks from.
+    pub fn walk_observations_into(&self, commands: &[Vec<f64>], out: &mut Vec<f32>) {
+        let mut one = Vec::new();
+        out.clear();
+        for (env, c) in self.envs.iter().zip(commands) {
+            let command = crate::task::locomotion::VelocityCommand { forward: c[0], lateral: 0.0, yaw: c[1] };
+            env.walk_observation_into(&command, &mut one);
+            out.extend_from_slice(&one);
+        }
+    }
+
+    /// Whether the experts' actions are commands to a learned locomotion.
+    pub fn walks_on_locomotion(&self) -> bool {
+        self.envs.first().is_some_and(|e| e.walks_on_locomotion().is_some())
+    }
+
     /// Whether the experts' raw actions are residuals on the scripted controller's.
     pub fn residual_to_controller(&self) -> bool {
         self.envs.first().is_some_and(|e| e.residual_to_controller)

@@ -39,6 +39,18 @@ impl NavEnv {
         VelocityCommand { forward, lateral: 0.0, yaw: command[1] }
     }
 
+    /// The commands this environment's expert actions are, if it navigates on learned
+    /// locomotion: its [`Self::expert_command`] is then `[forward, yaw]`, for the caller's
+    /// locomotion policy to walk.
+    pub fn walks_on_locomotion(&self) -> Option<crate::config::experiment::LocomotionCommands> {
+        self.walking
+    }
+
+    /// The settings this environment runs with (its group's physics in `simulation`).
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
     /// The locomotion policy's observation of this robot asked to follow `command`
     /// ([`crate::task::locomotion::walk_observation_into`]).
     pub fn walk_observation_into(&self, command: &VelocityCommand, out: &mut Vec<f32>) {
