@@ -226,31 +226,56 @@ fn resolved(set: &[&str]) -> Result<xnav_core::config::ResolvedExperiment, Strin
 #[test]
 fn a_quadruped_asked_to_stand_is_paid_for_standing_and_stays_up() {
     let r = resolved(&["locomotion.episode_length=2.0"]).unwrap();
-    let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    let template = "template_small_quadruped";
-    let mut env = WalkEnv::new(&r.settings, &grid, RobotGroup::SmallQuad, template, &r.robots[template], 0, 3);
-    env.fix_level(Some(0));
-    env.fix_command(Some(VelocityCommand::default()));
-    let steps = env.steps_per_episode();
-    let mut rewards = Vec::new();
-    let mut ended = None;
-    for _ in 0..steps {
-        let (reward, report) = env.step(&[0.0; 12]);
-        rewards.push(reward);
-        if report.is_some() {
-            ended = report;
-            break;
-        }
-    }
-    let report = ended.expect("the episode ends at its length");
-    assert_eq!(report.steps, steps, "it ran the whole episode");
+    let (rewards, report) = walk_in_place(&r, RobotGroup::SmallQuad, "template_small_quadruped", 0.0);
     assert!(report.success, "holding the standing pose it does not fall: {:?}", report.ending);
     // Standing still under a standing command: the tracking terms pay nearly their weights
     // (1 + 0.5, × dt) on the steps after the robot settles.
-    let dt = 0.02;
-    let settled = &rewards[rewards.len() / 2..];
-    let mean = settled.iter().sum::<f64>() / settled.len() as f64;
-    assert!(mean > 0.8 * 1.5 * dt, "mean settled reward {mean}");
+    let mean = mean_of(&rewards[rewards.len() / 2..]);
+    assert!(mean > 0.8 * 1.5 * 0.02, "mean settled reward {mean}");
+}
+
+#[test]
+fn a_large_quadruped_exploring_is_paid_only_with_its_groups_torque_weight() {
+    // Joint targets jittering by ±0.5 (× action_scale) about the standing pose, as an
+    // untrained policy's noise moves them: with legged_gym's ANYmal weights the step's sum
+    // stays positive; with A1's torque weight the torques outweigh the tracking terms and the
+    // clip at 0 leaves nothing to learn from.
+    let mut r = resolved(&["locomotion.episode_length=2.0"]).unwrap();
+    let template = "template_large_quadruped";
+    let (own, _) = walk_in_place(&r, RobotGroup::LargeQuad, template, 0.5);
+    r.settings.locomotion.as_mut().unwrap().regularizers_by_group.clear();
+    let (small_weights, _) = walk_in_place(&r, RobotGroup::LargeQuad, template, 0.5);
+    let (own, small_weights) = (mean_of(&own), mean_of(&small_weights));
+    assert!(own > 0.1 * 1.5 * 0.02, "with ANYmal's weights: mean reward {own}");
+    assert!(small_weights < 0.1 * own, "with A1's weights: mean reward {small_weights}, against {own}");
+}
+
+fn mean_of(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// The rewards of one 2 s walk of a `group` robot of `template` under a standing command, its
+/// joint targets the standing pose ± `jitter` (alternating at every step), and how it ended.
+fn walk_in_place(
+    r: &xnav_core::config::ResolvedExperiment,
+    group: RobotGroup,
+    template: &str,
+    jitter: f64,
+) -> (Vec<f64>, xnav_core::task::env::EpisodeReport) {
+    let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
+    let mut env = WalkEnv::new(&r.settings, &grid, group, template, &r.robots[template], 0, 3);
+    env.fix_level(Some(0));
+    env.fix_command(Some(VelocityCommand::default()));
+    let mut rewards = Vec::new();
+    for step in 0..env.steps_per_episode() {
+        let sign = if step % 2 == 0 { 1.0 } else { -1.0 };
+        let (reward, report) = env.step(&[sign * jitter; 12]);
+        rewards.push(reward);
+        if let Some(report) = report {
+            return (rewards, report);
+        }
+    }
+    panic!("the episode ends at its length")
 }
 
 /// The planar speed of a quadruped standing under a zero action for `seconds`, at its fastest

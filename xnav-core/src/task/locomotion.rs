@@ -227,7 +227,8 @@ impl WalkEnv {
         index: usize,
         seed: u64,
     ) -> Self {
-        let task = task_of(settings);
+        let mut task = task_of(settings);
+        task.regularizers = task.regularizers_of(group).to_vec();
         let mut settings = settings.clone();
         if let Some(simulation) = task.simulation {
             settings.simulation = simulation;

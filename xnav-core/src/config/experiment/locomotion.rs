@@ -27,6 +27,11 @@ pub struct Locomotion {
     pub tracking: Vec<TrackingTerm>,
     /// The regularisation terms, as the navigation experts declare theirs.
     pub regularizers: Vec<RegularizerTerm>,
+    /// A group's own regularisation terms in place of `regularizers` (absent: those). legged_gym
+    /// weighs torques 20× more for A1 (−2e-4) than for ANYmal (−1e-5): at a large quadruped's
+    /// torques A1's weight outweighs the tracking terms at every step.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub regularizers_by_group: std::collections::BTreeMap<RobotGroup, Vec<RegularizerTerm>>,
     /// Clip each step's summed reward at 0 (legged_gym's `only_positive_rewards`): early on
     /// the penalties would otherwise teach the policy to end its episodes.
     pub only_positive_rewards: bool,
@@ -121,8 +126,24 @@ impl TrackingTerm {
     }
 }
 
+impl Locomotion {
+    /// `group`'s regularisation terms: its own list, or `regularizers`.
+    pub fn regularizers_of(&self, group: RobotGroup) -> &[RegularizerTerm] {
+        self.regularizers_by_group.get(&group).unwrap_or(&self.regularizers)
+    }
+}
+
 impl Validate for Locomotion {
     fn validate(&self, v: &mut Validator) {
+        v.field("regularizers_by_group", |v| {
+            for group in self.regularizers_by_group.keys() {
+                v.field(&format!("{group:?}"), |v| {
+                    v.ensure(self.groups.contains(group), || {
+                        format!("{group:?} is not one of `groups`: it has no locomotion policy to train")
+                    })
+                });
+            }
+        });
         v.field("groups", |v| {
             v.ensure(!self.groups.is_empty(), || "name at least one quadruped group".into());
             for (i, g) in self.groups.iter().enumerate() {
