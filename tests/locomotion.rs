@@ -1,7 +1,8 @@
 //! The locomotion layer (issue 45) on the smoke profile: a policy trains, pauses and resumes
 //! from the command line, `robot walk` prints its figures for a robot and for sampled
 //! embodiments and refuses a robot of another group; the Planner and an expert navigate on it
-//! (the expert's demonstrations record its joint targets); a quadruped standing still under a
+//! (the expert's demonstrations record its joint targets), and `run` trains it as a job where
+//! it is missing; a quadruped standing still under a
 //! standing command is paid for it and does not fall; and a locomotion section that names a
 //! wheeled group is an error that names the field.
 
@@ -171,11 +172,21 @@ fn a_smoke_locomotion_policy_trains_resumes_and_walks() {
     assert!(why.contains("the small_quad expert walks on") && why.contains("xnav-bench train locomotion"), "{why}");
     let _ = std::fs::remove_dir_all(&bare);
 
+    // `run` adopted the policy `train locomotion` made above: it trained no other.
+    let status: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("job.json")).unwrap()).unwrap();
+    assert_eq!(status["finished"], true, "{status}");
+    assert_eq!(summary["iterations"], 2);
+    // In a results folder without it, `run` trains the locomotion policy as a job of its own
+    // before the row that walks on it.
     let empty = scratch("no-locomotion");
-    let missing = xnav(&["run", e, "--profile", "smoke", "--results", empty.to_str().unwrap(), "--threads", "1"]);
-    assert!(!missing.status.success());
-    let why = String::from_utf8_lossy(&missing.stderr);
-    assert!(why.contains("small_quad locomotion policy") && why.contains("xnav-bench train locomotion"), "{why}");
+    let fresh = empty.to_str().unwrap();
+    let out = ok(&["run", e, "--profile", "smoke", "--results", fresh, "--jobs", "1", "--threads", "1", "--dry-run"]);
+    assert!(out.contains("locomotion/small_quad"), "{out}");
+    ok(&["run", e, "--profile", "smoke", "--results", fresh, "--jobs", "1", "--threads", "1"]);
+    let trained = empty.join("locomotion/smoke/small_quad");
+    assert!(trained.join("policy/policy.json").is_file() && trained.join("job.json").is_file());
+    assert!(empty.join("walking_planner/smoke/trials/planner_walking/go2.parquet").is_file());
     let _ = std::fs::remove_dir_all(&results);
     let _ = std::fs::remove_dir_all(&empty);
 }

@@ -21,7 +21,9 @@ use crate::students::ON_POLICY_FOLDER;
 fn artifact_config(job: &Job) -> Option<ResolvedExperiment> {
     let dir = job.status_path.parent()?;
     let text = match &job.kind {
-        JobKind::Expert(_) | JobKind::Policy(_) if dir.join("policy").join("policy.json").is_file() => {
+        JobKind::Locomotion(_) | JobKind::Expert(_) | JobKind::Policy(_)
+            if dir.join("policy").join("policy.json").is_file() =>
+        {
             std::fs::read_to_string(dir.join("resolved.ron")).ok()?
         }
         JobKind::Demonstrations if dir.join(DATASET_FILE).is_file() => {
@@ -41,8 +43,15 @@ pub(crate) fn adopt(results: &Path, profile: &str, job: &Job) -> bool {
         return false;
     }
     let Some(theirs) = artifact_config(job) else { return false };
-    let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
-    let same = their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key);
+    // A locomotion policy's key follows from its own section alone; a plan of the config it was
+    // trained under need not hold its job (nothing there may have walked on it).
+    let same = match job.kind {
+        JobKind::Locomotion(group) => crate::plan::locomotion_key(&theirs, group).as_deref() == Some(job.key.as_str()),
+        _ => {
+            let Ok(their_plan) = plan(&theirs, results, profile) else { return false };
+            their_plan.jobs.iter().any(|j| j.id == job.id && j.key == job.key)
+        }
+    };
     same && write_status(&job.status_path, &JobStatus { finished: true, ..JobStatus::started(&job.key) }).is_ok()
 }
 
@@ -80,7 +89,9 @@ fn job_files(job: &Job) -> Vec<String> {
         JobKind::Policy(_) => {
             files_under(dir).into_iter().filter(|f| !f.starts_with(&format!("{ON_POLICY_FOLDER}/"))).collect()
         }
-        JobKind::Expert(_) | JobKind::OnPolicy(_) | JobKind::Demonstrations => files_under(dir),
+        JobKind::Locomotion(_) | JobKind::Expert(_) | JobKind::OnPolicy(_) | JobKind::Demonstrations => {
+            files_under(dir)
+        }
         JobKind::Evaluate { method, robot } => [
             format!("{}.parquet", file_stem(robot)),
             format!("../../trajectories/{}_{}.png", file_stem(method), file_stem(robot)),
@@ -97,7 +108,7 @@ fn job_files(job: &Job) -> Vec<String> {
 /// The files of `job` that other jobs read.
 fn consumed_outputs(job: &Job) -> Vec<String> {
     match &job.kind {
-        JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_) => {
+        JobKind::Locomotion(_) | JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_) => {
             vec!["policy/model.bpk".into(), "policy/policy.json".into()]
         }
         JobKind::Demonstrations => vec![DATASET_FILE.into()],
@@ -178,7 +189,14 @@ pub(crate) struct Kept {
 /// The small files and `job.json` of `job`'s finished run under its current key, before it runs
 /// again; `None` for an evaluation, the report, or a job with no such run.
 pub(crate) fn keep_before_rerun(job: &Job) -> Option<Kept> {
-    if !matches!(job.kind, JobKind::Expert(_) | JobKind::Demonstrations | JobKind::Policy(_) | JobKind::OnPolicy(_)) {
+    if !matches!(
+        job.kind,
+        JobKind::Locomotion(_)
+            | JobKind::Expert(_)
+            | JobKind::Demonstrations
+            | JobKind::Policy(_)
+            | JobKind::OnPolicy(_)
+    ) {
         return None;
     }
     let status_bytes = std::fs::read(&job.status_path).ok()?;

@@ -10,6 +10,9 @@ use xnav_core::config::robot::RobotGroup;
 /// What a job does.
 #[derive(Debug, Clone, PartialEq)]
 pub enum JobKind {
+    /// Train one quadruped group's locomotion policy (the pipeline's `locomotion` section), for
+    /// the experts and reference rows that walk on it.
+    Locomotion(RobotGroup),
     /// Train one group's expert (Stage 1).
     Expert(RobotGroup),
     /// Collect every expert's demonstrations.
@@ -58,7 +61,7 @@ pub enum Decision {
 
 /// Whether `job` trains a network (and so keeps checkpoints and takes turns with others).
 pub fn trains(job: &Job) -> bool {
-    matches!(job.kind, JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_))
+    matches!(job.kind, JobKind::Locomotion(_) | JobKind::Expert(_) | JobKind::Policy(_) | JobKind::OnPolicy(_))
 }
 
 /// What `run` records so that `run-job` can run one of its jobs elsewhere (a Slurm node) with

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use xnav_core::config::environment::{EnvironmentFile, EvalSuite, HouseSuite, TrainingGrid};
 use xnav_core::config::experiment::OnPolicy;
 use xnav_core::config::method::Method;
-use xnav_core::config::robot::RobotKind;
+use xnav_core::config::robot::{RobotGroup, RobotKind};
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::fsutil::write_atomic;
 
@@ -89,11 +89,31 @@ fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) ->
     })
 }
 
-/// The content hash of `group`'s exported locomotion policy (`null` where there is none yet, so
-/// that training it changes the keys of what walks on it).
-fn locomotion_policy_hash(results: &Path, profile: &str, group: xnav_core::config::robot::RobotGroup) -> Value {
-    let dir = crate::locomotion::locomotion_policy_dir(results, profile, group);
-    json!(xnav_core::fsutil::content_hash(&[&dir.join("policy.json"), &dir.join("model.bpk")]).ok())
+/// The key of `group`'s locomotion training under `resolved`: what that training reads (its
+/// section with the group's own regularizers, the physics, the seed, the template and the
+/// grid, the experts' reward scaling and terminations), and nothing of the other groups. `None`
+/// where the configuration trains no locomotion policy for the group.
+pub(crate) fn locomotion_key(resolved: &ResolvedExperiment, group: RobotGroup) -> Option<String> {
+    let s = &resolved.settings;
+    let locomotion = s.locomotion.as_ref().filter(|l| l.groups.contains(&group))?;
+    let spec = s.experts.groups.iter().find(|g| g.group == group)?;
+    let mut section = to_value(locomotion.as_ref());
+    if let Some(fields) = section.as_object_mut() {
+        for own in ["groups", "regularizers_by_group", "simulation"] {
+            fields.remove(own);
+        }
+        fields.insert("regularizers".into(), to_value(&locomotion.regularizers_of(group)));
+    }
+    Some(key_of(json!({
+        "stage": "locomotion",
+        "seed": s.seed,
+        "locomotion": section,
+        "simulation": to_value(&locomotion.simulation.unwrap_or(s.simulation)),
+        "scale_by_dt": s.experts.rewards.scale_by_dt,
+        "terminations": to_value(&s.experts.terminations),
+        "template": to_value(&resolved.robots.get(&spec.template)?),
+        "grid": to_value(resolved.environments.get(&s.experts.grid)?),
+    })))
 }
 
 /// A run's job graph and its folder.
@@ -112,6 +132,27 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
     let students = s.distillation.students_folder(profile);
     let run_dir = results.join(&resolved.experiment).join(&students);
     let mut jobs: Vec<Job> = Vec::new();
+    // The locomotion policies, before the experts and rows that walk on them.
+    let mut locomotion_jobs: BTreeMap<RobotGroup, usize> = BTreeMap::new();
+    for &group in s.locomotion.as_ref().map_or(&[][..], |l| &l.groups[..]) {
+        let Some(key) = locomotion_key(resolved, group) else { continue };
+        locomotion_jobs.insert(group, jobs.len());
+        jobs.push(Job {
+            id: format!("locomotion/{}", group.snake_name()),
+            kind: JobKind::Locomotion(group),
+            key,
+            deps: Vec::new(),
+            status_path: crate::locomotion::locomotion_policy_dir(results, profile, group).with_file_name("job.json"),
+        });
+    }
+    let walking_on = |group: RobotGroup, jobs: &[Job]| {
+        locomotion_jobs.get(&group).map(|&j| (j, jobs[j].key.clone())).ok_or_else(|| {
+            RunError::Usage(format!(
+                "{} walks on learned locomotion, and the `locomotion` section trains no policy for it",
+                group.snake_name()
+            ))
+        })
+    };
     let mut experts = Vec::new();
     for spec in &s.experts.groups {
         // Only what this group trains with: another group's PPO overrides do not touch it.
@@ -129,11 +170,11 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
         });
         // An expert on learned locomotion learns on the locomotion policy under it; a key
         // without it is unchanged.
+        let mut deps = Vec::new();
         if spec.learned_locomotion.is_some() {
-            parts["locomotion"] = json!({
-                "settings": to_value(&s.locomotion),
-                "policy": locomotion_policy_hash(results, profile, spec.group),
-            });
+            let (job, key) = walking_on(spec.group, &jobs)?;
+            parts["locomotion"] = json!({ "settings": to_value(&s.locomotion), "policy": key });
+            deps.push(job);
         }
         let key = key_of(parts);
         let name = spec.group.snake_name();
@@ -142,7 +183,7 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             id: format!("expert/{name}"),
             kind: JobKind::Expert(spec.group),
             key,
-            deps: Vec::new(),
+            deps,
             status_path: results.join("experts").join(profile).join(name).join("job.json"),
         });
     }
@@ -249,17 +290,17 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
             Method::Planner(planner) => {
                 let mut key = json!({ "planner": to_value(method), "experts": to_value(&s.experts) });
                 // A Planner on learned locomotion reads the locomotion policies it walks on.
+                let mut deps = Vec::new();
                 if let Some(walking) = &planner.learned_locomotion {
-                    let policies: Vec<Value> = walking
-                        .groups
-                        .iter()
-                        .map(|&group| {
-                            json!({ "group": group.snake_name(), "policy": locomotion_policy_hash(results, profile, group) })
-                        })
-                        .collect();
+                    let mut policies = Vec::new();
+                    for &group in &walking.groups {
+                        let (job, key) = walking_on(group, &jobs)?;
+                        policies.push(json!({ "group": group.snake_name(), "policy": key }));
+                        deps.push(job);
+                    }
                     key["locomotion"] = json!({ "settings": to_value(&s.locomotion), "policies": policies });
                 }
-                (key, Vec::new())
+                (key, deps)
             }
             Method::Expert(_) => (
                 json!({

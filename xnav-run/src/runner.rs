@@ -49,6 +49,15 @@ fn execute(ctx: &Context, job: &Job, resume: bool) -> Result<(), RunError> {
         run,
     };
     match &job.kind {
+        JobKind::Locomotion(group) => {
+            let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            match crate::locomotion::train(ctx.project, ctx.experiment, *group, &run)?.outcome {
+                xnav_learn::ppo::locomotion::WalkOutcome::Finished(_) => Ok(()),
+                xnav_learn::ppo::locomotion::WalkOutcome::Paused { iteration } => {
+                    Err(RunError::Usage(format!("job {}: paused at iteration {iteration}", job.id)))
+                }
+            }
+        }
         JobKind::Expert(group) => {
             let _lock = ctx.training.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             match crate::experts::train(ctx.project, ctx.experiment, *group, &run)?.outcome {
