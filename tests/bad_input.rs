@@ -520,25 +520,34 @@ fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
+/// `config show table3` with one expert group, on learned locomotion (`group` and `template`
+/// as RON strings), the students without the gait prior, and the `more` settings; its errors.
+fn learned_locomotion_errors(group: &str, template: &str, more: &[&str]) -> (String, Vec<String>) {
+    let groups = format!(
+        r#"experts.groups=[(group: "{group}", template: "{template}", eval_levels: [0], path_tracker: {{"RegulatedPurePursuit": {{}}}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#
+    );
+    let mut args = vec![
+        "config",
+        "show",
+        "table3",
+        "--set",
+        groups.as_str(),
+        "--set",
+        "unified.gait_clock=false",
+        "--set",
+        "unified.actions_on_gait_prior=false",
+    ];
+    for m in more {
+        args.extend(["--set", m]);
+    }
+    let lines = errors(&args, &[]);
+    (groups, lines)
+}
+
 #[test]
 fn an_expert_on_learned_locomotion_that_no_locomotion_section_trains_is_named() {
-    let groups = r#"experts.groups=[(group: "SmallQuad", template: "template_small_quadruped", eval_levels: [0], path_tracker: {"RegulatedPurePursuit": {}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#;
-    let lines = errors(
-        &[
-            "config",
-            "show",
-            "table3",
-            "--set",
-            groups,
-            "--set",
-            "unified.gait_clock=false",
-            "--set",
-            "unified.actions_on_gait_prior=false",
-            "--set",
-            r#"locomotion.groups=["LargeQuad"]"#,
-        ],
-        &[],
-    );
+    let (groups, lines) =
+        learned_locomotion_errors("SmallQuad", "template_small_quadruped", &[r#"locomotion.groups=["LargeQuad"]"#]);
     assert_eq!(
         lines,
         [format!(
@@ -550,21 +559,7 @@ fn an_expert_on_learned_locomotion_that_no_locomotion_section_trains_is_named() 
 
 #[test]
 fn a_wheeled_expert_on_learned_locomotion_is_refused() {
-    let groups = r#"experts.groups=[(group: "Wheeled", template: "template_wheeled", eval_levels: [0], path_tracker: {"RegulatedPurePursuit": {}}, learned_locomotion: (speed: 1.0, yaw_rate: 1.0, linear_acceleration: 1.0, angular_acceleration: 2.0))]"#;
-    let lines = errors(
-        &[
-            "config",
-            "show",
-            "table3",
-            "--set",
-            groups,
-            "--set",
-            "unified.gait_clock=false",
-            "--set",
-            "unified.actions_on_gait_prior=false",
-        ],
-        &[],
-    );
+    let (_, lines) = learned_locomotion_errors("Wheeled", "template_wheeled", &[]);
     assert!(
         lines.iter().any(|l| l.ends_with(
             "experts.groups[0].learned_locomotion: only quadruped groups (SmallQuad, LargeQuad) walk on a locomotion policy"

@@ -98,14 +98,19 @@ pub struct LearnedLocomotion {
 }
 
 impl LearnedLocomotion {
-    /// The limits the path tracker plans its commands within.
-    pub fn limits(&self) -> crate::config::robot::VelocityLimits {
-        crate::config::robot::VelocityLimits {
-            linear: self.speed,
-            angular: self.yaw_rate,
+    /// The commands it gives, as an expert on learned locomotion declares them.
+    pub fn commands(&self) -> super::experiment::LocomotionCommands {
+        super::experiment::LocomotionCommands {
+            speed: self.speed,
+            yaw_rate: self.yaw_rate,
             linear_acceleration: self.linear_acceleration,
             angular_acceleration: self.angular_acceleration,
         }
+    }
+
+    /// The limits the path tracker plans its commands within.
+    pub fn limits(&self) -> crate::config::robot::VelocityLimits {
+        self.commands().limits()
     }
 }
 
@@ -260,14 +265,7 @@ impl Validate for Method {
                                 || "only quadruped groups (SmallQuad, LargeQuad) walk".into(),
                             )
                         });
-                        for (name, value, unit) in [
-                            ("speed", walking.speed, "m/s"),
-                            ("yaw_rate", walking.yaw_rate, "rad/s"),
-                            ("linear_acceleration", walking.linear_acceleration, "m/s²"),
-                            ("angular_acceleration", walking.angular_acceleration, "rad/s²"),
-                        ] {
-                            v.positive(name, value, unit);
-                        }
+                        walking.commands().validate(v);
                     });
                 }
             }

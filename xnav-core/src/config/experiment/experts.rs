@@ -78,7 +78,8 @@ impl LocomotionCommands {
         }
     }
 
-    fn validate(&self, v: &mut Validator) {
+    /// Each limit is positive.
+    pub(crate) fn validate(&self, v: &mut Validator) {
         for (name, value, unit) in [
             ("speed", self.speed, "m/s"),
             ("yaw_rate", self.yaw_rate, "rad/s"),
