@@ -223,13 +223,18 @@ fn dry_run_lists_every_job_and_writes_nothing() {
         14,
         "5 methods and 2 reference rows × Go2 and Jackal"
     );
-    // The reference rows train nothing: the Expert row waits for the experts, the Planner for nothing.
+    // The reference rows train nothing of their own: the Expert row waits for the experts, the
+    // Planner for the locomotion policies its quadrupeds walk on.
     assert!(
         line("evaluate/expert/go2").contains("after [expert/small_quad, expert/large_quad, expert/wheeled]"),
         "{}",
         line("evaluate/expert/go2")
     );
-    assert!(line("evaluate/planner/jackal").contains("after []"));
+    assert!(
+        line("evaluate/planner/go2").contains("after [locomotion/small_quad, locomotion/large_quad]"),
+        "{}",
+        line("evaluate/planner/go2")
+    );
     assert!(stdout.lines().last().is_some_and(|l| l.starts_with("estimated: ")), "the total comes last:\n{stdout}");
     assert!(
         !stdout
@@ -257,10 +262,10 @@ fn stage_two_commands_name_what_is_missing() {
         errors(&["train", "policy", "table3", "--profile", "smoke", "--method", "xnav", "--results", &results], &[]);
     assert!(lines.iter().any(|l| l.contains("demos/smoke/demonstrations.json")), "{lines:#?}");
     assert!(lines.iter().any(|l| l.contains("xnav-bench collect table3 --profile smoke")), "{lines:#?}");
-    // No experts yet.
+    // No experts yet, nor the locomotion policy the first walks on: the first missing step.
     let lines = errors(&["collect", "table3", "--profile", "smoke", "--results", &results], &[]);
     assert!(
-        lines.iter().any(|l| l.contains("run `xnav-bench train expert table3 --profile smoke --group")),
+        lines.iter().any(|l| l.contains("xnav-bench train locomotion table3 --group small_quad --profile smoke")),
         "{lines:#?}"
     );
     // An unknown method lists the known ones; a method without a trainer says so.
@@ -477,46 +482,28 @@ fn a_group_s_own_episode_length_and_wheeled_actions_are_checked() {
 
 #[test]
 fn a_gait_clock_or_actions_on_a_gait_prior_without_a_gait_prior_are_errors() {
-    let wheeled_only = r#"experts.groups=[{"group":"Wheeled","template":"template_wheeled","eval_levels":[0]}]"#;
-    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", wheeled_only], &[]);
+    // The pipeline's experts declare no gait prior (the quadrupeds walk on learned locomotion).
+    let clock = "unified.gait_clock=true";
+    let on_prior = "unified.actions_on_gait_prior=true";
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", clock, "--set", on_prior], &[]);
     assert_eq!(lines.len(), 2, "{lines:#?}");
-    assert!(lines[0].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[0]);
-    assert!(
-        lines[0].ends_with(
-            "unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"
-        ),
-        "{}",
-        lines[0]
+    assert_eq!(
+        lines[0],
+        format!(
+            "--set {clock}: unified.gait_clock: is the phase of an expert's action_prior, and no expert group declares one"
+        )
     );
-    assert!(lines[1].starts_with("experiments/pipelines/xnav.ron:"), "{}", lines[1]);
-    assert!(
-        lines[1].ends_with(
-            "unified.actions_on_gait_prior: puts the students' actions on an expert's action_prior, \
-        and no expert group declares one"
-        ),
-        "{}",
-        lines[1]
+    assert_eq!(
+        lines[1],
+        format!(
+            "--set {on_prior}: unified.actions_on_gait_prior: puts the students' actions on an expert's action_prior, \
+             and no expert group declares one"
+        )
     );
-    let lines = errors(
-        &["config", "show", "experiments/table3.ron", "--set", "unified.gait_clock=false", "--set", wheeled_only],
-        &[],
-    );
+    let lines = errors(&["config", "show", "experiments/table3.ron", "--set", on_prior], &[]);
     assert_eq!(lines.len(), 1, "{lines:#?}");
     assert!(lines[0].contains("unified.actions_on_gait_prior"), "{}", lines[0]);
-    let out = xnav(
-        &[
-            "config",
-            "show",
-            "experiments/table3.ron",
-            "--set",
-            "unified.gait_clock=false",
-            "--set",
-            "unified.actions_on_gait_prior=false",
-            "--set",
-            wheeled_only,
-        ],
-        &[],
-    );
+    let out = xnav(&["config", "show", "experiments/table3.ron"], &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 

@@ -9,6 +9,7 @@ use xnav_core::config::environment::EnvironmentFile;
 use xnav_core::config::robot::RobotGroup;
 use xnav_core::config::{Catalog, OverrideRequest, Project, resolve_experiment};
 use xnav_learn::ppo::checkpoint::{Checkpoint, ExpertPolicy};
+use xnav_learn::ppo::locomotion::untrained_locomotion;
 use xnav_learn::ppo::model::ActorCritic;
 use xnav_learn::ppo::run::{Outcome, RunOptions, read_metrics, train_expert};
 use xnav_learn::ppo::train::ExpertSetup;
@@ -24,7 +25,8 @@ fn setup(group: RobotGroup, iterations: usize) -> ExpertSetup {
     let r = resolve_experiment(&project, &path, &request).unwrap();
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup {
+    let walks = spec.learned_locomotion.is_some();
+    let mut setup = ExpertSetup {
         settings: r.settings.clone(),
         group,
         template: r.robots[&spec.template].clone(),
@@ -33,7 +35,13 @@ fn setup(group: RobotGroup, iterations: usize) -> ExpertSetup {
         threads: 2,
         device: xnav_learn::device::device("flex").unwrap(),
         locomotion: None,
+    };
+    // The pipeline's quadruped experts walk on their group's locomotion policy; an untrained
+    // one carries the plumbing (tests/locomotion.rs trains one through the command line).
+    if walks {
+        setup.locomotion = Some(std::sync::Arc::new(untrained_locomotion(&setup).unwrap()));
     }
+    setup
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -86,8 +86,9 @@ fn baseline() -> &'static (PathBuf, String) {
         let manifest: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap())
                 .unwrap();
-        // 3 experts, demonstrations, 5 policies, (5 methods + 2 reference rows) × 6 robots, report.
-        assert_eq!(manifest["jobs"].as_array().map(Vec::len), Some(52));
+        // 2 locomotion policies, 3 experts, demonstrations, 5 policies, (5 methods + 2 reference
+        // rows) × 6 robots, report.
+        assert_eq!(manifest["jobs"].as_array().map(Vec::len), Some(54));
         assert!(results.join("table3/smoke/trajectories/xnav_jackal.png").is_file());
         let d = digest(&results, "table3");
         (results, d)
@@ -147,9 +148,9 @@ fn a_changed_method_changes_its_rows_and_reruns_only_its_jobs() {
     copy_dir(base_results, &results);
     let out = run(&project, "table3", &results, &["--jobs", "1", "--threads", "1"]);
     let log = String::from_utf8_lossy(&out.stderr);
-    // 3 experts, the demonstrations, 4 other policies, their 24 evaluations and the 12 of the
-    // reference rows are reused.
-    assert!(log.contains("52 jobs: 8 to run, 0 to resume, 44 finished earlier"), "{log}");
+    // 2 locomotion policies, 3 experts, the demonstrations, 4 other policies, their 24
+    // evaluations and the 12 of the reference rows are reused.
+    assert!(log.contains("54 jobs: 8 to run, 0 to resume, 46 finished earlier"), "{log}");
     let changed = digest(&results, "table3");
     assert_ne!(rows_of(&changed, "bc"), rows_of(base, "bc"), "BC's trials must change with its network");
     for method in ["bct", "dp", "cp", "xnav", "planner", "expert"] {
@@ -309,7 +310,7 @@ fn epochs_for_one_method_replan_only_that_method() {
     let out = xnav(&root(), &args).output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
-    assert!(log.contains("52 jobs: 8 to run, 0 to resume, 44 finished earlier"), "{log}");
+    assert!(log.contains("54 jobs: 8 to run, 0 to resume, 46 finished earlier"), "{log}");
     let rerun: Vec<&str> =
         log.lines().filter(|l| l.starts_with("run ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
     assert!(rerun.iter().all(|job| job.contains("/bct") || *job == "report"), "{rerun:?}");
@@ -338,9 +339,9 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
     let out = run(&root(), "table3", &results, &rounds);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{log}");
-    // 3 experts, both policies and BC's cell are reused; the demonstrations, the rounds, X-Nav's
-    // cell and the report run.
-    assert!(log.contains("10 jobs: 4 to run, 0 to resume, 6 finished earlier"), "{log}");
+    // 2 locomotion policies, 3 experts, both policies and BC's cell are reused; the
+    // demonstrations, the rounds, X-Nav's cell and the report run.
+    assert!(log.contains("12 jobs: 4 to run, 0 to resume, 8 finished earlier"), "{log}");
     assert!(log.contains("demonstrations: reproduced its recorded outputs byte for byte"), "{log}");
     assert!(log.contains("on_policy/xnav") && log.contains("on-policy round 2/2"), "{log}");
     let table = std::fs::read_to_string(results.join("table3/smoke/tables/table3.md")).unwrap();
@@ -367,7 +368,7 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
         let out = run(&root(), "table3", &results, &args.iter().map(String::as_str).collect::<Vec<_>>());
         let log = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{log}");
-        assert!(log.contains("10 jobs: 2 to run, 1 to resume, 7 finished earlier"), "{log}");
+        assert!(log.contains("12 jobs: 2 to run, 1 to resume, 9 finished earlier"), "{log}");
         assert!(log.contains("on_policy/xnav: continues from the rounds done"), "{log}");
         assert_eq!((episodes("round_1"), episodes("round_2")), (first.clone(), second.clone()));
         assert_eq!(xnav.join("on_policy/round_3").exists(), n == 3);
@@ -381,7 +382,7 @@ fn on_policy_rounds_for_one_method_reuse_its_policy_and_feed_only_its_cells() {
     }
     let again = run(&root(), "table3", &results, &rounds);
     let log = String::from_utf8_lossy(&again.stderr);
-    assert!(log.contains("10 jobs: 0 to run, 0 to resume, 10 finished earlier"), "{log}");
+    assert!(log.contains("12 jobs: 0 to run, 0 to resume, 12 finished earlier"), "{log}");
     let _ = std::fs::remove_dir_all(results);
 }
 
@@ -404,8 +405,9 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     ];
     let out = run(&root(), "table3", &results, &only_bc_on_jackal);
     let log = String::from_utf8_lossy(&out.stderr);
-    // 3 experts and the demonstrations are reused; BC's policy, its cell and the report run.
-    assert!(log.contains("7 jobs: 3 to run, 0 to resume, 4 finished earlier"), "{log}");
+    // 2 locomotion policies, 3 experts and the demonstrations are reused; BC's policy, its cell
+    // and the report run.
+    assert!(log.contains("9 jobs: 3 to run, 0 to resume, 6 finished earlier"), "{log}");
     let replicate_weights = std::fs::read(results.join("policies/smoke.student_seed_1/bc/policy/model.bpk")).unwrap();
     assert_ne!(replicate_weights, first_weights, "the replicate trains from its own seed");
     assert_eq!(std::fs::read(results.join("policies/smoke/bc/policy/model.bpk")).unwrap(), first_weights);
@@ -432,7 +434,7 @@ fn a_student_replicate_reuses_the_experts_and_keeps_its_own_folders() {
     // The same replicate again reruns nothing.
     let again = run(&root(), "table3", &results, &[&only_bc_on_jackal[..], &["--dry-run"]].concat());
     let log = String::from_utf8_lossy(&again.stdout).to_string() + &String::from_utf8_lossy(&again.stderr);
-    assert!(log.contains("7 jobs: 0 to run, 0 to resume, 7 finished earlier"), "{log}");
+    assert!(log.contains("9 jobs: 0 to run, 0 to resume, 9 finished earlier"), "{log}");
     // A cell still to come stops `replicates`; `--partial` leaves it out and names it.
     std::fs::remove_file(results.join("table3/smoke/trials/dp/go2.parquet")).unwrap();
     let replicates = |extra: &[&str]| {
@@ -651,7 +653,7 @@ fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_table
             assert!(out.status.success(), "a runner failed:\n{}", String::from_utf8_lossy(&out.stderr));
         }
         let ran = runs_per_job(&results, "table3");
-        assert_eq!(ran.len(), 52, "every job ran: {ran:?}");
+        assert_eq!(ran.len(), 54, "every job ran: {ran:?}");
         let twice: Vec<_> = ran.iter().filter(|(_, by)| by.len() != 1).collect();
         assert!(twice.is_empty(), "jobs run by more than one runner: {twice:?}");
         let by: std::collections::BTreeSet<&String> = ran.values().flatten().collect();
@@ -663,7 +665,7 @@ fn runners_sharing_a_folder_run_each_job_once_and_give_the_single_runner_s_table
         let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
         assert_eq!(
             (status["done"].as_u64(), status["running"].as_u64(), status["queued"].as_u64()),
-            (Some(52), Some(0), Some(0)),
+            (Some(54), Some(0), Some(0)),
             "{status}"
         );
         let leftover: Vec<_> = walk(&results).into_iter().filter(|p| p.to_string_lossy().contains(".claim")).collect();
@@ -725,7 +727,10 @@ fn a_job_whose_runner_was_killed_holding_its_claim_is_taken_over_from_its_checkp
         "{log}"
     );
     let ran = runs_per_job(&results, "table3");
-    assert_eq!(ran.len(), 52);
+    // Every job but the two locomotion policies, which the killed runner had finished (and, killed,
+    // never recorded) before the expert.
+    assert_eq!(ran.len(), 52, "{ran:?}");
+    assert!(!ran.contains_key("locomotion/small_quad"), "{ran:?}");
     let record: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(results.join("table3/smoke/manifest.json")).unwrap()).unwrap();
     let expert_record = record["jobs"].as_array().unwrap().iter().find(|j| j["id"] == "expert/small_quad").unwrap();

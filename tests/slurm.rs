@@ -252,7 +252,7 @@ fn the_smoke_table3_through_slurm_is_the_local_run_s() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("Table III"), "--wait prints the table");
     let status = xnav(&["status", run_dir.to_str().unwrap(), "--json"]).output().unwrap();
     let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
-    assert_eq!((status["done"].as_u64(), status["failed"].as_u64()), (Some(52), Some(0)), "{}", status_text(&run_dir));
+    assert_eq!((status["done"].as_u64(), status["failed"].as_u64()), (Some(54), Some(0)), "{}", status_text(&run_dir));
     assert!(
         status["jobs"].as_array().unwrap().iter().all(|j| j["executor"] == "slurm" && j["slurm_job"].is_string()),
         "{status}"
@@ -271,7 +271,7 @@ fn the_smoke_table3_through_slurm_is_the_local_run_s() {
         .filter_map(|p| std::fs::read_to_string(p).ok())
         .filter(|t| t.contains("(slurm job "))
         .count();
-    assert_eq!(ran_in_slurm, 52);
+    assert_eq!(ran_in_slurm, 54);
 
     // A cell that cannot write its trials fails; the submission names it, its error and its log.
     let trials = run_dir.join("trials/bc/go2.parquet");

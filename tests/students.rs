@@ -14,6 +14,7 @@ use xnav_core::task::env::terms::unified_layout;
 use xnav_core::task::layout::action_mask;
 use xnav_data::demos::{DatasetMeta, FORMAT};
 use xnav_learn::ppo::checkpoint::{ExpertPolicy, PolicyMeta};
+use xnav_learn::ppo::locomotion::untrained_locomotion;
 use xnav_learn::ppo::model::ActorCritic;
 use xnav_learn::ppo::normalizer::Normalizer;
 use xnav_learn::ppo::train::ExpertSetup;
@@ -36,7 +37,8 @@ fn resolved(set: &[&str]) -> ResolvedExperiment {
 fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap().clone();
     let EnvironmentFile::TrainingGrid(grid) = r.environments[&r.settings.experts.grid].clone() else { panic!() };
-    ExpertSetup {
+    let walks = spec.learned_locomotion.is_some();
+    let mut setup = ExpertSetup {
         settings: r.settings.clone(),
         group,
         template: r.robots[&spec.template].clone(),
@@ -45,7 +47,13 @@ fn setup(r: &ResolvedExperiment, group: RobotGroup) -> ExpertSetup {
         threads: 2,
         device: xnav_learn::device::device("flex").unwrap(),
         locomotion: None,
+    };
+    // The pipeline's quadruped experts walk on their group's locomotion policy: an untrained one
+    // carries the plumbing, as the untrained expert below does.
+    if walks {
+        setup.locomotion = Some(std::sync::Arc::new(untrained_locomotion(&setup).unwrap()));
     }
+    setup
 }
 
 /// An untrained expert: collection and evaluation do not care how good it is.
@@ -58,7 +66,7 @@ fn expert(s: &ExpertSetup) -> ExpertPolicy {
         actor_hidden: vec![16],
         critic_hidden: vec![16],
         residual_to_controller: false,
-        on_learned_locomotion: false,
+        on_learned_locomotion: s.locomotion.is_some(),
     };
     let model = xnav_learn::device::seeded(&s.device, 11, || ActorCritic::new(obs, act, &[16], &[16], 1.0, &s.device));
     ExpertPolicy::new(meta, Normalizer::new(obs, false), &model, &s.device)
@@ -186,7 +194,8 @@ fn a_collected_dataset_round_trips_through_parquet() {
     assert_eq!(info.rows, set.steps());
     assert_eq!(
         info.slices.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
-        ["goal", "proprioception", "gait_clock", "history", "laser", "action (masked)"]
+        ["goal", "proprioception", "history", "laser", "action (masked)"],
+        "the paper's unified observation (eq. 10)"
     );
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }

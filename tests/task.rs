@@ -16,6 +16,26 @@ fn resolved() -> ResolvedExperiment {
     resolve_experiment(&project, &path, &OverrideRequest::default()).unwrap()
 }
 
+/// The pipeline with its quadruped experts on the scripted trot, as before learned locomotion
+/// (docs/training.md, "The quadrupeds' gait prior"): the foot-space trot under their actions,
+/// the paper's 8 s episodes and shared observations, and the students with the gait clock and
+/// their actions on the prior.
+fn resolved_on_trot() -> ResolvedExperiment {
+    use xnav_core::config::experiment::ActionPrior;
+    let mut r = resolved();
+    for g in r.settings.experts.groups.iter_mut().filter(|g| g.group.kind() == RobotKind::Quadruped) {
+        g.action_prior = Some(ActionPrior::FootTrot { frequency: 2.5, stride: 0.15, clearance: 0.06, lead: -0.1 });
+        g.learned_locomotion = None;
+        g.path_tracker = None;
+        g.trial_pairs = None;
+        g.observations = None;
+        g.episode_length = None;
+    }
+    r.settings.unified.gait_clock = true;
+    r.settings.unified.actions_on_gait_prior = true;
+    r
+}
+
 fn envs(r: &ResolvedExperiment, group: RobotGroup, count: usize) -> Vec<NavEnv> {
     let spec = r.settings.experts.groups.iter().find(|g| g.group == group).unwrap();
     let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
@@ -67,7 +87,8 @@ fn standing_still_never_succeeds_and_quadrupeds_holding_their_stance_do_not_fall
     for e in &done {
         assert_eq!(e.ending, Ending::Timeout, "{e:?}");
         assert!(!e.success);
-        assert_eq!(e.steps, 400, "8 s of 0.02 s steps");
+        let seconds = r.settings.experts.episode_length_of(RobotGroup::SmallQuad);
+        assert_eq!(e.steps as f64, (seconds / r.settings.simulation.control_dt()).round(), "{seconds} s of steps");
     }
 }
 
@@ -89,8 +110,9 @@ fn expert_observations_have_their_layouts_size() {
         e.step(&vec![0.0; action_size(group.kind())]);
         let next = e.expert_observation();
         assert!(next[t] < 1.0);
-        if group.kind() == RobotKind::Quadruped {
-            let scan = layout.slice("height_scan").unwrap();
+        // A scan measured down from the base (the shared list's); one measured up from the
+        // ground reads the floor as 0.
+        if let (RobotKind::Quadruped, Some(scan)) = (group.kind(), layout.slice("height_scan")) {
             assert!(
                 next[scan.start..scan.start + scan.len].iter().any(|h| *h > 0.2),
                 "the base stands above the ground"
@@ -197,12 +219,12 @@ fn every_term_writes_its_declared_width_for_every_group() {
 
 /// A group's own observation list replaces `experts.observations` for it alone: the wheeled
 /// expert's drive limits are its robot's, its path points lie along the way to the goal, and
-/// the quadrupeds keep the shared list.
+/// quadrupeds without a list of their own (on the trot) keep the shared one.
 #[test]
 fn a_group_s_own_observation_terms_hold_its_limits_and_the_path_ahead() {
     use xnav_core::config::experiment::ObservationTerm;
     use xnav_core::robot::model::Actuation;
-    let mut r = resolved();
+    let mut r = resolved_on_trot();
     let own = vec![
         ObservationTerm::Goal,
         ObservationTerm::DriveLimits,
@@ -359,8 +381,9 @@ fn task_rollout_prints_the_promised_json() {
 
 #[test]
 fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheeled_robots_and_see_obstacles() {
-    let mut r = resolved();
-    assert!(r.settings.unified.gait_clock, "the pipeline adds the gait clock");
+    let mut r = resolved_on_trot();
+    assert!(!resolved().settings.unified.gait_clock, "the pipeline's students see the paper's observation");
+    assert!(r.settings.unified.gait_clock, "the trot's students see its clock");
     let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     assert_eq!(layout.size(), 382);
     r.settings.unified.gait_clock = false;
@@ -370,7 +393,7 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
         "eq. 10 without the clock"
     );
     r.settings.unified.gait_clock = true;
-    assert!(r.settings.unified.actions_on_gait_prior, "the pipeline puts the students' actions on the gait prior");
+    assert!(r.settings.unified.actions_on_gait_prior, "the trot's students act on the gait prior");
     for (group, on_prior) in
         [(RobotGroup::Wheeled, true), (RobotGroup::SmallQuad, true), (RobotGroup::SmallQuad, false)]
     {
@@ -417,7 +440,7 @@ fn unified_observations_are_380_long_and_2_more_with_the_clock_padded_for_wheele
 /// see zeros there.
 #[test]
 fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
-    let mut r = resolved();
+    let mut r = resolved_on_trot();
     r.settings.unified.gait_clock = true;
     let layout = xnav_core::task::env::terms::unified_layout(&r.settings.unified);
     let clock = layout.slice("gait_clock").expect("a gait_clock slice").clone();
@@ -459,7 +482,7 @@ fn the_gait_clock_in_the_unified_observation_is_the_experts_phase() {
 fn a_replayed_unified_action_moves_a_student_as_the_expert_moved_with_or_without_the_prior_under_it() {
     use xnav_core::task::env::TrialSetup;
     for on_prior in [false, true] {
-        let mut r = resolved();
+        let mut r = resolved_on_trot();
         r.settings.unified.actions_on_gait_prior = on_prior;
         let spec = r.settings.experts.groups.iter().find(|g| g.group == RobotGroup::SmallQuad).unwrap();
         let EnvironmentFile::TrainingGrid(grid) = &r.environments[&r.settings.experts.grid] else { panic!() };
@@ -584,7 +607,7 @@ fn the_foot_space_trot_lifts_swinging_feet_and_steers_by_stride() {
 /// (the progress speed is clearly positive) where the plain gait does not get closer as fast.
 #[test]
 fn a_goal_seeking_quadruped_walks_toward_its_goal() {
-    let r = resolved();
+    let r = resolved_on_trot();
     let progress = |steer: bool| {
         let mut list = envs(&r, RobotGroup::SmallQuad, 6);
         for e in &mut list {
@@ -614,8 +637,8 @@ fn a_goal_seeking_quadruped_walks_toward_its_goal() {
 /// exactly as the scripted controller, and its output moves the command by itself.
 #[test]
 fn a_zero_residual_on_the_controller_is_the_controller() {
-    let plain = resolved();
-    let mut residual = resolved();
+    let plain = resolved_on_trot();
+    let mut residual = resolved_on_trot();
     residual.settings.experts.ppo.residual_to_controller = true;
     for group in [RobotGroup::SmallQuad, RobotGroup::Wheeled] {
         let mut controller = VecEnv::new(envs(&plain, group, 2), 2);
@@ -650,7 +673,7 @@ fn the_declared_terminations_decide_when_a_quadruped_has_fallen() {
     use xnav_core::config::experiment::Termination;
     // One episode of a trotting small quadruped (the gait prior under zero actions).
     let episode = |terminations: Vec<Termination>| {
-        let mut r = resolved();
+        let mut r = resolved_on_trot();
         r.settings.experts.terminations = terminations;
         let mut list = envs(&r, RobotGroup::SmallQuad, 1);
         list[0].set_level(0);
@@ -800,4 +823,22 @@ fn the_planner_reaches_95_percent_of_seeded_trials_on_wheeled_robots() {
             .collect();
         assert!(successes * 100 >= 95 * records.len(), "{robot}: {successes} of {} ({failures:?})", records.len());
     }
+}
+
+#[test]
+fn an_expert_on_learned_locomotion_commands_only_what_its_locomotion_learned() {
+    let r = resolved();
+    let mut env = envs(&r, RobotGroup::SmallQuad, 1).remove(0);
+    let commands = env.walks_on_locomotion().expect("the pipeline's small quadrupeds walk on learned locomotion");
+    let slowest = r.settings.locomotion.as_ref().unwrap().commands.min_planar_speed;
+    let mut forward = |v: f64| env.expert_command(&[v, 0.0])[0];
+    // Forward only, up to the group's speed; below the slowest walk the locomotion learned,
+    // standing or that walk, whichever is nearer.
+    assert_eq!(forward(-0.3), 0.0);
+    assert_eq!(forward(0.4 * slowest), 0.0);
+    assert_eq!(forward(0.6 * slowest), slowest);
+    assert_eq!(forward(1.5 * slowest), 1.5 * slowest);
+    assert_eq!(forward(10.0), commands.speed);
+    assert_eq!(env.expert_command(&[0.5, 10.0])[1], commands.yaw_rate);
+    assert_eq!(env.expert_command(&[0.5, -10.0])[1], -commands.yaw_rate);
 }

@@ -81,12 +81,15 @@ pub fn suite_of(resolved: &ResolvedExperiment) -> Result<(Suite, TrainingGrid, V
 /// retrains no expert and re-runs no reference row.
 fn unified_for_experts(unified: &xnav_core::config::experiment::UnifiedSpace) -> Value {
     use xnav_core::config::experiment::{LaserScan, TooClose, UnifiedSpace};
-    to_value(&UnifiedSpace {
-        gait_clock: false,
-        actions_on_gait_prior: false,
-        laser: LaserScan { too_close: TooClose::NoReturn, ..unified.laser },
-        ..*unified
-    })
+    let mut value =
+        to_value(&UnifiedSpace { laser: LaserScan { too_close: TooClose::NoReturn, ..unified.laser }, ..*unified });
+    // The students' options are not the experts' business; leaving them out keeps the keys of
+    // experts trained before `config show` printed them.
+    if let Some(fields) = value.as_object_mut() {
+        fields.remove("gait_clock");
+        fields.remove("actions_on_gait_prior");
+    }
+    value
 }
 
 /// The key of `group`'s locomotion training under `resolved`: what that training reads (its

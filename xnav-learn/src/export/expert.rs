@@ -72,6 +72,19 @@ pub fn export_expert(policy: &ExpertPolicy, settings: &Settings, samples: &[Vec<
                 "to_command": "velocity targets [clamp(a0, ±1) · limits.linear, clamp(a1, ±1) · limits.angular]",
             }),
         },
+        RobotKind::Quadruped if meta.on_learned_locomotion => {
+            let commands = settings.experts.learned_locomotion(group);
+            let slowest = settings.locomotion.as_ref().map(|l| l.commands.min_planar_speed);
+            json!({
+                "names": ["forward_speed_m_per_s", "yaw_rate_rad_per_s"],
+                "to_command": "a velocity command to the group's locomotion policy \
+                               (results/locomotion/<profile>/<group>/policy), which sets the 12 joint targets: \
+                               forward = clamp(a0, 0, speed), then 0 below min_planar_speed / 2 and at least \
+                               min_planar_speed above it; yaw = clamp(a1, ±yaw_rate); no lateral command",
+                "learned_locomotion": commands,
+                "min_planar_speed": slowest,
+            })
+        }
         RobotKind::Quadruped => json!({
             "names": (0..a).map(|j| format!("joint_{j}")).collect::<Vec<_>>(),
             "to_command": "joint position targets q* = q_standing + action_scale · clamp(a, ±action_clip), in the \

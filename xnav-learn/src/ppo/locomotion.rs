@@ -155,6 +155,17 @@ fn meta_of(group: RobotGroup, observation_size: usize, task: &Locomotion) -> Pol
     }
 }
 
+/// `setup`'s group's locomotion policy as PPO starts it, before any training: what a test of
+/// the layer above (an expert on learned locomotion) walks on without training one first.
+pub fn untrained_locomotion(setup: &ExpertSetup) -> Result<ExpertPolicy, LearnError> {
+    let task = locomotion_of(setup)?;
+    let seed = seed_of(setup);
+    let envs = WalkEnvs::training(setup, 1, seed);
+    let meta = meta_of(setup.group, envs.observation_size, &task);
+    let trainer = Trainer::with_environment(envs, task.ppo.clone(), seed, &setup.device);
+    Ok(ExpertPolicy::new(meta, trainer.normalizer.clone(), trainer.model(), &setup.device))
+}
+
 /// How [`train_locomotion`] runs.
 pub struct WalkRunOptions {
     /// `results/locomotion/<profile>/<group>/`.

@@ -151,14 +151,14 @@ pub struct UnifiedSpace {
     /// for wheeled robots) to the unified observation, after the proprioception. Not in the
     /// paper, whose experts have no clock: ours act on an open-loop trot (`action_prior`), so
     /// their joint targets are a function of a phase the student cannot otherwise see.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default)]
     pub gait_clock: bool,
     /// A quadruped's unified action is its offset on top of the group's gait prior
     /// (`action_prior`), as an expert's action is, and the prior is added under a student's
     /// actions too: the student learns the steering, not the oscillator. Not in the paper, whose
     /// experts have no prior; off, a demonstration records the whole joint target (the prior
     /// folded in) and a student sets it alone.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default)]
     pub actions_on_gait_prior: bool,
 }
 

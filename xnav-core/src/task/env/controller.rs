@@ -114,10 +114,13 @@ impl NavEnv {
     /// ±`action_clip`; for wheeled robots, forward and yaw commands as the group's
     /// `wheeled_actions` says: normalised by this robot's limits (clipped to ±1, then scaled), or
     /// velocities clipped to the limits.
-    /// A residual expert's output is first added to the scripted controller's raw action.
+    /// A residual expert's output is first added to the scripted controller's raw action. On
+    /// learned locomotion: a forward speed in [0, `speed`], in the range the locomotion learned
+    /// ([`Self::learned_forward`]), and a yaw rate within ±`yaw_rate`.
     pub fn expert_command(&mut self, raw: &[f64]) -> Vec<f64> {
         if let Some(commands) = self.walking {
-            return vec![raw[0].clamp(0.0, commands.speed), raw[1].clamp(-commands.yaw_rate, commands.yaw_rate)];
+            let forward = self.learned_forward(raw[0].clamp(0.0, commands.speed));
+            return vec![forward, raw[1].clamp(-commands.yaw_rate, commands.yaw_rate)];
         }
         let residual_sum;
         let raw = if self.residual_to_controller {

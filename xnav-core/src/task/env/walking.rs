@@ -39,6 +39,17 @@ impl NavEnv {
         VelocityCommand { forward, lateral: 0.0, yaw: command[1] }
     }
 
+    /// `forward` moved into the commands the locomotion learned: it learned no planar speed
+    /// below `min_planar_speed` (legged_gym zeroes slower commands, so they were standing). A
+    /// slower command is standing below half that speed and the slowest walk above it. An
+    /// expert's exploration noise spreads its commands over that gap, and at its goal, where
+    /// its Stand term asks for a speed near 0, Go2 fell in 6% of its development trials
+    /// (docs/studies/2026-12-24-experts-on-learned-locomotion.md).
+    pub fn learned_forward(&self, forward: f64) -> f64 {
+        let slowest = self.settings.locomotion.as_ref().map_or(0.0, |l| l.commands.min_planar_speed);
+        if forward < 0.5 * slowest { 0.0 } else { forward.max(slowest) }
+    }
+
     /// The commands this environment's expert actions are, if it navigates on learned
     /// locomotion: its [`Self::expert_command`] is then `[forward, yaw]`, for the caller's
     /// locomotion policy to walk.
