@@ -149,8 +149,8 @@ pub struct UnifiedSpace {
     pub history_steps: usize,
     /// Adds the quadruped experts' gait phase (sin, cos of their `action_prior`'s clock; zeros
     /// for wheeled robots) to the unified observation, after the proprioception. Not in the
-    /// paper, whose experts have no clock: ours act on an open-loop trot (`action_prior`), so
-    /// their joint targets are a function of a phase the student cannot otherwise see.
+    /// paper, whose experts have no clock: experts on an open-loop trot (`action_prior`) set joint
+    /// targets that are a function of a phase the student cannot otherwise see.
     #[serde(default)]
     pub gait_clock: bool,
     /// A quadruped's unified action is its offset on top of the group's gait prior

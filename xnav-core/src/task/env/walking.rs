@@ -34,8 +34,7 @@ impl NavEnv {
     /// drifted [`REARM_MARGIN`] beyond `goal_tolerance`, not twice the tolerance as a wheeled one.
     pub fn walking_command(&mut self, tracker: &RegulatedPurePursuit, limits: VelocityLimits) -> VelocityCommand {
         let command = self.pursuit_command(tracker, limits, tracker.goal_tolerance + REARM_MARGIN);
-        let slowest = self.settings.locomotion.as_ref().map_or(0.0, |l| l.commands.min_planar_speed);
-        let forward = if command[0] > 0.0 { command[0].max(slowest) } else { 0.0 };
+        let forward = if command[0] > 0.0 { command[0].max(self.slowest_walk()) } else { 0.0 };
         VelocityCommand { forward, lateral: 0.0, yaw: command[1] }
     }
 
@@ -46,8 +45,13 @@ impl NavEnv {
     /// its Stand term asks for a speed near 0, Go2 fell in 6% of its development trials
     /// (docs/studies/2026-12-24-experts-on-learned-locomotion.md).
     pub fn learned_forward(&self, forward: f64) -> f64 {
-        let slowest = self.settings.locomotion.as_ref().map_or(0.0, |l| l.commands.min_planar_speed);
+        let slowest = self.slowest_walk();
         if forward < 0.5 * slowest { 0.0 } else { forward.max(slowest) }
+    }
+
+    /// The slowest planar speed the locomotion learned to walk at (`commands.min_planar_speed`).
+    fn slowest_walk(&self) -> f64 {
+        self.settings.locomotion.as_ref().map_or(0.0, |l| l.commands.min_planar_speed)
     }
 
     /// The commands this environment's expert actions are, if it navigates on learned
