@@ -105,7 +105,7 @@ fn mistyped_profile_key_is_located_in_the_profile() {
         fixture_error("unknown_profile_key"),
         "tests/fixtures/bad/unknown_profile_key.ron:6:5: eval.trial_per_robot: unknown field `trial_per_robot` in \
          `eval`; expected one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
-         `allow_infeasible_trials`, `quadruped_gains`, `stuck`"
+         `allow_infeasible_trials`, `quadruped_gains`, `quadruped_stance`, `stuck`"
     );
 }
 
@@ -117,7 +117,7 @@ fn mistyped_set_key_is_an_error_not_a_no_op() {
         ["--set eval.trial_per_robot=3: eval.trial_per_robot: unknown field `trial_per_robot` in `eval`; expected \
           one of `suite`, `methods`, `robots`, `trials_per_robot`, `max_steps`, `success_radius`, \
           `allow_infeasible_trials`, \
-          `quadruped_gains`, `stuck`"]
+          `quadruped_gains`, `quadruped_stance`, `stuck`"]
     );
 }
 
@@ -361,12 +361,7 @@ fn the_feasibility_check_rejects_the_old_suite_for_create3_and_accepts_the_new_o
 /// the file's vendor gains.
 #[test]
 fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
-    let gains = |fixture: &str| -> Vec<String> {
-        let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);
-        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-        assert!(out.status.success(), "{fixture}: {stderr}");
-        stderr.lines().filter(|l| l.starts_with("gains ")).map(str::to_string).collect()
-    };
+    let gains = |fixture: &str| lines_of("gains ", fixture);
     let eq2 = gains("quadruped_gains_experiment");
     assert_eq!(eq2.len(), 2, "{eq2:#?}");
     assert!(
@@ -391,6 +386,39 @@ fn validate_names_the_gains_each_quadruped_gets_in_its_trials() {
         file[0]
     );
     assert!(file[1].contains("anymal_b") && file[1].contains("kp 80 N·m/rad, kd 2 N·m·s/rad"), "{}", file[1]);
+}
+
+/// `validate`'s lines of `fixture` (tests/fixtures/feasibility/) that start with `prefix`.
+fn lines_of(prefix: &str, fixture: &str) -> Vec<String> {
+    let out = xnav(&["validate", &format!("tests/fixtures/feasibility/{fixture}.ron")], &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "{fixture}: {stderr}");
+    stderr.lines().filter(|l| l.starts_with(prefix)).map(str::to_string).collect()
+}
+
+/// A trial's quadruped stands as its group's samples stand (the template's `sampled_stance` on
+/// its own legs) and `validate` prints the angles; `quadruped_stance: RobotFile` keeps the
+/// file's pose.
+#[test]
+fn validate_names_the_stance_each_quadruped_gets_in_its_trials() {
+    let template = lines_of("stance ", "quadruped_gains_experiment");
+    assert_eq!(template.len(), 2, "{template:#?}");
+    assert!(
+        template[1].contains("anymal_b")
+            && template[1].contains("front 0.67 / -1.53, rear -0.67 / 1.53 rad: its group's sampled_stance")
+            && template[1].contains("the file's front 0.40 / -0.80, rear -0.40 / 0.80 rad applies"),
+        "{}",
+        template[1]
+    );
+    let file = lines_of("stance ", "file_gains_experiment");
+    assert_eq!(file.len(), 2, "{file:#?}");
+    assert!(
+        file[0].contains("go2") && file[0].ends_with("front 0.80 / -1.50, rear 1.00 / -1.50 rad: the robot file's")
+    );
+    assert!(
+        file[1].contains("anymal_b")
+            && file[1].ends_with("front 0.40 / -0.80, rear -0.40 / 0.80 rad: the robot file's")
+    );
 }
 
 /// A `--set` or `XNAV_…` value that the profile's per-group or per-method setting outranks is not

@@ -5,9 +5,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use xnav_core::config::experiment::{PathTracker, TrialGains};
+use xnav_core::config::experiment::{PathTracker, TrialGains, TrialStance};
 use xnav_core::config::method::Method;
-use xnav_core::config::robot::RobotFile;
+use xnav_core::config::robot::{QuadrupedTemplate, RobotFile};
 use xnav_core::config::{Catalog, Project, ResolvedExperiment};
 use xnav_core::model_error::ModelError;
 use xnav_core::robot::model::{Actuation, RobotModel};
@@ -223,26 +223,45 @@ pub(crate) fn trial_model(
     if let (Some(g), Actuation::Legs { kp, kd, .. }) = (&gains, &mut model.actuation) {
         (*kp, *kd) = (g.kp, g.kd);
     }
+    if resolved.settings.eval.quadruped_stance == TrialStance::Template
+        && let Some((_, template)) = group_template(resolved, &model)
+    {
+        xnav_core::robot::stance::stand_as_template(&mut model, template).map_err(|e| {
+            RunError::Usage(format!(
+                "robot {robot}: cannot stand as its group's samples stand (eval.quadruped_stance: Template): {e}"
+            ))
+        })?;
+    }
     Ok((model, gains))
+}
+
+/// The quadruped template (name, file) of the expert group `model` belongs to, where the
+/// experiment trains one.
+fn group_template<'a>(
+    resolved: &'a ResolvedExperiment,
+    model: &RobotModel,
+) -> Option<(&'a str, &'a QuadrupedTemplate)> {
+    if !matches!(model.actuation, Actuation::Legs { .. }) {
+        return None;
+    }
+    let group = group_of_model(model);
+    resolved.settings.experts.groups.iter().find_map(|spec| match resolved.robots.get(&spec.template)? {
+        RobotFile::QuadrupedTemplate(t) if t.group == group => Some((spec.template.as_str(), t)),
+        _ => None,
+    })
 }
 
 /// A quadruped's joint PD gains in a trial when `eval.quadruped_gains` is `Eq2`: eq. 2 (v = 1)
 /// from the template of its group's expert. `None` for wheeled robots, for `RobotFile`, and where
 /// the experiment trains no expert of the robot's group (the file's gains stand).
 fn trial_gains(resolved: &ResolvedExperiment, model: &RobotModel) -> Option<TrialPdGains> {
-    let settings = &resolved.settings;
     let Actuation::Legs { kp, kd, .. } = model.actuation else { return None };
-    if settings.eval.quadruped_gains != TrialGains::Eq2 {
+    if resolved.settings.eval.quadruped_gains != TrialGains::Eq2 {
         return None;
     }
-    let group = group_of_model(model);
-    settings.experts.groups.iter().find_map(|spec| match resolved.robots.get(&spec.template)? {
-        RobotFile::QuadrupedTemplate(t) if t.group == group => {
-            let (new_kp, new_kd) = xnav_core::robot::sample::eq2_gains(t, model.total_mass());
-            Some(TrialPdGains { kp: new_kp, kd: new_kd, file_kp: kp, file_kd: kd, template: spec.template.clone() })
-        }
-        _ => None,
-    })
+    let (name, t) = group_template(resolved, model)?;
+    let (new_kp, new_kd) = xnav_core::robot::sample::eq2_gains(t, model.total_mass());
+    Some(TrialPdGains { kp: new_kp, kd: new_kd, file_kp: kp, file_kd: kd, template: name.to_string() })
 }
 
 /// What [`trial_gains`] chose, and the file's own gains it replaces.

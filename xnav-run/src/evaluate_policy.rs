@@ -77,7 +77,7 @@ pub fn evaluate_policy(project: &Project, request: &EvaluateRequest) -> Result<R
          Experiment(\n  description: \"{method} on {robot_name}\",\n  pipeline: \"xnav\",\n  seed: {seed},\n  eval: \
          (\n    \
          suite: {suite:?},\n    methods: [{method:?}],\n    robots: [{robot:?}],\n    trials_per_robot: {trials},\n    \
-         max_steps: {max_steps},\n    success_radius: {radius:?},\n    quadruped_gains: {gains:?},\n  ),\n)\n",
+         max_steps: {max_steps},\n    success_radius: {radius:?},\n    quadruped_gains: {gains:?},\n    quadruped_stance: {stance:?},\n  ),\n)\n",
         seed = trained.settings.seed,
         suite = request.suite.clone().unwrap_or_else(|| "eval_suite".into()),
         robot = robot_path.to_string_lossy(),
@@ -85,6 +85,7 @@ pub fn evaluate_policy(project: &Project, request: &EvaluateRequest) -> Result<R
         max_steps = eval.max_steps,
         radius = eval.success_radius,
         gains = eval.quadruped_gains,
+        stance = eval.quadruped_stance,
     );
     xnav_core::fsutil::write_atomic(&experiment_file, text.as_bytes())
         .map_err(|error| RunError::Io { path: experiment_file.clone(), error })?;

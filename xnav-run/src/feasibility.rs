@@ -5,6 +5,7 @@ use std::path::Path;
 
 use xnav_core::config::robot::RobotKind;
 use xnav_core::config::{Project, ResolvedExperiment};
+use xnav_core::model_error::ModelError;
 use xnav_core::robot::model::Actuation;
 use xnav_learn::trials::{
     Feasibility, TrialPlan, TrialWorlds, feasibility, impassable_trials, shared_pair_lengths, trial_lengths,
@@ -12,7 +13,7 @@ use xnav_learn::trials::{
 
 use crate::error::RunError;
 use crate::evaluate::{trial_model, trial_robot};
-use crate::plan::{Suite, suite_of};
+use crate::plan::{Suite, robot_dir, suite_of};
 
 /// Every evaluated robot's [`Feasibility`] on the trials `resolved` runs. Unless
 /// `eval.allow_infeasible_trials`, a robot with a trial no robot of its speed could finish, or
@@ -147,7 +148,8 @@ fn pair_radius(suite: &Suite) -> Option<f64> {
     }
 }
 
-/// One line per quadruped whose trial gains `eval.quadruped_gains` sets, for the terminal.
+/// Two lines per quadruped, for the terminal: the trial gains `eval.quadruped_gains` sets and
+/// the stance `eval.quadruped_stance` sets.
 pub fn print_trial_gains(
     project: &Project,
     experiment_file: &Path,
@@ -176,6 +178,25 @@ pub fn print_trial_gains(
                     say!("gains     {robot:<12} kp {kp} N·m/rad, kd {kd} N·m·s/rad: the robot file's");
                 }
             }
+        }
+        let (file_model, _) =
+            xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, &experiment_dir, robot))
+                .map_err(|source| ModelError::Robot { robot: robot.to_string(), source })?;
+        let pose = |m: &xnav_core::robot::RobotModel| match &m.actuation {
+            Actuation::Legs { standing_pose: q, .. } => {
+                format!("front {:.2} / {:.2}, rear {:.2} / {:.2} rad", q[1], q[2], q[7], q[8])
+            }
+            Actuation::Drive { .. } => String::new(),
+        };
+        if model.actuation == file_model.actuation && model.joints == file_model.joints {
+            say!("stance    {robot:<12} thigh / knee {}: the robot file's", pose(&model));
+        } else {
+            say!(
+                "stance    {robot:<12} thigh / knee {}: its group's sampled_stance on its legs, within the template's \
+                    joint ranges (the file's {} applies with eval.quadruped_stance: RobotFile)",
+                pose(&model),
+                pose(&file_model)
+            );
         }
     }
     Ok(())

@@ -336,12 +336,13 @@ pub fn plan(resolved: &ResolvedExperiment, results: &Path, profile: &str) -> Res
                 "robot": r,
                 "robot_file": to_value(&resolved.robots[r]),
             });
-            // A quadruped's trial gains may come from the templates (eq. 2); a wheeled robot's
-            // key stays as it was before the rule existed.
+            // A quadruped's trial gains and stance may come from the templates; a wheeled
+            // robot's key stays as it was before those rules existed.
             if resolved.robots[r].kind() == RobotKind::Quadruped {
                 let templates: Vec<Value> =
                     s.experts.groups.iter().map(|g| to_value(&resolved.robots[&g.template])).collect();
                 parts["quadruped_gains"] = json!({ "rule": to_value(&s.eval.quadruped_gains), "templates": templates });
+                parts["quadruped_stance"] = to_value(&s.eval.quadruped_stance);
             }
             let key = key_of(parts);
             evals.push(jobs.len());

@@ -3,6 +3,7 @@
 
 pub mod model;
 pub mod sample;
+pub mod stance;
 pub mod urdf;
 
 use std::path::Path;

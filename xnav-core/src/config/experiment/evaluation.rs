@@ -25,6 +25,9 @@ pub struct Evaluation {
     /// Where an evaluated quadruped's joint PD gains come from.
     #[serde(default)]
     pub quadruped_gains: TrialGains,
+    /// How an evaluated quadruped stands, which is what its joint offsets are about.
+    #[serde(default)]
+    pub quadruped_stance: TrialStance,
     /// When a timed-out trial (or training episode) counts as `stuck` rather than `timeout`
     /// (default: contact in the last 3 s and under 0.1 m of progress toward the goal over them).
     #[serde(default)]
@@ -40,6 +43,19 @@ pub enum TrialGains {
     #[default]
     Eq2,
     /// The robot file's own `pd_gains` (a vendor's values, tuned for its motors and simulator).
+    RobotFile,
+}
+
+/// The standing pose and joint ranges of a quadruped in a trial.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrialStance {
+    /// As the template of the robot's expert group stands its samples: its `sampled_stance`
+    /// solved on the robot's own legs, within the overlap of the robot's and the template's joint
+    /// ranges (`xnav_core::robot::stance`). Every training embodiment stands so; the
+    /// locomotion, the experts and the demonstrations never saw another stance.
+    #[default]
+    Template,
+    /// The robot file's own `standing_pose` and joint limits.
     RobotFile,
 }
 
