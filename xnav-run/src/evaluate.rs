@@ -209,7 +209,8 @@ pub(crate) fn trial_robot(
 }
 
 /// Robot `robot` as its trials simulate it: its file's model with the gains of
-/// `eval.quadruped_gains`, and those gains where they replace the file's.
+/// `eval.quadruped_gains` and the stance of `eval.quadruped_stance`, and those gains where they
+/// replace the file's.
 pub(crate) fn trial_model(
     project: &Project,
     experiment_dir: &Path,
@@ -219,20 +220,31 @@ pub(crate) fn trial_model(
     let robot_file = &resolved.robots[robot];
     let (mut model, _) = xnav_core::robot::model_of(robot, robot_file, &robot_dir(project, experiment_dir, robot))
         .map_err(|source| ModelError::Robot { robot: robot.to_string(), source })?;
-    let gains = trial_gains(resolved, &model);
+    let gains = apply_trial_rules(resolved, robot, &mut model)?;
+    Ok((model, gains))
+}
+
+/// Gives a fixed robot's `model` the trial gains (`eval.quadruped_gains`) and stance
+/// (`eval.quadruped_stance`) of `resolved`, as every trial and `robot walk` simulate it.
+pub(crate) fn apply_trial_rules(
+    resolved: &ResolvedExperiment,
+    robot: &str,
+    model: &mut RobotModel,
+) -> Result<Option<TrialPdGains>, RunError> {
+    let gains = trial_gains(resolved, model);
     if let (Some(g), Actuation::Legs { kp, kd, .. }) = (&gains, &mut model.actuation) {
         (*kp, *kd) = (g.kp, g.kd);
     }
     if resolved.settings.eval.quadruped_stance == TrialStance::Template
-        && let Some((_, template)) = group_template(resolved, &model)
+        && let Some((_, template)) = group_template(resolved, model)
     {
-        xnav_core::robot::stance::stand_as_template(&mut model, template).map_err(|e| {
+        xnav_core::robot::stance::stand_as_template(model, template).map_err(|e| {
             RunError::Usage(format!(
                 "robot {robot}: cannot stand as its group's samples stand (eval.quadruped_stance: Template): {e}"
             ))
         })?;
     }
-    Ok((model, gains))
+    Ok(gains)
 }
 
 /// The quadruped template (name, file) of the expert group `model` belongs to, where the

@@ -188,7 +188,7 @@ pub fn print_trial_gains(
             }
             Actuation::Drive { .. } => String::new(),
         };
-        if model.actuation == file_model.actuation && model.joints == file_model.joints {
+        if model.nominal_q() == file_model.nominal_q() && model.joints == file_model.joints {
             say!("stance    {robot:<12} thigh / knee {}: the robot file's", pose(&model));
         } else {
             say!(
