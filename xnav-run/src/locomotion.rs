@@ -4,8 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
+use xnav_core::config::experiment::{TrialGains, TrialStance};
 use xnav_core::config::robot::{RobotFile, RobotGroup, RobotKind};
 use xnav_core::config::{Project, to_ron_string};
+use xnav_core::robot::model::Actuation;
 use xnav_core::task::env::fixed_embodiment;
 use xnav_learn::ppo::checkpoint::ExpertPolicy;
 use xnav_learn::ppo::locomotion::{
@@ -166,7 +168,20 @@ pub fn walk(
                     group.snake_name()
                 )));
             }
-            crate::evaluate::apply_trial_rules(&resolved, robot, &mut model)?;
+            // As a trial simulates it (`evaluate::trial_model`).
+            let mass = model.total_mass();
+            if let (RobotFile::QuadrupedTemplate(t), Actuation::Legs { kp, kd, .. }) =
+                (&setup.template, &mut model.actuation)
+                && resolved.settings.eval.quadruped_gains == TrialGains::Eq2
+            {
+                (*kp, *kd) = xnav_core::robot::sample::eq2_gains(t, mass);
+            }
+            if let RobotFile::QuadrupedTemplate(t) = &setup.template
+                && resolved.settings.eval.quadruped_stance == TrialStance::Template
+            {
+                xnav_core::robot::stance::stand_as_template(&mut model, t)
+                    .map_err(|e| RunError::Usage(format!("{robot}: cannot stand as its group's samples stand: {e}")))?;
+            }
             let embodiment = fixed_embodiment(&file, &model);
             Ok(walk_robot(&setup, &policy, &model, &embodiment, count)?)
         }
