@@ -163,6 +163,43 @@ pub fn collect(
     Ok(Collected { episodes, level, episodes_run, successes })
 }
 
+/// Which steps of an episode are recorded: all of them, or with
+/// `demonstrations.hold_after_arrival` those until that long after the robot first came within
+/// the goal radius.
+struct RecordingWindow {
+    goal_radius: f64,
+    /// Steps recorded from the first step within the goal radius on; `None`: every step.
+    hold_steps: Option<usize>,
+    since_arrival: Option<usize>,
+}
+
+impl RecordingWindow {
+    fn new(settings: &xnav_core::config::experiment::Settings) -> Self {
+        let hold_steps =
+            settings.demonstrations.hold_after_arrival.map(|s| (s / settings.simulation.control_dt()).round() as usize);
+        Self::with(settings.experts.rewards.goal_radius, hold_steps)
+    }
+
+    fn with(goal_radius: f64, hold_steps: Option<usize>) -> Self {
+        Self { goal_radius, hold_steps, since_arrival: None }
+    }
+
+    /// Whether the step that begins `goal_distance` from the goal is recorded.
+    fn records(&mut self, goal_distance: f64) -> bool {
+        let Some(hold) = self.hold_steps else { return true };
+        if self.since_arrival.is_none() && goal_distance < self.goal_radius {
+            self.since_arrival = Some(0);
+        }
+        match &mut self.since_arrival {
+            None => true,
+            Some(n) => {
+                *n += 1;
+                *n <= hold.max(1)
+            }
+        }
+    }
+}
+
 /// Runs a screened episode again from its start and records it in the unified space.
 fn replay(
     setup: &ExpertSetup,
@@ -179,9 +216,13 @@ fn replay(
     let mut observations = Vec::new();
     let mut actions = Vec::new();
     let mut ending = None;
+    let mut recording = RecordingWindow::new(&setup.settings);
     for (command, wanted) in c.commands.iter().zip(&c.demonstrated) {
-        observations.extend(env.unified_observation());
-        actions.extend(env.unified_action(wanted));
+        if recording.records(env.goal_distance()) {
+            observations.extend(env.unified_observation());
+            actions.extend(env.unified_action(wanted));
+        }
+        // The whole episode is stepped, so that its ending can be checked against the screening.
         ending = env.step(command).1;
     }
     match ending {
@@ -209,5 +250,24 @@ fn replay(
             c.report.steps,
             c.report.final_goal_distance
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RecordingWindow;
+
+    #[test]
+    fn a_recording_window_keeps_every_step_without_a_hold() {
+        let mut window = RecordingWindow::with(0.5, None);
+        assert!([3.0, 0.4, 0.1, 0.1, 0.1].iter().all(|&d| window.records(d)));
+    }
+
+    #[test]
+    fn a_recording_window_stops_its_hold_after_the_first_arrival() {
+        let mut window = RecordingWindow::with(0.5, Some(2));
+        // Leaving the radius again after arriving does not restart the hold.
+        let kept: Vec<bool> = [3.0, 1.0, 0.4, 0.3, 0.6, 0.2].iter().map(|&d| window.records(d)).collect();
+        assert_eq!(kept, [true, true, true, true, false, false]);
     }
 }

@@ -36,6 +36,13 @@ pub struct Demonstrations {
     /// both. Absent: `action_noise`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action_noise_wheeled: Option<f64>,
+    /// Seconds of each episode recorded after the robot first came within the goal radius
+    /// (`experts.rewards.goal_radius`); the rest of the episode, standing at the goal, is not
+    /// recorded (not in the paper). A trial still has to stay at the goal, so a little of it is
+    /// kept, but an expert that arrives in 3 s of a 12 s episode otherwise fills three quarters
+    /// of its demonstrations with standing. Absent: the whole episode, as the paper.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_after_arrival: Option<f64>,
 }
 
 impl Demonstrations {

@@ -105,6 +105,13 @@ impl Validate for Pipeline {
                     });
                 });
             }
+            if let Some(hold) = self.demonstrations.hold_after_arrival {
+                v.field("hold_after_arrival", |v| {
+                    v.ensure(hold.is_finite() && hold >= 0.0, || {
+                        format!("must be a duration of at least 0 s, got {hold}")
+                    });
+                });
+            }
         });
         v.field("distillation", |v| self.distillation.validate(v));
         if let Some(locomotion) = &self.locomotion {
