@@ -158,6 +158,27 @@ fn with_action_noise_the_expert_drives_noisily_and_the_noiseless_action_is_recor
 }
 
 #[test]
+fn with_joint_noise_a_walking_quadruped_executes_noisy_targets_and_the_noiseless_ones_are_recorded() {
+    let noisy = resolved(&["demonstrations.joint_noise=0.3"]);
+    let s = setup(&noisy, RobotGroup::SmallQuad);
+    // The replays of the noisy screening runs are checked inside `collect`.
+    let c = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    let pairs: Vec<_> = c.episodes.iter().flat_map(|e| executed_and_recorded(&noisy, e)).collect();
+    let differing = pairs.iter().filter(|(executed, recorded)| executed != recorded).count();
+    assert!(
+        !pairs.is_empty() && differing * 10 >= pairs.len() * 9,
+        "{differing} of {} steps executed something other than what was recorded",
+        pairs.len()
+    );
+    let again = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    assert_eq!(again.episodes, c.episodes, "the noise is seeded");
+    // Wheeled robots have no joints to perturb.
+    let s = setup(&noisy, RobotGroup::Wheeled);
+    let c = collect(&s, &expert(&s), &noisy.settings.demonstrations, 0, &mut |_| {}).unwrap();
+    assert!(c.episodes.iter().flat_map(|e| executed_and_recorded(&noisy, e)).all(|(x, r)| x == r));
+}
+
+#[test]
 fn an_expert_that_never_succeeds_yields_no_demonstrations_and_stops_at_the_cap() {
     let r = resolved(&["demonstrations.successful_only=true", "demonstrations.max_episodes_per_expert=3"]);
     let s = setup(&r, RobotGroup::Wheeled);

@@ -98,6 +98,8 @@ pub fn collect(
     // One stream per environment, drawn in environment order: the noise does not depend on the
     // thread count.
     let mut noise: Vec<Rng> = (0..count).map(|e| Rng::new(derive(seed, &["action-noise", &e.to_string()]))).collect();
+    let mut joint_noise: Vec<Rng> =
+        (0..count).map(|e| Rng::new(derive(seed, &["joint-noise", &e.to_string()]))).collect();
     let mut candidates: Vec<Candidate> = Vec::new();
     let (mut episodes_run, mut successes) = (0usize, 0usize);
     let mut obs = Vec::new();
@@ -107,7 +109,7 @@ pub fn collect(
         let raw = policy.act(&obs);
         let clean_commands = joint_commands(&mut venv, &raw, setup.locomotion());
         let sigma = demos.action_noise_of(setup.group);
-        let step_commands = if sigma > 0.0 {
+        let mut step_commands = if sigma > 0.0 {
             let noisy: Vec<Vec<f64>> = raw
                 .iter()
                 .zip(&mut noise)
@@ -117,6 +119,11 @@ pub fn collect(
         } else {
             clean_commands.clone()
         };
+        if demos.joint_noise > 0.0 && venv.walks_on_locomotion() {
+            for (command, rng) in step_commands.iter_mut().zip(&mut joint_noise) {
+                command.iter_mut().for_each(|x| *x += demos.joint_noise * rng.normal());
+            }
+        }
         for ((history, wanted), (c, clean)) in
             commands.iter_mut().zip(&mut demonstrated).zip(step_commands.iter().zip(clean_commands))
         {

@@ -36,6 +36,14 @@ pub struct Demonstrations {
     /// both. Absent: `action_noise`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub action_noise_wheeled: Option<f64>,
+    /// Standard deviation of Gaussian noise added to the joint targets (in action units) of a
+    /// quadruped that walks on a learned locomotion policy, while it drives; the recorded targets
+    /// stay the noiseless ones (DART at the joints, not in the paper). `action_noise` perturbs
+    /// such an expert's velocity commands, which its locomotion policy smooths out; this
+    /// perturbs its gait, so that a student sees the states its own joint errors lead to,
+    /// labelled with the locomotion policy's way back. 0 when absent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub joint_noise: f64,
     /// Seconds of each episode recorded after the robot first came within the goal radius
     /// (`experts.rewards.goal_radius`); the rest of the episode, standing at the goal, is not
     /// recorded (not in the paper). A trial still has to stay at the goal, so a little of it is

@@ -105,6 +105,12 @@ impl Validate for Pipeline {
                     });
                 });
             }
+            v.field("joint_noise", |v| {
+                let noise = self.demonstrations.joint_noise;
+                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
+                    format!("must be in [0, 10], got {noise}")
+                });
+            });
             if let Some(hold) = self.demonstrations.hold_after_arrival {
                 v.field("hold_after_arrival", |v| {
                     v.ensure(hold.is_finite() && hold >= 0.0, || {
