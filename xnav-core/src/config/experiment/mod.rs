@@ -92,25 +92,16 @@ impl Validate for Pipeline {
                     format!("must be at least per_expert ({}), got {}", d.per_expert, d.max_episodes_per_expert)
                 })
             });
-            v.field("action_noise", |v| {
-                let noise = self.demonstrations.action_noise;
-                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
-                    format!("must be in [0, 10], got {noise}")
-                });
-            });
-            if let Some(noise) = self.demonstrations.action_noise_wheeled {
-                v.field("action_noise_wheeled", |v| {
+            let d = &self.demonstrations;
+            let noises = [("action_noise", Some(d.action_noise)), ("action_noise_wheeled", d.action_noise_wheeled)];
+            for (name, noise) in noises.into_iter().chain([("joint_noise", Some(d.joint_noise))]) {
+                let Some(noise) = noise else { continue };
+                v.field(name, |v| {
                     v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
                         format!("must be in [0, 10], got {noise}")
                     });
                 });
             }
-            v.field("joint_noise", |v| {
-                let noise = self.demonstrations.joint_noise;
-                v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
-                    format!("must be in [0, 10], got {noise}")
-                });
-            });
             if let Some(hold) = self.demonstrations.hold_after_arrival {
                 v.field("hold_after_arrival", |v| {
                     v.ensure(hold.is_finite() && hold >= 0.0, || {
