@@ -444,11 +444,13 @@ fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
     let s = setup(&r, RobotGroup::Wheeled);
     let device = xnav_learn::device::device("flex").unwrap();
     let level = r.settings.demonstrations.level;
-    let run = |share: f64, seed: u64| {
+    let run_with = |share: f64, seed: u64, min_steps_per_expert: Option<usize>| {
         let mut student = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
-        let settings = OnPolicy { rounds: 1, episodes_per_expert: 3, expert_share: share, epochs: 1 };
+        let settings =
+            OnPolicy { rounds: 1, episodes_per_expert: 3, expert_share: share, epochs: 1, min_steps_per_expert };
         collect_on_policy(&s, &expert(&s), &mut student, &settings, level, seed, 40, &mut |_| {})
     };
+    let run = |share: f64, seed: u64| run_with(share, seed, None);
     let expert_driven = run(1.0, 3);
     assert_eq!(expert_driven.episodes.len(), 3);
     assert_eq!(expert_driven.episodes.iter().map(|e| e.episode_id).collect::<Vec<_>>(), [40, 41, 42]);
@@ -464,6 +466,14 @@ fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
         pairs.len()
     );
     assert_eq!(run(0.0, 3).episodes, student_driven.episodes, "the mixture and the student are seeded");
+
+    // A step budget goes on past the episode count, and stops at the episode that meets it.
+    let steps = |episodes: &[xnav_core::task::demos::DemoEpisode]| episodes.iter().map(|e| e.steps()).sum::<usize>();
+    let budget = steps(&student_driven.episodes) + 1;
+    let budgeted = run_with(0.0, 3, Some(budget)).episodes;
+    assert!(budgeted.len() > 3, "a budget above three episodes' steps must record a fourth");
+    assert_eq!(budgeted[..3], student_driven.episodes[..], "the budget only decides when to stop");
+    assert!(steps(&budgeted) >= budget && steps(&budgeted[..budgeted.len() - 1]) < budget);
 
     // A round continues the student: its normalisation is kept, not refitted to the new data.
     let mut more = set.clone();

@@ -667,8 +667,10 @@ fn on_policy_episodes(
             .map_err(|e| RunError::Io { path: expert_dir.clone(), error: e })?;
         let mut student = load_policy(method, policy_dir, &layout, Some(shape), &setup.device)?;
         let seed = derive(settings.seed, &["on-policy", method, name, &round.to_string()]);
-        let mut bar =
-            Progress::new(format!("on-policy round {round}: {method} drives {name}"), on_policy.episodes_per_expert);
+        // With a step budget the bar counts steps, and stays short of full until the episode
+        // count is reached too.
+        let bar_total = on_policy.min_steps_per_expert.unwrap_or(on_policy.episodes_per_expert);
+        let mut bar = Progress::new(format!("on-policy round {round}: {method} drives {name}"), bar_total);
         let collected = xnav_learn::student::on_policy::collect_on_policy(
             &setup,
             &expert,
@@ -678,9 +680,18 @@ fn on_policy_episodes(
             seed,
             first_episode_id + episodes.len() as u64,
             &mut |p| {
+                let position = match on_policy.min_steps_per_expert {
+                    None => p.kept,
+                    Some(_) if p.kept < p.target => p.kept_steps.min(bar_total.saturating_sub(1)),
+                    Some(_) => p.kept_steps.min(bar_total),
+                };
                 bar.update(
-                    p.kept,
-                    &format!("success {:.1}%", 100.0 * p.successes as f64 / p.episodes_run.max(1) as f64),
+                    position,
+                    &format!(
+                        "{} episodes, success {:.1}%",
+                        p.kept,
+                        100.0 * p.successes as f64 / p.episodes_run.max(1) as f64
+                    ),
                 )
             },
         );

@@ -56,6 +56,8 @@ pub struct CollectProgress {
     pub successes: usize,
     /// Episodes kept so far.
     pub kept: usize,
+    /// Steps in the episodes kept so far.
+    pub kept_steps: usize,
     /// Episodes to keep (`demonstrations.per_expert`).
     pub target: usize,
     /// The most episodes to screen (`demonstrations.max_episodes_per_expert`).
@@ -101,7 +103,7 @@ pub fn collect(
     let mut joint_noise: Vec<Rng> =
         (0..count).map(|e| Rng::new(derive(seed, &["joint-noise", &e.to_string()]))).collect();
     let mut candidates: Vec<Candidate> = Vec::new();
-    let (mut episodes_run, mut successes) = (0usize, 0usize);
+    let (mut episodes_run, mut successes, mut kept_steps) = (0usize, 0usize, 0usize);
     let mut obs = Vec::new();
     let done = |run: usize, kept: usize| kept >= demos.per_expert || run >= demos.max_episodes_per_expert;
     while !done(episodes_run, candidates.len()) {
@@ -142,6 +144,7 @@ pub fn collect(
             if report.success || !demos.successful_only {
                 // The environment has already begun its next episode.
                 let episode_number = venv.envs[report.env].episode_count() - 1;
+                kept_steps += episode_commands.len();
                 candidates.push(Candidate {
                     env: report.env,
                     episode_number,
@@ -154,6 +157,7 @@ pub fn collect(
                 episodes_run,
                 successes,
                 kept: candidates.len(),
+                kept_steps,
                 target: demos.per_expert,
                 max_episodes: demos.max_episodes_per_expert,
             });

@@ -23,7 +23,8 @@ use crate::ppo::train::ExpertSetup;
 /// Environments stepped side by side.
 const ENVS: usize = 64;
 
-/// One round's episodes of `setup`'s group: `on_policy.episodes_per_expert` of them, driven by
+/// One round's episodes of `setup`'s group: `on_policy.episodes_per_expert` of them, or more
+/// until they hold `on_policy.min_steps_per_expert` steps where that is set, driven by
 /// `student` mixed with `expert` and labelled by `expert`. Episode ids start at
 /// `first_episode_id` and follow the order the episodes finished (then environment order), so
 /// the result does not depend on the thread count. `seed` draws the embodiments, the subfields
@@ -55,9 +56,11 @@ pub fn collect_on_policy(
     let mut labels: Vec<Vec<f32>> = vec![Vec::new(); count];
     let mut embodiments: Vec<u64> = venv.envs.iter().map(|e| e.embodiment_id()).collect();
     let mut episodes: Vec<DemoEpisode> = Vec::new();
-    let (mut episodes_run, mut successes) = (0usize, 0usize);
+    let (mut episodes_run, mut successes, mut kept_steps) = (0usize, 0usize, 0usize);
+    let min_steps = on_policy.min_steps_per_expert.unwrap_or(0);
+    let done = |episodes: usize, steps: usize| episodes >= target && steps >= min_steps;
     let mut privileged = Vec::new();
-    while episodes.len() < target {
+    while !done(episodes.len(), kept_steps) {
         let unified = venv.unified_observations();
         let student_actions = student.act(&unified);
         venv.expert_observations_into(&mut privileged);
@@ -81,7 +84,7 @@ pub fn collect_on_policy(
             let episode_labels = std::mem::take(&mut labels[e]);
             let embodiment_id = std::mem::replace(&mut embodiments[e], venv.envs[e].embodiment_id());
             student.reset(e);
-            if episodes.len() >= target {
+            if done(episodes.len(), kept_steps) {
                 continue;
             }
             episodes_run += 1;
@@ -97,7 +100,15 @@ pub fn collect_on_policy(
                 observations: episode_observations,
                 actions: episode_labels,
             });
-            progress(CollectProgress { episodes_run, successes, kept: episodes.len(), target, max_episodes: target });
+            kept_steps += episodes.last().map_or(0, DemoEpisode::steps);
+            progress(CollectProgress {
+                episodes_run,
+                successes,
+                kept: episodes.len(),
+                kept_steps,
+                target,
+                max_episodes: target,
+            });
         }
     }
     Collected { episodes, level, episodes_run, successes }

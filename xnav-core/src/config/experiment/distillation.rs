@@ -199,6 +199,13 @@ pub struct OnPolicy {
     pub expert_share: f64,
     /// Epochs of training after each round's collection.
     pub epochs: usize,
+    /// The fewest steps a round records per expert group: when set, a group's round goes on
+    /// past `episodes_per_expert` episodes until its episodes hold this many steps. A student
+    /// that falls within a second gives a walking group a hundredth of the steps a driving one
+    /// gives from the same episode count; a step budget gives each group's mistakes an equal
+    /// share of the labels. Absent: episodes alone decide.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_steps_per_expert: Option<usize>,
 }
 
 fn is_zero_u64(x: &u64) -> bool {
@@ -287,6 +294,9 @@ impl Validate for Distillation {
                     v.at_least_one("rounds", o.rounds as u64);
                     v.at_least_one("episodes_per_expert", o.episodes_per_expert as u64);
                     v.at_least_one("epochs", o.epochs as u64);
+                    if let Some(steps) = o.min_steps_per_expert {
+                        v.at_least_one("min_steps_per_expert", steps as u64);
+                    }
                     v.field("expert_share", |v| {
                         v.ensure((0.0..=1.0).contains(&o.expert_share), || {
                             format!("must lie in [0, 1], got {}", o.expert_share)
