@@ -548,3 +548,23 @@ fn a_checkpoint_of_another_model_or_shape_is_rejected() {
     assert!(matches!(&e, LearnError::File { message, .. } if message.contains("laser_width")), "{e:?}");
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// A clone holds a policy's `checkpoints/latest.json` but not the (ignored) checkpoint it names:
+/// a fresh training there starts over instead of failing on the pointer; a resumed one still
+/// says that nothing intact is there.
+#[test]
+fn a_fresh_training_ignores_a_checkpoint_pointer_without_its_checkpoint() {
+    let r = resolved(&[]);
+    let set = demos(&r);
+    let out = scratch("dangling-pointer");
+    let root = out.join("checkpoints");
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::write(root.join("latest.json"), r#"{"folder":"epoch_000020"}"#).unwrap();
+    let resumed = train_student::<NavAct>(&set, &student_run(&r, &out, 1, true, None), &mut |_| {});
+    assert!(resumed.is_err(), "resuming from a pointer to nothing must fail");
+    let fresh = train_student::<NavAct>(&set, &student_run(&r, &out, 1, false, None), &mut |_| {}).unwrap();
+    assert!(matches!(fresh, StudentOutcome::Finished { .. }));
+    let latest = std::fs::read_to_string(root.join("latest.json")).unwrap();
+    assert!(latest.contains("epoch_000001"), "the pointer names the new checkpoint: {latest}");
+    let _ = std::fs::remove_dir_all(out);
+}

@@ -121,7 +121,7 @@ fn consumed_outputs(job: &Job) -> Vec<String> {
 pub fn decide(job: &Job) -> (Decision, Option<String>) {
     // On-policy rounds resume from their first round's episodes on.
     let resumable = trains(job)
-        && (job.status_path.with_file_name("checkpoints").join("latest.json").is_file()
+        && (crate::artifacts::has_checkpoint_to_resume(&job.status_path.with_file_name("checkpoints"))
             || (matches!(job.kind, JobKind::OnPolicy(_))
                 && job.status_path.with_file_name("round_1").join("episodes.parquet").is_file()));
     match read_status(&job.status_path) {

@@ -627,7 +627,7 @@ pub fn train_on_policy(project: &Project, args: &PolicyRequest) -> Result<serde_
 }
 
 fn has_checkpoint(dir: &Path) -> bool {
-    dir.join("checkpoints").join("latest.json").exists()
+    crate::artifacts::has_checkpoint_to_resume(&dir.join("checkpoints"))
 }
 
 /// One on-policy round's episodes: read back from `round_dir/episodes.parquet` when an earlier

@@ -299,7 +299,10 @@ pub fn train_student<M: Buildable>(
     let device = run.device.clone().autodiff();
     let metrics_path = run.out_dir.join("metrics.csv");
     let fresh_optimizer = || optimizer(run.training.weight_decay);
-    let (mut model, mut optim, state, mut metrics) = match latest_checkpoint(&root)? {
+    // A fresh training never reads the folder it clears: a clone holds `latest.json` without the
+    // (ignored) checkpoint it names, and an earlier training's checkpoint is not this one's.
+    let existing = if run.resume { latest_checkpoint(&root)? } else { None };
+    let (mut model, mut optim, state, mut metrics) = match existing {
         Some((dir, state)) if run.resume => {
             if state.shape != run.shape {
                 return Err(LearnError::file(
