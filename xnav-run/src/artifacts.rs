@@ -317,11 +317,7 @@ pub fn verify(results: &Path) -> Result<VerifyReport, RunError> {
 /// Whether `checkpoints/latest.json` names a checkpoint folder that is there. A clone has the
 /// pointer of a committed policy without the git-ignored folder it names: nothing to resume.
 pub(crate) fn has_checkpoint_to_resume(checkpoints: &Path) -> bool {
-    std::fs::read_to_string(checkpoints.join("latest.json"))
-        .ok()
-        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-        .and_then(|pointer| pointer["folder"].as_str().map(|folder| checkpoints.join(folder).is_dir()))
-        .unwrap_or(false)
+    xnav_learn::ppo::checkpoint::pointed_checkpoint(checkpoints).is_some_and(|folder| checkpoints.join(folder).is_dir())
 }
 
 #[cfg(test)]

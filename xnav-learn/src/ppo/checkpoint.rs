@@ -165,6 +165,14 @@ fn checkpoint_folders(root: &Path, prefix: &str) -> Result<Vec<String>, LearnErr
     Ok(names)
 }
 
+/// The folder `root/latest.json` names, if it names one (whether that folder is there or not).
+pub fn pointed_checkpoint(root: &Path) -> Option<String> {
+    std::fs::read_to_string(root.join("latest.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["folder"].as_str().map(str::to_string))
+}
+
 /// The newest checkpoint under `root` that is intact and that `open` accepts: the one
 /// `latest.json` names, else the one before it. A checkpoint whose files differ from its
 /// `files.json` is skipped, with a warning that names it.
@@ -177,10 +185,7 @@ pub(crate) fn newest_intact_checkpoint<T>(
     if !latest.exists() {
         return Ok(None);
     }
-    let pointed = std::fs::read_to_string(&latest)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["folder"].as_str().map(str::to_string));
+    let pointed = pointed_checkpoint(root);
     let mut candidates: Vec<String> = pointed.clone().into_iter().collect();
     candidates.extend(checkpoint_folders(root, prefix)?.into_iter().filter(|n| Some(n) != pointed.as_ref()));
     let mut damaged = Vec::new();

@@ -56,7 +56,8 @@ pub struct CollectProgress {
     pub successes: usize,
     /// Episodes kept so far.
     pub kept: usize,
-    /// Steps in the episodes kept so far.
+    /// Steps in the episodes kept so far (as run: a demonstration's `hold_after_arrival`
+    /// trims its record afterwards).
     pub kept_steps: usize,
     /// Episodes to keep (`demonstrations.per_expert`).
     pub target: usize,

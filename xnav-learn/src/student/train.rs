@@ -303,7 +303,7 @@ pub fn train_student<M: Buildable>(
     // (ignored) checkpoint it names, and an earlier training's checkpoint is not this one's.
     let existing = if run.resume { latest_checkpoint(&root)? } else { None };
     let (mut model, mut optim, state, mut metrics) = match existing {
-        Some((dir, state)) if run.resume => {
+        Some((dir, state)) => {
             if state.shape != run.shape {
                 return Err(LearnError::file(
                     &dir,
@@ -328,7 +328,7 @@ pub fn train_student<M: Buildable>(
         None if run.resume => {
             return Err(LearnError::file(&root, "no checkpoint to resume from (train without --resume first)"));
         }
-        _ => {
+        None => {
             let (train, val) =
                 split_episodes(set.episodes.len(), run.training.validation_fraction, derive(run.seed, &["split"]));
             let (model, normalization) = match &run.warm_start {

@@ -93,8 +93,12 @@ impl Validate for Pipeline {
                 })
             });
             let d = &self.demonstrations;
-            let noises = [("action_noise", Some(d.action_noise)), ("action_noise_wheeled", d.action_noise_wheeled)];
-            for (name, noise) in noises.into_iter().chain([("joint_noise", Some(d.joint_noise))]) {
+            let noises = [
+                ("action_noise", Some(d.action_noise)),
+                ("action_noise_wheeled", d.action_noise_wheeled),
+                ("joint_noise", Some(d.joint_noise)),
+            ];
+            for (name, noise) in noises {
                 let Some(noise) = noise else { continue };
                 v.field(name, |v| {
                     v.ensure(noise.is_finite() && (0.0..=10.0).contains(&noise), || {
