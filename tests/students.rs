@@ -431,7 +431,7 @@ fn a_consistency_policy_distils_its_teacher_and_resumes_exactly() {
 /// student's own weights and normalisation.
 #[test]
 fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
-    use xnav_core::config::experiment::OnPolicy;
+    use xnav_core::config::experiment::{EpisodeSelection, OnPolicy};
     use xnav_learn::student::on_policy::collect_on_policy;
     let r = resolved(&[]);
     let set = demos(&r);
@@ -444,11 +444,20 @@ fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
     let s = setup(&r, RobotGroup::Wheeled);
     let device = xnav_learn::device::device("flex").unwrap();
     let level = r.settings.demonstrations.level;
-    let run_with = |share: f64, seed: u64, min_steps_per_expert: Option<usize>| {
+    let run_in = |s: &ExpertSetup, share: f64, seed: u64, min_steps_per_expert: Option<usize>, selection| {
         let mut student = NavActPolicy::load("xnav", &policy_dir, &set.observation, None, &device).unwrap();
-        let settings =
-            OnPolicy { rounds: 1, episodes_per_expert: 3, expert_share: share, epochs: 1, min_steps_per_expert };
-        collect_on_policy(&s, &expert(&s), &mut student, &settings, level, seed, 40, &mut |_| {})
+        let settings = OnPolicy {
+            rounds: 1,
+            episodes_per_expert: 3,
+            expert_share: share,
+            epochs: 1,
+            min_steps_per_expert,
+            selection,
+        };
+        collect_on_policy(s, &expert(s), &mut student, &settings, level, seed, 40, &mut |_| {})
+    };
+    let run_with = |share: f64, seed: u64, min_steps: Option<usize>| {
+        run_in(&s, share, seed, min_steps, EpisodeSelection::FirstToFinish)
     };
     let run = |share: f64, seed: u64| run_with(share, seed, None);
     let expert_driven = run(1.0, 3);
@@ -474,6 +483,42 @@ fn on_policy_episodes_execute_the_mixture_and_record_the_expert() {
     assert!(budgeted.len() > 3, "a budget above three episodes' steps must record a fourth");
     assert_eq!(budgeted[..3], student_driven.episodes[..], "the budget only decides when to stop");
     assert!(steps(&budgeted) >= budget && steps(&budgeted[..budgeted.len() - 1]) < budget);
+
+    // Every started episode: on the quadrupeds, whose episodes end when they fall (here at a
+    // lean of 4°, so that episodes end at scattered times), each of the three environments
+    // records its first episode, however long it runs, where the first three to finish are not
+    // one from each. A step budget adds whole waves, one per environment.
+    let quads = setup(&resolved(&[r#"experts.terminations=[{"Tilt": {"max_degrees": 4.0}}]"#]), RobotGroup::SmallQuad);
+    let collection_level = xnav_learn::student::collect::collection_level(level, quads.grid.levels);
+    let first_embodiments: Vec<u64> = quads
+        .make_envs(3, 5)
+        .iter_mut()
+        .map(|e| {
+            e.fix_level(Some(collection_level));
+            e.embodiment_id()
+        })
+        .collect();
+    let every_started = run_in(&quads, 0.0, 5, None, EpisodeSelection::EveryStarted).episodes;
+    let mut recorded: Vec<u64> = every_started.iter().map(|e| e.embodiment_id).collect();
+    recorded.sort_unstable();
+    let mut expected = first_embodiments.clone();
+    expected.sort_unstable();
+    assert_eq!(recorded, expected, "one episode from each environment, its first");
+    let first_to_finish = run_in(&quads, 0.0, 5, None, EpisodeSelection::FirstToFinish).episodes;
+    let mut finished_first: Vec<u64> = first_to_finish.iter().map(|e| e.embodiment_id).collect();
+    finished_first.sort_unstable();
+    assert_ne!(
+        finished_first,
+        expected,
+        "the first three to finish include an environment's second episode (steps {:?}, every started {:?})",
+        first_to_finish.iter().map(|e| e.steps()).collect::<Vec<_>>(),
+        every_started.iter().map(|e| e.steps()).collect::<Vec<_>>()
+    );
+    assert!(steps(&first_to_finish) < steps(&every_started), "and they are the shorter ones");
+    let budget = steps(&every_started) + 1;
+    let waves = run_in(&quads, 0.0, 5, Some(budget), EpisodeSelection::EveryStarted).episodes;
+    assert!(waves.len() >= 6 && waves.len() % 3 == 0, "{} episodes: whole waves of three", waves.len());
+    assert!(steps(&waves) >= budget);
 
     // A round continues the student: its normalisation is kept, not refitted to the new data.
     let mut more = set.clone();

@@ -158,10 +158,16 @@ pub struct PlannedJob {
     pub estimate: Option<(f64, &'static str)>,
 }
 
-/// What each job is expected to take, from the times recorded here: its own last run at its
-/// path (whatever its key then), else, for an evaluation, the mean of this method's recorded
-/// cells. Recorded seconds are those of the machine that ran them.
-fn estimates(jobs: &[Job], decisions: &[Decision]) -> Vec<Option<(f64, &'static str)>> {
+/// What each job is expected to take, from the times recorded here: for a student's training
+/// that resumes, its remaining epochs at the mean time of the epochs its `metrics.csv` records;
+/// else its own last run at its path (whatever its key then); else, for an evaluation, the mean
+/// of this method's recorded cells. Recorded seconds are those of the machine that ran them.
+/// `planned_epochs` gives a student training's epochs under this run's settings.
+fn estimates(
+    jobs: &[Job],
+    decisions: &[Decision],
+    planned_epochs: &dyn Fn(&Job) -> Option<usize>,
+) -> Vec<Option<(f64, &'static str)>> {
     let recorded: Vec<Option<f64>> = jobs
         .iter()
         .map(|j| read_status(&j.status_path).filter(|s| s.finished && s.seconds > 0.0).map(|s| s.seconds))
@@ -177,6 +183,11 @@ fn estimates(jobs: &[Job], decisions: &[Decision]) -> Vec<Option<(f64, &'static 
             if *decision == Decision::Reuse {
                 return None;
             }
+            if *decision == Decision::Resume {
+                if let Some(seconds) = planned_epochs(job).and_then(|planned| remaining_epochs_seconds(job, planned)) {
+                    return Some((seconds, "its recorded epochs here"));
+                }
+            }
             if let Some(seconds) = recorded[i] {
                 return Some((seconds, "its last run here"));
             }
@@ -189,6 +200,20 @@ fn estimates(jobs: &[Job], decisions: &[Decision]) -> Vec<Option<(f64, &'static 
                 .then(|| (cells.iter().sum::<f64>() / cells.len() as f64, "this method's other cells here"))
         })
         .collect()
+}
+
+/// A resumed student training's remaining `planned - done` epochs at the mean wall time of the
+/// `done` that its `metrics.csv` records; `None` without a recorded epoch.
+fn remaining_epochs_seconds(job: &Job, planned: usize) -> Option<f64> {
+    if !matches!(job.kind, JobKind::Policy(_)) {
+        return None;
+    }
+    let done = xnav_learn::student::train::read_student_metrics(&job.status_path.with_file_name("metrics.csv"));
+    if done.is_empty() {
+        return None;
+    }
+    let mean = done.iter().map(|m| m.wall_s).sum::<f64>() / done.len() as f64;
+    Some(planned.saturating_sub(done.len()) as f64 * mean)
 }
 
 /// Runs an experiment's whole pipeline: its job graph planned, decided and executed.
@@ -298,7 +323,10 @@ fn run_graph(project: &Project, args: &RunRequest, only: Option<&str>) -> Result
         let planned = jobs
             .iter()
             .zip(&decisions)
-            .zip(estimates(&jobs, &decisions))
+            .zip(estimates(&jobs, &decisions, &|job| match &job.kind {
+                JobKind::Policy(method) => Some(resolved.settings.distillation.for_method(method).training.epochs),
+                _ => None,
+            }))
             .map(|((job, decision), estimate)| PlannedJob {
                 decision: *decision,
                 id: job.id.clone(),
@@ -847,14 +875,34 @@ mod tests {
             job("evaluate/dp/jackal", evaluate("dp", "jackal"), "dp_jackal.json"),
             job("evaluate/cp/jackal", evaluate("cp", "jackal"), "cp_jackal.json"),
         ];
+        let twenty_epochs = |job: &Job| matches!(job.kind, JobKind::Policy(_)).then_some(20);
         let run = vec![Decision::Run; jobs.len()];
-        let e = estimates(&jobs, &run);
+        let e = estimates(&jobs, &run, &twenty_epochs);
         assert_eq!(e[0], Some((600.0, "its last run here")));
         assert_eq!(e[3], Some((150.0, "this method's other cells here")));
         assert_eq!(e[4], None, "no cell of CP ran here");
         let mut reused = run.clone();
         reused[0] = Decision::Reuse;
-        assert_eq!(estimates(&jobs, &reused)[0], None, "a reused job costs nothing");
+        assert_eq!(estimates(&jobs, &reused, &twenty_epochs)[0], None, "a reused job costs nothing");
+
+        let mut resumed = run.clone();
+        resumed[0] = Decision::Resume;
+        assert_eq!(
+            estimates(&jobs, &resumed, &twenty_epochs)[0],
+            Some((600.0, "its last run here")),
+            "a resumed training that recorded no epoch falls back to its last run"
+        );
+        let epoch = |n: usize, wall_s: f64| format!("{n},0.5,0.4,0.0001,1000,10.0,{wall_s:.3},0.3\n");
+        std::fs::write(
+            dir.join("metrics.csv"),
+            format!("{}{}{}", "epoch,train_loss,validation_loss,learning_rate,samples,samples_per_s,wall_s,validation_next_action_mse\n", epoch(1, 100.0), epoch(2, 200.0)),
+        )
+        .unwrap();
+        assert_eq!(
+            estimates(&jobs, &resumed, &twenty_epochs)[0],
+            Some((18.0 * 150.0, "its recorded epochs here")),
+            "18 epochs left at the mean of the 2 recorded"
+        );
         let _ = std::fs::remove_dir_all(dir);
     }
 

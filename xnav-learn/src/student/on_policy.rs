@@ -10,7 +10,7 @@
 //! the student's otherwise; the student acts at every step either way, so its observation window
 //! and chunk executor follow the episode as they would if it drove alone.
 
-use xnav_core::config::experiment::{DemoLevel, OnPolicy};
+use xnav_core::config::experiment::{DemoLevel, EpisodeSelection, OnPolicy};
 use xnav_core::rng::{Rng, derive};
 use xnav_core::task::demos::DemoEpisode;
 use xnav_core::task::env::VecEnv;
@@ -24,11 +24,11 @@ use crate::ppo::train::ExpertSetup;
 const ENVS: usize = 64;
 
 /// One round's episodes of `setup`'s group: `on_policy.episodes_per_expert` of them, or more
-/// until they hold `on_policy.min_steps_per_expert` steps where that is set, driven by
-/// `student` mixed with `expert` and labelled by `expert`. Episode ids start at
-/// `first_episode_id` and follow the order the episodes finished (then environment order), so
-/// the result does not depend on the thread count. `seed` draws the embodiments, the subfields
-/// and the mixture.
+/// until they hold `on_policy.min_steps_per_expert` steps where that is set, chosen by
+/// `on_policy.selection`, driven by `student` mixed with `expert` and labelled by `expert`.
+/// Episode ids start at `first_episode_id` and follow the order the episodes finished (then
+/// environment order), so the result does not depend on the thread count. `seed` draws the
+/// embodiments, the subfields and the mixture.
 #[allow(clippy::too_many_arguments)]
 pub fn collect_on_policy(
     setup: &ExpertSetup,
@@ -58,9 +58,26 @@ pub fn collect_on_policy(
     let mut episodes: Vec<DemoEpisode> = Vec::new();
     let (mut episodes_run, mut successes, mut kept_steps) = (0usize, 0usize, 0usize);
     let min_steps = on_policy.min_steps_per_expert.unwrap_or(0);
+    let first_to_finish = on_policy.selection == EpisodeSelection::FirstToFinish;
     let done = |episodes: usize, steps: usize| episodes >= target && steps >= min_steps;
+    // Every started episode: how many episodes each environment records, and has recorded.
+    let mut quotas: Vec<usize> = (0..count).map(|e| target / count + usize::from(e < target % count)).collect();
+    let mut recorded = vec![0usize; count];
     let mut privileged = Vec::new();
-    while !done(episodes.len(), kept_steps) {
+    loop {
+        let complete = if first_to_finish {
+            done(episodes.len(), kept_steps)
+        } else {
+            recorded.iter().zip(&quotas).all(|(r, q)| r >= q)
+        };
+        if complete && !first_to_finish && kept_steps < min_steps {
+            // One more episode from every environment: each runs its next one to the end.
+            quotas.iter_mut().for_each(|q| *q += 1);
+            continue;
+        }
+        if complete {
+            break;
+        }
         let unified = venv.unified_observations();
         let student_actions = student.act(&unified);
         venv.expert_observations_into(&mut privileged);
@@ -84,9 +101,11 @@ pub fn collect_on_policy(
             let episode_labels = std::mem::take(&mut labels[e]);
             let embodiment_id = std::mem::replace(&mut embodiments[e], venv.envs[e].embodiment_id());
             student.reset(e);
-            if done(episodes.len(), kept_steps) {
+            let record = if first_to_finish { !done(episodes.len(), kept_steps) } else { recorded[e] < quotas[e] };
+            if !record {
                 continue;
             }
+            recorded[e] += 1;
             episodes_run += 1;
             successes += usize::from(report.success);
             episodes.push(DemoEpisode {

@@ -206,6 +206,31 @@ pub struct OnPolicy {
     /// share of the labels. Absent: episodes alone decide.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_steps_per_expert: Option<usize>,
+    /// Which episodes a round records. Absent: `FirstToFinish`, as rounds did before the
+    /// choice existed.
+    #[serde(default, skip_serializing_if = "EpisodeSelection::is_first_to_finish")]
+    pub selection: EpisodeSelection,
+}
+
+/// Which of the episodes that a round's environments run it records.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EpisodeSelection {
+    /// The first `episodes_per_expert` to end, whichever environment ran them. These are the
+    /// short ones: an episode that runs the whole clock (the student pressed against an
+    /// obstacle, or stepping in place) ends last, so a round of twice as many episodes as
+    /// environments records few or none of them.
+    #[default]
+    FirstToFinish,
+    /// Each environment runs its share of `episodes_per_expert` (as even as they divide) to the
+    /// end, and every one is recorded, however long. With `min_steps_per_expert`, every
+    /// environment runs one more episode at a time until the round holds that many steps.
+    EveryStarted,
+}
+
+impl EpisodeSelection {
+    fn is_first_to_finish(&self) -> bool {
+        *self == Self::FirstToFinish
+    }
 }
 
 fn is_zero_u64(x: &u64) -> bool {
