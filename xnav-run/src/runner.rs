@@ -183,10 +183,10 @@ fn estimates(
             if *decision == Decision::Reuse {
                 return None;
             }
-            if *decision == Decision::Resume {
-                if let Some(seconds) = planned_epochs(job).and_then(|planned| remaining_epochs_seconds(job, planned)) {
-                    return Some((seconds, "its recorded epochs here"));
-                }
+            if *decision == Decision::Resume
+                && let Some(seconds) = planned_epochs(job).and_then(|planned| remaining_epochs_seconds(job, planned))
+            {
+                return Some((seconds, "its recorded epochs here"));
             }
             if let Some(seconds) = recorded[i] {
                 return Some((seconds, "its last run here"));
