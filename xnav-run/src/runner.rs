@@ -205,9 +205,6 @@ fn estimates(
 /// A resumed student training's remaining `planned - done` epochs at the mean wall time of the
 /// `done` that its `metrics.csv` records; `None` without a recorded epoch.
 fn remaining_epochs_seconds(job: &Job, planned: usize) -> Option<f64> {
-    if !matches!(job.kind, JobKind::Policy(_)) {
-        return None;
-    }
     let done = xnav_learn::student::train::read_student_metrics(&job.status_path.with_file_name("metrics.csv"));
     if done.is_empty() {
         return None;
